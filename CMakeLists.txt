@@ -1,0 +1,44 @@
+# nrmf: Neural Riemannian Motion Fields in C++ (DESIGN §5 architecture).
+cmake_minimum_required(VERSION 3.25)
+project(nrmf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(NRMF_NATIVE "Tune for the build machine's CPU (-march=native)" ON)
+option(NRMF_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(NRMF_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+# Every program lands in build/ (build/nrmf, build/test_*, build/bench_*, build/<experiment>).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(NRMF_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# The data directory tests and experiments read (DESIGN §3); NRMF_DATA overrides it at run time.
+set(NRMF_DEFAULT_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Default training data directory")
+
+add_subdirectory(kernels)
+add_subdirectory(host)
+add_subdirectory(experiments)
+if(NRMF_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(NRMF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

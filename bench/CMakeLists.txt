@@ -1,0 +1,3 @@
+# Google Benchmark programs, BM_<Module>_<Op>/<backend>/<batch>; JSON goes to results/bench/.
+add_executable(bench_kernels bench_kernels.cpp)
+target_link_libraries(bench_kernels PRIVATE nrmf_kernels benchmark::benchmark)

@@ -1,0 +1,8 @@
+# One program per question; each writes config.json, metrics.csv and summary.md under results/.
+add_executable(import_accuracy import_accuracy.cpp)
+target_link_libraries(import_accuracy PRIVATE nrmf_host)
+target_compile_definitions(import_accuracy PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}")
+
+add_executable(derive_alignment derive_alignment.cpp)
+target_link_libraries(derive_alignment PRIVATE nrmf_host)
+target_compile_definitions(derive_alignment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,29 @@
+# Host code: I/O, import, motion states, data set, CLI (DESIGN §5).
+add_library(nrmf_host STATIC
+  io/text_file.cpp
+  io/bvh.cpp
+  io/npy.cpp
+  io/hdf5_file.cpp
+  import/source_profile.cpp
+  import/retarget.cpp
+  import/clean.cpp
+  import/resample.cpp
+  import/import.cpp
+  motion/motion.cpp
+  motion/states.cpp
+  motion/synthetic.cpp
+  dataset/dataset.cpp
+)
+target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json)
+
+add_executable(nrmf
+  cli/main.cpp
+  cli/commands_io.cpp
+  cli/commands_info.cpp
+  cli/commands_check.cpp
+  cli/demo.cpp
+)
+target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
+target_compile_definitions(nrmf PRIVATE NRMF_VERSION="${PROJECT_VERSION}" NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(nrmf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

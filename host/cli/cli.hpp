@@ -1,0 +1,36 @@
+// Shared pieces of the `nrmf` command (DESIGN §4): common flags, metrics output, registration.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace nrmf::cli {
+
+struct CommonOptions {
+  std::string model;            // default: the shipped model
+  std::string backend = "auto";
+  int threads = 0;              // 0: OpenMP's default
+  uint64_t seed = 0;
+  std::string metrics_out;
+};
+
+// Adds --model, --backend, --threads, --seed, --metrics-out to a subcommand.
+void add_common_options(CLI::App* cmd, CommonOptions& o);
+// Applies --threads; throws on a backend this build cannot serve.
+void apply_common_options(const CommonOptions& o);
+// Writes `metrics` (plus version, seed, threads) atomically when --metrics-out was given.
+void write_metrics(const CommonOptions& o, nlohmann::json metrics);
+// The data directory: NRMF_DATA, else the build-time default beside the repository.
+std::string default_data_dir();
+std::string shipped_model_path();
+// The directory part of `path` must exist, so a bad output path fails before any work is done.
+void require_output_dir(const std::string& path);
+
+void register_info(CLI::App& app, CommonOptions& o);
+void register_convert(CLI::App& app, CommonOptions& o);
+void register_dataset(CLI::App& app, CommonOptions& o);
+void register_demo(CLI::App& app, CommonOptions& o);
+void register_check(CLI::App& app, CommonOptions& o);
+
+}  // namespace nrmf::cli

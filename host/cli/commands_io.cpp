@@ -1,0 +1,100 @@
+// `nrmf convert` (any supported BVH -> canonical BVH [+ joints .npy]) and `nrmf dataset`
+// (data directories -> one HDF5 data set), DESIGN §3-§4.
+#include <chrono>
+#include <cstdio>
+
+#include "host/cli/cli.hpp"
+#include "host/dataset/dataset.hpp"
+#include "host/import/import.hpp"
+#include "host/io/text_file.hpp"
+
+namespace nrmf::cli {
+
+namespace {
+
+struct ConvertArgs {
+  std::string in, out, joints;
+};
+
+void run_convert(const ConvertArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.joints.empty()) require_output_dir(a.joints);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Imported im = import_file(a.in);
+  const auto t1 = std::chrono::steady_clock::now();
+  // Both outputs are formatted before either is written, so an error leaves neither behind.
+  const std::string bvh_bytes = bvh::format(to_bvh(im.motion));
+  const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(im.motion));
+  io::write_file_atomic(a.out, bvh_bytes);
+  if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  const auto t2 = std::chrono::steady_clock::now();
+
+  const ImportReport& r = im.report;
+  std::fprintf(stderr, "nrmf convert: %s (%s, %d frames at %.4g fps) -> %s (%d frames at 30 fps)\n", a.in.c_str(),
+               r.profile.c_str(), r.source_frames, r.source_fps, a.out.c_str(), r.frames);
+  if (!r.synthetic.empty() || !r.dropout.empty())
+    std::fprintf(stderr, "  dropped %zu synthetic and %zu all-zero dropout source frames\n", r.synthetic.size(), r.dropout.size());
+  for (size_t i = 0; i < r.frozen.size(); ++i)
+    std::fprintf(stderr, "  frozen stretch: source frames %d-%d (output frames %d-%d)\n", r.frozen_source[i].first,
+                 r.frozen_source[i].last, r.frozen[i].first, r.frozen[i].last);
+  nlohmann::json m = {{"command", "convert"}, {"import", r.to_json()}};
+  m["timings_s"] = {{"import", std::chrono::duration<double>(t1 - t0).count()},
+                    {"write", std::chrono::duration<double>(t2 - t1).count()}};
+  write_metrics(o, m);
+}
+
+struct DatasetArgs {
+  std::vector<std::string> data;
+  std::string out;
+};
+
+void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string& cmdline) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  DatasetOptions d;
+  d.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
+  d.out = a.out;
+  d.command = cmdline;
+  const DatasetSummary s = build_dataset(d);
+  std::fprintf(stderr,
+               "nrmf dataset: %d trials (%d train, %d validation), %ld frames at 30 fps, %ld train / %ld validation "
+               "states -> %s in %.1f s\n",
+               s.trials, s.train_trials, s.validation_trials, s.frames, s.train_states, s.validation_states, a.out.c_str(),
+               s.seconds);
+  write_metrics(o, {{"command", "dataset"},
+                    {"trials", s.trials},
+                    {"train_trials", s.train_trials},
+                    {"validation_trials", s.validation_trials},
+                    {"frames", s.frames},
+                    {"train_states", s.train_states},
+                    {"validation_states", s.validation_states},
+                    {"timings_s", {{"total", s.seconds}}}});
+}
+
+}  // namespace
+
+void register_convert(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<ConvertArgs>();
+  CLI::App* c = app.add_subcommand("convert", "Convert a CMU, Bandai Namco or canonical BVH to the canonical 22-joint body at 30 fps");
+  c->add_option("--in", a->in, "Source BVH")->required();
+  c->add_option("--out", a->out, "Canonical BVH to write")->required();
+  c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_convert(*a, o); });
+}
+
+void register_dataset(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<DatasetArgs>();
+  CLI::App* c = app.add_subcommand("dataset", "Build the HDF5 data set of canonical motions and states (train/validation split)");
+  c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
+  c->add_option("--out", a->out, "HDF5 file to write")->required();
+  add_common_options(c, o);
+  c->callback([a, &o] {
+    std::string cmd = "nrmf dataset";
+    for (const auto& d : a->data) cmd += " --data " + d;
+    run_dataset(*a, o, cmd + " --out " + a->out);
+  });
+}
+
+}  // namespace nrmf::cli

@@ -1,0 +1,82 @@
+// The `nrmf` executable: subcommand dispatch and the exit-code contract of DESIGN §4
+// (0 success, 1 runtime/input error with one "nrmf: error: ..." line, 2 usage error).
+#include <omp.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "host/cli/cli.hpp"
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+void add_common_options(CLI::App* cmd, CommonOptions& o) {
+  cmd->add_option("--model", o.model, "Model file (default: the shipped model)");
+  cmd->add_option("--backend", o.backend, "Compute backend")->check(CLI::IsMember({"auto", "cpu", "vulkan"}));
+  cmd->add_option("--threads", o.threads, "CPU threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--seed", o.seed, "Random seed");
+  cmd->add_option("--metrics-out", o.metrics_out, "Write timings and statistics as JSON");
+}
+
+void apply_common_options(const CommonOptions& o) {
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  if (o.backend == "vulkan") throw Error("backend 'vulkan' is not available in this build (use --backend cpu)");
+  if (!o.metrics_out.empty()) require_output_dir(o.metrics_out);
+}
+
+void write_metrics(const CommonOptions& o, nlohmann::json metrics) {
+  if (o.metrics_out.empty()) return;
+  metrics["version"] = NRMF_VERSION;
+  metrics["seed"] = o.seed;
+  metrics["threads"] = omp_get_max_threads();
+  io::write_file_atomic(o.metrics_out, metrics.dump(2) + "\n");
+}
+
+std::string default_data_dir() {
+  const char* env = std::getenv("NRMF_DATA");
+  return env && *env ? env : NRMF_DEFAULT_DATA;
+}
+
+std::string shipped_model_path() { return std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5"; }
+
+void require_output_dir(const std::string& path) {
+  const auto dir = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
+    throw Error("output directory '" + dir.string() + "' does not exist");
+}
+
+}  // namespace nrmf::cli
+
+int main(int argc, char** argv) {
+  using namespace nrmf::cli;
+  CLI::App app{"nrmf: Neural Riemannian Motion Fields (human motion prior)", "nrmf"};
+  app.set_version_flag("--version", NRMF_VERSION);
+  app.require_subcommand(1);
+  CommonOptions common;
+  register_info(app, common);
+  register_convert(app, common);
+  register_dataset(app, common);
+  register_demo(app, common);
+  register_check(app, common);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const nrmf::Error& e) {
+    std::fprintf(stderr, "nrmf: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "nrmf: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,172 @@
+// Data set building: parallel import of every trial, states on non-frozen frames, HDF5 output.
+#include "host/dataset/dataset.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "host/import/import.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "host/io/text_file.hpp"
+#include "host/motion/states.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs) {
+  std::vector<std::string> out;
+  for (const auto& d : dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(d, ec)) throw Error("data directory '" + d + "' does not exist");
+    for (const auto& e : fs::recursive_directory_iterator(d))
+      if (e.is_regular_file() && e.path().extension() == ".bvh") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw Error("no .bvh files found in the data directories");
+  return out;
+}
+
+bool is_validation_trial(int k) { return k % 8 == 3; }
+
+namespace {
+
+std::vector<double> flat(const std::vector<Quatd>& q) {
+  std::vector<double> v;
+  v.reserve(q.size() * 4);
+  for (const auto& x : q) v.insert(v.end(), {x.w, x.x, x.y, x.z});
+  return v;
+}
+std::vector<double> flat(const std::vector<Eigen::Vector3d>& p) {
+  std::vector<double> v;
+  v.reserve(p.size() * 3);
+  for (const auto& x : p) v.insert(v.end(), {x.x(), x.y(), x.z()});
+  return v;
+}
+
+struct Split {
+  std::vector<double> theta, omega, acc;
+  std::vector<int64_t> trial, frame;
+};
+
+}  // namespace
+
+DatasetSummary build_dataset(const DatasetOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<std::string> files = find_bvh_files(o.data_dirs);
+  std::vector<Imported> imported(files.size());
+  std::vector<std::string> errors(files.size());
+#pragma omp parallel for schedule(dynamic)
+  for (size_t i = 0; i < files.size(); ++i) {
+    try {
+      imported[i] = import_file(files[i]);
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
+    }
+  }
+  for (const auto& e : errors)
+    if (!e.empty()) throw Error(e);
+
+  // Position within its folder decides the split, so adding a source never reshuffles another.
+  std::map<std::string, int> seen;
+  std::vector<bool> validation(files.size());
+  for (size_t i = 0; i < files.size(); ++i) validation[i] = is_validation_trial(seen[fs::path(files[i]).parent_path().string()]++);
+
+  io::AtomicOutput out(o.out);
+  DatasetSummary s;
+  {
+    h5::File h = h5::File::create(out.temp_path());
+    h.set_attr("/", "format", "nrmf-dataset");
+    h.set_attr("/", "format_version", 1.0);
+    h.set_attr("/", "fps", kInternalFps);
+    h.set_attr("/", "conventions",
+               "metres, seconds, radians; Y up; quaternions (w,x,y,z) w>=0; right perturbations; "
+               "omega_t = Log(R_t^T R_{t+1}) fps; a_t = (omega_{t+1} - omega_t) fps");
+    h.set_attr("/", "split_rule", "within each source folder, sorted by file name, trial k is validation iff k % 8 == 3");
+    h.set_attr("/", "command", o.command);
+    h.create_group("/trials");
+    Split sp[2];
+    for (size_t i = 0; i < files.size(); ++i) {
+      const Imported& im = imported[i];
+      const Motion& m = im.motion;
+      char name[32];
+      std::snprintf(name, sizeof name, "/trials/%04zu", i);
+      const std::string g = name;
+      h.create_group(g);
+      h.set_attr(g, "source", files[i]);
+      h.set_attr(g, "profile", im.report.profile);
+      h.set_attr(g, "split", validation[i] ? "validation" : "train");
+      h.set_attr(g, "import_report", im.report.to_json().dump());
+      h.write(g + "/offsets", flat(m.skeleton.offsets), {m.joints(), 3});
+      h.write(g + "/root", flat(m.root), {m.frames, 3});
+      h.write(g + "/rotations", flat(m.local), {m.frames, m.joints(), 4});
+      h.write(g + "/positions", flat(m.joint_positions()), {m.frames, m.joints(), 3});
+      std::vector<bool> frozen(size_t(m.frames), false);
+      for (const auto& r : im.report.frozen)
+        for (int k = r.first; k <= r.last; ++k) frozen[size_t(k)] = true;
+      std::vector<int64_t> fr(frozen.begin(), frozen.end());
+      h.write(g + "/frozen", fr, {m.frames});
+
+      const MotionStates st = compute_states(m);
+      Split& out_split = sp[validation[i] ? 1 : 0];
+      const int J = st.joints;
+      for (int t = 0; t + 2 < st.frames; ++t) {
+        // A frozen frame has a false zero velocity: leave its states out.
+        if (frozen[size_t(t)] || frozen[size_t(t + 1)] || frozen[size_t(t + 2)]) continue;
+        for (int j = 0; j < J; ++j) {
+          const Quatd& q = st.theta[size_t(t) * J + j];
+          out_split.theta.insert(out_split.theta.end(), {q.w, q.x, q.y, q.z});
+          const auto& w = st.omega[size_t(t) * J + j];
+          const auto& a = st.acc[size_t(t) * J + j];
+          out_split.omega.insert(out_split.omega.end(), {w.x(), w.y(), w.z()});
+          out_split.acc.insert(out_split.acc.end(), {a.x(), a.y(), a.z()});
+        }
+        out_split.trial.push_back(int64_t(i));
+        out_split.frame.push_back(t);
+      }
+      ++s.trials;
+      ++(validation[i] ? s.validation_trials : s.train_trials);
+      s.frames += m.frames;
+    }
+    h.create_group("/states");
+    const char* names[2] = {"train", "validation"};
+    for (int k = 0; k < 2; ++k) {
+      const std::string g = std::string("/states/") + names[k];
+      const long n = long(sp[k].trial.size());
+      h.create_group(g);
+      h.write(g + "/theta", sp[k].theta, {n, kModelledJoints, 4});
+      h.write(g + "/omega", sp[k].omega, {n, kModelledJoints, 3});
+      h.write(g + "/acc", sp[k].acc, {n, kModelledJoints, 3});
+      h.write(g + "/trial", sp[k].trial, {n});
+      h.write(g + "/frame", sp[k].frame, {n});
+      (k ? s.validation_states : s.train_states) = n;
+    }
+  }
+  out.commit();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+StateSet load_states(const std::string& path, const std::string& split) {
+  const h5::File h = h5::File::open(path);
+  if (h.attr_string("/", "format") != "nrmf-dataset") throw Error(path + ": not an nrmf data set");
+  const std::string g = "/states/" + split;
+  if (!h.exists("/states") || !h.exists(g)) throw Error(path + ": no split '" + split + "'");
+  StateSet s;
+  std::vector<long> shape;
+  s.theta = h.read_doubles(g + "/theta", &shape);
+  if (shape.size() != 3 || shape[1] != kModelledJoints || shape[2] != 4) throw Error(path + ": " + g + "/theta has the wrong shape");
+  s.rows = shape[0];
+  s.omega = h.read_doubles(g + "/omega", &shape);
+  if (shape.size() != 3 || shape[0] != s.rows || shape[2] != 3) throw Error(path + ": " + g + "/omega has the wrong shape");
+  s.acc = h.read_doubles(g + "/acc", &shape);
+  if (shape.size() != 3 || shape[0] != s.rows || shape[2] != 3) throw Error(path + ": " + g + "/acc has the wrong shape");
+  s.trial = h.read_ints(g + "/trial", &shape);
+  s.frame = h.read_ints(g + "/frame", &shape);
+  return s;
+}
+
+}  // namespace nrmf

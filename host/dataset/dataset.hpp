@@ -1,0 +1,38 @@
+// The data set builder: every BVH under the data directories -> one HDF5 file of canonical
+// motions and per-frame states (theta, omega, a) with a fixed trial-level split (docs/dataset.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace nrmf {
+
+struct DatasetOptions {
+  std::vector<std::string> data_dirs;
+  std::string out;
+  std::string command;  // recorded in the file's provenance
+};
+
+struct DatasetSummary {
+  int trials = 0, train_trials = 0, validation_trials = 0;
+  long frames = 0, train_states = 0, validation_states = 0;
+  double seconds = 0;
+};
+
+// Sorted paths of every .bvh below the directories; throws when none are found.
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs);
+// The split rule: within each source folder, sorted by name, trial k is validation iff k % 8 == 3.
+bool is_validation_trial(int index_in_folder);
+
+DatasetSummary build_dataset(const DatasetOptions& options);
+
+// States of one split as flat arrays: theta (N,21,4) wxyz, omega (N,21,3), acc (N,21,3).
+struct StateSet {
+  long rows = 0;
+  std::vector<double> theta, omega, acc;
+  std::vector<int64_t> trial, frame;
+};
+StateSet load_states(const std::string& path, const std::string& split);
+
+}  // namespace nrmf

@@ -1,0 +1,138 @@
+// HDF5 C API wrapper; automatic error printing is silenced so failures surface as one line.
+#include "host/io/hdf5_file.hpp"
+
+#include <hdf5.h>
+
+#include "kernels/error.hpp"
+
+namespace nrmf::h5 {
+
+namespace {
+
+void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+struct Handle {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+};
+
+std::vector<hsize_t> dims(const std::vector<long>& shape) { return {shape.begin(), shape.end()}; }
+
+template <typename T>
+void write_impl(hid_t file, const std::string& path, const std::string& name, const std::vector<T>& data,
+                const std::vector<long>& shape, hid_t type) {
+  long n = 1;
+  for (long s : shape) n *= s;
+  if (n != long(data.size())) throw Error(path + ": dataset '" + name + "' size does not match its shape");
+  const auto d = dims(shape);
+  Handle space(H5Screate_simple(int(d.size()), d.data(), nullptr), H5Sclose);
+  Handle set(H5Dcreate2(file, name.c_str(), type, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (set.id < 0) throw Error(path + ": cannot create dataset '" + name + "'");
+  if (!data.empty() && H5Dwrite(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
+    throw Error(path + ": cannot write dataset '" + name + "'");
+}
+
+template <typename T>
+std::vector<T> read_impl(hid_t file, const std::string& path, const std::string& name, std::vector<long>* shape, hid_t type) {
+  Handle set(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (set.id < 0) throw Error(path + ": missing dataset '" + name + "'");
+  Handle space(H5Dget_space(set.id), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.id);
+  if (rank < 0) throw Error(path + ": cannot read the shape of '" + name + "'");
+  std::vector<hsize_t> d(static_cast<size_t>(rank));
+  H5Sget_simple_extent_dims(space.id, d.data(), nullptr);
+  size_t n = 1;
+  for (auto x : d) n *= x;
+  std::vector<T> out(n);
+  if (n > 0 && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    throw Error(path + ": cannot read dataset '" + name + "'");
+  if (shape) shape->assign(d.begin(), d.end());
+  return out;
+}
+
+}  // namespace
+
+File File::create(const std::string& path) {
+  quiet();
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (id < 0) throw Error("cannot create HDF5 file '" + path + "'");
+  return File(id, path);
+}
+
+File File::open(const std::string& path) {
+  quiet();
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error("'" + path + "' is not a readable HDF5 file");
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id < 0) throw Error("cannot open HDF5 file '" + path + "'");
+  return File(id, path);
+}
+
+File::File(File&& o) noexcept : id_(o.id_), path_(std::move(o.path_)) { o.id_ = -1; }
+File::~File() {
+  if (id_ >= 0) H5Fclose(hid_t(id_));
+}
+
+void File::create_group(const std::string& name) {
+  Handle g(H5Gcreate2(hid_t(id_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (g.id < 0) throw Error(path_ + ": cannot create group '" + name + "'");
+}
+
+bool File::exists(const std::string& name) const { return H5Lexists(hid_t(id_), name.c_str(), H5P_DEFAULT) > 0; }
+
+void File::write(const std::string& name, const std::vector<double>& data, const std::vector<long>& shape) {
+  write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_DOUBLE);
+}
+void File::write(const std::string& name, const std::vector<int64_t>& data, const std::vector<long>& shape) {
+  write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_INT64);
+}
+std::vector<double> File::read_doubles(const std::string& name, std::vector<long>* shape) const {
+  return read_impl<double>(hid_t(id_), path_, name, shape, H5T_NATIVE_DOUBLE);
+}
+std::vector<int64_t> File::read_ints(const std::string& name, std::vector<long>* shape) const {
+  return read_impl<int64_t>(hid_t(id_), path_, name, shape, H5T_NATIVE_INT64);
+}
+
+void File::set_attr(const std::string& object, const std::string& key, const std::string& value) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.id, value.empty() ? 1 : value.size());
+  H5Tset_strpad(type.id, H5T_STR_NULLTERM);
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(hid_t(id_), object.c_str(), key.c_str(), type.id, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a.id < 0 || H5Awrite(a.id, type.id, value.empty() ? "" : value.c_str()) < 0)
+    throw Error(path_ + ": cannot write attribute '" + key + "' of '" + object + "'");
+}
+
+void File::set_attr(const std::string& object, const std::string& key, double value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(hid_t(id_), object.c_str(), key.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a.id < 0 || H5Awrite(a.id, H5T_NATIVE_DOUBLE, &value) < 0)
+    throw Error(path_ + ": cannot write attribute '" + key + "' of '" + object + "'");
+}
+
+std::string File::attr_string(const std::string& object, const std::string& key) const {
+  Handle a(H5Aopen_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a.id < 0) throw Error(path_ + ": missing attribute '" + key + "' of '" + object + "'");
+  Handle type(H5Aget_type(a.id), H5Tclose);
+  if (H5Tget_class(type.id) != H5T_STRING) throw Error(path_ + ": attribute '" + key + "' is not a string");
+  const size_t n = H5Tget_size(type.id);
+  std::string s(n, '\0');
+  if (H5Aread(a.id, type.id, s.data()) < 0) throw Error(path_ + ": cannot read attribute '" + key + "'");
+  s.resize(s.find('\0') == std::string::npos ? n : s.find('\0'));
+  return s;
+}
+
+double File::attr_double(const std::string& object, const std::string& key) const {
+  Handle a(H5Aopen_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (a.id < 0) throw Error(path_ + ": missing attribute '" + key + "' of '" + object + "'");
+  double v = 0;
+  if (H5Aread(a.id, H5T_NATIVE_DOUBLE, &v) < 0) throw Error(path_ + ": cannot read attribute '" + key + "'");
+  return v;
+}
+
+}  // namespace nrmf::h5

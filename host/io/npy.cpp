@@ -1,0 +1,145 @@
+// NPY reader and writer: a strict header parser, so a garbage header fails with a clear reason.
+#include "host/io/npy.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <regex>
+
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::npy {
+
+long Array::size() const {
+  long n = 1;
+  for (long s : shape) n *= s;
+  return n;
+}
+
+std::string shape_string(const std::vector<long>& shape) {
+  std::string s = "(";
+  for (size_t i = 0; i < shape.size(); ++i) s += (i ? "," : "") + (shape[i] < 0 ? std::string("*") : std::to_string(shape[i]));
+  return s + ")";
+}
+
+void require_shape(const Array& a, const std::vector<long>& shape, const std::string& source) {
+  bool ok = a.shape.size() == shape.size();
+  for (size_t i = 0; ok && i < shape.size(); ++i) ok = shape[i] < 0 || shape[i] == a.shape[i];
+  if (!ok) throw Error(source + ": expected shape " + shape_string(shape) + ", found " + shape_string(a.shape));
+}
+
+namespace {
+
+[[noreturn]] void bad(const std::string& source, const std::string& why) { throw Error(source + ": not a supported .npy file: " + why); }
+
+std::string dict_value(const std::string& header, const std::string& key, const std::string& source) {
+  const std::regex re("['\"]" + key + "['\"]\\s*:\\s*(\\([^)]*\\)|'[^']*'|\"[^\"]*\"|True|False)");
+  std::smatch m;
+  if (!std::regex_search(header, m, re)) bad(source, "header has no '" + key + "'");
+  return m[1].str();
+}
+
+}  // namespace
+
+Array parse(const std::string& b, const std::string& source) {
+  if (b.size() < 10 || std::memcmp(b.data(), "\x93NUMPY", 6) != 0) bad(source, "missing the \\x93NUMPY magic");
+  const int major = static_cast<unsigned char>(b[6]);
+  size_t header_len = 0, start = 0;
+  if (major == 1) {
+    header_len = size_t(static_cast<unsigned char>(b[8])) | size_t(static_cast<unsigned char>(b[9])) << 8;
+    start = 10;
+  } else if (major == 2 || major == 3) {
+    if (b.size() < 12) bad(source, "truncated header");
+    for (int i = 0; i < 4; ++i) header_len |= size_t(static_cast<unsigned char>(b[8 + i])) << (8 * i);
+    start = 12;
+    if (major == 3) bad(source, "format version 3.0 (utf-8 headers) is not supported");
+  } else {
+    bad(source, "format version " + std::to_string(major) + " is not supported (1.0 or 2.0)");
+  }
+  if (start + header_len > b.size()) bad(source, "truncated header");
+  const std::string header = b.substr(start, header_len);
+  const std::string descr = dict_value(header, "descr", source);
+  const std::string fortran = dict_value(header, "fortran_order", source);
+  const std::string shape_s = dict_value(header, "shape", source);
+  int width = 0;
+  if (descr == "'<f4'" || descr == "\"<f4\"") width = 4;
+  else if (descr == "'<f8'" || descr == "\"<f8\"") width = 8;
+  else bad(source, "dtype " + descr + " (only little-endian float32 '<f4' or float64 '<f8')");
+  if (fortran != "False") bad(source, "Fortran-ordered arrays are not supported (save with C order)");
+  Array a;
+  const std::string inner = shape_s.substr(1, shape_s.size() - 2);
+  const std::regex num("\\s*(\\d+)\\s*(,|$)");
+  for (auto it = std::sregex_iterator(inner.begin(), inner.end(), num); it != std::sregex_iterator(); ++it)
+    a.shape.push_back(std::stol((*it)[1].str()));
+  // Every character of the tuple must have been consumed by the number pattern.
+  std::string rebuilt;
+  for (char c : inner)
+    if (c != ' ') rebuilt += c;
+  std::string expect;
+  for (size_t i = 0; i < a.shape.size(); ++i) expect += std::to_string(a.shape[i]) + ",";
+  if (!(rebuilt == expect || rebuilt + "," == expect)) bad(source, "cannot read shape " + shape_s);
+  const size_t n = size_t(a.size());
+  const size_t data_start = start + header_len;
+  if (b.size() - data_start != n * size_t(width))
+    bad(source, "data holds " + std::to_string(b.size() - data_start) + " bytes, shape " + shape_string(a.shape) +
+                    " needs " + std::to_string(n * width) + " (truncated?)");
+  a.data.resize(n);
+  const char* p = b.data() + data_start;
+  for (size_t i = 0; i < n; ++i) {
+    if (width == 4) {
+      float f;
+      std::memcpy(&f, p + 4 * i, 4);
+      a.data[i] = f;
+    } else {
+      std::memcpy(&a.data[i], p + 8 * i, 8);
+    }
+  }
+  return a;
+}
+
+Array read(const std::string& path) { return parse(io::read_file(path), path); }
+
+std::string format(const Array& a, bool float64) {
+  std::string shape = "(";
+  for (size_t i = 0; i < a.shape.size(); ++i) shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
+  shape += ")";
+  std::string header = std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  // Pad with spaces so the data starts on a 64-byte boundary, newline last (format 1.0).
+  const size_t total = 10 + header.size() + 1;
+  header += std::string((64 - total % 64) % 64, ' ') + "\n";
+  if (header.size() > 65535) throw Error("npy header too long");
+  std::string out = "\x93NUMPY";
+  out += char(1);
+  out += char(0);
+  out += char(header.size() & 0xff);
+  out += char(header.size() >> 8);
+  out += header;
+  const size_t n = a.data.size();
+  const size_t w = float64 ? 8 : 4;
+  const size_t off = out.size();
+  out.resize(off + n * w);
+  for (size_t i = 0; i < n; ++i) {
+    if (float64) {
+      std::memcpy(&out[off + 8 * i], &a.data[i], 8);
+    } else {
+      const float f = float(a.data[i]);
+      std::memcpy(&out[off + 4 * i], &f, 4);
+    }
+  }
+  return out;
+}
+
+void write(const Array& a, const std::string& path, bool float64) {
+  if (long(a.data.size()) != a.size()) throw Error("npy write: data size does not match shape " + shape_string(a.shape));
+  io::write_file_atomic(path, format(a, float64));
+}
+
+}  // namespace nrmf::npy
+
+namespace nrmf::npy {
+void require_finite(const Array& a, const std::string& source) {
+  for (size_t i = 0; i < a.data.size(); ++i)
+    if (!std::isfinite(a.data[i])) throw Error(source + ": value at flat index " + std::to_string(i) + " is not finite");
+}
+}  // namespace nrmf::npy

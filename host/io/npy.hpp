@@ -1,0 +1,30 @@
+// NumPy .npy arrays (format 1.0/2.0, little-endian float32/float64, C order), DESIGN §4.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace nrmf::npy {
+
+struct Array {
+  std::vector<long> shape;
+  std::vector<double> data;  // C order, converted to double on read
+  long size() const;
+};
+
+// Anything but '<f4'/'<f8' C-order arrays is refused with a one-line reason naming the file.
+Array read(const std::string& path);
+Array parse(const std::string& bytes, const std::string& source);
+std::string format(const Array& a, bool float64 = false);
+void write(const Array& a, const std::string& path, bool float64 = false);  // atomic
+
+// Shape check helper: throws "SOURCE: expected shape (a,b,c), found (...)"; -1 matches any size.
+void require_shape(const Array& a, const std::vector<long>& shape, const std::string& source);
+std::string shape_string(const std::vector<long>& shape);
+
+}  // namespace nrmf::npy
+
+namespace nrmf::npy {
+// Throws "SOURCE: value at index i is not finite" for NaN/Inf input.
+void require_finite(const Array& a, const std::string& source);
+}  // namespace nrmf::npy

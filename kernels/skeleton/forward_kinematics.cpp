@@ -1,0 +1,50 @@
+// Forward kinematics and its analytic Jacobian (DESIGN §2, §5): the oracle for every FK-based energy.
+#include "kernels/skeleton/forward_kinematics.hpp"
+
+namespace nrmf {
+
+using Eigen::Vector3d;
+
+void forward_kinematics(const Skeleton& skel, int frames, const Vector3d* root, const Quatd* local, Vector3d* positions,
+                        Quatd* globals) {
+  const int J = skel.size();
+#pragma omp parallel for schedule(static) if (frames > 256)
+  for (int t = 0; t < frames; ++t) {
+    std::vector<Quatd> g_local(globals ? 0 : J);
+    Quatd* G = globals ? globals + size_t(t) * J : g_local.data();
+    const Quatd* R = local + size_t(t) * J;
+    Vector3d* P = positions + size_t(t) * J;
+    G[0] = R[0];
+    P[0] = root[t] + skel.offsets[0];
+    for (int j = 1; j < J; ++j) {
+      const int p = skel.parents[j];
+      G[j] = G[p] * R[j];
+      P[j] = P[p] + so3::act(G[p], skel.offsets[j]);
+    }
+  }
+}
+
+Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Vector3d& root, const Quatd* local) {
+  const int J = skel.size();
+  std::vector<Vector3d> P(J);
+  std::vector<Quatd> G(J);
+  forward_kinematics(skel, 1, &root, local, P.data(), G.data());
+  const FkJacobianLayout L{J};
+  Eigen::MatrixXd Jac = Eigen::MatrixXd::Zero(L.rows(), L.cols());
+  std::vector<Eigen::Matrix3d> Gm(J);
+  for (int j = 0; j < J; ++j) Gm[j] = so3::matrix_from_quat(G[j]);
+  for (int i = 0; i < J; ++i) {
+    Jac.block<3, 3>(3 * i, L.translation()).setIdentity();
+    // Perturbing R_k by Exp(d) swings every strict descendant i about p_k: dp_i = -[p_i - p_k]x G_k d.
+    for (int k = skel.parents[i]; k >= 0; k = skel.parents[k])
+      Jac.block<3, 3>(3 * i, L.rotation(k)) = -so3::hat<double>(P[i] - P[k]) * Gm[k];
+    // Lengthening bone m moves m and its whole subtree along G_parent(m) * direction_m.
+    for (int m = i; m > 0; m = skel.parents[m]) {
+      const double n = skel.offsets[m].norm();
+      if (n > 0) Jac.block<3, 1>(3 * i, L.bone_length(m)) = Gm[skel.parents[m]] * (skel.offsets[m] / n);
+    }
+  }
+  return Jac;
+}
+
+}  // namespace nrmf

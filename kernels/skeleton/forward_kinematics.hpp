@@ -1,0 +1,33 @@
+// Batched forward kinematics over (frames x joints) and the position Jacobian of one frame
+// (DESIGN §2: G_j = G_parent R_j, p_j = p_parent + G_parent o_j; right perturbations of R_j).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "kernels/skeleton/skeleton.hpp"
+#include "kernels/so3/so3.hpp"
+
+namespace nrmf {
+
+using Quatd = so3::Quat<double>;
+
+// local: frames*J local rotations (joint 0 is the root orientation), root: frames translations.
+// positions: frames*J outputs; globals: frames*J outputs or nullptr.
+void forward_kinematics(const Skeleton& skel, int frames, const Eigen::Vector3d* root, const Quatd* local,
+                        Eigen::Vector3d* positions, Quatd* globals = nullptr);
+
+// Column layout of a frame's position Jacobian (rows: 3*J joint positions, x/y/z per joint).
+struct FkJacobianLayout {
+  int joints;
+  int rotation(int k) const { return 3 * k; }          // right perturbation of local rotation k (k=0: root)
+  int translation() const { return 3 * joints; }       // root translation
+  int bone_length(int m) const { return 3 * joints + 3 + m; }  // |offset_m| along its rest direction
+  int cols() const { return 3 * joints + 3 + joints; }
+  int rows() const { return 3 * joints; }
+};
+
+// d p / d (xi_k, t_root, l_m). Bones of zero length (and the root's) have a zero column.
+Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local);
+
+}  // namespace nrmf

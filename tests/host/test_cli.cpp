@@ -1,0 +1,125 @@
+// The `nrmf` command contract (DESIGN §4): exit codes, one-line errors, no partial outputs,
+// --help for every command, and a real conversion end to end.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sys/wait.h>
+
+#include "host/io/bvh.hpp"
+#include "host/io/npy.hpp"
+#include "host/io/text_file.hpp"
+#include "host/motion/motion.hpp"
+#include "host/motion/synthetic.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+Result run(const std::string& args) {
+  static const fs::path dir = test::scratch("cli_io");
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const std::string cmd = std::string(NRMF_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, io::read_file(out), io::read_file(err)};
+}
+
+void write_text(const fs::path& p, const std::string& s) {
+  std::ofstream f(p, std::ios::binary);
+  f << s;
+}
+
+void expect_input_error(const std::string& args, const fs::path& must_not_exist) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("nrmf: error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
+  EXPECT_FALSE(fs::exists(must_not_exist)) << "partial output left: " << must_not_exist;
+  // Nor a temporary file beside it.
+  for (const auto& e : fs::directory_iterator(must_not_exist.parent_path()))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+}  // namespace
+
+TEST(Cli, HelpForEveryCommand) {
+  EXPECT_EQ(run("--help").code, 0);
+  for (const char* c : {"info", "convert", "dataset", "demo", "check"}) {
+    const Result r = run(std::string(c) + " --help");
+    EXPECT_EQ(r.code, 0) << c;
+    EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
+  }
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("convert --out x.bvh").code, 2);
+  EXPECT_EQ(run("no-such-command").code, 2);
+  EXPECT_EQ(run("info --backend metal").code, 2);
+}
+
+TEST(Cli, InfoListsBackends) {
+  const Result r = run("info");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("cpu"), std::string::npos);
+  EXPECT_NE(r.out.find("model:"), std::string::npos);
+}
+
+TEST(Cli, MalformedInputsExitOneAndLeaveNoOutput) {
+  const fs::path dir = test::scratch("cli_bad");
+  const Motion m = synthetic_walk(10);
+  const std::string good = bvh::format(to_bvh(m));
+  write_text(dir / "truncated.bvh", good.substr(0, good.size() * 2 / 3));
+  // One value fewer on the third motion line.
+  std::string short_line = good;
+  size_t pos = short_line.find("Frame Time:");
+  for (int i = 0; i < 3; ++i) pos = short_line.find('\n', pos + 1);
+  short_line.erase(short_line.find(' ', pos + 1), short_line.find(' ', short_line.find(' ', pos + 1) + 1) - short_line.find(' ', pos + 1));
+  write_text(dir / "channels.bvh", short_line);
+  write_text(dir / "garbage.npy", "\x93NUMPY\x01\x00\x10\x00{'descr': bogus}");
+  write_text(dir / "nan.npy", npy::format(npy::Array{{2}, {1.0, std::nan("")}}));
+
+  expect_input_error("convert --in " + (dir / "truncated.bvh").string() + " --out " + (dir / "o1.bvh").string(), dir / "o1.bvh");
+  expect_input_error("convert --in " + (dir / "channels.bvh").string() + " --out " + (dir / "o2.bvh").string() + " --joints " +
+                         (dir / "o2.npy").string(),
+                     dir / "o2.bvh");
+  EXPECT_FALSE(fs::exists(dir / "o2.npy"));
+  expect_input_error("convert --in " + (dir / "missing.bvh").string() + " --out " + (dir / "o3.bvh").string(), dir / "o3.bvh");
+  expect_input_error("check --in " + (dir / "garbage.npy").string() + " --metrics-out " + (dir / "m.json").string(), dir / "m.json");
+  expect_input_error("check --in " + (dir / "nan.npy").string(), dir / "nothing");
+  expect_input_error("convert --in " + (dir / "truncated.bvh").string() + " --out /nonexistent/dir/o.bvh", dir / "o4.bvh");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, ConvertWritesCanonicalBvhJointsAndMetrics) {
+  const std::string path = test::data_file("bandai_namco/dataset-2_run_normal_001.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const fs::path dir = test::scratch("cli_convert");
+  const Result r = run("convert --in " + path + " --out " + (dir / "c.bvh").string() + " --joints " + (dir / "j.npy").string() +
+                       " --metrics-out " + (dir / "m.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const bvh::File f = bvh::read((dir / "c.bvh").string());
+  EXPECT_EQ(f.joints[0].name, "pelvis");
+  EXPECT_NEAR(f.frame_time, 1.0 / 30, 1e-9);
+  const npy::Array j = npy::read((dir / "j.npy").string());
+  npy::require_shape(j, {f.frames, 22, 3}, "j.npy");
+  EXPECT_NE(io::read_file((dir / "m.json").string()).find("\"profile\": \"bandai\""), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DemoWritesReport) {
+  const fs::path dir = test::scratch("cli_demo");
+  const Result r = run("demo --out " + (dir / "report").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy"}) EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  EXPECT_NE(r.out.find("index.html"), std::string::npos);
+  fs::remove_all(dir);
+}

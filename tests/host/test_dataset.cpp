@@ -1,0 +1,84 @@
+// Data set builder: the split rule, state rows against the motions, and reading back.
+#include <gtest/gtest.h>
+
+#include "host/dataset/dataset.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "host/motion/states.hpp"
+#include "host/motion/synthetic.hpp"
+#include "kernels/error.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+
+TEST(Dataset, SplitRuleIsWholeTrialsEveryEighth) {
+  int val = 0;
+  for (int k = 0; k < 80; ++k) val += is_validation_trial(k);
+  EXPECT_EQ(val, 10);
+  EXPECT_TRUE(is_validation_trial(3));
+  EXPECT_FALSE(is_validation_trial(0));
+}
+
+TEST(Dataset, BuildsStatesOfEveryTrialOnTheRightSide) {
+  const auto dir = test::scratch("dataset");
+  std::filesystem::create_directories(dir / "src");
+  std::vector<int> frames;
+  for (int i = 0; i < 9; ++i) {
+    Motion m = synthetic_walk(20 + i);
+    // Distinct motions, so rows can be traced back to their trial.
+    for (auto& r : m.root) r.x() += i;
+    bvh::write(to_bvh(m), (dir / "src" / ("trial_" + std::to_string(i) + ".bvh")).string());
+    frames.push_back(m.frames);
+  }
+  DatasetOptions o;
+  o.data_dirs = {(dir / "src").string()};
+  o.out = (dir / "set.h5").string();
+  o.command = "test";
+  const DatasetSummary s = build_dataset(o);
+  EXPECT_EQ(s.trials, 9);
+  EXPECT_EQ(s.validation_trials, 1);
+  long expect_train = 0;
+  for (int i = 0; i < 9; ++i)
+    if (!is_validation_trial(i)) expect_train += frames[i] - 2;
+  EXPECT_EQ(s.train_states, expect_train);
+  EXPECT_EQ(s.validation_states, frames[3] - 2);
+
+  const StateSet val = load_states(o.out, "validation");
+  ASSERT_EQ(val.rows, frames[3] - 2);
+  for (long r = 0; r < val.rows; ++r) EXPECT_EQ(val.trial[r], 3);
+  // Row 5 of the validation split is frame 5 of trial 3; compare with states computed here.
+  const MotionStates st = compute_states(synthetic_walk(23));
+  for (int j = 0; j < kModelledJoints; ++j) {
+    const Quatd& q = st.theta[size_t(5) * kModelledJoints + j];
+    EXPECT_NEAR(val.theta[(5 * kModelledJoints + j) * 4 + 0], q.w, 1e-12);
+    EXPECT_NEAR(val.theta[(5 * kModelledJoints + j) * 4 + 3], q.z, 1e-12);
+    EXPECT_NEAR(val.omega[(5 * kModelledJoints + j) * 3 + 1], st.omega[size_t(5) * kModelledJoints + j].y(), 1e-9);
+    EXPECT_NEAR(val.acc[(5 * kModelledJoints + j) * 3 + 2], st.acc[size_t(5) * kModelledJoints + j].z(), 1e-6);
+  }
+  EXPECT_THROW(load_states(o.out, "test"), Error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Dataset, FrozenFramesHaveNoStates) {
+  const std::string path = test::data_file("cmu/08_07.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const auto dir = test::scratch("frozen");
+  std::filesystem::create_directories(dir / "cmu");
+  std::filesystem::copy_file(path, dir / "cmu" / "08_07.bvh");
+  DatasetOptions o;
+  o.data_dirs = {(dir / "cmu").string()};
+  o.out = (dir / "set.h5").string();
+  build_dataset(o);
+  const StateSet s = load_states(o.out, "train");
+  // Source frames 1-6 are frozen: output frames 0 and 1 (times of source frames 1 and 5).
+  ASSERT_GT(s.rows, 0);
+  EXPECT_GE(s.frame[0], 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Dataset, MissingDirectoryIsAnError) {
+  DatasetOptions o;
+  o.data_dirs = {"/nonexistent/dir"};
+  o.out = "/tmp/never.h5";
+  EXPECT_THROW(build_dataset(o), Error);
+  EXPECT_FALSE(std::filesystem::exists("/tmp/never.h5"));
+}

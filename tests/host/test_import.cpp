@@ -1,0 +1,157 @@
+// Import into the canonical body: canonical round trip, frame hygiene on the known data quirks,
+// exact positions, twist preservation, resampling times and the T-pose rest of the output.
+#include <gtest/gtest.h>
+
+#include "host/import/import.hpp"
+#include "host/import/resample.hpp"
+#include "host/motion/synthetic.hpp"
+#include "kernels/error.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+
+namespace {
+
+double max_exact_error(const Imported& im) {
+  const auto P = im.motion.joint_positions();
+  double e = 0;
+  for (int t = 0; t < im.motion.frames; ++t)
+    if (im.exact[t])
+      for (int j = 0; j < kCanonicalJoints; ++j)
+        e = std::max(e, (P[size_t(t) * kCanonicalJoints + j] - im.source_positions[size_t(t) * kCanonicalJoints + j]).norm());
+  return e;
+}
+
+bool covered(const std::vector<FrameRange>& ranges, int first, int last) {
+  for (const auto& r : ranges)
+    if (r.first <= first && r.last >= last) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST(Import, CanonicalBvhIsIdentity) {
+  const Motion m = synthetic_walk(60);
+  const Imported im = import_bvh(bvh::parse(bvh::format(to_bvh(m)), "walk.bvh"), "walk.bvh");
+  EXPECT_EQ(im.report.profile, "canonical");
+  ASSERT_EQ(im.motion.frames, m.frames);
+  for (int t = 0; t < m.frames; ++t)
+    for (int j = 0; j < kCanonicalJoints; ++j) EXPECT_LT(so3::geodesic_distance(im.motion.rotation(t, j), m.rotation(t, j)), 1e-7);
+  const auto P = m.joint_positions(), Q = im.motion.joint_positions();
+  for (size_t i = 0; i < P.size(); ++i) EXPECT_LT((P[i] - Q[i]).norm(), 1e-9);
+}
+
+TEST(Import, UnknownSkeletonIsRefused) {
+  const char* text = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n";
+  try {
+    import_bvh(bvh::parse(text, "a.bvh"), "a.bvh");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unsupported skeleton"), std::string::npos);
+  }
+}
+
+TEST(Import, SnapsRoundedFrameTimes) {
+  EXPECT_DOUBLE_EQ(snapped_frame_time(0.0333333), 1.0 / 30);
+  EXPECT_DOUBLE_EQ(snapped_frame_time(0.0083333), 1.0 / 120);
+  EXPECT_DOUBLE_EQ(snapped_frame_time(0.041), 0.041);
+}
+
+TEST(Import, ResampleHitsExactTimesAndInterpolates) {
+  // Samples at 0, 0.1, 0.2 s rotating about Z at 1 rad/s; output at 30 fps.
+  std::vector<double> times = {0.0, 0.1, 0.2};
+  std::vector<Vector3d> root = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  std::vector<Quatd> rot;
+  for (double t : times) rot.push_back(so3::exp_quat(Vector3d(0, 0, t)));
+  const Resampled r = resample(times, root, rot, 1, 30.0);
+  ASSERT_EQ(r.times.size(), 7u);
+  for (size_t k = 0; k < r.times.size(); ++k) {
+    const double t = k / 30.0;
+    EXPECT_NEAR(r.root[k].x(), t * 10, 1e-9);
+    EXPECT_NEAR(so3::log_quat(r.local[k]).z(), t, 1e-9);  // SLERP is exact for a constant-rate rotation
+  }
+  EXPECT_EQ(r.weight[3], 0.0);  // 0.1 s lands on a sample
+}
+
+TEST(Import, CmuDropsSyntheticFrameAndIsExact) {
+  const std::string path = test::data_file("cmu/01_01.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const Imported im = import_file(path);
+  EXPECT_EQ(im.report.profile, "cmu");
+  EXPECT_EQ(im.report.synthetic, std::vector<int>{0});
+  EXPECT_TRUE(im.report.dropout.empty());
+  EXPECT_EQ(im.motion.frames, (2751 - 1) / 4 + 1);  // real frames 1..2751 at 120 fps -> 30 fps
+  EXPECT_LT(max_exact_error(im), 1e-6);
+  // Units: a CMU adult's canonical thigh is 0.35-0.5 m long.
+  const double thigh = im.motion.skeleton.offsets[4].norm();
+  EXPECT_GT(thigh, 0.35);
+  EXPECT_LT(thigh, 0.5);
+}
+
+TEST(Import, DropoutAndFrozenStretchesAreFound) {
+  struct Case {
+    const char* file;
+    std::vector<int> dropout;
+    int frozen_first, frozen_last;
+  };
+  const Case cases[] = {{"cmu/09_10.bvh", {1, 2, 3, 4}, -1, -1},
+                        {"cmu/07_12.bvh", {1}, -1, -1},
+                        {"cmu/06_02.bvh", {}, 640, 721},
+                        {"cmu/03_02.bvh", {}, 11, 24},
+                        {"cmu/08_07.bvh", {}, 1, 6},
+                        {"cmu/01_07.bvh", {}, 3342, 3364}};
+  for (const Case& c : cases) {
+    const std::string path = test::data_file(c.file);
+    NRMF_REQUIRE_DATA(path);
+    const Imported im = import_file(path);
+    EXPECT_EQ(im.report.dropout, c.dropout) << c.file;
+    EXPECT_EQ(im.report.synthetic, std::vector<int>{0}) << c.file;
+    if (c.frozen_first >= 0) {
+      EXPECT_TRUE(covered(im.report.frozen_source, c.frozen_first + 1, c.frozen_last)) << c.file;
+      EXPECT_FALSE(im.report.frozen.empty()) << c.file;
+    }
+    EXPECT_LT(max_exact_error(im), 1e-6) << c.file;
+  }
+}
+
+TEST(Import, BandaiIsExactAndRestIsTPose) {
+  const std::string path = test::data_file("bandai_namco/dataset-1_walk_normal_001.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const Imported im = import_file(path);
+  EXPECT_EQ(im.report.profile, "bandai");
+  EXPECT_EQ(im.motion.frames, 195);
+  EXPECT_TRUE(im.report.synthetic.empty());
+  EXPECT_LT(max_exact_error(im), 1e-6);
+  const Skeleton& s = im.motion.skeleton;
+  // The canonical rest: legs down, left arm along +X, toes forward.
+  EXPECT_LT(s.offsets[s.index_of("left_knee")].normalized().y(), -0.99);
+  EXPECT_GT(s.offsets[s.index_of("left_elbow")].normalized().x(), 0.99);
+  EXPECT_LT(s.offsets[s.index_of("right_wrist")].normalized().x(), -0.99);
+  EXPECT_GT(s.offsets[s.index_of("left_foot")].z(), 0.05);
+  // Heading: the subject's left is +X in the reference, so the left hip sits on +X of the pelvis.
+  EXPECT_GT(s.offsets[s.index_of("left_hip")].x(), 0.03);
+}
+
+TEST(Import, TwistIsPreserved) {
+  // CMU's wrist (LeftHand) only turns about the forearm axis: a twist no joint position shows.
+  // The canonical wrist must carry the same rotation angle in every frame; a positional
+  // retargeting would lose it.
+  const std::string path = test::data_file("cmu/05_02.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const bvh::File f = bvh::read(path);
+  const Imported im = import_bvh(f, path);
+  const int hand = f.index_of("LeftHand");
+  std::vector<Quatd> r(f.joints.size());
+  std::vector<Vector3d> t(f.joints.size());
+  double worst = 0, range = 0;
+  for (int k = 0; k < im.motion.frames; ++k) {
+    bvh::evaluate(f, 1 + 4 * k, r.data(), t.data());
+    const double src = 2 * so3::geodesic_distance(r[hand], Quatd::identity());
+    const double can = 2 * so3::geodesic_distance(im.motion.rotation(k, canonical_body().index_of("left_wrist")), Quatd::identity());
+    worst = std::max(worst, std::abs(src - can));
+    range = std::max(range, src);
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(range, 0.1) << "the test needs a clip with visible wrist twist";
+}
