@@ -4,6 +4,7 @@ include(GoogleTest)
 add_executable(test_kernels
   kernels/test_so3.cpp
   kernels/test_skeleton.cpp
+  kernels/test_mlp.cpp
 )
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)
 gtest_discover_tests(test_kernels PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)

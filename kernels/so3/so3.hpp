@@ -175,9 +175,11 @@ template <typename T> Mat3<T> right_jacobian_inverse(const Vec3<T>& xi) {
 template <typename T> Mat3<T> left_jacobian(const Vec3<T>& xi) { return right_jacobian<T>(-xi); }
 
 // Half-angle geodesic distance of DESIGN §2 for one joint: arccos |<q, q'>|, in [0, pi/2].
+// Evaluated as atan2(|vec(q^-1 q')|, |<q, q'>|), the same value without arccos's loss of
+// digits near zero distance.
 template <typename T> T geodesic_distance(const Quat<T>& a, const Quat<T>& b) {
-  const T d = std::min(T(1), std::abs(a.dot(b)));
-  return std::acos(d);
+  const Quat<T> r = a.conjugate() * b;
+  return std::atan2(r.vec().norm(), std::abs(r.w));
 }
 // Mean over joints of the half-angle distance (the pose distance d_R of DESIGN §2).
 template <typename T> T pose_distance(const Quat<T>* a, const Quat<T>* b, int joints) {

@@ -1,0 +1,143 @@
+// Field network kernels: fast vs reference on values and gradients (batches 1, 7, 1000), and the
+// reference's input and parameter gradients against central finite differences in double.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "kernels/mlp/evaluator.hpp"
+
+using namespace nrmf::mlp;
+
+namespace {
+
+FieldNet test_net(int in_dim, uint64_t seed) {
+  FieldNetSpec s;
+  s.parents = modelled_parents();
+  s.in_dim = in_dim;
+  s.beta = 20.0f;  // softer than the default so finite differences see a smooth function
+  FieldNet n = FieldNet::create(s, seed);
+  std::mt19937 rng(seed + 1);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f), sc(0.5f, 2.0f);
+  for (auto& m : n.input_mean) m = u(rng);
+  for (auto& c : n.input_scale) c = sc(rng);
+  // Non-zero biases so no layer sits exactly at the softplus kink.
+  for (const auto& v : n.dec)
+    for (int o = 0; o < v.out; ++o) n.params[v.b + o] = u(rng) * 0.1f;
+  return n;
+}
+
+std::vector<float> inputs(const FieldNet& n, int batch, uint64_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> g(0.0f, 0.6f);
+  std::vector<float> x(size_t(batch) * n.spec.input_size());
+  for (auto& v : x) v = g(rng);
+  return x;
+}
+
+double rel(double a, double b, double floor) { return std::abs(a - b) / std::max(floor, std::abs(b)); }
+
+}  // namespace
+
+TEST(Mlp, LayoutAndParameterCount) {
+  FieldNetSpec s;
+  s.parents = modelled_parents();
+  const FieldNet n = FieldNet::create(s, 1);
+  // 21 encoders (12->16->8) + decoder 168->256->256->128->1.
+  const size_t enc = 21 * ((12 * 16 + 16) + (16 * 8 + 8));
+  const size_t dec = (168 * 256 + 256) + (256 * 256 + 256) + (256 * 128 + 128) + (128 + 1);
+  EXPECT_EQ(n.param_count(), enc + dec);
+  EXPECT_EQ(s.parents[0], -1);   // left_hip hangs off the (unmodelled) pelvis
+  EXPECT_EQ(s.parents[3], 0);    // left_knee's parent is left_hip
+}
+
+TEST(Mlp, FastMatchesReference) {
+  for (int in_dim : {4, 7, 10}) {
+    const FieldNet n = test_net(in_dim, 7 + in_dim);
+    auto ref = make_reference_evaluator(n);
+    auto fast = make_fast_evaluator(n);
+    for (int batch : {1, 7, 1000}) {
+      const auto x = inputs(n, batch, 100 + batch);
+      const int D = n.spec.input_size();
+      std::vector<float> fr(batch), ff(batch), gr(size_t(batch) * D), gf(size_t(batch) * D);
+      ref->forward_grad(x.data(), batch, fr.data(), gr.data());
+      fast->forward_grad(x.data(), batch, ff.data(), gf.data());
+      for (int i = 0; i < batch; ++i) EXPECT_LT(rel(ff[i], fr[i], 1e-3), 1e-5) << "batch " << batch << " sample " << i;
+      // Gradients: each sample's gradient vector within 1e-5 of the reference relative to its norm
+      // (float32 sums over 256-wide layers), and no element off by more than 1e-4 of that norm.
+      double worst = 0, worst_elem = 0;
+      for (int i = 0; i < batch; ++i) {
+        double d2 = 0, r2 = 0, de = 0;
+        for (int k = 0; k < D; ++k) {
+          const double d = gf[size_t(i) * D + k] - gr[size_t(i) * D + k];
+          d2 += d * d;
+          r2 += double(gr[size_t(i) * D + k]) * gr[size_t(i) * D + k];
+          de = std::max(de, std::abs(d));
+        }
+        worst = std::max(worst, std::sqrt(d2 / std::max(r2, 1e-30)));
+        worst_elem = std::max(worst_elem, de / std::sqrt(std::max(r2, 1e-30)));
+      }
+      EXPECT_LT(worst, 1e-5) << "in_dim " << in_dim << " batch " << batch;
+      EXPECT_LT(worst_elem, 1e-4) << "in_dim " << in_dim << " batch " << batch;
+      std::vector<float> fo(batch);
+      fast->forward(x.data(), batch, fo.data());
+      for (int i = 0; i < batch; ++i) EXPECT_EQ(fo[i], ff[i]);
+
+      std::vector<float> seed(batch);
+      for (int i = 0; i < batch; ++i) seed[i] = (i % 3 == 0 ? -0.5f : 1.0f) / batch;
+      std::vector<float> pr(n.param_count(), 0.0f), pf(n.param_count(), 0.0f);
+      ref->backward_params(x.data(), batch, seed.data(), fr.data(), pr.data());
+      fast->backward_params(x.data(), batch, seed.data(), ff.data(), pf.data());
+      double d2 = 0, r2 = 0;
+      for (size_t k = 0; k < pr.size(); ++k) {
+        d2 += double(pf[k] - pr[k]) * (pf[k] - pr[k]);
+        r2 += double(pr[k]) * pr[k];
+      }
+      EXPECT_LT(std::sqrt(d2 / r2), 1e-5) << "param grads, in_dim " << in_dim << " batch " << batch;
+    }
+  }
+}
+
+TEST(Mlp, ReferenceGradientsMatchFiniteDifferences) {
+  const FieldNet n = test_net(7, 3);
+  const int D = n.spec.input_size();
+  const std::vector<double> p(n.params.begin(), n.params.end());
+  std::vector<double> x(D);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.6);
+  for (auto& v : x) v = g(rng);
+  std::vector<double> gx(D), gp(p.size(), 0.0);
+  const double f = reference_value(n, p.data(), x.data(), gx.data(), gp.data());
+  EXPECT_GT(f, 0.0);
+  const double h = 1e-6;
+  double worst = 0;
+  for (int k = 0; k < D; ++k) {
+    auto xp = x, xm = x;
+    xp[k] += h;
+    xm[k] -= h;
+    const double fd = (reference_value(n, p.data(), xp.data(), nullptr, nullptr) - reference_value(n, p.data(), xm.data(), nullptr, nullptr)) / (2 * h);
+    worst = std::max(worst, std::abs(fd - gx[k]));
+  }
+  EXPECT_LT(worst, 1e-7);
+  // Every layer type: a sample of weights and biases from the first encoder, a deep encoder,
+  // and each decoder layer.
+  std::vector<size_t> idx = {n.enc1[0].w, n.enc1[0].b, n.enc2[0].w + 5, n.enc1[20].w + 3, n.enc2[20].b + 1};
+  for (const auto& v : n.dec) idx.insert(idx.end(), {v.w, v.w + size_t(v.in) * v.out / 2, v.b});
+  worst = 0;
+  for (size_t k : idx) {
+    auto pp = p, pm = p;
+    pp[k] += h;
+    pm[k] -= h;
+    const double fd = (reference_value(n, pp.data(), x.data(), nullptr, nullptr) - reference_value(n, pm.data(), x.data(), nullptr, nullptr)) / (2 * h);
+    worst = std::max(worst, std::abs(fd - gp[k]));
+  }
+  EXPECT_LT(worst, 1e-7);
+}
+
+TEST(Mlp, OutputIsNonNegative) {
+  const FieldNet n = test_net(4, 9);
+  auto fast = make_fast_evaluator(n);
+  const auto x = inputs(n, 500, 1);
+  std::vector<float> f(500);
+  fast->forward(x.data(), 500, f.data());
+  for (float v : f) EXPECT_GE(v, 0.0f);
+}
