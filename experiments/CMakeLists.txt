@@ -6,3 +6,7 @@ target_compile_definitions(import_accuracy PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEF
 add_executable(derive_alignment derive_alignment.cpp)
 target_link_libraries(derive_alignment PRIVATE nrmf_host)
 target_compile_definitions(derive_alignment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(field_quality field_quality.cpp)
+target_link_libraries(field_quality PRIVATE nrmf_host)
+target_compile_definitions(field_quality PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -13,15 +13,23 @@ add_library(nrmf_host STATIC
   motion/states.cpp
   motion/synthetic.cpp
   dataset/dataset.cpp
+  fields/knn.cpp
+  fields/targets.cpp
+  fields/trainer.cpp
+  fields/model.cpp
+  fields/train_model.cpp
+  fields/scoring.cpp
 )
 target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json)
+target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss)
+target_compile_definitions(nrmf_host PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_executable(nrmf
   cli/main.cpp
   cli/commands_io.cpp
   cli/commands_info.cpp
   cli/commands_check.cpp
+  cli/commands_fields.cpp
   cli/demo.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)

@@ -32,5 +32,7 @@ void register_convert(CLI::App& app, CommonOptions& o);
 void register_dataset(CLI::App& app, CommonOptions& o);
 void register_demo(CLI::App& app, CommonOptions& o);
 void register_check(CLI::App& app, CommonOptions& o);
+void register_train(CLI::App& app, CommonOptions& o);
+void register_score(CLI::App& app, CommonOptions& o);
 
 }  // namespace nrmf::cli

@@ -60,6 +60,8 @@ int main(int argc, char** argv) {
   register_dataset(app, common);
   register_demo(app, common);
   register_check(app, common);
+  register_train(app, common);
+  register_score(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -47,34 +47,64 @@ std::vector<double> flat(const std::vector<Eigen::Vector3d>& p) {
   return v;
 }
 
-struct Split {
-  std::vector<double> theta, omega, acc;
-  std::vector<int64_t> trial, frame;
-};
-
 }  // namespace
 
-DatasetSummary build_dataset(const DatasetOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<std::string> files = find_bvh_files(o.data_dirs);
-  std::vector<Imported> imported(files.size());
+std::vector<Trial> import_trials(const std::vector<std::string>& dirs) {
+  const std::vector<std::string> files = find_bvh_files(dirs);
+  std::vector<Trial> trials(files.size());
   std::vector<std::string> errors(files.size());
 #pragma omp parallel for schedule(dynamic)
   for (size_t i = 0; i < files.size(); ++i) {
     try {
-      imported[i] = import_file(files[i]);
+      trials[i].imported = import_file(files[i]);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }
   }
   for (const auto& e : errors)
     if (!e.empty()) throw Error(e);
-
   // Position within its folder decides the split, so adding a source never reshuffles another.
   std::map<std::string, int> seen;
-  std::vector<bool> validation(files.size());
-  for (size_t i = 0; i < files.size(); ++i) validation[i] = is_validation_trial(seen[fs::path(files[i]).parent_path().string()]++);
+  for (size_t i = 0; i < files.size(); ++i) {
+    Trial& t = trials[i];
+    t.file = files[i];
+    t.validation = is_validation_trial(seen[fs::path(files[i]).parent_path().string()]++);
+    t.frozen.assign(size_t(t.imported.motion.frames), false);
+    for (const auto& r : t.imported.report.frozen)
+      for (int k = r.first; k <= r.last; ++k) t.frozen[size_t(k)] = true;
+  }
+  return trials;
+}
 
+StateSet collect_states(const std::vector<Trial>& trials, bool validation) {
+  StateSet out;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    if (trials[i].validation != validation) continue;
+    const MotionStates st = compute_states(trials[i].imported.motion);
+    const auto& frozen = trials[i].frozen;
+    const int J = st.joints;
+    for (int t = 0; t + 2 < st.frames; ++t) {
+      // A frozen frame has a false zero velocity: leave its states out.
+      if (frozen[size_t(t)] || frozen[size_t(t + 1)] || frozen[size_t(t + 2)]) continue;
+      for (int j = 0; j < J; ++j) {
+        const Quatd& q = st.theta[size_t(t) * J + j];
+        out.theta.insert(out.theta.end(), {q.w, q.x, q.y, q.z});
+        const auto& w = st.omega[size_t(t) * J + j];
+        const auto& a = st.acc[size_t(t) * J + j];
+        out.omega.insert(out.omega.end(), {w.x(), w.y(), w.z()});
+        out.acc.insert(out.acc.end(), {a.x(), a.y(), a.z()});
+      }
+      out.trial.push_back(int64_t(i));
+      out.frame.push_back(t);
+    }
+  }
+  out.rows = long(out.trial.size());
+  return out;
+}
+
+DatasetSummary build_dataset(const DatasetOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<Trial> trials = import_trials(o.data_dirs);
   io::AtomicOutput out(o.out);
   DatasetSummary s;
   {
@@ -88,61 +118,38 @@ DatasetSummary build_dataset(const DatasetOptions& o) {
     h.set_attr("/", "split_rule", "within each source folder, sorted by file name, trial k is validation iff k % 8 == 3");
     h.set_attr("/", "command", o.command);
     h.create_group("/trials");
-    Split sp[2];
-    for (size_t i = 0; i < files.size(); ++i) {
-      const Imported& im = imported[i];
+    for (size_t i = 0; i < trials.size(); ++i) {
+      const Imported& im = trials[i].imported;
       const Motion& m = im.motion;
       char name[32];
       std::snprintf(name, sizeof name, "/trials/%04zu", i);
       const std::string g = name;
       h.create_group(g);
-      h.set_attr(g, "source", files[i]);
+      h.set_attr(g, "source", trials[i].file);
       h.set_attr(g, "profile", im.report.profile);
-      h.set_attr(g, "split", validation[i] ? "validation" : "train");
+      h.set_attr(g, "split", trials[i].validation ? "validation" : "train");
       h.set_attr(g, "import_report", im.report.to_json().dump());
       h.write(g + "/offsets", flat(m.skeleton.offsets), {m.joints(), 3});
       h.write(g + "/root", flat(m.root), {m.frames, 3});
       h.write(g + "/rotations", flat(m.local), {m.frames, m.joints(), 4});
       h.write(g + "/positions", flat(m.joint_positions()), {m.frames, m.joints(), 3});
-      std::vector<bool> frozen(size_t(m.frames), false);
-      for (const auto& r : im.report.frozen)
-        for (int k = r.first; k <= r.last; ++k) frozen[size_t(k)] = true;
-      std::vector<int64_t> fr(frozen.begin(), frozen.end());
-      h.write(g + "/frozen", fr, {m.frames});
-
-      const MotionStates st = compute_states(m);
-      Split& out_split = sp[validation[i] ? 1 : 0];
-      const int J = st.joints;
-      for (int t = 0; t + 2 < st.frames; ++t) {
-        // A frozen frame has a false zero velocity: leave its states out.
-        if (frozen[size_t(t)] || frozen[size_t(t + 1)] || frozen[size_t(t + 2)]) continue;
-        for (int j = 0; j < J; ++j) {
-          const Quatd& q = st.theta[size_t(t) * J + j];
-          out_split.theta.insert(out_split.theta.end(), {q.w, q.x, q.y, q.z});
-          const auto& w = st.omega[size_t(t) * J + j];
-          const auto& a = st.acc[size_t(t) * J + j];
-          out_split.omega.insert(out_split.omega.end(), {w.x(), w.y(), w.z()});
-          out_split.acc.insert(out_split.acc.end(), {a.x(), a.y(), a.z()});
-        }
-        out_split.trial.push_back(int64_t(i));
-        out_split.frame.push_back(t);
-      }
+      h.write(g + "/frozen", std::vector<int64_t>(trials[i].frozen.begin(), trials[i].frozen.end()), {m.frames});
       ++s.trials;
-      ++(validation[i] ? s.validation_trials : s.train_trials);
+      ++(trials[i].validation ? s.validation_trials : s.train_trials);
       s.frames += m.frames;
     }
     h.create_group("/states");
     const char* names[2] = {"train", "validation"};
     for (int k = 0; k < 2; ++k) {
+      const StateSet sp = collect_states(trials, k == 1);
       const std::string g = std::string("/states/") + names[k];
-      const long n = long(sp[k].trial.size());
       h.create_group(g);
-      h.write(g + "/theta", sp[k].theta, {n, kModelledJoints, 4});
-      h.write(g + "/omega", sp[k].omega, {n, kModelledJoints, 3});
-      h.write(g + "/acc", sp[k].acc, {n, kModelledJoints, 3});
-      h.write(g + "/trial", sp[k].trial, {n});
-      h.write(g + "/frame", sp[k].frame, {n});
-      (k ? s.validation_states : s.train_states) = n;
+      h.write(g + "/theta", sp.theta, {sp.rows, kModelledJoints, 4});
+      h.write(g + "/omega", sp.omega, {sp.rows, kModelledJoints, 3});
+      h.write(g + "/acc", sp.acc, {sp.rows, kModelledJoints, 3});
+      h.write(g + "/trial", sp.trial, {sp.rows});
+      h.write(g + "/frame", sp.frame, {sp.rows});
+      (k ? s.validation_states : s.train_states) = sp.rows;
     }
   }
   out.commit();

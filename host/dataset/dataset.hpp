@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "host/import/import.hpp"
+
 namespace nrmf {
 
 struct DatasetOptions {
@@ -34,5 +36,16 @@ struct StateSet {
   std::vector<int64_t> trial, frame;
 };
 StateSet load_states(const std::string& path, const std::string& split);
+
+// The in-memory form the builder and the trainer share: every trial imported, split assigned.
+struct Trial {
+  std::string file;
+  bool validation = false;
+  Imported imported;
+  std::vector<bool> frozen;  // per output frame
+};
+std::vector<Trial> import_trials(const std::vector<std::string>& dirs);
+// Rows t of every trial of the split with frames t..t+2 present and not frozen.
+StateSet collect_states(const std::vector<Trial>& trials, bool validation);
 
 }  // namespace nrmf

@@ -91,6 +91,12 @@ void File::write(const std::string& name, const std::vector<double>& data, const
 void File::write(const std::string& name, const std::vector<int64_t>& data, const std::vector<long>& shape) {
   write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_INT64);
 }
+void File::write(const std::string& name, const std::vector<float>& data, const std::vector<long>& shape) {
+  write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_FLOAT);
+}
+std::vector<float> File::read_floats(const std::string& name, std::vector<long>* shape) const {
+  return read_impl<float>(hid_t(id_), path_, name, shape, H5T_NATIVE_FLOAT);
+}
 std::vector<double> File::read_doubles(const std::string& name, std::vector<long>* shape) const {
   return read_impl<double>(hid_t(id_), path_, name, shape, H5T_NATIVE_DOUBLE);
 }

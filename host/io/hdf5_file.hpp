@@ -20,6 +20,8 @@ class File {
   bool exists(const std::string& name) const;
   void write(const std::string& name, const std::vector<double>& data, const std::vector<long>& shape);
   void write(const std::string& name, const std::vector<int64_t>& data, const std::vector<long>& shape);
+  void write(const std::string& name, const std::vector<float>& data, const std::vector<long>& shape);
+  std::vector<float> read_floats(const std::string& name, std::vector<long>* shape) const;
   std::vector<double> read_doubles(const std::string& name, std::vector<long>* shape) const;
   std::vector<int64_t> read_ints(const std::string& name, std::vector<long>* shape) const;
   void set_attr(const std::string& object, const std::string& key, const std::string& value);

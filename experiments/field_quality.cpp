@@ -1,0 +1,189 @@
+// Experiment: field quality on the validation split (issue 3). For each field and noise scale:
+// MAE and Spearman of f against the nearest-training-data distance target; f on clean validation
+// frames vs noisy; ROC AUC of clean frames vs the same frames with fixed-budget noise. Also the
+// target audit: candidate search vs brute force (misses, mean excess).
+// Usage: build/field_quality [MODEL] [DATA_DIR] [RESULTS_DIR]   (defaults: models/nrmf.h5, $NRMF_DATA, results/fields)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <numeric>
+
+#include "host/fields/train_model.hpp"
+#include "host/io/text_file.hpp"
+#include "kernels/mlp/evaluator.hpp"
+
+using namespace nrmf;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<double> ranks(const std::vector<double>& v) {
+  std::vector<size_t> idx(v.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return v[a] < v[b]; });
+  std::vector<double> r(v.size());
+  for (size_t i = 0; i < idx.size();) {
+    size_t k = i;
+    while (k + 1 < idx.size() && v[idx[k + 1]] == v[idx[i]]) ++k;
+    for (size_t m = i; m <= k; ++m) r[idx[m]] = 0.5 * double(i + k) + 1;
+    i = k + 1;
+  }
+  return r;
+}
+
+double spearman(const std::vector<double>& a, const std::vector<double>& b) {
+  const auto ra = ranks(a), rb = ranks(b);
+  const double n = double(a.size());
+  const double ma = std::accumulate(ra.begin(), ra.end(), 0.0) / n, mb = std::accumulate(rb.begin(), rb.end(), 0.0) / n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < ra.size(); ++i) {
+    sab += (ra[i] - ma) * (rb[i] - mb);
+    saa += (ra[i] - ma) * (ra[i] - ma);
+    sbb += (rb[i] - mb) * (rb[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+// P(noisy > clean) by the Mann-Whitney statistic.
+double auc(const std::vector<double>& clean, const std::vector<double>& noisy) {
+  std::vector<double> all(clean);
+  all.insert(all.end(), noisy.begin(), noisy.end());
+  const auto r = ranks(all);
+  double rn = 0;
+  for (size_t i = clean.size(); i < all.size(); ++i) rn += r[i];
+  const double n1 = double(noisy.size()), n0 = double(clean.size());
+  return (rn - n1 * (n1 + 1) / 2) / (n1 * n0);
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[size_t(q * double(v.size() - 1))];
+}
+
+std::vector<double> evaluate(const mlp::FieldNet& net, const std::vector<float>& x) {
+  const int D = net.spec.input_size();
+  const int n = int(x.size() / size_t(D));
+  std::vector<float> f(n);
+  mlp::make_fast_evaluator(net)->forward(x.data(), n, f.data());
+  return {f.begin(), f.end()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string model_path = argc > 1 ? argv[1] : std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
+  const char* env = std::getenv("NRMF_DATA");
+  const std::string data = argc > 2 ? argv[2] : (env && *env ? env : NRMF_DEFAULT_DATA);
+  const std::string out_dir = argc > 3 ? argv[3] : "results/fields";
+  try {
+    const Model model = load_model(model_path);
+    const auto trials = import_trials({data});
+    const FieldData train = FieldData::from_states(collect_states(trials, false), kInternalFps);
+    FieldData val = FieldData::from_states(collect_states(trials, true), kInternalFps);
+    // Noise scales are in units of the training data's spread, for both splits.
+    val.omega_spread = train.omega_spread;
+    val.acc_spread = train.acc_spread;
+    const long per_scale = 2000;
+    std::string md = "# Field quality (validation split)\n\nCommand: `build/field_quality " + model_path + "`  \nModel: `" +
+                     model_path + "` (git " + model.provenance.value("git_revision", "?") + "). Training states: " +
+                     std::to_string(train.n) + ", validation states: " + std::to_string(val.n) +
+                     ". Targets: distance (DESIGN §2) to the nearest training sample by the definition of "
+                     "`docs/field-targets.md` (faiss candidates, exact re-ranking; audited in `targets.md`).\n\n";
+    std::string csv = "field,scale,n,mae,spearman,mean_f,mean_target\n";
+    std::string audit = "# Target audit: candidate search vs brute force\n\nCommand: `build/field_quality " + model_path +
+                        "`. For 300 noisy training samples per field (scales mixed as in training), the target from "
+                        "faiss candidates + exact re-ranking against the same definition evaluated over all training "
+                        "states.\n\n| field | candidates | misses | mean excess | max excess | mean target |\n|---|---|---|---|---|---|\n";
+    md += "## Prediction vs target\n\n| field | noise scale | MAE | Spearman | mean f | mean target |\n|---|---|---|---|---|---|\n";
+    std::string dist = "\n## f on clean validation frames vs noisy (fixed budget)\n\n| field | budget | clean mean | clean p95 | noisy mean | noisy p5 | AUC |\n|---|---|---|---|---|---|---|\n";
+    NoiseConfig noise;
+    bool floors = true;
+    for (int k = 0; k < 3; ++k) {
+      const FieldKind kind = FieldKind(k);
+      const mlp::FieldNet& net = model.field(kind);
+      const TargetFinder finder(train, kind, noise);
+      const auto& scales = kind == FieldKind::Pose ? noise.pose_sigmas : noise.motion_scales;
+      std::vector<double> all_f, all_t;
+      for (size_t si = 0; si < scales.size(); ++si) {
+        NoiseConfig one = noise;
+        (kind == FieldKind::Pose ? one.pose_sigmas : one.motion_scales) = {scales[si]};
+        SampleSet s = make_noisy_samples(val, kind, per_scale, one, 1000 + 10 * k + si);
+        s.source_in_data = false;
+        finder.compute(s);
+        const auto f = evaluate(net, sample_features(s, kInternalFps));
+        std::vector<double> t(s.target.begin(), s.target.end());
+        double mae = 0, mf = 0, mt = 0;
+        for (size_t i = 0; i < f.size(); ++i) mae += std::abs(f[i] - t[i]), mf += f[i], mt += t[i];
+        mae /= double(f.size()), mf /= double(f.size()), mt /= double(f.size());
+        const double rho = spearman(f, t);
+        char line[256];
+        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f |\n", field_name(kind), scales[si], mae, rho, mf, mt);
+        md += line;
+        std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho, mf, mt);
+        csv += line;
+        all_f.insert(all_f.end(), f.begin(), f.end());
+        all_t.insert(all_t.end(), t.begin(), t.end());
+      }
+      const double rho_all = spearman(all_f, all_t);
+      floors = floors && rho_all >= 0.9;
+      char line[256];
+      std::snprintf(line, sizeof line, "| %s | all scales | | **%.3f** | | |\n", field_name(kind), rho_all);
+      md += line;
+
+      // AUC: clean validation frames vs the same frames with a fixed noise budget.
+      const double budget = kind == FieldKind::Pose ? 0.3 : 2.0;
+      NoiseConfig fixed = noise;
+      fixed.fixed_budget = true;
+      (kind == FieldKind::Pose ? fixed.pose_sigmas : fixed.motion_scales) = {budget};
+      SampleSet s = make_noisy_samples(val, kind, 4000, fixed, 77 + k);
+      const auto fn = evaluate(net, sample_features(s, kInternalFps));
+      const std::vector<float> xc_all = data_features(val, kind);
+      const int D = net.spec.input_size();
+      std::vector<float> xc;
+      for (long i = 0; i < s.n; ++i) xc.insert(xc.end(), &xc_all[size_t(s.source[i]) * D], &xc_all[size_t(s.source[i]) * D] + D);
+      const auto fc = evaluate(net, xc);
+      const double a = auc(fc, fn);
+      floors = floors && a >= 0.95;
+      double mc = std::accumulate(fc.begin(), fc.end(), 0.0) / double(fc.size()), mn = std::accumulate(fn.begin(), fn.end(), 0.0) / double(fn.size());
+      std::snprintf(line, sizeof line, "| %s | %g%s | %.5f | %.5f | %.5f | %.5f | **%.4f** |\n", field_name(kind), budget,
+                    kind == FieldKind::Pose ? " rad mean per joint" : " x data spread", mc, quantile(fc, 0.95), mn, quantile(fn, 0.05), a);
+      dist += line;
+
+      // Audit of the candidate search on training samples.
+      SampleSet as = make_noisy_samples(train, kind, 300, noise, 5000 + k);
+      finder.compute(as);
+      int misses = 0;
+      double excess = 0, max_excess = 0, mean_t = 0;
+      std::vector<double> ex(as.n);
+#pragma omp parallel for schedule(dynamic)
+      for (long i = 0; i < as.n; ++i) ex[i] = double(as.target[i]) - finder.exact(as, i);
+      for (long i = 0; i < as.n; ++i) {
+        misses += ex[i] > 1e-6;
+        excess += ex[i];
+        max_excess = std::max(max_excess, ex[i]);
+        mean_t += as.target[i];
+      }
+      std::snprintf(line, sizeof line, "| %s | %d (K = %d) | %.1f %% | %.2e | %.2e | %.4f |\n", field_name(kind), noise.candidates,
+                    noise.neighbours, 100.0 * misses / double(as.n), excess / double(as.n), max_excess, mean_t / double(as.n));
+      audit += line;
+    }
+    md += "\nNoise scales: pose = sigma (rad) of the NRDF total angle; velocity/acceleration = sigma of the budget in "
+          "units of the training data's mean per-joint |w|/fps (resp. |a|/fps^2).\n";
+    md += dist;
+    md += "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
+          "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
+    md += std::string("\nFloors (Spearman >= 0.9 over all scales, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
+    fs::create_directories(out_dir);
+    io::write_file_atomic(out_dir + "/summary.md", md);
+    io::write_file_atomic(out_dir + "/metrics.csv", csv);
+    io::write_file_atomic(out_dir + "/targets.md", audit);
+    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"model", model_path}, {"data", data}, {"samples_per_scale", per_scale}}).dump(2) + "\n");
+    std::fputs(md.c_str(), stdout);
+    std::fputs(audit.c_str(), stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "field_quality: error: %s\n", e.what());
+    return 1;
+  }
+}

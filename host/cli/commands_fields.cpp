@@ -1,0 +1,137 @@
+// `nrmf train` (data -> model file) and `nrmf score` (per-frame field values), DESIGN §4, issue 3.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "host/cli/cli.hpp"
+#include "host/fields/scoring.hpp"
+#include "host/fields/train_model.hpp"
+#include "host/import/import.hpp"
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+Model load_model_option(const CommonOptions& o) {
+  const std::string path = o.model.empty() ? shipped_model_path() : o.model;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    throw Error("no model at '" + path + "' (train one with: nrmf train --out " + path + ")");
+  return load_model(path);
+}
+
+namespace {
+
+struct TrainArgs {
+  std::vector<std::string> data;
+  std::string out, cache;
+  long samples = 200000;
+  int steps = 3000, batch = 2048;
+  double lr = 1e-3;
+  bool resume = false;
+};
+
+void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (a.samples < 1 || a.steps < 1 || a.batch < 2) throw Error("--samples, --steps and --batch must be positive");
+  TrainModelOptions t;
+  t.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
+  t.out = a.out;
+  t.cache = a.cache;
+  t.samples = a.samples;
+  t.train.steps = a.steps;
+  t.train.batch_noisy = a.batch / 2;
+  t.train.batch_clean = a.batch - a.batch / 2;
+  t.train.lr_max = a.lr;
+  t.train.resume = a.resume;
+  t.seed = o.seed;
+  t.command = cmdline;
+  std::array<FieldTrainReport, 3> rep;
+  const Model m = train_model(t, &rep);
+  nlohmann::json metrics = {{"command", "train"}, {"model", a.out}, {"provenance", m.provenance}};
+  for (int k = 0; k < 3; ++k)
+    metrics["fields"][field_name(FieldKind(k))] = {{"target_seconds", rep[k].target_seconds},
+                                                   {"target_queries_per_second", rep[k].queries_per_second},
+                                                   {"targets_from_cache", rep[k].cache_hit},
+                                                   {"train_seconds", rep[k].stats.seconds},
+                                                   {"resumed_from_step", rep[k].stats.resumed_from},
+                                                   {"final_l1", rep[k].stats.l1},
+                                                   {"final_clean", rep[k].stats.clean}};
+  write_metrics(o, metrics);
+  std::fprintf(stderr, "nrmf train: model written to %s (%.0f s)\n", a.out.c_str(), m.provenance["total_seconds"].get<double>());
+}
+
+struct ScoreArgs {
+  std::string in, out;
+};
+
+void run_score(const ScoreArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  const Imported im = import_file(a.in);
+  const auto t1 = std::chrono::steady_clock::now();
+  const FrameScores s = score_motion(model, im.motion, &mlp::make_fast_evaluator);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::string csv = "frame,pose,velocity,acceleration\n";
+  char line[128];
+  for (int t = 0; t < im.motion.frames; ++t) {
+    std::snprintf(line, sizeof line, "%d,%.7g,", t, double(s.pose[t]));
+    csv += line;
+    // The last frames have no forward-difference velocity / acceleration: left empty.
+    if (t < int(s.velocity.size())) {
+      std::snprintf(line, sizeof line, "%.7g", double(s.velocity[t]));
+      csv += line;
+    }
+    csv += ",";
+    if (t < int(s.acceleration.size())) {
+      std::snprintf(line, sizeof line, "%.7g", double(s.acceleration[t]));
+      csv += line;
+    }
+    csv += "\n";
+  }
+  io::write_file_atomic(a.out, csv);
+  double mp = 0;
+  for (float v : s.pose) mp += v;
+  write_metrics(o, {{"command", "score"},
+                    {"frames", im.motion.frames},
+                    {"backend", "cpu"},
+                    {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
+}
+
+}  // namespace
+
+void register_train(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<TrainArgs>();
+  CLI::App* c = app.add_subcommand("train", "Train the pose, velocity and acceleration fields and write a model file");
+  c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
+  c->add_option("--out", a->out, "Model file to write (.h5)")->required();
+  c->add_option("--cache", a->cache, "Target cache (default: OUT.targets.h5)");
+  c->add_option("--samples", a->samples, "Noisy samples per field")->capture_default_str();
+  c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str();
+  c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str();
+  c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
+  c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
+  add_common_options(c, o);
+  c->callback([a, &o] {
+    std::string cmd = "nrmf train";
+    for (const auto& d : a->data) cmd += " --data " + d;
+    cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) +
+           " --batch " + std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
+    run_train(*a, o, cmd);
+  });
+}
+
+void register_score(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<ScoreArgs>();
+  CLI::App* c = app.add_subcommand("score", "Per-frame pose, velocity and acceleration field values of a BVH motion");
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--out", a->out, "CSV: frame,pose,velocity,acceleration")->required();
+  add_common_options(c, o);
+  c->callback([a, &o] { run_score(*a, o); });
+}
+
+}  // namespace nrmf::cli

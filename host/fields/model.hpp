@@ -1,0 +1,45 @@
+// The model file (docs/model-format.md): the three field networks with their normalisation,
+// the skeleton, conventions and distance definitions, and the training provenance.
+#pragma once
+
+#include <array>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "host/fields/field_kind.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "host/motion/motion.hpp"
+#include "kernels/mlp/field_net.hpp"
+
+namespace nrmf {
+
+struct Model {
+  Skeleton skeleton = canonical_body();
+  double fps = kInternalFps;
+  std::array<mlp::FieldNet, 3> fields;   // indexed by FieldKind
+  nlohmann::json provenance = nlohmann::json::object();
+
+  mlp::FieldNet& field(FieldKind k) { return fields[size_t(k)]; }
+  const mlp::FieldNet& field(FieldKind k) const { return fields[size_t(k)]; }
+};
+
+constexpr const char* kConventions =
+    "units metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; local rotations relative "
+    "to the parent; right perturbations plus(R,xi) = R Exp(xi); omega_t = Log(R_t^T R_{t+1}) fps (body frame, "
+    "forward difference); a_t = (omega_{t+1} - omega_t) fps";
+constexpr const char* kDistances =
+    "pose: mean_j arccos|<q_j,q'_j>| (half angle); velocity: mean_j |w_j - w'_j| / fps; acceleration: "
+    "mean_j |a_j - a'_j| / fps^2; means over the 21 non-root joints";
+
+void save_model(const Model& m, const std::string& path);  // atomic
+// Validates structure, shapes and finiteness; errors name the file and the offending part.
+Model load_model(const std::string& path);
+
+// Writes/reads one network under `group` (used by the model and by training checkpoints).
+class NetIo {
+ public:
+  static void write(h5::File& file, const std::string& group, const mlp::FieldNet& net);
+  static mlp::FieldNet read(const h5::File& file, const std::string& group, const std::string& what);
+};
+
+}  // namespace nrmf

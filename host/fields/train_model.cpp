@@ -1,0 +1,214 @@
+// Training pipeline with a target cache keyed by the data, noise settings and seed.
+#include "host/fields/train_model.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+
+#include "host/io/hdf5_file.hpp"
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf {
+
+std::vector<float> sample_features(const SampleSet& s, double fps) {
+  const int D = field_in_dim(s.kind) * kModelledJoints;
+  std::vector<float> x(size_t(s.n) * D);
+  for (long i = 0; i < s.n; ++i) {
+    const size_t o = size_t(i) * kModelledJoints;
+    field_features(s.kind, &s.theta[o], s.omega.empty() ? nullptr : &s.omega[o], s.acc.empty() ? nullptr : &s.acc[o], fps,
+                   &x[size_t(i) * D]);
+  }
+  return x;
+}
+
+std::vector<float> data_features(const FieldData& d, FieldKind kind) {
+  const int D = field_in_dim(kind) * kModelledJoints;
+  std::vector<float> x(size_t(d.n) * D);
+  for (long i = 0; i < d.n; ++i) {
+    const size_t o = size_t(i) * kModelledJoints;
+    field_features(kind, &d.theta[o], &d.omega[o], &d.acc[o], d.fps, &x[size_t(i) * D]);
+  }
+  return x;
+}
+
+std::string file_hash(const std::string& path) {
+  const std::string b = io::read_file(path);
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : b) h = (h ^ c) * 1099511628211ull;
+  char s[17];
+  std::snprintf(s, sizeof s, "%016llx", static_cast<unsigned long long>(h));
+  return s;
+}
+
+std::string git_revision() {
+  const std::string cmd = std::string("git -C '") + NRMF_SOURCE_DIR + "' rev-parse --short HEAD 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return "unknown";
+  char buf[64] = {0};
+  const bool ok = std::fgets(buf, sizeof buf, p) != nullptr;
+  pclose(p);
+  std::string s = ok ? buf : "unknown";
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s.empty() ? "unknown" : s;
+}
+
+namespace {
+
+mlp::FieldNetSpec spec_for(FieldKind k) {
+  mlp::FieldNetSpec s;
+  s.parents = mlp::modelled_parents();
+  s.in_dim = field_in_dim(k);
+  return s;
+}
+
+bool read_cache(const std::string& path, FieldKind k, const std::string& key, std::vector<float>& x, std::vector<float>& t,
+                std::vector<float>& scale) {
+  std::error_code ec;
+  if (path.empty() || !std::filesystem::exists(path, ec)) return false;
+  try {
+    const h5::File h = h5::File::open(path);
+    const std::string g = std::string("/") + field_name(k);
+    if (!h.exists(g) || h.attr_string(g, "key") != key) return false;
+    std::vector<long> shape;
+    x = h.read_floats(g + "/x", &shape);
+    t = h.read_floats(g + "/target", &shape);
+    scale = h.read_floats(g + "/scale", &shape);
+    return !t.empty() && x.size() == t.size() * size_t(field_in_dim(k) * kModelledJoints) && scale.size() == t.size();
+  } catch (const Error&) {
+    return false;  // an unreadable cache is rebuilt, not fatal
+  }
+}
+
+// The cache holds one group per field; rewriting keeps the other fields' entries.
+void write_cache(const std::string& path, FieldKind k, const std::string& key, const std::vector<float>& x,
+                 const std::vector<float>& t, const std::vector<float>& scale) {
+  struct Entry {
+    std::string key;
+    std::vector<float> x, t, s;
+  };
+  std::array<Entry, 3> e;
+  for (int f = 0; f < 3; ++f) {
+    if (FieldKind(f) == k) continue;
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) break;
+    try {
+      const h5::File h = h5::File::open(path);
+      const std::string g = std::string("/") + field_name(FieldKind(f));
+      if (!h.exists(g)) continue;
+      std::vector<long> shape;
+      e[f] = {h.attr_string(g, "key"), h.read_floats(g + "/x", &shape), h.read_floats(g + "/target", &shape), h.read_floats(g + "/scale", &shape)};
+    } catch (const Error&) {
+    }
+  }
+  e[int(k)] = {key, x, t, scale};
+  io::AtomicOutput out(path);
+  {
+    h5::File h = h5::File::create(out.temp_path());
+    h.set_attr("/", "format", "nrmf-target-cache");
+    for (int f = 0; f < 3; ++f) {
+      if (e[f].t.empty()) continue;
+      const std::string g = std::string("/") + field_name(FieldKind(f));
+      const long n = long(e[f].t.size());
+      h.create_group(g);
+      h.set_attr(g, "key", e[f].key);
+      h.write(g + "/x", e[f].x, {n, long(e[f].x.size() / size_t(n))});
+      h.write(g + "/target", e[f].t, {n});
+      h.write(g + "/scale", e[f].s, {n});
+    }
+  }
+  out.commit();
+}
+
+}  // namespace
+
+Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<Trial> trials = import_trials(o.data_dirs);
+  const StateSet train_states = collect_states(trials, false);
+  if (train_states.rows == 0) throw Error("the data holds no training states");
+  const FieldData data = FieldData::from_states(train_states, kInternalFps);
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& t : trials) files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", t.validation ? "validation" : "train"}});
+  const std::string cache = o.cache.empty() ? o.out + ".targets.h5" : o.cache;
+  const nlohmann::json noise = {{"pose_sigmas", o.noise.pose_sigmas},   {"motion_scales", o.noise.motion_scales},
+                                {"theta_jitter", o.noise.theta_jitter}, {"omega_jitter", o.noise.omega_jitter},
+                                {"candidates", o.noise.candidates},     {"neighbours", o.noise.neighbours}};
+  Model m;
+  nlohmann::json fields = nlohmann::json::object();
+  for (int k = 0; k < 3; ++k) {
+    const FieldKind kind = FieldKind(k);
+    FieldTrainReport& rep = (*report)[k];
+    const std::string key = nlohmann::json({{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}}).dump();
+    std::vector<float> x, t, scale;
+    const auto ts = std::chrono::steady_clock::now();
+    rep.cache_hit = read_cache(cache, kind, key, x, t, scale);
+    if (!rep.cache_hit) {
+      SampleSet s = make_noisy_samples(data, kind, o.samples, o.noise, o.seed * 7 + uint64_t(k));
+      TargetFinder(data, kind, o.noise).compute(s);
+      x = sample_features(s, data.fps);
+      t = s.target;
+      scale = s.scale;
+      write_cache(cache, kind, key, x, t, scale);
+    }
+    rep.target_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
+    rep.queries_per_second = rep.cache_hit ? 0 : double(o.samples) / rep.target_seconds;
+    if (!o.quiet)
+      std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s in %.1f s\n", field_name(kind), long(t.size()),
+                   rep.cache_hit ? "from cache" : "computed", rep.target_seconds);
+
+    mlp::FieldNet& net = m.field(kind);
+    net = mlp::FieldNet::create(spec_for(kind), o.seed * 31 + uint64_t(k));
+    set_normalisation(net, x, long(t.size()));
+    TrainConfig cfg = o.train;
+    cfg.seed = o.seed * 131 + uint64_t(k);
+    cfg.checkpoint = o.out + "." + field_name(kind) + ".ckpt.h5";
+    const std::vector<float> clean = data_features(data, kind);
+    const bool tty = isatty(2);
+    const auto tt = std::chrono::steady_clock::now();
+    int last_pct = -1;
+    auto progress = [&](int step, int steps, double l1, double cl) {
+      if (o.quiet) return;
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - tt).count();
+      const int pct = int(100.0 * step / steps);
+      if (!tty && pct / 10 == last_pct / 10 && step != steps) return;
+      last_pct = pct;
+      const double eta = el / std::max(1, step - rep.stats.resumed_from) * (steps - step);
+      std::fprintf(stderr, "%snrmf train: %-12s step %5d/%d  L1 %.5f  clean %.5f  ETA %4.0f s%s", tty ? "\r" : "", field_name(kind),
+                   step, steps, l1, cl, eta, tty && step != steps ? "" : "\n");
+    };
+    rep.stats = train_field(net, x, t, clean, cfg, progress);
+    fields[field_name(kind)] = {{"steps", rep.stats.steps},
+                                {"final_l1", rep.stats.l1},
+                                {"final_clean", rep.stats.clean},
+                                {"final_loss", rep.stats.loss},
+                                {"train_seconds", rep.stats.seconds},
+                                {"target_seconds", rep.target_seconds},
+                                {"samples", long(t.size())}};
+  }
+  m.provenance = {{"command", o.command},
+                  {"git_revision", git_revision()},
+                  {"seed", o.seed},
+                  {"files", files},
+                  {"train_states", train_states.rows},
+                  {"noise", noise},
+                  {"data_spread", {{"omega_per_frame", data.omega_spread}, {"acc_per_frame2", data.acc_spread}}},
+                  {"optimiser",
+                   {{"name", "AdamW"},
+                    {"lr_max", o.train.lr_max},
+                    {"lr_min", o.train.lr_min},
+                    {"weight_decay", o.train.weight_decay},
+                    {"batch_noisy", o.train.batch_noisy},
+                    {"batch_clean", o.train.batch_clean},
+                    {"loss", "l1_weight * mean|f(noisy) - d| + clean_weight * mean f(clean)"},
+                    {"l1_weight", o.train.l1_weight},
+                    {"clean_weight", o.train.clean_weight}}},
+                  {"fields", fields},
+                  {"total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+  save_model(m, o.out);
+  for (int k = 0; k < 3; ++k) std::remove((o.out + "." + field_name(FieldKind(k)) + ".ckpt.h5").c_str());
+  return m;
+}
+
+}  // namespace nrmf

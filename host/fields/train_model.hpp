@@ -1,0 +1,42 @@
+// `nrmf train`'s pipeline (issue 3): data directories -> training states -> noisy samples and
+// cached targets per field -> three trained networks -> one model file with provenance.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/fields/model.hpp"
+#include "host/fields/targets.hpp"
+#include "host/fields/trainer.hpp"
+
+namespace nrmf {
+
+struct TrainModelOptions {
+  std::vector<std::string> data_dirs;
+  std::string out;
+  std::string cache;          // target cache (HDF5); empty: OUT.targets.h5
+  long samples = 200000;      // noisy samples per field
+  TrainConfig train;          // shared by the three fields (checkpoint paths are derived)
+  NoiseConfig noise;
+  uint64_t seed = 0;
+  std::string command;
+  bool quiet = false;
+};
+
+struct FieldTrainReport {
+  double target_seconds = 0, queries_per_second = 0;
+  bool cache_hit = false;
+  TrainStats stats;
+};
+
+Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report);
+
+// Features of noisy samples and of the clean data rows for a field (rows of 21 x in_dim).
+std::vector<float> sample_features(const SampleSet& s, double fps);
+std::vector<float> data_features(const FieldData& d, FieldKind kind);
+
+// FNV-1a 64 of a file's bytes, as 16 hex digits (provenance).
+std::string file_hash(const std::string& path);
+std::string git_revision();
+
+}  // namespace nrmf
