@@ -15,6 +15,7 @@ add_executable(test_host
   host/test_import.cpp
   host/test_states.cpp
   host/test_dataset.cpp
+  host/test_fields.cpp
   host/test_cli.cpp
 )
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main)

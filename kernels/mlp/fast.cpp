@@ -36,8 +36,8 @@ class Fast final : public FieldEvaluator {
   }
 
  private:
-  RowMap W(const LayerView& v) const { return RowMap(n_.params.data() + v.w, v.out, v.in); }
-  VecMap B(const LayerView& v) const { return VecMap(n_.params.data() + v.b, v.out); }
+  RowMap W(const LayerView& v) const { return RowMap(p_.data() + v.w, v.out, v.in); }
+  VecMap B(const LayerView& v) const { return VecMap(p_.data() + v.b, v.out); }
 
   // a = softplus(z), s = sigmoid(beta z), written over z's storage order.
   void activate(Mat& z, Mat& slope) const {
@@ -103,11 +103,14 @@ class Fast final : public FieldEvaluator {
     }
   }
 
-  void run(const float* x, int batch, const float* seed, float* f, float* dfdx, float* grad) const {
+  void run(const float* x, int batch, const float* seed, float* f, float* dfdx, float* grad) {
     const int D = n_.spec.input_size();
     const int chunks = (batch + kChunk - 1) / kChunk;
     const size_t P = n_.param_count();
-    std::vector<float> chunk_grads(grad ? size_t(chunks) * P : 0, 0.0f);
+    // Eigen's kernels peel differently for differently aligned data; a private copy with fixed
+    // alignment makes results identical run to run, not just within one allocation.
+    p_.assign(n_.params.begin(), n_.params.end());
+    std::vector<float, Eigen::aligned_allocator<float>> chunk_grads(grad ? size_t(chunks) * P : 0, 0.0f);
     const int threads = std::min(omp_get_max_threads(), std::max(1, chunks));
 #pragma omp parallel num_threads(threads)
     {
@@ -135,6 +138,7 @@ class Fast final : public FieldEvaluator {
   }
 
   const FieldNet& n_;
+  std::vector<float, Eigen::aligned_allocator<float>> p_;
 };
 
 }  // namespace

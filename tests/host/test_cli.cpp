@@ -52,7 +52,7 @@ void expect_input_error(const std::string& args, const fs::path& must_not_exist)
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check"}) {
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -121,5 +121,36 @@ TEST(Cli, DemoWritesReport) {
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy"}) EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, TrainsATinyModelAndScoresWithIt) {
+  // Training in CI runs on a tiny data set: two synthetic walks, a few hundred samples, 20 steps.
+  const fs::path dir = test::scratch("cli_train");
+  fs::create_directories(dir / "data");
+  for (int i = 0; i < 2; ++i) {
+    Motion m = synthetic_walk(40 + 10 * i);
+    bvh::write(to_bvh(m), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  }
+  const std::string model = (dir / "m.h5").string();
+  Result r = run("train --data " + (dir / "data").string() + " --out " + model + " --samples 400 --steps 20 --batch 64 --metrics-out " +
+                 (dir / "train.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(model));
+  EXPECT_FALSE(fs::exists(model + ".pose.ckpt.h5")) << "checkpoints are removed once the model is written";
+  EXPECT_NE(io::read_file((dir / "train.json").string()).find("target_queries_per_second"), std::string::npos);
+
+  const std::string walk = (dir / "data" / "walk0.bvh").string();
+  r = run("score --in " + walk + " --out " + (dir / "s.csv").string() + " --model " + model);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string csv = io::read_file((dir / "s.csv").string());
+  EXPECT_EQ(csv.rfind("frame,pose,velocity,acceleration\n", 0), 0u);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 41);  // header + 40 frames
+  // The last frame has no forward-difference velocity or acceleration.
+  EXPECT_NE(csv.find("\n39,"), std::string::npos);
+  EXPECT_EQ(csv.substr(csv.size() - 3), ",,\n");
+
+  expect_input_error("score --in " + walk + " --out " + (dir / "s2.csv").string() + " --model " + (dir / "none.h5").string(), dir / "s2.csv");
+  expect_input_error("score --in " + walk + " --out " + (dir / "s3.csv").string() + " --model " + walk, dir / "s3.csv");
   fs::remove_all(dir);
 }

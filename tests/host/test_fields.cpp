@@ -1,0 +1,203 @@
+// Fields on the host: noise models, target definitions against brute force, trainer
+// determinism and resume, model file round trip and validation.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "host/fields/model.hpp"
+#include "host/fields/train_model.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "host/motion/states.hpp"
+#include "host/motion/synthetic.hpp"
+#include "kernels/error.hpp"
+#include "kernels/mlp/evaluator.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+
+namespace {
+
+// A small data manifold: random poses and motions.
+FieldData toy_data(long n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 0.4);
+  FieldData d;
+  d.n = n;
+  for (long i = 0; i < n * kModelledJoints; ++i) {
+    d.theta.push_back(so3::canonical_hemisphere(so3::exp_quat(Vector3d(g(rng), g(rng), g(rng)))));
+    d.omega.emplace_back(g(rng) * 5, g(rng) * 5, g(rng) * 5);
+    d.acc.emplace_back(g(rng) * 50, g(rng) * 50, g(rng) * 50);
+  }
+  d.omega_spread = 0.2;
+  d.acc_spread = 0.05;
+  return d;
+}
+
+mlp::FieldNet small_net(FieldKind k, uint64_t seed) {
+  mlp::FieldNetSpec s;
+  s.parents = mlp::modelled_parents();
+  s.in_dim = field_in_dim(k);
+  s.dec_hidden = {32, 16};
+  return mlp::FieldNet::create(s, seed);
+}
+
+}  // namespace
+
+TEST(FieldNoise, FixedBudgetIsTheMeanPerJointAngle) {
+  const FieldData d = toy_data(50, 1);
+  NoiseConfig c;
+  c.fixed_budget = true;
+  c.pose_sigmas = {0.3};
+  const SampleSet s = make_noisy_samples(d, FieldKind::Pose, 40, c, 2);
+  for (long i = 0; i < s.n; ++i) {
+    double mean = 0;
+    for (int j = 0; j < kModelledJoints; ++j)
+      mean += 2 * so3::geodesic_distance(s.theta[size_t(i) * kModelledJoints + j], d.theta[size_t(s.source[i]) * kModelledJoints + j]);
+    EXPECT_NEAR(mean / kModelledJoints, 0.3, 1e-9);
+  }
+  // The same seed gives the same samples.
+  const SampleSet t = make_noisy_samples(d, FieldKind::Pose, 40, c, 2);
+  EXPECT_EQ(t.source, s.source);
+  EXPECT_EQ(t.theta[77].x, s.theta[77].x);
+}
+
+TEST(FieldTargets, CandidateSearchMatchesBruteForceWhenItSeesEverything) {
+  const FieldData d = toy_data(300, 3);
+  for (int k = 0; k < 3; ++k) {
+    NoiseConfig c;
+    c.candidates = 300;  // all rows: the candidate path must then equal the definition exactly
+    c.neighbours = 8;
+    SampleSet s = make_noisy_samples(d, FieldKind(k), 50, c, 4);
+    const TargetFinder f(d, FieldKind(k), c);
+    f.compute(s);
+    for (long i = 0; i < s.n; ++i) EXPECT_NEAR(s.target[i], f.exact(s, i), 1e-6) << field_name(FieldKind(k));
+  }
+}
+
+TEST(FieldTargets, PoseTargetIsNearestDataDistance) {
+  const FieldData d = toy_data(200, 5);
+  NoiseConfig c;
+  SampleSet s = make_noisy_samples(d, FieldKind::Pose, 30, c, 6);
+  s.source_in_data = false;
+  TargetFinder(d, FieldKind::Pose, c).compute(s);
+  for (long i = 0; i < s.n; ++i) {
+    double best = 1e9;
+    for (long r = 0; r < d.n; ++r) best = std::min(best, pose_distance21(&s.theta[size_t(i) * 21], &d.theta[size_t(r) * 21]));
+    EXPECT_LE(s.target[i], best + 1e-6);
+    EXPECT_NEAR(s.target[i], best, 1e-6);  // 64 candidates of 200 random poses find the nearest
+  }
+  // A sample equal to a data row has target 0.
+  SampleSet z = make_noisy_samples(d, FieldKind::Pose, 1, c, 7);
+  std::copy_n(&d.theta[0], 21, z.theta.begin());
+  TargetFinder(d, FieldKind::Pose, c).compute(z);
+  EXPECT_NEAR(z.target[0], 0.0, 1e-6);
+}
+
+TEST(FieldTargets, VelocityTargetUsesTheNearestConditioningStates) {
+  const FieldData d = toy_data(100, 8);
+  NoiseConfig c;
+  c.neighbours = 5;
+  SampleSet s = make_noisy_samples(d, FieldKind::Velocity, 10, c, 9);
+  s.source_in_data = false;
+  TargetFinder(d, FieldKind::Velocity, c).compute(s);
+  for (long i = 0; i < s.n; ++i) {
+    std::vector<std::pair<double, long>> by_pose;
+    for (long r = 0; r < d.n; ++r) by_pose.emplace_back(pose_distance21(&s.theta[size_t(i) * 21], &d.theta[size_t(r) * 21]), r);
+    std::sort(by_pose.begin(), by_pose.end());
+    double best = 1e9;
+    for (int k = 0; k < 5; ++k) best = std::min(best, motion_distance21(&s.omega[size_t(i) * 21], &d.omega[size_t(by_pose[k].second) * 21], 30.0));
+    EXPECT_NEAR(s.target[i], best, 1e-6);
+  }
+}
+
+TEST(Trainer, LearnsDeterministicallyAndResumesExactly) {
+  const FieldData d = toy_data(400, 10);
+  NoiseConfig c;
+  SampleSet s = make_noisy_samples(d, FieldKind::Pose, 2000, c, 11);
+  TargetFinder(d, FieldKind::Pose, c).compute(s);
+  const auto x = sample_features(s, 30.0);
+  const auto clean = data_features(d, FieldKind::Pose);
+  TrainConfig cfg;
+  cfg.steps = 120;
+  cfg.batch_noisy = cfg.batch_clean = 64;
+  cfg.warmup = 10;
+  cfg.seed = 3;
+  auto run = [&](int steps, const std::string& ckpt, bool resume) {
+    mlp::FieldNet n = small_net(FieldKind::Pose, 1);
+    set_normalisation(n, x, s.n);
+    TrainConfig c2 = cfg;
+    c2.checkpoint = ckpt;
+    c2.checkpoint_every = 30;
+    c2.resume = resume;
+    if (steps < cfg.steps) {
+      // Stop early: the same schedule, cut short (a run that was interrupted).
+      c2.steps = cfg.steps;
+      int done = 0;
+      try {
+        train_field(n, x, s.target, clean, c2, [&](int step, int, double, double) {
+          done = step;
+          if (step == steps) throw std::runtime_error("interrupt");
+        });
+      } catch (const std::runtime_error&) {
+      }
+      EXPECT_EQ(done, steps);
+      return n;
+    }
+    train_field(n, x, s.target, clean, c2, nullptr);
+    return n;
+  };
+  const auto dir = test::scratch("trainer");
+  const mlp::FieldNet a = run(cfg.steps, "", false);
+  const mlp::FieldNet b = run(cfg.steps, "", false);
+  EXPECT_EQ(a.params, b.params);
+  run(60, (dir / "c.h5").string(), false);  // interrupted after the checkpoint at step 60
+  const mlp::FieldNet r = run(cfg.steps, (dir / "c.h5").string(), true);
+  EXPECT_EQ(r.params, a.params);
+
+  // And it learned: L1 to the targets drops well below that of the untrained net.
+  auto l1 = [&](const mlp::FieldNet& n) {
+    std::vector<float> f(s.n);
+    mlp::make_fast_evaluator(n)->forward(x.data(), int(s.n), f.data());
+    double e = 0;
+    for (long i = 0; i < s.n; ++i) e += std::abs(f[i] - s.target[i]);
+    return e / s.n;
+  };
+  mlp::FieldNet fresh = small_net(FieldKind::Pose, 1);
+  set_normalisation(fresh, x, s.n);
+  EXPECT_LT(l1(a), 0.5 * l1(fresh));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
+  Model m;
+  for (int k = 0; k < 3; ++k) {
+    m.fields[k] = small_net(FieldKind(k), 20 + k);
+    m.fields[k].input_mean[3] = 0.25f;
+  }
+  m.provenance = {{"seed", 5}};
+  const auto dir = test::scratch("model");
+  const std::string path = (dir / "m.h5").string();
+  save_model(m, path);
+  const Model l = load_model(path);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(l.fields[k].params, m.fields[k].params);
+    EXPECT_TRUE(l.fields[k].spec == m.fields[k].spec);
+    EXPECT_EQ(l.fields[k].input_mean, m.fields[k].input_mean);
+  }
+  EXPECT_EQ(l.provenance["seed"], 5);
+  // Wrong-sized layer, a NaN weight, and files that are not models.
+  {
+    Model bad = m;
+    bad.fields[1].params[bad.fields[1].dec[0].w] = std::nanf("");
+    save_model(bad, (dir / "nan.h5").string());
+    EXPECT_THROW(load_model((dir / "nan.h5").string()), Error);
+  }
+  {
+    h5::File h = h5::File::create((dir / "other.h5").string());
+    h.set_attr("/", "format", "something-else");
+  }
+  EXPECT_THROW(load_model((dir / "other.h5").string()), Error);
+  EXPECT_THROW(load_model((dir / "missing.h5").string()), Error);
+  std::filesystem::remove_all(dir);
+}
