@@ -10,6 +10,7 @@
 
 #include "host/dataset/dataset.hpp"
 #include "host/import/import.hpp"
+#include "experiment_support.hpp"
 #include "host/io/text_file.hpp"
 
 using namespace nrmf;
@@ -41,9 +42,8 @@ Quatd robust_mean(const std::vector<Quatd>& q, double trim_deg, int* used) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* env = std::getenv("NRMF_DATA");
-  const std::string data = argc > 1 ? argv[1] : (env && *env ? env : NRMF_DEFAULT_DATA);
-  const std::string out_dir = argc > 2 ? argv[2] : "results/import";
+  const std::string data = experiments::data_dir_arg(argc, argv, 1);
+  const std::string out_dir = experiments::arg_or(argc, argv, 2, "results/import");
   try {
     std::vector<std::string> files;
     for (const auto& f : find_bvh_files({data}))

@@ -10,6 +10,7 @@
 #include <numeric>
 
 #include "host/fields/train_model.hpp"
+#include "experiment_support.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/mlp/evaluator.hpp"
 
@@ -73,9 +74,8 @@ std::vector<double> evaluate(const mlp::FieldNet& net, const std::vector<float>&
 
 int main(int argc, char** argv) {
   const std::string model_path = argc > 1 ? argv[1] : std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
-  const char* env = std::getenv("NRMF_DATA");
-  const std::string data = argc > 2 ? argv[2] : (env && *env ? env : NRMF_DEFAULT_DATA);
-  const std::string out_dir = argc > 3 ? argv[3] : "results/fields";
+  const std::string data = experiments::data_dir_arg(argc, argv, 2);
+  const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/fields");
   try {
     const Model model = load_model(model_path);
     const auto trials = import_trials({data});
@@ -90,12 +90,17 @@ int main(int argc, char** argv) {
                      std::to_string(train.n) + ", validation states: " + std::to_string(val.n) +
                      ". Targets: distance (DESIGN §2) to the nearest training sample by the definition of "
                      "`docs/field-targets.md` (faiss candidates, exact re-ranking; audited in `targets.md`).\n\n";
-    std::string csv = "field,scale,n,mae,spearman,mean_f,mean_target\n";
+    std::string csv = "field,scale,n,mae,spearman,mean_f,mean_target,spearman_strict,mean_target_strict\n";
     std::string audit = "# Target audit: candidate search vs brute force\n\nCommand: `build/field_quality " + model_path +
                         "`. For 300 noisy training samples per field (scales mixed as in training), the target from "
                         "faiss candidates + exact re-ranking against the same definition evaluated over all training "
                         "states.\n\n| field | candidates | misses | mean excess | max excess | mean target |\n|---|---|---|---|---|---|\n";
-    md += "## Prediction vs target\n\n| field | noise scale | MAE | Spearman | mean f | mean target |\n|---|---|---|---|---|---|\n";
+    md += "## Prediction vs target\n\nNoisy versions of validation frames, " + std::to_string(per_scale) +
+          " per scale. *Target*: the training definition (docs/field-targets.md), whose candidate set always "
+          "holds the sample's source, here the clean validation frame. *Strict*: distance to training states only "
+          "(the validation frame itself is not data), which also measures how far validation lies from training.\n\n"
+          "| field | noise scale | MAE | Spearman | mean f | mean target | Spearman (strict) | mean strict target |\n"
+          "|---|---|---|---|---|---|---|---|\n";
     std::string dist = "\n## f on clean validation frames vs noisy (fixed budget)\n\n| field | budget | clean mean | clean p95 | noisy mean | noisy p5 | AUC |\n|---|---|---|---|---|---|---|\n";
     NoiseConfig noise;
     bool floors = true;
@@ -104,7 +109,7 @@ int main(int argc, char** argv) {
       const mlp::FieldNet& net = model.field(kind);
       const TargetFinder finder(train, kind, noise);
       const auto& scales = kind == FieldKind::Pose ? noise.pose_sigmas : noise.motion_scales;
-      std::vector<double> all_f, all_t;
+      std::vector<double> all_f, all_t, all_strict;
       for (size_t si = 0; si < scales.size(); ++si) {
         NoiseConfig one = noise;
         (kind == FieldKind::Pose ? one.pose_sigmas : one.motion_scales) = {scales[si]};
@@ -112,23 +117,36 @@ int main(int argc, char** argv) {
         s.source_in_data = false;
         finder.compute(s);
         const auto f = evaluate(net, sample_features(s, kInternalFps));
-        std::vector<double> t(s.target.begin(), s.target.end());
-        double mae = 0, mf = 0, mt = 0;
-        for (size_t i = 0; i < f.size(); ++i) mae += std::abs(f[i] - t[i]), mf += f[i], mt += t[i];
-        mae /= double(f.size()), mf /= double(f.size()), mt /= double(f.size());
-        const double rho = spearman(f, t);
-        char line[256];
-        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f |\n", field_name(kind), scales[si], mae, rho, mf, mt);
+        // Primary target: the training definition, whose neighbourhood always holds the sample's
+        // source state, here the clean validation frame (a plausible state the data did not
+        // contain). Strict: training states only.
+        std::vector<double> t(s.n), strict(s.target.begin(), s.target.end());
+        for (long i = 0; i < s.n; ++i) {
+          const size_t a = size_t(i) * kModelledJoints, b = size_t(s.source[i]) * kModelledJoints;
+          const double own = kind == FieldKind::Pose       ? pose_distance21(&s.theta[a], &val.theta[b])
+                             : kind == FieldKind::Velocity ? motion_distance21(&s.omega[a], &val.omega[b], kInternalFps)
+                                                           : motion_distance21(&s.acc[a], &val.acc[b], kInternalFps * kInternalFps);
+          t[i] = std::min(strict[i], own);
+        }
+        double mae = 0, mf = 0, mt = 0, ms = 0;
+        for (size_t i = 0; i < f.size(); ++i) mae += std::abs(f[i] - t[i]), mf += f[i], mt += t[i], ms += strict[i];
+        mae /= double(f.size()), mf /= double(f.size()), mt /= double(f.size()), ms /= double(f.size());
+        const double rho = spearman(f, t), rho_strict = spearman(f, strict);
+        char line[320];
+        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f |\n", field_name(kind), scales[si], mae, rho,
+                      mf, mt, rho_strict, ms);
         md += line;
-        std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho, mf, mt);
+        std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f,%.4f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho,
+                      mf, mt, rho_strict, ms);
         csv += line;
         all_f.insert(all_f.end(), f.begin(), f.end());
         all_t.insert(all_t.end(), t.begin(), t.end());
+        all_strict.insert(all_strict.end(), strict.begin(), strict.end());
       }
-      const double rho_all = spearman(all_f, all_t);
+      const double rho_all = spearman(all_f, all_t), rho_all_strict = spearman(all_f, all_strict);
       floors = floors && rho_all >= 0.9;
       char line[256];
-      std::snprintf(line, sizeof line, "| %s | all scales | | **%.3f** | | |\n", field_name(kind), rho_all);
+      std::snprintf(line, sizeof line, "| %s | all scales | | **%.3f** | | | %.3f | |\n", field_name(kind), rho_all, rho_all_strict);
       md += line;
 
       // AUC: clean validation frames vs the same frames with a fixed noise budget.
@@ -173,7 +191,7 @@ int main(int argc, char** argv) {
     md += dist;
     md += "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
           "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
-    md += std::string("\nFloors (Spearman >= 0.9 over all scales, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
+    md += std::string("\nFloors (Spearman >= 0.9 over all scales against the target, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);

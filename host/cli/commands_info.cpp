@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "host/cli/cli.hpp"
+#include "host/fields/model.hpp"
+#include "kernels/error.hpp"
 
 namespace nrmf::cli {
 
@@ -18,10 +20,29 @@ void register_info(CLI::App& app, CommonOptions& o) {
     std::error_code ec;
     std::printf("nrmf %s\n", NRMF_VERSION);
     std::printf("backends:\n  cpu     available (OpenMP, %d threads)\n  vulkan  not built in this version\n", omp_get_max_threads());
-    std::printf("model: %s (%s)\n", model.c_str(), std::filesystem::exists(model, ec) ? "present" : "not found: no fields trained yet");
+    nlohmann::json model_info = {{"path", model}};
+    if (std::filesystem::exists(model, ec)) {
+      // A broken model is reported, not fatal: info is what a user runs to find out what is wrong.
+      try {
+        const Model m = load_model(model);
+        std::printf("model: %s\n", model.c_str());
+        for (int k = 0; k < 3; ++k) {
+          const auto& f = m.field(FieldKind(k));
+          const auto& p = m.provenance["fields"][field_name(FieldKind(k))];
+          std::printf("  %-12s %zu parameters, %d x %d inputs, trained %d steps, final L1 %.5f\n", field_name(FieldKind(k)),
+                      f.param_count(), f.spec.joints, f.spec.in_dim, p.value("steps", 0), p.value("final_l1", 0.0));
+          model_info[field_name(FieldKind(k))] = f.param_count();
+        }
+        std::printf("  trained by: %s (git %s)\n", m.provenance.value("command", "?").c_str(), m.provenance.value("git_revision", "?").c_str());
+      } catch (const Error& e) {
+        std::printf("model: %s (unusable: %s)\n", model.c_str(), e.what());
+      }
+    } else {
+      std::printf("model: %s (not found; train one with nrmf train --out %s)\n", model.c_str(), model.c_str());
+    }
     std::printf("data:  %s (%s)\n", data.c_str(), std::filesystem::is_directory(data, ec) ? "present" : "not found");
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
-    write_metrics(o, {{"command", "info"}, {"model", model}, {"data", data}});
+    write_metrics(o, {{"command", "info"}, {"model", model_info}, {"data", data}});
   });
 }
 

@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <random>
+
 #include "host/cli/cli.hpp"
+#include "host/fields/scoring.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/states.hpp"
@@ -20,6 +23,24 @@ struct DemoArgs {
   std::string in, out = "nrmf-demo";
   int frames = 150;
 };
+
+double mean(const std::vector<float>& v) {
+  double s = 0;
+  for (float x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+// The motion with every non-root joint turned by a random 0.3 rad (mean per joint): implausible.
+Motion corrupted(const Motion& m, uint64_t seed) {
+  Motion c = m;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  for (int t = 0; t < c.frames; ++t)
+    for (int j = 1; j < c.joints(); ++j)
+      c.rotation(t, j) = so3::canonical_hemisphere(
+          so3::plus(c.rotation(t, j), Eigen::Vector3d(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * 0.3)));
+  return c;
+}
 
 double max_position_error(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
   double e = 0;
@@ -37,7 +58,8 @@ std::string html_report(const nlohmann::json& m) {
          std::to_string(m["motion"]["frames"].get<int>()) +
          " frames at 30 fps.</p><p>Files: <a href=\"motion.bvh\">motion.bvh</a> (canonical BVH), "
          "<a href=\"joints.npy\">joints.npy</a> (T,22,3), <a href=\"metrics.json\">metrics.json</a>.</p>"
-         "<h2>Checks</h2><table>" + rows + "</table>"
+         "<h2>Checks</h2><table>" + rows + "</table>" +
+         (m["fields"].is_null() ? std::string() : "<h2>Field values (mean over frames)</h2><pre>" + m["fields"].dump(2) + "</pre>") +
          "<p>The field-based tasks (denoise, in-between, fit2d, generate) are added to this report once a model is trained.</p>"
          "</body></html>\n";
 }
@@ -69,9 +91,21 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   const auto theta = integrate_states(st.theta.data(), st.omega.data(), st.acc.data(), st.frames - 1, st.joints, st.fps);
   double int_err = 0;
   for (size_t i = 0; i < theta.size(); ++i) int_err = std::max(int_err, so3::geodesic_distance(theta[i], st.theta[i]));
+  nlohmann::json fields = nullptr;
+  const std::string model_path = o.model.empty() ? shipped_model_path() : o.model;
+  if (std::filesystem::exists(model_path, ec)) {
+    const Model model = load_model(model_path);
+    const FrameScores clean = score_motion(model, m, &mlp::make_fast_evaluator);
+    const FrameScores noisy = score_motion(model, corrupted(m, o.seed), &mlp::make_fast_evaluator);
+    fields = {{"model", model_path},
+              {"clean_mean", {{"pose", mean(clean.pose)}, {"velocity", mean(clean.velocity)}, {"acceleration", mean(clean.acceleration)}}},
+              {"corrupted_0.3rad_mean",
+               {{"pose", mean(noisy.pose)}, {"velocity", mean(noisy.velocity)}, {"acceleration", mean(noisy.acceleration)}}}};
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   nlohmann::json metrics = {
+      {"fields", fields},
       {"command", "demo"},
       {"motion", {{"source", source}, {"frames", m.frames}, {"fps", m.fps}}},
       {"checks",
@@ -84,6 +118,12 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   write_metrics(o, metrics);
   std::printf("nrmf demo: %s, %d frames; BVH round trip max error %.2e m; re-integration error %.2e rad\n", source.c_str(),
               m.frames, bvh_err, int_err);
+  if (!fields.is_null())
+    std::printf("nrmf demo: field values, clean vs corrupted (0.3 rad per joint): pose %.4f vs %.4f, velocity %.4f vs %.4f, "
+                "acceleration %.4f vs %.4f\n",
+                fields["clean_mean"]["pose"].get<double>(), fields["corrupted_0.3rad_mean"]["pose"].get<double>(),
+                fields["clean_mean"]["velocity"].get<double>(), fields["corrupted_0.3rad_mean"]["velocity"].get<double>(),
+                fields["clean_mean"]["acceleration"].get<double>(), fields["corrupted_0.3rad_mean"]["acceleration"].get<double>());
   std::printf("nrmf demo: report written to %s/index.html (%.2f s)\n", a.out.c_str(), seconds);
 }
 
