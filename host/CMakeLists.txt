@@ -12,6 +12,7 @@ add_library(nrmf_host STATIC
   motion/motion.cpp
   motion/states.cpp
   motion/synthetic.cpp
+  motion/integrator.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp
@@ -30,6 +31,7 @@ add_executable(nrmf
   cli/commands_info.cpp
   cli/commands_check.cpp
   cli/commands_fields.cpp
+  cli/backend.cpp
   cli/demo.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)

@@ -1,10 +1,39 @@
-# Computing code: SO(3), skeleton and forward kinematics (DESIGN §5).
+# Computing code: SO(3), skeleton and forward kinematics, MLP, projection, Vulkan (DESIGN §5).
+set(NRMF_SHADERS dense_forward dense_backward affine projection_status pose_step motion_step)
+set(spv_dir ${CMAKE_BINARY_DIR}/shaders)
+file(MAKE_DIRECTORY ${spv_dir})
+set(spv_files "")
+foreach(s ${NRMF_SHADERS})
+  # --depfile makes a change to an included file (shaders/common.glsl) rebuild the shader.
+  add_custom_command(
+    OUTPUT ${spv_dir}/${s}.spv
+    COMMAND Vulkan::glslangValidator -V --target-env vulkan1.1 -I${CMAKE_SOURCE_DIR}/shaders
+            ${CMAKE_SOURCE_DIR}/shaders/${s}.comp -o ${spv_dir}/${s}.spv --depfile ${spv_dir}/${s}.spv.d
+    DEPENDS ${CMAKE_SOURCE_DIR}/shaders/${s}.comp
+    DEPFILE ${spv_dir}/${s}.spv.d
+    COMMENT "glslang: shaders/${s}.comp"
+    VERBATIM)
+  list(APPEND spv_files ${spv_dir}/${s}.spv)
+endforeach()
+add_custom_command(
+  OUTPUT ${spv_dir}/embedded_shaders.cpp
+  COMMAND ${CMAKE_COMMAND} -DDIR=${spv_dir} "-DNAMES=${NRMF_SHADERS}" -DOUT=${spv_dir}/embedded_shaders.cpp
+          -P ${CMAKE_SOURCE_DIR}/shaders/embed.cmake
+  DEPENDS ${spv_files} ${CMAKE_SOURCE_DIR}/shaders/embed.cmake
+  COMMENT "Embedding SPIR-V"
+  VERBATIM)
+
 add_library(nrmf_kernels STATIC
   skeleton/skeleton.cpp
   skeleton/forward_kinematics.cpp
   mlp/field_net.cpp
   mlp/reference.cpp
   mlp/fast.cpp
+  projection/rmf_grad.cpp
+  vulkan/context.cpp
+  vulkan/compute.cpp
+  vulkan/field_evaluator.cpp
+  ${spv_dir}/embedded_shaders.cpp
 )
 target_include_directories(nrmf_kernels PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(nrmf_kernels PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_link_libraries(nrmf_kernels PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX Vulkan::Vulkan)

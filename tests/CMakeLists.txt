@@ -5,6 +5,7 @@ add_executable(test_kernels
   kernels/test_so3.cpp
   kernels/test_skeleton.cpp
   kernels/test_mlp.cpp
+  kernels/test_projection.cpp
 )
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)
 gtest_discover_tests(test_kernels PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
@@ -16,11 +17,17 @@ add_executable(test_host
   host/test_states.cpp
   host/test_dataset.cpp
   host/test_fields.cpp
+  host/test_projection.cpp
   host/test_cli.cpp
 )
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main)
 target_compile_definitions(test_host PRIVATE
   NRMF_TEST_DATA="${NRMF_DEFAULT_DATA}"
-  NRMF_BINARY="$<TARGET_FILE:nrmf>")
+  NRMF_BINARY="$<TARGET_FILE:nrmf>"
+  NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_host nrmf)
 gtest_discover_tests(test_host PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
+
+add_executable(test_vulkan vulkan/test_vulkan.cpp)
+target_link_libraries(test_vulkan PRIVATE nrmf_kernels GTest::gtest_main)
+gtest_discover_tests(test_vulkan PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)

@@ -13,6 +13,7 @@ struct CommonOptions {
   int threads = 0;              // 0: OpenMP's default
   uint64_t seed = 0;
   std::string metrics_out;
+  std::string vk_device;        // --vk-device INDEX|NAME (else NRMF_VK_DEVICE)
 };
 
 // Adds --model, --backend, --threads, --seed, --metrics-out to a subcommand.
@@ -34,5 +35,6 @@ void register_demo(CLI::App& app, CommonOptions& o);
 void register_check(CLI::App& app, CommonOptions& o);
 void register_train(CLI::App& app, CommonOptions& o);
 void register_score(CLI::App& app, CommonOptions& o);
+void register_project(CLI::App& app, CommonOptions& o);
 
 }  // namespace nrmf::cli

@@ -3,11 +3,14 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "host/cli/backend.hpp"
 #include "host/cli/cli.hpp"
+#include "kernels/vulkan/field_evaluator.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/fields/train_model.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
+#include "kernels/projection/rmf_grad.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::cli {
@@ -72,8 +75,9 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Imported im = import_file(a.in);
+  const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
-  const FrameScores s = score_motion(model, im.motion, &mlp::make_fast_evaluator);
+  const FrameScores s = score_motion(model, im.motion, [&](const mlp::FieldNet& n) { return backend.make(n, 0); });
   const auto t2 = std::chrono::steady_clock::now();
   std::string csv = "frame,pose,velocity,acceleration\n";
   char line[128];
@@ -97,12 +101,91 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   for (float v : s.pose) mp += v;
   write_metrics(o, {{"command", "score"},
                     {"frames", im.motion.frames},
-                    {"backend", "cpu"},
+                    {"backend", backend.name},
+                    {"device", backend.device()},
                     {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
+struct ProjectArgs {
+  std::string in, out, rule = "group";
+  ProjectionOptions opt;
+};
+
+void run_project(const ProjectArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  Motion m = import_file(a.in).motion;
+  ProjectionOptions opt = a.opt;
+  opt.rule = a.rule == "nrdf" ? PoseStepRule::Nrdf : PoseStepRule::Group;
+  const int J = kModelledJoints;
+  std::vector<Quatd> theta(size_t(m.frames) * J);
+  for (int t = 0; t < m.frames; ++t)
+    for (int j = 0; j < J; ++j) theta[size_t(t) * J + j] = m.rotation(t, j + 1);
+  const Backend backend = open_backend(o);
+  const auto t1 = std::chrono::steady_clock::now();
+  std::vector<ProjectionResult> res;
+  if (backend.vk) {
+    // The whole loop runs on the device; the pose features are the quaternions themselves.
+    vk::VulkanFieldEvaluator dev(model.field(FieldKind::Pose), *backend.vk, 0);
+    std::vector<float> x(theta.size() * 4);
+    for (size_t i = 0; i < theta.size(); ++i) {
+      const Quatd q = so3::canonical_hemisphere(theta[i]);
+      x[4 * i] = float(q.w), x[4 * i + 1] = float(q.x), x[4 * i + 2] = float(q.y), x[4 * i + 3] = float(q.z);
+    }
+    res = dev.project(x.data(), m.frames, opt);
+    for (size_t i = 0; i < theta.size(); ++i) theta[i] = Quatd{x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]}.normalized();
+  } else {
+    auto eval = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
+    res = project_poses(*eval, theta.data(), m.frames, opt);
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  for (int t = 0; t < m.frames; ++t)
+    for (int j = 0; j < J; ++j) m.rotation(t, j + 1) = theta[size_t(t) * J + j];
+  bvh::write(to_bvh(m), a.out);
+  double f0 = 0, f1 = 0, iters = 0;
+  int converged = 0, max_it = 0;
+  for (const auto& r : res) {
+    f0 += r.f_initial, f1 += r.f_final, iters += r.iterations;
+    converged += r.converged;
+    max_it = std::max(max_it, r.iterations);
+  }
+  const double n = std::max(1, m.frames);
+  std::fprintf(stderr, "nrmf project: %d frames, pose field %.4f -> %.4f (mean), %d/%d converged, %.1f iterations on average\n",
+               m.frames, f0 / n, f1 / n, converged, m.frames, iters / n);
+  write_metrics(o, {{"command", "project"},
+                    {"frames", m.frames},
+                    {"rule", a.rule},
+                    {"backend", backend.name},
+                    {"device", backend.device()},
+                    {"alpha", opt.alpha},
+                    {"tolerance", opt.tolerance},
+                    {"pose_f_mean_before", f0 / n},
+                    {"pose_f_mean_after", f1 / n},
+                    {"converged", converged},
+                    {"iterations_mean", iters / n},
+                    {"iterations_max", max_it},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
+}
+
 }  // namespace
+
+void register_project(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<ProjectArgs>();
+  CLI::App* c = app.add_subcommand("project", "Project every frame's pose onto the pose field's zero-level set (RMF-Grad)");
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--out", a->out, "Projected canonical BVH")->required();
+  c->add_option("--rule", a->rule, "Pose step: group (exp map along the body-frame gradient) or nrdf")
+      ->check(CLI::IsMember({"group", "nrdf"}))
+      ->capture_default_str();
+  c->add_option("--alpha", a->opt.alpha, "Step size factor (step = alpha * f per joint)")->capture_default_str();
+  c->add_option("--iterations", a->opt.max_iterations, "Maximum iterations")->capture_default_str();
+  c->add_option("--tolerance", a->opt.tolerance, "Converged when f <= tolerance")->capture_default_str();
+  add_common_options(c, o);
+  c->callback([a, &o] { run_project(*a, o); });
+}
 
 void register_train(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<TrainArgs>();

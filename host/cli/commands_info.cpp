@@ -6,6 +6,7 @@
 
 #include "host/cli/cli.hpp"
 #include "host/fields/model.hpp"
+#include "kernels/vulkan/context.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::cli {
@@ -19,7 +20,18 @@ void register_info(CLI::App& app, CommonOptions& o) {
     const std::string data = default_data_dir();
     std::error_code ec;
     std::printf("nrmf %s\n", NRMF_VERSION);
-    std::printf("backends:\n  cpu     available (OpenMP, %d threads)\n  vulkan  not built in this version\n", omp_get_max_threads());
+    std::printf("backends:\n  cpu     available (OpenMP, %d threads)\n", omp_get_max_threads());
+    nlohmann::json devices = nlohmann::json::array();
+    try {
+      const auto devs = vk::list_devices();
+      std::printf("  vulkan  %zu device%s\n", devs.size(), devs.size() == 1 ? "" : "s");
+      for (const auto& d : devs) {
+        std::printf("    [%d] %s (%s), driver %s, Vulkan %s\n", d.index, d.name.c_str(), d.type.c_str(), d.driver.c_str(), d.api_string().c_str());
+        devices.push_back({{"index", d.index}, {"name", d.name}, {"type", d.type}, {"driver", d.driver}, {"api", d.api_string()}});
+      }
+    } catch (const Error& e) {
+      std::printf("  vulkan  unavailable (%s)\n", e.what());
+    }
     nlohmann::json model_info = {{"path", model}};
     if (std::filesystem::exists(model, ec)) {
       // A broken model is reported, not fatal: info is what a user runs to find out what is wrong.
@@ -42,7 +54,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
     }
     std::printf("data:  %s (%s)\n", data.c_str(), std::filesystem::is_directory(data, ec) ? "present" : "not found");
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
-    write_metrics(o, {{"command", "info"}, {"model", model_info}, {"data", data}});
+    write_metrics(o, {{"command", "info"}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
   });
 }
 

@@ -17,11 +17,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--threads", o.threads, "CPU threads (0: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--seed", o.seed, "Random seed");
   cmd->add_option("--metrics-out", o.metrics_out, "Write timings and statistics as JSON");
+  cmd->add_option("--vk-device", o.vk_device, "Vulkan device index or name (else $NRMF_VK_DEVICE)");
 }
 
 void apply_common_options(const CommonOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  if (o.backend == "vulkan") throw Error("backend 'vulkan' is not available in this build (use --backend cpu)");
   if (!o.metrics_out.empty()) require_output_dir(o.metrics_out);
 }
 
@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   register_check(app, common);
   register_train(app, common);
   register_score(app, common);
+  register_project(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,7 +7,7 @@
 
 namespace nrmf {
 
-FrameScores score_motion(const Model& model, const Motion& m, EvaluatorFactory make) {
+FrameScores score_motion(const Model& model, const Motion& m, const EvaluatorFactory& make) {
   if (!m.skeleton.same_topology(model.skeleton)) throw Error("the motion's skeleton is not the model's");
   const MotionStates st = compute_states(m);
   FrameScores out;

@@ -2,6 +2,7 @@
 // f_a(a_t | theta_t, w_t) with the forward-difference states of DESIGN §2.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "host/fields/model.hpp"
@@ -17,7 +18,7 @@ struct FrameScores {
 };
 
 // One evaluator per field, created by make(net) (the backend choice).
-using EvaluatorFactory = std::unique_ptr<mlp::FieldEvaluator> (*)(const mlp::FieldNet&);
-FrameScores score_motion(const Model& model, const Motion& m, EvaluatorFactory make);
+using EvaluatorFactory = std::function<std::unique_ptr<mlp::FieldEvaluator>(const mlp::FieldNet&)>;
+FrameScores score_motion(const Model& model, const Motion& m, const EvaluatorFactory& make);
 
 }  // namespace nrmf

@@ -1,0 +1,131 @@
+// RMF-Grad projection loops over a batch (issue 5 item 1). Each iteration is one batched field
+// evaluation with input gradient; converged samples leave the batch.
+#include "kernels/projection/rmf_grad.hpp"
+
+#include <cmath>
+
+namespace nrmf {
+
+using Eigen::Vector3d;
+constexpr int J = kModelledJoints;
+
+Vector3d body_gradient(const Quatd& q, const Quatd& g) { return 0.5 * (q.conjugate() * g).vec(); }
+
+namespace {
+
+void pose_features(const Quatd* q, float* x) {
+  for (int j = 0; j < J; ++j) {
+    const Quatd c = so3::canonical_hemisphere(q[j]);
+    x[4 * j] = float(c.w), x[4 * j + 1] = float(c.x), x[4 * j + 2] = float(c.y), x[4 * j + 3] = float(c.z);
+  }
+}
+
+void motion_features(int kind, const Quatd* q, const Vector3d* w, const Vector3d* v, double fps, float* x) {
+  const int D = 4 + 3 * kind;
+  for (int j = 0; j < J; ++j) {
+    float* o = x + j * D;
+    const Quatd c = so3::canonical_hemisphere(q[j]);
+    o[0] = float(c.w), o[1] = float(c.x), o[2] = float(c.y), o[3] = float(c.z);
+    const Vector3d& om = kind == 1 ? v[j] : w[j];
+    for (int a = 0; a < 3; ++a) o[4 + a] = float(om[a] / fps);
+    if (kind == 2)
+      for (int a = 0; a < 3; ++a) o[7 + a] = float(v[j][a] / (fps * fps));
+  }
+}
+
+}  // namespace
+
+std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
+  std::vector<ProjectionResult> res(batch);
+  std::vector<int> active;
+  for (int i = 0; i < batch; ++i) active.push_back(i);
+  std::vector<double> last(batch, 1e300);
+  std::vector<float> x, f, g;
+  for (int it = 0; !active.empty(); ++it) {
+    const int n = int(active.size());
+    x.resize(size_t(n) * J * 4), f.resize(n), g.resize(size_t(n) * J * 4);
+    for (int k = 0; k < n; ++k) pose_features(theta + size_t(active[k]) * J, &x[size_t(k) * J * 4]);
+    field.forward_grad(x.data(), n, f.data(), g.data());
+    std::vector<int> next;
+    for (int k = 0; k < n; ++k) {
+      const int i = active[k];
+      ProjectionResult& r = res[i];
+      if (it == 0) r.f_initial = f[k];
+      r.f_final = f[k];
+      r.iterations = it;
+      r.converged = f[k] <= o.tolerance;
+      const bool stalled = last[i] - f[k] < o.min_decrease;
+      if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) continue;
+      last[i] = f[k];
+      next.push_back(i);
+      Quatd* q = theta + size_t(i) * J;
+      for (int j = 0; j < J; ++j) {
+        const float* gj = &g[(size_t(k) * J + j) * 4];
+        // The feature is the w >= 0 representative; the gradient follows its sign.
+        const double s = q[j].w < 0 ? -1.0 : 1.0;
+        const Quatd gq{s * gj[0], s * gj[1], s * gj[2], s * gj[3]};
+        const double step = o.alpha * f[k];
+        if (o.rule == PoseStepRule::Group) {
+          const Vector3d b = body_gradient(q[j], gq);
+          const double nb = b.norm();
+          if (nb > 1e-12) q[j] = so3::plus(q[j], Vector3d(-step * b / nb));
+        } else {
+          const double d = gq.dot(q[j]);
+          const Quatd t{gq.w - d * q[j].w, gq.x - d * q[j].x, gq.y - d * q[j].y, gq.z - d * q[j].z};
+          const double nt = t.norm();
+          if (nt > 1e-12) q[j] = Quatd{q[j].w - step * t.w / nt, q[j].x - step * t.x / nt, q[j].y - step * t.y / nt, q[j].z - step * t.z / nt}.normalized();
+        }
+        q[j] = so3::canonical_hemisphere(q[j].normalized());
+      }
+    }
+    active.swap(next);
+  }
+  return res;
+}
+
+std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kind, const Quatd* theta, const Vector3d* omega,
+                                             Vector3d* v, int batch, double fps, const ProjectionOptions& o) {
+  const int D = 4 + 3 * kind;
+  std::vector<ProjectionResult> res(batch);
+  std::vector<int> active;
+  for (int i = 0; i < batch; ++i) active.push_back(i);
+  std::vector<double> last(batch, 1e300);
+  std::vector<float> x, f, g;
+  // The field sees v / fps^kind; its gradient in v's own units carries that factor.
+  const double unit = kind == 1 ? fps : fps * fps;
+  for (int it = 0; !active.empty(); ++it) {
+    const int n = int(active.size());
+    x.resize(size_t(n) * J * D), f.resize(n), g.resize(size_t(n) * J * D);
+    for (int k = 0; k < n; ++k) {
+      const size_t i = size_t(active[k]) * J;
+      motion_features(kind, theta + i, omega ? omega + i : nullptr, v + i, fps, &x[size_t(k) * J * D]);
+    }
+    field.forward_grad(x.data(), n, f.data(), g.data());
+    std::vector<int> next;
+    for (int k = 0; k < n; ++k) {
+      const int i = active[k];
+      ProjectionResult& r = res[i];
+      if (it == 0) r.f_initial = f[k];
+      r.f_final = f[k];
+      r.iterations = it;
+      r.converged = f[k] <= o.tolerance;
+      const bool stalled = last[i] - f[k] < o.min_decrease;
+      if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) continue;
+      last[i] = f[k];
+      next.push_back(i);
+      double n2 = 0;
+      std::vector<Vector3d> gv(J);
+      for (int j = 0; j < J; ++j) {
+        const float* gj = &g[(size_t(k) * J + j) * D + (kind == 1 ? 4 : 7)];
+        gv[j] = Vector3d(gj[0], gj[1], gj[2]) / unit;
+        n2 += gv[j].squaredNorm();
+      }
+      if (n2 < 1e-30) continue;
+      for (int j = 0; j < J; ++j) v[size_t(i) * J + j] -= o.eta * f[k] * gv[j] / n2;
+    }
+    active.swap(next);
+  }
+  return res;
+}
+
+}  // namespace nrmf

@@ -1,0 +1,66 @@
+// Buffer and pipeline creation for the Vulkan backend.
+#include "kernels/vulkan/compute.hpp"
+
+#include "kernels/error.hpp"
+
+namespace nrmf::vk {
+
+Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
+  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  bi.size = bytes;
+  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  check(vkCreateBuffer(c.device(), &bi, nullptr, &buffer_), "vkCreateBuffer");
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(c.device(), buffer_, &req);
+  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  ai.allocationSize = req.size;
+  ai.memoryTypeIndex = c.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  const VkResult r = vkAllocateMemory(c.device(), &ai, nullptr, &memory_);
+  if (r != VK_SUCCESS) {
+    vkDestroyBuffer(c.device(), buffer_, nullptr);
+    throw Error("vulkan: cannot allocate " + std::to_string(bytes >> 20) + " MiB of device memory");
+  }
+  check(vkBindBufferMemory(c.device(), buffer_, memory_, 0), "vkBindBufferMemory");
+  check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+}
+
+Buffer::~Buffer() {
+  if (mapped_) vkUnmapMemory(c_.device(), memory_);
+  if (buffer_) vkDestroyBuffer(c_.device(), buffer_, nullptr);
+  if (memory_) vkFreeMemory(c_.device(), memory_, nullptr);
+}
+
+Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, int bindings, uint32_t push_bytes, const std::string& name)
+    : c_(c) {
+  VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  si.codeSize = words * 4;
+  si.pCode = spirv;
+  check(vkCreateShaderModule(c.device(), &si, nullptr, &module_), ("vkCreateShaderModule " + name).c_str());
+  std::vector<VkDescriptorSetLayoutBinding> b(bindings);
+  for (int i = 0; i < bindings; ++i) b[i] = {uint32_t(i), VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  li.bindingCount = uint32_t(bindings);
+  li.pBindings = b.data();
+  check(vkCreateDescriptorSetLayout(c.device(), &li, nullptr, &set_layout_), "vkCreateDescriptorSetLayout");
+  VkPushConstantRange pr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &set_layout_;
+  pli.pushConstantRangeCount = push_bytes ? 1 : 0;
+  pli.pPushConstantRanges = &pr;
+  check(vkCreatePipelineLayout(c.device(), &pli, nullptr, &layout_), "vkCreatePipelineLayout");
+  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
+  ci.layout = layout_;
+  check(vkCreateComputePipelines(c.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), ("vkCreateComputePipelines " + name).c_str());
+}
+
+Pipeline::~Pipeline() {
+  if (pipeline_) vkDestroyPipeline(c_.device(), pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(c_.device(), layout_, nullptr);
+  if (set_layout_) vkDestroyDescriptorSetLayout(c_.device(), set_layout_, nullptr);
+  if (module_) vkDestroyShaderModule(c_.device(), module_, nullptr);
+}
+
+}  // namespace nrmf::vk

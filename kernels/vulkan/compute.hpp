@@ -1,0 +1,57 @@
+// Buffers (host-visible, coherent, mapped once for their lifetime) and compute pipelines built
+// from SPIR-V embedded in the binary (issue 4; DESIGN §7: plain vkAllocateMemory suffices).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "kernels/vulkan/context.hpp"
+
+namespace nrmf::vk {
+
+class Buffer {
+ public:
+  Buffer(const Context& c, size_t bytes);
+  ~Buffer();
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  VkBuffer handle() const { return buffer_; }
+  float* data() const { return static_cast<float*>(mapped_); }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  const Context& c_;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  void* mapped_ = nullptr;
+  size_t bytes_ = 0;
+};
+
+// A compute pipeline over `bindings` storage buffers (set 0, bindings 0..n-1) with push constants.
+class Pipeline {
+ public:
+  Pipeline(const Context& c, const uint32_t* spirv, size_t words, int bindings, uint32_t push_bytes, const std::string& name);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+  VkPipeline handle() const { return pipeline_; }
+  VkPipelineLayout layout() const { return layout_; }
+  VkDescriptorSetLayout set_layout() const { return set_layout_; }
+
+ private:
+  const Context& c_;
+  VkShaderModule module_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+};
+
+// The embedded shaders (generated at build time from shaders/*.comp by glslangValidator).
+struct Spirv {
+  const uint32_t* words;
+  size_t count;
+};
+Spirv shader(const std::string& name);  // "dense_forward", ...; throws for unknown names
+
+}  // namespace nrmf::vk

@@ -1,0 +1,41 @@
+// The Vulkan field evaluator behind mlp::FieldEvaluator (issue 4): the whole network as one
+// command buffer of per-layer dispatches, and a device-resident RMF-Grad loop (no host round trip
+// per iteration). Buffers and pipelines are created once per evaluator and reused.
+#pragma once
+
+#include <memory>
+
+#include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/rmf_grad.hpp"
+#include "kernels/vulkan/context.hpp"
+
+namespace nrmf::vk {
+
+class VulkanFieldEvaluator : public mlp::FieldEvaluator {
+ public:
+  // kind: 0 pose, 1 velocity, 2 acceleration (which components a projection step moves).
+  VulkanFieldEvaluator(const mlp::FieldNet& net, Context& ctx, int kind);
+  ~VulkanFieldEvaluator() override;
+  const char* name() const override { return "vulkan"; }
+  void forward(const float* x, int batch, float* f) override;
+  void forward_grad(const float* x, int batch, float* f, float* dfdx) override;
+  // Training stays on the CPU; this throws nrmf::Error.
+  void backward_params(const float* x, int batch, const float* dl_df, float* f, float* grad) override;
+
+  // The RMF-Grad loop on the device. x: batch raw feature rows, moved in place (pose: q; velocity
+  // and acceleration: their moving components). Same semantics as project_poses/project_motion.
+  std::vector<ProjectionResult> project(float* x, int batch, const ProjectionOptions& o);
+  // Seconds of device time of the last submission (timestamp queries), or -1 when unsupported.
+  double last_device_seconds() const;
+
+  static constexpr int kCapacity = 4096;  // samples per submission
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The CPU-side factory used by the commands (`--backend vulkan`).
+std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, int kind);
+
+}  // namespace nrmf::vk

@@ -1,0 +1,26 @@
+#version 450
+// Per-sample bookkeeping of one RMF-Grad iteration: record f, count the iteration, and stop the
+// sample when f <= tolerance, the iteration budget is spent, or f stopped decreasing. Mirrors the
+// stopping test of nrmf::project_poses / project_motion (kernels/projection/rmf_grad.cpp).
+#extension GL_GOOGLE_include_directive : require
+layout(local_size_x = 64) in;
+#include "common.glsl"
+
+layout(push_constant) uniform Push {
+  uint batch, iteration, max_iterations, off_f;
+  uint off_done, off_last, off_final, off_iters;
+  float tolerance, min_decrease;
+} pc;
+
+void main() {
+  uint s = gl_GlobalInvocationID.x;
+  if (s >= pc.batch || w[pc.off_done + s] != 0.0) return;
+  float f = w[pc.off_f + s];
+  w[pc.off_final + s] = f;
+  w[pc.off_iters + s] = float(pc.iteration);
+  bool stalled = pc.iteration > 0u && w[pc.off_last + s] - f < pc.min_decrease;
+  if (f <= pc.tolerance || pc.iteration >= pc.max_iterations || stalled)
+    w[pc.off_done + s] = 1.0;
+  else
+    w[pc.off_last + s] = f;
+}

@@ -1,0 +1,106 @@
+// RMF-Grad and the RMF-Integrator on the shipped model and real motion (issue 5 items 1-2):
+// projection lowers f and brings noisy poses closer to their clean source; the integrator
+// without projection reproduces clean data exactly and with projection stays on the set.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "host/import/import.hpp"
+#include "host/motion/integrator.hpp"
+#include "host/motion/states.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr int J = kModelledJoints;
+
+std::string shipped_model() {
+  const std::string p = std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
+  return std::filesystem::exists(p) ? p : "";
+}
+
+MotionStates walk_states() {
+  const std::string path = test::data_file("cmu/07_05.bvh");
+  return path.empty() ? MotionStates{} : compute_states(import_file(path).motion);
+}
+
+}  // namespace
+
+TEST(RmfGrad, NoisyPosesMoveTowardTheirCleanSource) {
+  const std::string model_path = shipped_model();
+  NRMF_REQUIRE_DATA(model_path);
+  const MotionStates st = walk_states();
+  NRMF_REQUIRE_DATA(std::string(st.frames ? "ok" : ""));
+  const Model model = load_model(model_path);
+  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0, 1);
+  const int batch = std::min(200, st.frames);
+  std::vector<Quatd> clean(st.theta.begin(), st.theta.begin() + long(batch) * J), noisy = clean;
+  for (auto& q : noisy) q = so3::canonical_hemisphere(so3::plus(q, Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized() * 0.3)));
+  double before = 0, after = 0;
+  for (int i = 0; i < batch; ++i) before += so3::pose_distance(&noisy[size_t(i) * J], &clean[size_t(i) * J], J);
+  for (PoseStepRule rule : {PoseStepRule::Group, PoseStepRule::Nrdf}) {
+    auto theta = noisy;
+    ProjectionOptions o;
+    o.rule = rule;
+    const auto res = project_poses(*pose, theta.data(), batch, o);
+    after = 0;
+    int decreased = 0;
+    for (int i = 0; i < batch; ++i) {
+      after += so3::pose_distance(&theta[size_t(i) * J], &clean[size_t(i) * J], J);
+      decreased += res[i].f_final < res[i].f_initial;
+    }
+    EXPECT_EQ(decreased, batch);
+    EXPECT_LT(after, 0.8 * before) << "mean d_R to the clean pose: " << before / batch << " -> " << after / batch;
+  }
+}
+
+TEST(RmfIntegrator, WithoutProjectionReproducesCleanData) {
+  const std::string model_path = shipped_model();
+  NRMF_REQUIRE_DATA(model_path);
+  const MotionStates st = walk_states();
+  NRMF_REQUIRE_DATA(std::string(st.frames ? "ok" : ""));
+  const Model model = load_model(model_path);
+  IntegratorOptions o;
+  o.project = false;
+  const int steps = std::min(60, st.frames - 1);
+  const Rollout r = integrate(model, st.theta.data(), st.omega.data(), st.acc.data(), steps, o);
+  double worst = 0;
+  for (size_t i = 0; i < r.theta.size(); ++i) worst = std::max(worst, so3::geodesic_distance(r.theta[i], st.theta[i]));
+  EXPECT_LT(worst, 1e-9);
+}
+
+TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
+  const std::string model_path = shipped_model();
+  NRMF_REQUIRE_DATA(model_path);
+  const MotionStates st = walk_states();
+  NRMF_REQUIRE_DATA(std::string(st.frames ? "ok" : ""));
+  const Model model = load_model(model_path);
+  // Start from a perturbed state and roll out 150 steps (5 s) with no acceleration proposal.
+  std::vector<Quatd> th(st.theta.begin(), st.theta.begin() + J);
+  std::vector<Vector3d> w(st.omega.begin(), st.omega.begin() + J);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  for (auto& q : th) q = so3::plus(q, Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized() * 0.15));
+  for (auto& v : w) v += Vector3d(n(rng), n(rng), n(rng)) * 1.0;
+  IntegratorOptions on, off;
+  off.project = false;
+  const Rollout a = integrate(model, th.data(), w.data(), nullptr, 150, on);
+  const Rollout b = integrate(model, th.data(), w.data(), nullptr, 150, off);
+  auto mean = [](const std::vector<float>& v) {
+    double s = 0;
+    for (float x : v) s += x;
+    return s / double(v.size());
+  };
+  for (const auto& q : a.theta) ASSERT_TRUE(std::isfinite(q.w));
+  // Measured with the shipped model (3 iterations per step): mean pose f 0.11 projected vs 0.73
+  // unprojected, velocity 0.016 vs 0.10; the first second stays near clean-data values.
+  EXPECT_LT(mean(a.f_pose), 0.25 * mean(b.f_pose)) << mean(a.f_pose) << " vs " << mean(b.f_pose);
+  EXPECT_LT(mean(a.f_velocity), 0.5 * mean(b.f_velocity)) << mean(a.f_velocity) << " vs " << mean(b.f_velocity);
+  const std::vector<float> first_second(a.f_pose.begin(), a.f_pose.begin() + 30);
+  EXPECT_LT(mean(first_second), 0.05);
+}

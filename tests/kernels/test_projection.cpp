@@ -1,0 +1,164 @@
+// RMF-Grad mechanics on analytic fields: the exact distance to one pose (and to one velocity),
+// with exact gradients, so the projection must land on the target; the body-frame gradient
+// against finite differences.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "kernels/projection/rmf_grad.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr int J = kModelledJoints;
+
+// f(q) = mean_j arccos |<q_j, p_j>|: the pose distance to p, an exact distance field.
+class PoseDistance final : public mlp::FieldEvaluator {
+ public:
+  explicit PoseDistance(std::vector<Quatd> p) : p_(std::move(p)) {}
+  const char* name() const override { return "analytic"; }
+  void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
+  void forward_grad(const float* x, int batch, float* f, float* g) override { run(x, batch, f, g); }
+  void backward_params(const float*, int, const float*, float*, float*) override {}
+
+ private:
+  void run(const float* x, int batch, float* f, float* g) const {
+    for (int i = 0; i < batch; ++i) {
+      double s = 0;
+      for (int j = 0; j < J; ++j) {
+        const float* q = x + (size_t(i) * J + j) * 4;
+        const double d = q[0] * p_[j].w + q[1] * p_[j].x + q[2] * p_[j].y + q[3] * p_[j].z;
+        const double c = std::min(1.0, std::abs(d));
+        s += std::acos(c);
+        if (g) {
+          const double k = c < 1 - 1e-12 ? -(d < 0 ? -1.0 : 1.0) / std::sqrt(1 - c * c) / J : 0.0;
+          float* gj = g + (size_t(i) * J + j) * 4;
+          gj[0] = float(k * p_[j].w), gj[1] = float(k * p_[j].x), gj[2] = float(k * p_[j].y), gj[3] = float(k * p_[j].z);
+        }
+      }
+      f[i] = float(s / J);
+    }
+  }
+  std::vector<Quatd> p_;
+};
+
+// f(w | theta) = |w - target| / fps over all joints stacked (one Euclidean distance, ignoring the
+// conditioning): the Newton step then shrinks f by exactly (1 - eta) per iteration.
+class VelocityDistance final : public mlp::FieldEvaluator {
+ public:
+  explicit VelocityDistance(std::vector<Vector3d> t) : t_(std::move(t)) {}
+  const char* name() const override { return "analytic"; }
+  void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
+  void forward_grad(const float* x, int batch, float* f, float* g) override { run(x, batch, f, g); }
+  void backward_params(const float*, int, const float*, float*, float*) override {}
+
+ private:
+  void run(const float* x, int batch, float* f, float* g) const {
+    for (int i = 0; i < batch; ++i) {
+      std::vector<Vector3d> d(J);
+      double s2 = 0;
+      for (int j = 0; j < J; ++j) {
+        const float* w = x + (size_t(i) * J + j) * 7 + 4;  // the feature is w / fps
+        d[j] = Vector3d(w[0], w[1], w[2]) - t_[j] / 30.0;
+        s2 += d[j].squaredNorm();
+      }
+      const double n = std::sqrt(s2);
+      f[i] = float(n);
+      if (g)
+        for (int j = 0; j < J; ++j) {
+          float* gj = g + (size_t(i) * J + j) * 7;
+          for (int a = 0; a < 7; ++a) gj[a] = 0;
+          for (int a = 0; a < 3; ++a) gj[4 + a] = float(n > 1e-12 ? d[j][a] / n : 0.0);
+        }
+    }
+  }
+  std::vector<Vector3d> t_;
+};
+
+std::vector<Quatd> random_pose(std::mt19937& rng, double s) {
+  std::normal_distribution<double> n(0, s);
+  std::vector<Quatd> q(J);
+  for (auto& r : q) r = so3::canonical_hemisphere(so3::exp_quat(Vector3d(n(rng), n(rng), n(rng))));
+  return q;
+}
+
+}  // namespace
+
+TEST(Projection, BodyGradientMatchesFiniteDifference) {
+  // f(q) = <c, q> for a fixed 4-vector c: the quaternion gradient is c.
+  const Quatd c{0.3, -0.5, 0.2, 0.7};
+  const Quatd q = so3::exp_quat(Vector3d(0.4, -0.2, 0.9));
+  const Vector3d b = body_gradient(q, c);
+  const double h = 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    const double fp = c.dot(so3::plus(q, Vector3d(Vector3d::Unit(k) * h)));
+    const double fm = c.dot(so3::plus(q, Vector3d(Vector3d::Unit(k) * -h)));
+    EXPECT_NEAR((fp - fm) / (2 * h), b[k], 1e-8);
+  }
+}
+
+TEST(Projection, PosesLandOnAnExactDistanceField) {
+  std::mt19937 rng(1);
+  const std::vector<Quatd> target = random_pose(rng, 0.6);
+  PoseDistance field(target);
+  const int batch = 20;
+  for (PoseStepRule rule : {PoseStepRule::Group, PoseStepRule::Nrdf}) {
+    std::vector<Quatd> theta;
+    std::vector<double> before;
+    for (int i = 0; i < batch; ++i) {
+      auto q = target;
+      for (auto& r : q) r = so3::canonical_hemisphere(so3::plus(r, Vector3d(Vector3d::Random() * 0.3)));
+      before.push_back(so3::pose_distance(q.data(), target.data(), J));
+      theta.insert(theta.end(), q.begin(), q.end());
+    }
+    ProjectionOptions o;
+    o.rule = rule;
+    o.alpha = 0.9;
+    o.max_iterations = 60;
+    o.tolerance = 1e-4;
+    const auto res = project_poses(field, theta.data(), batch, o);
+    for (int i = 0; i < batch; ++i) {
+      const double after = so3::pose_distance(&theta[size_t(i) * J], target.data(), J);
+      EXPECT_LT(after, 0.05 * before[i]) << "sample " << i;
+      EXPECT_LT(res[i].f_final, res[i].f_initial);
+      EXPECT_NEAR(res[i].f_initial, before[i], 1e-5);
+      EXPECT_GT(res[i].iterations, 0);
+    }
+  }
+}
+
+TEST(Projection, ReportsNonConvergenceAsAValue) {
+  std::mt19937 rng(2);
+  const std::vector<Quatd> target = random_pose(rng, 0.6);
+  PoseDistance field(target);
+  std::vector<Quatd> theta = random_pose(rng, 0.6);
+  ProjectionOptions o;
+  o.max_iterations = 1;
+  o.tolerance = 1e-9;
+  const auto res = project_poses(field, theta.data(), 1, o);
+  EXPECT_FALSE(res[0].converged);
+  EXPECT_EQ(res[0].iterations, 1);
+}
+
+TEST(Projection, VelocitiesTakeNewtonStepsToTheSet) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 2.0);
+  std::vector<Vector3d> target(J);
+  for (auto& t : target) t = Vector3d(n(rng), n(rng), n(rng));
+  VelocityDistance field(target);
+  const std::vector<Quatd> theta = random_pose(rng, 0.3);
+  std::vector<Vector3d> w(J);
+  for (int j = 0; j < J; ++j) w[j] = target[j] + Vector3d(n(rng), n(rng), n(rng));
+  ProjectionOptions o;
+  o.max_iterations = 40;
+  o.tolerance = 1e-5;
+  const auto res = project_motion(field, 1, theta.data(), nullptr, w.data(), 1, 30.0, o);
+  EXPECT_TRUE(res[0].converged) << res[0].f_final;
+  double err2 = 0;
+  for (int j = 0; j < J; ++j) err2 += (w[j] - target[j]).squaredNorm();
+  EXPECT_LT(std::sqrt(err2) / 30.0, 1e-4);
+  // Geometric decrease by (1 - eta) = 0.5 per iteration: about log2(f0 / tol) iterations.
+  EXPECT_LE(res[0].iterations, int(std::ceil(std::log2(res[0].f_initial / o.tolerance))) + 2);
+}

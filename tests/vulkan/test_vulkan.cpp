@@ -1,0 +1,192 @@
+// Vulkan backend parity on the available device (lavapipe in CI) against the CPU reference and
+// the fast path: values, input gradients, the loop-limit guard batch (>= 65536) and a device
+// projection loop; device selection errors. Validation is on and any validation error fails.
+// No device: a failure in CI (CI set), a visible skip elsewhere.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <random>
+
+#include "kernels/error.hpp"
+#include "kernels/mlp/evaluator.hpp"
+#include "kernels/vulkan/field_evaluator.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+
+namespace {
+
+constexpr int J = kModelledJoints;
+
+class VulkanTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    try {
+      vk::ContextOptions o;
+      o.validation = true;
+      o.quiet = true;
+      ctx_ = std::make_unique<vk::Context>(o);
+    } catch (const Error& e) {
+      if (std::getenv("CI")) FAIL() << "no Vulkan device opened in CI: " << e.what();
+      GTEST_SKIP() << "no Vulkan device: " << e.what();
+    }
+  }
+  void TearDown() override {
+    if (ctx_) {
+      EXPECT_EQ(ctx_->validation_errors(), 0) << "validation errors were reported";
+    }
+  }
+  std::unique_ptr<vk::Context> ctx_;
+};
+
+mlp::FieldNet random_net(int in_dim, uint64_t seed) {
+  mlp::FieldNetSpec s;
+  s.parents = mlp::modelled_parents();
+  s.in_dim = in_dim;
+  mlp::FieldNet n = mlp::FieldNet::create(s, seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-0.2f, 0.2f), sc(0.5f, 2.0f);
+  for (auto& m : n.input_mean) m = u(rng);
+  for (auto& c : n.input_scale) c = sc(rng);
+  for (const auto& v : n.dec)
+    for (int o = 0; o < v.out; ++o) n.params[v.b + o] = u(rng) * 0.1f;
+  return n;
+}
+
+std::vector<float> quaternion_inputs(const mlp::FieldNet& n, int batch, uint64_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 0.5);
+  const int I = n.spec.in_dim;
+  std::vector<float> x(size_t(batch) * n.spec.input_size());
+  for (int i = 0; i < batch; ++i)
+    for (int j = 0; j < J; ++j) {
+      float* o = &x[(size_t(i) * J + j) * I];
+      const Quatd q = so3::canonical_hemisphere(so3::exp_quat(Vector3d(g(rng), g(rng), g(rng))));
+      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
+      for (int k = 4; k < I; ++k) o[k] = float(g(rng) * 0.05);
+    }
+  return x;
+}
+
+// Values within `vt` relative (floor 1e-3), gradients within `gt` of each sample's gradient norm
+// per element and gt/10 on average.
+void expect_parity(const std::vector<float>& f, const std::vector<float>& fr, const std::vector<float>& g, const std::vector<float>& gr,
+                   int D, double vt, double gt, const std::string& what) {
+  double worst_v = 0, worst_g = 0, mean_g = 0;
+  const size_t n = f.size();
+  for (size_t i = 0; i < n; ++i) {
+    worst_v = std::max(worst_v, std::abs(f[i] - fr[i]) / std::max(1e-3, double(std::abs(fr[i]))));
+    double r2 = 0;
+    for (int k = 0; k < D; ++k) r2 += double(gr[i * D + k]) * gr[i * D + k];
+    const double scale = std::max(std::sqrt(r2), 1e-6);
+    double sum = 0;
+    for (int k = 0; k < D; ++k) {
+      const double e = std::abs(g[i * D + k] - gr[i * D + k]) / scale;
+      worst_g = std::max(worst_g, e);
+      sum += e;
+    }
+    mean_g += sum / D;
+  }
+  EXPECT_LT(worst_v, vt) << what;
+  EXPECT_LT(worst_g, gt) << what;
+  EXPECT_LT(mean_g / double(n), gt / 10) << what;
+}
+
+}  // namespace
+
+TEST_F(VulkanTest, ListsTheDevice) {
+  const auto devs = vk::list_devices();
+  ASSERT_FALSE(devs.empty());
+  EXPECT_FALSE(ctx_->device_info().name.empty());
+  EXPECT_GE(VK_API_VERSION_MINOR(ctx_->device_info().api_version), 1u);
+}
+
+TEST_F(VulkanTest, BadSelectionsAreClearErrors) {
+  vk::ContextOptions o;
+  o.device = "99";
+  try {
+    vk::Context c(o);
+    FAIL() << "index 99 opened";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("found:"), std::string::npos) << e.what();
+  }
+  o.device = "no-such-gpu";
+  EXPECT_THROW(vk::Context c(o), Error);
+}
+
+TEST_F(VulkanTest, MatchesReferenceOnValuesAndGradients) {
+  for (int in_dim : {4, 7, 10}) {
+    const mlp::FieldNet n = random_net(in_dim, 11 + in_dim);
+    auto ref = mlp::make_reference_evaluator(n);
+    vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+    const int D = n.spec.input_size();
+    for (int batch : {1, 63, 64, 1000}) {
+      const auto x = quaternion_inputs(n, batch, 100 + batch);
+      std::vector<float> fr(batch), gr(size_t(batch) * D), f(batch), g(size_t(batch) * D), f2(batch);
+      ref->forward_grad(x.data(), batch, fr.data(), gr.data());
+      vke.forward_grad(x.data(), batch, f.data(), g.data());
+      vke.forward(x.data(), batch, f2.data());
+      expect_parity(f, fr, g, gr, D, 1e-4, 1e-3, "in_dim " + std::to_string(in_dim) + " batch " + std::to_string(batch));
+      for (int i = 0; i < batch; ++i) EXPECT_EQ(f2[i], f[i]);
+    }
+  }
+}
+
+TEST_F(VulkanTest, LargeBatchGuardsTheLoopLimit) {
+  // 65 600 samples: several submissions, every invocation's loops far below lavapipe's limit.
+  const mlp::FieldNet n = random_net(4, 3);
+  const int batch = 65600, D = n.spec.input_size();
+  const auto x = quaternion_inputs(n, batch, 9);
+  std::vector<float> f(batch), g(size_t(batch) * D), fc(batch), gc(size_t(batch) * D);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  vke.forward_grad(x.data(), batch, f.data(), g.data());
+  mlp::make_fast_evaluator(n)->forward_grad(x.data(), batch, fc.data(), gc.data());
+  expect_parity(f, fc, g, gc, D, 1e-4, 1e-3, "batch 65600 vs fast");
+  // A sample of the rows against the reference oracle as well.
+  std::vector<float> xs, fs, gs;
+  for (int i = 0; i < batch; i += 641) {
+    xs.insert(xs.end(), x.begin() + long(i) * D, x.begin() + long(i + 1) * D);
+    fs.push_back(f[i]);
+    gs.insert(gs.end(), g.begin() + long(i) * D, g.begin() + long(i + 1) * D);
+  }
+  const int m = int(fs.size());
+  std::vector<float> fr(m), gr(size_t(m) * D);
+  mlp::make_reference_evaluator(n)->forward_grad(xs.data(), m, fr.data(), gr.data());
+  expect_parity(fs, fr, gs, gr, D, 1e-4, 1e-3, "batch 65600 sample vs reference");
+}
+
+TEST_F(VulkanTest, DeviceProjectionEndsWhereTheCpuDoes) {
+  const mlp::FieldNet n = random_net(4, 21);
+  const int batch = 100, D = n.spec.input_size();
+  auto x = quaternion_inputs(n, batch, 5);
+  std::vector<Quatd> theta(size_t(batch) * J);
+  for (size_t i = 0; i < theta.size(); ++i) theta[i] = {x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]};
+  ProjectionOptions o;
+  o.max_iterations = 10;
+  o.tolerance = 1e-4;
+  auto cpu = mlp::make_fast_evaluator(n);
+  const auto rc = project_poses(*cpu, theta.data(), batch, o);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  const auto rv = vke.project(x.data(), batch, o);
+  double worst = 0;
+  for (int i = 0; i < batch; ++i) {
+    std::vector<Quatd> q(J);
+    for (int j = 0; j < J; ++j) {
+      const float* p = &x[(size_t(i) * J + j) * 4];
+      q[j] = {p[0], p[1], p[2], p[3]};
+    }
+    worst = std::max(worst, so3::pose_distance(q.data(), &theta[size_t(i) * J], J));
+    EXPECT_EQ(rv[i].iterations, rc[i].iterations) << "sample " << i;
+    EXPECT_NEAR(rv[i].f_initial, rc[i].f_initial, 1e-4 * std::max(1.0, rc[i].f_initial));
+    EXPECT_NEAR(rv[i].f_final, rc[i].f_final, 1e-3);
+  }
+  EXPECT_LT(worst, 1e-3);
+  (void)D;
+}
+
+TEST_F(VulkanTest, TrainingIsRefused) {
+  const mlp::FieldNet n = random_net(4, 1);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  std::vector<float> x(size_t(n.spec.input_size())), f(1), seed(1, 1.0f), g(n.param_count());
+  EXPECT_THROW(vke.backward_params(x.data(), 1, seed.data(), f.data(), g.data()), Error);
+}
