@@ -6,6 +6,8 @@
 #include <random>
 
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/rmf_grad.hpp"
+#include "kernels/vulkan/field_evaluator.hpp"
 
 using namespace nrmf::mlp;
 
@@ -36,16 +38,94 @@ void run(benchmark::State& state, std::unique_ptr<FieldEvaluator> (*make)(const 
   state.SetItemsProcessed(state.iterations() * batch);
 }
 
+// One Vulkan context for the whole program; benchmarks skip with a message when none opens.
+nrmf::vk::Context* vulkan() {
+  static std::unique_ptr<nrmf::vk::Context> ctx = [] {
+    try {
+      nrmf::vk::ContextOptions o;
+      o.quiet = true;
+      auto c = std::make_unique<nrmf::vk::Context>(o);
+      benchmark::AddCustomContext("vulkan_device", c->device_info().name);
+      return c;
+    } catch (const std::exception& e) {
+      benchmark::AddCustomContext("vulkan_device", std::string("none: ") + e.what());
+      return std::unique_ptr<nrmf::vk::Context>();
+    }
+  }();
+  return ctx.get();
+}
+
+std::unique_ptr<FieldEvaluator> make_vulkan(const FieldNet& n) {
+  return std::make_unique<nrmf::vk::VulkanFieldEvaluator>(n, *vulkan(), 0);
+}
+
+template <bool Grad>
+void run_vulkan(benchmark::State& state) {
+  if (!vulkan()) {
+    state.SkipWithError("no Vulkan device");
+    return;
+  }
+  run<Grad>(state, &make_vulkan);
+}
+
+// BM_Project: a batch of noisy poses projected with the default options (30 iterations at most).
+void project(benchmark::State& state, int backend) {
+  static const FieldNet n = net();
+  const int batch = int(state.range(0));
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 0.5);
+  std::vector<nrmf::Quatd> theta0(size_t(batch) * 21);
+  for (auto& q : theta0) q = nrmf::so3::canonical_hemisphere(nrmf::so3::exp_quat(Eigen::Vector3d(g(rng), g(rng), g(rng))));
+  nrmf::ProjectionOptions o;
+  std::unique_ptr<FieldEvaluator> e = backend == 0 ? make_reference_evaluator(n) : make_fast_evaluator(n);
+  std::unique_ptr<nrmf::vk::VulkanFieldEvaluator> dev;
+  if (backend == 2) {
+    if (!vulkan()) {
+      state.SkipWithError("no Vulkan device");
+      return;
+    }
+    dev = std::make_unique<nrmf::vk::VulkanFieldEvaluator>(n, *vulkan(), 0);
+  }
+  for (auto _ : state) {
+    auto theta = theta0;
+    if (dev) {
+      std::vector<float> x(theta.size() * 4);
+      for (size_t i = 0; i < theta.size(); ++i) x[4 * i] = float(theta[i].w), x[4 * i + 1] = float(theta[i].x), x[4 * i + 2] = float(theta[i].y), x[4 * i + 3] = float(theta[i].z);
+      benchmark::DoNotOptimize(dev->project(x.data(), batch, o).data());
+    } else {
+      benchmark::DoNotOptimize(nrmf::project_poses(*e, theta.data(), batch, o).data());
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+}
+void BM_Project_reference(benchmark::State& s) { project(s, 0); }
+void BM_Project_cpu(benchmark::State& s) { project(s, 1); }
+void BM_Project_vulkan(benchmark::State& s) { project(s, 2); }
+
 void BM_Field_Eval_reference(benchmark::State& s) { run<false>(s, &make_reference_evaluator); }
 void BM_Field_Eval_cpu(benchmark::State& s) { run<false>(s, &make_fast_evaluator); }
 void BM_Field_EvalGrad_reference(benchmark::State& s) { run<true>(s, &make_reference_evaluator); }
 void BM_Field_EvalGrad_cpu(benchmark::State& s) { run<true>(s, &make_fast_evaluator); }
+void BM_Field_Eval_vulkan(benchmark::State& s) { run_vulkan<false>(s); }
+void BM_Field_EvalGrad_vulkan(benchmark::State& s) { run_vulkan<true>(s); }
 
 }  // namespace
 
+// Slow backends at large batches run a single iteration (seconds each on lavapipe or the reference).
 BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(1)->Arg(64)->Arg(1024);
+BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(8192)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_Eval_cpu)->Name("BM_Field_Eval/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192)->Arg(65536);
+BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(1)->Arg(64)->Arg(1024);
+BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(8192)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_cpu)->Name("BM_Field_EvalGrad/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192)->Arg(65536);
+BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1)->Arg(64)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Project_cpu)->Name("BM_Project/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192);
+BENCHMARK(BM_Project_vulkan)->Name("BM_Project/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(1)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -1,14 +1,19 @@
 #version 450
-// out[s, k] = (in[s, k] - shift[k]) / scale[k]: the input normalisation and, with a zero shift,
-// the chain rule back to raw inputs. Mirrors the normalisation in Fast::chunk_forward/run.
+// out(s, k) = (in(s, k) - shift[k]) / scale[k] with arbitrary strides on both sides: the input
+// normalisation (sample-major raw rows -> feature-major), the chain rule back to raw inputs
+// (feature-major -> sample-major), and plain copies. Mirrors the normalisation in Fast::run.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
 
-layout(push_constant) uniform Push { uint batch, dim, off_in, off_out, off_shift, off_scale; } pc;
+layout(push_constant) uniform Push {
+  uint batch, dim, off_in, in_s;
+  uint in_k, off_out, out_s, out_k;
+  uint off_shift, off_scale;
+} pc;
 
 void main() {
-  uint k = gl_GlobalInvocationID.x, s = gl_GlobalInvocationID.y;
-  if (k >= pc.dim || s >= pc.batch) return;
-  w[pc.off_out + s * pc.dim + k] = (w[pc.off_in + s * pc.dim + k] - w[pc.off_shift + k]) / w[pc.off_scale + k];
+  uint s = gl_GlobalInvocationID.x, k = gl_GlobalInvocationID.y;
+  if (s >= pc.batch || k >= pc.dim) return;
+  w[pc.off_out + s * pc.out_s + k * pc.out_k] = (w[pc.off_in + s * pc.in_s + k * pc.in_k] - w[pc.off_shift + k]) / w[pc.off_scale + k];
 }

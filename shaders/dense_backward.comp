@@ -1,30 +1,48 @@
 #version 450
 // Input gradient of one dense layer: g_in[k] = sum_o W[o, k] * g_out[o] * slope[o], split into the
 // two input segments (a, b) and written or accumulated. Mirrors Fast::chunk_backward's `back`
-// (kernels/mlp/fast.cpp) without the parameter gradients. Invocation (x: input k, y: sample).
+// (kernels/mlp/fast.cpp) without the parameter gradients. Same layouts as dense_forward; a
+// register tile of 4 samples x 8 (padded) weight columns. The loop runs `outs` (<= 256) times.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
+layout(std430, set = 0, binding = 0) readonly buffer Params4 { vec4 p4[]; };
+layout(std430, set = 0, binding = 1) buffer Work4 { vec4 w4[]; };
 
 layout(push_constant) uniform Push {
-  uint batch, in_a, in_b, outs;
-  uint off_w, off_g, stride_g, off_s;
-  uint stride_s, off_ga, stride_ga, off_gb;
-  uint stride_gb, accum_a, accum_b, row_len;
+  uint batch, in_a, in_b, outs;   // true segment lengths
+  uint off_w, off_g, off_s, off_ga;
+  uint off_gb, accum_a, accum_b, row_len;
+  uint ld, pa;                    // pa: padded length of segment a (b starts there in a row)
 } pc;
 
 void main() {
-  uint k = gl_GlobalInvocationID.x, s = gl_GlobalInvocationID.y;
-  uint n = pc.in_a + pc.in_b;
-  if (k >= n || s >= pc.batch) return;
-  float g = 0.0;
-  uint go = pc.off_g + s * pc.stride_g, so = pc.off_s + s * pc.stride_s;
-  for (uint o = 0; o < pc.outs; ++o) g += p[pc.off_w + o * pc.row_len + k] * w[go + o] * w[so + o];
-  if (k < pc.in_a) {
-    uint i = pc.off_ga + s * pc.stride_ga + k;
-    w[i] = pc.accum_a != 0u ? w[i] + g : g;
-  } else {
-    uint i = pc.off_gb + s * pc.stride_gb + (k - pc.in_a);
-    w[i] = pc.accum_b != 0u ? w[i] + g : g;
+  uint s4 = gl_GlobalInvocationID.x, k0 = gl_WorkGroupID.y * 8u;
+  if (s4 * 4u >= pc.batch || k0 >= pc.row_len) return;
+  uint la = pc.ld / 4u;
+  vec4 g[8];
+  for (uint i = 0; i < 8u; ++i) g[i] = vec4(0.0);
+  // row_len is a multiple of 4; the second vec4 of the last tile may read past the row (into the
+  // next row or the buffer's padding): those columns are never stored.
+  for (uint o = 0; o < pc.outs; ++o) {
+    vec4 dz = w4[pc.off_g / 4u + o * la + s4] * w4[pc.off_s / 4u + o * la + s4];
+    uint r = (pc.off_w + o * pc.row_len + k0) / 4u;
+    vec4 c0 = p4[r], c1 = p4[r + 1u];
+    g[0] += dz * c0.x, g[1] += dz * c0.y, g[2] += dz * c0.z, g[3] += dz * c0.w;
+    g[4] += dz * c1.x, g[5] += dz * c1.y, g[6] += dz * c1.z, g[7] += dz * c1.w;
+  }
+  for (uint i = 0; i < 8u; ++i) {
+    uint col = k0 + i;
+    if (col >= pc.row_len) break;
+    if (col < pc.pa) {
+      if (col >= pc.in_a) continue;
+      uint idx = pc.off_ga / 4u + col * la + s4;
+      w4[idx] = pc.accum_a != 0u ? w4[idx] + g[i] : g[i];
+    } else {
+      uint k = col - pc.pa;
+      if (k >= pc.in_b) continue;
+      uint idx = pc.off_gb / 4u + k * la + s4;
+      w4[idx] = pc.accum_b != 0u ? w4[idx] + g[i] : g[i];
+    }
   }
 }

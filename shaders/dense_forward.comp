@@ -1,29 +1,59 @@
 #version 450
 // One dense layer y = softplus(W [a; b] + bias) for a batch, storing the softplus slope for the
 // backward pass. Mirrors Fast::dense / Reference dense_forward (kernels/mlp/*.cpp).
-// Invocation (x: output neuron, y: sample); the loops run at most `in` (<= 256) times.
+// lavapipe scalarises per-lane loads (DESIGN §7), so loads are made few and wide: activations are
+// feature-major (element (s, k) at off + k * ld + s) and one vec4 brings 4 samples; weight rows
+// are repacked on the device with each input segment padded to 4 columns, so one vec4 brings
+// 4 weights; each invocation keeps a register tile of 4 samples x 8 outputs.
+// Invocation: x = group of 4 samples, y = tile of 8 outputs; loops run at most in/4 (<= 64) times.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
+layout(std430, set = 0, binding = 0) readonly buffer Params4 { vec4 p4[]; };
+layout(std430, set = 0, binding = 1) buffer Work4 { vec4 w4[]; };
 
 layout(push_constant) uniform Push {
-  uint batch, in_a, in_b, outs;
-  uint off_a, stride_a, off_b, stride_b;
-  uint off_w, off_bias, off_out, stride_out;
-  uint off_slope, stride_slope, row_len;
+  uint batch, pa, pb, outs;     // pa, pb: padded lengths of the a and b segments (pb = 0: no b)
+  uint off_a, off_b, off_w, off_bias;
+  uint off_out, off_slope, row_len, ld;
   float beta;
 } pc;
 
 void main() {
-  uint o = gl_GlobalInvocationID.x, s = gl_GlobalInvocationID.y;
-  if (o >= pc.outs || s >= pc.batch) return;
-  // row_len is the layer's full input width: a joint without a parent still has those columns.
-  uint row = pc.off_w + o * pc.row_len;
-  float z = p[pc.off_bias + o];
-  uint a = pc.off_a + s * pc.stride_a;
-  for (uint k = 0; k < pc.in_a; ++k) z += p[row + k] * w[a + k];
-  uint b = pc.off_b + s * pc.stride_b;
-  for (uint k = 0; k < pc.in_b; ++k) z += p[row + pc.in_a + k] * w[b + k];
-  w[pc.off_out + s * pc.stride_out + o] = softplus_b(z, pc.beta);
-  w[pc.off_slope + s * pc.stride_slope + o] = softplus_slope(z, pc.beta);
+  uint s4 = gl_GlobalInvocationID.x, o0 = gl_WorkGroupID.y * 8u;
+  if (s4 * 4u >= pc.batch) return;
+  uint rows[8];
+  vec4 z[8];
+  for (uint i = 0; i < 8u; ++i) {
+    uint o = min(o0 + i, pc.outs - 1u);  // rows past the end repeat the last; never stored
+    rows[i] = (pc.off_w + o * pc.row_len) / 4u;
+    z[i] = vec4(p[pc.off_bias + o]);
+  }
+  uint la = pc.ld / 4u, a = pc.off_a / 4u + s4, b = pc.off_b / 4u + s4;
+  for (uint k = 0; k < pc.pa; k += 4u) {
+    vec4 x0 = w4[a + k * la], x1 = w4[a + (k + 1u) * la], x2 = w4[a + (k + 2u) * la], x3 = w4[a + (k + 3u) * la];
+    for (uint i = 0; i < 8u; ++i) {
+      vec4 c = p4[rows[i] + k / 4u];
+      z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
+    }
+  }
+  uint cb = pc.pa / 4u;
+  for (uint k = 0; k < pc.pb; k += 4u) {
+    vec4 x0 = w4[b + k * la], x1 = w4[b + (k + 1u) * la], x2 = w4[b + (k + 2u) * la], x3 = w4[b + (k + 3u) * la];
+    for (uint i = 0; i < 8u; ++i) {
+      vec4 c = p4[rows[i] + cb + k / 4u];
+      z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
+    }
+  }
+  for (uint i = 0; i < 8u; ++i) {
+    uint o = o0 + i;
+    if (o >= pc.outs) break;
+    vec4 act, sl;
+    for (uint c = 0; c < 4u; ++c) {
+      act[c] = softplus_b(z[i][c], pc.beta);
+      sl[c] = softplus_slope(z[i][c], pc.beta);
+    }
+    w4[pc.off_out / 4u + o * la + s4] = act;
+    w4[pc.off_slope / 4u + o * la + s4] = sl;
+  }
 }

@@ -30,6 +30,42 @@ struct VulkanFieldEvaluator::Impl {
   uint32_t mean, scale, zeros, ones, X, XN, HC, S2, GHC, GXN, DFDX, DONE, LAST, FINAL, ITERS, INIT;
   std::vector<uint32_t> A1, S1, GA1, DA, DS, GD;
   size_t total = 0;
+  // The device copy of the weights: each row's input segments padded to 4 columns so the shaders
+  // read whole vec4s; biases as they are.
+  struct DevLayer {
+    uint32_t w = 0, b = 0, rs = 0, pa = 0, pb = 0, in_a = 0, in_b = 0;
+    mlp::LayerView src;
+  };
+  std::vector<DevLayer> d_enc1, d_enc2, d_dec;
+  size_t dev_size = 0;
+
+  DevLayer pack(const mlp::LayerView& v, int seg_a) {
+    auto ceil4 = [](uint32_t x) { return (x + 3) / 4 * 4; };
+    DevLayer d;
+    d.src = v;
+    d.in_a = uint32_t(seg_a), d.in_b = uint32_t(v.in - seg_a);
+    d.pa = ceil4(d.in_a), d.pb = ceil4(d.in_b), d.rs = d.pa + d.pb;
+    d.w = uint32_t(dev_size);
+    dev_size += size_t(d.rs) * v.out;
+    d.b = uint32_t(dev_size);
+    dev_size += (size_t(v.out) + 3) / 4 * 4;
+    return d;
+  }
+
+  void repack(float* out) const {
+    for (const auto* layers : {&d_enc1, &d_enc2, &d_dec})
+      for (const DevLayer& d : *layers) {
+        const mlp::LayerView& v = d.src;
+        for (int o = 0; o < v.out; ++o) {
+          float* row = out + d.w + size_t(o) * d.rs;
+          const float* src = net.params.data() + v.w + size_t(o) * v.in;
+          std::fill(row, row + d.rs, 0.0f);
+          std::copy(src, src + d.in_a, row);
+          std::copy(src + d.in_a, src + v.in, row + d.pa);
+        }
+        std::copy(net.params.data() + v.b, net.params.data() + v.b + v.out, out + d.b);
+      }
+  }
   std::unique_ptr<Buffer> params, work;
   std::unique_ptr<Pipeline> dense_f, dense_b, affine, status, pose_step, motion_step;
   VkDescriptorPool dpool = VK_NULL_HANDLE;
@@ -43,9 +79,10 @@ struct VulkanFieldEvaluator::Impl {
     const auto& s = n.spec;
     J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size(), L = int(n.dec.size());
     const uint32_t C = kCapacity;
+    // Every region starts on a 4-float boundary: the layer shaders read and write vec4s.
     auto take = [&](size_t count) {
       const uint32_t o = uint32_t(total);
-      total += count;
+      total += (count + 3) / 4 * 4;
       return o;
     };
     mean = take(D), scale = take(D), zeros = take(D), ones = take(C);
@@ -60,15 +97,22 @@ struct VulkanFieldEvaluator::Impl {
     GXN = take(size_t(C) * D), DFDX = take(size_t(C) * D);
     DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C);
 
-    params = std::make_unique<Buffer>(ctx, n.params.size() * 4);
+    for (int j = 0; j < J; ++j) {
+      d_enc1.push_back(pack(n.enc1[j], I));
+      d_enc2.push_back(pack(n.enc2[j], H));
+    }
+    for (int l = 0; l < L; ++l) d_dec.push_back(pack(n.dec[l], n.dec[l].in));
+    // Eight floats of slack: the backward shader's last vec4 pair may read past the final row.
+    params = std::make_unique<Buffer>(ctx, (dev_size + 8) * 4);
+    std::memset(params->data(), 0, (dev_size + 8) * 4);
     work = std::make_unique<Buffer>(ctx, total * 4);
     auto make = [&](const char* name, uint32_t push) {
       const Spirv sp = shader(name);
       return std::make_unique<Pipeline>(ctx, sp.words, sp.count, 2, push, name);
     };
-    dense_f = make("dense_forward", 16 * 4);
-    dense_b = make("dense_backward", 16 * 4);
-    affine = make("affine", 6 * 4);
+    dense_f = make("dense_forward", 13 * 4);
+    dense_b = make("dense_backward", 14 * 4);
+    affine = make("affine", 10 * 4);
     status = make("projection_status", 10 * 4);
     pose_step = make("pose_step", 8 * 4);
     motion_step = make("motion_step", 9 * 4);
@@ -110,6 +154,8 @@ struct VulkanFieldEvaluator::Impl {
       check(vkCreateQueryPool(ctx.device(), &qi, nullptr, &queries), "vkCreateQueryPool");
     }
     float* wp = work->data();
+    // Zeroed once: padded vec4 reads may touch rows that are never written, and must see finite values.
+    std::memset(wp, 0, total * 4);
     for (int i = 0; i < D; ++i) wp[zeros + i] = 0.0f;
     for (uint32_t i = 0; i < C; ++i) wp[ones + i] = 1.0f;
   }
@@ -124,7 +170,7 @@ struct VulkanFieldEvaluator::Impl {
 
   // Parameters and normalisation are copied at every call, so a net that changes is followed.
   void upload() {
-    std::memcpy(params->data(), net.params.data(), net.params.size() * 4);
+    repack(params->data());
     float* wp = work->data();
     std::memcpy(wp + mean, net.input_mean.data(), size_t(D) * 4);
     std::memcpy(wp + scale, net.input_scale.data(), size_t(D) * 4);
@@ -169,49 +215,45 @@ struct VulkanFieldEvaluator::Impl {
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
   }
 
-  void dense_forward(uint32_t n, const mlp::LayerView& v, uint32_t in_a, uint32_t off_a, uint32_t stride_a, uint32_t in_b,
-                     uint32_t off_b, uint32_t stride_b, uint32_t off_out, uint32_t stride_out, uint32_t off_s, uint32_t stride_s) {
-    dispatch(*dense_f, {n, in_a, in_b, uint32_t(v.out), off_a, stride_a, off_b, stride_b, uint32_t(v.w), uint32_t(v.b), off_out, stride_out, off_s,
-                        stride_s, uint32_t(v.in), fbits(net.spec.beta)},
-             groups(uint32_t(v.out)), n);
+  // Activations are feature-major with leading dimension C: element (s, k) at off + k * C + s.
+  static constexpr uint32_t C = kCapacity;
+
+  // with_b: whether the b segment (a parent's encoding) is present for this joint.
+  void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, bool with_b, uint32_t off_b, uint32_t off_out, uint32_t off_s) {
+    dispatch(*dense_f, {n, d.pa, with_b ? d.pb : 0u, uint32_t(d.src.out), off_a, off_b, d.w, d.b, off_out, off_s, d.rs, C, fbits(net.spec.beta)},
+             groups((n + 3) / 4), (uint32_t(d.src.out) + 7) / 8);
   }
 
-  void dense_backward(uint32_t n, const mlp::LayerView& v, uint32_t in_a, uint32_t in_b, uint32_t off_g, uint32_t stride_g, uint32_t off_s,
-                      uint32_t stride_s, uint32_t off_ga, uint32_t stride_ga, uint32_t off_gb, uint32_t stride_gb, uint32_t accum_b) {
-    dispatch(*dense_b, {n, in_a, in_b, uint32_t(v.out), uint32_t(v.w), off_g, stride_g, off_s, stride_s, off_ga, stride_ga, off_gb, stride_gb, 0u,
-                        accum_b, uint32_t(v.in)},
-             groups(in_a + in_b), n);
+  void dense_backward(uint32_t n, const DevLayer& d, bool with_b, uint32_t off_g, uint32_t off_s, uint32_t off_ga, uint32_t off_gb,
+                      uint32_t accum_b) {
+    dispatch(*dense_b, {n, d.in_a, with_b ? d.in_b : 0u, uint32_t(d.src.out), d.w, off_g, off_s, off_ga, off_gb, 0u, accum_b, d.rs, C, d.pa},
+             groups((n + 3) / 4), (d.rs + 7) / 8);
+  }
+
+  // out(s, k) = (in(s, k) - shift[k]) / scale[k] with explicit strides.
+  void affine_pass(uint32_t n, uint32_t dim, uint32_t off_in, uint32_t in_s, uint32_t in_k, uint32_t off_out, uint32_t out_s, uint32_t out_k,
+                   uint32_t shift, uint32_t scl) {
+    dispatch(*affine, {n, dim, off_in, in_s, in_k, off_out, out_s, out_k, shift, scl}, groups(n), dim);
   }
 
   void record_forward(uint32_t n) {
-    const uint32_t JF = uint32_t(J * F);
-    dispatch(*affine, {n, uint32_t(D), X, XN, mean, scale}, groups(uint32_t(D)), n);
+    affine_pass(n, uint32_t(D), X, uint32_t(D), 1, XN, 1, C, mean, scale);  // raw rows -> normalised, feature-major
     for (int j = 0; j < J; ++j) {
       const int p = net.spec.parents[j];
-      dense_forward(n, net.enc1[j], uint32_t(I), XN + uint32_t(j * I), uint32_t(D), p >= 0 ? uint32_t(F) : 0u, HC + uint32_t(std::max(p, 0) * F), JF,
-                    A1[j], uint32_t(H), S1[j], uint32_t(H));
-      dense_forward(n, net.enc2[j], uint32_t(H), A1[j], uint32_t(H), 0, 0, 0, HC + uint32_t(j * F), JF, S2 + uint32_t(j * F), JF);
+      dense_forward(n, d_enc1[j], XN + uint32_t(j * I) * C, p >= 0, HC + uint32_t(std::max(p, 0) * F) * C, A1[j], S1[j]);
+      dense_forward(n, d_enc2[j], A1[j], false, 0, HC + uint32_t(j * F) * C, S2 + uint32_t(j * F) * C);
     }
-    for (int l = 0; l < L; ++l) {
-      const uint32_t in_off = l == 0 ? HC : DA[l - 1], in_stride = l == 0 ? JF : uint32_t(widths[l - 1]);
-      dense_forward(n, net.dec[l], uint32_t(ins[l]), in_off, in_stride, 0, 0, 0, DA[l], uint32_t(widths[l]), DS[l], uint32_t(widths[l]));
-    }
+    for (int l = 0; l < L; ++l) dense_forward(n, d_dec[l], l == 0 ? HC : DA[l - 1], false, 0, DA[l], DS[l]);
   }
 
   void record_backward(uint32_t n) {
-    const uint32_t JF = uint32_t(J * F);
-    for (int l = L - 1; l >= 0; --l) {
-      const uint32_t g = l == L - 1 ? ones : GD[l], gs = l == L - 1 ? 1u : uint32_t(widths[l]);
-      const uint32_t ga = l == 0 ? GHC : GD[l - 1], gas = l == 0 ? JF : uint32_t(widths[l - 1]);
-      dense_backward(n, net.dec[l], uint32_t(ins[l]), 0, g, gs, DS[l], uint32_t(widths[l]), ga, gas, 0, 0, 0);
-    }
+    for (int l = L - 1; l >= 0; --l) dense_backward(n, d_dec[l], false, l == L - 1 ? ones : GD[l], DS[l], l == 0 ? GHC : GD[l - 1], 0, 0);
     for (int j = J - 1; j >= 0; --j) {
       const int p = net.spec.parents[j];
-      dense_backward(n, net.enc2[j], uint32_t(H), 0, GHC + uint32_t(j * F), JF, S2 + uint32_t(j * F), JF, GA1[j], uint32_t(H), 0, 0, 0);
-      dense_backward(n, net.enc1[j], uint32_t(I), p >= 0 ? uint32_t(F) : 0u, GA1[j], uint32_t(H), S1[j], uint32_t(H), GXN + uint32_t(j * I),
-                     uint32_t(D), GHC + uint32_t(std::max(p, 0) * F), JF, 1u);
+      dense_backward(n, d_enc2[j], false, GHC + uint32_t(j * F) * C, S2 + uint32_t(j * F) * C, GA1[j], 0, 0);
+      dense_backward(n, d_enc1[j], p >= 0, GA1[j], S1[j], GXN + uint32_t(j * I) * C, GHC + uint32_t(std::max(p, 0) * F) * C, 1u);
     }
-    dispatch(*affine, {n, uint32_t(D), GXN, DFDX, zeros, scale}, groups(uint32_t(D)), n);
+    affine_pass(n, uint32_t(D), GXN, 1, C, DFDX, uint32_t(D), 1, zeros, scale);  // back to raw units, sample-major
   }
 
   void evaluate(const float* x, int batch, float* f, float* dfdx) {
@@ -237,23 +279,31 @@ struct VulkanFieldEvaluator::Impl {
       const uint32_t n = uint32_t(std::min(kCapacity, batch - c0));
       std::memcpy(wp + X, x + size_t(c0) * D, size_t(n) * D * 4);
       for (uint32_t i = 0; i < n; ++i) wp[DONE + i] = 0.0f, wp[LAST + i] = 1e30f;
-      begin();
-      for (int it = 0; it <= o.max_iterations; ++it) {
-        record_forward(n);
-        // f at the start: a copy through the affine kernel (shift 0, scale 1).
-        if (it == 0) dispatch(*affine, {n, 1u, DA[L - 1], INIT, zeros, ones}, groups(1), n);
-        dispatch(*status, {n, uint32_t(it), uint32_t(o.max_iterations), DA[L - 1], DONE, LAST, FINAL, ITERS, fbits(float(o.tolerance)),
-                           fbits(float(o.min_decrease))},
-                 groups(n), 1);
-        if (it == o.max_iterations) break;
-        record_backward(n);
-        if (kind == 0)
-          dispatch(*pose_step, {n, uint32_t(J), X, DFDX, DA[L - 1], DONE, o.rule == PoseStepRule::Nrdf ? 1u : 0u, fbits(float(o.alpha))},
-                   groups(uint32_t(J)), n);
-        else
-          dispatch(*motion_step, {n, uint32_t(J), uint32_t(I), kind == 1 ? 4u : 7u, X, DFDX, DA[L - 1], DONE, fbits(float(o.eta))}, groups(n), 1);
+      // Iterations are recorded kRound at a time; between rounds the host only checks whether
+      // every sample has stopped.
+      constexpr int kRound = 4;
+      for (int it0 = 0; it0 <= o.max_iterations; it0 += kRound) {
+        begin();
+        for (int it = it0; it < it0 + kRound && it <= o.max_iterations; ++it) {
+          record_forward(n);
+          // f at the start: a copy through the affine kernel (shift 0, scale 1).
+          if (it == 0) affine_pass(n, 1, DA[L - 1], 1, 0, INIT, 1, 0, zeros, ones);
+          dispatch(*status, {n, uint32_t(it), uint32_t(o.max_iterations), DA[L - 1], DONE, LAST, FINAL, ITERS, fbits(float(o.tolerance)),
+                             fbits(float(o.min_decrease))},
+                   groups(n), 1);
+          if (it == o.max_iterations) break;
+          record_backward(n);
+          if (kind == 0)
+            dispatch(*pose_step, {n, uint32_t(J), X, DFDX, DA[L - 1], DONE, o.rule == PoseStepRule::Nrdf ? 1u : 0u, fbits(float(o.alpha))},
+                     groups(uint32_t(J)), n);
+          else
+            dispatch(*motion_step, {n, uint32_t(J), uint32_t(I), kind == 1 ? 4u : 7u, X, DFDX, DA[L - 1], DONE, fbits(float(o.eta))}, groups(n), 1);
+        }
+        submit();
+        bool all_done = true;
+        for (uint32_t i = 0; i < n && all_done; ++i) all_done = wp[DONE + i] != 0.0f;
+        if (all_done) break;
       }
-      submit();
       std::memcpy(x + size_t(c0) * D, wp + X, size_t(n) * D * 4);
       for (uint32_t i = 0; i < n; ++i) {
         ProjectionResult& r = res[c0 + i];
