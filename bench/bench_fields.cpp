@@ -128,4 +128,12 @@ BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1)->Arg(64)->
 BENCHMARK(BM_Project_cpu)->Name("BM_Project/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192);
 BENCHMARK(BM_Project_vulkan)->Name("BM_Project/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(1)->UseRealTime();
 
-BENCHMARK_MAIN();
+// The Vulkan device is opened before the run so the JSON context names it.
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  vulkan();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -33,9 +33,12 @@ void motion_features(int kind, const Quatd* q, const Vector3d* w, const Vector3d
   }
 }
 
-}  // namespace
-
-std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
+// The loop both projections share: evaluate the active samples (one batched call), record f,
+// apply the stopping test, and step the samples that go on. features(i, x) writes sample i's
+// input row; step(i, f, g) moves sample i given f and df/dx.
+template <typename Features, typename Step>
+std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int batch, int D, const ProjectionOptions& o, Features features,
+                                              Step step) {
   std::vector<ProjectionResult> res(batch);
   std::vector<int> active;
   for (int i = 0; i < batch; ++i) active.push_back(i);
@@ -43,8 +46,8 @@ std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* t
   std::vector<float> x, f, g;
   for (int it = 0; !active.empty(); ++it) {
     const int n = int(active.size());
-    x.resize(size_t(n) * J * 4), f.resize(n), g.resize(size_t(n) * J * 4);
-    for (int k = 0; k < n; ++k) pose_features(theta + size_t(active[k]) * J, &x[size_t(k) * J * 4]);
+    x.resize(size_t(n) * D), f.resize(n), g.resize(size_t(n) * D);
+    for (int k = 0; k < n; ++k) features(active[k], &x[size_t(k) * D]);
     field.forward_grad(x.data(), n, f.data(), g.data());
     std::vector<int> next;
     for (int k = 0; k < n; ++k) {
@@ -58,74 +61,63 @@ std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* t
       if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) continue;
       last[i] = f[k];
       next.push_back(i);
-      Quatd* q = theta + size_t(i) * J;
-      for (int j = 0; j < J; ++j) {
-        const float* gj = &g[(size_t(k) * J + j) * 4];
-        // The feature is the w >= 0 representative; the gradient follows its sign.
-        const double s = q[j].w < 0 ? -1.0 : 1.0;
-        const Quatd gq{s * gj[0], s * gj[1], s * gj[2], s * gj[3]};
-        const double step = o.alpha * f[k];
-        if (o.rule == PoseStepRule::Group) {
-          const Vector3d b = body_gradient(q[j], gq);
-          const double nb = b.norm();
-          if (nb > 1e-12) q[j] = so3::plus(q[j], Vector3d(-step * b / nb));
-        } else {
-          const double d = gq.dot(q[j]);
-          const Quatd t{gq.w - d * q[j].w, gq.x - d * q[j].x, gq.y - d * q[j].y, gq.z - d * q[j].z};
-          const double nt = t.norm();
-          if (nt > 1e-12) q[j] = Quatd{q[j].w - step * t.w / nt, q[j].x - step * t.x / nt, q[j].y - step * t.y / nt, q[j].z - step * t.z / nt}.normalized();
-        }
-        q[j] = so3::canonical_hemisphere(q[j].normalized());
-      }
+      step(i, double(f[k]), &g[size_t(k) * D]);
     }
     active.swap(next);
   }
   return res;
 }
 
-std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kind, const Quatd* theta, const Vector3d* omega,
-                                             Vector3d* v, int batch, double fps, const ProjectionOptions& o) {
+}  // namespace
+
+std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
+  return projection_loop(
+      field, batch, J * 4, o, [&](int i, float* x) { pose_features(theta + size_t(i) * J, x); },
+      [&](int i, double f, const float* g) {
+        Quatd* q = theta + size_t(i) * J;
+        const double step = o.alpha * f;
+        for (int j = 0; j < J; ++j) {
+          const float* gj = g + j * 4;
+          // The feature is the w >= 0 representative; the gradient follows its sign.
+          const double s = q[j].w < 0 ? -1.0 : 1.0;
+          const Quatd gq{s * gj[0], s * gj[1], s * gj[2], s * gj[3]};
+          if (o.rule == PoseStepRule::Group) {
+            const Vector3d b = body_gradient(q[j], gq);
+            const double nb = b.norm();
+            if (nb > 1e-12) q[j] = so3::plus(q[j], Vector3d(-step * b / nb));
+          } else {
+            const double d = gq.dot(q[j]);
+            const Quatd t{gq.w - d * q[j].w, gq.x - d * q[j].x, gq.y - d * q[j].y, gq.z - d * q[j].z};
+            const double nt = t.norm();
+            if (nt > 1e-12) q[j] = Quatd{q[j].w - step * t.w / nt, q[j].x - step * t.x / nt, q[j].y - step * t.y / nt, q[j].z - step * t.z / nt};
+          }
+          q[j] = so3::canonical_hemisphere(q[j].normalized());
+        }
+      });
+}
+
+std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kind, const Quatd* theta, const Vector3d* omega, Vector3d* v,
+                                             int batch, double fps, const ProjectionOptions& o) {
   const int D = 4 + 3 * kind;
-  std::vector<ProjectionResult> res(batch);
-  std::vector<int> active;
-  for (int i = 0; i < batch; ++i) active.push_back(i);
-  std::vector<double> last(batch, 1e300);
-  std::vector<float> x, f, g;
   // The field sees v / fps^kind; its gradient in v's own units carries that factor.
   const double unit = kind == 1 ? fps : fps * fps;
-  for (int it = 0; !active.empty(); ++it) {
-    const int n = int(active.size());
-    x.resize(size_t(n) * J * D), f.resize(n), g.resize(size_t(n) * J * D);
-    for (int k = 0; k < n; ++k) {
-      const size_t i = size_t(active[k]) * J;
-      motion_features(kind, theta + i, omega ? omega + i : nullptr, v + i, fps, &x[size_t(k) * J * D]);
-    }
-    field.forward_grad(x.data(), n, f.data(), g.data());
-    std::vector<int> next;
-    for (int k = 0; k < n; ++k) {
-      const int i = active[k];
-      ProjectionResult& r = res[i];
-      if (it == 0) r.f_initial = f[k];
-      r.f_final = f[k];
-      r.iterations = it;
-      r.converged = f[k] <= o.tolerance;
-      const bool stalled = last[i] - f[k] < o.min_decrease;
-      if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) continue;
-      last[i] = f[k];
-      next.push_back(i);
-      double n2 = 0;
-      std::vector<Vector3d> gv(J);
-      for (int j = 0; j < J; ++j) {
-        const float* gj = &g[(size_t(k) * J + j) * D + (kind == 1 ? 4 : 7)];
-        gv[j] = Vector3d(gj[0], gj[1], gj[2]) / unit;
-        n2 += gv[j].squaredNorm();
-      }
-      if (n2 < 1e-30) continue;
-      for (int j = 0; j < J; ++j) v[size_t(i) * J + j] -= o.eta * f[k] * gv[j] / n2;
-    }
-    active.swap(next);
-  }
-  return res;
+  return projection_loop(
+      field, batch, J * D, o,
+      [&](int i, float* x) {
+        const size_t r = size_t(i) * J;
+        motion_features(kind, theta + r, omega ? omega + r : nullptr, v + r, fps, x);
+      },
+      [&](int i, double f, const float* g) {
+        double n2 = 0;
+        std::vector<Vector3d> gv(J);
+        for (int j = 0; j < J; ++j) {
+          const float* gj = g + j * D + (kind == 1 ? 4 : 7);
+          gv[j] = Vector3d(gj[0], gj[1], gj[2]) / unit;
+          n2 += gv[j].squaredNorm();
+        }
+        if (n2 < 1e-30) return;
+        for (int j = 0; j < J; ++j) v[size_t(i) * J + j] -= o.eta * f * gv[j] / n2;
+      });
 }
 
 }  // namespace nrmf
