@@ -4,6 +4,7 @@
 // (kernels/mlp/fast.cpp) without the parameter gradients. Same layouts as dense_forward; a
 // register tile of 4 samples x 8 (padded) weight columns. The loop runs `outs` (<= 256) times.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
 layout(std430, set = 0, binding = 0) readonly buffer Params4 { vec4 p4[]; };
@@ -21,7 +22,7 @@ void main() {
   if (s4 * 4u >= pc.batch || k0 >= pc.row_len) return;
   uint la = pc.ld / 4u;
   vec4 g[8];
-  for (uint i = 0; i < 8u; ++i) g[i] = vec4(0.0);
+  [[unroll]] for (uint i = 0; i < 8u; ++i) g[i] = vec4(0.0);
   // row_len is a multiple of 4; the second vec4 of the last tile may read past the row (into the
   // next row or the buffer's padding): those columns are never stored.
   for (uint o = 0; o < pc.outs; ++o) {
@@ -31,17 +32,14 @@ void main() {
     g[0] += dz * c0.x, g[1] += dz * c0.y, g[2] += dz * c0.z, g[3] += dz * c0.w;
     g[4] += dz * c1.x, g[5] += dz * c1.y, g[6] += dz * c1.z, g[7] += dz * c1.w;
   }
-  for (uint i = 0; i < 8u; ++i) {
+  // Fully unrolled with static indices, so the tile stays in registers.
+  [[unroll]] for (uint i = 0; i < 8u; ++i) {
     uint col = k0 + i;
-    if (col >= pc.row_len) break;
-    if (col < pc.pa) {
-      if (col >= pc.in_a) continue;
+    if (col < pc.pa && col < pc.in_a) {
       uint idx = pc.off_ga / 4u + col * la + s4;
       w4[idx] = pc.accum_a != 0u ? w4[idx] + g[i] : g[i];
-    } else {
-      uint k = col - pc.pa;
-      if (k >= pc.in_b) continue;
-      uint idx = pc.off_gb / 4u + k * la + s4;
+    } else if (col >= pc.pa && col - pc.pa < pc.in_b) {
+      uint idx = pc.off_gb / 4u + (col - pc.pa) * la + s4;
       w4[idx] = pc.accum_b != 0u ? w4[idx] + g[i] : g[i];
     }
   }

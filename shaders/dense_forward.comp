@@ -7,6 +7,7 @@
 // 4 weights; each invocation keeps a register tile of 4 samples x 8 outputs.
 // Invocation: x = group of 4 samples, y = tile of 8 outputs; loops run at most in/4 (<= 64) times.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
 layout(std430, set = 0, binding = 0) readonly buffer Params4 { vec4 p4[]; };
@@ -24,7 +25,7 @@ void main() {
   if (s4 * 4u >= pc.batch) return;
   uint rows[8];
   vec4 z[8];
-  for (uint i = 0; i < 8u; ++i) {
+  [[unroll]] for (uint i = 0; i < 8u; ++i) {
     uint o = min(o0 + i, pc.outs - 1u);  // rows past the end repeat the last; never stored
     rows[i] = (pc.off_w + o * pc.row_len) / 4u;
     z[i] = vec4(p[pc.off_bias + o]);
@@ -32,7 +33,7 @@ void main() {
   uint la = pc.ld / 4u, a = pc.off_a / 4u + s4, b = pc.off_b / 4u + s4;
   for (uint k = 0; k < pc.pa; k += 4u) {
     vec4 x0 = w4[a + k * la], x1 = w4[a + (k + 1u) * la], x2 = w4[a + (k + 2u) * la], x3 = w4[a + (k + 3u) * la];
-    for (uint i = 0; i < 8u; ++i) {
+    [[unroll]] for (uint i = 0; i < 8u; ++i) {
       vec4 c = p4[rows[i] + k / 4u];
       z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
     }
@@ -40,20 +41,22 @@ void main() {
   uint cb = pc.pa / 4u;
   for (uint k = 0; k < pc.pb; k += 4u) {
     vec4 x0 = w4[b + k * la], x1 = w4[b + (k + 1u) * la], x2 = w4[b + (k + 2u) * la], x3 = w4[b + (k + 3u) * la];
-    for (uint i = 0; i < 8u; ++i) {
+    [[unroll]] for (uint i = 0; i < 8u; ++i) {
       vec4 c = p4[rows[i] + cb + k / 4u];
       z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
     }
   }
-  for (uint i = 0; i < 8u; ++i) {
+  // Fully unrolled with static indices, so the tile stays in registers.
+  [[unroll]] for (uint i = 0; i < 8u; ++i) {
     uint o = o0 + i;
-    if (o >= pc.outs) break;
-    vec4 act, sl;
-    for (uint c = 0; c < 4u; ++c) {
-      act[c] = softplus_b(z[i][c], pc.beta);
-      sl[c] = softplus_slope(z[i][c], pc.beta);
+    if (o < pc.outs) {
+      vec4 act, sl;
+      [[unroll]] for (uint c = 0; c < 4u; ++c) {
+        act[c] = softplus_b(z[i][c], pc.beta);
+        sl[c] = softplus_slope(z[i][c], pc.beta);
+      }
+      w4[pc.off_out / 4u + o * la + s4] = act;
+      w4[pc.off_slope / 4u + o * la + s4] = sl;
     }
-    w4[pc.off_out / 4u + o * la + s4] = act;
-    w4[pc.off_slope / 4u + o * la + s4] = sl;
   }
 }
