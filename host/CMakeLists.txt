@@ -13,6 +13,7 @@ add_library(nrmf_host STATIC
   motion/states.cpp
   motion/synthetic.cpp
   motion/integrator.cpp
+  tto/energies.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp

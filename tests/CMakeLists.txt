@@ -18,6 +18,7 @@ add_executable(test_host
   host/test_dataset.cpp
   host/test_fields.cpp
   host/test_projection.cpp
+  host/test_tto.cpp
   host/test_cli.cpp
 )
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main)

@@ -1,0 +1,193 @@
+// TTO energies and their gradients: FK Jacobian transposes for position terms, the fields' input
+// gradients mapped through Log/right Jacobians for the motion priors.
+#include "host/tto/energies.hpp"
+
+#include "kernels/projection/rmf_grad.hpp"
+
+namespace nrmf::tto {
+
+using Eigen::Vector3d;
+constexpr int JM = kModelledJoints;
+
+Gradient::Gradient(const Variables& v) : root(v.frames), rot(size_t(v.frames) * v.base.size()), bone(v.base.size()) { clear(); }
+void Gradient::clear() {
+  for (auto& x : root) x.setZero();
+  for (auto& x : rot) x.setZero();
+  for (auto& x : bone) x = 0;
+}
+
+namespace {
+
+// Adds J^T r for frame t, r being dE/dp (22 x 3).
+void add_position_gradient(const Variables& v, const Skeleton& s, int t, const std::vector<Vector3d>& dEdp, Gradient* g) {
+  const int J = s.size();
+  const Eigen::MatrixXd Jac = position_jacobian(s, v.root[t], &v.rot[size_t(t) * J]);
+  Eigen::VectorXd r(3 * J);
+  for (int i = 0; i < J; ++i) r.segment<3>(3 * i) = dEdp[i];
+  const Eigen::VectorXd gr = Jac.transpose() * r;
+  const FkJacobianLayout L{J};
+  for (int k = 0; k < J; ++k) g->rot[size_t(t) * J + k] += gr.segment<3>(L.rotation(k));
+  g->root[t] += gr.segment<3>(L.translation());
+  for (int m = 0; m < J; ++m) g->bone[m] += gr[L.bone_length(m)];
+}
+
+std::vector<Vector3d> positions(const Variables& v, const Skeleton& s) {
+  std::vector<Vector3d> P(size_t(v.frames) * s.size());
+  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), P.data());
+  return P;
+}
+
+Quatd modelled(const Variables& v, int t, int j) { return v.rot[size_t(t) * v.base.size() + j + 1]; }
+
+// The body-frame gradient of a quaternion input, following the w >= 0 feature convention.
+Vector3d quat_input_gradient(const Quatd& q, const float* g) {
+  const double s = q.w < 0 ? -1.0 : 1.0;
+  return body_gradient(q, Quatd{s * g[0], s * g[1], s * g[2], s * g[3]});
+}
+
+}  // namespace
+
+double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const std::vector<double>& mask, Gradient* g) {
+  const Skeleton s = v.skeleton();
+  const int J = s.size();
+  const auto P = positions(v, s);
+  double e = 0;
+  std::vector<Vector3d> d(J);
+  for (int t = 0; t < v.frames; ++t) {
+    for (int i = 0; i < J; ++i) {
+      const size_t k = size_t(t) * J + i;
+      const double m = mask.empty() ? 1.0 : mask[k];
+      d[i] = m * (P[k] - y[k]);
+      e += 0.5 * m * (P[k] - y[k]).squaredNorm();
+    }
+    if (g) add_position_gradient(v, s, t, d, g);
+  }
+  return e;
+}
+
+double smoothness(const Variables& v, double w, Gradient* g) {
+  const Skeleton s = v.skeleton();
+  const int J = s.size(), T = v.frames;
+  const auto P = positions(v, s);
+  double e = 0;
+  std::vector<std::vector<Vector3d>> dEdp(T, std::vector<Vector3d>(J, Vector3d::Zero()));
+  for (int t = 1; t + 1 < T; ++t)
+    for (int i = 0; i < J; ++i) {
+      const Vector3d a = P[size_t(t + 1) * J + i] - 2 * P[size_t(t) * J + i] + P[size_t(t - 1) * J + i];
+      e += 0.5 * w * a.squaredNorm();
+      dEdp[t + 1][i] += w * a;
+      dEdp[t][i] -= 2 * w * a;
+      dEdp[t - 1][i] += w * a;
+    }
+  if (g)
+    for (int t = 0; t < T; ++t) add_position_gradient(v, s, t, dEdp[t], g);
+  return e;
+}
+
+double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g) {
+  const int T = v.frames, J = v.base.size(), D = JM * 4;
+  std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < JM; ++j) {
+      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
+      float* o = &x[size_t(t) * D + j * 4];
+      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
+    }
+  pose.forward_grad(x.data(), T, f.data(), gx.data());
+  double e = 0;
+  for (int t = 0; t < T; ++t) {
+    e += w * f[t];
+    if (g)
+      for (int j = 0; j < JM; ++j) g->rot[size_t(t) * J + j + 1] += w * quat_input_gradient(modelled(v, t, j), &gx[size_t(t) * D + j * 4]);
+  }
+  return e;
+}
+
+namespace {
+
+// phi_tj = Log(q_tj^-1 q_{t+1,j}) and the two Jacobians of phi with respect to right perturbations
+// of q_t (-Jr^-1(-phi)) and q_{t+1} (Jr^-1(phi)).
+struct Step {
+  Vector3d phi;
+  Eigen::Matrix3d d_prev, d_next;
+};
+
+std::vector<Step> steps(const Variables& v) {
+  std::vector<Step> s(size_t(std::max(0, v.frames - 1)) * JM);
+  for (int t = 0; t + 1 < v.frames; ++t)
+    for (int j = 0; j < JM; ++j) {
+      Step& st = s[size_t(t) * JM + j];
+      st.phi = so3::minus(modelled(v, t + 1, j), modelled(v, t, j));
+      st.d_next = so3::right_jacobian_inverse(st.phi);
+      st.d_prev = -so3::right_jacobian_inverse<double>(-st.phi);
+    }
+  return s;
+}
+
+}  // namespace
+
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g) {
+  const int T = v.frames - 1, J = v.base.size(), D = JM * 7;
+  if (T <= 0) return 0;
+  const auto st = steps(v);
+  std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < JM; ++j) {
+      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
+      float* o = &x[size_t(t) * D + j * 7];
+      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
+      for (int a = 0; a < 3; ++a) o[4 + a] = float(st[size_t(t) * JM + j].phi[a]);  // w / fps = phi
+    }
+  vel.forward_grad(x.data(), T, f.data(), gx.data());
+  double e = 0;
+  for (int t = 0; t < T; ++t) {
+    e += w * f[t];
+    if (!g) continue;
+    for (int j = 0; j < JM; ++j) {
+      const float* gj = &gx[size_t(t) * D + j * 7];
+      const Step& s = st[size_t(t) * JM + j];
+      const Vector3d gphi(gj[4], gj[5], gj[6]);
+      g->rot[size_t(t) * J + j + 1] += w * (s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj));
+      g->rot[size_t(t + 1) * J + j + 1] += w * (s.d_next.transpose() * gphi);
+    }
+  }
+  (void)fps;
+  return e;
+}
+
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g) {
+  const int T = v.frames - 2, J = v.base.size(), D = JM * 10;
+  if (T <= 0) return 0;
+  const auto st = steps(v);
+  std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < JM; ++j) {
+      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
+      float* o = &x[size_t(t) * D + j * 10];
+      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
+      const Vector3d& p0 = st[size_t(t) * JM + j].phi;
+      const Vector3d& p1 = st[size_t(t + 1) * JM + j].phi;
+      // w / fps = phi_t and a / fps^2 = phi_{t+1} - phi_t.
+      for (int a = 0; a < 3; ++a) o[4 + a] = float(p0[a]), o[7 + a] = float(p1[a] - p0[a]);
+    }
+  acc.forward_grad(x.data(), T, f.data(), gx.data());
+  double e = 0;
+  for (int t = 0; t < T; ++t) {
+    e += w * f[t];
+    if (!g) continue;
+    for (int j = 0; j < JM; ++j) {
+      const float* gj = &gx[size_t(t) * D + j * 10];
+      const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
+      const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
+      const Step& s0 = st[size_t(t) * JM + j];
+      const Step& s1 = st[size_t(t + 1) * JM + j];
+      g->rot[size_t(t) * J + j + 1] += w * (s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj));
+      g->rot[size_t(t + 1) * J + j + 1] += w * (s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1);
+      g->rot[size_t(t + 2) * J + j + 1] += w * (s1.d_next.transpose() * g1);
+    }
+  }
+  (void)fps;
+  return e;
+}
+
+}  // namespace nrmf::tto

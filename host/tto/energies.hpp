@@ -1,0 +1,43 @@
+// Test-time optimisation energies with analytic gradients (issue 5 item 3, DESIGN §1/§8): 3-D joint
+// data term with a visibility mask, the pose prior f_R, the velocity and acceleration priors on
+// finite differences of the current motion, and position smoothness. Gradients are with respect
+// to root translations, right perturbations of every local rotation (joint 0: root orientation)
+// and the bone lengths shared by all frames.
+#pragma once
+
+#include <vector>
+
+#include "kernels/mlp/evaluator.hpp"
+#include "kernels/skeleton/forward_kinematics.hpp"
+
+namespace nrmf::tto {
+
+struct Variables {
+  Skeleton base;                       // topology and rest directions; lengths come from `bone`
+  int frames = 0;
+  std::vector<Eigen::Vector3d> root;   // frames
+  std::vector<Quatd> rot;              // frames x 22
+  std::vector<double> bone;            // 22 bone lengths
+  Skeleton skeleton() const { return base.with_bone_lengths(bone); }
+};
+
+struct Gradient {
+  std::vector<Eigen::Vector3d> root;   // frames
+  std::vector<Eigen::Vector3d> rot;    // frames x 22, body-frame tangent
+  std::vector<double> bone;            // 22
+  explicit Gradient(const Variables& v);
+  void clear();
+};
+
+// E = 1/2 sum_t sum_i m_ti |p_ti - y_ti|^2 (mask: frames x 22 weights, empty = all ones).
+double joints_energy(const Variables& v, const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, Gradient* g);
+// E = w sum_t f_R(theta_t).
+double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g);
+// E = w sum_t f_w(w_t | theta_t), w_t = Log(R_t^T R_{t+1}) fps.
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g);
+// E = w sum_t f_a(a_t | theta_t, w_t), a_t = (w_{t+1} - w_t) fps.
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g);
+// E = w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
+double smoothness(const Variables& v, double w, Gradient* g);
+
+}  // namespace nrmf::tto

@@ -1,0 +1,113 @@
+// TTO energies: every analytic gradient against central finite differences over root
+// translations, right perturbations of all local rotations and bone lengths.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+#include "host/tto/energies.hpp"
+
+using namespace nrmf;
+using namespace nrmf::tto;
+using Eigen::Vector3d;
+
+namespace {
+
+Variables random_motion(int T, uint64_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 0.3);
+  Variables v;
+  v.base = canonical_body();
+  v.frames = T;
+  v.bone = v.base.bone_lengths();
+  for (int t = 0; t < T; ++t) {
+    v.root.emplace_back(0.1 * t, 0.9, 0.05 * t);
+    for (int j = 0; j < 22; ++j) v.rot.push_back(so3::canonical_hemisphere(so3::exp_quat(Vector3d(n(rng), n(rng), n(rng)))));
+  }
+  return v;
+}
+
+mlp::FieldNet smooth_net(int in_dim) {
+  mlp::FieldNetSpec s;
+  s.parents = mlp::modelled_parents();
+  s.in_dim = in_dim;
+  s.dec_hidden = {32, 16};
+  s.beta = 5.0f;  // smooth enough for finite differences through float evaluation
+  mlp::FieldNet net = mlp::FieldNet::create(s, 40 + in_dim);
+  for (const auto& l : net.dec)
+    for (int o = 0; o < l.out; ++o) net.params[l.b + o] = 0.3f;
+  return net;
+}
+
+// Compares the analytic gradient of `energy` with central differences (h = 1e-2 for the field
+// priors: the fields return float32, so smaller steps drown in rounding); `tol` relative to the
+// largest gradient entry.
+void check(const Variables& v0, const std::function<double(const Variables&, Gradient*)>& energy, double h, double tol, const char* what) {
+  Gradient g(v0);
+  energy(v0, &g);
+  double scale = 0, worst = 0;
+  for (const auto& x : g.rot) scale = std::max(scale, x.cwiseAbs().maxCoeff());
+  for (const auto& x : g.root) scale = std::max(scale, x.cwiseAbs().maxCoeff());
+  for (double x : g.bone) scale = std::max(scale, std::abs(x));
+  ASSERT_GT(scale, 0.0) << what;
+  auto fd = [&](const std::function<void(Variables&, double)>& move) {
+    Variables p = v0, m = v0;
+    move(p, h);
+    move(m, -h);
+    return (energy(p, nullptr) - energy(m, nullptr)) / (2 * h);
+  };
+  for (int t = 0; t < v0.frames; ++t) {
+    for (int j = 0; j < 22; j += 3)
+      for (int a = 0; a < 3; ++a) {
+        const double d = fd([&](Variables& x, double s) { x.rot[size_t(t) * 22 + j] = so3::plus(x.rot[size_t(t) * 22 + j], Vector3d(Vector3d::Unit(a) * s)); });
+        worst = std::max(worst, std::abs(d - g.rot[size_t(t) * 22 + j][a]));
+      }
+    for (int a = 0; a < 3; ++a) {
+      const double d = fd([&](Variables& x, double s) { x.root[t][a] += s; });
+      worst = std::max(worst, std::abs(d - g.root[t][a]));
+    }
+  }
+  for (int m = 1; m < 22; m += 4) {
+    const double d = fd([&](Variables& x, double s) { x.bone[m] += s; });
+    worst = std::max(worst, std::abs(d - g.bone[m]));
+  }
+  EXPECT_LT(worst / scale, tol) << what << ": worst abs error " << worst << " of gradient scale " << scale;
+}
+
+}  // namespace
+
+TEST(TtoEnergies, JointsDataTermGradient) {
+  const Variables v = random_motion(4, 1);
+  std::vector<Vector3d> y;
+  std::vector<double> mask;
+  std::mt19937 rng(2);
+  std::normal_distribution<double> n(0, 0.1);
+  for (int i = 0; i < 4 * 22; ++i) y.push_back(Vector3d(n(rng), 0.9 + n(rng), n(rng))), mask.push_back(i % 5 == 0 ? 0.0 : 1.0);
+  check(v, [&](const Variables& x, Gradient* g) { return joints_energy(x, y, mask, g); }, 1e-6, 1e-6, "joints");
+}
+
+TEST(TtoEnergies, SmoothnessGradient) {
+  const Variables v = random_motion(5, 3);
+  check(v, [&](const Variables& x, Gradient* g) { return smoothness(x, 2.0, g); }, 1e-6, 1e-6, "smoothness");
+}
+
+TEST(TtoEnergies, PosePriorGradient) {
+  const Variables v = random_motion(3, 4);
+  const mlp::FieldNet net = smooth_net(4);
+  auto e = mlp::make_reference_evaluator(net);
+  check(v, [&](const Variables& x, Gradient* g) { return pose_prior(*e, x, 1.5, g); }, 1e-2, 2e-3, "pose prior");
+}
+
+TEST(TtoEnergies, VelocityPriorGradient) {
+  const Variables v = random_motion(4, 5);
+  const mlp::FieldNet net = smooth_net(7);
+  auto e = mlp::make_reference_evaluator(net);
+  check(v, [&](const Variables& x, Gradient* g) { return velocity_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "velocity prior");
+}
+
+TEST(TtoEnergies, AccelerationPriorGradient) {
+  const Variables v = random_motion(5, 6);
+  const mlp::FieldNet net = smooth_net(10);
+  auto e = mlp::make_reference_evaluator(net);
+  check(v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "acceleration prior");
+}
