@@ -10,3 +10,7 @@ target_compile_definitions(derive_alignment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DE
 add_executable(field_quality field_quality.cpp)
 target_link_libraries(field_quality PRIVATE nrmf_host)
 target_compile_definitions(field_quality PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(denoise_experiment denoise.cpp)
+target_link_libraries(denoise_experiment PRIVATE nrmf_host)
+target_compile_definitions(denoise_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

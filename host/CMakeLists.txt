@@ -14,6 +14,8 @@ add_library(nrmf_host STATIC
   motion/synthetic.cpp
   motion/integrator.cpp
   tto/energies.cpp
+  tto/denoise.cpp
+  tto/smoothing.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp

@@ -1,0 +1,166 @@
+// Denoising by test-time optimisation: initialisation by IK, then Adam on the manifold.
+#include "host/tto/denoise.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "host/tto/smoothing.hpp"
+#include "kernels/error.hpp"
+#include "kernels/mlp/evaluator.hpp"
+
+namespace nrmf::tto {
+
+using Eigen::Vector3d;
+
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames) {
+  std::vector<double> out(s.size(), 0.0);
+  for (int j = 1; j < s.size(); ++j) {
+    std::vector<double> d;
+    for (int t = 0; t < frames; ++t) d.push_back((y[size_t(t) * s.size() + j] - y[size_t(t) * s.size() + s.parents[j]]).norm());
+    std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+    out[j] = d[d.size() / 2];
+  }
+  return out;
+}
+
+namespace {
+
+// Levenberg-Marquardt on one frame's root translation and 22 rotations, bones fixed.
+void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, int iterations) {
+  const int J = s.size();
+  const FkJacobianLayout L{J};
+  double lambda = 1e-3;
+  auto residual = [&](const Vector3d& r, const Quatd* q, Eigen::VectorXd& e) {
+    std::vector<Vector3d> P(J);
+    forward_kinematics(s, 1, &r, q, P.data());
+    e.resize(3 * J);
+    for (int i = 0; i < J; ++i) e.segment<3>(3 * i) = P[i] - y[i];
+    return 0.5 * e.squaredNorm();
+  };
+  Eigen::VectorXd e;
+  double cost = residual(root, rot, e);
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::MatrixXd Jf = position_jacobian(s, root, rot);
+    const Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
+    Eigen::MatrixXd H = A.transpose() * A;
+    const Eigen::VectorXd b = A.transpose() * e;
+    H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
+    const Eigen::VectorXd dx = -H.ldlt().solve(b);
+    std::vector<Quatd> q2(rot, rot + J);
+    for (int k = 0; k < J; ++k) q2[k] = so3::canonical_hemisphere(so3::plus(rot[k], Vector3d(dx.segment<3>(L.rotation(k)))));
+    const Vector3d r2 = root + dx.segment<3>(L.translation());
+    Eigen::VectorXd e2;
+    const double c2 = residual(r2, q2.data(), e2);
+    if (c2 < cost) {
+      std::copy(q2.begin(), q2.end(), rot);
+      root = r2, e = e2, cost = c2;
+      lambda = std::max(1e-6, lambda * 0.3);
+    } else {
+      lambda *= 10;
+    }
+  }
+}
+
+struct AdamState {
+  std::vector<Vector3d> m_root, v_root, m_rot, v_rot;
+  std::vector<double> m_bone, v_bone;
+  int step = 0;
+};
+
+void adam_step(Variables& v, const Gradient& g, AdamState& a, const DenoiseOptions& o) {
+  const double b1 = 0.9, b2 = 0.999, eps = 1e-12;
+  ++a.step;
+  const double c1 = 1 - std::pow(b1, a.step), c2 = 1 - std::pow(b2, a.step);
+  auto upd = [&](const Vector3d& gr, Vector3d& m, Vector3d& s) {
+    m = b1 * m + (1 - b1) * gr;
+    s = b2 * s + (1 - b2) * gr.cwiseProduct(gr);
+    return Vector3d((m / c1).array() / ((s / c2).array().sqrt() + eps));
+  };
+  for (int t = 0; t < v.frames; ++t) v.root[t] -= o.lr_root * upd(g.root[t], a.m_root[t], a.v_root[t]);
+  for (size_t k = 0; k < v.rot.size(); ++k)
+    v.rot[k] = so3::canonical_hemisphere(so3::plus(v.rot[k], Vector3d(-o.lr_rotation * upd(g.rot[k], a.m_rot[k], a.v_rot[k]))));
+  for (size_t m = 0; m < v.bone.size(); ++m) {
+    a.m_bone[m] = b1 * a.m_bone[m] + (1 - b1) * g.bone[m];
+    a.v_bone[m] = b2 * a.v_bone[m] + (1 - b2) * g.bone[m] * g.bone[m];
+    v.bone[m] = std::max(0.0, v.bone[m] - o.lr_bone * (a.m_bone[m] / c1) / (std::sqrt(a.v_bone[m] / c2) + eps));
+  }
+}
+
+}  // namespace
+
+DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
+  if (T < 3) throw Error("denoise needs at least 3 frames");
+  for (const auto& p : y)
+    if (!p.allFinite()) throw Error("denoise: the input holds non-finite joint positions");
+  const auto t0 = std::chrono::steady_clock::now();
+  const int J = model.skeleton.size();
+  Variables v;
+  v.base = model.skeleton;
+  v.frames = T;
+  // Bones from the smoothed joints: a length measured between two noisy points is biased upward
+  // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
+  const std::vector<Vector3d> target = gaussian_smooth(y, T, J, o.init_sigma);
+  v.bone = median_bone_lengths(v.base, target, T);
+  const Skeleton s = v.skeleton();
+  v.root.resize(T);
+  v.rot.assign(size_t(T) * J, Quatd::identity());
+  for (int t = 0; t < T; ++t) {
+    // Warm start from the previous frame: consecutive poses are close.
+    if (t > 0) std::copy_n(&v.rot[size_t(t - 1) * J], J, &v.rot[size_t(t) * J]);
+    v.root[t] = target[size_t(t) * J];
+    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], t == 0 ? 4 * o.ik_iterations : o.ik_iterations);
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+
+  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
+  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
+  auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  AdamState a;
+  a.m_root.assign(T, Vector3d::Zero()), a.v_root = a.m_root;
+  a.m_rot.assign(v.rot.size(), Vector3d::Zero()), a.v_rot = a.m_rot;
+  a.m_bone.assign(J, 0.0), a.v_bone = a.m_bone;
+  Gradient g(v);
+  const std::vector<double> no_mask;
+  auto energy = [&](bool stage2, Gradient* gr) {
+    double e = joints_energy(v, y, no_mask, gr);
+    if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, gr);
+    if (o.use_priors) {
+      e += pose_prior(*pose, v, o.w_pose, gr);
+      if (stage2) {
+        e += velocity_prior(*vel, v, o.w_velocity, model.fps, gr);
+        e += acceleration_prior(*acc, v, o.w_acceleration, model.fps, gr);
+      }
+    }
+    return e;
+  };
+  DenoiseResult r;
+  r.energy_initial = energy(o.stage2, nullptr);
+  for (int it = 0; it < o.stage1_iterations; ++it) {
+    g.clear();
+    energy(false, &g);
+    adam_step(v, g, a, o);
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  if (o.stage2)
+    for (int it = 0; it < o.stage2_iterations; ++it) {
+      g.clear();
+      energy(true, &g);
+      adam_step(v, g, a, o);
+    }
+  const auto t3 = std::chrono::steady_clock::now();
+  r.energy_final = energy(o.stage2, nullptr);
+  r.motion.skeleton = v.skeleton();
+  r.motion.fps = model.fps;
+  r.motion.frames = T;
+  r.motion.root = v.root;
+  r.motion.local = v.rot;
+  r.joints = r.motion.joint_positions();
+  r.seconds_init = std::chrono::duration<double>(t1 - t0).count();
+  r.seconds_stage1 = std::chrono::duration<double>(t2 - t1).count();
+  r.seconds_stage2 = std::chrono::duration<double>(t3 - t2).count();
+  return r;
+}
+
+}  // namespace nrmf::tto

@@ -1,0 +1,40 @@
+// The denoising task (issue 5 item 4, DESIGN §8 recipe): noisy 3-D joints (T, 22, 3) -> bone
+// lengths (medians of the noisy bones), per-frame IK (Levenberg-Marquardt on the FK Jacobian) to
+// lightly smoothed joints,
+// Stage I (data + pose prior + smoothness) and Stage II (+ velocity and acceleration priors),
+// both by Adam on the manifold (right-plus updates). Returns the motion and per-stage timings.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/fields/model.hpp"
+#include "host/motion/motion.hpp"
+#include "host/tto/energies.hpp"
+
+namespace nrmf::tto {
+
+struct DenoiseOptions {
+  // Defaults from the search in results/denoise/summary.md (validation split).
+  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 8.0;
+  int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
+  double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
+  bool use_priors = true;   // false: data term (+ smoothness) only, a baseline
+  bool stage2 = true;
+  double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
+};
+
+struct DenoiseResult {
+  Motion motion;
+  std::vector<Eigen::Vector3d> joints;  // T x 22
+  double seconds_init = 0, seconds_stage1 = 0, seconds_stage2 = 0;
+  double energy_initial = 0, energy_final = 0;
+};
+
+// y: T x 22 noisy joint positions. Throws nrmf::Error on non-finite input or T < 3.
+DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y, int frames, const DenoiseOptions& o);
+
+// Bone lengths as medians over frames of the distances between each joint and its parent.
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames);
+
+}  // namespace nrmf::tto
