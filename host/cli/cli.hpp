@@ -36,5 +36,6 @@ void register_check(CLI::App& app, CommonOptions& o);
 void register_train(CLI::App& app, CommonOptions& o);
 void register_score(CLI::App& app, CommonOptions& o);
 void register_project(CLI::App& app, CommonOptions& o);
+void register_denoise(CLI::App& app, CommonOptions& o);
 
 }  // namespace nrmf::cli

@@ -10,6 +10,7 @@
 #include "host/fields/train_model.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
+#include "host/tto/denoise.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/error.hpp"
 
@@ -170,7 +171,57 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
+struct DenoiseArgs {
+  std::string in, out, bvh;
+};
+
+void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  const npy::Array in = npy::read(a.in);
+  npy::require_shape(in, {-1, kCanonicalJoints, 3}, a.in);
+  npy::require_finite(in, a.in);
+  const int T = int(in.shape[0]);
+  if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
+  std::vector<Eigen::Vector3d> y(size_t(T) * kCanonicalJoints);
+  for (size_t i = 0; i < y.size(); ++i) y[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
+  const auto t1 = std::chrono::steady_clock::now();
+  const tto::DenoiseResult r = tto::denoise(model, y, T, tto::DenoiseOptions{});
+  npy::Array out;
+  out.shape = {T, kCanonicalJoints, 3};
+  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+  // Both outputs are formatted before either is written.
+  const std::string npy_bytes = npy::format(out);
+  const std::string bvh_bytes = a.bvh.empty() ? "" : bvh::format(to_bvh(r.motion));
+  io::write_file_atomic(a.out, npy_bytes);
+  if (!a.bvh.empty()) io::write_file_atomic(a.bvh, bvh_bytes);
+  std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
+               r.seconds_init, r.seconds_stage1, r.seconds_stage2);
+  write_metrics(o, {{"command", "denoise"},
+                    {"frames", T},
+                    {"energy_initial", r.energy_initial},
+                    {"energy_final", r.energy_final},
+                    {"timings_s",
+                     {{"load", std::chrono::duration<double>(t1 - t0).count()},
+                      {"init", r.seconds_init},
+                      {"stage1", r.seconds_stage1},
+                      {"stage2", r.seconds_stage2}}}});
+}
+
 }  // namespace
+
+void register_denoise(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<DenoiseArgs>();
+  CLI::App* c = app.add_subcommand("denoise", "Noisy 3-D joints (T,22,3) -> clean joints by test-time optimisation with the motion prior");
+  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order")->required();
+  c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_denoise(*a, o); });
+}
 
 void register_project(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ProjectArgs>();

@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   register_train(app, common);
   register_score(app, common);
   register_project(app, common);
+  register_denoise(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

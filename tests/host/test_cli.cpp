@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <sys/wait.h>
 
 #include "host/io/bvh.hpp"
@@ -52,7 +53,7 @@ void expect_input_error(const std::string& args, const fs::path& must_not_exist)
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score"}) {
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -152,5 +153,34 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
 
   expect_input_error("score --in " + walk + " --out " + (dir / "s2.csv").string() + " --model " + (dir / "none.h5").string(), dir / "s2.csv");
   expect_input_error("score --in " + walk + " --out " + (dir / "s3.csv").string() + " --model " + walk, dir / "s3.csv");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DenoiseCleansNoisyJoints) {
+  const fs::path dir = test::scratch("cli_denoise");
+  const Motion m = synthetic_walk(60);
+  const npy::Array clean = positions_array(m);
+  npy::Array noisy = clean;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& v : noisy.data) v += n(rng);
+  npy::write(noisy, (dir / "noisy.npy").string());
+  const Result r = run("denoise --in " + (dir / "noisy.npy").string() + " --out " + (dir / "clean.npy").string() + " --bvh " +
+                       (dir / "clean.bvh").string() + " --metrics-out " + (dir / "m.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array out = npy::read((dir / "clean.npy").string());
+  npy::require_shape(out, {60, 22, 3}, "clean.npy");
+  auto mpjpe = [&](const npy::Array& a) {
+    double s = 0;
+    for (size_t i = 0; i < a.data.size(); i += 3)
+      s += std::sqrt(std::pow(a.data[i] - clean.data[i], 2) + std::pow(a.data[i + 1] - clean.data[i + 1], 2) + std::pow(a.data[i + 2] - clean.data[i + 2], 2));
+    return s / double(a.data.size() / 3);
+  };
+  EXPECT_LT(mpjpe(out), 0.5 * mpjpe(noisy)) << mpjpe(noisy) << " -> " << mpjpe(out);
+  EXPECT_TRUE(fs::exists(dir / "clean.bvh"));
+  EXPECT_NE(io::read_file((dir / "m.json").string()).find("stage2"), std::string::npos);
+  // A wrong shape is an input error and leaves nothing behind.
+  npy::write(npy::Array{{10, 21, 3}, std::vector<double>(630, 0.0)}, (dir / "bad.npy").string());
+  expect_input_error("denoise --in " + (dir / "bad.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
   fs::remove_all(dir);
 }
