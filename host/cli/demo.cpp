@@ -9,6 +9,7 @@
 
 #include "host/cli/cli.hpp"
 #include "host/fields/scoring.hpp"
+#include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/states.hpp"
@@ -60,7 +61,9 @@ std::string html_report(const nlohmann::json& m) {
          "<a href=\"joints.npy\">joints.npy</a> (T,22,3), <a href=\"metrics.json\">metrics.json</a>.</p>"
          "<h2>Checks</h2><table>" + rows + "</table>" +
          (m["fields"].is_null() ? std::string() : "<h2>Field values (mean over frames)</h2><pre>" + m["fields"].dump(2) + "</pre>") +
-         "<p>The field-based tasks (denoise, in-between, fit2d, generate) are added to this report once a model is trained.</p>"
+         (m["denoise"].is_null() ? std::string()
+                                 : "<h2>Denoising</h2><p><a href=\"denoised.bvh\">denoised.bvh</a></p><pre>" + m["denoise"].dump(2) + "</pre>") +
+         "<p>In-betweening, monocular fitting and generation join this report as they land.</p>"
          "</body></html>\n";
 }
 
@@ -91,12 +94,28 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   const auto theta = integrate_states(st.theta.data(), st.omega.data(), st.acc.data(), st.frames - 1, st.joints, st.fps);
   double int_err = 0;
   for (size_t i = 0; i < theta.size(); ++i) int_err = std::max(int_err, so3::geodesic_distance(theta[i], st.theta[i]));
-  nlohmann::json fields = nullptr;
+  nlohmann::json fields = nullptr, denoise = nullptr;
   const std::string model_path = o.model.empty() ? shipped_model_path() : o.model;
   if (std::filesystem::exists(model_path, ec)) {
     const Model model = load_model(model_path);
     const FrameScores clean = score_motion(model, m, &mlp::make_fast_evaluator);
     const FrameScores noisy = score_motion(model, corrupted(m, o.seed), &mlp::make_fast_evaluator);
+    // Denoising: the motion's joints with N(0, 4 cm) on every coordinate, cleaned by the prior.
+    std::vector<Eigen::Vector3d> gt = m.joint_positions(), jittered = gt;
+    std::mt19937_64 rng(o.seed + 1);
+    std::normal_distribution<double> n4(0, 0.04);
+    for (auto& p : jittered) p += Eigen::Vector3d(n4(rng), n4(rng), n4(rng));
+    const tto::DenoiseResult den = tto::denoise(model, jittered, m.frames, tto::DenoiseOptions{});
+    bvh::write(to_bvh(den.motion), a.out + "/denoised.bvh");
+    auto mpjpe = [&](const std::vector<Eigen::Vector3d>& x) {
+      double e = 0;
+      for (size_t i = 0; i < x.size(); ++i) e += (x[i] - gt[i]).norm();
+      return 1000 * e / double(x.size());
+    };
+    denoise = {{"noise_m", 0.04},
+               {"mpjpe_noisy_mm", mpjpe(jittered)},
+               {"mpjpe_denoised_mm", mpjpe(den.joints)},
+               {"seconds", den.seconds_init + den.seconds_stage1 + den.seconds_stage2}};
     fields = {{"model", model_path},
               {"clean_mean", {{"pose", mean(clean.pose)}, {"velocity", mean(clean.velocity)}, {"acceleration", mean(clean.acceleration)}}},
               {"corrupted_0.3rad_mean",
@@ -106,6 +125,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
 
   nlohmann::json metrics = {
       {"fields", fields},
+      {"denoise", denoise},
       {"command", "demo"},
       {"motion", {{"source", source}, {"frames", m.frames}, {"fps", m.fps}}},
       {"checks",
@@ -124,6 +144,9 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
                 fields["clean_mean"]["pose"].get<double>(), fields["corrupted_0.3rad_mean"]["pose"].get<double>(),
                 fields["clean_mean"]["velocity"].get<double>(), fields["corrupted_0.3rad_mean"]["velocity"].get<double>(),
                 fields["clean_mean"]["acceleration"].get<double>(), fields["corrupted_0.3rad_mean"]["acceleration"].get<double>());
+  if (!denoise.is_null())
+    std::printf("nrmf demo: denoising (4 cm noise): MPJPE %.1f mm -> %.1f mm in %.2f s (denoised.bvh)\n",
+                denoise["mpjpe_noisy_mm"].get<double>(), denoise["mpjpe_denoised_mm"].get<double>(), denoise["seconds"].get<double>());
   std::printf("nrmf demo: report written to %s/index.html (%.2f s)\n", a.out.c_str(), seconds);
 }
 

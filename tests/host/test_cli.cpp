@@ -120,7 +120,7 @@ TEST(Cli, DemoWritesReport) {
   const fs::path dir = test::scratch("cli_demo");
   const Result r = run("demo --out " + (dir / "report").string());
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy"}) EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy", "denoised.bvh"}) EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
   fs::remove_all(dir);
 }
