@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "host/fields/field_kind.hpp"
+#include "kernels/fields/field_kind.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/motion.hpp"
 #include "kernels/mlp/field_net.hpp"

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "host/dataset/dataset.hpp"
-#include "host/fields/field_kind.hpp"
+#include "kernels/fields/field_kind.hpp"
 
 namespace nrmf {
 

@@ -2,6 +2,7 @@
 // gradients mapped through Log/right Jacobians for the motion priors.
 #include "host/tto/energies.hpp"
 
+#include "kernels/fields/field_kind.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
 namespace nrmf::tto {
@@ -87,12 +88,7 @@ double smoothness(const Variables& v, double w, Gradient* g) {
 double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g) {
   const int T = v.frames, J = v.base.size(), D = JM * 4;
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < JM; ++j) {
-      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
-      float* o = &x[size_t(t) * D + j * 4];
-      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
-    }
+  for (int t = 0; t < T; ++t) field_features(FieldKind::Pose, &v.rot[size_t(t) * J + 1], nullptr, nullptr, 1.0, &x[size_t(t) * D]);
   pose.forward_grad(x.data(), T, f.data(), gx.data());
   double e = 0;
   for (int t = 0; t < T; ++t) {
@@ -131,13 +127,11 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
   if (T <= 0) return 0;
   const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < JM; ++j) {
-      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
-      float* o = &x[size_t(t) * D + j * 7];
-      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
-      for (int a = 0; a < 3; ++a) o[4 + a] = float(st[size_t(t) * JM + j].phi[a]);  // w / fps = phi
-    }
+  std::vector<Vector3d> w_t(JM);
+  for (int t = 0; t < T; ++t) {
+    for (int j = 0; j < JM; ++j) w_t[j] = st[size_t(t) * JM + j].phi * fps;  // w = phi fps
+    field_features(FieldKind::Velocity, &v.rot[size_t(t) * J + 1], w_t.data(), nullptr, fps, &x[size_t(t) * D]);
+  }
   vel.forward_grad(x.data(), T, f.data(), gx.data());
   double e = 0;
   for (int t = 0; t < T; ++t) {
@@ -151,7 +145,6 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
       g->rot[size_t(t + 1) * J + j + 1] += w * (s.d_next.transpose() * gphi);
     }
   }
-  (void)fps;
   return e;
 }
 
@@ -160,16 +153,15 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
   if (T <= 0) return 0;
   const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for (int t = 0; t < T; ++t)
+  std::vector<Vector3d> w_t(JM), a_t(JM);
+  for (int t = 0; t < T; ++t) {
     for (int j = 0; j < JM; ++j) {
-      const Quatd q = so3::canonical_hemisphere(modelled(v, t, j));
-      float* o = &x[size_t(t) * D + j * 10];
-      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
-      const Vector3d& p0 = st[size_t(t) * JM + j].phi;
-      const Vector3d& p1 = st[size_t(t + 1) * JM + j].phi;
-      // w / fps = phi_t and a / fps^2 = phi_{t+1} - phi_t.
-      for (int a = 0; a < 3; ++a) o[4 + a] = float(p0[a]), o[7 + a] = float(p1[a] - p0[a]);
+      // w_t = phi_t fps and a_t = (phi_{t+1} - phi_t) fps^2.
+      w_t[j] = st[size_t(t) * JM + j].phi * fps;
+      a_t[j] = (st[size_t(t + 1) * JM + j].phi - st[size_t(t) * JM + j].phi) * fps * fps;
     }
+    field_features(FieldKind::Acceleration, &v.rot[size_t(t) * J + 1], w_t.data(), a_t.data(), fps, &x[size_t(t) * D]);
+  }
   acc.forward_grad(x.data(), T, f.data(), gx.data());
   double e = 0;
   for (int t = 0; t < T; ++t) {
@@ -186,7 +178,6 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
       g->rot[size_t(t + 2) * J + j + 1] += w * (s1.d_next.transpose() * g1);
     }
   }
-  (void)fps;
   return e;
 }
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "kernels/fields/field_kind.hpp"
+
 namespace nrmf {
 
 using Eigen::Vector3d;
@@ -12,26 +14,6 @@ constexpr int J = kModelledJoints;
 Vector3d body_gradient(const Quatd& q, const Quatd& g) { return 0.5 * (q.conjugate() * g).vec(); }
 
 namespace {
-
-void pose_features(const Quatd* q, float* x) {
-  for (int j = 0; j < J; ++j) {
-    const Quatd c = so3::canonical_hemisphere(q[j]);
-    x[4 * j] = float(c.w), x[4 * j + 1] = float(c.x), x[4 * j + 2] = float(c.y), x[4 * j + 3] = float(c.z);
-  }
-}
-
-void motion_features(int kind, const Quatd* q, const Vector3d* w, const Vector3d* v, double fps, float* x) {
-  const int D = 4 + 3 * kind;
-  for (int j = 0; j < J; ++j) {
-    float* o = x + j * D;
-    const Quatd c = so3::canonical_hemisphere(q[j]);
-    o[0] = float(c.w), o[1] = float(c.x), o[2] = float(c.y), o[3] = float(c.z);
-    const Vector3d& om = kind == 1 ? v[j] : w[j];
-    for (int a = 0; a < 3; ++a) o[4 + a] = float(om[a] / fps);
-    if (kind == 2)
-      for (int a = 0; a < 3; ++a) o[7 + a] = float(v[j][a] / (fps * fps));
-  }
-}
 
 // The loop both projections share: evaluate the active samples (one batched call), record f,
 // apply the stopping test, and step the samples that go on. features(i, x) writes sample i's
@@ -72,7 +54,7 @@ std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int ba
 
 std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
   return projection_loop(
-      field, batch, J * 4, o, [&](int i, float* x) { pose_features(theta + size_t(i) * J, x); },
+      field, batch, J * 4, o, [&](int i, float* x) { field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, x); },
       [&](int i, double f, const float* g) {
         Quatd* q = theta + size_t(i) * J;
         const double step = o.alpha * f;
@@ -105,7 +87,8 @@ std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kin
       field, batch, J * D, o,
       [&](int i, float* x) {
         const size_t r = size_t(i) * J;
-        motion_features(kind, theta + r, omega ? omega + r : nullptr, v + r, fps, x);
+        // Velocity: v is the velocity; acceleration: v is the acceleration, omega the conditioning.
+        field_features(FieldKind(kind), theta + r, kind == 1 ? v + r : omega + r, kind == 2 ? v + r : nullptr, fps, x);
       },
       [&](int i, double f, const float* g) {
         double n2 = 0;

@@ -1,4 +1,5 @@
-// The three fields of DESIGN §1 and their per-joint inputs (issue 3): pose q_j; velocity
+// The three fields of DESIGN §1 and their per-joint inputs (issue 3), shared by training, scoring,
+// projection and the TTO priors: pose q_j; velocity
 // [q_j, w_j/fps]; acceleration [q_j, w_j/fps, a_j/fps^2], for the 21 modelled joints.
 #pragma once
 
