@@ -5,7 +5,8 @@
 // feature-major (element (s, k) at off + k * ld + s) and one vec4 brings 4 samples; weight rows
 // are repacked on the device with each input segment padded to 4 columns, so one vec4 brings
 // 4 weights; each invocation keeps a register tile of 4 samples x 8 outputs.
-// Invocation: x = group of 4 samples, y = tile of 8 outputs; loops run at most in/4 (<= 64) times.
+// Invocation: x = group of 8 samples (two vec4s), y = tile of 8 outputs; loops run at most
+// in/4 (<= 64) times.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 layout(local_size_x = 64) in;
@@ -21,42 +22,54 @@ layout(push_constant) uniform Push {
 } pc;
 
 void main() {
-  uint s4 = gl_GlobalInvocationID.x, o0 = gl_WorkGroupID.y * 8u;
-  if (s4 * 4u >= pc.batch) return;
+  uint s8 = gl_GlobalInvocationID.x, o0 = gl_WorkGroupID.y * 8u;
+  if (s8 * 8u >= pc.batch) return;
+  uint s4 = 2u * s8;
   uint rows[8];
-  vec4 z[8];
+  vec4 z[8], y[8];
   [[unroll]] for (uint i = 0; i < 8u; ++i) {
     uint o = min(o0 + i, pc.outs - 1u);  // rows past the end repeat the last; never stored
     rows[i] = (pc.off_w + o * pc.row_len) / 4u;
     z[i] = vec4(p[pc.off_bias + o]);
+    y[i] = z[i];
   }
   uint la = pc.ld / 4u, a = pc.off_a / 4u + s4, b = pc.off_b / 4u + s4;
   for (uint k = 0; k < pc.pa; k += 4u) {
-    vec4 x0 = w4[a + k * la], x1 = w4[a + (k + 1u) * la], x2 = w4[a + (k + 2u) * la], x3 = w4[a + (k + 3u) * la];
+    uint r = a + k * la;
+    vec4 x0 = w4[r], x1 = w4[r + la], x2 = w4[r + 2u * la], x3 = w4[r + 3u * la];
+    vec4 u0 = w4[r + 1u], u1 = w4[r + la + 1u], u2 = w4[r + 2u * la + 1u], u3 = w4[r + 3u * la + 1u];
     [[unroll]] for (uint i = 0; i < 8u; ++i) {
       vec4 c = p4[rows[i] + k / 4u];
       z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
+      y[i] += u0 * c.x + u1 * c.y + u2 * c.z + u3 * c.w;
     }
   }
   uint cb = pc.pa / 4u;
   for (uint k = 0; k < pc.pb; k += 4u) {
-    vec4 x0 = w4[b + k * la], x1 = w4[b + (k + 1u) * la], x2 = w4[b + (k + 2u) * la], x3 = w4[b + (k + 3u) * la];
+    uint r = b + k * la;
+    vec4 x0 = w4[r], x1 = w4[r + la], x2 = w4[r + 2u * la], x3 = w4[r + 3u * la];
+    vec4 u0 = w4[r + 1u], u1 = w4[r + la + 1u], u2 = w4[r + 2u * la + 1u], u3 = w4[r + 3u * la + 1u];
     [[unroll]] for (uint i = 0; i < 8u; ++i) {
       vec4 c = p4[rows[i] + cb + k / 4u];
       z[i] += x0 * c.x + x1 * c.y + x2 * c.z + x3 * c.w;
+      y[i] += u0 * c.x + u1 * c.y + u2 * c.z + u3 * c.w;
     }
   }
   // Fully unrolled with static indices, so the tile stays in registers.
   [[unroll]] for (uint i = 0; i < 8u; ++i) {
     uint o = o0 + i;
     if (o < pc.outs) {
-      vec4 act, sl;
+      vec4 act, sl, act2, sl2;
       [[unroll]] for (uint c = 0; c < 4u; ++c) {
         act[c] = softplus_b(z[i][c], pc.beta);
         sl[c] = softplus_slope(z[i][c], pc.beta);
+        act2[c] = softplus_b(y[i][c], pc.beta);
+        sl2[c] = softplus_slope(y[i][c], pc.beta);
       }
       w4[pc.off_out / 4u + o * la + s4] = act;
       w4[pc.off_slope / 4u + o * la + s4] = sl;
+      w4[pc.off_out / 4u + o * la + s4 + 1u] = act2;
+      w4[pc.off_slope / 4u + o * la + s4 + 1u] = sl2;
     }
   }
 }

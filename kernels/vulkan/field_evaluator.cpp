@@ -221,13 +221,13 @@ struct VulkanFieldEvaluator::Impl {
   // with_b: whether the b segment (a parent's encoding) is present for this joint.
   void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, bool with_b, uint32_t off_b, uint32_t off_out, uint32_t off_s) {
     dispatch(*dense_f, {n, d.pa, with_b ? d.pb : 0u, uint32_t(d.src.out), off_a, off_b, d.w, d.b, off_out, off_s, d.rs, C, fbits(net.spec.beta)},
-             groups((n + 3) / 4), (uint32_t(d.src.out) + 7) / 8);
+             groups((n + 7) / 8), (uint32_t(d.src.out) + 7) / 8);
   }
 
   void dense_backward(uint32_t n, const DevLayer& d, bool with_b, uint32_t off_g, uint32_t off_s, uint32_t off_ga, uint32_t off_gb,
                       uint32_t accum_b) {
     dispatch(*dense_b, {n, d.in_a, with_b ? d.in_b : 0u, uint32_t(d.src.out), d.w, off_g, off_s, off_ga, off_gb, 0u, accum_b, d.rs, C, d.pa},
-             groups((n + 3) / 4), (d.rs + 7) / 8);
+             groups((n + 7) / 8), (d.rs + 7) / 8);
   }
 
   // out(s, k) = (in(s, k) - shift[k]) / scale[k] with explicit strides.
