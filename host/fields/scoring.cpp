@@ -1,7 +1,6 @@
 // Scoring a motion frame by frame with the three fields.
 #include "host/fields/scoring.hpp"
 
-#include "host/fields/train_model.hpp"
 #include "host/motion/states.hpp"
 #include "kernels/error.hpp"
 

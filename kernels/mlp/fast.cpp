@@ -36,8 +36,8 @@ class Fast final : public FieldEvaluator {
   }
 
  private:
-  RowMap W(const LayerView& v) const { return RowMap(p_.data() + v.w, v.out, v.in); }
-  VecMap B(const LayerView& v) const { return VecMap(p_.data() + v.b, v.out); }
+  RowMap W(const LayerView& v) const { return RowMap(n_.params.data() + v.w, v.out, v.in); }
+  VecMap B(const LayerView& v) const { return VecMap(n_.params.data() + v.b, v.out); }
 
   // a = softplus(z), s = sigmoid(beta z), written over z's storage order.
   void activate(Mat& z, Mat& slope) const {
@@ -103,33 +103,39 @@ class Fast final : public FieldEvaluator {
     }
   }
 
-  void run(const float* x, int batch, const float* seed, float* f, float* dfdx, float* grad) {
+  void run(const float* x, int batch, const float* seed, float* f, float* dfdx, float* grad) const {
     const int D = n_.spec.input_size();
     const int chunks = (batch + kChunk - 1) / kChunk;
     const size_t P = n_.param_count();
-    // Eigen's kernels peel differently for differently aligned data; a private copy with fixed
-    // alignment makes results identical run to run, not just within one allocation.
-    p_.assign(n_.params.begin(), n_.params.end());
+    // Aligned like the parameters (mlp::ParamVector), so the gradient sums do not depend on where
+    // the allocator put them.
     std::vector<float, Eigen::aligned_allocator<float>> chunk_grads(grad ? size_t(chunks) * P : 0, 0.0f);
     const int threads = std::min(omp_get_max_threads(), std::max(1, chunks));
-#pragma omp parallel num_threads(threads)
-    {
-      Work w;
-#pragma omp for schedule(static)
-      for (int ch = 0; ch < chunks; ++ch) {
-        const int i0 = ch * kChunk, c = std::min(kChunk, batch - i0);
-        chunk_forward(w, x + size_t(i0) * D, c);
-        for (int i = 0; i < c; ++i) f[i0 + i] = w.dact.back()(0, i);
-        if (dfdx || grad) {
-          Eigen::RowVectorXf s(c);
-          for (int i = 0; i < c; ++i) s[i] = seed ? seed[i0 + i] : 1.0f;
-          chunk_backward(w, s, grad ? chunk_grads.data() + size_t(ch) * P : nullptr, dfdx != nullptr);
-          if (dfdx) {
-            const Eigen::Map<const Eigen::ArrayXf> scale(n_.input_scale.data(), D);
-            for (int i = 0; i < c; ++i)
-              Eigen::Map<Eigen::ArrayXf>(dfdx + size_t(i0 + i) * D, D) = w.dxn.col(i).array() / scale;
-          }
+    if (int(work_.size()) < threads) work_.resize(size_t(threads));
+    auto chunk = [&](Work& w, int ch) {
+      const int i0 = ch * kChunk, c = std::min(kChunk, batch - i0);
+      chunk_forward(w, x + size_t(i0) * D, c);
+      for (int i = 0; i < c; ++i) f[i0 + i] = w.dact.back()(0, i);
+      if (dfdx || grad) {
+        Eigen::RowVectorXf s(c);
+        for (int i = 0; i < c; ++i) s[i] = seed ? seed[i0 + i] : 1.0f;
+        chunk_backward(w, s, grad ? chunk_grads.data() + size_t(ch) * P : nullptr, dfdx != nullptr);
+        if (dfdx) {
+          const Eigen::Map<const Eigen::ArrayXf> scale(n_.input_scale.data(), D);
+          for (int i = 0; i < c; ++i) Eigen::Map<Eigen::ArrayXf>(dfdx + size_t(i0 + i) * D, D) = w.dxn.col(i).array() / scale;
         }
+      }
+    };
+    // One chunk (what a clip's projection and optimisation steps mostly see) runs without an
+    // OpenMP region; workspaces persist between calls so small batches allocate nothing.
+    if (chunks == 1) {
+      chunk(work_[0], 0);
+    } else {
+#pragma omp parallel num_threads(threads)
+      {
+        Work& w = work_[size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+        for (int ch = 0; ch < chunks; ++ch) chunk(w, ch);
       }
     }
     if (grad)
@@ -138,7 +144,7 @@ class Fast final : public FieldEvaluator {
   }
 
   const FieldNet& n_;
-  std::vector<float, Eigen::aligned_allocator<float>> p_;
+  mutable std::vector<Work> work_;  // per OpenMP thread; an evaluator is used by one caller at a time
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 // everywhere including the output, so f >= 0. Parameters live in one flat float vector.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@ struct FieldNetSpec {
 // The 21 non-root SMPL-22 joints with parents re-indexed among them (root children get -1).
 std::vector<int> modelled_parents();
 
+// 64-byte aligned storage: Eigen's kernels peel by alignment, so an aligned vector gives the same
+// float sums in every run (training is deterministic for a seed) without copying the weights.
+using ParamVector = std::vector<float, Eigen::aligned_allocator<float>>;
+
 // A dense layer's place in the flat parameter vector: W is out x in, row-major, then b.
 struct LayerView {
   int in = 0, out = 0;
@@ -35,7 +40,7 @@ struct FieldNet {
   FieldNetSpec spec;
   std::vector<LayerView> enc1, enc2;   // per joint: [in_dim + enc_out] -> enc_hidden -> enc_out
   std::vector<LayerView> dec;          // joints*enc_out -> dec_hidden... -> 1
-  std::vector<float> params;
+  ParamVector params;
   std::vector<float> input_mean, input_scale;  // per input element; the net sees (x - mean) / scale
 
   static FieldNet create(const FieldNetSpec& spec, uint64_t seed);

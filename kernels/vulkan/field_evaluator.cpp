@@ -25,7 +25,7 @@ struct VulkanFieldEvaluator::Impl {
   Context& ctx;
   int kind;
   int J, I, F, H, D, L;
-  std::vector<int> widths, ins;  // decoder output and input widths
+  std::vector<int> widths;  // decoder output widths
   // Work-buffer offsets (floats).
   uint32_t mean, scale, zeros, ones, X, XN, HC, S2, GHC, GXN, DFDX, DONE, LAST, FINAL, ITERS, INIT;
   std::vector<uint32_t> A1, S1, GA1, DA, DS, GD;
@@ -91,7 +91,6 @@ struct VulkanFieldEvaluator::Impl {
     HC = take(size_t(C) * J * F), S2 = take(size_t(C) * J * F), GHC = take(size_t(C) * J * F);
     for (int l = 0; l < L; ++l) {
       widths.push_back(n.dec[l].out);
-      ins.push_back(n.dec[l].in);
       DA.push_back(take(size_t(C) * widths[l])), DS.push_back(take(size_t(C) * widths[l])), GD.push_back(take(size_t(C) * widths[l]));
     }
     GXN = take(size_t(C) * D), DFDX = take(size_t(C) * D);
