@@ -55,17 +55,30 @@ nrmf::vk::Context* vulkan() {
   return ctx.get();
 }
 
-std::unique_ptr<FieldEvaluator> make_vulkan(const FieldNet& n) {
-  return std::make_unique<nrmf::vk::VulkanFieldEvaluator>(n, *vulkan(), 0);
-}
-
 template <bool Grad>
 void run_vulkan(benchmark::State& state) {
   if (!vulkan()) {
     state.SkipWithError("no Vulkan device");
     return;
   }
-  run<Grad>(state, &make_vulkan);
+  static const FieldNet n = net();
+  const int batch = int(state.range(0));
+  std::mt19937 rng(1);
+  std::normal_distribution<float> g(0, 0.5f);
+  std::vector<float> x(size_t(batch) * n.spec.input_size()), f(batch), dx(Grad ? x.size() : 0);
+  for (auto& v : x) v = g(rng);
+  nrmf::vk::VulkanFieldEvaluator e(n, *vulkan(), 0);
+  double device = 0;
+  for (auto _ : state) {
+    if (Grad)
+      e.forward_grad(x.data(), batch, f.data(), dx.data());
+    else
+      e.forward(x.data(), batch, f.data());
+    // Timestamp queries cover the last submission (a batch above the capacity takes several).
+    device += e.last_device_seconds();
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+  if (device > 0) state.counters["device_s_last_submission"] = device / double(state.iterations());
 }
 
 // BM_Project: a batch of noisy poses projected with the default options (30 iterations at most).
