@@ -14,3 +14,7 @@ target_compile_definitions(field_quality PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAU
 add_executable(denoise_experiment denoise.cpp)
 target_link_libraries(denoise_experiment PRIVATE nrmf_host)
 target_compile_definitions(denoise_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(inbetween_experiment inbetween.cpp)
+target_link_libraries(inbetween_experiment PRIVATE nrmf_host)
+target_compile_definitions(inbetween_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

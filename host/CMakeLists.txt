@@ -14,7 +14,9 @@ add_library(nrmf_host STATIC
   motion/synthetic.cpp
   motion/integrator.cpp
   tto/energies.cpp
+  tto/adam.cpp
   tto/denoise.cpp
+  tto/inbetween.cpp
   tto/smoothing.cpp
   dataset/dataset.cpp
   fields/knn.cpp

@@ -11,6 +11,7 @@
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
+#include "host/tto/inbetween.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/error.hpp"
 
@@ -211,7 +212,53 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
                       {"stage2", r.seconds_stage2}}}});
 }
 
+struct InbetweenArgs {
+  std::string in, gap, out, joints, method = "nrmf";
+};
+
+void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.joints.empty()) require_output_dir(a.joints);
+  int start = 0, end = 0;
+  char extra = 0;
+  if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Motion m = import_file(a.in).motion;
+  const Model model = a.method == "nrmf" ? load_model_option(o) : Model{};
+  const auto t1 = std::chrono::steady_clock::now();
+  const Motion out = a.method == "slerp" ? tto::slerp_inbetween(m, start, end)
+                     : a.method == "hold" ? tto::hold_inbetween(m, start, end)
+                                          : tto::nrmf_inbetween(model, m, start, end, tto::InbetweenOptions{});
+  const auto t2 = std::chrono::steady_clock::now();
+  const std::string bvh_bytes = bvh::format(to_bvh(out));
+  const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
+  io::write_file_atomic(a.out, bvh_bytes);
+  if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
+               std::chrono::duration<double>(t2 - t1).count());
+  write_metrics(o, {{"command", "inbetween"},
+                    {"frames", m.frames},
+                    {"gap", {start, end}},
+                    {"method", a.method},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
+}
+
 }  // namespace
+
+void register_inbetween(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<InbetweenArgs>();
+  CLI::App* c = app.add_subcommand("inbetween", "Fill frames START..END-1 of a motion (their values are ignored); all others are kept");
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--gap", a->gap, "START:END, the unknown frames (30 fps frame indices)")->required();
+  c->add_option("--out", a->out, "Canonical BVH with the gap filled")->required();
+  c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
+  c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
+      ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
+      ->capture_default_str();
+  add_common_options(c, o);
+  c->callback([a, &o] { run_inbetween(*a, o); });
+}
 
 void register_denoise(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DenoiseArgs>();

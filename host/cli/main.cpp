@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
   register_score(app, common);
   register_project(app, common);
   register_denoise(app, common);
+  register_inbetween(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

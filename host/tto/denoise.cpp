@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "host/tto/adam.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
@@ -63,31 +64,6 @@ void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, 
   }
 }
 
-struct AdamState {
-  std::vector<Vector3d> m_root, v_root, m_rot, v_rot;
-  std::vector<double> m_bone, v_bone;
-  int step = 0;
-};
-
-void adam_step(Variables& v, const Gradient& g, AdamState& a, const DenoiseOptions& o) {
-  const double b1 = 0.9, b2 = 0.999, eps = 1e-12;
-  ++a.step;
-  const double c1 = 1 - std::pow(b1, a.step), c2 = 1 - std::pow(b2, a.step);
-  auto upd = [&](const Vector3d& gr, Vector3d& m, Vector3d& s) {
-    m = b1 * m + (1 - b1) * gr;
-    s = b2 * s + (1 - b2) * gr.cwiseProduct(gr);
-    return Vector3d((m / c1).array() / ((s / c2).array().sqrt() + eps));
-  };
-  for (int t = 0; t < v.frames; ++t) v.root[t] -= o.lr_root * upd(g.root[t], a.m_root[t], a.v_root[t]);
-  for (size_t k = 0; k < v.rot.size(); ++k)
-    v.rot[k] = so3::canonical_hemisphere(so3::plus(v.rot[k], Vector3d(-o.lr_rotation * upd(g.rot[k], a.m_rot[k], a.v_rot[k]))));
-  for (size_t m = 0; m < v.bone.size(); ++m) {
-    a.m_bone[m] = b1 * a.m_bone[m] + (1 - b1) * g.bone[m];
-    a.v_bone[m] = b2 * a.v_bone[m] + (1 - b2) * g.bone[m] * g.bone[m];
-    v.bone[m] = std::max(0.0, v.bone[m] - o.lr_bone * (a.m_bone[m] / c1) / (std::sqrt(a.v_bone[m] / c2) + eps));
-  }
-}
-
 }  // namespace
 
 DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
@@ -117,10 +93,8 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
   auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
   auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
-  AdamState a;
-  a.m_root.assign(T, Vector3d::Zero()), a.v_root = a.m_root;
-  a.m_rot.assign(v.rot.size(), Vector3d::Zero()), a.v_rot = a.m_rot;
-  a.m_bone.assign(J, 0.0), a.v_bone = a.m_bone;
+  Adam adam(v);
+  const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone};
   Gradient g(v);
   const std::vector<double> no_mask;
   auto energy = [&](bool stage2, Gradient* gr) {
@@ -140,14 +114,14 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   for (int it = 0; it < o.stage1_iterations; ++it) {
     g.clear();
     energy(false, &g);
-    adam_step(v, g, a, o);
+    adam.step(v, g, rates);
   }
   const auto t2 = std::chrono::steady_clock::now();
   if (o.stage2)
     for (int it = 0; it < o.stage2_iterations; ++it) {
       g.clear();
       energy(true, &g);
-      adam_step(v, g, a, o);
+      adam.step(v, g, rates);
     }
   const auto t3 = std::chrono::steady_clock::now();
   r.energy_final = energy(o.stage2, nullptr);

@@ -53,7 +53,7 @@ void expect_input_error(const std::string& args, const fs::path& must_not_exist)
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise"}) {
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -182,5 +182,35 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
   // A wrong shape is an input error and leaves nothing behind.
   npy::write(npy::Array{{10, 21, 3}, std::vector<double>(630, 0.0)}, (dir / "bad.npy").string());
   expect_input_error("denoise --in " + (dir / "bad.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
+  const fs::path dir = test::scratch("cli_inbetween");
+  Motion m = synthetic_walk(60);
+  // Garbage inside the gap: its values must be ignored.
+  for (int t = 20; t < 35; ++t) m.root[t] = Eigen::Vector3d(9, 9, 9);
+  bvh::write(to_bvh(m), (dir / "in.bvh").string());
+  const Motion truth = synthetic_walk(60);
+  for (const char* method : {"nrmf", "slerp"}) {
+    const std::string out = (dir / (std::string(method) + ".npy")).string();
+    const Result r = run(std::string("inbetween --in ") + (dir / "in.bvh").string() + " --gap 20:35 --method " + method + " --out " +
+                         (dir / "o.bvh").string() + " --joints " + out);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const npy::Array j = npy::read(out);
+    npy::require_shape(j, {60, 22, 3}, out);
+    const auto P = truth.joint_positions();
+    double kept = 0, gap = 0;
+    for (int t = 0; t < 60; ++t)
+      for (int i = 0; i < 22; ++i) {
+        const size_t k = size_t(t) * 22 + i;
+        const double e = (Eigen::Vector3d(j.data[3 * k], j.data[3 * k + 1], j.data[3 * k + 2]) - P[k]).norm();
+        (t >= 20 && t < 35 ? gap : kept) = std::max(t >= 20 && t < 35 ? gap : kept, e);
+      }
+    EXPECT_LT(kept, 1e-5) << method << ": known frames must be kept";
+    EXPECT_LT(gap, 0.5) << method << ": the gap is filled near the true walk, not from the garbage";
+  }
+  expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 0:5 --out " + (dir / "x.bvh").string(), dir / "x.bvh");
+  expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 5 --out " + (dir / "x.bvh").string(), dir / "x.bvh");
   fs::remove_all(dir);
 }

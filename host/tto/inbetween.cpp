@@ -1,0 +1,79 @@
+// In-betweening baselines and the prior-driven refinement.
+#include "host/tto/inbetween.hpp"
+
+#include <algorithm>
+
+#include "host/tto/adam.hpp"
+#include "host/tto/energies.hpp"
+#include "kernels/error.hpp"
+#include "kernels/mlp/evaluator.hpp"
+
+namespace nrmf::tto {
+
+namespace {
+
+void check_gap(const Motion& m, int start, int end) {
+  if (start < 1 || end <= start || end > m.frames - 1)
+    throw Error("gap " + std::to_string(start) + ":" + std::to_string(end) + " needs known frames on both sides of a " +
+                std::to_string(m.frames) + "-frame motion (1 <= START < END <= " + std::to_string(m.frames - 1) + ")");
+}
+
+}  // namespace
+
+Motion slerp_inbetween(const Motion& m, int start, int end) {
+  check_gap(m, start, end);
+  Motion out = m;
+  const int a = start - 1, b = end, J = m.joints();
+  for (int t = start; t < end; ++t) {
+    const double w = double(t - a) / double(b - a);
+    out.root[t] = (1 - w) * m.root[a] + w * m.root[b];
+    for (int j = 0; j < J; ++j) out.rotation(t, j) = so3::slerp(m.rotation(a, j), m.rotation(b, j), w);
+  }
+  return out;
+}
+
+Motion hold_inbetween(const Motion& m, int start, int end) {
+  check_gap(m, start, end);
+  Motion out = m;
+  for (int t = start; t < end; ++t) {
+    out.root[t] = m.root[start - 1];
+    for (int j = 0; j < m.joints(); ++j) out.rotation(t, j) = m.rotation(start - 1, j);
+  }
+  return out;
+}
+
+Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o) {
+  Motion out = slerp_inbetween(m, start, end);
+  // Optimise a window: the gap plus some known context on each side, which stays fixed.
+  const int w0 = std::max(0, start - o.context), w1 = std::min(m.frames, end + o.context);
+  const int J = m.joints();
+  Variables v;
+  v.base = m.skeleton;
+  v.bone = m.skeleton.bone_lengths();
+  v.frames = w1 - w0;
+  v.root.assign(out.root.begin() + w0, out.root.begin() + w1);
+  v.rot.assign(out.local.begin() + long(w0) * J, out.local.begin() + long(w1) * J);
+  std::vector<bool> frozen(size_t(v.frames));
+  for (int t = 0; t < v.frames; ++t) frozen[size_t(t)] = w0 + t < start || w0 + t >= end;
+  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
+  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
+  auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  Adam adam(v);
+  const AdamRates rates{o.lr_rotation, o.lr_root, 0.0};
+  Gradient g(v);
+  for (int it = 0; it < o.iterations; ++it) {
+    g.clear();
+    pose_prior(*pose, v, o.w_pose, &g);
+    velocity_prior(*vel, v, o.w_velocity, model.fps, &g);
+    acceleration_prior(*acc, v, o.w_acceleration, model.fps, &g);
+    if (o.w_smooth > 0) smoothness(v, o.w_smooth, &g);
+    adam.step(v, g, rates, frozen, true);
+  }
+  for (int t = start; t < end; ++t) {
+    out.root[t] = v.root[t - w0];
+    for (int j = 0; j < J; ++j) out.rotation(t, j) = v.rot[size_t(t - w0) * J + j];
+  }
+  return out;
+}
+
+}  // namespace nrmf::tto

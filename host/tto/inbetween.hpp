@@ -1,0 +1,25 @@
+// In-betweening (issue 5, DESIGN §1 tasks): frames [start, end) of a motion are unknown. The
+// baseline is SLERP of local rotations and LERP of the root between the last known frame before
+// the gap and the first after it; NRMF refines that start with the pose, velocity and acceleration
+// priors and position smoothness, the known frames held fixed (Adam on the manifold).
+#pragma once
+
+#include "host/fields/model.hpp"
+#include "host/motion/motion.hpp"
+
+namespace nrmf::tto {
+
+struct InbetweenOptions {
+  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 8.0;
+  int iterations = 150;
+  double lr_rotation = 0.005, lr_root = 0.002;
+  int context = 10;  // known frames on each side that take part in the priors
+};
+
+// Throws nrmf::Error unless 1 <= start < end <= frames - 1 (a known frame on each side).
+Motion slerp_inbetween(const Motion& m, int start, int end);
+// Holds the last known frame through the gap (the zero-velocity baseline).
+Motion hold_inbetween(const Motion& m, int start, int end);
+Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o);
+
+}  // namespace nrmf::tto
