@@ -17,6 +17,7 @@ add_library(nrmf_host STATIC
   tto/adam.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
+  tto/generate.cpp
   tto/smoothing.cpp
   dataset/dataset.cpp
   fields/knn.cpp

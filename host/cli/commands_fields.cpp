@@ -11,6 +11,7 @@
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
+#include "host/tto/generate.hpp"
 #include "host/tto/inbetween.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/error.hpp"
@@ -244,7 +245,44 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
+struct GenerateArgs {
+  int frames = 120, count = 1;
+  std::string out, bvh_prefix;
+};
+
+void run_generate(const GenerateArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
+  if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  std::vector<Motion> motions(size_t(a.count));
+  for (int k = 0; k < a.count; ++k) motions[size_t(k)] = tto::generate_motion(model, a.frames, o.seed * 1000003 + uint64_t(k), tto::GenerateOptions{});
+  npy::Array out;
+  out.shape = {a.count, a.frames, kCanonicalJoints, 3};
+  for (const Motion& m : motions)
+    for (const auto& p : m.joint_positions()) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+  io::write_file_atomic(a.out, npy::format(out));
+  if (!a.bvh_prefix.empty())
+    for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
+  write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
+}
+
 }  // namespace
+
+void register_generate(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<GenerateArgs>();
+  CLI::App* c = app.add_subcommand("generate", "Roll out K motions of N frames from random plausible states (RMF-Integrator)");
+  c->add_option("--frames", a->frames, "Frames per motion (30 fps)")->capture_default_str();
+  c->add_option("--count", a->count, "Number of motions")->capture_default_str();
+  c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
+  c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_generate(*a, o); });
+}
 
 void register_inbetween(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<InbetweenArgs>();

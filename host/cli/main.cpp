@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   register_project(app, common);
   register_denoise(app, common);
   register_inbetween(app, common);
+  register_generate(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

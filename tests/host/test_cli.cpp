@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <sys/wait.h>
 
 #include "host/io/bvh.hpp"
@@ -53,7 +54,7 @@ void expect_input_error(const std::string& args, const fs::path& must_not_exist)
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween"}) {
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -212,5 +213,33 @@ TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
   }
   expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 0:5 --out " + (dir / "x.bvh").string(), dir / "x.bvh");
   expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 5 --out " + (dir / "x.bvh").string(), dir / "x.bvh");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, GenerateRollsOutPlausibleMovingMotions) {
+  const fs::path dir = test::scratch("cli_generate");
+  const Result r = run("generate --frames 40 --count 3 --seed 2 --out " + (dir / "g.npy").string() + " --bvh-prefix " + (dir / "g_").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array g = npy::read((dir / "g.npy").string());
+  npy::require_shape(g, {3, 40, 22, 3}, "g.npy");
+  npy::require_finite(g, "g.npy");
+  // Each motion moves (the integrator is not stuck at its start) and differs from the others.
+  for (int k = 0; k < 3; ++k) {
+    double travel = 0;
+    for (int t = 0; t + 1 < 40; ++t)
+      for (int i = 0; i < 22 * 3; ++i) travel += std::abs(g.data[(size_t(k) * 40 + t + 1) * 66 + i] - g.data[(size_t(k) * 40 + t) * 66 + i]);
+    EXPECT_GT(travel, 1.0) << "motion " << k;
+  }
+  EXPECT_NE(g.data[66 * 40 + 40], g.data[40]);
+  EXPECT_TRUE(fs::exists(dir / "g_2.bvh"));
+  // The generated poses score as plausible under the pose field.
+  ASSERT_EQ(run("score --in " + (dir / "g_0.bvh").string() + " --out " + (dir / "s.csv").string()).code, 0);
+  std::istringstream csv(io::read_file((dir / "s.csv").string()));
+  std::string line;
+  std::getline(csv, line);
+  double sum = 0;
+  int n = 0;
+  while (std::getline(csv, line)) sum += std::stod(line.substr(line.find(',') + 1)), ++n;
+  EXPECT_LT(sum / n, 0.05);
   fs::remove_all(dir);
 }
