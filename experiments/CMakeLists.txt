@@ -18,3 +18,7 @@ target_compile_definitions(denoise_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_
 add_executable(inbetween_experiment inbetween.cpp)
 target_link_libraries(inbetween_experiment PRIVATE nrmf_host)
 target_compile_definitions(inbetween_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(generate_experiment generate.cpp)
+target_link_libraries(generate_experiment PRIVATE nrmf_host)
+target_compile_definitions(generate_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

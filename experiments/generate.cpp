@@ -1,0 +1,161 @@
+// Experiment: generation (issue 5): 64 motions of 120 frames from random plausible states, by
+// the RMF-Integrator with projection, the same integrator without projection, and a random walk
+// in rotation space (each joint a Brownian rotation). Metrics on root-relative joint positions:
+// mean joint acceleration (m/s^2) against the validation split's, diversity (APD: mean distance
+// between the motions' poses at the same frame, m), FID between the per-frame pose feature
+// distributions (66-D, root-relative) of generated and validation frames, and the mean pose field
+// value. Foot skating is not measured: the generator holds the root in place.
+// Usage: build/generate_experiment [COUNT] [DATA_DIR] [RESULTS_DIR]
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "experiment_support.hpp"
+#include "host/dataset/dataset.hpp"
+#include "host/fields/scoring.hpp"
+#include "host/io/text_file.hpp"
+#include "host/tto/generate.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int J = kCanonicalJoints;
+
+// Root-relative positions, one 66-vector per frame.
+std::vector<Eigen::VectorXd> features(const Motion& m) {
+  const auto P = m.joint_positions();
+  std::vector<Eigen::VectorXd> out;
+  for (int t = 0; t < m.frames; ++t) {
+    Eigen::VectorXd f(3 * J);
+    const Eigen::Matrix3d R0 = so3::matrix_from_quat(m.rotation(t, 0)).transpose();
+    for (int j = 0; j < J; ++j) f.segment<3>(3 * j) = R0 * (P[size_t(t) * J + j] - P[size_t(t) * J]);
+    out.push_back(f);
+  }
+  return out;
+}
+
+double mean_acceleration(const std::vector<Eigen::VectorXd>& f, int T) {
+  double s = 0;
+  int n = 0;
+  for (size_t c = 0; c + T <= f.size(); c += T)
+    for (int t = 1; t + 1 < T; ++t) {
+      const Eigen::VectorXd a = (f[c + t + 1] - 2 * f[c + t] + f[c + t - 1]) * 900.0;
+      for (int j = 0; j < J; ++j) s += a.segment<3>(3 * j).norm(), ++n;
+    }
+  return n ? s / n : 0;
+}
+
+Eigen::MatrixXd sqrtm_psd(const Eigen::MatrixXd& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
+  return es.eigenvectors() * es.eigenvalues().cwiseMax(0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+}
+
+double fid(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) {
+  auto stats = [](const std::vector<Eigen::VectorXd>& x, Eigen::VectorXd& mu, Eigen::MatrixXd& cov) {
+    mu = Eigen::VectorXd::Zero(x[0].size());
+    for (const auto& v : x) mu += v;
+    mu /= double(x.size());
+    cov = Eigen::MatrixXd::Zero(mu.size(), mu.size());
+    for (const auto& v : x) cov += (v - mu) * (v - mu).transpose();
+    cov /= double(x.size() - 1);
+  };
+  Eigen::VectorXd ma, mb;
+  Eigen::MatrixXd ca, cb;
+  stats(a, ma, ca);
+  stats(b, mb, cb);
+  const Eigen::MatrixXd sa = sqrtm_psd(ca);
+  return (ma - mb).squaredNorm() + (ca + cb - 2 * sqrtm_psd(sa * cb * sa)).trace();
+}
+
+double apd(const std::vector<std::vector<Eigen::VectorXd>>& motions, int T) {
+  double s = 0;
+  long n = 0;
+  for (size_t i = 0; i < motions.size(); ++i)
+    for (size_t k = i + 1; k < motions.size(); ++k)
+      for (int t = 0; t < T; ++t) s += (motions[i][t] - motions[k][t]).norm() / std::sqrt(double(J)), ++n;
+  return n ? s / double(n) : 0;
+}
+
+Motion random_walk(const Model& model, int T, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  Motion m;
+  m.skeleton = model.skeleton;
+  m.frames = T;
+  m.root.assign(T, Vector3d(0, 0.95, 0));
+  m.local.assign(size_t(T) * J, Quatd::identity());
+  std::vector<Vector3d> w(J, Vector3d::Zero());
+  for (int t = 1; t < T; ++t)
+    for (int j = 1; j < J; ++j) {
+      w[j] += Vector3d(n(rng), n(rng), n(rng)) * 0.5;  // rad/s per frame of noise
+      m.rotation(t, j) = so3::canonical_hemisphere(so3::plus(m.rotation(t - 1, j), Vector3d(w[j] / 30.0)));
+    }
+  return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int count = argc > 1 ? std::atoi(argv[1]) : 64;
+  const std::string data = experiments::data_dir_arg(argc, argv, 2);
+  const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/generate");
+  const int T = 120;
+  try {
+    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const auto trials = import_trials({data});
+    std::vector<Eigen::VectorXd> val;
+    std::vector<Eigen::VectorXd> val_windows;
+    for (const auto& t : trials) {
+      if (!t.validation) continue;
+      const auto f = features(t.imported.motion);
+      val.insert(val.end(), f.begin(), f.end());
+      if (t.imported.motion.frames >= T) val_windows.insert(val_windows.end(), f.begin(), f.begin() + T);
+    }
+    std::string md = "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(count) +
+                     " motions of " + std::to_string(T) +
+                     " frames per method; validation reference: every validation frame (FID) and the first 120 frames of "
+                     "each validation trial (acceleration). Features: root-relative joint positions in the root frame.\n\n"
+                     "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | seconds per motion |\n|---|---|---|---|---|---|\n";
+    char line[256];
+    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | |\n", mean_acceleration(val_windows, T));
+    md += line;
+    std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
+    for (int method = 0; method < 3; ++method) {
+      const char* name = method == 0 ? "NRMF (projected integrator)" : method == 1 ? "integrator without projection" : "random walk";
+      std::vector<std::vector<Eigen::VectorXd>> motions;
+      std::vector<Eigen::VectorXd> all;
+      double f_sum = 0, seconds = 0;
+      for (int k = 0; k < count; ++k) {
+        const auto t0 = std::chrono::steady_clock::now();
+        tto::GenerateOptions go;
+        go.project = method == 0;
+        const Motion m = method == 2 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, T, 1000 + k, go);
+        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const auto s = score_motion(model, m, [](const mlp::FieldNet& n) { return mlp::make_fast_evaluator(n); });
+        for (float v : s.pose) f_sum += v / s.pose.size();
+        motions.push_back(features(m));
+        all.insert(all.end(), motions.back().begin(), motions.back().end());
+      }
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.3f |\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val),
+                    f_sum / count, seconds / count);
+      md += line;
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val), f_sum / count,
+                    seconds / count);
+      csv += line;
+    }
+    fs::create_directories(out_dir);
+    io::write_file_atomic(out_dir + "/summary.md", md);
+    io::write_file_atomic(out_dir + "/metrics.csv", csv);
+    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"count", count}, {"frames", T}, {"data", data}}).dump(2) + "\n");
+    std::fputs(md.c_str(), stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "generate_experiment: error: %s\n", e.what());
+    return 1;
+  }
+}
