@@ -4,6 +4,7 @@ add_library(nrmf_host STATIC
   io/bvh.cpp
   io/npy.cpp
   io/hdf5_file.cpp
+  io/camera.cpp
   import/source_profile.cpp
   import/retarget.cpp
   import/clean.cpp

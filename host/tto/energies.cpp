@@ -66,6 +66,27 @@ double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const s
   return e;
 }
 
+double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g) {
+  const Skeleton s = v.skeleton();
+  const int J = s.size();
+  const auto P = positions(v, s);
+  double e = 0;
+  std::vector<Vector3d> d(J);
+  for (int t = 0; t < v.frames; ++t) {
+    for (int i = 0; i < J; ++i) {
+      const size_t k = size_t(t) * J + i;
+      const double c = kp[3 * k + 2];
+      d[i].setZero();
+      if (c <= 0 || cam.to_camera(P[k]).z() <= 1e-6) continue;
+      const Eigen::Vector2d r = cam.project(P[k]) - Eigen::Vector2d(kp[3 * k], kp[3 * k + 1]);
+      e += 0.5 * c * r.squaredNorm();
+      d[i] = c * cam.project_jacobian(P[k]).transpose() * r;
+    }
+    if (g) add_position_gradient(v, s, t, d, g);
+  }
+  return e;
+}
+
 double smoothness(const Variables& v, double w, Gradient* g) {
   const Skeleton s = v.skeleton();
   const int J = s.size(), T = v.frames;

@@ -7,6 +7,7 @@
 
 #include <vector>
 
+#include "host/io/camera.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
@@ -31,6 +32,9 @@ struct Gradient {
 
 // E = 1/2 sum_t sum_i m_ti |p_ti - y_ti|^2 (mask: frames x 22 weights, empty = all ones).
 double joints_energy(const Variables& v, const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, Gradient* g);
+// E = 1/2 sum_t sum_i c_ti |pi(p_ti) - k_ti|^2: 2-D reprojection with confidences
+// (kp: frames x 22 x (u, v, c); c = 0 means missing). Points behind the camera are skipped.
+double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g);
 // E = w sum_t f_R(theta_t).
 double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g);
 // E = w sum_t f_w(w_t | theta_t), w_t = Log(R_t^T R_{t+1}) fps.

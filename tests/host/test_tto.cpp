@@ -2,10 +2,13 @@
 // translations, right perturbations of all local rotations and bone lengths.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
 
 #include "host/tto/energies.hpp"
+#include "kernels/error.hpp"
 
 using namespace nrmf;
 using namespace nrmf::tto;
@@ -110,4 +113,34 @@ TEST(TtoEnergies, AccelerationPriorGradient) {
   const mlp::FieldNet net = smooth_net(10);
   auto e = mlp::make_reference_evaluator(net);
   check(v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "acceleration prior");
+}
+
+TEST(TtoEnergies, ReprojectionGradient) {
+  const Variables v = random_motion(3, 7);
+  Camera cam;
+  cam.t = Eigen::Vector3d(0.1, -0.8, 4.0);  // the body about 4 m in front of the camera
+  std::vector<double> kp;
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n(0, 20);
+  for (int i = 0; i < 3 * 22; ++i) kp.insert(kp.end(), {500 + n(rng), 500 + n(rng), i % 7 == 0 ? 0.0 : 0.8});
+  check(v, [&](const Variables& x, Gradient* g) { return reprojection_energy(x, cam, kp, g); }, 1e-6, 1e-5, "reprojection");
+}
+
+TEST(Camera, ProjectsAndRejectsBadFiles) {
+  Camera cam;
+  cam.t = Eigen::Vector3d(0, 0, 2);
+  const Eigen::Vector2d uv = cam.project(Eigen::Vector3d(0.2, -0.1, 0));
+  EXPECT_NEAR(uv.x(), 1000 * 0.1 + 500, 1e-9);
+  EXPECT_NEAR(uv.y(), 1000 * -0.05 + 500, 1e-9);
+  const auto dir = std::filesystem::temp_directory_path() / "nrmf_test_cam.json";
+  auto write = [&](const std::string& s) { std::ofstream(dir) << s; };
+  write(R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,3]})");
+  EXPECT_NEAR(read_camera(dir.string()).t.z(), 3.0, 1e-12);
+  write(R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[2,0,0],[0,1,0],[0,0,1]],"t":[0,0,3]})");
+  EXPECT_THROW(read_camera(dir.string()), Error);
+  write(R"({"fx":1000,"fy":1000})");
+  EXPECT_THROW(read_camera(dir.string()), Error);
+  write("not json");
+  EXPECT_THROW(read_camera(dir.string()), Error);
+  std::filesystem::remove(dir);
 }

@@ -1,0 +1,62 @@
+// CAM.json parsing and pinhole projection with its Jacobian.
+#include "host/io/camera.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf {
+
+Eigen::Vector2d Camera::project(const Eigen::Vector3d& X) const {
+  const Eigen::Vector3d c = to_camera(X);
+  return {fx * c.x() / c.z() + cx, fy * c.y() / c.z() + cy};
+}
+
+Eigen::Matrix<double, 2, 3> Camera::project_jacobian(const Eigen::Vector3d& X) const {
+  const Eigen::Vector3d c = to_camera(X);
+  const double iz = 1.0 / c.z();
+  Eigen::Matrix<double, 2, 3> dpc;
+  dpc << fx * iz, 0, -fx * c.x() * iz * iz, 0, fy * iz, -fy * c.y() * iz * iz;
+  return dpc * R;
+}
+
+Camera read_camera(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  auto number = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_number()) throw Error(path + ": missing number '" + key + "'");
+    const double v = j[key].get<double>();
+    if (!std::isfinite(v)) throw Error(path + ": '" + key + "' is not finite");
+    return v;
+  };
+  Camera c;
+  c.fx = number("fx"), c.fy = number("fy"), c.cx = number("cx"), c.cy = number("cy");
+  c.width = int(number("width")), c.height = int(number("height"));
+  if (!(c.fx > 0 && c.fy > 0)) throw Error(path + ": focal lengths must be positive");
+  if (!j.contains("R") || !j["R"].is_array() || j["R"].size() != 3) throw Error(path + ": 'R' must be a 3x3 array");
+  for (int r = 0; r < 3; ++r) {
+    if (!j["R"][r].is_array() || j["R"][r].size() != 3) throw Error(path + ": 'R' must be a 3x3 array");
+    for (int k = 0; k < 3; ++k) {
+      if (!j["R"][r][k].is_number()) throw Error(path + ": 'R' must hold numbers");
+      c.R(r, k) = j["R"][r][k].get<double>();
+    }
+  }
+  if (!c.R.allFinite() || (c.R * c.R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-4 || c.R.determinant() < 0)
+    throw Error(path + ": 'R' is not a rotation matrix");
+  if (!j.contains("t") || !j["t"].is_array() || j["t"].size() != 3) throw Error(path + ": 't' must be an array of 3 numbers");
+  for (int k = 0; k < 3; ++k) {
+    if (!j["t"][k].is_number()) throw Error(path + ": 't' must hold numbers");
+    c.t[k] = j["t"][k].get<double>();
+  }
+  if (!c.t.allFinite()) throw Error(path + ": 't' is not finite");
+  return c;
+}
+
+}  // namespace nrmf
