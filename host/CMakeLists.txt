@@ -18,6 +18,7 @@ add_library(nrmf_host STATIC
   tto/adam.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
+  tto/fit2d.cpp
   tto/generate.cpp
   tto/smoothing.cpp
   dataset/dataset.cpp

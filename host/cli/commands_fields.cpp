@@ -11,6 +11,7 @@
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
+#include "host/tto/fit2d.hpp"
 #include "host/tto/generate.hpp"
 #include "host/tto/inbetween.hpp"
 #include "kernels/projection/rmf_grad.hpp"
@@ -271,7 +272,58 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
 }
 
+struct Fit2dArgs {
+  std::string keypoints, camera, init, out, bvh;
+};
+
+void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  if (a.init.empty())
+    throw Error("fit2d needs a per-frame 3-D initialisation (--init INIT.npy, (T,22,3)); fitting from 2-D alone is not implemented yet");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  const Camera cam = read_camera(a.camera);
+  const npy::Array kp = npy::read(a.keypoints);
+  npy::require_shape(kp, {-1, kCanonicalJoints, 3}, a.keypoints);
+  npy::require_finite(kp, a.keypoints);
+  const npy::Array in = npy::read(a.init);
+  npy::require_shape(in, {kp.shape[0], kCanonicalJoints, 3}, a.init);
+  npy::require_finite(in, a.init);
+  const int T = int(kp.shape[0]);
+  std::vector<Eigen::Vector3d> init(size_t(T) * kCanonicalJoints);
+  for (size_t i = 0; i < init.size(); ++i) init[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
+  const auto t1 = std::chrono::steady_clock::now();
+  const tto::DenoiseResult r = tto::fit2d(model, cam, kp.data, init, T, tto::Fit2dOptions{});
+  npy::Array out;
+  out.shape = {T, kCanonicalJoints, 3};
+  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+  const std::string npy_bytes = npy::format(out);
+  const std::string bvh_bytes = a.bvh.empty() ? "" : bvh::format(to_bvh(r.motion));
+  io::write_file_atomic(a.out, npy_bytes);
+  if (!a.bvh.empty()) io::write_file_atomic(a.bvh, bvh_bytes);
+  std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
+  write_metrics(o, {{"command", "fit2d"},
+                    {"frames", T},
+                    {"energy_initial", r.energy_initial},
+                    {"energy_final", r.energy_final},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
+}
+
 }  // namespace
+
+void register_fit2d(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<Fit2dArgs>();
+  CLI::App* c = app.add_subcommand("fit2d", "2-D keypoints (T,22,3: u, v, confidence) + camera -> 3-D joints (T,22,3)");
+  c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
+  c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
+  c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (required for now)");
+  c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_fit2d(*a, o); });
+}
 
 void register_generate(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<GenerateArgs>();

@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
   register_denoise(app, common);
   register_inbetween(app, common);
   register_generate(app, common);
+  register_fit2d(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

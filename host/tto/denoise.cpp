@@ -66,18 +66,14 @@ void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, 
 
 }  // namespace
 
-DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
-  if (T < 3) throw Error("denoise needs at least 3 frames");
-  for (const auto& p : y)
-    if (!p.allFinite()) throw Error("denoise: the input holds non-finite joint positions");
-  const auto t0 = std::chrono::steady_clock::now();
-  const int J = model.skeleton.size();
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations) {
+  const int J = base.size();
   Variables v;
-  v.base = model.skeleton;
+  v.base = base;
   v.frames = T;
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
   // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
-  const std::vector<Vector3d> target = gaussian_smooth(y, T, J, o.init_sigma);
+  const std::vector<Vector3d> target = gaussian_smooth(y, T, J, sigma);
   v.bone = median_bone_lengths(v.base, target, T);
   const Skeleton s = v.skeleton();
   v.root.resize(T);
@@ -86,8 +82,17 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
     // Warm start from the previous frame: consecutive poses are close.
     if (t > 0) std::copy_n(&v.rot[size_t(t - 1) * J], J, &v.rot[size_t(t) * J]);
     v.root[t] = target[size_t(t) * J];
-    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], t == 0 ? 4 * o.ik_iterations : o.ik_iterations);
+    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], t == 0 ? 4 * ik_iterations : ik_iterations);
   }
+  return v;
+}
+
+DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
+  if (T < 3) throw Error("denoise needs at least 3 frames");
+  for (const auto& p : y)
+    if (!p.allFinite()) throw Error("denoise: the input holds non-finite joint positions");
+  const auto t0 = std::chrono::steady_clock::now();
+  Variables v = initialise_from_joints(model.skeleton, y, T, o.init_sigma, o.ik_iterations);
   const auto t1 = std::chrono::steady_clock::now();
 
   auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));

@@ -34,6 +34,9 @@ struct DenoiseResult {
 // y: T x 22 noisy joint positions. Throws nrmf::Error on non-finite input or T < 3.
 DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y, int frames, const DenoiseOptions& o);
 
+// The shared initialisation: bones from the smoothed joints, then per-frame IK to them.
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations);
+
 // Bone lengths as medians over frames of the distances between each joint and its parent.
 std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames);
 

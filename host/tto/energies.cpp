@@ -11,6 +11,12 @@ using Eigen::Vector3d;
 constexpr int JM = kModelledJoints;
 
 Gradient::Gradient(const Variables& v) : root(v.frames), rot(size_t(v.frames) * v.base.size()), bone(v.base.size()) { clear(); }
+void Gradient::add(const Gradient& o, double w) {
+  for (size_t k = 0; k < rot.size(); ++k) rot[k] += w * o.rot[k];
+  for (size_t k = 0; k < root.size(); ++k) root[k] += w * o.root[k];
+  for (size_t k = 0; k < bone.size(); ++k) bone[k] += w * o.bone[k];
+}
+
 void Gradient::clear() {
   for (auto& x : root) x.setZero();
   for (auto& x : rot) x.setZero();

@@ -28,6 +28,7 @@ struct Gradient {
   std::vector<double> bone;            // 22
   explicit Gradient(const Variables& v);
   void clear();
+  void add(const Gradient& o, double w);  // this += w * o
 };
 
 // E = 1/2 sum_t sum_i m_ti |p_ti - y_ti|^2 (mask: frames x 22 weights, empty = all ones).

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 
 #include "host/io/bvh.hpp"
+#include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
@@ -54,7 +55,7 @@ void expect_input_error(const std::string& args, const fs::path& must_not_exist)
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate"}) {
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -241,5 +242,48 @@ TEST(Cli, GenerateRollsOutPlausibleMovingMotions) {
   int n = 0;
   while (std::getline(csv, line)) sum += std::stod(line.substr(line.find(',') + 1)), ++n;
   EXPECT_LT(sum / n, 0.05);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
+  const fs::path dir = test::scratch("cli_fit2d");
+  const Motion m = synthetic_walk(60);
+  const auto P = m.joint_positions();
+  // A frontal camera 6 m down the walking direction: OpenCV axes x = +X, y = -Y, z = -Z.
+  Camera cam;
+  cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.t = Eigen::Vector3d(0, 1, 6);
+  std::ofstream(dir / "cam.json") << R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,-1,0],[0,0,-1]],"t":[0,1,6]})";
+  std::mt19937 rng(4);
+  std::normal_distribution<double> px(0, 2.0), jit(0, 0.03), depth(0, 0.05);
+  npy::Array kp{{60, 22, 3}, {}}, init{{60, 22, 3}, {}};
+  for (int t = 0; t < 60; ++t) {
+    const double dz = depth(rng);  // a per-frame depth error, as a per-frame regressor makes
+    for (int i = 0; i < 22; ++i) {
+      const Eigen::Vector3d& X = P[size_t(t) * 22 + i];
+      const Eigen::Vector2d uv = cam.project(X);
+      kp.data.insert(kp.data.end(), {uv.x() + px(rng), uv.y() + px(rng), (t * 22 + i) % 11 == 0 ? 0.0 : 1.0});
+      init.data.insert(init.data.end(), {X.x() + jit(rng), X.y() + jit(rng), X.z() + jit(rng) + dz});
+    }
+  }
+  npy::write(kp, (dir / "kp.npy").string());
+  npy::write(init, (dir / "init.npy").string());
+  const Result r = run("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "cam.json").string() + " --init " +
+                       (dir / "init.npy").string() + " --out " + (dir / "fit.npy").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array fit = npy::read((dir / "fit.npy").string());
+  auto mpjpe = [&](const npy::Array& a) {
+    double s = 0;
+    for (size_t k = 0; k < P.size(); ++k) s += (Eigen::Vector3d(a.data[3 * k], a.data[3 * k + 1], a.data[3 * k + 2]) - P[k]).norm();
+    return s / double(P.size());
+  };
+  EXPECT_LT(mpjpe(fit), 0.8 * mpjpe(init)) << mpjpe(init) << " -> " << mpjpe(fit);
+  expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "cam.json").string() + " --out " +
+                         (dir / "x.npy").string(),
+                     dir / "x.npy");
+  std::ofstream(dir / "bad.json") << "{\"fx\": 1}";
+  expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "bad.json").string() + " --init " +
+                         (dir / "init.npy").string() + " --out " + (dir / "y.npy").string(),
+                     dir / "y.npy");
   fs::remove_all(dir);
 }

@@ -1,0 +1,28 @@
+// Monocular fitting (issue 5, DESIGN §4 fit2d): 2-D keypoints (T, 22, 3: u, v, confidence) and a
+// pinhole camera -> 3-D joints. Initialised from a per-frame 3-D estimate (--init) by IK to its
+// smoothed joints; then Adam on reprojection + a weak pull to the initial 3-D joints (monocular
+// depth is ambiguous) + smoothness + the pose, velocity and acceleration priors.
+#pragma once
+
+#include <vector>
+
+#include "host/fields/model.hpp"
+#include "host/io/camera.hpp"
+#include "host/tto/denoise.hpp"
+
+namespace nrmf::tto {
+
+struct Fit2dOptions {
+  double w_reprojection = 1e-4;  // per squared pixel
+  double w_init = 0.5, w_smooth = 8.0;
+  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05;
+  bool use_priors = true;
+  int iterations = 200;
+  double init_sigma = 2.0;
+};
+
+// kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints (DenoiseResult shape).
+DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init, int frames,
+                    const Fit2dOptions& o);
+
+}  // namespace nrmf::tto
