@@ -22,3 +22,7 @@ target_compile_definitions(inbetween_experiment PRIVATE NRMF_DEFAULT_DATA="${NRM
 add_executable(generate_experiment generate.cpp)
 target_link_libraries(generate_experiment PRIVATE nrmf_host)
 target_compile_definitions(generate_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(fit2d_experiment fit2d.cpp)
+target_link_libraries(fit2d_experiment PRIVATE nrmf_host)
+target_compile_definitions(fit2d_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,0 +1,138 @@
+// Experiment: monocular fitting (issue 5, 3DPW-style refinement on our validation split). Per
+// 90-frame window: a frontal pinhole camera 6 m away, keypoints projected from the ground truth
+// with 2 px noise and 10 % dropped, and a per-frame 3-D "regressor" estimate = ground truth +
+// 5 cm per-joint jitter + a 10 cm per-frame depth error. Rows: the initial estimate, data only
+// (reprojection + pull to the estimate + smoothness), + pose prior, + velocity prior, full.
+// Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2), root
+// translation error (mm).
+// Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR]
+#include <Eigen/SVD>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "experiment_support.hpp"
+#include "host/dataset/dataset.hpp"
+#include "host/io/text_file.hpp"
+#include "host/tto/fit2d.hpp"
+
+using namespace nrmf;
+using Eigen::Vector3d;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int J = kCanonicalJoints, W = 90;
+
+double pa_mpjpe(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b) {
+  double s = 0;
+  for (int t = 0; t < W; ++t) {
+    Eigen::Matrix<double, 3, J> A, B;
+    for (int j = 0; j < J; ++j) A.col(j) = a[size_t(t) * J + j], B.col(j) = b[size_t(t) * J + j];
+    const Vector3d ma = A.rowwise().mean(), mb = B.rowwise().mean();
+    A.colwise() -= ma, B.colwise() -= mb;
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(B * A.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+    const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
+    const double scale = (svd.singularValues().asDiagonal() * D).trace() / A.squaredNorm();
+    for (int j = 0; j < J; ++j) s += (scale * R * A.col(j) - B.col(j)).norm();
+  }
+  return 1000 * s / (W * J);
+}
+
+struct Row {
+  double mpjpe = 0, pa = 0, acc = 0, trans = 0, seconds = 0;
+  int n = 0;
+};
+
+void add(Row& r, const std::vector<Vector3d>& p, const std::vector<Vector3d>& g, double sec) {
+  double e = 0, a = 0, tr = 0;
+  for (size_t i = 0; i < p.size(); ++i) e += (p[i] - g[i]).norm();
+  for (int t = 1; t + 1 < W; ++t)
+    for (int j = 0; j < J; ++j) {
+      auto acc = [&](const std::vector<Vector3d>& x) { return Vector3d((x[size_t(t + 1) * J + j] - 2 * x[size_t(t) * J + j] + x[size_t(t - 1) * J + j]) * 900.0); };
+      a += (acc(p) - acc(g)).norm();
+    }
+  for (int t = 0; t < W; ++t) tr += (p[size_t(t) * J] - g[size_t(t) * J]).norm();
+  r.mpjpe += 1000 * e / double(p.size()), r.pa += pa_mpjpe(p, g), r.acc += a / ((W - 2) * J), r.trans += 1000 * tr / W, r.seconds += sec, ++r.n;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int max_windows = argc > 1 ? std::atoi(argv[1]) : 12;
+  const std::string data = experiments::data_dir_arg(argc, argv, 2);
+  const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/fit2d");
+  try {
+    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const auto trials = import_trials({data});
+    std::vector<std::vector<Vector3d>> gts;
+    for (const auto& t : trials) {
+      if (!t.validation || t.imported.motion.frames < W || int(gts.size()) >= max_windows) continue;
+      const auto P = t.imported.motion.joint_positions();
+      gts.emplace_back(P.begin(), P.begin() + W * J);
+    }
+    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior", "NRMF (full)"};
+    Row rows[5];
+    for (size_t w = 0; w < gts.size(); ++w) {
+      const auto& g = gts[w];
+      Vector3d centre = Vector3d::Zero();
+      for (int t = 0; t < W; ++t) centre += g[size_t(t) * J] / W;
+      Camera cam;  // frontal: camera 6 m along +Z from the window's centre, looking back along -Z
+      cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+      cam.t = -cam.R * Vector3d(centre.x(), 1.0, centre.z() + 6.0);
+      std::mt19937_64 rng(500 + w);
+      std::normal_distribution<double> px(0, 2.0), jit(0, 0.05), depth(0, 0.10);
+      std::uniform_real_distribution<double> u(0, 1);
+      std::vector<double> kp;
+      std::vector<Vector3d> init(g.size());
+      for (int t = 0; t < W; ++t) {
+        const double dz = depth(rng);
+        for (int j = 0; j < J; ++j) {
+          const size_t k = size_t(t) * J + j;
+          const Eigen::Vector2d uv = cam.project(g[k]);
+          kp.insert(kp.end(), {uv.x() + px(rng), uv.y() + px(rng), u(rng) < 0.1 ? 0.0 : 1.0});
+          init[k] = g[k] + Vector3d(jit(rng), jit(rng), jit(rng) + dz);
+        }
+      }
+      add(rows[0], init, g, 0);
+      for (int r = 1; r < 5; ++r) {
+        tto::Fit2dOptions o;
+        o.use_priors = r >= 2;
+        if (r < 3) o.w_velocity = 0;
+        if (r < 4) o.w_acceleration = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto res = tto::fit2d(model, cam, kp, init, W, o);
+        add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+      std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
+    }
+    std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
+                     std::to_string(max_windows) + "`. " + std::to_string(gts.size()) +
+                     " windows of 90 frames; frontal camera (f = 1000 px) 6 m away; keypoints with 2 px noise, 10 % dropped; "
+                     "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
+                     "defaults of `tto::Fit2dOptions`, prior terms switched on row by row.\n\n"
+                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | runtime per clip (s) |\n"
+                     "|---|---|---|---|---|---|\n";
+    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,seconds\n";
+    for (int r = 0; r < 5; ++r) {
+      const Row& x = rows[r];
+      char line[320];
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n, x.seconds / x.n);
+      md += line;
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n, x.seconds / x.n);
+      csv += line;
+    }
+    fs::create_directories(out_dir);
+    io::write_file_atomic(out_dir + "/summary.md", md);
+    io::write_file_atomic(out_dir + "/metrics.csv", csv);
+    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", gts.size()}, {"frames", W}, {"data", data}}).dump(2) + "\n");
+    std::fputs(md.c_str(), stdout);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fit2d_experiment: error: %s\n", e.what());
+    return 1;
+  }
+}
