@@ -1,28 +1,14 @@
 # One program per question; each writes config.json, metrics.csv and summary.md under results/.
-add_executable(import_accuracy import_accuracy.cpp)
-target_link_libraries(import_accuracy PRIVATE nrmf_host)
-target_compile_definitions(import_accuracy PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}")
+function(nrmf_experiment name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE nrmf_host)
+  target_compile_definitions(${name} PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
 
-add_executable(derive_alignment derive_alignment.cpp)
-target_link_libraries(derive_alignment PRIVATE nrmf_host)
-target_compile_definitions(derive_alignment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
-add_executable(field_quality field_quality.cpp)
-target_link_libraries(field_quality PRIVATE nrmf_host)
-target_compile_definitions(field_quality PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
-add_executable(denoise_experiment denoise.cpp)
-target_link_libraries(denoise_experiment PRIVATE nrmf_host)
-target_compile_definitions(denoise_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
-add_executable(inbetween_experiment inbetween.cpp)
-target_link_libraries(inbetween_experiment PRIVATE nrmf_host)
-target_compile_definitions(inbetween_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
-add_executable(generate_experiment generate.cpp)
-target_link_libraries(generate_experiment PRIVATE nrmf_host)
-target_compile_definitions(generate_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-
-add_executable(fit2d_experiment fit2d.cpp)
-target_link_libraries(fit2d_experiment PRIVATE nrmf_host)
-target_compile_definitions(fit2d_experiment PRIVATE NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+nrmf_experiment(import_accuracy import_accuracy.cpp)
+nrmf_experiment(derive_alignment derive_alignment.cpp)
+nrmf_experiment(field_quality field_quality.cpp)
+nrmf_experiment(denoise_experiment denoise.cpp)
+nrmf_experiment(inbetween_experiment inbetween.cpp)
+nrmf_experiment(generate_experiment generate.cpp)
+nrmf_experiment(fit2d_experiment fit2d.cpp)

@@ -80,13 +80,7 @@ int main(int argc, char** argv) {
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
-    // Windows: the first 90 frames of every validation trial long enough, until max_windows.
-    std::vector<std::vector<Vector3d>> gts;
-    for (const auto& t : trials) {
-      if (!t.validation || t.imported.motion.frames < W || int(gts.size()) >= max_windows) continue;
-      const auto P = t.imported.motion.joint_positions();
-      gts.emplace_back(P.begin(), P.begin() + W * J);
-    }
+    const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
     std::map<std::string, Row> rows;
     std::vector<std::string> order = {"noisy input", "gaussian smoothing (best sigma)", "IK to smoothed joints (the initialisation)", "data + smoothness (no prior)",
                                       "Stage I (data + pose prior)", "NRMF (Stage I + II)"};

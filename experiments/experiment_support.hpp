@@ -3,6 +3,9 @@
 
 #include <cstdlib>
 #include <string>
+#include <vector>
+
+#include "host/dataset/dataset.hpp"
 
 namespace nrmf::experiments {
 
@@ -15,6 +18,18 @@ inline std::string data_dir_arg(int argc, char** argv, int index) {
 
 inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) {
   return argc > index ? argv[index] : fallback;
+}
+
+// Ground-truth joint positions (frames x 22) of the first `frames` frames of every validation
+// trial that long, at most `max` of them: the windows the task experiments use.
+inline std::vector<std::vector<Eigen::Vector3d>> validation_windows(const std::vector<Trial>& trials, int frames, int max) {
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  for (const auto& t : trials) {
+    if (!t.validation || t.imported.motion.frames < frames || int(out.size()) >= max) continue;
+    const auto P = t.imported.motion.joint_positions();
+    out.emplace_back(P.begin(), P.begin() + long(frames) * t.imported.motion.joints());
+  }
+  return out;
 }
 
 }  // namespace nrmf::experiments

@@ -68,12 +68,7 @@ int main(int argc, char** argv) {
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
-    std::vector<std::vector<Vector3d>> gts;
-    for (const auto& t : trials) {
-      if (!t.validation || t.imported.motion.frames < W || int(gts.size()) >= max_windows) continue;
-      const auto P = t.imported.motion.joint_positions();
-      gts.emplace_back(P.begin(), P.begin() + W * J);
-    }
+    const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
     const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior", "NRMF (full)"};
     Row rows[5];
     for (size_t w = 0; w < gts.size(); ++w) {

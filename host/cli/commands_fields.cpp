@@ -174,6 +174,28 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
+// The joints (T,22,3) as .npy and, when asked, the motion as a BVH; both are formatted before
+// either is written.
+void write_fit(const tto::DenoiseResult& r, const std::string& npy_path, const std::string& bvh_path) {
+  npy::Array out;
+  out.shape = {r.motion.frames, kCanonicalJoints, 3};
+  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+  const std::string npy_bytes = npy::format(out);
+  const std::string bvh_bytes = bvh_path.empty() ? "" : bvh::format(to_bvh(r.motion));
+  io::write_file_atomic(npy_path, npy_bytes);
+  if (!bvh_path.empty()) io::write_file_atomic(bvh_path, bvh_bytes);
+}
+
+// Reads a (T,22,3) joints array, checking shape and finiteness (frames: -1 = any).
+std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {
+  const npy::Array in = npy::read(path);
+  npy::require_shape(in, {frames, kCanonicalJoints, 3}, path);
+  npy::require_finite(in, path);
+  std::vector<Eigen::Vector3d> y(size_t(in.shape[0]) * kCanonicalJoints);
+  for (size_t i = 0; i < y.size(); ++i) y[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
+  return y;
+}
+
 struct DenoiseArgs {
   std::string in, out, bvh;
 };
@@ -184,23 +206,12 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   if (!a.bvh.empty()) require_output_dir(a.bvh);
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  const npy::Array in = npy::read(a.in);
-  npy::require_shape(in, {-1, kCanonicalJoints, 3}, a.in);
-  npy::require_finite(in, a.in);
-  const int T = int(in.shape[0]);
+  const std::vector<Eigen::Vector3d> y = read_joints(a.in, -1);
+  const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
-  std::vector<Eigen::Vector3d> y(size_t(T) * kCanonicalJoints);
-  for (size_t i = 0; i < y.size(); ++i) y[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
   const auto t1 = std::chrono::steady_clock::now();
   const tto::DenoiseResult r = tto::denoise(model, y, T, tto::DenoiseOptions{});
-  npy::Array out;
-  out.shape = {T, kCanonicalJoints, 3};
-  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
-  // Both outputs are formatted before either is written.
-  const std::string npy_bytes = npy::format(out);
-  const std::string bvh_bytes = a.bvh.empty() ? "" : bvh::format(to_bvh(r.motion));
-  io::write_file_atomic(a.out, npy_bytes);
-  if (!a.bvh.empty()) io::write_file_atomic(a.bvh, bvh_bytes);
+  write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
                r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
@@ -288,21 +299,11 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const npy::Array kp = npy::read(a.keypoints);
   npy::require_shape(kp, {-1, kCanonicalJoints, 3}, a.keypoints);
   npy::require_finite(kp, a.keypoints);
-  const npy::Array in = npy::read(a.init);
-  npy::require_shape(in, {kp.shape[0], kCanonicalJoints, 3}, a.init);
-  npy::require_finite(in, a.init);
+  const std::vector<Eigen::Vector3d> init = read_joints(a.init, kp.shape[0]);
   const int T = int(kp.shape[0]);
-  std::vector<Eigen::Vector3d> init(size_t(T) * kCanonicalJoints);
-  for (size_t i = 0; i < init.size(); ++i) init[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
   const auto t1 = std::chrono::steady_clock::now();
   const tto::DenoiseResult r = tto::fit2d(model, cam, kp.data, init, T, tto::Fit2dOptions{});
-  npy::Array out;
-  out.shape = {T, kCanonicalJoints, 3};
-  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
-  const std::string npy_bytes = npy::format(out);
-  const std::string bvh_bytes = a.bvh.empty() ? "" : bvh::format(to_bvh(r.motion));
-  io::write_file_atomic(a.out, npy_bytes);
-  if (!a.bvh.empty()) io::write_file_atomic(a.bvh, bvh_bytes);
+  write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},
                     {"frames", T},

@@ -130,11 +130,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
     }
   const auto t3 = std::chrono::steady_clock::now();
   r.energy_final = energy(o.stage2, nullptr);
-  r.motion.skeleton = v.skeleton();
-  r.motion.fps = model.fps;
-  r.motion.frames = T;
-  r.motion.root = v.root;
-  r.motion.local = v.rot;
+  r.motion = to_motion(v, model.fps);
   r.joints = r.motion.joint_positions();
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();
   r.seconds_stage1 = std::chrono::duration<double>(t2 - t1).count();

@@ -10,6 +10,16 @@ namespace nrmf::tto {
 using Eigen::Vector3d;
 constexpr int JM = kModelledJoints;
 
+Motion to_motion(const Variables& v, double fps) {
+  Motion m;
+  m.skeleton = v.skeleton();
+  m.fps = fps;
+  m.frames = v.frames;
+  m.root = v.root;
+  m.local = v.rot;
+  return m;
+}
+
 Gradient::Gradient(const Variables& v) : root(v.frames), rot(size_t(v.frames) * v.base.size()), bone(v.base.size()) { clear(); }
 void Gradient::add(const Gradient& o, double w) {
   for (size_t k = 0; k < rot.size(); ++k) rot[k] += w * o.rot[k];

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host/io/camera.hpp"
+#include "host/motion/motion.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
@@ -21,6 +22,9 @@ struct Variables {
   std::vector<double> bone;            // 22 bone lengths
   Skeleton skeleton() const { return base.with_bone_lengths(bone); }
 };
+
+// The motion the variables describe (its skeleton carries the optimised bone lengths).
+Motion to_motion(const Variables& v, double fps);
 
 struct Gradient {
   std::vector<Eigen::Vector3d> root;   // frames

@@ -48,11 +48,7 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   }
   const auto t2 = std::chrono::steady_clock::now();
   r.energy_final = energy(nullptr);
-  r.motion.skeleton = v.skeleton();
-  r.motion.fps = model.fps;
-  r.motion.frames = T;
-  r.motion.root = v.root;
-  r.motion.local = v.rot;
+  r.motion = to_motion(v, model.fps);
   r.joints = r.motion.joint_positions();
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();
   r.seconds_stage1 = std::chrono::duration<double>(t2 - t1).count();
