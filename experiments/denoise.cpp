@@ -26,26 +26,6 @@ namespace {
 
 constexpr int J = kCanonicalJoints, W = 90;
 
-double mpjpe_mm(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b) {
-  double s = 0;
-  for (size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]).norm();
-  return 1000 * s / double(a.size());
-}
-
-double acc_error(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b, int T) {
-  double s = 0;
-  long n = 0;
-  for (int t = 1; t + 1 < T; ++t)
-    for (int j = 0; j < J; ++j) {
-      auto acc = [&](const std::vector<Vector3d>& x) {
-        return Vector3d((x[size_t(t + 1) * J + j] - 2 * x[size_t(t) * J + j] + x[size_t(t - 1) * J + j]) * 900.0);
-      };
-      s += (acc(a) - acc(b)).norm();
-      ++n;
-    }
-  return s / double(n);
-}
-
 struct Row {
   double mpjpe = 0, acc = 0, seconds = 0;
   int n = 0;
@@ -93,12 +73,12 @@ int main(int argc, char** argv) {
       for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
       auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) {
         Row& r = rows[name];
-        r.mpjpe += mpjpe_mm(pred, gts[w]), r.acc += acc_error(pred, gts[w], W), r.seconds += sec, ++r.n;
+        r.mpjpe += experiments::mpjpe_mm(pred, gts[w]), r.acc += experiments::acc_error(pred, gts[w], W, J), r.seconds += sec, ++r.n;
       };
       add("noisy input", y, 0);
       for (size_t k = 0; k < sigmas.size(); ++k) {
         const auto s = tto::gaussian_smooth(y, W, J, sigmas[k]);
-        smooth[k].mpjpe += mpjpe_mm(s, gts[w]), smooth[k].acc += acc_error(s, gts[w], W), ++smooth[k].n;
+        smooth[k].mpjpe += experiments::mpjpe_mm(s, gts[w]), smooth[k].acc += experiments::acc_error(s, gts[w], W, J), ++smooth[k].n;
       }
       auto run = [&](const std::string& name, tto::DenoiseOptions o) {
         const auto t0 = std::chrono::steady_clock::now();

@@ -48,15 +48,10 @@ struct Row {
 };
 
 void add(Row& r, const std::vector<Vector3d>& p, const std::vector<Vector3d>& g, double sec) {
-  double e = 0, a = 0, tr = 0;
-  for (size_t i = 0; i < p.size(); ++i) e += (p[i] - g[i]).norm();
-  for (int t = 1; t + 1 < W; ++t)
-    for (int j = 0; j < J; ++j) {
-      auto acc = [&](const std::vector<Vector3d>& x) { return Vector3d((x[size_t(t + 1) * J + j] - 2 * x[size_t(t) * J + j] + x[size_t(t - 1) * J + j]) * 900.0); };
-      a += (acc(p) - acc(g)).norm();
-    }
+  double tr = 0;
   for (int t = 0; t < W; ++t) tr += (p[size_t(t) * J] - g[size_t(t) * J]).norm();
-  r.mpjpe += 1000 * e / double(p.size()), r.pa += pa_mpjpe(p, g), r.acc += a / ((W - 2) * J), r.trans += 1000 * tr / W, r.seconds += sec, ++r.n;
+  r.mpjpe += experiments::mpjpe_mm(p, g), r.pa += pa_mpjpe(p, g), r.acc += experiments::acc_error(p, g, W, J), r.trans += 1000 * tr / W;
+  r.seconds += sec, ++r.n;
 }
 
 }  // namespace

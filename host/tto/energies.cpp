@@ -64,7 +64,12 @@ Vector3d quat_input_gradient(const Quatd& q, const float* g) {
 
 }  // namespace
 
-double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const std::vector<double>& mask, Gradient* g) {
+namespace {
+
+// Energies that are a sum over (frame, joint) of a cost of the joint's position: cost(k, p, dEdp)
+// returns the term and writes its gradient with respect to p.
+template <typename Cost>
+double position_term(const Variables& v, Gradient* g, Cost cost) {
   const Skeleton s = v.skeleton();
   const int J = s.size();
   const auto P = positions(v, s);
@@ -72,35 +77,32 @@ double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const s
   std::vector<Vector3d> d(J);
   for (int t = 0; t < v.frames; ++t) {
     for (int i = 0; i < J; ++i) {
-      const size_t k = size_t(t) * J + i;
-      const double m = mask.empty() ? 1.0 : mask[k];
-      d[i] = m * (P[k] - y[k]);
-      e += 0.5 * m * (P[k] - y[k]).squaredNorm();
+      d[i].setZero();
+      e += cost(size_t(t) * J + i, P[size_t(t) * J + i], d[i]);
     }
     if (g) add_position_gradient(v, s, t, d, g);
   }
   return e;
 }
 
+}  // namespace
+
+double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const std::vector<double>& mask, Gradient* g) {
+  return position_term(v, g, [&](size_t k, const Vector3d& p, Vector3d& d) {
+    const double m = mask.empty() ? 1.0 : mask[k];
+    d = m * (p - y[k]);
+    return 0.5 * m * (p - y[k]).squaredNorm();
+  });
+}
+
 double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g) {
-  const Skeleton s = v.skeleton();
-  const int J = s.size();
-  const auto P = positions(v, s);
-  double e = 0;
-  std::vector<Vector3d> d(J);
-  for (int t = 0; t < v.frames; ++t) {
-    for (int i = 0; i < J; ++i) {
-      const size_t k = size_t(t) * J + i;
-      const double c = kp[3 * k + 2];
-      d[i].setZero();
-      if (c <= 0 || cam.to_camera(P[k]).z() <= 1e-6) continue;
-      const Eigen::Vector2d r = cam.project(P[k]) - Eigen::Vector2d(kp[3 * k], kp[3 * k + 1]);
-      e += 0.5 * c * r.squaredNorm();
-      d[i] = c * cam.project_jacobian(P[k]).transpose() * r;
-    }
-    if (g) add_position_gradient(v, s, t, d, g);
-  }
-  return e;
+  return position_term(v, g, [&](size_t k, const Vector3d& p, Vector3d& d) {
+    const double c = kp[3 * k + 2];
+    if (c <= 0 || cam.to_camera(p).z() <= 1e-6) return 0.0;
+    const Eigen::Vector2d r = cam.project(p) - Eigen::Vector2d(kp[3 * k], kp[3 * k + 1]);
+    d = c * cam.project_jacobian(p).transpose() * r;
+    return 0.5 * c * r.squaredNorm();
+  });
 }
 
 double smoothness(const Variables& v, double w, Gradient* g) {
