@@ -174,6 +174,11 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
+// The tasks' field evaluators on the chosen backend.
+FieldFactory backend_fields(const Backend& b) {
+  return [&b](const mlp::FieldNet& n, FieldKind k) { return b.make(n, int(k)); };
+}
+
 // The joints (T,22,3) as .npy and, when asked, the motion as a BVH; both are formatted before
 // either is written.
 void write_fit(const tto::DenoiseResult& r, const std::string& npy_path, const std::string& bvh_path) {
@@ -210,7 +215,10 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
   const auto t1 = std::chrono::steady_clock::now();
-  const tto::DenoiseResult r = tto::denoise(model, y, T, tto::DenoiseOptions{});
+  const Backend backend = open_backend(o);
+  tto::DenoiseOptions opt;
+  opt.fields = backend_fields(backend);
+  const tto::DenoiseResult r = tto::denoise(model, y, T, opt);
   write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
                r.seconds_init, r.seconds_stage1, r.seconds_stage2);
@@ -240,9 +248,12 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Motion m = import_file(a.in).motion;
   const Model model = a.method == "nrmf" ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
+  const Backend backend = open_backend(o);
+  tto::InbetweenOptions opt;
+  opt.fields = backend_fields(backend);
   const Motion out = a.method == "slerp" ? tto::slerp_inbetween(m, start, end)
                      : a.method == "hold" ? tto::hold_inbetween(m, start, end)
-                                          : tto::nrmf_inbetween(model, m, start, end, tto::InbetweenOptions{});
+                                          : tto::nrmf_inbetween(model, m, start, end, opt);
   const auto t2 = std::chrono::steady_clock::now();
   const std::string bvh_bytes = bvh::format(to_bvh(out));
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
@@ -269,8 +280,11 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
+  const Backend backend = open_backend(o);
+  tto::GenerateOptions opt;
+  opt.integrator.fields = backend_fields(backend);
   std::vector<Motion> motions(size_t(a.count));
-  for (int k = 0; k < a.count; ++k) motions[size_t(k)] = tto::generate_motion(model, a.frames, o.seed * 1000003 + uint64_t(k), tto::GenerateOptions{});
+  for (int k = 0; k < a.count; ++k) motions[size_t(k)] = tto::generate_motion(model, a.frames, o.seed * 1000003 + uint64_t(k), opt);
   npy::Array out;
   out.shape = {a.count, a.frames, kCanonicalJoints, 3};
   for (const Motion& m : motions)
@@ -302,7 +316,10 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const std::vector<Eigen::Vector3d> init = read_joints(a.init, kp.shape[0]);
   const int T = int(kp.shape[0]);
   const auto t1 = std::chrono::steady_clock::now();
-  const tto::DenoiseResult r = tto::fit2d(model, cam, kp.data, init, T, tto::Fit2dOptions{});
+  const Backend backend = open_backend(o);
+  tto::Fit2dOptions opt;
+  opt.fields = backend_fields(backend);
+  const tto::DenoiseResult r = tto::fit2d(model, cam, kp.data, init, T, opt);
   write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},

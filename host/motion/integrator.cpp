@@ -9,9 +9,9 @@ Rollout integrate(const Model& model, const Quatd* theta0, const Vector3d* omega
                   const IntegratorOptions& o) {
   constexpr int J = kModelledJoints;
   const double fps = model.fps;
-  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
-  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
-  auto accf = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  auto accf = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Rollout r;
   r.steps = steps;
   r.theta.assign(theta0, theta0 + J);

@@ -18,6 +18,7 @@ struct IntegratorOptions {
     p.max_iterations = 3;  // a few iterations per step keep the rollout on the set
     return p;
   }();
+  FieldFactory fields = cpu_fields();  // the backend the fields run on
 };
 
 struct Rollout {

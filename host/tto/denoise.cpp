@@ -95,9 +95,9 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   Variables v = initialise_from_joints(model.skeleton, y, T, o.init_sigma, o.ik_iterations);
   const auto t1 = std::chrono::steady_clock::now();
 
-  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
-  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
-  auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone};
   Gradient g(v);

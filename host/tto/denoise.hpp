@@ -22,6 +22,7 @@ struct DenoiseOptions {
   bool use_priors = true;   // false: data term (+ smoothness) only, a baseline
   bool stage2 = true;
   double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
+  FieldFactory fields = cpu_fields();  // the backend the fields run on
 };
 
 struct DenoiseResult {

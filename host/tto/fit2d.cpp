@@ -16,9 +16,9 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   const auto t0 = std::chrono::steady_clock::now();
   Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15);
   const auto t1 = std::chrono::steady_clock::now();
-  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
-  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
-  auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);

@@ -19,6 +19,7 @@ struct Fit2dOptions {
   bool use_priors = true;
   int iterations = 200;
   double init_sigma = 2.0;
+  FieldFactory fields = cpu_fields();  // the backend the fields run on
 };
 
 // kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints (DenoiseResult shape).

@@ -23,8 +23,8 @@ Motion generate_motion(const Model& model, int frames, uint64_t seed, const Gene
   for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
   ProjectionOptions start;
   start.max_iterations = 60;
-  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
-  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
+  auto pose = o.integrator.fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  auto vel = o.integrator.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
   project_poses(*pose, theta.data(), 1, start);
   project_motion(*vel, 1, theta.data(), nullptr, omega.data(), 1, model.fps, start);
   IntegratorOptions io = o.integrator;

@@ -55,9 +55,9 @@ Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, c
   v.rot.assign(out.local.begin() + long(w0) * J, out.local.begin() + long(w1) * J);
   std::vector<bool> frozen(size_t(v.frames));
   for (int t = 0; t < v.frames; ++t) frozen[size_t(t)] = w0 + t < start || w0 + t >= end;
-  auto pose = mlp::make_fast_evaluator(model.field(FieldKind::Pose));
-  auto vel = mlp::make_fast_evaluator(model.field(FieldKind::Velocity));
-  auto acc = mlp::make_fast_evaluator(model.field(FieldKind::Acceleration));
+  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, 0.0};
   Gradient g(v);

@@ -14,6 +14,7 @@ struct InbetweenOptions {
   int iterations = 150;
   double lr_rotation = 0.005, lr_root = 0.002;
   int context = 10;  // known frames on each side that take part in the priors
+  FieldFactory fields = cpu_fields();  // the backend the fields run on
 };
 
 // Throws nrmf::Error unless 1 <= start < end <= frames - 1 (a known frame on each side).

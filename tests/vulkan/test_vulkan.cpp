@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <random>
 
+#include "host/motion/synthetic.hpp"
+#include "host/tto/denoise.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/vulkan/field_evaluator.hpp"
@@ -189,4 +191,25 @@ TEST_F(VulkanTest, TrainingIsRefused) {
   vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
   std::vector<float> x(size_t(n.spec.input_size())), f(1), seed(1, 1.0f), g(n.param_count());
   EXPECT_THROW(vke.backward_params(x.data(), 1, seed.data(), f.data(), g.data()), Error);
+}
+
+TEST_F(VulkanTest, TasksRunOnTheDeviceLikeOnTheCpu) {
+  // Denoising with every field evaluation on the device ends where the CPU run does.
+  const std::string path = std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
+  const Model model = load_model(path);
+  const Motion m = synthetic_walk(30);
+  std::vector<Vector3d> y = m.joint_positions();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
+  tto::DenoiseOptions cpu;
+  cpu.stage1_iterations = cpu.stage2_iterations = 30;
+  tto::DenoiseOptions dev = cpu;
+  dev.fields = [&](const mlp::FieldNet& net, FieldKind k) { return vk::make_vulkan_evaluator(net, *ctx_, int(k)); };
+  const auto a = tto::denoise(model, y, m.frames, cpu);
+  const auto b = tto::denoise(model, y, m.frames, dev);
+  double worst = 0;
+  for (size_t i = 0; i < a.joints.size(); ++i) worst = std::max(worst, (a.joints[i] - b.joints[i]).norm());
+  EXPECT_LT(worst, 5e-3) << "max joint difference cpu vs vulkan (m)";
+  EXPECT_NEAR(a.energy_final, b.energy_final, 1e-3 * std::abs(a.energy_final));
 }
