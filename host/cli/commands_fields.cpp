@@ -246,6 +246,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
   const auto t0 = std::chrono::steady_clock::now();
   const Motion m = import_file(a.in).motion;
+  // Input errors first: opening the backend may print a notice, and an error must stand alone.
+  tto::check_gap(m, start, end);
   const Model model = a.method == "nrmf" ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);

@@ -10,15 +10,11 @@
 
 namespace nrmf::tto {
 
-namespace {
-
 void check_gap(const Motion& m, int start, int end) {
   if (start < 1 || end <= start || end > m.frames - 1)
     throw Error("gap " + std::to_string(start) + ":" + std::to_string(end) + " needs known frames on both sides of a " +
                 std::to_string(m.frames) + "-frame motion (1 <= START < END <= " + std::to_string(m.frames - 1) + ")");
 }
-
-}  // namespace
 
 Motion slerp_inbetween(const Motion& m, int start, int end) {
   check_gap(m, start, end);

@@ -18,6 +18,7 @@ struct InbetweenOptions {
 };
 
 // Throws nrmf::Error unless 1 <= start < end <= frames - 1 (a known frame on each side).
+void check_gap(const Motion& m, int start, int end);
 Motion slerp_inbetween(const Motion& m, int start, int end);
 // Holds the last known frame through the gap (the zero-velocity baseline).
 Motion hold_inbetween(const Motion& m, int start, int end);
