@@ -2,9 +2,13 @@
 // 10 context frames, a gap of G frames, one target frame after it; G in {5, 15, 30, 45}. L2P:
 // mean over gap frames of the L2 norm of the stacked global joint positions' error (m); L2Q: the
 // same for stacked global quaternions (each aligned to the ground truth's hemisphere). Rows:
-// zero-velocity (hold), SLERP/LERP, NRMF (SLERP refined by the priors). NPSS is not computed yet.
+// zero-velocity (hold), SLERP/LERP, NRMF (SLERP refined by the priors). NPSS (normalised power
+// spectrum similarity, lower is better): per global-quaternion component over the gap frames, the
+// earth mover's distance between the normalised power spectra of prediction and ground truth,
+// weighted by the ground truth's power.
 // Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -20,9 +24,40 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Score {
-  double l2p = 0, l2q = 0, seconds = 0;
+  double l2p = 0, l2q = 0, npss = 0, seconds = 0;
   int n = 0;
 };
+
+// NPSS over sequences x[t][f] (t: gap frames, f: features), DFT power spectra per feature.
+double npss(const std::vector<std::vector<double>>& gt, const std::vector<std::vector<double>>& pred) {
+  const size_t T = gt.size(), F = gt[0].size();
+  auto power = [&](const std::vector<std::vector<double>>& x, size_t f) {
+    std::vector<double> p(T / 2 + 1, 0.0);
+    for (size_t k = 0; k < p.size(); ++k) {
+      double re = 0, im = 0;
+      for (size_t t = 0; t < T; ++t) {
+        const double a = -2 * M_PI * double(k * t) / double(T);
+        re += x[t][f] * std::cos(a), im += x[t][f] * std::sin(a);
+      }
+      p[k] = re * re + im * im;
+    }
+    return p;
+  };
+  double total = 0, weighted = 0;
+  for (size_t f = 0; f < F; ++f) {
+    auto pg = power(gt, f), pp = power(pred, f);
+    double sg = 0, sp = 0;
+    for (size_t k = 0; k < pg.size(); ++k) sg += pg[k], sp += pp[k];
+    if (sg <= 0) continue;
+    double cg = 0, cp = 0, emd = 0;
+    for (size_t k = 0; k < pg.size(); ++k) {
+      cg += pg[k] / sg, cp += sp > 0 ? pp[k] / sp : 0.0;
+      emd += std::abs(cg - cp);
+    }
+    weighted += emd * sg, total += sg;
+  }
+  return total > 0 ? weighted / total : 0.0;
+}
 
 void score(const Motion& pred, const Motion& gt, int start, int end, double seconds, Score& s) {
   const int J = gt.joints();
@@ -32,6 +67,18 @@ void score(const Motion& pred, const Motion& gt, int start, int end, double seco
   forward_kinematics(pred.skeleton, pred.frames, pred.root.data(), pred.local.data(), tmp.data(), qp.data());
   forward_kinematics(gt.skeleton, gt.frames, gt.root.data(), gt.local.data(), tmp.data(), qg.data());
   double l2p = 0, l2q = 0;
+  std::vector<std::vector<double>> fg, fp;
+  for (int t = start; t < end; ++t) {
+    std::vector<double> a4, b4;
+    for (int j = 0; j < J; ++j) {
+      Quatd a = qp[size_t(t) * J + j];
+      const Quatd& b = qg[size_t(t) * J + j];
+      if (a.dot(b) < 0) a = a.negated();
+      a4.insert(a4.end(), {a.w, a.x, a.y, a.z});
+      b4.insert(b4.end(), {b.w, b.x, b.y, b.z});
+    }
+    fp.push_back(a4), fg.push_back(b4);
+  }
   for (int t = start; t < end; ++t) {
     double ep = 0, eq = 0;
     for (int j = 0; j < J; ++j) {
@@ -43,7 +90,7 @@ void score(const Motion& pred, const Motion& gt, int start, int end, double seco
     }
     l2p += std::sqrt(ep), l2q += std::sqrt(eq);
   }
-  s.l2p += l2p / (end - start), s.l2q += l2q / (end - start), s.seconds += seconds, ++s.n;
+  s.l2p += l2p / (end - start), s.l2q += l2q / (end - start), s.npss += npss(fg, fp), s.seconds += seconds, ++s.n;
 }
 
 }  // namespace
@@ -64,10 +111,11 @@ int main(int argc, char** argv) {
                      "`. " + std::to_string(clips.size()) +
                      " windows (the first frames of each validation trial with at least 65 frames): 10 context frames, the "
                      "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
-                     "quaternions; both averaged over the gap frames, then over windows. NPSS: not computed yet. NRMF "
-                     "options: the defaults of `tto::InbetweenOptions`.\n\n"
-                     "| gap | method | L2P | L2Q | runtime per clip (s) |\n|---|---|---|---|---|\n";
-    std::string csv = "gap,method,l2p,l2q,seconds\n";
+                     "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
+                     "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
+                     "`tto::InbetweenOptions`.\n\n"
+                     "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
+    std::string csv = "gap,method,l2p,l2q,npss,seconds\n";
     for (int G : gaps) {
       Score s[3];
       for (const Motion* full : clips) {
@@ -86,9 +134,11 @@ int main(int argc, char** argv) {
       }
       for (int k = 0; k < 3; ++k) {
         char line[256];
-        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].seconds / s[k].n);
+        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].npss / s[k].n,
+                      s[k].seconds / s[k].n);
         md += line;
-        std::snprintf(line, sizeof line, "%d,%s,%.6f,%.6f,%.4f\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].seconds / s[k].n);
+        std::snprintf(line, sizeof line, "%d,%s,%.6f,%.6f,%.6f,%.4f\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].npss / s[k].n,
+                      s[k].seconds / s[k].n);
         csv += line;
       }
       std::fprintf(stderr, "gap %d done\n", G);
