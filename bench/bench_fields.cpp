@@ -3,6 +3,7 @@
 // Run: build/bench_fields --benchmark_out=results/bench/fields.json --benchmark_out_format=json
 #include <benchmark/benchmark.h>
 
+#include <functional>
 #include <random>
 
 #include "kernels/mlp/evaluator.hpp"
@@ -19,23 +20,38 @@ FieldNet net() {
   return FieldNet::create(s, 1);
 }
 
-template <bool Grad>
-void run(benchmark::State& state, std::unique_ptr<FieldEvaluator> (*make)(const FieldNet&)) {
+const FieldNet& bench_net() {
   static const FieldNet n = net();
+  return n;
+}
+
+// The timed loop every backend shares; after_call (may be null) runs after each evaluation and
+// returns seconds of device time to report.
+template <bool Grad>
+void measure(benchmark::State& state, FieldEvaluator& e, const std::function<double()>& after_call) {
+  const FieldNet& n = bench_net();
   const int batch = int(state.range(0));
   std::mt19937 rng(1);
   std::normal_distribution<float> g(0, 0.5f);
   std::vector<float> x(size_t(batch) * n.spec.input_size()), f(batch), dx(Grad ? x.size() : 0);
   for (auto& v : x) v = g(rng);
-  auto e = make(n);
+  double device = 0;
   for (auto _ : state) {
     if (Grad)
-      e->forward_grad(x.data(), batch, f.data(), dx.data());
+      e.forward_grad(x.data(), batch, f.data(), dx.data());
     else
-      e->forward(x.data(), batch, f.data());
+      e.forward(x.data(), batch, f.data());
     benchmark::DoNotOptimize(f.data());
+    if (after_call) device += after_call();
   }
   state.SetItemsProcessed(state.iterations() * batch);
+  if (device > 0) state.counters["device_s_last_submission"] = device / double(state.iterations());
+}
+
+template <bool Grad>
+void run(benchmark::State& state, std::unique_ptr<FieldEvaluator> (*make)(const FieldNet&)) {
+  auto e = make(bench_net());
+  measure<Grad>(state, *e, nullptr);
 }
 
 // One Vulkan context for the whole program; benchmarks skip with a message when none opens.
@@ -61,29 +77,14 @@ void run_vulkan(benchmark::State& state) {
     state.SkipWithError("no Vulkan device");
     return;
   }
-  static const FieldNet n = net();
-  const int batch = int(state.range(0));
-  std::mt19937 rng(1);
-  std::normal_distribution<float> g(0, 0.5f);
-  std::vector<float> x(size_t(batch) * n.spec.input_size()), f(batch), dx(Grad ? x.size() : 0);
-  for (auto& v : x) v = g(rng);
-  nrmf::vk::VulkanFieldEvaluator e(n, *vulkan(), 0);
-  double device = 0;
-  for (auto _ : state) {
-    if (Grad)
-      e.forward_grad(x.data(), batch, f.data(), dx.data());
-    else
-      e.forward(x.data(), batch, f.data());
-    // Timestamp queries cover the last submission (a batch above the capacity takes several).
-    device += e.last_device_seconds();
-  }
-  state.SetItemsProcessed(state.iterations() * batch);
-  if (device > 0) state.counters["device_s_last_submission"] = device / double(state.iterations());
+  nrmf::vk::VulkanFieldEvaluator e(bench_net(), *vulkan(), 0);
+  // Timestamp queries cover the last submission (a batch above the capacity takes several).
+  measure<Grad>(state, e, [&] { return e.last_device_seconds(); });
 }
 
 // BM_Project: a batch of noisy poses projected with the default options (30 iterations at most).
 void project(benchmark::State& state, int backend) {
-  static const FieldNet n = net();
+  const FieldNet& n = bench_net();
   const int batch = int(state.range(0));
   std::mt19937 rng(2);
   std::normal_distribution<double> g(0, 0.5);
