@@ -33,34 +33,42 @@ Buffer::~Buffer() {
 
 Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, int bindings, uint32_t push_bytes, const std::string& name)
     : c_(c) {
-  VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-  si.codeSize = words * 4;
-  si.pCode = spirv;
-  check(vkCreateShaderModule(c.device(), &si, nullptr, &module_), ("vkCreateShaderModule " + name).c_str());
-  std::vector<VkDescriptorSetLayoutBinding> b(bindings);
-  for (int i = 0; i < bindings; ++i) b[i] = {uint32_t(i), VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  li.bindingCount = uint32_t(bindings);
-  li.pBindings = b.data();
-  check(vkCreateDescriptorSetLayout(c.device(), &li, nullptr, &set_layout_), "vkCreateDescriptorSetLayout");
-  VkPushConstantRange pr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
-  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-  pli.setLayoutCount = 1;
-  pli.pSetLayouts = &set_layout_;
-  pli.pushConstantRangeCount = push_bytes ? 1 : 0;
-  pli.pPushConstantRanges = &pr;
-  check(vkCreatePipelineLayout(c.device(), &pli, nullptr, &layout_), "vkCreatePipelineLayout");
-  VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-  ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
-  ci.layout = layout_;
-  check(vkCreateComputePipelines(c.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), ("vkCreateComputePipelines " + name).c_str());
+  try {
+    VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    si.codeSize = words * 4;
+    si.pCode = spirv;
+    check(vkCreateShaderModule(c.device(), &si, nullptr, &module_), ("vkCreateShaderModule " + name).c_str());
+    std::vector<VkDescriptorSetLayoutBinding> b(bindings);
+    for (int i = 0; i < bindings; ++i) b[i] = {uint32_t(i), VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    li.bindingCount = uint32_t(bindings);
+    li.pBindings = b.data();
+    check(vkCreateDescriptorSetLayout(c.device(), &li, nullptr, &set_layout_), "vkCreateDescriptorSetLayout");
+    VkPushConstantRange pr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
+    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    pli.setLayoutCount = 1;
+    pli.pSetLayouts = &set_layout_;
+    pli.pushConstantRangeCount = push_bytes ? 1 : 0;
+    pli.pPushConstantRanges = &pr;
+    check(vkCreatePipelineLayout(c.device(), &pli, nullptr, &layout_), "vkCreatePipelineLayout");
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
+    ci.layout = layout_;
+    check(vkCreateComputePipelines(c.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), ("vkCreateComputePipelines " + name).c_str());
+  } catch (...) {
+    release();  // a half-built pipeline gives back what it created
+    throw;
+  }
 }
 
-Pipeline::~Pipeline() {
+Pipeline::~Pipeline() { release(); }
+
+void Pipeline::release() {
   if (pipeline_) vkDestroyPipeline(c_.device(), pipeline_, nullptr);
   if (layout_) vkDestroyPipelineLayout(c_.device(), layout_, nullptr);
   if (set_layout_) vkDestroyDescriptorSetLayout(c_.device(), set_layout_, nullptr);
   if (module_) vkDestroyShaderModule(c_.device(), module_, nullptr);
+  pipeline_ = VK_NULL_HANDLE, layout_ = VK_NULL_HANDLE, set_layout_ = VK_NULL_HANDLE, module_ = VK_NULL_HANDLE;
 }
 
 }  // namespace nrmf::vk

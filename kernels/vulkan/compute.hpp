@@ -40,6 +40,7 @@ class Pipeline {
   VkDescriptorSetLayout set_layout() const { return set_layout_; }
 
  private:
+  void release();
   const Context& c_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
