@@ -19,6 +19,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(faiss REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 
 # Every program lands in build/ (build/nrmf, build/test_*, build/bench_*, build/<experiment>).

@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
-  libeigen3-dev libhdf5-dev libomp-dev
+  libeigen3-dev libhdf5-dev zlib1g-dev libomp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-tools vulkan-validationlayers

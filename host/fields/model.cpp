@@ -1,6 +1,8 @@
 // Model file I/O over HDF5 (layout in docs/model-format.md).
 #include "host/fields/model.hpp"
 
+#include <zlib.h>
+
 #include <cmath>
 
 #include "host/io/hdf5_file.hpp"
@@ -57,7 +59,28 @@ void read_layer(const h5::File& h, const std::string& name, mlp::FieldNet& n, co
   std::copy(b.begin(), b.end(), n.params.begin() + long(v.b));
 }
 
+template <typename V>
+uLong crc_of(uLong crc, const V& v) {
+  const auto* p = reinterpret_cast<const Bytef*>(v.data());
+  size_t n = v.size() * sizeof(float);
+  // zlib's crc32 takes a uInt length: feed it in slices.
+  for (size_t done = 0; done < n;) {
+    const uInt step = uInt(std::min<size_t>(n - done, size_t(1) << 30));
+    crc = ::crc32(crc, p + done, step);
+    done += step;
+  }
+  return crc;
+}
+
 }  // namespace
+
+uint32_t NetIo::checksum(const mlp::FieldNet& n) {
+  uLong crc = ::crc32(0L, Z_NULL, 0);
+  crc = crc_of(crc, n.params);
+  crc = crc_of(crc, n.input_mean);
+  crc = crc_of(crc, n.input_scale);
+  return uint32_t(crc);
+}
 
 void NetIo::write(h5::File& h, const std::string& g, const mlp::FieldNet& n) {
   h.create_group(g);
@@ -76,6 +99,7 @@ void NetIo::write(h5::File& h, const std::string& g, const mlp::FieldNet& n) {
     write_layer(h, layer_name(g, "enc2", j), n, n.enc2[j]);
   }
   for (size_t l = 0; l < n.dec.size(); ++l) write_layer(h, layer_name(g, "dec", int(l)), n, n.dec[l]);
+  h.set_attr(g, "weights_crc32", double(checksum(n)));
 }
 
 mlp::FieldNet NetIo::read(const h5::File& h, const std::string& g, const std::string& what) {
@@ -91,8 +115,12 @@ mlp::FieldNet NetIo::read(const h5::File& h, const std::string& g, const std::st
   s.enc_hidden = count("enc_hidden", 1, 4096);
   s.enc_out = count("enc_out", 1, 4096);
   s.dec_hidden = split_ints(h.attr_string(g, "dec_hidden"), what);
+  if (s.dec_hidden.size() > 64) throw Error(what + ": " + g + " has more than 64 decoder layers");
   for (int w : s.dec_hidden)
     if (w < 1 || w > 65536) throw Error(what + ": " + g + " decoder width out of range");
+  // Refuse an architecture whose weights the file cannot hold before allocating them.
+  if (s.parameter_count() > h.size_bytes() / sizeof(float))
+    throw Error(what + ": " + g + " declares " + std::to_string(s.parameter_count()) + " parameters, more than the file holds");
   s.beta = float(h.attr_double(g, "softplus_beta"));
   if (!(s.beta > 0) || !std::isfinite(s.beta)) throw Error(what + ": " + g + " softplus_beta must be positive");
   std::vector<long> shape;
@@ -112,6 +140,8 @@ mlp::FieldNet NetIo::read(const h5::File& h, const std::string& g, const std::st
   }
   for (size_t l = 0; l < n.dec.size(); ++l) read_layer(h, layer_name(g, "dec", int(l)), n, n.dec[l], what);
   n.validate(what + " " + g);
+  if (double(checksum(n)) != h.attr_double(g, "weights_crc32"))
+    throw Error(what + ": " + g + " weights do not match their checksum (the file is corrupted)");
   return n;
 }
 
@@ -120,7 +150,7 @@ void save_model(const Model& m, const std::string& path) {
   {
     h5::File h = h5::File::create(out.temp_path());
     h.set_attr("/", "format", "nrmf-model");
-    h.set_attr("/", "format_version", 1.0);
+    h.set_attr("/", "format_version", double(kModelFormatVersion));
     h.set_attr("/", "fps", m.fps);
     h.set_attr("/", "conventions", kConventions);
     h.set_attr("/", "distances", kDistances);
@@ -147,7 +177,9 @@ Model load_model(const std::string& path) {
   } catch (const Error&) {
   }
   if (format != "nrmf-model") throw Error(path + ": not an nrmf model file");
-  if (h.attr_double("/", "format_version") != 1.0) throw Error(path + ": unsupported model format version");
+  const double version = h.attr_double("/", "format_version");
+  if (version == 1.0) throw Error(path + ": model format version 1 carries no weights checksum; retrain it with this nrmf");
+  if (version != double(kModelFormatVersion)) throw Error(path + ": unsupported model format version");
   Model m;
   m.fps = h.attr_double("/", "fps");
   if (m.fps != kInternalFps) throw Error(path + ": model frame rate must be 30 fps");

@@ -26,6 +26,8 @@ struct Model {
   const mlp::FieldNet& field(FieldKind k) const { return fields[size_t(k)]; }
 };
 
+// 2: every field group carries `weights_crc32`, verified on load.
+constexpr int kModelFormatVersion = 2;
 constexpr const char* kConventions =
     "units metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; local rotations relative "
     "to the parent; right perturbations plus(R,xi) = R Exp(xi); omega_t = Log(R_t^T R_{t+1}) fps (body frame, "
@@ -48,6 +50,8 @@ Model load_model(const std::string& path);
 // Writes/reads one network under `group` (used by the model and by training checkpoints).
 class NetIo {
  public:
+  // CRC-32 (zlib) of the float32 bytes of the parameters, then input_mean, then input_scale.
+  static uint32_t checksum(const mlp::FieldNet& net);
   static void write(h5::File& file, const std::string& group, const mlp::FieldNet& net);
   static mlp::FieldNet read(const h5::File& file, const std::string& group, const std::string& what);
 };

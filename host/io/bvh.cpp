@@ -1,6 +1,7 @@
 // BVH parsing (line-aware tokens, CRLF/TAB tolerant), evaluation and writing (DESIGN §3).
 #include "host/io/bvh.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -50,6 +51,7 @@ class Lexer {
     throw Error(src_ + ":" + std::to_string(line_) + ": " + what);
   }
   int line() const { return line_; }
+  size_t remaining() const { return s_.size() - p_; }
 
   void skip_space() {
     while (p_ < s_.size()) {
@@ -149,7 +151,13 @@ bool parse_channel(const std::string& w, Channel& c) {
   return false;
 }
 
-void parse_joint(Lexer& lx, File& f, int parent, bool end_site, std::string name) {
+// Bounds that no real skeleton reaches; they keep a hostile file from exhausting the stack or memory.
+constexpr int kMaxDepth = 256;
+constexpr size_t kMaxJoints = 4096;
+
+void parse_joint(Lexer& lx, File& f, int parent, bool end_site, std::string name, int depth) {
+  if (depth > kMaxDepth) lx.fail("hierarchy is deeper than " + std::to_string(kMaxDepth) + " joints");
+  if (f.joints.size() >= kMaxJoints) lx.fail("hierarchy has more than " + std::to_string(kMaxJoints) + " joints");
   const int self = int(f.joints.size());
   f.joints.push_back({std::move(name), parent, Vector3d::Zero(), {}, end_site});
   lx.expect("{");
@@ -174,11 +182,11 @@ void parse_joint(Lexer& lx, File& f, int parent, bool end_site, std::string name
       if (end_site) lx.fail("an End Site has no children");
       std::string child = lx.rest_of_line();
       if (child.empty()) lx.fail("JOINT without a name");
-      parse_joint(lx, f, self, false, child);
+      parse_joint(lx, f, self, false, child, depth + 1);
     } else if (w == "End") {
       lx.expect("Site");
       if (end_site) lx.fail("an End Site has no children");
-      parse_joint(lx, f, self, true, f.joints[self].name + "_end");
+      parse_joint(lx, f, self, true, f.joints[self].name + "_end", depth + 1);
     } else {
       lx.fail("unexpected '" + w + "' in joint '" + f.joints[self].name + "'");
     }
@@ -203,7 +211,7 @@ File parse(const std::string& text, const std::string& source) {
   lx.expect("ROOT");
   std::string root = lx.rest_of_line();
   if (root.empty()) lx.fail("ROOT without a name");
-  parse_joint(lx, f, -1, false, root);
+  parse_joint(lx, f, -1, false, root, 0);
   const std::string w = lx.word();
   if (w == "ROOT") lx.fail("more than one ROOT is not supported");
   if (w != "MOTION") lx.fail("expected 'MOTION', found '" + w + "'");
@@ -214,8 +222,15 @@ File parse(const std::string& text, const std::string& source) {
   lx.expect("Time:");
   f.frame_time = lx.number();
   if (!(f.frame_time > 0)) lx.fail("Frame Time must be positive");
+  // Resampling to 30 fps multiplies the frame count by 30·frame_time; bound it to real capture rates.
+  if (f.frame_time < 1e-4 || f.frame_time > 1.0) lx.fail("Frame Time " + fmt(f.frame_time) + " s is outside 0.0001..1 s");
   const int nc = f.channel_count();
   if (nc == 0) lx.fail("the hierarchy has no channels");
+  // Every value takes at least two characters (a digit and a separator): refuse a large frame count
+  // the file cannot hold before allocating for it (small ones fail below, at the short line).
+  if (size_t(f.frames) * size_t(nc) > std::max<size_t>(lx.remaining() / 2 + 1, size_t(1) << 16))
+    lx.fail("header announces " + std::to_string(f.frames) + " frames of " + std::to_string(nc) +
+            " values, more than the " + std::to_string(lx.remaining()) + " bytes left can hold (truncated?)");
   f.values.resize(size_t(f.frames) * nc);
   for (int t = 0; t < f.frames; ++t) {
     if (lx.at_end())
@@ -269,7 +284,17 @@ std::string format(const File& f) {
   return out;
 }
 
-void write(const File& f, const std::string& path) { io::write_file_atomic(path, format(f)); }
+void write(const File& f, const std::string& path) {
+  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
+  const int nc = f.channel_count();
+  for (size_t i = 0; i < f.values.size(); ++i)
+    if (!std::isfinite(f.values[i]))
+      throw Error("refusing to write '" + path + "': frame " + std::to_string(i / size_t(nc)) + " channel " +
+                  std::to_string(i % size_t(nc)) + " is not finite");
+  for (const Joint& j : f.joints)
+    if (!j.offset.allFinite()) throw Error("refusing to write '" + path + "': joint '" + j.name + "' has a non-finite offset");
+  io::write_file_atomic(path, format(f));
+}
 
 void evaluate(const File& f, int frame, Quatd* rotation, Vector3d* translation) {
   const int nc = f.channel_count();

@@ -23,13 +23,16 @@ Eigen::Matrix<double, 2, 3> Camera::project_jacobian(const Eigen::Vector3d& X) c
   return dpc * R;
 }
 
-Camera read_camera(const std::string& path) {
+Camera read_camera(const std::string& path) { return parse_camera(io::read_file(path), path); }
+
+Camera parse_camera(const std::string& text, const std::string& path) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(io::read_file(path));
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
+  if (!j.is_object()) throw Error(path + ": expected a JSON object");
   auto number = [&](const char* key) {
     if (!j.contains(key) || !j[key].is_number()) throw Error(path + ": missing number '" + key + "'");
     const double v = j[key].get<double>();
@@ -38,7 +41,10 @@ Camera read_camera(const std::string& path) {
   };
   Camera c;
   c.fx = number("fx"), c.fy = number("fy"), c.cx = number("cx"), c.cy = number("cy");
-  c.width = int(number("width")), c.height = int(number("height"));
+  const double w = number("width"), h = number("height");
+  if (!(w >= 1 && w <= 1e6 && h >= 1 && h <= 1e6) || w != std::floor(w) || h != std::floor(h))
+    throw Error(path + ": 'width' and 'height' must be whole numbers of pixels in 1..1000000");
+  c.width = int(w), c.height = int(h);
   if (!(c.fx > 0 && c.fy > 0)) throw Error(path + ": focal lengths must be positive");
   if (!j.contains("R") || !j["R"].is_array() || j["R"].size() != 3) throw Error(path + ": 'R' must be a 3x3 array");
   for (int r = 0; r < 3; ++r) {

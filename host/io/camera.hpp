@@ -22,5 +22,6 @@ struct Camera {
 // Throws nrmf::Error naming the file and the field for malformed JSON, missing keys, non-finite
 // values, a non-rotation R or non-positive focal lengths.
 Camera read_camera(const std::string& path);
+Camera parse_camera(const std::string& text, const std::string& source);
 
 }  // namespace nrmf

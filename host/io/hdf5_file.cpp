@@ -3,6 +3,7 @@
 
 #include <hdf5.h>
 
+
 #include "kernels/error.hpp"
 
 namespace nrmf::h5 {
@@ -44,11 +45,17 @@ std::vector<T> read_impl(hid_t file, const std::string& path, const std::string&
   if (set.id < 0) throw Error(path + ": missing dataset '" + name + "'");
   Handle space(H5Dget_space(set.id), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space.id);
-  if (rank < 0) throw Error(path + ": cannot read the shape of '" + name + "'");
+  if (rank < 0 || rank > 8) throw Error(path + ": cannot read the shape of '" + name + "'");
   std::vector<hsize_t> d(static_cast<size_t>(rank));
   H5Sget_simple_extent_dims(space.id, d.data(), nullptr);
+  // Refuse a shape the file cannot hold before allocating for it (nrmf writes uncompressed data).
   size_t n = 1;
-  for (auto x : d) n *= x;
+  for (auto x : d)
+    if (__builtin_mul_overflow(n, size_t(x), &n)) throw Error(path + ": dataset '" + name + "' claims an absurd shape");
+  hsize_t file_size = 0;
+  H5Fget_filesize(file, &file_size);
+  if (n > size_t(file_size) + (1u << 20) || n > (size_t(1) << 31))
+    throw Error(path + ": dataset '" + name + "' claims " + std::to_string(n) + " elements, more than the file holds");
   std::vector<T> out(n);
   if (n > 0 && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     throw Error(path + ": cannot read dataset '" + name + "'");
@@ -81,6 +88,12 @@ File::~File() {
 void File::create_group(const std::string& name) {
   Handle g(H5Gcreate2(hid_t(id_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
   if (g.id < 0) throw Error(path_ + ": cannot create group '" + name + "'");
+}
+
+size_t File::size_bytes() const {
+  hsize_t n = 0;
+  H5Fget_filesize(hid_t(id_), &n);
+  return size_t(n);
 }
 
 bool File::exists(const std::string& name) const { return H5Lexists(hid_t(id_), name.c_str(), H5P_DEFAULT) > 0; }
@@ -121,12 +134,35 @@ void File::set_attr(const std::string& object, const std::string& key, double va
     throw Error(path_ + ": cannot write attribute '" + key + "' of '" + object + "'");
 }
 
+namespace {
+
+// An attribute nrmf reads holds one value: anything else would overrun the read buffer.
+void require_scalar(hid_t a, const std::string& path, const std::string& key) {
+  Handle space(H5Aget_space(a), H5Sclose);
+  if (space.id < 0 || H5Sget_simple_extent_npoints(space.id) != 1)
+    throw Error(path + ": attribute '" + key + "' is not a single value");
+}
+
+}  // namespace
+
 std::string File::attr_string(const std::string& object, const std::string& key) const {
   Handle a(H5Aopen_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (a.id < 0) throw Error(path_ + ": missing attribute '" + key + "' of '" + object + "'");
+  require_scalar(a.id, path_, key);
   Handle type(H5Aget_type(a.id), H5Tclose);
   if (H5Tget_class(type.id) != H5T_STRING) throw Error(path_ + ": attribute '" + key + "' is not a string");
+  if (H5Tis_variable_str(type.id) > 0) {
+    // h5py writes variable-length strings by default.
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.id, H5T_VARIABLE);
+    char* buf = nullptr;
+    if (H5Aread(a.id, mem.id, &buf) < 0 || !buf) throw Error(path_ + ": cannot read attribute '" + key + "'");
+    std::string s(buf);
+    H5free_memory(buf);
+    return s;
+  }
   const size_t n = H5Tget_size(type.id);
+  if (n == 0 || n > (size_t(16) << 20)) throw Error(path_ + ": attribute '" + key + "' has an absurd length");
   std::string s(n, '\0');
   if (H5Aread(a.id, type.id, s.data()) < 0) throw Error(path_ + ": cannot read attribute '" + key + "'");
   s.resize(s.find('\0') == std::string::npos ? n : s.find('\0'));
@@ -136,6 +172,10 @@ std::string File::attr_string(const std::string& object, const std::string& key)
 double File::attr_double(const std::string& object, const std::string& key) const {
   Handle a(H5Aopen_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (a.id < 0) throw Error(path_ + ": missing attribute '" + key + "' of '" + object + "'");
+  require_scalar(a.id, path_, key);
+  Handle type(H5Aget_type(a.id), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.id);
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) throw Error(path_ + ": attribute '" + key + "' is not a number");
   double v = 0;
   if (H5Aread(a.id, H5T_NATIVE_DOUBLE, &v) < 0) throw Error(path_ + ": cannot read attribute '" + key + "'");
   return v;

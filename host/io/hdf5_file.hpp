@@ -29,6 +29,7 @@ class File {
   std::string attr_string(const std::string& object, const std::string& key) const;
   double attr_double(const std::string& object, const std::string& key) const;
   const std::string& path() const { return path_; }
+  size_t size_bytes() const;  // the file's size on disk
 
  private:
   File(long long id, std::string path) : id_(id), path_(std::move(path)) {}

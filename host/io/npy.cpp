@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <regex>
+#include <charconv>
 
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -33,11 +33,30 @@ namespace {
 
 [[noreturn]] void bad(const std::string& source, const std::string& why) { throw Error(source + ": not a supported .npy file: " + why); }
 
+// A plain scan rather than std::regex: libstdc++'s regex recurses per character and overflows the
+// stack on long hostile headers.
 std::string dict_value(const std::string& header, const std::string& key, const std::string& source) {
-  const std::regex re("['\"]" + key + "['\"]\\s*:\\s*(\\([^)]*\\)|'[^']*'|\"[^\"]*\"|True|False)");
-  std::smatch m;
-  if (!std::regex_search(header, m, re)) bad(source, "header has no '" + key + "'");
-  return m[1].str();
+  for (const char q : {'\'', '"'}) {
+    const size_t k = header.find(q + key + q);
+    if (k == std::string::npos) continue;
+    size_t p = k + key.size() + 2;
+    while (p < header.size() && header[p] == ' ') ++p;
+    if (p >= header.size() || header[p] != ':') break;
+    ++p;
+    while (p < header.size() && header[p] == ' ') ++p;
+    if (p >= header.size()) break;
+    const char c = header[p];
+    const char close = c == '(' ? ')' : (c == '\'' || c == '"') ? c : 0;
+    if (close) {
+      const size_t e = header.find(close, p + 1);
+      if (e == std::string::npos) break;
+      return header.substr(p, e - p + 1);
+    }
+    for (const char* word : {"True", "False"})
+      if (header.compare(p, std::strlen(word), word) == 0) return word;
+    break;
+  }
+  bad(source, "header has no readable '" + key + "'");
 }
 
 }  // namespace
@@ -58,6 +77,7 @@ Array parse(const std::string& b, const std::string& source) {
     bad(source, "format version " + std::to_string(major) + " is not supported (1.0 or 2.0)");
   }
   if (start + header_len > b.size()) bad(source, "truncated header");
+  if (header_len > (1u << 20)) bad(source, "header longer than 1 MiB");
   const std::string header = b.substr(start, header_len);
   const std::string descr = dict_value(header, "descr", source);
   const std::string fortran = dict_value(header, "fortran_order", source);
@@ -69,21 +89,29 @@ Array parse(const std::string& b, const std::string& source) {
   if (fortran != "False") bad(source, "Fortran-ordered arrays are not supported (save with C order)");
   Array a;
   const std::string inner = shape_s.substr(1, shape_s.size() - 2);
-  const std::regex num("\\s*(\\d+)\\s*(,|$)");
-  for (auto it = std::sregex_iterator(inner.begin(), inner.end(), num); it != std::sregex_iterator(); ++it)
-    a.shape.push_back(std::stol((*it)[1].str()));
-  // Every character of the tuple must have been consumed by the number pattern.
-  std::string rebuilt;
-  for (char c : inner)
-    if (c != ' ') rebuilt += c;
-  std::string expect;
-  for (size_t i = 0; i < a.shape.size(); ++i) expect += std::to_string(a.shape[i]) + ",";
-  if (!(rebuilt == expect || rebuilt + "," == expect)) bad(source, "cannot read shape " + shape_s);
-  const size_t n = size_t(a.size());
+  // The tuple is digits, commas and spaces only; each size is bounded and so is their product,
+  // so a header claiming an absurd shape is refused before anything is allocated.
+  size_t n = 1;
+  for (size_t p = 0; p < inner.size();) {
+    while (p < inner.size() && inner[p] == ' ') ++p;
+    if (p == inner.size()) break;
+    long v = 0;
+    const auto r = std::from_chars(inner.data() + p, inner.data() + inner.size(), v);
+    if (r.ec != std::errc() || v < 0) bad(source, "cannot read shape " + shape_s);
+    a.shape.push_back(v);
+    if (a.shape.size() > 8) bad(source, "more than 8 dimensions");
+    if (__builtin_mul_overflow(n, size_t(v), &n)) bad(source, "shape " + shape_s + " is too large");
+    p = size_t(r.ptr - inner.data());
+    while (p < inner.size() && inner[p] == ' ') ++p;
+    if (p < inner.size() && inner[p] != ',') bad(source, "cannot read shape " + shape_s);
+    ++p;
+  }
   const size_t data_start = start + header_len;
-  if (b.size() - data_start != n * size_t(width))
+  size_t bytes = 0;
+  const bool overflow = __builtin_mul_overflow(n, size_t(width), &bytes);
+  if (overflow || b.size() - data_start != bytes)
     bad(source, "data holds " + std::to_string(b.size() - data_start) + " bytes, shape " + shape_string(a.shape) +
-                    " needs " + std::to_string(n * width) + " (truncated?)");
+                    " needs " + (overflow ? std::string("more") : std::to_string(bytes)) + " (truncated?)");
   a.data.resize(n);
   const char* p = b.data() + data_start;
   for (size_t i = 0; i < n; ++i) {
@@ -132,14 +160,34 @@ std::string format(const Array& a, bool float64) {
 
 void write(const Array& a, const std::string& path, bool float64) {
   if (long(a.data.size()) != a.size()) throw Error("npy write: data size does not match shape " + shape_string(a.shape));
+  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
+  require_finite(a, "refusing to write '" + path + "'");
   io::write_file_atomic(path, format(a, float64));
 }
 
 }  // namespace nrmf::npy
 
 namespace nrmf::npy {
+
+std::string index_string(const std::vector<long>& shape, size_t flat) {
+  std::vector<long> idx(shape.size());
+  for (size_t d = shape.size(); d-- > 0;) {
+    idx[d] = shape[d] ? long(flat % size_t(shape[d])) : 0;
+    flat = shape[d] ? flat / size_t(shape[d]) : 0;
+  }
+  std::string s = "[";
+  for (size_t d = 0; d < idx.size(); ++d) s += (d ? "," : "") + std::to_string(idx[d]);
+  s += "]";
+  // Joint arrays are (T, J, C) or (K, T, J, C): name the frame and joint a user looks for.
+  if (idx.size() == 3) s += " (frame " + std::to_string(idx[0]) + ", joint " + std::to_string(idx[1]) + ")";
+  if (idx.size() == 4) s += " (motion " + std::to_string(idx[0]) + ", frame " + std::to_string(idx[1]) + ", joint " + std::to_string(idx[2]) + ")";
+  return s;
+}
+
 void require_finite(const Array& a, const std::string& source) {
   for (size_t i = 0; i < a.data.size(); ++i)
-    if (!std::isfinite(a.data[i])) throw Error(source + ": value at flat index " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(a.data[i]))
+      throw Error(source + ": value at " + index_string(a.shape, i) + " is " + (std::isnan(a.data[i]) ? "NaN" : "infinite"));
 }
+
 }  // namespace nrmf::npy

@@ -25,6 +25,8 @@ std::string shape_string(const std::vector<long>& shape);
 }  // namespace nrmf::npy
 
 namespace nrmf::npy {
-// Throws "SOURCE: value at index i is not finite" for NaN/Inf input.
+// Throws "SOURCE: value at [t,j,c] (frame t, joint j) is NaN" (or infinite) for non-finite values.
 void require_finite(const Array& a, const std::string& source);
+// "[i,j,k]" of a flat C-order index, with frame/joint names for joint arrays.
+std::string index_string(const std::vector<long>& shape, size_t flat);
 }  // namespace nrmf::npy

@@ -14,6 +14,16 @@ bool FieldNetSpec::operator==(const FieldNetSpec& o) const {
          enc_out == o.enc_out && dec_hidden == o.dec_hidden && beta == o.beta;
 }
 
+size_t FieldNetSpec::parameter_count() const {
+  size_t n = size_t(joints) * (size_t(in_dim + enc_out + 1) * enc_hidden + size_t(enc_hidden + 1) * enc_out);
+  size_t in = size_t(joints) * enc_out;
+  for (int h : dec_hidden) {
+    n += (in + 1) * size_t(h);
+    in = size_t(h);
+  }
+  return n + in + 1;
+}
+
 std::vector<int> modelled_parents() {
   const Skeleton& s = canonical_body();
   std::vector<int> p;

@@ -20,6 +20,8 @@ struct FieldNetSpec {
   float beta = 100.0f;             // Softplus sharpness
 
   int input_size() const { return joints * in_dim; }
+  // Weights and biases of this architecture (what FieldNet::create allocates).
+  size_t parameter_count() const;
   bool operator==(const FieldNetSpec& o) const;
 };
 
