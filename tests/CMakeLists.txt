@@ -20,6 +20,7 @@ add_executable(test_host
   host/test_projection.cpp
   host/test_tto.cpp
   host/test_cli.cpp
+  host/test_robustness.cpp
 )
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main)
 target_compile_definitions(test_host PRIVATE

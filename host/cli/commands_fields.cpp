@@ -314,14 +314,20 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const Camera cam = read_camera(a.camera);
   const npy::Array kp = npy::read(a.keypoints);
   npy::require_shape(kp, {-1, kCanonicalJoints, 3}, a.keypoints);
-  npy::require_finite(kp, a.keypoints);
+  npy::Array kp_clean = kp;
+  // A missing keypoint (confidence 0) may carry NaN coordinates, as detectors often write them.
+  for (size_t i = 0; i + 2 < kp_clean.data.size(); i += 3)
+    if (kp_clean.data[i + 2] == 0) kp_clean.data[i] = kp_clean.data[i + 1] = 0;
+  npy::require_finite(kp_clean, a.keypoints);
+  for (size_t i = 2; i < kp_clean.data.size(); i += 3)
+    if (kp_clean.data[i] < 0) throw Error(a.keypoints + ": confidence at " + npy::index_string(kp.shape, i) + " is negative");
   const std::vector<Eigen::Vector3d> init = read_joints(a.init, kp.shape[0]);
   const int T = int(kp.shape[0]);
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::Fit2dOptions opt;
   opt.fields = backend_fields(backend);
-  const tto::DenoiseResult r = tto::fit2d(model, cam, kp.data, init, T, opt);
+  const tto::DenoiseResult r = tto::fit2d(model, cam, kp_clean.data, init, T, opt);
   write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <functional>
 
@@ -42,6 +43,22 @@ int File::index_of(const std::string& name) const {
 
 namespace {
 
+// A token as it may appear in a one-line error: control and non-ASCII bytes escaped, long ones cut.
+std::string printable(const std::string& w) {
+  std::string s;
+  for (size_t i = 0; i < w.size() && i < 40; ++i) {
+    const unsigned char c = static_cast<unsigned char>(w[i]);
+    if (c >= 32 && c < 127) {
+      s += char(c);
+    } else {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\x%02x", c);
+      s += b;
+    }
+  }
+  return w.size() > 40 ? s + "..." : s;
+}
+
 // A cursor over the text that knows its line number.
 class Lexer {
  public:
@@ -74,7 +91,7 @@ class Lexer {
   }
   void expect(const std::string& w) {
     const std::string got = word();
-    if (got != w) fail("expected '" + w + "', found '" + got + "'");
+    if (got != w) fail("expected '" + w + "', found '" + printable(got) + "'");
   }
   // The rest of the current line, trimmed (joint names may contain spaces).
   std::string rest_of_line() {
@@ -95,7 +112,7 @@ class Lexer {
     if (b != e && *b == '+') ++b;
     double v = 0;
     auto r = std::from_chars(b, e, v);
-    if (r.ec != std::errc() || r.ptr != e) fail("expected a number, found '" + w + "'");
+    if (r.ec != std::errc() || r.ptr != e) fail("expected a number, found '" + printable(w) + "'");
     if (!std::isfinite(v)) fail("value '" + w + "' is not finite");
     return v;
   }
@@ -103,7 +120,7 @@ class Lexer {
     const std::string w = word();
     int v = 0;
     auto r = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (r.ec != std::errc() || r.ptr != w.data() + w.size()) fail("expected an integer, found '" + w + "'");
+    if (r.ec != std::errc() || r.ptr != w.data() + w.size()) fail("expected an integer, found '" + printable(w) + "'");
     return v;
   }
 
@@ -123,7 +140,7 @@ class Lexer {
       if (r.ec != std::errc() || (r.ptr != e && !is_space(*r.ptr))) {
         size_t q = p_;
         while (q < s_.size() && !is_space(s_[q])) ++q;
-        fail("expected a number, found '" + s_.substr(p_, q - p_) + "'");
+        fail("expected a number, found '" + printable(s_.substr(p_, q - p_)) + "'");
       }
       if (!std::isfinite(out[i])) fail("value is not finite");
       p_ = size_t(r.ptr - s_.data());
@@ -175,7 +192,7 @@ void parse_joint(Lexer& lx, File& f, int parent, bool end_site, std::string name
       for (int i = 0; i < n; ++i) {
         const std::string cw = lx.word();
         Channel c;
-        if (!parse_channel(cw, c)) lx.fail("unknown channel '" + cw + "'");
+        if (!parse_channel(cw, c)) lx.fail("unknown channel '" + printable(cw) + "'");
         f.joints[self].channels.push_back(c);
       }
     } else if (w == "JOINT") {
@@ -188,7 +205,7 @@ void parse_joint(Lexer& lx, File& f, int parent, bool end_site, std::string name
       if (end_site) lx.fail("an End Site has no children");
       parse_joint(lx, f, self, true, f.joints[self].name + "_end", depth + 1);
     } else {
-      lx.fail("unexpected '" + w + "' in joint '" + f.joints[self].name + "'");
+      lx.fail("unexpected '" + printable(w) + "' in joint '" + printable(f.joints[self].name) + "'");
     }
   }
   if (!have_offset) lx.fail("joint '" + f.joints[self].name + "' has no OFFSET");
@@ -214,7 +231,7 @@ File parse(const std::string& text, const std::string& source) {
   parse_joint(lx, f, -1, false, root, 0);
   const std::string w = lx.word();
   if (w == "ROOT") lx.fail("more than one ROOT is not supported");
-  if (w != "MOTION") lx.fail("expected 'MOTION', found '" + w + "'");
+  if (w != "MOTION") lx.fail("expected 'MOTION', found '" + printable(w) + "'");
   lx.expect("Frames:");
   f.frames = lx.integer();
   if (f.frames < 0) lx.fail("negative frame count");

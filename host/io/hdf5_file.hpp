@@ -12,6 +12,7 @@ class File {
  public:
   static File create(const std::string& path);  // truncates
   static File open(const std::string& path);    // read-only
+  static File open_rw(const std::string& path); // read-write, for tools and tests that amend a file
   File(File&&) noexcept;
   File& operator=(File&&) = delete;
   ~File();
@@ -24,6 +25,7 @@ class File {
   std::vector<float> read_floats(const std::string& name, std::vector<long>* shape) const;
   std::vector<double> read_doubles(const std::string& name, std::vector<long>* shape) const;
   std::vector<int64_t> read_ints(const std::string& name, std::vector<long>* shape) const;
+  // set_attr replaces an attribute of the same name.
   void set_attr(const std::string& object, const std::string& key, const std::string& value);
   void set_attr(const std::string& object, const std::string& key, double value);
   std::string attr_string(const std::string& object, const std::string& key) const;

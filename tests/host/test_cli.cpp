@@ -15,43 +15,12 @@
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/synthetic.hpp"
+#include "cli_support.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
+using namespace nrmf::test;
 namespace fs = std::filesystem;
-
-namespace {
-
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-Result run(const std::string& args) {
-  static const fs::path dir = test::scratch("cli_io");
-  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
-  const std::string cmd = std::string(NRMF_BINARY) + " " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, io::read_file(out), io::read_file(err)};
-}
-
-void write_text(const fs::path& p, const std::string& s) {
-  std::ofstream f(p, std::ios::binary);
-  f << s;
-}
-
-void expect_input_error(const std::string& args, const fs::path& must_not_exist) {
-  const Result r = run(args);
-  EXPECT_EQ(r.code, 1) << args << "\n" << r.err;
-  EXPECT_EQ(r.err.rfind("nrmf: error: ", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
-  EXPECT_FALSE(fs::exists(must_not_exist)) << "partial output left: " << must_not_exist;
-  // Nor a temporary file beside it.
-  for (const auto& e : fs::directory_iterator(must_not_exist.parent_path()))
-    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
-}
-
-}  // namespace
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);

@@ -1,0 +1,50 @@
+// Running the `nrmf` binary from tests: exit code, stdout and stderr, and the input-error contract
+// of DESIGN §4 (exit 1, one "nrmf: error:" line, no output and no temporary file left).
+#pragma once
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "host/io/text_file.hpp"
+#include "test_support.hpp"
+
+namespace nrmf::test {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+// `prefix` goes before the binary (a shell `ulimit`, `timeout`).
+inline Result run(const std::string& args, const std::string& prefix = "") {
+  static const fs::path dir = scratch("cli_io");
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const std::string cmd = prefix + std::string(NRMF_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, io::read_file(out), io::read_file(err)};
+}
+
+inline void write_text(const fs::path& p, const std::string& s) {
+  std::ofstream f(p, std::ios::binary);
+  f << s;
+}
+
+inline void expect_input_error(const std::string& args, const fs::path& must_not_exist) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("nrmf: error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
+  EXPECT_FALSE(fs::exists(must_not_exist)) << "partial output left: " << must_not_exist;
+  // Nor a temporary file beside it.
+  for (const auto& e : fs::directory_iterator(must_not_exist.parent_path()))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+}  // namespace nrmf::test

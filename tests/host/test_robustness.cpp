@@ -1,0 +1,259 @@
+// The hostile-input table of docs/robustness.md as tests: every row runs the real `nrmf` command on
+// a file the test writes and expects exit 1, one clear line, no output, within bounded time and memory.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <random>
+#include <set>
+
+#include "cli_support.hpp"
+#include "host/fields/model.hpp"
+#include "host/io/bvh.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "host/io/npy.hpp"
+#include "host/motion/motion.hpp"
+#include "host/motion/synthetic.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using namespace nrmf::test;
+
+namespace {
+
+// What every row's input is fed to. {IN} is the hostile file, {OUT} the output that must not appear,
+// {BVH}, {NPY}, {KP}, {CAM} good companion inputs.
+const char* kConvert = "convert --in {IN} --out {OUT}";
+const char* kDenoise = "denoise --backend cpu --in {IN} --out {OUT}";
+const char* kFit2dCamera = "fit2d --backend cpu --keypoints {KP} --camera {IN} --init {NPY} --out {OUT}";
+const char* kFit2dKeypoints = "fit2d --backend cpu --keypoints {IN} --camera {CAM} --init {NPY} --out {OUT}";
+const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
+
+struct Row {
+  const char* id;        // the row's name in docs/robustness.md
+  const char* command;   // one of the templates above
+  const char* expect;    // a fragment of the one error line
+  std::function<void(const fs::path& in)> make;
+};
+
+std::string good_bvh(int frames = 12) { return bvh::format(to_bvh(synthetic_walk(frames))); }
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const size_t p = s.find(from);
+  if (p == std::string::npos) throw std::logic_error("fixture: '" + from + "' not found");
+  return s.replace(p, from.size(), to);
+}
+
+// The BVH with its last motion value replaced by `v`.
+std::string with_last_value(const std::string& v) {
+  std::string g = good_bvh();
+  const size_t b = g.rfind(' ') + 1;
+  return g.replace(b, g.size() - 1 - b, v);
+}
+
+std::string npy_with_header(const std::string& dict, size_t data_bytes) {
+  std::string h = dict;
+  h += std::string((64 - (10 + h.size() + 1) % 64) % 64, ' ') + "\n";
+  std::string out = "\x93NUMPY";
+  out += char(1);
+  out += char(0);
+  out += char(h.size() & 0xff);
+  out += char(h.size() >> 8);
+  return out + h + std::string(data_bytes, '\0');
+}
+
+npy::Array joints(int frames) { return positions_array(synthetic_walk(frames)); }
+
+// Joints reused as keypoints: u, v from x, y and confidence 1.
+npy::Array keypoints(int frames) {
+  npy::Array a = joints(frames);
+  for (size_t i = 2; i < a.data.size(); i += 3) a.data[i] = 1;
+  return a;
+}
+
+void write_model(const fs::path& p, const std::function<void(Model&)>& edit) {
+  Model m = load_model(NRMF_SOURCE_DIR "/models/nrmf.h5");
+  edit(m);
+  save_model(m, p.string());
+}
+
+void amend_model(const fs::path& p, const std::function<void(h5::File&)>& edit) {
+  write_model(p, [](Model&) {});
+  h5::File h = h5::File::open_rw(p.string());
+  edit(h);
+}
+
+const std::vector<Row>& rows() {
+  static const std::vector<Row> r = {
+      // BVH
+      {"bvh-empty", kConvert, "unexpected end of file", [](auto& in) { write_text(in, ""); }},
+      {"bvh-truncated", kConvert, "", [](auto& in) { const auto g = good_bvh(); write_text(in, g.substr(0, g.size() * 2 / 3)); }},
+      {"bvh-short-frame", kConvert, "values, expected",
+       [](auto& in) { auto g = good_bvh(); g.erase(g.rfind(' ')); write_text(in, g + "\n"); }},
+      {"bvh-wrong-channel-count", kConvert, "CHANNELS count", [](auto& in) { write_text(in, replace(good_bvh(), "CHANNELS 3", "CHANNELS 9")); }},
+      {"bvh-unknown-channel", kConvert, "unknown channel", [](auto& in) { write_text(in, replace(good_bvh(), "Zrotation", "Wrotation")); }},
+      {"bvh-billion-frames", kConvert, "header announces",
+       [](auto& in) { write_text(in, replace(good_bvh(), "Frames: 12", "Frames: 1000000000")); }},
+      {"bvh-deep-hierarchy", kConvert, "deeper than",
+       [](auto& in) {
+         std::string s = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n";
+         for (int i = 0; i < 100000; ++i) s += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\n";
+         write_text(in, s);
+       }},
+      {"bvh-two-roots", kConvert, "more than one ROOT",
+       [](auto& in) { const auto g = good_bvh(); write_text(in, g.substr(0, g.find("MOTION")) + g.substr(g.find("ROOT"))); }},
+      {"bvh-nan", kConvert, "not finite", [](auto& in) { write_text(in, with_last_value("nan")); }},
+      {"bvh-inf", kConvert, "not finite", [](auto& in) { write_text(in, with_last_value("-inf")); }},
+      {"bvh-zero-frame-time", kConvert, "must be positive",
+       [](auto& in) { write_text(in, replace(good_bvh(), "Frame Time: 0.0333333333333", "Frame Time: 0")); }},
+      {"bvh-negative-frame-time", kConvert, "must be positive",
+       [](auto& in) { write_text(in, replace(good_bvh(), "Frame Time: 0.0333333333333", "Frame Time: -0.0333")); }},
+      {"bvh-absurd-frame-time", kConvert, "outside 0.0001..1 s",
+       [](auto& in) { write_text(in, replace(good_bvh(), "Frame Time: 0.0333333333333", "Frame Time: 100000")); }},
+      {"bvh-binary-garbage", kConvert, "expected 'HIERARCHY'",
+       [](auto& in) {
+         std::mt19937 rng(7);
+         std::string s(4096, '\0');
+         for (char& c : s) c = char(rng());
+         write_text(in, s);
+       }},
+      {"bvh-unknown-skeleton", kConvert, "unsupported skeleton",
+       [](auto& in) {
+         write_text(in, "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n"
+                        "MOTION\nFrames: 1\nFrame Time: 0.0333333\n0 0 0\n");
+       }},
+      {"bvh-directory", kConvert, "is a directory", [](auto& in) { fs::create_directories(in); }},
+      {"bvh-missing", kConvert, "cannot read", [](auto&) {}},
+      {"bvh-unreadable-path", kConvert, "cannot read", [](auto& in) { write_text(in.parent_path() / "plain", "x"); }},
+      // NPY joints (denoise)
+      {"npy-empty", kDenoise, "magic", [](auto& in) { write_text(in, ""); }},
+      {"npy-garbage-header", kDenoise, "'descr'", [](auto& in) { write_text(in, std::string("\x93NUMPY\x01\x00\x10\x00{'descr': bogus}", 26)); }},
+      {"npy-truncated", kDenoise, "truncated", [](auto& in) { const auto s = npy::format(joints(10)); write_text(in, s.substr(0, s.size() - 100)); }},
+      {"npy-wrong-shape", kDenoise, "expected shape (*,22,3)",
+       [](auto& in) { npy::Array a = joints(10); a.shape = {10, 66}; write_text(in, npy::format(a)); }},
+      {"npy-wrong-dtype", kDenoise, "dtype '<i4'",
+       [](auto& in) { write_text(in, npy_with_header("{'descr': '<i4', 'fortran_order': False, 'shape': (10, 22, 3), }", 10 * 66 * 4)); }},
+      {"npy-big-endian", kDenoise, "dtype '>f4'",
+       [](auto& in) { write_text(in, npy_with_header("{'descr': '>f4', 'fortran_order': False, 'shape': (10, 22, 3), }", 10 * 66 * 4)); }},
+      {"npy-fortran-order", kDenoise, "Fortran",
+       [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': True, 'shape': (10, 22, 3), }", 10 * 66 * 4)); }},
+      {"npy-billion-frames", kDenoise, "needs 264000000000",
+       [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (1000000000, 22, 3), }", 66 * 4)); }},
+      {"npy-overflowing-shape", kDenoise, "too large",
+       [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 22), }", 0)); }},
+      {"npy-nan", kDenoise, "[3,5,1] (frame 3, joint 5) is NaN",
+       [](auto& in) { npy::Array a = joints(10); a.data[3 * 66 + 5 * 3 + 1] = std::nan(""); write_text(in, npy::format(a)); }},
+      {"npy-inf", kDenoise, "is infinite",
+       [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, npy::format(a)); }},
+      {"npy-directory", kDenoise, "is a directory", [](auto& in) { fs::create_directories(in); }},
+      {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
+      // 2-D keypoints
+      {"keypoints-nan-with-confidence", kFit2dKeypoints, "is NaN",
+       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3] = std::nan(""); write_text(in, npy::format(a)); }},
+      {"keypoints-negative-confidence", kFit2dKeypoints, "is negative",
+       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3 + 2] = -1; write_text(in, npy::format(a)); }},
+      // Camera JSON
+      {"camera-invalid-json", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, "{\"fx\": 1000,"); }},
+      {"camera-not-an-object", kFit2dCamera, "expected a JSON object", [](auto& in) { write_text(in, "[1, 2, 3]"); }},
+      {"camera-deep-nesting", kFit2dCamera, "not valid JSON",
+       [](auto& in) { write_text(in, std::string(200000, '[')); }},
+      {"camera-missing-key", kFit2dCamera, "missing number 'fy'",
+       [](auto& in) { write_text(in, R"({"fx":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+      {"camera-not-a-rotation", kFit2dCamera, "not a rotation",
+       [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[2,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+      {"camera-absurd-size", kFit2dCamera, "'width' and 'height'",
+       [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1e300,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+      // Model file
+      {"model-empty", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, ""); }},
+      {"model-not-hdf5", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, good_bvh()); }},
+      {"model-truncated", kScoreModel, "",
+       [](auto& in) { const auto s = io::read_file(NRMF_SOURCE_DIR "/models/nrmf.h5"); write_text(in, s.substr(0, s.size() / 2)); }},
+      {"model-flipped-weight", kScoreModel, "do not match their checksum",
+       [](auto& in) {
+         write_model(in, [](Model&) {});
+         const Model m = load_model(in.string());
+         std::string bytes = io::read_file(in.string());
+         const std::string w(reinterpret_cast<const char*>(&m.fields[1].params[100]), 16);
+         const size_t at = bytes.find(w);
+         if (at == std::string::npos || bytes.find(w, at + 1) != std::string::npos) throw std::logic_error("fixture: weight not unique");
+         bytes[at] ^= 1;  // the lowest mantissa bit of one weight
+         write_text(in, bytes);
+       }},
+      {"model-old-format", kScoreModel, "format version 1", [](auto& in) { amend_model(in, [](h5::File& h) { h.set_attr("/", "format_version", 1.0); }); }},
+      {"model-absurd-architecture", kScoreModel, "more than the file holds",
+       [](auto& in) { amend_model(in, [](h5::File& h) { h.set_attr("/fields/pose", "dec_hidden", "65536,65536,65536,65536"); }); }},
+      {"model-cyclic-skeleton", kScoreModel, "does not precede",
+       [](auto& in) { write_model(in, [](Model& m) { m.skeleton.parents[4] = 7; m.skeleton.parents[7] = 4; }); }},
+      {"model-cyclic-field-parents", kScoreModel, "must precede their children",
+       [](auto& in) { write_model(in, [](Model& m) { m.fields[0].spec.parents[2] = 5; }); }},
+      {"model-nan-weight", kScoreModel, "not finite", [](auto& in) { write_model(in, [](Model& m) { m.fields[2].params[7] = NAN; }); }},
+      {"model-directory", kScoreModel, "not a readable HDF5 file", [](auto& in) { fs::create_directories(in); }},
+      {"model-missing", kScoreModel, "no model at", [](auto&) {}},
+  };
+  return r;
+}
+
+std::string fill(std::string cmd, const std::map<std::string, std::string>& v) {
+  for (const auto& [k, s] : v)
+    for (size_t p; (p = cmd.find(k)) != std::string::npos;) cmd.replace(p, k.size(), s);
+  return cmd;
+}
+
+void PrintTo(const Row& r, std::ostream* os) { *os << r.id; }
+
+class Hostile : public ::testing::TestWithParam<Row> {};
+
+TEST_P(Hostile, ExitsOneWithOneLineAndNoOutput) {
+  const Row& row = GetParam();
+  const fs::path dir = scratch(std::string("hostile_") + row.id);
+  // The unreadable path goes through a regular file, which denies access even to root.
+  const fs::path in = std::string(row.id) == "bvh-unreadable-path" ? dir / "plain" / "x.bvh" : dir / (std::string(row.id) + ".in");
+  row.make(in);
+  write_text(dir / "good.bvh", good_bvh(30));
+  npy::write(joints(10), (dir / "init.npy").string());
+  write_text(dir / "cam.json", R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,-1,4]})");
+  npy::write(keypoints(10), (dir / "kp.npy").string());
+  const fs::path out = dir / "out.result";
+  const std::string args = fill(row.command, {{"{IN}", in.string()}, {"{OUT}", out.string()}, {"{BVH}", (dir / "good.bvh").string()},
+                                              {"{NPY}", (dir / "init.npy").string()}, {"{KP}", (dir / "kp.npy").string()},
+                                              {"{CAM}", (dir / "cam.json").string()}});
+  // Bounded time always; bounded memory where the address space is not the sanitizer's.
+#ifdef NRMF_SANITIZED
+  const std::string limits = "timeout 60 ";
+#else
+  const std::string limits = "ulimit -v 3000000 && timeout 60 ";
+#endif
+  const Result r = run(args, limits);
+  EXPECT_EQ(r.code, 1) << args << "\n" << r.err;
+  EXPECT_EQ(r.err.rfind("nrmf: error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
+  EXPECT_NE(r.err.find(row.expect), std::string::npos) << "expected '" << row.expect << "' in: " << r.err;
+  EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, Hostile, ::testing::ValuesIn(rows()), [](const auto& info) {
+  std::string n = info.param.id;
+  std::replace(n.begin(), n.end(), '-', '_');
+  return n;
+});
+
+// The documentation lists exactly the rows that are tested.
+TEST(Robustness, DocumentedTableMatchesTheTests) {
+  const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/robustness.md");
+  std::set<std::string> documented;
+  for (size_t p = 0; (p = doc.find("\n| `", p)) != std::string::npos;) {
+    const size_t e = doc.find('`', p + 4);
+    documented.insert(doc.substr(p + 4, e - p - 4));
+    p = e;
+  }
+  std::set<std::string> tested;
+  for (const Row& r : rows()) tested.insert(r.id);
+  for (const auto& id : tested) EXPECT_TRUE(documented.count(id)) << id << " is tested but not in docs/robustness.md";
+  for (const auto& id : documented) EXPECT_TRUE(tested.count(id)) << id << " is documented but not tested";
+}
+
+}  // namespace
