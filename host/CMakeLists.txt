@@ -43,5 +43,7 @@ add_executable(nrmf
   cli/demo.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
+# CLI11 and nlohmann-json are header-only and dominate the command files' compile time.
+target_precompile_headers(nrmf PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Core>)
 target_compile_definitions(nrmf PRIVATE NRMF_VERSION="${PROJECT_VERSION}" NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(nrmf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -33,7 +33,7 @@ struct TrainArgs {
   std::vector<std::string> data;
   std::string out, cache;
   long samples = 200000;
-  int steps = 3000, batch = 2048;
+  int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
   bool resume = false;
 };
@@ -41,7 +41,8 @@ struct TrainArgs {
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
   apply_common_options(o);
   require_output_dir(a.out);
-  if (a.samples < 1 || a.steps < 1 || a.batch < 2) throw Error("--samples, --steps and --batch must be positive");
+  if (a.samples < 1 || a.steps < 1 || a.batch < 2 || a.checkpoint_every < 1)
+    throw Error("--samples, --steps, --batch and --checkpoint-every must be positive");
   TrainModelOptions t;
   t.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
   t.out = a.out;
@@ -52,6 +53,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.train.batch_clean = a.batch - a.batch / 2;
   t.train.lr_max = a.lr;
   t.train.resume = a.resume;
+  t.train.checkpoint_every = a.checkpoint_every;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -411,6 +413,7 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str();
   c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str();
   c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
+  c->add_option("--checkpoint-every", a->checkpoint_every, "Steps between checkpoints (OUT.<field>.ckpt.h5)")->capture_default_str();
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
   add_common_options(c, o);
   c->callback([a, &o] {

@@ -51,6 +51,7 @@ void require_output_dir(const std::string& path) {
 
 int main(int argc, char** argv) {
   using namespace nrmf::cli;
+  nrmf::io::remove_temporaries_on_signals();
   CLI::App app{"nrmf: Neural Riemannian Motion Fields (human motion prior)", "nrmf"};
   app.set_version_flag("--version", NRMF_VERSION);
   app.require_subcommand(1);

@@ -11,6 +11,10 @@ std::string read_file(const std::string& path);
 // Writes to a temporary file beside `path`, then renames it into place.
 void write_file_atomic(const std::string& path, const std::string& bytes);
 
+// Installs SIGINT/SIGTERM handlers that delete the temporary files of writes in flight, then die
+// of the signal as before (the `nrmf` command calls it first).
+void remove_temporaries_on_signals();
+
 // For writers that need a file name of their own (HDF5): write to temp_path(), then commit().
 // Destroying it uncommitted removes the temporary file.
 class AtomicOutput {
@@ -25,6 +29,7 @@ class AtomicOutput {
  private:
   std::string path_, temp_;
   bool committed_ = false;
+  int slot_ = -1;
 };
 
 }  // namespace nrmf::io

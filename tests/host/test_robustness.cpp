@@ -1,13 +1,19 @@
-// The hostile-input table of docs/robustness.md as tests: every row runs the real `nrmf` command on
-// a file the test writes and expects exit 1, one clear line, no output, within bounded time and memory.
+// docs/robustness.md as tests: the hostile-input table (every row runs the real `nrmf` command and
+// expects exit 1, one clear line, no output, bounded time and memory), interrupted writes and
+// training, and determinism across runs and thread counts.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
 
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "cli_support.hpp"
 #include "host/fields/model.hpp"
@@ -257,3 +263,136 @@ TEST(Robustness, DocumentedTableMatchesTheTests) {
 }
 
 }  // namespace
+
+// ---- Nothing lost: interrupted writes and training (docs/robustness.md) ----
+
+extern char** environ;
+
+namespace {
+
+pid_t spawn(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " exec " + std::string(NRMF_BINARY) + " " + args + " >/dev/null 2>&1";
+  const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
+  pid_t pid = -1;
+  if (posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ) != 0) return -1;
+  return pid;
+}
+
+int wait_for(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+// Polls until `pred` holds or the process ends; true when `pred` held while it ran.
+bool wait_until(pid_t pid, const std::function<bool()>& pred, double timeout_s = 60) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < timeout_s) {
+    if (pred()) return true;
+    int status;
+    if (waitpid(pid, &status, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return false;
+}
+
+bool has_temp(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().string().find(".tmp.") != std::string::npos) return true;
+  return false;
+}
+
+void remove_temps(const fs::path& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().string().find(".tmp.") != std::string::npos) fs::remove(e.path());
+}
+
+}  // namespace
+
+TEST(Interrupt, KilledWritesLeaveTheOldOrTheCompleteFile) {
+  const fs::path dir = scratch("interrupt_write");
+  const std::string out = (dir / "gen.npy").string();
+  const std::string args = "generate --backend cpu --threads 1 --frames 60 --count 8 --out " + out;
+  const std::string slow = "NRMF_TEST_WRITE_DELAY_US=3000";
+  ASSERT_EQ(run(args + " --seed 4").code, 0);
+  const std::string old_bytes = io::read_file(out);
+  ASSERT_EQ(run(args + " --seed 3").code, 0);
+  const std::string new_bytes = io::read_file(out);
+  ASSERT_NE(old_bytes, new_bytes);
+
+  int mid_write = 0;
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 9; ++trial) {
+    write_text(out, old_bytes);
+    const int sig = std::array<int, 3>{SIGKILL, SIGTERM, SIGINT}[trial % 3];
+    const pid_t pid = spawn(args + " --seed 3", slow);
+    ASSERT_GT(pid, 0);
+    if (trial < 3) {
+      // Kill while the temporary file is being written: the case the rename exists for.
+      if (wait_until(pid, [&] { return has_temp(dir); })) ++mid_write;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(0, 600)(rng)));
+    }
+    kill(pid, sig);
+    wait_for(pid);
+    const std::string now = io::read_file(out);
+    EXPECT_TRUE(now == old_bytes || now == new_bytes) << "trial " << trial << ": a partial file of " << now.size() << " bytes";
+    // SIGINT and SIGTERM clean up after themselves; SIGKILL cannot, and leaves only a .tmp file.
+    if (sig != SIGKILL) EXPECT_FALSE(has_temp(dir)) << "trial " << trial << " left a temporary file";
+    remove_temps(dir);
+  }
+  EXPECT_EQ(mid_write, 3) << "the kills meant to land mid-write did not";
+  fs::remove_all(dir);
+}
+
+TEST(Interrupt, KilledTrainingResumesToTheSameModel) {
+  const fs::path dir = scratch("interrupt_train");
+  fs::create_directories(dir / "data");
+  for (int i = 0; i < 2; ++i) bvh::write(to_bvh(synthetic_walk(40 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  const std::string common = "train --threads 2 --data " + (dir / "data").string() + " --samples 400 --steps 120 --batch 64 --checkpoint-every 10";
+  ASSERT_EQ(run(common + " --out " + (dir / "ref.h5").string()).code, 0);
+
+  const std::string out = (dir / "m.h5").string();
+  const pid_t pid = spawn(common + " --out " + out);
+  ASSERT_GT(pid, 0);
+  // Kill it once the velocity field has checkpointed: the pose field is done, velocity half-way.
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(out + ".velocity.ckpt.h5"); })) << "training ended before it could be killed";
+  kill(pid, SIGKILL);
+  wait_for(pid);
+  EXPECT_FALSE(fs::exists(out));
+  const Result r = run(common + " --resume --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Model a = load_model((dir / "ref.h5").string()), b = load_model(out);
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(a.fields[k].params.size(), b.fields[k].params.size());
+    EXPECT_EQ(std::memcmp(a.fields[k].params.data(), b.fields[k].params.data(), a.fields[k].params.size() * sizeof(float)), 0)
+        << "field " << k << " differs from the uninterrupted run";
+  }
+  fs::remove_all(dir);
+}
+
+// ---- Determinism (docs/robustness.md) ----
+
+TEST(Determinism, SameThreadsAreBitIdenticalAndThreadCountsAgree) {
+  const fs::path dir = scratch("determinism");
+  npy::Array noisy = joints(45);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 0.04);
+  for (double& v : noisy.data) v += n(rng);
+  npy::write(noisy, (dir / "noisy.npy").string());
+  auto denoise = [&](int threads, const std::string& name) {
+    const Result r = run("denoise --backend cpu --threads " + std::to_string(threads) + " --in " + (dir / "noisy.npy").string() +
+                         " --out " + (dir / name).string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    return io::read_file((dir / name).string());
+  };
+  const std::string a = denoise(1, "a.npy"), b = denoise(1, "b.npy"), c = denoise(2, "c.npy"), d = denoise(2, "d.npy");
+  EXPECT_EQ(a, b) << "one thread: two runs differ";
+  EXPECT_EQ(c, d) << "two threads: two runs differ";
+  const npy::Array x = npy::parse(a, "a"), y = npy::parse(c, "c");
+  ASSERT_EQ(x.data.size(), y.data.size());
+  double worst = 0;
+  for (size_t i = 0; i < x.data.size(); ++i) worst = std::max(worst, std::abs(x.data[i] - y.data[i]));
+  EXPECT_LE(worst, 1e-6) << "1 vs 2 threads";
+  fs::remove_all(dir);
+}

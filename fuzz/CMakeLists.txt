@@ -1,0 +1,36 @@
+# libFuzzer harnesses for the readers (docs/robustness.md): a separate clang project so that only the
+# code under test carries coverage instrumentation. Built and run by scripts/fuzz.sh.
+cmake_minimum_required(VERSION 3.25)
+project(nrmf_fuzz C CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "the fuzzers need clang (CXX=clang++)")
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)
+
+set(src ${CMAKE_SOURCE_DIR}/..)
+set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+add_library(nrmf_readers STATIC
+  ${src}/host/io/text_file.cpp ${src}/host/io/bvh.cpp ${src}/host/io/npy.cpp ${src}/host/io/camera.cpp
+  ${src}/host/io/hdf5_file.cpp ${src}/host/fields/model.cpp
+  ${src}/host/import/source_profile.cpp ${src}/host/import/retarget.cpp ${src}/host/import/clean.cpp
+  ${src}/host/import/resample.cpp ${src}/host/import/import.cpp
+  ${src}/host/motion/motion.cpp ${src}/host/motion/states.cpp
+  ${src}/kernels/skeleton/skeleton.cpp ${src}/kernels/skeleton/forward_kinematics.cpp ${src}/kernels/mlp/field_net.cpp)
+target_include_directories(nrmf_readers PUBLIC ${src})
+target_compile_options(nrmf_readers PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link -g -O1)
+target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_link_options(nrmf_readers PUBLIC ${sanitizers})
+
+foreach(t bvh npy camera model)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_link_libraries(fuzz_${t} PRIVATE nrmf_readers)
+  target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(fuzz_${t} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endforeach()

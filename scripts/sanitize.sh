@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The CPU test suite under AddressSanitizer + UndefinedBehaviorSanitizer (docs/robustness.md):
+# readers, SO(3), FK, MLP, projection, tasks and the CLI. Any report fails the run.
+# Usage: scripts/sanitize.sh            (build-asan/, gcc; -O1 with line tables keeps the build short)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ -f build-asan/CMakeCache.txt ] || cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" \
+  -DNRMF_SANITIZE=ON -DNRMF_BUILD_BENCH=OFF -DNRMF_BUILD_EXPERIMENTS=OFF
+cmake --build build-asan -j"$(nproc)" --target nrmf test_kernels test_host
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:check_initialization_order=1"
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -L cpu
