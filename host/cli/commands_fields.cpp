@@ -29,6 +29,26 @@ Model load_model_option(const CommonOptions& o) {
 
 namespace {
 
+nlohmann::json stages_json(const std::vector<tto::StageReport>& stages) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& st : stages) {
+    out.push_back({{"name", st.name},
+                   {"iterations", st.iterations},
+                   {"energy_start", st.energy_start},
+                   {"energy_end", st.energy_end},
+                   {"last_relative_change", st.last_relative_change},
+                   {"converged", st.converged}});
+    if (!st.converged)
+      std::fprintf(stderr, "nrmf: notice: %s did not converge (energy still changing by %.2g over its last iterations)\n", st.name.c_str(),
+                   st.last_relative_change);
+  }
+  return out;
+}
+
+bool all_converged(const std::vector<tto::StageReport>& stages) {
+  return std::all_of(stages.begin(), stages.end(), [](const auto& s) { return s.converged; });
+}
+
 struct TrainArgs {
   std::vector<std::string> data;
   std::string out, cache;
@@ -228,6 +248,8 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
                     {"frames", T},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
+                    {"stages", stages_json(r.stages)},
+                    {"converged", all_converged(r.stages)},
                     {"timings_s",
                      {{"load", std::chrono::duration<double>(t1 - t0).count()},
                       {"init", r.seconds_init},
@@ -255,9 +277,10 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
   opt.fields = backend_fields(backend);
+  std::vector<tto::StageReport> stages(a.method == "nrmf" ? 1 : 0);
   const Motion out = a.method == "slerp" ? tto::slerp_inbetween(m, start, end)
                      : a.method == "hold" ? tto::hold_inbetween(m, start, end)
-                                          : tto::nrmf_inbetween(model, m, start, end, opt);
+                                          : tto::nrmf_inbetween(model, m, start, end, opt, &stages[0]);
   const auto t2 = std::chrono::steady_clock::now();
   const std::string bvh_bytes = bvh::format(to_bvh(out));
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
@@ -269,6 +292,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
                     {"frames", m.frames},
                     {"gap", {start, end}},
                     {"method", a.method},
+                    {"stages", stages_json(stages)},
+                    {"converged", all_converged(stages)},
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
@@ -334,6 +359,8 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},
                     {"frames", T},
+                    {"stages", stages_json(r.stages)},
+                    {"converged", all_converged(r.stages)},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});

@@ -261,6 +261,14 @@ File parse(const std::string& text, const std::string& source) {
 File read(const std::string& path) { return parse(io::read_file(path), path); }
 
 std::string format(const File& f) {
+  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
+  const int nc = f.channel_count();
+  for (size_t i = 0; i < f.values.size(); ++i)
+    if (!std::isfinite(f.values[i]))
+      throw Error("refusing to write an output: BVH frame " + std::to_string(i / size_t(std::max(nc, 1))) + " channel " +
+                  std::to_string(i % size_t(std::max(nc, 1))) + " is not finite");
+  for (const Joint& j : f.joints)
+    if (!j.offset.allFinite()) throw Error("refusing to write an output: joint '" + j.name + "' has a non-finite offset");
   std::string out = "HIERARCHY\n";
   const auto first = f.first_channel();
   // Children in file order; the writer re-nests them depth-first.
@@ -287,7 +295,6 @@ std::string format(const File& f) {
   };
   emit(0, 0);
   out += "MOTION\nFrames: " + std::to_string(f.frames) + "\nFrame Time: " + fmt(f.frame_time) + "\n";
-  const int nc = f.channel_count();
   for (int t = 0; t < f.frames; ++t) {
     bool first_value = true;
     for (int j : order)
@@ -301,17 +308,7 @@ std::string format(const File& f) {
   return out;
 }
 
-void write(const File& f, const std::string& path) {
-  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
-  const int nc = f.channel_count();
-  for (size_t i = 0; i < f.values.size(); ++i)
-    if (!std::isfinite(f.values[i]))
-      throw Error("refusing to write '" + path + "': frame " + std::to_string(i / size_t(nc)) + " channel " +
-                  std::to_string(i % size_t(nc)) + " is not finite");
-  for (const Joint& j : f.joints)
-    if (!j.offset.allFinite()) throw Error("refusing to write '" + path + "': joint '" + j.name + "' has a non-finite offset");
-  io::write_file_atomic(path, format(f));
-}
+void write(const File& f, const std::string& path) { io::write_file_atomic(path, format(f)); }
 
 void evaluate(const File& f, int frame, Quatd* rotation, Vector3d* translation) {
   const int nc = f.channel_count();

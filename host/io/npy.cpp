@@ -129,6 +129,8 @@ Array parse(const std::string& b, const std::string& source) {
 Array read(const std::string& path) { return parse(io::read_file(path), path); }
 
 std::string format(const Array& a, bool float64) {
+  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
+  require_finite(a, "refusing to write an output");
   std::string shape = "(";
   for (size_t i = 0; i < a.shape.size(); ++i) shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
   shape += ")";
@@ -160,8 +162,7 @@ std::string format(const Array& a, bool float64) {
 
 void write(const Array& a, const std::string& path, bool float64) {
   if (long(a.data.size()) != a.size()) throw Error("npy write: data size does not match shape " + shape_string(a.shape));
-  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
-  require_finite(a, "refusing to write '" + path + "'");
+
   io::write_file_atomic(path, format(a, float64));
 }
 

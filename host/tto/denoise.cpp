@@ -116,18 +116,23 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   };
   DenoiseResult r;
   r.energy_initial = energy(o.stage2, nullptr);
+  r.stages.push_back({"denoise stage I"});
   for (int it = 0; it < o.stage1_iterations; ++it) {
     g.clear();
-    energy(false, &g);
+    r.stages.back().record(energy(false, &g));
     adam.step(v, g, rates);
   }
+  r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
-  if (o.stage2)
+  if (o.stage2) {
+    r.stages.push_back({"denoise stage II"});
     for (int it = 0; it < o.stage2_iterations; ++it) {
       g.clear();
-      energy(true, &g);
+      r.stages.back().record(energy(true, &g));
       adam.step(v, g, rates);
     }
+    r.stages.back().finish();
+  }
   const auto t3 = std::chrono::steady_clock::now();
   r.energy_final = energy(o.stage2, nullptr);
   r.motion = to_motion(v, model.fps);

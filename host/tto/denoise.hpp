@@ -10,6 +10,7 @@
 
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
+#include "host/tto/stage_report.hpp"
 #include "host/tto/energies.hpp"
 
 namespace nrmf::tto {
@@ -30,6 +31,7 @@ struct DenoiseResult {
   std::vector<Eigen::Vector3d> joints;  // T x 22
   double seconds_init = 0, seconds_stage1 = 0, seconds_stage2 = 0;
   double energy_initial = 0, energy_final = 0;
+  std::vector<StageReport> stages;
 };
 
 // y: T x 22 noisy joint positions. Throws nrmf::Error on non-finite input or T < 3.

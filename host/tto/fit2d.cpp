@@ -41,11 +41,13 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   };
   DenoiseResult r;
   r.energy_initial = energy(nullptr);
+  r.stages.push_back({"fit2d"});
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
-    energy(&g);
+    r.stages.back().record(energy(&g));
     adam.step(v, g, rates);
   }
+  r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
   r.energy_final = energy(nullptr);
   r.motion = to_motion(v, model.fps);

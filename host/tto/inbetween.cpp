@@ -38,7 +38,7 @@ Motion hold_inbetween(const Motion& m, int start, int end) {
   return out;
 }
 
-Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o) {
+Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o, StageReport* report) {
   Motion out = slerp_inbetween(m, start, end);
   // Optimise a window: the gap plus some known context on each side, which stays fixed.
   const int w0 = std::max(0, start - o.context), w1 = std::min(m.frames, end + o.context);
@@ -57,14 +57,18 @@ Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, c
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, 0.0};
   Gradient g(v);
+  StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
-    pose_prior(*pose, v, o.w_pose, &g);
-    velocity_prior(*vel, v, o.w_velocity, model.fps, &g);
-    acceleration_prior(*acc, v, o.w_acceleration, model.fps, &g);
-    if (o.w_smooth > 0) smoothness(v, o.w_smooth, &g);
+    double e = pose_prior(*pose, v, o.w_pose, &g);
+    e += velocity_prior(*vel, v, o.w_velocity, model.fps, &g);
+    e += acceleration_prior(*acc, v, o.w_acceleration, model.fps, &g);
+    if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, &g);
+    stage.record(e);
     adam.step(v, g, rates, frozen, true);
   }
+  stage.finish();
+  if (report) *report = stage;
   for (int t = start; t < end; ++t) {
     out.root[t] = v.root[t - w0];
     for (int j = 0; j < J; ++j) out.rotation(t, j) = v.rot[size_t(t - w0) * J + j];

@@ -4,6 +4,7 @@
 // priors and position smoothness, the known frames held fixed (Adam on the manifold).
 #pragma once
 
+#include "host/tto/stage_report.hpp"
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
 
@@ -22,6 +23,8 @@ void check_gap(const Motion& m, int start, int end);
 Motion slerp_inbetween(const Motion& m, int start, int end);
 // Holds the last known frame through the gap (the zero-velocity baseline).
 Motion hold_inbetween(const Motion& m, int start, int end);
-Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o);
+// `report` (optional) receives the optimisation's energies and convergence.
+Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o,
+                      StageReport* report = nullptr);
 
 }  // namespace nrmf::tto

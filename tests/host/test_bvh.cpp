@@ -141,3 +141,16 @@ TEST(Bvh, ErrorsNameFileAndLine) {
   expect_error("HIERARCH\n", "expected 'HIERARCHY'");
   EXPECT_THROW(bvh::read("/nonexistent/file.bvh"), Error);
 }
+
+TEST(Bvh, HostileHeadersAreBoundedAndWritersRefuseNaN) {
+  std::string deep = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n";
+  for (int i = 0; i < 300; ++i) deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\n";
+  expect_error(deep, "deeper than 256");
+  expect_error(sample_with("0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n", 100000000), "header announces 100000000 frames");
+  std::string bin = sample_with("0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n", 1);
+  bin.replace(bin.find("HIERARCHY"), 9, "\x01\xff\x7f");
+  expect_error(bin, "found '\\x01\\xff\\x7f'");
+  bvh::File f = bvh::parse(kSample, "sample.bvh");
+  f.values[20] = std::nan("");
+  EXPECT_THROW(bvh::format(f), Error);
+}

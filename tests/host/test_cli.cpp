@@ -57,7 +57,11 @@ TEST(Cli, MalformedInputsExitOneAndLeaveNoOutput) {
   short_line.erase(short_line.find(' ', pos + 1), short_line.find(' ', short_line.find(' ', pos + 1) + 1) - short_line.find(' ', pos + 1));
   write_text(dir / "channels.bvh", short_line);
   write_text(dir / "garbage.npy", "\x93NUMPY\x01\x00\x10\x00{'descr': bogus}");
-  write_text(dir / "nan.npy", npy::format(npy::Array{{2}, {1.0, std::nan("")}}));
+  // npy::format refuses NaN, so the file is patched: the second value's bytes become a NaN.
+  std::string nan_file = npy::format(npy::Array{{2}, {1.0, 2.0}});
+  const float nan_value = std::nanf("");
+  nan_file.replace(nan_file.size() - 4, 4, reinterpret_cast<const char*>(&nan_value), 4);
+  write_text(dir / "nan.npy", nan_file);
 
   expect_input_error("convert --in " + (dir / "truncated.bvh").string() + " --out " + (dir / "o1.bvh").string(), dir / "o1.bvh");
   expect_input_error("convert --in " + (dir / "channels.bvh").string() + " --out " + (dir / "o2.bvh").string() + " --joints " +

@@ -89,3 +89,23 @@ TEST(Npy, ShapeAndFiniteChecks) {
   a.data[17] = std::nan("");
   EXPECT_THROW(npy::require_finite(a, "j.npy"), Error);
 }
+
+TEST(Npy, WritersRefuseNonFiniteValuesAndSayWhere) {
+  npy::Array a{{4, 22, 3}, std::vector<double>(4 * 22 * 3, 0.5)};
+  EXPECT_NO_THROW(npy::format(a));
+  a.data[2 * 66 + 7 * 3 + 2] = std::nan("");
+  try {
+    npy::format(a);
+    ADD_FAILURE() << "a NaN was formatted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("[2,7,2] (frame 2, joint 7) is NaN"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Npy, HostileShapesAreRefusedBeforeAllocating) {
+  // A claimed 10^12-element array in a few bytes, and a shape whose product overflows 64 bits.
+  expect_refused(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000, 1000000), }", 8), "needs 8000000000000");
+  expect_refused(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296, 4), }", 8), "too large");
+  expect_refused(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (1,1,1,1,1,1,1,1,1), }", 8), "8 dimensions");
+  expect_refused(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (-3,), }", 8), "shape");
+}

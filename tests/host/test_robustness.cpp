@@ -70,6 +70,18 @@ std::string npy_with_header(const std::string& dict, size_t data_bytes) {
   return out + h + std::string(data_bytes, '\0');
 }
 
+// npy::format refuses NaN (as every writer of nrmf does): hostile files are assembled by hand.
+std::string raw_npy(const npy::Array& a) {
+  std::string shape;
+  for (long d : a.shape) shape += std::to_string(d) + ", ";
+  std::string out = npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }", 0);
+  for (double v : a.data) {
+    const float f = float(v);
+    out.append(reinterpret_cast<const char*>(&f), 4);
+  }
+  return out;
+}
+
 npy::Array joints(int frames) { return positions_array(synthetic_walk(frames)); }
 
 // Joints reused as keypoints: u, v from x, y and confidence 1.
@@ -150,14 +162,14 @@ const std::vector<Row>& rows() {
       {"npy-overflowing-shape", kDenoise, "too large",
        [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 22), }", 0)); }},
       {"npy-nan", kDenoise, "[3,5,1] (frame 3, joint 5) is NaN",
-       [](auto& in) { npy::Array a = joints(10); a.data[3 * 66 + 5 * 3 + 1] = std::nan(""); write_text(in, npy::format(a)); }},
+       [](auto& in) { npy::Array a = joints(10); a.data[3 * 66 + 5 * 3 + 1] = std::nan(""); write_text(in, raw_npy(a)); }},
       {"npy-inf", kDenoise, "is infinite",
-       [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, npy::format(a)); }},
+       [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, raw_npy(a)); }},
       {"npy-directory", kDenoise, "is a directory", [](auto& in) { fs::create_directories(in); }},
       {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
       // 2-D keypoints
       {"keypoints-nan-with-confidence", kFit2dKeypoints, "is NaN",
-       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3] = std::nan(""); write_text(in, npy::format(a)); }},
+       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3] = std::nan(""); write_text(in, raw_npy(a)); }},
       {"keypoints-negative-confidence", kFit2dKeypoints, "is negative",
        [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3 + 2] = -1; write_text(in, npy::format(a)); }},
       // Camera JSON

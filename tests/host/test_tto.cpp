@@ -8,6 +8,7 @@
 #include <random>
 
 #include "host/tto/energies.hpp"
+#include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
 
 using namespace nrmf;
@@ -143,4 +144,27 @@ TEST(Camera, ProjectsAndRejectsBadFiles) {
   write("not json");
   EXPECT_THROW(read_camera(dir.string()), Error);
   std::filesystem::remove(dir);
+}
+
+TEST(StageReport, ConvergenceIsReportedAndDivergenceRefused) {
+  tto::StageReport flat{"flat"};
+  for (int i = 0; i < 100; ++i) flat.record(1.0 + std::exp(-0.2 * i));
+  flat.finish();
+  EXPECT_TRUE(flat.converged) << flat.last_relative_change;
+  EXPECT_EQ(flat.iterations, 100);
+  EXPECT_DOUBLE_EQ(flat.energy_start, 2.0);
+
+  tto::StageReport falling{"falling"};
+  for (int i = 0; i < 100; ++i) falling.record(100.0 - i);
+  falling.finish();
+  EXPECT_FALSE(falling.converged) << "an energy still falling by 1 per iteration has not converged";
+
+  tto::StageReport nan{"stage II"};
+  nan.record(1.0);
+  try {
+    nan.record(std::nan(""));
+    ADD_FAILURE() << "a NaN energy was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stage II: the optimisation diverged at iteration 1"), std::string::npos) << e.what();
+  }
 }
