@@ -1,4 +1,7 @@
-// libFuzzer harness: the NPY reader; an array that parses must round-trip exactly through float64.
+// libFuzzer harness: the NPY reader; a finite array that parses must round-trip exactly through
+// float64 (the writer refuses non-finite values, which is checked too).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +18,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     nrmf::npy::require_finite(a, "fuzz.npy");
   } catch (const nrmf::Error&) {
     if (a.data.empty()) return 0;
+  }
+  if (!std::all_of(a.data.begin(), a.data.end(), [](double v) { return std::isfinite(v); })) {
+    try {
+      nrmf::npy::format(a, true);
+    } catch (const nrmf::Error&) {
+      return 0;
+    }
+    std::abort();
   }
   const nrmf::npy::Array b = nrmf::npy::parse(nrmf::npy::format(a, true), "round-trip");
   if (b.shape != a.shape || b.data.size() != a.data.size() ||

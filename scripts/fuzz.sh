@@ -39,7 +39,10 @@ for t in "${TARGETS[@]}"; do
     "build-fuzz/fuzz_$t" fuzz/regressions/$t/* || status=1
   fi
   echo "fuzz: $t for ${SECONDS_EACH}s"
-  if ! "build-fuzz/fuzz_$t" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2560 -print_final_stats=1 \
+  extra=()
+  # The model seed is the shipped 2 MB model: let mutations keep it whole.
+  [ "$t" = model ] && extra=(-max_len=2200000)
+  if ! "build-fuzz/fuzz_$t" "${extra[@]}" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2560 -print_final_stats=1 \
       -artifact_prefix="build-fuzz/artifacts/$t-" "build-fuzz/corpus/$t" "$seeds/$t" 2>"build-fuzz/$t.log"; then
     status=1
     tail -40 "build-fuzz/$t.log"

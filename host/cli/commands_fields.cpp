@@ -38,9 +38,6 @@ nlohmann::json stages_json(const std::vector<tto::StageReport>& stages) {
                    {"energy_end", st.energy_end},
                    {"last_relative_change", st.last_relative_change},
                    {"converged", st.converged}});
-    if (!st.converged)
-      std::fprintf(stderr, "nrmf: notice: %s did not converge (energy still changing by %.2g over its last iterations)\n", st.name.c_str(),
-                   st.last_relative_change);
   }
   return out;
 }
