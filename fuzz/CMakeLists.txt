@@ -17,7 +17,7 @@ set(src ${CMAKE_SOURCE_DIR}/..)
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 add_library(nrmf_readers STATIC
   ${src}/host/io/text_file.cpp ${src}/host/io/bvh.cpp ${src}/host/io/npy.cpp ${src}/host/io/camera.cpp
-  ${src}/host/io/hdf5_file.cpp ${src}/host/fields/model.cpp
+  ${src}/host/io/hdf5_file.cpp ${src}/host/io/npz.cpp ${src}/host/fields/model.cpp ${src}/host/import/amass.cpp
   ${src}/host/import/source_profile.cpp ${src}/host/import/retarget.cpp ${src}/host/import/clean.cpp
   ${src}/host/import/resample.cpp ${src}/host/import/import.cpp
   ${src}/host/motion/motion.cpp ${src}/host/motion/states.cpp
@@ -27,7 +27,7 @@ target_compile_options(nrmf_readers PUBLIC ${sanitizers} -fsanitize=fuzzer-no-li
 target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_link_options(nrmf_readers PUBLIC ${sanitizers})
 
-foreach(t bvh npy camera model)
+foreach(t bvh npy camera model amass)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE nrmf_readers)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)

@@ -5,6 +5,8 @@ add_library(nrmf_host STATIC
   io/npy.cpp
   io/hdf5_file.cpp
   io/camera.cpp
+  io/npz.cpp
+  import/amass.cpp
   import/source_profile.cpp
   import/retarget.cpp
   import/clean.cpp

@@ -3,21 +3,22 @@
 # seeded with real files from the data directory, the shipped model and small generated files.
 # First replays fuzz/regressions/<reader>/ (earlier findings). Any crash, hang, leak or sanitizer
 # report fails the run and leaves the input in build-fuzz/artifacts/.
-# Usage: scripts/fuzz.sh [SECONDS] [bvh npy camera model]     (needs clang and libclang-rt-14-dev)
+# Usage: scripts/fuzz.sh [SECONDS] [bvh npy camera amass model]     (needs clang and libclang-rt-14-dev)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH="${1:-60}"
 shift || true
-TARGETS=("${@:-bvh npy camera model}")
+TARGETS=("${@:-bvh npy camera amass model}")
 TARGETS=(${TARGETS[*]})
 DATA="${NRMF_DATA:-../shared/data}"
 [ -f build-fuzz/CMakeCache.txt ] || CC=clang CXX=clang++ cmake -S fuzz -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=None
 cmake --build build-fuzz -j"$(nproc)"
 
 seeds=build-fuzz/seeds
-rm -rf "$seeds" && mkdir -p "$seeds"/{bvh,npy,camera,model} build-fuzz/artifacts
+rm -rf "$seeds" && mkdir -p "$seeds"/{bvh,npy,camera,amass,model} build-fuzz/artifacts
 cp fuzz/seeds/bvh/* "$seeds/bvh/"
 cp fuzz/seeds/camera/* "$seeds/camera/"
+cp fuzz/seeds/amass/* "$seeds/amass/"
 cp models/nrmf.h5 "$seeds/model/"
 if [ -d "$DATA" ]; then
   for src in bandai_namco cmu; do

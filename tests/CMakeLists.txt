@@ -21,8 +21,9 @@ add_executable(test_host
   host/test_tto.cpp
   host/test_cli.cpp
   host/test_robustness.cpp
+  host/test_amass.cpp
 )
-target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main)
+target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(test_host PRIVATE
   NRMF_TEST_DATA="${NRMF_DEFAULT_DATA}"
   NRMF_BINARY="$<TARGET_FILE:nrmf>"

@@ -48,7 +48,7 @@ bool all_converged(const std::vector<tto::StageReport>& stages) {
 
 struct TrainArgs {
   std::vector<std::string> data;
-  std::string out, cache;
+  std::string out, cache, skeleton;
   long samples = 200000;
   int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
@@ -71,6 +71,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.train.lr_max = a.lr;
   t.train.resume = a.resume;
   t.train.checkpoint_every = a.checkpoint_every;
+  t.amass_skeleton = a.skeleton;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -437,6 +438,7 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str();
   c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str();
   c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
+  c->add_option("--skeleton", a->skeleton, "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   c->add_option("--checkpoint-every", a->checkpoint_every, "Steps between checkpoints (OUT.<field>.ckpt.h5)")->capture_default_str();
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
   add_common_options(c, o);

@@ -13,7 +13,7 @@ namespace nrmf::cli {
 namespace {
 
 struct ConvertArgs {
-  std::string in, out, joints;
+  std::string in, out, joints, skeleton;
 };
 
 void run_convert(const ConvertArgs& a, const CommonOptions& o) {
@@ -21,7 +21,7 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   require_output_dir(a.out);
   if (!a.joints.empty()) require_output_dir(a.joints);
   const auto t0 = std::chrono::steady_clock::now();
-  const Imported im = import_file(a.in);
+  const Imported im = import_file(a.in, false, a.skeleton);
   const auto t1 = std::chrono::steady_clock::now();
   // Both outputs are formatted before either is written, so an error leaves neither behind.
   const std::string bvh_bytes = bvh::format(to_bvh(im.motion));
@@ -46,7 +46,7 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
 
 struct DatasetArgs {
   std::vector<std::string> data;
-  std::string out;
+  std::string out, skeleton;
 };
 
 void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -56,6 +56,7 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
   d.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
   d.out = a.out;
   d.command = cmdline;
+  d.amass_skeleton = a.skeleton;
   const DatasetSummary s = build_dataset(d);
   std::fprintf(stderr,
                "nrmf dataset: %d trials (%d train, %d validation), %ld frames at 30 fps, %ld train / %ld validation "
@@ -77,8 +78,9 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
 void register_convert(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ConvertArgs>();
   CLI::App* c = app.add_subcommand("convert", "Convert a CMU, Bandai Namco or canonical BVH to the canonical 22-joint body at 30 fps");
-  c->add_option("--in", a->in, "Source BVH")->required();
+  c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
+  c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
   add_common_options(c, o);
   c->callback([a, &o] { run_convert(*a, o); });
@@ -89,6 +91,7 @@ void register_dataset(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("dataset", "Build the HDF5 data set of canonical motions and states (train/validation split)");
   c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
   c->add_option("--out", a->out, "HDF5 file to write")->required();
+  c->add_option("--skeleton", a->skeleton, "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   add_common_options(c, o);
   c->callback([a, &o] {
     std::string cmd = "nrmf dataset";

@@ -17,16 +17,17 @@ namespace nrmf {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs) {
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs, bool with_npz) {
   std::vector<std::string> out;
   for (const auto& d : dirs) {
     std::error_code ec;
     if (!fs::is_directory(d, ec)) throw Error("data directory '" + d + "' does not exist");
     for (const auto& e : fs::recursive_directory_iterator(d))
-      if (e.is_regular_file() && e.path().extension() == ".bvh") out.push_back(e.path().string());
+      if (e.is_regular_file() && (e.path().extension() == ".bvh" || (with_npz && e.path().extension() == ".npz")))
+        out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
-  if (out.empty()) throw Error("no .bvh files found in the data directories");
+  if (out.empty()) throw Error(with_npz ? "no .bvh or .npz files found in the data directories" : "no .bvh files found in the data directories");
   return out;
 }
 
@@ -49,14 +50,14 @@ std::vector<double> flat(const std::vector<Eigen::Vector3d>& p) {
 
 }  // namespace
 
-std::vector<Trial> import_trials(const std::vector<std::string>& dirs) {
-  const std::vector<std::string> files = find_bvh_files(dirs);
+std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std::string& amass_skeleton) {
+  const std::vector<std::string> files = find_bvh_files(dirs, !amass_skeleton.empty());
   std::vector<Trial> trials(files.size());
   std::vector<std::string> errors(files.size());
 #pragma omp parallel for schedule(dynamic)
   for (size_t i = 0; i < files.size(); ++i) {
     try {
-      trials[i].imported = import_file(files[i]);
+      trials[i].imported = import_file(files[i], false, amass_skeleton);
     } catch (const std::exception& e) {
       errors[i] = e.what();
     }
@@ -104,7 +105,7 @@ StateSet collect_states(const std::vector<Trial>& trials, bool validation) {
 
 DatasetSummary build_dataset(const DatasetOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Trial> trials = import_trials(o.data_dirs);
+  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
   io::AtomicOutput out(o.out);
   DatasetSummary s;
   {

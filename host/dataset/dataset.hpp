@@ -14,6 +14,7 @@ struct DatasetOptions {
   std::vector<std::string> data_dirs;
   std::string out;
   std::string command;  // recorded in the file's provenance
+  std::string amass_skeleton;  // body of AMASS .npz files (none: they are not read)
 };
 
 struct DatasetSummary {
@@ -23,7 +24,8 @@ struct DatasetSummary {
 };
 
 // Sorted paths of every .bvh below the directories; throws when none are found.
-std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs);
+// Every .bvh (and .npz, when `with_npz`) under the directories, sorted.
+std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs, bool with_npz = false);
 // The split rule: within each source folder, sorted by name, trial k is validation iff k % 8 == 3.
 bool is_validation_trial(int index_in_folder);
 
@@ -44,7 +46,8 @@ struct Trial {
   Imported imported;
   std::vector<bool> frozen;  // per output frame
 };
-std::vector<Trial> import_trials(const std::vector<std::string>& dirs);
+// AMASS .npz files join when `amass_skeleton` names their body (see import_file).
+std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std::string& amass_skeleton = "");
 // Rows t of every trial of the split with frames t..t+2 present and not frozen.
 StateSet collect_states(const std::vector<Trial>& trials, bool validation);
 

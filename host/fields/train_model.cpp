@@ -125,7 +125,7 @@ void write_cache(const std::string& path, FieldKind k, const std::string& key, c
 
 Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Trial> trials = import_trials(o.data_dirs);
+  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
   const StateSet train_states = collect_states(trials, false);
   if (train_states.rows == 0) throw Error("the data holds no training states");
   const FieldData data = FieldData::from_states(train_states, kInternalFps);

@@ -20,6 +20,7 @@ struct TrainModelOptions {
   NoiseConfig noise;
   uint64_t seed = 0;
   std::string command;
+  std::string amass_skeleton;  // body of AMASS .npz files in the data directories (none: not read)
   bool quiet = false;
 };
 

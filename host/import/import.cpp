@@ -1,6 +1,8 @@
 // Import pipeline: select frames, source FK, alignment, retarget, resample (DESIGN §3).
 #include "host/import/import.hpp"
 
+#include "host/import/amass.hpp"
+
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -105,7 +107,20 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
   return out;
 }
 
-Imported import_file(const std::string& path, bool derive_alignment) {
+Imported import_file(const std::string& path, bool derive_alignment, const std::string& amass_skeleton) {
+  if (path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0) {
+    if (amass_skeleton.empty())
+      throw Error(path + ": AMASS files carry no bone lengths; name the body with --skeleton BODY.bvh or SMPL_MODEL.npz");
+    const npz::Members f = npz::read(path);
+    Imported im;
+    im.motion = amass_motion(f, read_amass_body(amass_skeleton), path);
+    im.report.source = path;
+    im.report.profile = "amass";
+    im.report.source_fps = npy::parse(f.count("mocap_framerate") ? f.at("mocap_framerate") : f.at("mocap_frame_rate"), path).data[0];
+    im.report.source_frames = int(npy::parse(f.at("poses"), path).shape[0]);
+    im.report.frames = im.motion.frames;
+    return im;
+  }
   return import_bvh(bvh::read(path), path, derive_alignment);
 }
 

@@ -41,6 +41,7 @@ double snapped_frame_time(double frame_time);
 
 // derive_alignment: see detect_profile.
 Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_alignment = false);
-Imported import_file(const std::string& path, bool derive_alignment = false);
+// A .bvh, or an AMASS .npz when `amass_skeleton` names its body (a BVH or an SMPL model .npz).
+Imported import_file(const std::string& path, bool derive_alignment = false, const std::string& amass_skeleton = "");
 
 }  // namespace nrmf

@@ -20,6 +20,7 @@
 #include "host/io/bvh.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/npy.hpp"
+#include "host/io/npz.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
@@ -35,6 +36,7 @@ const char* kConvert = "convert --in {IN} --out {OUT}";
 const char* kDenoise = "denoise --backend cpu --in {IN} --out {OUT}";
 const char* kFit2dCamera = "fit2d --backend cpu --keypoints {KP} --camera {IN} --init {NPY} --out {OUT}";
 const char* kFit2dKeypoints = "fit2d --backend cpu --keypoints {IN} --camera {CAM} --init {NPY} --out {OUT}";
+const char* kConvertAmass = "convert --in {IN} --skeleton {BVH} --out {OUT}";
 const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
 
 struct Row {
@@ -90,6 +92,9 @@ npy::Array keypoints(int frames) {
   for (size_t i = 2; i < a.data.size(); i += 3) a.data[i] = 1;
   return a;
 }
+
+// The AMASS fixture's members (10 frames at 60 fps), to break one at a time.
+npz::Members amass() { return npz::read(NRMF_SOURCE_DIR "/fuzz/seeds/amass/walk10.npz"); }
 
 void write_model(const fs::path& p, const std::function<void(Model&)>& edit) {
   Model m = load_model(NRMF_SOURCE_DIR "/models/nrmf.h5");
@@ -183,6 +188,23 @@ const std::vector<Row>& rows() {
        [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[2,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
       {"camera-absurd-size", kFit2dCamera, "'width' and 'height'",
        [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1e300,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+      // AMASS .npz
+      {"amass-no-skeleton", kConvert, "name the body with --skeleton", [](auto& in) { write_text(in, npz::format(amass(), false)); }},
+      {"amass-no-frame-rate", kConvertAmass, "nrmf does not guess",
+       [](auto& in) { auto f = amass(); f.erase("mocap_framerate"); write_text(in, npz::format(f, true)); }},
+      {"amass-wrong-poses-shape", kConvertAmass, "at least 22 joints",
+       [](auto& in) { auto f = amass(); f["poses"] = npy::format(npy::Array{{10, 60}, std::vector<double>(600, 0.0)}, true); write_text(in, npz::format(f, false)); }},
+      {"amass-truncated", kConvertAmass, "end-of-central-directory",
+       [](auto& in) { const auto b = npz::format(amass(), true); write_text(in, b.substr(0, b.size() / 2)); }},
+      {"amass-corrupted", kConvertAmass, "fails its CRC check",
+       [](auto& in) { auto b = npz::format(amass(), false); b[b.find("mocap_framerate.npy") + 19 + 130] ^= 1; write_text(in, b); }},
+      {"amass-zip-bomb", kConvertAmass, "implausible size",
+       [](auto& in) {
+         auto b = npz::format(amass(), true);
+         const size_t cd = b.find("PK\x01\x02");
+         b[cd + 27] = 0x7f;  // the first member now claims to inflate to 2 GiB
+         write_text(in, b);
+       }},
       // Model file
       {"model-empty", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, ""); }},
       {"model-not-hdf5", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, good_bvh()); }},
@@ -227,7 +249,8 @@ TEST_P(Hostile, ExitsOneWithOneLineAndNoOutput) {
   const Row& row = GetParam();
   const fs::path dir = scratch(std::string("hostile_") + row.id);
   // The unreadable path goes through a regular file, which denies access even to root.
-  const fs::path in = std::string(row.id) == "bvh-unreadable-path" ? dir / "plain" / "x.bvh" : dir / (std::string(row.id) + ".in");
+  const std::string ext = std::string(row.id).rfind("amass-", 0) == 0 ? ".npz" : ".in";
+  const fs::path in = std::string(row.id) == "bvh-unreadable-path" ? dir / "plain" / "x.bvh" : dir / (std::string(row.id) + ext);
   row.make(in);
   write_text(dir / "good.bvh", good_bvh(30));
   npy::write(joints(10), (dir / "init.npy").string());
@@ -261,7 +284,10 @@ INSTANTIATE_TEST_SUITE_P(Table, Hostile, ::testing::ValuesIn(rows()), [](const a
 
 // The documentation lists exactly the rows that are tested.
 TEST(Robustness, DocumentedTableMatchesTheTests) {
-  const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/robustness.md");
+  const std::string all = io::read_file(NRMF_SOURCE_DIR "/docs/robustness.md");
+  const size_t from = all.find("## Hostile-input table");
+  ASSERT_NE(from, std::string::npos);
+  const std::string doc = all.substr(from, all.find("\n## ", from + 1) - from);
   std::set<std::string> documented;
   for (size_t p = 0; (p = doc.find("\n| `", p)) != std::string::npos;) {
     const size_t e = doc.find('`', p + 4);

@@ -1,0 +1,138 @@
+// AMASS .npz import (docs/formats.md): SMPL-family axis-angle poses of the first 22 joints (SMPL
+// order = the canonical body), Z-up world turned to Y-up, pelvis at J_0 + trans, resampled to 30 fps.
+#include "host/import/amass.hpp"
+
+#include <cmath>
+
+#include "host/import/import.hpp"
+#include "host/import/resample.hpp"
+#include "host/io/npy.hpp"
+#include "kernels/error.hpp"
+#include "kernels/so3/so3.hpp"
+
+namespace nrmf {
+
+namespace {
+
+using Eigen::Vector3d;
+
+npy::Array member(const npz::Members& f, const std::string& key, const std::string& source) {
+  const auto it = f.find(key);
+  if (it == f.end()) throw Error(source + ": has no '" + key + "' array");
+  npy::Array a = npy::parse(it->second, source + ":" + key);
+  npy::require_finite(a, source + ":" + key);
+  return a;
+}
+
+// AMASS world: Z up. Ours: Y up. C = Rx(-90°) maps (x, y, z) to (x, z, -y).
+const Eigen::Matrix3d& z_up_to_y_up() {
+  static const Eigen::Matrix3d C = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
+  return C;
+}
+
+std::vector<Vector3d> rest_of(const Skeleton& s) {
+  std::vector<Vector3d> r(size_t(s.size()));
+  for (int j = 0; j < s.size(); ++j) r[size_t(j)] = (j ? r[size_t(s.parents[j])] : Vector3d::Zero()) + s.offsets[size_t(j)];
+  return r;
+}
+
+}  // namespace
+
+std::vector<Vector3d> AmassBody::joints(const std::vector<double>& betas) const {
+  if (!from_model) return rest;
+  const long K = std::min<long>(shape_dims, long(betas.size()));
+  std::vector<double> v(v_template);
+  for (long i = 0; i < vertices * 3; ++i)
+    for (long k = 0; k < K; ++k) v[size_t(i)] += shapedirs[size_t(i * shape_dims + k)] * betas[size_t(k)];
+  std::vector<Vector3d> J(kCanonicalJoints, Vector3d::Zero());
+  for (int j = 0; j < kCanonicalJoints; ++j)
+    for (long n = 0; n < vertices; ++n) {
+      const double w = j_regressor[size_t(j * vertices + n)];
+      if (w != 0) J[size_t(j)] += w * Vector3d(v[size_t(3 * n)], v[size_t(3 * n + 1)], v[size_t(3 * n + 2)]);
+    }
+  return J;
+}
+
+AmassBody read_amass_body(const std::string& path) {
+  AmassBody b;
+  if (path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0) {
+    const npz::Members f = npz::read(path);
+    const npy::Array vt = member(f, "v_template", path), sd = member(f, "shapedirs", path), jr = member(f, "J_regressor", path);
+    npy::require_shape(vt, {-1, 3}, path + ":v_template");
+    b.vertices = vt.shape[0];
+    npy::require_shape(sd, {b.vertices, 3, -1}, path + ":shapedirs");
+    npy::require_shape(jr, {-1, b.vertices}, path + ":J_regressor");
+    if (jr.shape[0] < kCanonicalJoints) throw Error(path + ": J_regressor has fewer than 22 joints");
+    b.from_model = true;
+    b.v_template = vt.data;
+    b.shapedirs = sd.data;
+    b.j_regressor = jr.data;
+    b.shape_dims = sd.shape[2];
+    b.regressor_rows = jr.shape[0];
+    return b;
+  }
+  const Motion m = import_file(path).motion;
+  b.rest = rest_of(m.skeleton);
+  return b;
+}
+
+Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::string& source) {
+  const npy::Array poses = member(f, "poses", source), trans = member(f, "trans", source);
+  if (poses.shape.size() != 2 || poses.shape[1] < 3 * kCanonicalJoints || poses.shape[1] % 3)
+    throw Error(source + ": 'poses' must be (T, 3·joints) axis-angle with at least 22 joints, found " + npy::shape_string(poses.shape));
+  const long T = poses.shape[0];
+  if (T < 1) throw Error(source + ": 'poses' has no frames");
+  npy::require_shape(trans, {T, 3}, source + ":trans");
+  const char* key = f.count("mocap_framerate") ? "mocap_framerate" : f.count("mocap_frame_rate") ? "mocap_frame_rate" : nullptr;
+  if (!key) throw Error(source + ": no frame rate (neither 'mocap_framerate' nor 'mocap_frame_rate'); nrmf does not guess one");
+  const npy::Array rate = member(f, key, source);
+  if (rate.data.size() != 1 || !(rate.data[0] >= 1 && rate.data[0] <= 1000))
+    throw Error(source + ": '" + key + "' must be one frame rate in 1..1000 fps");
+  const double fps = rate.data[0];
+  std::vector<double> betas;
+  if (f.count("betas")) betas = member(f, "betas", source).data;
+  else if (body.from_model) throw Error(source + ": has no 'betas' to shape the body model with");
+
+  const std::vector<Vector3d> J = body.joints(betas);
+  const Skeleton& canon = canonical_body();
+  Skeleton skel = canon;
+  for (int j = 1; j < kCanonicalJoints; ++j) skel.offsets[size_t(j)] = J[size_t(j)] - J[size_t(canon.parents[j])];
+  skel.offsets[0] = Vector3d::Zero();
+  skel.validate();
+
+  const Eigen::Matrix3d& C = z_up_to_y_up();
+  const Quatd Cq = so3::quat_from_matrix(C);
+  const long D = poses.shape[1];
+  std::vector<Vector3d> root(static_cast<size_t>(T));
+  std::vector<Quatd> local(static_cast<size_t>(T) * kCanonicalJoints);
+  std::vector<double> times(static_cast<size_t>(T));
+  for (long t = 0; t < T; ++t) {
+    times[size_t(t)] = double(t) / fps;
+    for (int j = 0; j < kCanonicalJoints; ++j) {
+      const double* a = &poses.data[size_t(t * D + 3 * j)];
+      Quatd q = so3::exp_quat(Vector3d(a[0], a[1], a[2]));
+      if (j == 0) q = Cq * q;
+      local[size_t(t) * kCanonicalJoints + j] = so3::canonical_hemisphere(q);
+    }
+    // SMPL rotates about the pelvis rest joint J_0 and then adds trans.
+    root[size_t(t)] = C * (J[0] + Vector3d(trans.data[size_t(3 * t)], trans.data[size_t(3 * t + 1)], trans.data[size_t(3 * t + 2)]));
+  }
+  Motion m;
+  m.skeleton = skel;
+  if (std::abs(fps - kInternalFps) < 1e-9) {
+    m.frames = int(T);
+    m.root = root;
+    m.local = local;
+  } else {
+    const Resampled r = resample(times, root, local, kCanonicalJoints, kInternalFps);
+    m.frames = int(r.times.size());
+    m.root = r.root;
+    m.local = r.local;
+  }
+  m.validate(source);
+  return m;
+}
+
+Motion import_amass(const std::string& path, const AmassBody& body) { return amass_motion(npz::read(path), body, path); }
+
+}  // namespace nrmf

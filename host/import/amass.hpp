@@ -1,0 +1,31 @@
+// AMASS motions (.npz: `poses` axis-angle SMPL+H/SMPL-X, `trans`, `betas`, and the frame rate as
+// `mocap_framerate` or `mocap_frame_rate`) on the canonical body: Z-up to Y-up, resampled to 30 fps
+// (docs/formats.md). The body's bone offsets come from a user-supplied skeleton: a BVH nrmf can
+// import, or an SMPL-family model .npz (J_regressor, v_template, shapedirs) shaped by the file's betas.
+#pragma once
+
+#include <string>
+
+#include "host/io/npz.hpp"
+#include "host/motion/motion.hpp"
+
+namespace nrmf {
+
+// The rest joints of the body, in the SMPL body frame (Y up), SMPL-22 order.
+struct AmassBody {
+  std::vector<Eigen::Vector3d> rest;        // from a BVH: fixed; from a model: for the file's betas
+  bool from_model = false;
+  std::vector<double> v_template, shapedirs, j_regressor;  // model only, flattened
+  long vertices = 0, shape_dims = 0, regressor_rows = 0;
+
+  // The 22 rest joint positions for these shape coefficients.
+  std::vector<Eigen::Vector3d> joints(const std::vector<double>& betas) const;
+};
+
+// SKELETON.bvh (any BVH nrmf imports; its first frame's offsets) or SMPL.npz.
+AmassBody read_amass_body(const std::string& path);
+
+Motion amass_motion(const npz::Members& file, const AmassBody& body, const std::string& source);
+Motion import_amass(const std::string& path, const AmassBody& body);
+
+}  // namespace nrmf
