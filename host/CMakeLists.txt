@@ -30,6 +30,9 @@ add_library(nrmf_host STATIC
   fields/model.cpp
   fields/train_model.cpp
   fields/scoring.cpp
+  report/plots.cpp
+  report/viewer.cpp
+  report/demo_page.cpp
 )
 target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss ZLIB::ZLIB)

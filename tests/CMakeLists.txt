@@ -22,6 +22,7 @@ add_executable(test_host
   host/test_cli.cpp
   host/test_robustness.cpp
   host/test_amass.cpp
+  host/test_report.cpp
 )
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(test_host PRIVATE

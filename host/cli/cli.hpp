@@ -5,6 +5,10 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+namespace nrmf {
+struct Model;
+}
+
 namespace nrmf::cli {
 
 struct CommonOptions {
@@ -25,6 +29,8 @@ void write_metrics(const CommonOptions& o, nlohmann::json metrics);
 // The data directory: NRMF_DATA, else the build-time default beside the repository.
 std::string default_data_dir();
 std::string shipped_model_path();
+// --model, else the shipped model; a missing file says how to train one.
+Model load_model_option(const CommonOptions& o);
 // The directory part of `path` must exist, so a bad output path fails before any work is done.
 void require_output_dir(const std::string& path);
 

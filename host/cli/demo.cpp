@@ -1,163 +1,224 @@
-// `nrmf demo`: the README's main job. At this stage of the project it exercises the foundation
-// end to end (make or import a motion, canonical BVH/NPY round trip, states and re-integration)
-// and writes a report folder; field-based tasks join it as they land (DESIGN §4).
+// `nrmf demo`: the README's main job (issue 7). On the shipped model it makes a motion by
+// generation (or imports --in FILE.bvh), corrupts it three ways (joint noise, a gap, 2-D keypoints
+// with dropouts and a jittery 3-D guess), runs denoise, inbetween and fit2d, and writes a report
+// folder: index.html, one offline viewer page per task, SVG plots, BVH/NPY files, metrics.json.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-
 #include <random>
 
 #include "host/cli/cli.hpp"
 #include "host/fields/scoring.hpp"
-#include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
+#include "host/io/camera.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/states.hpp"
-#include "host/motion/synthetic.hpp"
+#include "host/report/demo_page.hpp"
+#include "host/report/motion_metrics.hpp"
+#include "host/report/plots.hpp"
+#include "host/report/viewer.hpp"
+#include "host/tto/denoise.hpp"
+#include "host/tto/fit2d.hpp"
+#include "host/tto/generate.hpp"
+#include "host/tto/inbetween.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::cli {
 
 namespace {
 
+using Eigen::Vector3d;
+using Joints = std::vector<Vector3d>;
+
 struct DemoArgs {
   std::string in, out = "nrmf-demo";
   int frames = 150;
 };
 
-double mean(const std::vector<float>& v) {
-  double s = 0;
-  for (float x : v) s += x;
-  return v.empty() ? 0.0 : s / double(v.size());
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The motion with every non-root joint turned by a random 0.3 rad (mean per joint): implausible.
-Motion corrupted(const Motion& m, uint64_t seed) {
-  Motion c = m;
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> g(0, 1);
-  for (int t = 0; t < c.frames; ++t)
-    for (int j = 1; j < c.joints(); ++j)
-      c.rotation(t, j) = so3::canonical_hemisphere(
-          so3::plus(c.rotation(t, j), Eigen::Vector3d(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * 0.3)));
-  return c;
+report::Scene scene(const std::string& title, const std::string& note, const std::vector<report::Track>& tracks) {
+  report::Scene s;
+  s.title = title;
+  s.note = note;
+  s.parents = canonical_body().parents;
+  const Skeleton& b = canonical_body();
+  s.feet = {b.index_of("left_ankle"), b.index_of("right_ankle"), b.index_of("left_foot"), b.index_of("right_foot")};
+  s.tracks = tracks;
+  return s;
 }
 
-double max_position_error(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-  double e = 0;
-  for (size_t i = 0; i < a.size() && i < b.size(); ++i) e = std::max(e, (a[i] - b[i]).norm());
-  return e;
+nlohmann::json errors(const Joints& x, const Joints& gt, int frames) {
+  return {{"mpjpe_mm", report::mpjpe_mm(x, gt)}, {"acc_error_m_s2", report::acc_error(x, gt, frames, kCanonicalJoints)}};
 }
 
-std::string html_report(const nlohmann::json& m) {
-  std::string rows;
-  for (auto it = m["checks"].begin(); it != m["checks"].end(); ++it)
-    rows += "<tr><td>" + it.key() + "</td><td>" + it.value().dump() + "</td></tr>\n";
-  return "<!doctype html><html><head><meta charset=\"utf-8\"><title>nrmf demo</title>"
-         "<style>body{font-family:sans-serif;max-width:50em;margin:2em auto}td{padding:.2em 1em;border-bottom:1px solid #ddd}</style>"
-         "</head><body><h1>nrmf demo</h1><p>Motion: " + m["motion"]["source"].get<std::string>() + ", " +
-         std::to_string(m["motion"]["frames"].get<int>()) +
-         " frames at 30 fps.</p><p>Files: <a href=\"motion.bvh\">motion.bvh</a> (canonical BVH), "
-         "<a href=\"joints.npy\">joints.npy</a> (T,22,3), <a href=\"metrics.json\">metrics.json</a>.</p>"
-         "<h2>Checks</h2><table>" + rows + "</table>" +
-         (m["fields"].is_null() ? std::string() : "<h2>Field values (mean over frames)</h2><pre>" + m["fields"].dump(2) + "</pre>") +
-         (m["denoise"].is_null() ? std::string()
-                                 : "<h2>Denoising</h2><p><a href=\"denoised.bvh\">denoised.bvh</a></p><pre>" + m["denoise"].dump(2) + "</pre>") +
-         "<p>In-betweening, monocular fitting and generation join this report as they land.</p>"
-         "</body></html>\n";
+// A frontal camera 4.5 m in front of the motion's centre (f = 1000 px, 1000 x 1000).
+Camera frontal_camera(const Joints& gt) {
+  Vector3d c = Vector3d::Zero();
+  for (const auto& p : gt) c += p / double(gt.size());
+  Camera cam;
+  cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.t = -cam.R * Vector3d(c.x(), c.y(), c.z() + 4.5);
+  return cam;
 }
+
+std::string camera_json(const Camera& c) {
+  nlohmann::json j = {{"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}, {"width", c.width}, {"height", c.height}};
+  for (int r = 0; r < 3; ++r) j["R"].push_back({c.R(r, 0), c.R(r, 1), c.R(r, 2)});
+  j["t"] = {c.t.x(), c.t.y(), c.t.z()};
+  return j.dump(1) + "\n";
+}
+
+npy::Array joints_array(const Joints& x, int frames) {
+  npy::Array a{{frames, kCanonicalJoints, 3}, {}};
+  for (const auto& p : x) a.data.insert(a.data.end(), {p.x(), p.y(), p.z()});
+  return a;
+}
+
+std::vector<double> slice(const std::vector<float>& v) { return {v.begin(), v.end()}; }
 
 void run_demo(const DemoArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
   Motion m;
   std::string source;
   if (a.in.empty()) {
-    if (a.frames < 3) throw Error("--frames must be at least 3");
-    m = synthetic_walk(a.frames);
-    source = "synthetic walk";
+    if (a.frames < 60) throw Error("--frames must be at least 60 (the in-betweening gap needs context)");
+    m = tto::generate_motion(model, a.frames, o.seed, tto::GenerateOptions{});
+    source = "generated by the RMF-Integrator (seed " + std::to_string(o.seed) + ")";
   } else {
     m = import_file(a.in).motion;
+    if (m.frames < 60) throw Error(a.in + ": the demo needs at least 60 frames, found " + std::to_string(m.frames));
     source = a.in;
   }
   std::error_code ec;
   std::filesystem::create_directories(a.out, ec);
   if (ec) throw Error("cannot create report folder '" + a.out + "': " + ec.message());
+  const std::string dir = a.out + "/";
+  const int T = m.frames, J = kCanonicalJoints;
+  const Joints gt = m.joint_positions();
+  std::mt19937_64 rng(o.seed + 1);
+  std::normal_distribution<double> unit(0, 1);
+  nlohmann::json metrics = {{"command", "demo"}, {"motion", {{"source", source}, {"frames", T}, {"fps", m.fps}}}};
 
-  const std::string bvh_path = a.out + "/motion.bvh";
-  bvh::write(to_bvh(m), bvh_path);
-  npy::write(positions_array(m), a.out + "/joints.npy");
-  // Round trip through the canonical BVH: what a user's viewer or pipeline would see.
-  const Motion back = import_file(bvh_path).motion;
-  const double bvh_err = max_position_error(m.joint_positions(), back.joint_positions());
-  const MotionStates st = compute_states(m);
-  const auto theta = integrate_states(st.theta.data(), st.omega.data(), st.acc.data(), st.frames - 1, st.joints, st.fps);
-  double int_err = 0;
-  for (size_t i = 0; i < theta.size(); ++i) int_err = std::max(int_err, so3::geodesic_distance(theta[i], st.theta[i]));
-  nlohmann::json fields = nullptr, denoise = nullptr;
-  const std::string model_path = o.model.empty() ? shipped_model_path() : o.model;
-  if (std::filesystem::exists(model_path, ec)) {
-    const Model model = load_model(model_path);
-    const FrameScores clean = score_motion(model, m, &mlp::make_fast_evaluator);
-    const FrameScores noisy = score_motion(model, corrupted(m, o.seed), &mlp::make_fast_evaluator);
-    // Denoising: the motion's joints with N(0, 4 cm) on every coordinate, cleaned by the prior.
-    std::vector<Eigen::Vector3d> gt = m.joint_positions(), jittered = gt;
-    std::mt19937_64 rng(o.seed + 1);
-    std::normal_distribution<double> n4(0, 0.04);
-    for (auto& p : jittered) p += Eigen::Vector3d(n4(rng), n4(rng), n4(rng));
-    const tto::DenoiseResult den = tto::denoise(model, jittered, m.frames, tto::DenoiseOptions{});
-    bvh::write(to_bvh(den.motion), a.out + "/denoised.bvh");
-    auto mpjpe = [&](const std::vector<Eigen::Vector3d>& x) {
-      double e = 0;
-      for (size_t i = 0; i < x.size(); ++i) e += (x[i] - gt[i]).norm();
-      return 1000 * e / double(x.size());
-    };
-    denoise = {{"noise_m", 0.04},
-               {"mpjpe_noisy_mm", mpjpe(jittered)},
-               {"mpjpe_denoised_mm", mpjpe(den.joints)},
-               {"seconds", den.seconds_init + den.seconds_stage1 + den.seconds_stage2}};
-    fields = {{"model", model_path},
-              {"clean_mean", {{"pose", mean(clean.pose)}, {"velocity", mean(clean.velocity)}, {"acceleration", mean(clean.acceleration)}}},
-              {"corrupted_0.3rad_mean",
-               {{"pose", mean(noisy.pose)}, {"velocity", mean(noisy.velocity)}, {"acceleration", mean(noisy.acceleration)}}}};
+  // The motion itself: canonical BVH round trip, states, field values.
+  bvh::write(to_bvh(m), dir + "motion.bvh");
+  npy::write(positions_array(m), dir + "joints.npy");
+  const Joints back = import_file(dir + "motion.bvh").motion.joint_positions();
+  double round_trip = 0;
+  for (size_t i = 0; i < gt.size(); ++i) round_trip = std::max(round_trip, (gt[i] - back[i]).norm());
+  const FrameScores clean = score_motion(model, m, &mlp::make_fast_evaluator);
+  metrics["checks"] = {{"bvh_round_trip_max_joint_error_m", round_trip}};
+
+  // 1. Denoising from N(0, 4 cm) on every coordinate.
+  auto ts = std::chrono::steady_clock::now();
+  Joints noisy = gt;
+  for (auto& p : noisy) p += 0.04 * Vector3d(unit(rng), unit(rng), unit(rng));
+  npy::write(joints_array(noisy, T), dir + "noisy.npy");
+  const tto::DenoiseResult den = tto::denoise(model, noisy, T, tto::DenoiseOptions{});
+  bvh::write(to_bvh(den.motion), dir + "denoised.bvh");
+  const FrameScores den_scores = score_motion(model, den.motion, &mlp::make_fast_evaluator);
+  metrics["denoise"] = {{"noise_m", 0.04}, {"noisy", errors(noisy, gt, T)}, {"denoised", errors(den.joints, gt, T)}, {"seconds", seconds_since(ts)}};
+
+  // 2. In-betweening a 30-frame gap in the middle.
+  ts = std::chrono::steady_clock::now();
+  const int g0 = T / 2 - 15, g1 = T / 2 + 15;
+  const Motion slerp = tto::slerp_inbetween(m, g0, g1);
+  const Motion filled = tto::nrmf_inbetween(model, m, g0, g1, tto::InbetweenOptions{});
+  bvh::write(to_bvh(filled), dir + "inbetween.bvh");
+  const Joints js = slerp.joint_positions(), jn = filled.joint_positions();
+  const Joints gt_gap(gt.begin() + long(g0) * J, gt.begin() + long(g1) * J);
+  const Joints js_gap(js.begin() + long(g0) * J, js.begin() + long(g1) * J), jn_gap(jn.begin() + long(g0) * J, jn.begin() + long(g1) * J);
+  metrics["inbetween"] = {{"gap", {g0, g1}}, {"slerp_gap_mpjpe_mm", report::mpjpe_mm(js_gap, gt_gap)},
+                          {"nrmf_gap_mpjpe_mm", report::mpjpe_mm(jn_gap, gt_gap)}, {"seconds", seconds_since(ts)}};
+
+  // 3. Monocular fitting: 2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.
+  ts = std::chrono::steady_clock::now();
+  const Camera cam = frontal_camera(gt);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<double> kp;
+  Joints init(gt.size());
+  for (int t = 0; t < T; ++t) {
+    const double depth = 0.10 * unit(rng);
+    for (int j = 0; j < J; ++j) {
+      const size_t k = size_t(t) * J + j;
+      const Eigen::Vector2d uv = cam.project(gt[k]);
+      kp.insert(kp.end(), {uv.x() + 2 * unit(rng), uv.y() + 2 * unit(rng), u(rng) < 0.15 ? 0.0 : 1.0});
+      init[k] = gt[k] + Vector3d(0.05 * unit(rng), 0.05 * unit(rng), 0.05 * unit(rng) + depth);
+    }
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  io::write_file_atomic(dir + "camera.json", camera_json(cam));
+  npy::write(npy::Array{{T, J, 3}, kp}, dir + "keypoints.npy");
+  npy::write(joints_array(init, T), dir + "init.npy");
+  const tto::DenoiseResult fit = tto::fit2d(model, cam, kp, init, T, tto::Fit2dOptions{});
+  bvh::write(to_bvh(fit.motion), dir + "fit2d.bvh");
+  metrics["fit2d"] = {{"pixel_noise", 2.0}, {"dropped", 0.15}, {"init", errors(init, gt, T)}, {"fitted", errors(fit.joints, gt, T)},
+                      {"seconds", seconds_since(ts)}};
 
-  nlohmann::json metrics = {
-      {"fields", fields},
-      {"denoise", denoise},
-      {"command", "demo"},
-      {"motion", {{"source", source}, {"frames", m.frames}, {"fps", m.fps}}},
-      {"checks",
-       {{"bvh_round_trip_max_joint_error_m", bvh_err},
-        {"state_reintegration_max_half_angle_rad", int_err},
-        {"states", {{"theta", st.frames}, {"omega", st.frames - 1}, {"acc", st.frames - 2}}}}},
-      {"timings_s", {{"total", seconds}}}};
-  io::write_file_atomic(a.out + "/metrics.json", metrics.dump(2) + "\n");
-  io::write_file_atomic(a.out + "/index.html", html_report(metrics));
+  // Viewer pages and plots.
+  const char* kGt = "#8c8c8c";
+  const char* kBad = "#e15759";
+  const char* kOurs = "#4e79a7";
+  io::write_file_atomic(dir + "view_denoise.html",
+                        report::viewer_html(scene("Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
+                                                  {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, {"denoised", kOurs, den.joints}})));
+  io::write_file_atomic(dir + "view_inbetween.html",
+                        report::viewer_html(scene("In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
+                                                  {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, {"NRMF", kOurs, jn}})));
+  io::write_file_atomic(dir + "view_fit2d.html",
+                        report::viewer_html(scene("Monocular fitting", "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
+                                                  {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, {"fitted", kOurs, fit.joints}})));
+  std::vector<std::string> plots;
+  auto plot = [&](const std::string& name, const std::string& svg) {
+    io::write_file_atomic(dir + name, svg);
+    plots.push_back(name);
+  };
+  plot("denoise_error.svg", report::line_plot("Denoising: joint error per frame", "frame", "mm",
+                                              {{"noisy", kBad, report::frame_errors_mm(noisy, gt, J)},
+                                               {"denoised", kOurs, report::frame_errors_mm(den.joints, gt, J)}}));
+  plot("denoise_joints.svg", report::bar_chart("Denoising: error per joint", "mm", canonical_body().names,
+                                               {{"noisy", kBad, report::joint_errors_mm(noisy, gt, J)},
+                                                {"denoised", kOurs, report::joint_errors_mm(den.joints, gt, J)}}));
+  plot("fields.svg", report::line_plot("Pose field over time (0 = plausible)", "frame", "f_pose",
+                                       {{"motion", kGt, slice(clean.pose)}, {"denoised", kOurs, slice(den_scores.pose)}}));
+  std::vector<double> gap_s(size_t(T), NAN), gap_n(size_t(T), NAN);
+  const auto fs = report::frame_errors_mm(js, gt, J), fn = report::frame_errors_mm(jn, gt, J);
+  for (int t = g0; t < g1; ++t) gap_s[size_t(t)] = fs[size_t(t)], gap_n[size_t(t)] = fn[size_t(t)];
+  plot("inbetween_error.svg", report::line_plot("In-betweening: joint error in the gap", "frame", "mm",
+                                                {{"SLERP/LERP", kBad, gap_s}, {"NRMF", kOurs, gap_n}}));
+  plot("fit2d_error.svg", report::line_plot("Monocular fitting: joint error per frame", "frame", "mm",
+                                            {{"per-frame guess", kBad, report::frame_errors_mm(init, gt, J)},
+                                             {"fitted", kOurs, report::frame_errors_mm(fit.joints, gt, J)}}));
+
+  const double total = seconds_since(t0);
+  metrics["timings_s"] = {{"total", total}};
+  metrics["files"] = plots;
+  io::write_file_atomic(dir + "metrics.json", metrics.dump(2) + "\n");
+  io::write_file_atomic(dir + "index.html", report::demo_page(metrics));
   write_metrics(o, metrics);
-  std::printf("nrmf demo: %s, %d frames; BVH round trip max error %.2e m; re-integration error %.2e rad\n", source.c_str(),
-              m.frames, bvh_err, int_err);
-  if (!fields.is_null())
-    std::printf("nrmf demo: field values, clean vs corrupted (0.3 rad per joint): pose %.4f vs %.4f, velocity %.4f vs %.4f, "
-                "acceleration %.4f vs %.4f\n",
-                fields["clean_mean"]["pose"].get<double>(), fields["corrupted_0.3rad_mean"]["pose"].get<double>(),
-                fields["clean_mean"]["velocity"].get<double>(), fields["corrupted_0.3rad_mean"]["velocity"].get<double>(),
-                fields["clean_mean"]["acceleration"].get<double>(), fields["corrupted_0.3rad_mean"]["acceleration"].get<double>());
-  if (!denoise.is_null())
-    std::printf("nrmf demo: denoising (4 cm noise): MPJPE %.1f mm -> %.1f mm in %.2f s (denoised.bvh)\n",
-                denoise["mpjpe_noisy_mm"].get<double>(), denoise["mpjpe_denoised_mm"].get<double>(), denoise["seconds"].get<double>());
-  std::printf("nrmf demo: report written to %s/index.html (%.2f s)\n", a.out.c_str(), seconds);
+  std::printf("nrmf demo: %s, %d frames\n", source.c_str(), T);
+  std::printf("nrmf demo: denoising (4 cm noise): MPJPE %.1f -> %.1f mm, Acc %.1f -> %.1f m/s^2\n",
+              metrics["denoise"]["noisy"]["mpjpe_mm"].get<double>(), metrics["denoise"]["denoised"]["mpjpe_mm"].get<double>(),
+              metrics["denoise"]["noisy"]["acc_error_m_s2"].get<double>(), metrics["denoise"]["denoised"]["acc_error_m_s2"].get<double>());
+  std::printf("nrmf demo: in-betweening frames %d..%d: gap MPJPE SLERP %.1f mm, NRMF %.1f mm\n", g0, g1 - 1,
+              metrics["inbetween"]["slerp_gap_mpjpe_mm"].get<double>(), metrics["inbetween"]["nrmf_gap_mpjpe_mm"].get<double>());
+  std::printf("nrmf demo: monocular fitting: MPJPE %.1f -> %.1f mm, Acc %.1f -> %.1f m/s^2\n",
+              metrics["fit2d"]["init"]["mpjpe_mm"].get<double>(), metrics["fit2d"]["fitted"]["mpjpe_mm"].get<double>(),
+              metrics["fit2d"]["init"]["acc_error_m_s2"].get<double>(), metrics["fit2d"]["fitted"]["acc_error_m_s2"].get<double>());
+  std::printf("nrmf demo: report written to %sindex.html (%.1f s)\n", dir.c_str(), total);
 }
 
 }  // namespace
 
 void register_demo(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DemoArgs>();
-  CLI::App* c = app.add_subcommand("demo", "Run the main job on a motion it makes itself (or --in FILE.bvh) and write a report folder");
-  c->add_option("--in", a->in, "Use this BVH instead of the built-in synthetic walk");
+  CLI::App* c = app.add_subcommand("demo", "Generate (or --in FILE.bvh) a motion, corrupt it, run denoise, inbetween and fit2d, write a report");
+  c->add_option("--in", a->in, "Use this motion (BVH) instead of a generated one");
   c->add_option("--out", a->out, "Report folder")->capture_default_str();
-  c->add_option("--frames", a->frames, "Frames of the synthetic walk")->capture_default_str();
+  c->add_option("--frames", a->frames, "Frames of the generated motion")->capture_default_str();
   add_common_options(c, o);
   c->callback([a, &o] { run_demo(*a, o); });
 }

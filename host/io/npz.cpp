@@ -118,7 +118,7 @@ std::string format(const Members& members, bool compress) {
       data.assign(reinterpret_cast<const char*>(buf.data()), z.total_out);
       deflateEnd(&z);
     }
-    const uint32_t offset = uint32_t(out.size());
+    const uint32_t offset = uint32_t(out.size()), usize = uint32_t(bytes.size()), csize = uint32_t(data.size());
     auto header = [&](std::string& h, bool is_central) {
       put32(h, is_central ? kCentral : kLocal);
       if (is_central) put16(h, 20);
@@ -128,8 +128,8 @@ std::string format(const Members& members, bool compress) {
       put16(h, 0);
       put16(h, 0x21);
       put32(h, crc);
-      put32(h, uint32_t(data.size()));
-      put32(h, uint32_t(bytes.size()));
+      put32(h, csize);
+      put32(h, usize);
       put16(h, uint32_t(name.size()));
       put16(h, 0);
       if (is_central) {

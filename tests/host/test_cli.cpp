@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <sys/wait.h>
@@ -95,7 +96,18 @@ TEST(Cli, DemoWritesReport) {
   const fs::path dir = test::scratch("cli_demo");
   const Result r = run("demo --out " + (dir / "report").string());
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy", "denoised.bvh"}) EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  for (const char* f : {"index.html", "metrics.json", "motion.bvh", "joints.npy", "noisy.npy", "denoised.bvh", "inbetween.bvh", "fit2d.bvh",
+                        "keypoints.npy", "camera.json", "init.npy", "view_denoise.html", "view_inbetween.html", "view_fit2d.html",
+                        "denoise_error.svg", "denoise_joints.svg", "fields.svg", "inbetween_error.svg", "fit2d_error.svg"})
+    EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
+  // The numbers of the report: every task improves on its corrupted input.
+  const auto m = nlohmann::json::parse(io::read_file((dir / "report" / "metrics.json").string()));
+  EXPECT_LT(m["denoise"]["denoised"]["mpjpe_mm"].get<double>(), 0.6 * m["denoise"]["noisy"]["mpjpe_mm"].get<double>());
+  EXPECT_LT(m["fit2d"]["fitted"]["mpjpe_mm"].get<double>(), 0.6 * m["fit2d"]["init"]["mpjpe_mm"].get<double>());
+  EXPECT_LT(m["fit2d"]["fitted"]["acc_error_m_s2"].get<double>(), 0.4 * m["fit2d"]["init"]["acc_error_m_s2"].get<double>());
+  // The files it names are the ones a user can feed back to the commands.
+  const Result again = run("denoise --backend cpu --in " + (dir / "report" / "noisy.npy").string() + " --out " + (dir / "clean.npy").string());
+  EXPECT_EQ(again.code, 0) << again.err;
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
   fs::remove_all(dir);
 }

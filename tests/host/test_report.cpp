@@ -1,0 +1,98 @@
+// Reports (host/report/): SVG plots hold what they were given, the viewer page carries its data,
+// and in headless Chromium the page draws a skeleton and redraws when the slider moves.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "host/motion/synthetic.hpp"
+#include "host/report/plots.hpp"
+#include "host/report/viewer.hpp"
+#include "kernels/error.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using namespace nrmf::test;
+
+namespace {
+
+size_t count(const std::string& s, const std::string& what) {
+  size_t n = 0;
+  for (size_t p = 0; (p = s.find(what, p)) != std::string::npos; p += what.size()) ++n;
+  return n;
+}
+
+report::Scene walk_scene(int frames) {
+  const Motion m = synthetic_walk(frames);
+  report::Scene s;
+  s.title = "walk";
+  s.parents = m.skeleton.parents;
+  s.feet = {10, 11};
+  s.tracks = {{"truth", "#888888", m.joint_positions()}, {"other", "#4e79a7", synthetic_walk(frames + 5).joint_positions()}};
+  s.tracks[1].joints.resize(s.tracks[0].joints.size());
+  return s;
+}
+
+}  // namespace
+
+TEST(Plots, LinePlotDrawsEverySeriesAndBreaksAtGaps) {
+  const std::string svg = report::line_plot("t <&>", "frame", "mm", {{"a", "red", {1, 2, 3, 4}}, {"b", "blue", {4, NAN, 2, 1}}});
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_EQ(count(svg, "<path"), 2u);
+  EXPECT_EQ(count(svg, "M"), 3u) << "series b restarts after its NaN";  // "M" only starts path segments here
+  EXPECT_NE(svg.find("t &lt;&amp;&gt;"), std::string::npos) << "titles are escaped";
+  EXPECT_EQ(count(svg, "<svg"), count(svg, "</svg>"));
+}
+
+TEST(Plots, BarChartHasOneBarPerLabelAndSeries) {
+  const std::string svg = report::bar_chart("per joint", "mm", {"hip", "knee", "ankle"}, {{"a", "red", {1, 2, 3}}, {"b", "blue", {3, 2, 1}}});
+  EXPECT_EQ(count(svg, "<title>"), 6u);
+  EXPECT_NE(svg.find("<title>knee b: 2</title>"), std::string::npos);
+}
+
+TEST(Viewer, PageCarriesItsDataAndNeedsNoNetwork) {
+  const report::Scene s = walk_scene(30);
+  const std::string html = report::viewer_html(s);
+  const size_t a = html.find("id=\"data\">") + 10, b = html.find("</script>", a);
+  const auto data = nlohmann::json::parse(html.substr(a, b - a));
+  ASSERT_EQ(data["tracks"].size(), 2u);
+  EXPECT_EQ(data["tracks"][0]["p"].size(), 30u * 22 * 3);
+  EXPECT_NEAR(data["tracks"][0]["p"][4].get<double>(), s.tracks[0].joints[1].y(), 5e-4);
+  for (const char* remote : {"http://", "https://", "src=\"//"}) EXPECT_EQ(html.find(remote), std::string::npos) << remote;
+  EXPECT_THROW(report::viewer_html(report::Scene{}), Error);
+}
+
+// Headless Chromium (Debian `chromium`): fails in CI when it is missing, skips visibly elsewhere.
+TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
+  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
+    if (std::getenv("CI")) FAIL() << "chromium is not installed";
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
+  }
+  const fs::path dir = scratch("viewer");
+  const fs::path page = dir / "view.html";
+  write_text(page, report::viewer_html(walk_scene(60)));
+  const Result r = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const size_t a = r.out.find("<pre id=\"selftest\">");
+  ASSERT_NE(a, std::string::npos) << r.out.substr(0, 400);
+  const size_t b = r.out.find("</pre>", a);
+  const auto st = nlohmann::json::parse(r.out.substr(a + 19, b - a - 19));
+  EXPECT_EQ(st["frames"], 60);
+  EXPECT_EQ(st["tracks"], 2);
+  EXPECT_GT(st["drawn_center_pixels"].get<int>(), 500) << "no skeleton in the middle of the canvas";
+  EXPECT_GT(st["changed_pixels"].get<int>(), 200) << "moving the slider did not change the picture";
+  EXPECT_EQ(st["frame_after"], 30);
+  // A page without tracks to move would not change: the same check on a still motion.
+  report::Scene still = walk_scene(60);
+  for (auto& t : still.tracks)
+    for (size_t i = 0; i < t.joints.size(); ++i) t.joints[i] = t.joints[i % 22];
+  write_text(page, report::viewer_html(still));
+  const Result r2 = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
+  const size_t c = r2.out.find("<pre id=\"selftest\">");
+  ASSERT_NE(c, std::string::npos);
+  const auto st2 = nlohmann::json::parse(r2.out.substr(c + 19, r2.out.find("</pre>", c) - c - 19));
+  EXPECT_LT(st2["changed_pixels"].get<int>(), 100) << "a still motion changed when the slider moved: the check is not measuring frames";
+  EXPECT_GT(st2["drawn_center_pixels"].get<int>(), 500);
+  fs::remove_all(dir);
+}
