@@ -46,6 +46,8 @@ add_executable(nrmf
   cli/commands_fields.cpp
   cli/backend.cpp
   cli/demo.cpp
+  cli/batch.cpp
+  cli/progress.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
 # CLI11 and nlohmann-json are header-only and dominate the command files' compile time.

@@ -32,6 +32,7 @@ if [ -x build/nrmf ]; then
   [ -n "$first" ] && build/nrmf convert --in "$first" --out "$seeds/bvh/canonical.bvh" --joints "$seeds/npy/joints.npy" >/dev/null 2>&1 || true
 fi
 
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0"
 status=0
 for t in "${TARGETS[@]}"; do
   mkdir -p "build-fuzz/corpus/$t"

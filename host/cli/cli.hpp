@@ -18,6 +18,7 @@ struct CommonOptions {
   uint64_t seed = 0;
   std::string metrics_out;
   std::string vk_device;        // --vk-device INDEX|NAME (else NRMF_VK_DEVICE)
+  nlohmann::json* capture = nullptr;  // batch runs collect each file's metrics here instead
 };
 
 // Adds --model, --backend, --threads, --seed, --metrics-out to a subcommand.

@@ -4,7 +4,9 @@
 #include <filesystem>
 
 #include "host/cli/backend.hpp"
+#include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
+#include "host/cli/progress.hpp"
 #include "kernels/vulkan/field_evaluator.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/fields/train_model.hpp"
@@ -91,6 +93,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
 
 struct ScoreArgs {
   std::string in, out;
+  bool force = false;
 };
 
 void run_score(const ScoreArgs& a, const CommonOptions& o) {
@@ -133,6 +136,7 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
 
 struct ProjectArgs {
   std::string in, out, rule = "group";
+  bool force = false;
   ProjectionOptions opt;
 };
 
@@ -223,6 +227,7 @@ std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {
 
 struct DenoiseArgs {
   std::string in, out, bvh;
+  bool force = false;
 };
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
@@ -238,7 +243,10 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   tto::DenoiseOptions opt;
   opt.fields = backend_fields(backend);
+  Progress progress("nrmf denoise", opt.stage1_iterations + opt.stage2_iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
   const tto::DenoiseResult r = tto::denoise(model, y, T, opt);
+  progress.finish();
   write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
                r.seconds_init, r.seconds_stage1, r.seconds_stage2);
@@ -257,6 +265,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, method = "nrmf";
+  bool force = false;
 };
 
 void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
@@ -275,10 +284,13 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
   opt.fields = backend_fields(backend);
+  Progress progress("nrmf inbetween", opt.iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
   std::vector<tto::StageReport> stages(a.method == "nrmf" ? 1 : 0);
   const Motion out = a.method == "slerp" ? tto::slerp_inbetween(m, start, end)
                      : a.method == "hold" ? tto::hold_inbetween(m, start, end)
                                           : tto::nrmf_inbetween(model, m, start, end, opt, &stages[0]);
+  progress.finish();
   const auto t2 = std::chrono::steady_clock::now();
   const std::string bvh_bytes = bvh::format(to_bvh(out));
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
@@ -326,6 +338,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh;
+  bool force = false;
 };
 
 void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
@@ -352,7 +365,10 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   tto::Fit2dOptions opt;
   opt.fields = backend_fields(backend);
+  Progress progress("nrmf fit2d", opt.iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
   const tto::DenoiseResult r = tto::fit2d(model, cam, kp_clean.data, init, T, opt);
+  progress.finish();
   write_fit(r, a.out, a.bvh);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},
@@ -373,9 +389,23 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (required for now)");
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
-  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH");
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_fit2d(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->keypoints)) return run_fit2d(*a, o);
+    if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    // Per keypoint file X.npy: --init and --camera may be folders holding X.npy and X.json.
+    run_batch("fit2d", a->keypoints, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      Fit2dArgs b = *a;
+      const std::string s = stem_of(in);
+      b.keypoints = in, b.out = out;
+      if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
+      if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
+      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
+      run_fit2d(b, each);
+    });
+  });
 }
 
 void register_generate(CLI::App& app, CommonOptions& o) {
@@ -399,18 +429,38 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_inbetween(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_inbetween(*a, o);
+    if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
+    run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      InbetweenArgs b = *a;
+      b.in = in, b.out = out;
+      if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+      run_inbetween(b, each);
+    });
+  });
 }
 
 void register_denoise(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DenoiseArgs>();
   CLI::App* c = app.add_subcommand("denoise", "Noisy 3-D joints (T,22,3) -> clean joints by test-time optimisation with the motion prior");
-  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order")->required();
+  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
-  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH");
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_denoise(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_denoise(*a, o);
+    if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      DenoiseArgs b = *a;
+      b.in = in, b.out = out;
+      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
+      run_denoise(b, each);
+    });
+  });
 }
 
 void register_project(CLI::App& app, CommonOptions& o) {
@@ -424,8 +474,16 @@ void register_project(CLI::App& app, CommonOptions& o) {
   c->add_option("--alpha", a->opt.alpha, "Step size factor (step = alpha * f per joint)")->capture_default_str();
   c->add_option("--iterations", a->opt.max_iterations, "Maximum iterations")->capture_default_str();
   c->add_option("--tolerance", a->opt.tolerance, "Converged when f <= tolerance")->capture_default_str();
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_project(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_project(*a, o);
+    run_batch("project", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      ProjectArgs b = *a;
+      b.in = in, b.out = out;
+      run_project(b, each);
+    });
+  });
 }
 
 void register_train(CLI::App& app, CommonOptions& o) {
@@ -456,8 +514,16 @@ void register_score(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("score", "Per-frame pose, velocity and acceleration field values of a BVH motion");
   c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
   c->add_option("--out", a->out, "CSV: frame,pose,velocity,acceleration")->required();
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_score(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_score(*a, o);
+    run_batch("score", a->in, a->out, {".bvh", ".npz"}, ".csv", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      ScoreArgs b = *a;
+      b.in = in, b.out = out;
+      run_score(b, each);
+    });
+  });
 }
 
 }  // namespace nrmf::cli

@@ -3,6 +3,9 @@
 #include <chrono>
 #include <cstdio>
 
+#include <filesystem>
+
+#include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/import/import.hpp"
@@ -14,6 +17,7 @@ namespace {
 
 struct ConvertArgs {
   std::string in, out, joints, skeleton;
+  bool force = false;
 };
 
 void run_convert(const ConvertArgs& a, const CommonOptions& o) {
@@ -77,13 +81,23 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
 
 void register_convert(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ConvertArgs>();
-  CLI::App* c = app.add_subcommand("convert", "Convert a CMU, Bandai Namco or canonical BVH to the canonical 22-joint body at 30 fps");
-  c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz")->required();
+  CLI::App* c = app.add_subcommand("convert", "Convert a CMU, Bandai Namco or canonical BVH, or an AMASS .npz, to the canonical 22-joint body at 30 fps");
+  c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
-  c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
+  c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy (a folder in batch runs)");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
-  c->callback([a, &o] { run_convert(*a, o); });
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_convert(*a, o);
+    if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
+    run_batch("convert", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      ConvertArgs b = *a;
+      b.in = in, b.out = out;
+      if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+      run_convert(b, each);
+    });
+  });
 }
 
 void register_dataset(CLI::App& app, CommonOptions& o) {

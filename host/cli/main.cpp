@@ -26,6 +26,10 @@ void apply_common_options(const CommonOptions& o) {
 }
 
 void write_metrics(const CommonOptions& o, nlohmann::json metrics) {
+  if (o.capture) {
+    *o.capture = std::move(metrics);
+    return;
+  }
   if (o.metrics_out.empty()) return;
   metrics["version"] = NRMF_VERSION;
   metrics["seed"] = o.seed;

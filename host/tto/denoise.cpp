@@ -121,6 +121,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
     g.clear();
     r.stages.back().record(energy(false, &g));
     adam.step(v, g, rates);
+    if (o.progress) o.progress(it + 1, o.stage1_iterations + (o.stage2 ? o.stage2_iterations : 0));
   }
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
@@ -130,6 +131,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
       g.clear();
       r.stages.back().record(energy(true, &g));
       adam.step(v, g, rates);
+      if (o.progress) o.progress(o.stage1_iterations + it + 1, o.stage1_iterations + o.stage2_iterations);
     }
     r.stages.back().finish();
   }

@@ -24,6 +24,7 @@ struct DenoiseOptions {
   bool stage2 = true;
   double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
   FieldFactory fields = cpu_fields();  // the backend the fields run on
+  std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
 struct DenoiseResult {

@@ -46,6 +46,7 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
     g.clear();
     r.stages.back().record(energy(&g));
     adam.step(v, g, rates);
+    if (o.progress) o.progress(it + 1, o.iterations);
   }
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();

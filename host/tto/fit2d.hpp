@@ -20,6 +20,7 @@ struct Fit2dOptions {
   int iterations = 200;
   double init_sigma = 2.0;
   FieldFactory fields = cpu_fields();  // the backend the fields run on
+  std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
 // kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints (DenoiseResult shape).

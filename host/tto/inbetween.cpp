@@ -66,6 +66,7 @@ Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, c
     if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, &g);
     stage.record(e);
     adam.step(v, g, rates, frozen, true);
+    if (o.progress) o.progress(it + 1, o.iterations);
   }
   stage.finish();
   if (report) *report = stage;

@@ -16,6 +16,7 @@ struct InbetweenOptions {
   double lr_rotation = 0.005, lr_root = 0.002;
   int context = 10;  // known frames on each side that take part in the priors
   FieldFactory fields = cpu_fields();  // the backend the fields run on
+  std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
 // Throws nrmf::Error unless 1 <= start < end <= frames - 1 (a known frame on each side).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -270,5 +271,56 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
   expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "bad.json").string() + " --init " +
                          (dir / "init.npy").string() + " --out " + (dir / "y.npy").string(),
                      dir / "y.npy");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DocsListEveryFlag) {
+  // docs/cli.md has a section per command that names every flag its --help prints.
+  const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/cli.md");
+  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
+    const size_t at = doc.find(std::string("## `nrmf ") + c + "`");
+    ASSERT_NE(at, std::string::npos) << c << " has no section";
+    const std::string section = doc.substr(at, doc.find("\n## ", at + 1) - at);
+    const std::string help = run(std::string(c) + " --help").out;
+    for (size_t p = 0; (p = help.find("--", p)) != std::string::npos;) {
+      size_t e = p + 2;
+      while (e < help.size() && (std::isalnum(static_cast<unsigned char>(help[e])) || help[e] == '-')) ++e;
+      const std::string flag = help.substr(p, e - p);
+      if (flag.size() > 2) EXPECT_NE(section.find(flag), std::string::npos) << c << ": " << flag << " is not in docs/cli.md";
+      p = e;
+    }
+  }
+}
+
+TEST(Cli, BatchRunsSkipFinishedOutputsAndReportBadFiles) {
+  const fs::path dir = test::scratch("cli_batch");
+  fs::create_directories(dir / "in");
+  for (int i = 0; i < 2; ++i) bvh::write(to_bvh(synthetic_walk(20 + 5 * i)), (dir / "in" / ("walk" + std::to_string(i) + ".bvh")).string());
+  write_text(dir / "in" / "broken.bvh", "HIERARCHY\nROOT x\n{\n");
+  const std::string out = (dir / "out").string();
+  Result r = run("convert --in " + (dir / "in").string() + " --out " + out + " --joints " + (dir / "joints").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("failed: " + (dir / "in" / "broken.bvh").string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nrmf: error: 1 of 3 inputs failed"), std::string::npos) << r.err;
+  for (const char* f : {"out/walk0.bvh", "out/walk1.bvh", "joints/walk0.npy", "joints/walk1.npy"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  EXPECT_FALSE(fs::exists(dir / "out" / "broken.bvh"));
+  auto m = nlohmann::json::parse(io::read_file(out + "/metrics.json"));
+  EXPECT_EQ(m["written"], 2);
+  EXPECT_EQ(m["failed"], 1);
+  EXPECT_EQ(bvh::read(out + "/walk1.bvh").frames, 25);
+  // Finished outputs are skipped; --force redoes them; a glob picks the good files only.
+  r = run("convert --in " + (dir / "in").string() + " --out " + out);
+  m = nlohmann::json::parse(io::read_file(out + "/metrics.json"));
+  EXPECT_EQ(m["skipped"], 2);
+  EXPECT_EQ(m["written"], 0);
+  r = run("convert --force --in '" + (dir / "in" / "walk*.bvh").string() + "' --out " + out);
+  EXPECT_EQ(r.code, 0) << r.err;
+  m = nlohmann::json::parse(io::read_file(out + "/metrics.json"));
+  EXPECT_EQ(m["written"], 2);
+  EXPECT_EQ(m["inputs"][0]["metrics"]["command"], "convert");
+  // The outputs feed the next batch command.
+  r = run("score --in " + out + " --out " + (dir / "scores").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "scores" / "walk0.csv"));
   fs::remove_all(dir);
 }

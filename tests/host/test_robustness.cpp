@@ -23,6 +23,7 @@
 #include "host/io/npz.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/synthetic.hpp"
+#include "kernels/error.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
@@ -147,7 +148,7 @@ const std::vector<Row>& rows() {
          write_text(in, "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n"
                         "MOTION\nFrames: 1\nFrame Time: 0.0333333\n0 0 0\n");
        }},
-      {"bvh-directory", kConvert, "is a directory", [](auto& in) { fs::create_directories(in); }},
+      {"bvh-directory", kConvert, "no .bvh, .npz files match", [](auto& in) { fs::create_directories(in); }},
       {"bvh-missing", kConvert, "cannot read", [](auto&) {}},
       {"bvh-unreadable-path", kConvert, "cannot read", [](auto& in) { write_text(in.parent_path() / "plain", "x"); }},
       // NPY joints (denoise)
@@ -170,7 +171,7 @@ const std::vector<Row>& rows() {
        [](auto& in) { npy::Array a = joints(10); a.data[3 * 66 + 5 * 3 + 1] = std::nan(""); write_text(in, raw_npy(a)); }},
       {"npy-inf", kDenoise, "is infinite",
        [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, raw_npy(a)); }},
-      {"npy-directory", kDenoise, "is a directory", [](auto& in) { fs::create_directories(in); }},
+      {"npy-directory", kDenoise, "no .npy files match", [](auto& in) { fs::create_directories(in); }},
       {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
       // 2-D keypoints
       {"keypoints-nan-with-confidence", kFit2dKeypoints, "is NaN",
@@ -281,6 +282,16 @@ INSTANTIATE_TEST_SUITE_P(Table, Hostile, ::testing::ValuesIn(rows()), [](const a
   std::replace(n.begin(), n.end(), '-', '_');
   return n;
 });
+
+// Inputs the fuzzers found (fuzz/regressions/<reader>/) are refused with an nrmf::Error, no crash.
+TEST(Robustness, FuzzFindingsAreRefusedCleanly) {
+  int seen = 0;
+  for (const auto& e : fs::directory_iterator(NRMF_SOURCE_DIR "/fuzz/regressions/model")) {
+    EXPECT_THROW(load_model(e.path().string()), Error) << e.path();
+    ++seen;
+  }
+  EXPECT_GE(seen, 1);
+}
 
 // The documentation lists exactly the rows that are tested.
 TEST(Robustness, DocumentedTableMatchesTheTests) {

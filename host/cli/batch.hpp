@@ -1,0 +1,29 @@
+// Batch processing for the per-file commands (issue 7): --in may be a folder or a glob; one output
+// per input in the --out folder, finished outputs skipped unless --force, a bad file reported and
+// passed over, an aggregate metrics file, exit code 1 if any input failed.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/cli/cli.hpp"
+
+namespace nrmf::cli {
+
+// A directory, or a pattern with *, ? or [.
+bool is_batch_input(const std::string& in);
+
+// The files of a directory (recursively) or a glob whose extension is one of `extensions`, sorted.
+std::vector<std::string> expand_inputs(const std::string& in, const std::vector<std::string>& extensions);
+
+// The file name of `path` without its extension.
+std::string stem_of(const std::string& path);
+
+// Runs `one(in, out, options)` for every input, out = OUT_DIR/<stem><out_ext>. Writes the aggregate
+// to --metrics-out or OUT_DIR/metrics.json. Throws after the last input if any failed.
+void run_batch(const std::string& command, const std::string& in, const std::string& out_dir,
+               const std::vector<std::string>& extensions, const std::string& out_ext, bool force, const CommonOptions& o,
+               const std::function<void(const std::string& in, const std::string& out, const CommonOptions& o)>& one);
+
+}  // namespace nrmf::cli

@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Writes docs/cli.md from the commands' own --help (run after changing a flag: scripts/cli_doc.py).
+Cli.DocsListEveryFlag fails when the page misses a flag."""
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+NRMF = str(ROOT / "build" / "nrmf")
+COMMANDS = [
+    ("info", "What this build can do: version, backends, Vulkan devices, the model and the data directory.", "build/nrmf info"),
+    ("convert", "Any supported motion → the canonical 22-joint body at 30 fps in metres (`docs/import.md`, `docs/formats.md`).",
+     "build/nrmf convert --in ../shared/data/cmu/01_01.bvh --out walk.bvh --joints walk.npy\n"
+     "build/nrmf convert --in subject.npz --skeleton SMPLH_NEUTRAL.npz --out subject.bvh"),
+    ("dataset", "Every motion under the data directories → one HDF5 data set of canonical motions and their states (`docs/dataset.md`).",
+     "build/nrmf dataset --out set.h5"),
+    ("check", "Reads a file as the commands would and says what it holds or why it is unusable.", "build/nrmf check --in walk.npy"),
+    ("train", "Trains the three fields; progress with ETA on stderr, checkpoints beside OUT, resumable "
+     "(`docs/field-targets.md`, `docs/model-format.md`).", "build/nrmf train --out models/mine.h5 --samples 300000 --steps 6000 --seed 0"),
+    ("score", "Per-frame field values: `frame,pose,velocity,acceleration` (the last frames have no forward-difference "
+     "velocity/acceleration).", "build/nrmf score --in walk.bvh --out scores.csv"),
+    ("project", "RMF-Grad: every frame's pose projected onto the pose field's zero-level set.",
+     "build/nrmf project --in walk.bvh --out projected.bvh --metrics-out project.json"),
+    ("denoise", "Noisy joints → clean joints by test-time optimisation (IK initialisation, Stage I data + pose prior + "
+     "smoothness, Stage II + velocity and acceleration priors).", "build/nrmf denoise --in nrmf-demo/noisy.npy --out clean.npy --bvh clean.bvh"),
+    ("inbetween", "Fills frames START..END−1 (their values are ignored) and keeps all others.",
+     "build/nrmf inbetween --in walk.bvh --gap 60:90 --out filled.bvh"),
+    ("fit2d", "2-D keypoints and a pinhole camera → 3-D joints, starting from a per-frame 3-D estimate.",
+     "build/nrmf fit2d --keypoints nrmf-demo/keypoints.npy --camera nrmf-demo/camera.json --init nrmf-demo/init.npy --out fit.npy"),
+    ("generate", "K motions of N frames rolled out by the RMF-Integrator from random states projected onto the fields "
+     "(root held in place).", "build/nrmf generate --frames 120 --count 4 --out gen.npy --bvh-prefix gen"),
+    ("demo", "The main job (the README's first command): a report folder with every task on one motion.",
+     "build/nrmf demo\nbuild/nrmf demo --in walk.bvh --out my-report"),
+]
+INTRO = """# The `nrmf` command
+
+<!-- Written by scripts/cli_doc.py from the commands' --help; edit the script, not this page. -->
+
+One executable, `build/nrmf`, with the subcommands below (DESIGN §4). Exit code 0 on success; 1 on
+an input or runtime error with one line `nrmf: error: …` on stderr and no partial output; 2 on a
+usage error. Every output is written to a temporary file and renamed into place.
+
+Common flags (every command): `--model PATH` (default: the shipped `models/nrmf.h5`),
+`--backend auto|cpu|vulkan` (`auto`: a GPU Vulkan device if there is one, else the CPU path),
+`--vk-device INDEX|NAME` (or `NRMF_VK_DEVICE`), `--threads N` (0: all cores), `--seed N`,
+`--metrics-out FILE.json` (timings per stage, iterations, energies, convergence, version, seed,
+threads). Environment: `NRMF_DATA` (the data directory), `NRMF_VK_VALIDATION=1` (Vulkan
+validation layer).
+
+## Batch processing
+
+`convert`, `score`, `project`, `denoise`, `inbetween` and `fit2d` (its `--keypoints`) accept a
+folder (searched recursively) or a quoted glob as input; `--out` is then a folder that receives
+one output per input, named after the input (`walk.bvh` → `OUT/walk.csv` for `score`). Secondary
+outputs (`--joints`, `--bvh`) become folders too, and for `fit2d` `--init` and `--camera` may be
+folders holding `X.npy` and `X.json` for each keypoint file `X.npy`. Outputs that exist are
+skipped unless `--force`; a bad input is reported and passed over; the aggregate (per input: in,
+out, status, error or metrics) goes to `OUT/metrics.json` or `--metrics-out`; the exit code is 1
+if any input failed.
+
+```sh
+build/nrmf convert --in ../shared/data/cmu --out canon --joints canon-joints
+build/nrmf score --in 'canon/*.bvh' --out scores
+```
+
+Long work shows progress on stderr: a bar with ETA when stderr is a terminal, a line every few
+seconds otherwise (`train`, the optimisation tasks, batch runs).
+
+The flag lists below are the commands' own `--help` (`Cli.DocsListEveryFlag` checks that this
+page names every flag).
+"""
+out = [INTRO]
+for name, what, example in COMMANDS:
+    help_text = subprocess.run([NRMF, name, "--help"], capture_output=True, text=True, check=True).stdout.rstrip()
+    out += [f"## `nrmf {name}`", "", what, "", "```sh", example, "```", "", "```", help_text, "```", ""]
+(ROOT / "docs" / "cli.md").write_text("\n".join(out))
+sys.exit(0)
