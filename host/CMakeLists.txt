@@ -48,6 +48,7 @@ add_executable(nrmf
   cli/demo.cpp
   cli/batch.cpp
   cli/progress.cpp
+  cli/task_report.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
 # CLI11 and nlohmann-json are header-only and dominate the command files' compile time.

@@ -7,6 +7,7 @@
 #include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
 #include "host/cli/progress.hpp"
+#include "host/cli/task_report.hpp"
 #include "kernels/vulkan/field_evaluator.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/fields/train_model.hpp"
@@ -226,7 +227,7 @@ std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {
 }
 
 struct DenoiseArgs {
-  std::string in, out, bvh;
+  std::string in, out, bvh, report;
   bool force = false;
 };
 
@@ -248,6 +249,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const tto::DenoiseResult r = tto::denoise(model, y, T, opt);
   progress.finish();
   write_fit(r, a.out, a.bvh);
+  if (!a.report.empty()) write_task_report(a.report, "denoise", {{"input", "#e15759", y}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
                r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
@@ -264,7 +266,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 }
 
 struct InbetweenArgs {
-  std::string in, gap, out, joints, method = "nrmf";
+  std::string in, gap, out, joints, report, method = "nrmf";
   bool force = false;
 };
 
@@ -296,6 +298,9 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
   io::write_file_atomic(a.out, bvh_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  if (!a.report.empty())
+    write_task_report(a.report, "inbetween", {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
+                      model.fields[0].params.empty() ? load_model_option(o) : model, out);
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
   write_metrics(o, {{"command", "inbetween"},
@@ -337,7 +342,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh;
+  std::string keypoints, camera, init, out, bvh, report;
   bool force = false;
 };
 
@@ -370,6 +375,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const tto::DenoiseResult r = tto::fit2d(model, cam, kp_clean.data, init, T, opt);
   progress.finish();
   write_fit(r, a.out, a.bvh);
+  if (!a.report.empty()) write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o, {{"command", "fit2d"},
                     {"frames", T},
@@ -390,6 +396,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (required for now)");
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -403,6 +410,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
       if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
       if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
       if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
+      if (!a->report.empty()) b.report = a->report + "/" + s;
       run_fit2d(b, each);
     });
   });
@@ -429,6 +437,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
+  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -438,6 +447,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
       InbetweenArgs b = *a;
       b.in = in, b.out = out;
       if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
       run_inbetween(b, each);
     });
   });
@@ -449,6 +459,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -458,6 +469,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
       DenoiseArgs b = *a;
       b.in = in, b.out = out;
       if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
+      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
       run_denoise(b, each);
     });
   });

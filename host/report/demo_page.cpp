@@ -38,7 +38,8 @@ std::string demo_page(const nlohmann::json& m) {
   s += "<h2>Denoising</h2><p>N(0, 4 cm) on every joint coordinate → <code>nrmf denoise</code>. "
        "<a href=\"view_denoise.html\">Open the viewer</a> · <a href=\"noisy.npy\">noisy.npy</a> · <a href=\"denoised.bvh\">denoised.bvh</a> · " +
        f1(d["seconds"]) + " s</p><table>" + kHead + row("noisy input", d["noisy"]) + row("denoised", d["denoised"]) +
-       "</table><p><img src=\"denoise_error.svg\" alt=\"error per frame\"></p><p><img src=\"denoise_joints.svg\" alt=\"error per joint\"></p>"
+       "</table><iframe src=\"view_denoise.html\" title=\"denoising viewer\" width=\"860\" height=\"780\" style=\"border:0\"></iframe>"
+       "<p><img src=\"denoise_error.svg\" alt=\"error per frame\"></p><p><img src=\"denoise_joints.svg\" alt=\"error per joint\"></p>"
        "<p><img src=\"fields.svg\" alt=\"pose field over time\"></p>";
   s += "<h2>In-betweening</h2><p>Frames " + std::to_string(ib["gap"][0].get<int>()) + ".." + std::to_string(ib["gap"][1].get<int>() - 1) +
        " unknown → <code>nrmf inbetween</code>. <a href=\"view_inbetween.html\">Open the viewer</a> · <a href=\"inbetween.bvh\">inbetween.bvh</a> · " +

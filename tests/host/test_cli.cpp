@@ -106,9 +106,25 @@ TEST(Cli, DemoWritesReport) {
   EXPECT_LT(m["denoise"]["denoised"]["mpjpe_mm"].get<double>(), 0.6 * m["denoise"]["noisy"]["mpjpe_mm"].get<double>());
   EXPECT_LT(m["fit2d"]["fitted"]["mpjpe_mm"].get<double>(), 0.6 * m["fit2d"]["init"]["mpjpe_mm"].get<double>());
   EXPECT_LT(m["fit2d"]["fitted"]["acc_error_m_s2"].get<double>(), 0.4 * m["fit2d"]["init"]["acc_error_m_s2"].get<double>());
-  // The files it names are the ones a user can feed back to the commands.
-  const Result again = run("denoise --backend cpu --in " + (dir / "report" / "noisy.npy").string() + " --out " + (dir / "clean.npy").string());
+  // The files it names are the ones a user can feed back to the commands, here with --report.
+  const Result again = run("denoise --backend cpu --in " + (dir / "report" / "noisy.npy").string() + " --out " + (dir / "clean.npy").string() +
+                           " --report " + (dir / "task").string());
   EXPECT_EQ(again.code, 0) << again.err;
+  for (const char* f : {"view.html", "change.svg", "fields.svg"}) EXPECT_TRUE(fs::exists(dir / "task" / f)) << f;
+  EXPECT_NE(io::read_file((dir / "report" / "index.html").string()).find("<iframe src=\"view_denoise.html\""), std::string::npos);
+  // In a browser the report's viewer draws the skeletons and moves them (the README's done-when).
+  if (std::system("command -v chromium >/dev/null 2>&1") == 0) {
+    const Result b = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" +
+                                 (dir / "report" / "view_denoise.html").string() + "#selftest'");
+    const size_t at = b.out.find("<pre id=\"selftest\">");
+    ASSERT_NE(at, std::string::npos) << b.err;
+    const auto st = nlohmann::json::parse(b.out.substr(at + 19, b.out.find("</pre>", at) - at - 19));
+    EXPECT_EQ(st["tracks"], 3);
+    EXPECT_GT(st["drawn_center_pixels"].get<int>(), 500);
+    EXPECT_GT(st["changed_pixels"].get<int>(), 200);
+  } else if (std::getenv("CI")) {
+    ADD_FAILURE() << "chromium is not installed";
+  }
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
   fs::remove_all(dir);
 }

@@ -1,0 +1,39 @@
+// `--report DIR` pages and plots of the tasks (host/cli/task_report.hpp).
+#include "host/cli/task_report.hpp"
+
+#include <filesystem>
+
+#include "host/fields/scoring.hpp"
+#include "host/io/text_file.hpp"
+#include "host/report/motion_metrics.hpp"
+#include "host/report/plots.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+void write_task_report(const std::string& dir, const std::string& title, const std::vector<report::Track>& tracks, const Model& model,
+                       const Motion& result) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
+  report::Scene s;
+  s.title = title;
+  s.note = "nrmf " + title + ": the input and the result.";
+  const Skeleton& b = canonical_body();
+  s.parents = b.parents;
+  s.feet = {b.index_of("left_ankle"), b.index_of("right_ankle"), b.index_of("left_foot"), b.index_of("right_foot")};
+  s.tracks = tracks;
+  io::write_file_atomic(dir + "/view.html", report::viewer_html(s));
+  io::write_file_atomic(dir + "/change.svg",
+                        report::line_plot(title + ": how far each frame moved", "frame", "mm",
+                                          {{"mean joint distance, input to result", "#4e79a7",
+                                            report::frame_errors_mm(tracks.front().joints, tracks.back().joints, kCanonicalJoints)}}));
+  const FrameScores f = score_motion(model, result, &mlp::make_fast_evaluator);
+  io::write_file_atomic(dir + "/fields.svg",
+                        report::line_plot(title + ": field values of the result", "frame", "f",
+                                          {{"pose", "#4e79a7", {f.pose.begin(), f.pose.end()}},
+                                           {"velocity", "#f28e2b", {f.velocity.begin(), f.velocity.end()}},
+                                           {"acceleration", "#59a14f", {f.acceleration.begin(), f.acceleration.end()}}}));
+}
+
+}  // namespace nrmf::cli
