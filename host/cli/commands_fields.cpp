@@ -328,7 +328,12 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   tto::GenerateOptions opt;
   opt.integrator.fields = backend_fields(backend);
   std::vector<Motion> motions(size_t(a.count));
-  for (int k = 0; k < a.count; ++k) motions[size_t(k)] = tto::generate_motion(model, a.frames, o.seed * 1000003 + uint64_t(k), opt);
+  Progress progress("nrmf generate", a.count, "motions");
+  for (int k = 0; k < a.count; ++k) {
+    motions[size_t(k)] = tto::generate_motion(model, a.frames, o.seed * 1000003 + uint64_t(k), opt);
+    progress.update(k + 1);
+  }
+  progress.finish();
   npy::Array out;
   out.shape = {a.count, a.frames, kCanonicalJoints, 3};
   for (const Motion& m : motions)
