@@ -207,10 +207,7 @@ FieldFactory backend_fields(const Backend& b) {
 // The joints (T,22,3) as .npy and, when asked, the motion as a BVH; both are formatted before
 // either is written.
 void write_fit(const tto::DenoiseResult& r, const std::string& npy_path, const std::string& bvh_path) {
-  npy::Array out;
-  out.shape = {r.motion.frames, kCanonicalJoints, 3};
-  for (const auto& p : r.joints) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
-  const std::string npy_bytes = npy::format(out);
+  const std::string npy_bytes = npy::format(positions_array(r.joints, r.motion.frames));
   const std::string bvh_bytes = bvh_path.empty() ? "" : bvh::format(to_bvh(r.motion));
   io::write_file_atomic(npy_path, npy_bytes);
   if (!bvh_path.empty()) io::write_file_atomic(bvh_path, bvh_bytes);
@@ -281,7 +278,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Motion m = import_file(a.in).motion;
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
-  const Model model = a.method == "nrmf" ? load_model_option(o) : Model{};
+  // The baselines need no model, unless the report scores their result.
+  const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
@@ -300,7 +298,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
   if (!a.report.empty())
     write_task_report(a.report, "inbetween", {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
-                      model.fields[0].params.empty() ? load_model_option(o) : model, out);
+                      model, out);
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
   write_metrics(o, {{"command", "inbetween"},

@@ -39,16 +39,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-report::Scene scene(const std::string& title, const std::string& note, const std::vector<report::Track>& tracks) {
-  report::Scene s;
-  s.title = title;
-  s.note = note;
-  s.parents = canonical_body().parents;
-  const Skeleton& b = canonical_body();
-  s.feet = {b.index_of("left_ankle"), b.index_of("right_ankle"), b.index_of("left_foot"), b.index_of("right_foot")};
-  s.tracks = tracks;
-  return s;
-}
 
 nlohmann::json errors(const Joints& x, const Joints& gt, int frames) {
   return {{"mpjpe_mm", report::mpjpe_mm(x, gt)}, {"acc_error_m_s2", report::acc_error(x, gt, frames, kCanonicalJoints)}};
@@ -69,12 +59,6 @@ std::string camera_json(const Camera& c) {
   for (int r = 0; r < 3; ++r) j["R"].push_back({c.R(r, 0), c.R(r, 1), c.R(r, 2)});
   j["t"] = {c.t.x(), c.t.y(), c.t.z()};
   return j.dump(1) + "\n";
-}
-
-npy::Array joints_array(const Joints& x, int frames) {
-  npy::Array a{{frames, kCanonicalJoints, 3}, {}};
-  for (const auto& p : x) a.data.insert(a.data.end(), {p.x(), p.y(), p.z()});
-  return a;
 }
 
 std::vector<double> slice(const std::vector<float>& v) { return {v.begin(), v.end()}; }
@@ -117,7 +101,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   auto ts = std::chrono::steady_clock::now();
   Joints noisy = gt;
   for (auto& p : noisy) p += 0.04 * Vector3d(unit(rng), unit(rng), unit(rng));
-  npy::write(joints_array(noisy, T), dir + "noisy.npy");
+  npy::write(positions_array(noisy, T), dir + "noisy.npy");
   const tto::DenoiseResult den = tto::denoise(model, noisy, T, tto::DenoiseOptions{});
   bvh::write(to_bvh(den.motion), dir + "denoised.bvh");
   const FrameScores den_scores = score_motion(model, den.motion, &mlp::make_fast_evaluator);
@@ -152,7 +136,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   }
   io::write_file_atomic(dir + "camera.json", camera_json(cam));
   npy::write(npy::Array{{T, J, 3}, kp}, dir + "keypoints.npy");
-  npy::write(joints_array(init, T), dir + "init.npy");
+  npy::write(positions_array(init, T), dir + "init.npy");
   const tto::DenoiseResult fit = tto::fit2d(model, cam, kp, init, T, tto::Fit2dOptions{});
   bvh::write(to_bvh(fit.motion), dir + "fit2d.bvh");
   metrics["fit2d"] = {{"pixel_noise", 2.0}, {"dropped", 0.15}, {"init", errors(init, gt, T)}, {"fitted", errors(fit.joints, gt, T)},
@@ -163,13 +147,13 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   const char* kBad = "#e15759";
   const char* kOurs = "#4e79a7";
   io::write_file_atomic(dir + "view_denoise.html",
-                        report::viewer_html(scene("Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
+                        report::viewer_html(report::body_scene(canonical_body(), "Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
                                                   {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, {"denoised", kOurs, den.joints}})));
   io::write_file_atomic(dir + "view_inbetween.html",
-                        report::viewer_html(scene("In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
+                        report::viewer_html(report::body_scene(canonical_body(), "In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
                                                   {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, {"NRMF", kOurs, jn}})));
   io::write_file_atomic(dir + "view_fit2d.html",
-                        report::viewer_html(scene("Monocular fitting", "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
+                        report::viewer_html(report::body_scene(canonical_body(), "Monocular fitting", "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
                                                   {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, {"fitted", kOurs, fit.joints}})));
   std::vector<std::string> plots;
   auto plot = [&](const std::string& name, const std::string& svg) {

@@ -3,6 +3,8 @@
 #include "host/import/amass.hpp"
 
 #include <cmath>
+#include <map>
+#include <mutex>
 
 #include "host/import/import.hpp"
 #include "host/import/resample.hpp"
@@ -30,13 +32,23 @@ const Eigen::Matrix3d& z_up_to_y_up() {
   return C;
 }
 
-std::vector<Vector3d> rest_of(const Skeleton& s) {
-  std::vector<Vector3d> r(size_t(s.size()));
-  for (int j = 0; j < s.size(); ++j) r[size_t(j)] = (j ? r[size_t(s.parents[j])] : Vector3d::Zero()) + s.offsets[size_t(j)];
-  return r;
+}  // namespace
+
+AmassBody amass_body_of(const Skeleton& s) {
+  AmassBody b;
+  b.rest.resize(size_t(s.size()));
+  for (int j = 0; j < s.size(); ++j) b.rest[size_t(j)] = (j ? b.rest[size_t(s.parents[j])] : Vector3d::Zero()) + s.offsets[size_t(j)];
+  return b;
 }
 
-}  // namespace
+std::shared_ptr<const AmassBody> cached_amass_body(const std::string& path) {
+  static std::mutex m;
+  static std::map<std::string, std::shared_ptr<const AmassBody>> cache;
+  const std::lock_guard<std::mutex> lock(m);
+  auto& slot = cache[path];
+  if (!slot) slot = std::make_shared<const AmassBody>(read_amass_body(path));
+  return slot;
+}
 
 std::vector<Vector3d> AmassBody::joints(const std::vector<double>& betas) const {
   if (!from_model) return rest;
@@ -71,12 +83,10 @@ AmassBody read_amass_body(const std::string& path) {
     b.regressor_rows = jr.shape[0];
     return b;
   }
-  const Motion m = import_file(path).motion;
-  b.rest = rest_of(m.skeleton);
-  return b;
+  return amass_body_of(import_file(path).motion.skeleton);
 }
 
-Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::string& source) {
+Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::string& source, AmassSource* info) {
   const npy::Array poses = member(f, "poses", source), trans = member(f, "trans", source);
   if (poses.shape.size() != 2 || poses.shape[1] < 3 * kCanonicalJoints || poses.shape[1] % 3)
     throw Error(source + ": 'poses' must be (T, 3·joints) axis-angle with at least 22 joints, found " + npy::shape_string(poses.shape));
@@ -130,6 +140,7 @@ Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::str
     m.local = r.local;
   }
   m.validate(source);
+  if (info) *info = {fps, int(T)};
   return m;
 }
 

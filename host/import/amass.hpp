@@ -4,6 +4,7 @@
 // import, or an SMPL-family model .npz (J_regressor, v_template, shapedirs) shaped by the file's betas.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "host/io/npz.hpp"
@@ -22,10 +23,21 @@ struct AmassBody {
   std::vector<Eigen::Vector3d> joints(const std::vector<double>& betas) const;
 };
 
+// The body of a skeleton's rest pose (no shape model).
+AmassBody amass_body_of(const Skeleton& skeleton);
+
 // SKELETON.bvh (any BVH nrmf imports; its first frame's offsets) or SMPL.npz.
 AmassBody read_amass_body(const std::string& path);
+// read_amass_body once per path and process: a data set of AMASS files shares one body file.
+std::shared_ptr<const AmassBody> cached_amass_body(const std::string& path);
 
-Motion amass_motion(const npz::Members& file, const AmassBody& body, const std::string& source);
+// What the file said of itself (before resampling).
+struct AmassSource {
+  double fps = 0;
+  int frames = 0;
+};
+
+Motion amass_motion(const npz::Members& file, const AmassBody& body, const std::string& source, AmassSource* info = nullptr);
 Motion import_amass(const std::string& path, const AmassBody& body);
 
 }  // namespace nrmf

@@ -111,13 +111,13 @@ Imported import_file(const std::string& path, bool derive_alignment, const std::
   if (path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0) {
     if (amass_skeleton.empty())
       throw Error(path + ": AMASS files carry no bone lengths; name the body with --skeleton BODY.bvh or SMPL_MODEL.npz");
-    const npz::Members f = npz::read(path);
     Imported im;
-    im.motion = amass_motion(f, read_amass_body(amass_skeleton), path);
+    AmassSource src;
+    im.motion = amass_motion(npz::read(path), *cached_amass_body(amass_skeleton), path, &src);
     im.report.source = path;
     im.report.profile = "amass";
-    im.report.source_fps = npy::parse(f.count("mocap_framerate") ? f.at("mocap_framerate") : f.at("mocap_frame_rate"), path).data[0];
-    im.report.source_frames = int(npy::parse(f.at("poses"), path).shape[0]);
+    im.report.source_fps = src.fps;
+    im.report.source_frames = src.frames;
     im.report.frames = im.motion.frames;
     return im;
   }

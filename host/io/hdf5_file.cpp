@@ -72,21 +72,25 @@ File File::create(const std::string& path) {
   return File(id, path);
 }
 
-File File::open(const std::string& path) {
+namespace {
+
+long long open_existing(const std::string& path, unsigned flags) {
   quiet();
   if (H5Fis_hdf5(path.c_str()) <= 0) throw Error("'" + path + "' is not a readable HDF5 file");
-  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (id < 0) throw Error("cannot open HDF5 file '" + path + "'");
-  return File(id, path);
+  const hid_t id = H5Fopen(path.c_str(), flags, H5P_DEFAULT);
+  if (id < 0) throw Error("cannot open HDF5 file '" + path + "'" + (flags == H5F_ACC_RDWR ? " for writing" : ""));
+  return id;
 }
 
-File File::open_rw(const std::string& path) {
-  quiet();
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error("'" + path + "' is not a readable HDF5 file");
-  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  if (id < 0) throw Error("cannot open HDF5 file '" + path + "' for writing");
-  return File(id, path);
+// set_attr replaces: an attribute of the same name goes first.
+void remove_attr(hid_t file, const std::string& object, const std::string& key) {
+  if (H5Aexists_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT) > 0) H5Adelete_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT);
 }
+
+}  // namespace
+
+File File::open(const std::string& path) { return File(open_existing(path, H5F_ACC_RDONLY), path); }
+File File::open_rw(const std::string& path) { return File(open_existing(path, H5F_ACC_RDWR), path); }
 
 File::File(File&& o) noexcept : id_(o.id_), path_(std::move(o.path_)) { o.id_ = -1; }
 File::~File() {
@@ -126,8 +130,7 @@ std::vector<int64_t> File::read_ints(const std::string& name, std::vector<long>*
 }
 
 void File::set_attr(const std::string& object, const std::string& key, const std::string& value) {
-  if (H5Aexists_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT) > 0)
-    H5Adelete_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT);
+  remove_attr(hid_t(id_), object, key);
   Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(type.id, value.empty() ? 1 : value.size());
   H5Tset_strpad(type.id, H5T_STR_NULLTERM);
@@ -138,8 +141,7 @@ void File::set_attr(const std::string& object, const std::string& key, const std
 }
 
 void File::set_attr(const std::string& object, const std::string& key, double value) {
-  if (H5Aexists_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT) > 0)
-    H5Adelete_by_name(hid_t(id_), object.c_str(), key.c_str(), H5P_DEFAULT);
+  remove_attr(hid_t(id_), object, key);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   Handle a(H5Acreate_by_name(hid_t(id_), object.c_str(), key.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (a.id < 0 || H5Awrite(a.id, H5T_NATIVE_DOUBLE, &value) < 0)

@@ -29,7 +29,8 @@ struct Motion {
 };
 
 bvh::File to_bvh(const Motion& m);
-// Joint positions as a (T, J, 3) array.
+// Joint positions (frames x J) as a (T, J, 3) array.
+npy::Array positions_array(const std::vector<Eigen::Vector3d>& joints, int frames);
 npy::Array positions_array(const Motion& m);
 
 }  // namespace nrmf

@@ -160,6 +160,17 @@ if (location.hash.indexOf('selftest') >= 0) {
 
 }  // namespace
 
+Scene body_scene(const Skeleton& skeleton, std::string title, std::string note, std::vector<Track> tracks) {
+  Scene s;
+  s.title = std::move(title);
+  s.note = std::move(note);
+  s.parents = skeleton.parents;
+  for (const char* foot : {"left_ankle", "right_ankle", "left_foot", "right_foot"})
+    if (skeleton.index_of(foot) >= 0) s.feet.push_back(skeleton.index_of(foot));
+  s.tracks = std::move(tracks);
+  return s;
+}
+
 std::string viewer_html(const Scene& s) {
   if (s.tracks.empty() || s.parents.empty()) throw Error("viewer: nothing to show");
   for (const Track& t : s.tracks)

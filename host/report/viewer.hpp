@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "kernels/skeleton/skeleton.hpp"
+
 namespace nrmf::report {
 
 struct Track {
@@ -21,6 +23,9 @@ struct Scene {
   std::vector<int> feet;                 // joints that get foot-contact markers
   std::vector<Track> tracks;             // all with the same frame count
 };
+
+// A scene on `skeleton`'s hierarchy with foot-contact markers on its ankles and feet.
+Scene body_scene(const Skeleton& skeleton, std::string title, std::string note, std::vector<Track> tracks);
 
 // The page. Opened with the fragment #selftest it draws frame 0, moves the slider and writes what
 // changed on the canvas into <pre id="selftest"> (the headless-browser test reads it).

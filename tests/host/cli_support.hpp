@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "host/io/text_file.hpp"
@@ -37,6 +38,20 @@ inline Result run_program(const std::string& cmd) {
   const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
   const int status = std::system((cmd + " >" + out + " 2>" + err).c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, io::read_file(out), io::read_file(err)};
+}
+
+inline bool have_chromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
+
+// PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or
+// null after a test failure saying why there is none.
+inline nlohmann::json viewer_selftest(const fs::path& page) {
+  const Result r = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
+  const size_t at = r.out.find("<pre id=\"selftest\">");
+  if (r.code != 0 || at == std::string::npos) {
+    ADD_FAILURE() << "chromium exit " << r.code << ", no self-test output: " << r.err << r.out.substr(0, 400);
+    return nullptr;
+  }
+  return nlohmann::json::parse(r.out.substr(at + 19, r.out.find("</pre>", at) - at - 19));
 }
 
 inline void write_text(const fs::path& p, const std::string& s) {

@@ -23,12 +23,6 @@ namespace {
 
 const Eigen::Matrix3d kC = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();  // Z up -> Y up
 
-AmassBody body_of(const Skeleton& s) {
-  AmassBody b;
-  b.rest.resize(size_t(s.size()));
-  for (int j = 0; j < s.size(); ++j) b.rest[size_t(j)] = (j ? b.rest[size_t(s.parents[j])] : Vector3d::Zero()) + s.offsets[size_t(j)];
-  return b;
-}
 
 // The motion in AMASS conventions: SMPL+H poses (52 joints, hands zero), Z-up trans, a frame rate key.
 npz::Members to_amass(const Motion& m, const Vector3d& J0, const std::string& rate_key, double fps) {
@@ -66,7 +60,7 @@ TEST(Amass, ReadsAnArchiveWrittenByPythonZipfile) {
   const npz::Members f = npz::read(NRMF_SOURCE_DIR "/fuzz/seeds/amass/walk10.npz");
   ASSERT_EQ(f.size(), 4u);
   const npy::Array poses = npy::parse(f.at("poses"), "poses");
-  const Motion m = amass_motion(f, body_of(canonical_body()), "walk10.npz");
+  const Motion m = amass_motion(f, amass_body_of(canonical_body()), "walk10.npz");
   EXPECT_EQ(m.frames, 5);  // 0 .. 0.15 s at 30 fps
   // Output frame 2 is source frame 4 exactly.
   for (int j = 1; j < 22; ++j) {
@@ -82,7 +76,7 @@ TEST(Amass, ReadsAnArchiveWrittenByPythonZipfile) {
 
 TEST(Amass, ExportedMotionImportsBackExactlyAtAnyRateKey) {
   const Motion m = synthetic_walk(40);
-  const AmassBody body = body_of(m.skeleton);
+  const AmassBody body = amass_body_of(m.skeleton);
   for (const bool deflate : {false, true})
     for (const char* key : {"mocap_framerate", "mocap_frame_rate"}) {
       const std::string bytes = npz::format(to_amass(m, Vector3d::Zero(), key, 30.0), deflate);
@@ -98,7 +92,7 @@ TEST(Amass, ExportedMotionImportsBackExactlyAtAnyRateKey) {
 TEST(Amass, ModelBodiesFollowBetasAndPlaceThePelvisAtJ0PlusTrans) {
   // A fake SMPL model: one vertex per joint, J_regressor picking them (plus two spare rows).
   const Skeleton& s = canonical_body();
-  const AmassBody rest = body_of(s);
+  const AmassBody rest = amass_body_of(s);
   const long V = 22, K = 2;
   npy::Array vt{{V, 3}, {}}, sd{{V, 3, K}, std::vector<double>(size_t(V * 3 * K), 0.0)}, jr{{24, V}, std::vector<double>(size_t(24 * V), 0.0)};
   const Vector3d J0(0.01, -0.2, 0.02);
@@ -127,7 +121,7 @@ TEST(Amass, ModelBodiesFollowBetasAndPlaceThePelvisAtJ0PlusTrans) {
 
 TEST(Amass, BadArchivesAreRefusedWithAReason) {
   const Motion m = synthetic_walk(8);
-  const AmassBody body = body_of(m.skeleton);
+  const AmassBody body = amass_body_of(m.skeleton);
   npz::Members f = to_amass(m, Vector3d::Zero(), "mocap_framerate", 120.0);
   f.erase("mocap_framerate");
   expect_refused(npz::format(f, false), body, "nrmf does not guess");

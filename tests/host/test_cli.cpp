@@ -113,12 +113,9 @@ TEST(Cli, DemoWritesReport) {
   for (const char* f : {"view.html", "change.svg", "fields.svg"}) EXPECT_TRUE(fs::exists(dir / "task" / f)) << f;
   EXPECT_NE(io::read_file((dir / "report" / "index.html").string()).find("<iframe src=\"view_denoise.html\""), std::string::npos);
   // In a browser the report's viewer draws the skeletons and moves them (the README's done-when).
-  if (std::system("command -v chromium >/dev/null 2>&1") == 0) {
-    const Result b = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" +
-                                 (dir / "report" / "view_denoise.html").string() + "#selftest'");
-    const size_t at = b.out.find("<pre id=\"selftest\">");
-    ASSERT_NE(at, std::string::npos) << b.err;
-    const auto st = nlohmann::json::parse(b.out.substr(at + 19, b.out.find("</pre>", at) - at - 19));
+  if (have_chromium()) {
+    const auto st = viewer_selftest(dir / "report" / "view_denoise.html");
+    ASSERT_FALSE(st.is_null());
     EXPECT_EQ(st["tracks"], 3);
     EXPECT_GT(st["drawn_center_pixels"].get<int>(), 500);
     EXPECT_GT(st["changed_pixels"].get<int>(), 200);

@@ -65,19 +65,15 @@ TEST(Viewer, PageCarriesItsDataAndNeedsNoNetwork) {
 
 // Headless Chromium (Debian `chromium`): fails in CI when it is missing, skips visibly elsewhere.
 TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
-  if (std::system("command -v chromium >/dev/null 2>&1") != 0) {
+  if (!have_chromium()) {
     if (std::getenv("CI")) FAIL() << "chromium is not installed";
     GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
   }
   const fs::path dir = scratch("viewer");
   const fs::path page = dir / "view.html";
   write_text(page, report::viewer_html(walk_scene(60)));
-  const Result r = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
-  ASSERT_EQ(r.code, 0) << r.err;
-  const size_t a = r.out.find("<pre id=\"selftest\">");
-  ASSERT_NE(a, std::string::npos) << r.out.substr(0, 400);
-  const size_t b = r.out.find("</pre>", a);
-  const auto st = nlohmann::json::parse(r.out.substr(a + 19, b - a - 19));
+  const auto st = viewer_selftest(page);
+  ASSERT_FALSE(st.is_null());
   EXPECT_EQ(st["frames"], 60);
   EXPECT_EQ(st["tracks"], 2);
   EXPECT_GT(st["drawn_center_pixels"].get<int>(), 500) << "no skeleton in the middle of the canvas";
@@ -88,10 +84,8 @@ TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
   for (auto& t : still.tracks)
     for (size_t i = 0; i < t.joints.size(); ++i) t.joints[i] = t.joints[i % 22];
   write_text(page, report::viewer_html(still));
-  const Result r2 = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
-  const size_t c = r2.out.find("<pre id=\"selftest\">");
-  ASSERT_NE(c, std::string::npos);
-  const auto st2 = nlohmann::json::parse(r2.out.substr(c + 19, r2.out.find("</pre>", c) - c - 19));
+  const auto st2 = viewer_selftest(page);
+  ASSERT_FALSE(st2.is_null());
   EXPECT_LT(st2["changed_pixels"].get<int>(), 100) << "a still motion changed when the slider moved: the check is not measuring frames";
   EXPECT_GT(st2["drawn_center_pixels"].get<int>(), 500);
   fs::remove_all(dir);
