@@ -28,6 +28,9 @@ find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Parallelism is explicit (OpenMP over samples and frames); Eigen's own OpenMP GEMM would split
+# the small per-frame products of IK and slowed the denoise initialisation twofold.
+add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 if(NRMF_NATIVE)
   add_compile_options(-march=native)
 endif()

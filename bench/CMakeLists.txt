@@ -3,4 +3,8 @@ add_executable(bench_kernels bench_kernels.cpp)
 target_link_libraries(bench_kernels PRIVATE nrmf_kernels benchmark::benchmark)
 
 add_executable(bench_fields bench_fields.cpp)
-target_link_libraries(bench_fields PRIVATE nrmf_kernels benchmark::benchmark)
+target_link_libraries(bench_fields PRIVATE nrmf_host benchmark::benchmark)
+target_compile_definitions(bench_fields PRIVATE NRMF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(field_values field_values.cpp)
+target_link_libraries(field_values PRIVATE nrmf_host)

@@ -1,11 +1,16 @@
 // Field network throughput: BM_Field_Eval and BM_Field_EvalGrad per backend and batch, on the
-// default architecture (pose field: 21 joints x 4 inputs). Items are samples.
+// shipped pose field (21 joints x 4 inputs; the same architecture with seeded weights when the
+// model file is absent), and BM_Peak_FMA, the machine's fp32 FMA rate in the same run. Items are
+// samples; the counter flops_per_item counts 2 per multiply-add of the dense layers.
 // Run: build/bench_fields --benchmark_out=results/bench/fields.json --benchmark_out_format=json
 #include <benchmark/benchmark.h>
+
+#include <omp.h>
 
 #include <functional>
 #include <random>
 
+#include "host/fields/model.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/vulkan/field_evaluator.hpp"
@@ -15,9 +20,21 @@ using namespace nrmf::mlp;
 namespace {
 
 FieldNet net() {
-  FieldNetSpec s;
-  s.parents = modelled_parents();
-  return FieldNet::create(s, 1);
+  try {
+    return nrmf::load_model(NRMF_SOURCE_DIR "/models/nrmf.h5").field(nrmf::FieldKind::Pose);
+  } catch (const std::exception&) {
+    FieldNetSpec s;
+    s.parents = modelled_parents();
+    return FieldNet::create(s, 1);
+  }
+}
+
+// Multiply-adds of every dense layer, forward; the input gradient costs the same again.
+double forward_flops(const FieldNet& n) {
+  double macs = 0;
+  for (const auto* layers : {&n.enc1, &n.enc2, &n.dec})
+    for (const LayerView& v : *layers) macs += double(v.in) * v.out;
+  return 2 * macs;
 }
 
 const FieldNet& bench_net() {
@@ -45,6 +62,7 @@ void measure(benchmark::State& state, FieldEvaluator& e, const std::function<dou
     if (after_call) device += after_call();
   }
   state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["flops_per_item"] = forward_flops(n) * (Grad ? 2 : 1);
   if (device > 0) state.counters["device_s_last_submission"] = device / double(state.iterations());
 }
 
@@ -116,25 +134,55 @@ void BM_Project_reference(benchmark::State& s) { project(s, 0); }
 void BM_Project_cpu(benchmark::State& s) { project(s, 1); }
 void BM_Project_vulkan(benchmark::State& s) { project(s, 2); }
 
+// 16 independent chains of 16-float FMAs per thread on every core: the fp32 peak the field
+// kernels are measured against (2 flops per lane per FMA).
+typedef float Lanes __attribute__((vector_size(64)));
+void BM_Peak_FMA(benchmark::State& state) {
+  constexpr int kChains = 16;
+  const long steps = 2000000;
+  int threads = 1;
+  for (auto _ : state) {
+#pragma omp parallel
+    {
+#pragma omp single
+      threads = omp_get_num_threads();
+      Lanes a[kChains], b = Lanes{} + 0.999f, c = Lanes{} + 1e-4f;
+      for (int i = 0; i < kChains; ++i) a[i] = Lanes{} + float(i) * 1e-3f;
+      for (long it = 0; it < steps; ++it) {
+#pragma GCC unroll 16
+        for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c;
+        asm volatile("" : "+v"(b));
+      }
+      for (int i = 0; i < kChains; ++i) benchmark::DoNotOptimize(a[i]);
+    }
+  }
+  const double flops = double(steps) * kChains * 16 * 2 * threads;
+  state.counters["flops"] = benchmark::Counter(flops * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["threads"] = threads;
+}
+
 void BM_Field_Eval_reference(benchmark::State& s) { run<false>(s, &make_reference_evaluator); }
 void BM_Field_Eval_cpu(benchmark::State& s) { run<false>(s, &make_fast_evaluator); }
 void BM_Field_EvalGrad_reference(benchmark::State& s) { run<true>(s, &make_reference_evaluator); }
 void BM_Field_EvalGrad_cpu(benchmark::State& s) { run<true>(s, &make_fast_evaluator); }
+void BM_Field_EvalGrad_eigen(benchmark::State& s) { run<true>(s, &make_eigen_evaluator); }
 void BM_Field_Eval_vulkan(benchmark::State& s) { run_vulkan<false>(s); }
 void BM_Field_EvalGrad_vulkan(benchmark::State& s) { run_vulkan<true>(s); }
 
 }  // namespace
 
+BENCHMARK(BM_Peak_FMA)->Name("BM_Peak_FMA")->UseRealTime()->MinTime(0.5);
 // Slow backends at large batches run a single iteration (seconds each on lavapipe or the reference).
 BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(1)->Arg(64)->Arg(1024);
 BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(8192)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_Field_Eval_cpu)->Name("BM_Field_Eval/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192)->Arg(65536);
+BENCHMARK(BM_Field_Eval_cpu)->Name("BM_Field_Eval/cpu")->Arg(1)->Arg(64)->Arg(512)->Arg(1024)->Arg(8192)->Arg(65536);
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(1)->Arg(64)->Arg(1024);
 BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(8192)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_Field_EvalGrad_cpu)->Name("BM_Field_EvalGrad/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192)->Arg(65536);
+BENCHMARK(BM_Field_EvalGrad_cpu)->Name("BM_Field_EvalGrad/cpu")->Arg(1)->Arg(16)->Arg(64)->Arg(512)->Arg(1024)->Arg(8192)->Arg(65536);
+BENCHMARK(BM_Field_EvalGrad_eigen)->Name("BM_Field_EvalGrad/cpu-eigen")->Arg(1)->Arg(16)->Arg(64)->Arg(512)->Arg(8192);
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();

@@ -29,6 +29,7 @@ add_library(nrmf_kernels STATIC
   mlp/field_net.cpp
   mlp/reference.cpp
   mlp/fast.cpp
+  mlp/tiled.cpp
   projection/rmf_grad.cpp
   vulkan/context.cpp
   vulkan/compute.cpp

@@ -35,23 +35,22 @@ void Gradient::clear() {
 
 namespace {
 
-// Adds J^T r for frame t, r being dE/dp (22 x 3).
-void add_position_gradient(const Variables& v, const Skeleton& s, int t, const std::vector<Vector3d>& dEdp, Gradient* g) {
-  const int J = s.size();
-  const Eigen::MatrixXd Jac = position_jacobian(s, v.root[t], &v.rot[size_t(t) * J]);
-  Eigen::VectorXd r(3 * J);
-  for (int i = 0; i < J; ++i) r.segment<3>(3 * i) = dEdp[i];
-  const Eigen::VectorXd gr = Jac.transpose() * r;
-  const FkJacobianLayout L{J};
-  for (int k = 0; k < J; ++k) g->rot[size_t(t) * J + k] += gr.segment<3>(L.rotation(k));
-  g->root[t] += gr.segment<3>(L.translation());
-  for (int m = 0; m < J; ++m) g->bone[m] += gr[L.bone_length(m)];
+// Positions and global rotations of every frame (what the position gradients need).
+struct Kinematics {
+  std::vector<Vector3d> P;
+  std::vector<Quatd> G;
+};
+
+Kinematics kinematics(const Variables& v, const Skeleton& s) {
+  Kinematics k{std::vector<Vector3d>(size_t(v.frames) * s.size()), std::vector<Quatd>(size_t(v.frames) * s.size())};
+  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), k.P.data(), k.G.data());
+  return k;
 }
 
-std::vector<Vector3d> positions(const Variables& v, const Skeleton& s) {
-  std::vector<Vector3d> P(size_t(v.frames) * s.size());
-  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), P.data());
-  return P;
+// Adds J^T r for frame t, r being dE/dp (J vectors).
+void add_frame_gradient(const Kinematics& k, const Skeleton& s, int t, const Vector3d* dEdp, Gradient* g) {
+  const size_t at = size_t(t) * s.size();
+  add_position_gradient(s, &k.P[at], &k.G[at], dEdp, &g->rot[at], g->root[t], g->bone.data());
 }
 
 Quatd modelled(const Variables& v, int t, int j) { return v.rot[size_t(t) * v.base.size() + j + 1]; }
@@ -72,15 +71,15 @@ template <typename Cost>
 double position_term(const Variables& v, Gradient* g, Cost cost) {
   const Skeleton s = v.skeleton();
   const int J = s.size();
-  const auto P = positions(v, s);
+  const Kinematics k = kinematics(v, s);
   double e = 0;
   std::vector<Vector3d> d(J);
   for (int t = 0; t < v.frames; ++t) {
     for (int i = 0; i < J; ++i) {
       d[i].setZero();
-      e += cost(size_t(t) * J + i, P[size_t(t) * J + i], d[i]);
+      e += cost(size_t(t) * J + i, k.P[size_t(t) * J + i], d[i]);
     }
-    if (g) add_position_gradient(v, s, t, d, g);
+    if (g) add_frame_gradient(k, s, t, d.data(), g);
   }
   return e;
 }
@@ -108,19 +107,20 @@ double reprojection_energy(const Variables& v, const Camera& cam, const std::vec
 double smoothness(const Variables& v, double w, Gradient* g) {
   const Skeleton s = v.skeleton();
   const int J = s.size(), T = v.frames;
-  const auto P = positions(v, s);
+  const Kinematics k = kinematics(v, s);
+  const auto& P = k.P;
   double e = 0;
-  std::vector<std::vector<Vector3d>> dEdp(T, std::vector<Vector3d>(J, Vector3d::Zero()));
+  std::vector<Vector3d> dEdp(size_t(T) * J, Vector3d::Zero());
   for (int t = 1; t + 1 < T; ++t)
     for (int i = 0; i < J; ++i) {
       const Vector3d a = P[size_t(t + 1) * J + i] - 2 * P[size_t(t) * J + i] + P[size_t(t - 1) * J + i];
       e += 0.5 * w * a.squaredNorm();
-      dEdp[t + 1][i] += w * a;
-      dEdp[t][i] -= 2 * w * a;
-      dEdp[t - 1][i] += w * a;
+      dEdp[size_t(t + 1) * J + i] += w * a;
+      dEdp[size_t(t) * J + i] -= 2 * w * a;
+      dEdp[size_t(t - 1) * J + i] += w * a;
     }
   if (g)
-    for (int t = 0; t < T; ++t) add_position_gradient(v, s, t, dEdp[t], g);
+    for (int t = 0; t < T; ++t) add_frame_gradient(k, s, t, &dEdp[size_t(t) * J], g);
   return e;
 }
 

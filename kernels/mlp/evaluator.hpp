@@ -1,5 +1,6 @@
 // One interface for every backend that evaluates a field network (DESIGN §5): the plain
-// reference (double loops, the oracle), the fast CPU path (Eigen GEMM + OpenMP), later Vulkan.
+// reference (double loops, the oracle), the fast CPU path (register-tiled loops; Eigen GEMM for
+// training; OpenMP), Vulkan.
 #pragma once
 
 #include <memory>
@@ -22,7 +23,10 @@ class FieldEvaluator {
 
 // Evaluators read net.params at every call, so they follow a net that is being trained.
 std::unique_ptr<FieldEvaluator> make_reference_evaluator(const FieldNet& net);
+// The fast CPU path: register-tiled values and input gradients (tiled.cpp); parameter gradients
+// through the Eigen path (fast.cpp), which is also available on its own.
 std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net);
+std::unique_ptr<FieldEvaluator> make_eigen_evaluator(const FieldNet& net);
 
 // One sample entirely in double with explicit parameters (the finite-difference oracle);
 // dfdx (input_size) and dfdp (param_count, accumulated) may be null.

@@ -1,4 +1,4 @@
-// The fast CPU field-network evaluator: samples in chunks of kChunk columns, every layer one
+// The Eigen CPU field-network evaluator (training's parameter gradients): samples in chunks of kChunk columns, every layer one
 // Eigen float GEMM, OpenMP over chunks. Parameter gradients are summed chunk by chunk in a fixed
 // order, so training is deterministic for a seed whatever the thread count.
 #include <omp.h>
@@ -27,7 +27,7 @@ struct Work {
 class Fast final : public FieldEvaluator {
  public:
   explicit Fast(const FieldNet& n) : n_(n) {}
-  const char* name() const override { return "cpu"; }
+  const char* name() const override { return "cpu-eigen"; }
 
   void forward(const float* x, int batch, float* f) override { run(x, batch, nullptr, f, nullptr, nullptr); }
   void forward_grad(const float* x, int batch, float* f, float* dfdx) override { run(x, batch, nullptr, f, dfdx, nullptr); }
@@ -149,6 +149,6 @@ class Fast final : public FieldEvaluator {
 
 }  // namespace
 
-std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return std::make_unique<Fast>(net); }
+std::unique_ptr<FieldEvaluator> make_eigen_evaluator(const FieldNet& net) { return std::make_unique<Fast>(net); }
 
 }  // namespace nrmf::mlp

@@ -47,4 +47,25 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Vector3d& root, co
   return Jac;
 }
 
+void add_position_gradient(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r, Vector3d* rot,
+                           Vector3d& root, double* bone) {
+  const int J = skel.size();
+  // S_k = sum of r_i and M_k = sum of p_i x r_i over k's strict descendants (children first, as
+  // parents precede children). Perturbing R_k by Exp(d) moves descendant i by -[p_i - p_k]x G_k d,
+  // so dE/dd = G_k^T (M_k - p_k x S_k); lengthening bone m moves m's subtree along G_parent o_m/|o_m|.
+  thread_local std::vector<Vector3d> S, M;  // called once per frame: no allocation after the first
+  S.assign(size_t(J), Vector3d::Zero());
+  M.assign(size_t(J), Vector3d::Zero());
+  for (int j = J; j-- > 1;) {
+    const int p = skel.parents[j];
+    const Vector3d sub = r[j] + S[j];
+    const double n = skel.offsets[j].norm();
+    if (n > 0) bone[j] += sub.dot(so3::act(G[p], Vector3d(skel.offsets[j] / n)));
+    S[p] += sub;
+    M[p] += P[j].cross(r[j]) + M[j];
+  }
+  for (int k = 0; k < J; ++k) rot[k] += so3::act(G[k].conjugate(), Vector3d(M[k] - P[k].cross(S[k])));
+  root += r[0] + S[0];
+}
+
 }  // namespace nrmf

@@ -30,4 +30,10 @@ struct FkJacobianLayout {
 // d p / d (xi_k, t_root, l_m). Bones of zero length (and the root's) have a zero column.
 Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local);
 
+// One frame's J^T r without forming J: from the frame's positions P and global rotations G (as
+// forward_kinematics writes them) and r = dE/dp (J vectors), adds dE/dxi_k to rot (J), dE/dt to
+// root and dE/dl_m to bone (J). O(J) by subtree sums instead of the O(J^2) dense product.
+void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const Eigen::Vector3d* r,
+                           Eigen::Vector3d* rot, Eigen::Vector3d& root, double* bone);
+
 }  // namespace nrmf

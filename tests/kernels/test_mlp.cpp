@@ -55,7 +55,7 @@ TEST(Mlp, FastMatchesReference) {
     const FieldNet n = test_net(in_dim, 7 + in_dim);
     auto ref = make_reference_evaluator(n);
     auto fast = make_fast_evaluator(n);
-    for (int batch : {1, 7, 1000}) {
+    for (int batch : {1, 7, 16, 17, 47, 48, 49, 64, 97, 1000}) {
       const auto x = inputs(n, batch, 100 + batch);
       const int D = n.spec.input_size();
       std::vector<float> fr(batch), ff(batch), gr(size_t(batch) * D), gf(size_t(batch) * D);

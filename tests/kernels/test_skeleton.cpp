@@ -144,3 +144,31 @@ TEST(ForwardKinematics, JacobianMatchesFiniteDifferences) {
   // A wrong Jacobian (e.g. left instead of right perturbation) would differ by O(1).
   EXPECT_GT(Jac.cwiseAbs().maxCoeff(), 0.5);
 }
+
+TEST(ForwardKinematics, PositionGradientIsTheJacobianTranspose) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> g(0, 1);
+  Skeleton s = canonical_body();
+  const int J = s.size();
+  auto lengths = s.bone_lengths();
+  for (auto& l : lengths) l *= 1.1;  // not the rest lengths, so a missing length scale shows
+  s = s.with_bone_lengths(lengths);
+  const std::vector<Quatd> R = random_pose(rng, J, 0.8);
+  const Vector3d root(0.2, 0.95, -0.3);
+  std::vector<Vector3d> P(J), r(J), rot(J, Vector3d::Zero());
+  std::vector<Quatd> G(J);
+  forward_kinematics(s, 1, &root, R.data(), P.data(), G.data());
+  Eigen::VectorXd rv(3 * J);
+  for (int j = 0; j < J; ++j) r[j] = Vector3d(g(rng), g(rng), g(rng)), rv.segment<3>(3 * j) = r[j];
+  Vector3d dt = Vector3d::Zero();
+  std::vector<double> bone(J, 0.0);
+  add_position_gradient(s, P.data(), G.data(), r.data(), rot.data(), dt, bone.data());
+  const Eigen::VectorXd expect = position_jacobian(s, root, R.data()).transpose() * rv;
+  const FkJacobianLayout L{J};
+  double worst = 0;
+  for (int k = 0; k < J; ++k) worst = std::max(worst, (rot[k] - expect.segment<3>(L.rotation(k))).norm());
+  worst = std::max(worst, (dt - expect.segment<3>(L.translation())).norm());
+  for (int m = 0; m < J; ++m) worst = std::max(worst, std::abs(bone[m] - expect[L.bone_length(m)]));
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(expect.cwiseAbs().maxCoeff(), 0.5);
+}

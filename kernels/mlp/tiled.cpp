@@ -1,0 +1,297 @@
+// The fast CPU path for field values and input gradients (issue 6): activations feature-major in
+// chunks of up to 48 samples, every dense layer one register-tiled loop (8 outputs x 3 vectors of
+// 16 samples, weights broadcast from their row-major storage) with bias and Softplus fused.
+#include <omp.h>
+#include <immintrin.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstring>
+#include <vector>
+
+#include "kernels/mlp/evaluator.hpp"
+
+namespace nrmf::mlp {
+
+namespace {
+
+// 16 floats: AVX-512 with -march=native, split by the compiler into narrower vectors elsewhere.
+typedef float V16 __attribute__((vector_size(64)));
+typedef int I16 __attribute__((vector_size(64)));
+constexpr int kLanes = 16;
+constexpr int kMaxVectors = 3;  // samples per chunk = 48
+constexpr int kRows = 8;         // output rows per register tile
+constexpr int kFewSamples = 4;
+
+inline V16 load(const float* p) {
+  V16 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(float* p, V16 v) { std::memcpy(p, &v, sizeof v); }
+// A broadcast the compiler can fold into the FMA (V16{} + x would add a zero first).
+inline V16 splat(float x) { return V16{x, x, x, x, x, x, x, x, x, x, x, x, x, x, x, x}; }
+
+// out[r][n] = sum_k W[(row0 + r) * ld + k] * in[k][n] for R rows, NV vectors of samples; rows of
+// `in` and `out` are `stride` floats apart. Bias is added when given.
+template <int R, int NV>
+inline void tile_forward(const float* W, int ld, int K, const float* bias, const float* in, int stride, float* out) {
+  V16 acc[R][NV];
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NV; ++v) acc[r][v] = splat(bias ? bias[r] : 0.0f);
+  for (int k = 0; k < K; ++k) {
+    V16 x[NV];
+    for (int v = 0; v < NV; ++v) x[v] = load(in + size_t(k) * stride + v * kLanes);
+    for (int r = 0; r < R; ++r) {
+      const V16 w = splat(W[size_t(r) * ld + k]);
+      for (int v = 0; v < NV; ++v) acc[r][v] += w * x[v];
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NV; ++v) store(out + size_t(r) * stride + v * kLanes, acc[r][v]);
+}
+
+// out[r][n] = (sum_o W[o * ld + col0 + r] * g[o][n]) * slope[r][n] (slope may be null): the
+// transposed product of the backward pass, reading the same row-major weights.
+template <int R, int NV>
+inline void tile_backward(const float* W, int ld, int M, const float* g, int stride, const float* slope, float* out) {
+  V16 acc[R][NV] = {};
+  for (int o = 0; o < M; ++o) {
+    V16 x[NV];
+    for (int v = 0; v < NV; ++v) x[v] = load(g + size_t(o) * stride + v * kLanes);
+    const float* wr = W + size_t(o) * ld;
+    for (int r = 0; r < R; ++r) {
+      const V16 w = splat(wr[r]);
+      for (int v = 0; v < NV; ++v) acc[r][v] += w * x[v];
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NV; ++v) {
+      const size_t at = size_t(r) * stride + v * kLanes;
+      store(out + at, slope ? acc[r][v] * load(slope + at) : acc[r][v]);
+    }
+}
+
+template <int NV>
+void dense_forward_nv(const float* W, const float* b, int M, int K, const float* in, int stride, float* out) {
+  int o = 0;
+  for (; o + kRows <= M; o += kRows) tile_forward<kRows, NV>(W + size_t(o) * K, K, K, b + o, in, stride, out + size_t(o) * stride);
+  for (; o < M; ++o) tile_forward<1, NV>(W + size_t(o) * K, K, K, b + o, in, stride, out + size_t(o) * stride);
+}
+
+template <int NV>
+void dense_backward_nv(const float* W, int M, int K, const float* g, int stride, const float* slope, float* out) {
+  int k = 0;
+  for (; k + kRows <= K; k += kRows)
+    tile_backward<kRows, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+  for (; k + 4 <= K; k += 4)
+    tile_backward<4, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+  for (; k < K; ++k)
+    tile_backward<1, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+}
+
+// exp(x) for x in [-87, 0]: x = n ln2 + r with |r| <= ln2 / 2, a degree-7 polynomial in r (the
+// Cephes expf coefficients), 2^n from the exponent bits.
+inline V16 exp_nonpositive(V16 x) {
+  const V16 n = (x * 1.44269504f + 12582912.0f) - 12582912.0f;  // round to nearest
+  const V16 r = (x - n * 0.693359375f) - n * -2.12194440e-4f;
+  V16 p = V16{} + 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  p = p * r * r + r + 1.0f;
+  const I16 bits = (__builtin_convertvector(n, I16) + 127) << 23;
+  return p * reinterpret_cast<const V16&>(bits);
+}
+
+// 1 / x for x in [1, 6]: the 14-bit hardware estimate and one Newton step where AVX-512 exists.
+inline V16 reciprocal(V16 x) {
+#ifdef __AVX512F__
+  const V16 r = reinterpret_cast<const V16&>(static_cast<const __m512&>(_mm512_rcp14_ps(reinterpret_cast<const __m512&>(x))));
+  return r * (2.0f - x * r);
+#else
+  return 1.0f / x;
+#endif
+}
+
+// a = softplus_beta(z) over z's storage, s = sigmoid(beta z), the slope the backward pass needs:
+// with e = exp(-|beta z|), log1p(e) = 2 atanh(e / (2 + e)) by its odd series (e / (2 + e) <= 1/3,
+// seven terms reach float precision, and small e keeps its bits), one division for both.
+void activate(float* z, float* slope, size_t count, float beta) {
+  const float inv_beta = 1.0f / beta;
+  for (size_t i = 0; i < count; i += kLanes) {
+    const V16 t = load(z + i) * beta;
+    V16 m = t < 0 ? t : -t;
+    m = m < -87.0f ? V16{} - 87.0f : m;  // keeps e a normal float
+    const V16 e = exp_nonpositive(m);
+    const V16 d = reciprocal((1.0f + e) * (2.0f + e));
+    const V16 inv = (2.0f + e) * d, u = e * (1.0f + e) * d, u2 = u * u;
+    store(slope + i, t >= 0 ? inv : e * inv);
+    V16 series = V16{} + 1.0f / 13;
+    for (float c : {1.0f / 11, 1.0f / 9, 1.0f / 7, 1.0f / 5, 1.0f / 3, 1.0f}) series = series * u2 + c;
+    store(z + i, ((t > 0 ? t : V16{}) + 2.0f * u * series) * inv_beta);
+  }
+}
+
+// Softplus tails (exp(-|beta z|) for large |z|) produce subnormal floats, which cost the FPU a
+// hundred cycles each; flushing them to zero changes values by less than 1e-38.
+class FlushDenormals {
+ public:
+  FlushDenormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040); }
+  ~FlushDenormals() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned saved_;
+};
+
+// One chunk's buffers, feature-major with `stride` = 16 * vectors floats per row.
+struct Work {
+  std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du;
+};
+
+class Tiled final : public FieldEvaluator {
+ public:
+  explicit Tiled(const FieldNet& n) : n_(n), eigen_(make_eigen_evaluator(n)) {
+    const FieldNetSpec& s = n.spec;
+    for (int h : s.dec_hidden) widest_ = std::max(widest_, h);
+    widest_ = std::max(widest_, s.joints * s.enc_out);
+  }
+  const char* name() const override { return "cpu"; }
+
+  void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
+  void forward_grad(const float* x, int batch, float* f, float* dfdx) override { run(x, batch, f, dfdx); }
+  // Training keeps the Eigen path, which also sums the parameter gradients.
+  void backward_params(const float* x, int batch, const float* dl_df, float* f, float* grad) override {
+    eigen_->backward_params(x, batch, dl_df, f, grad);
+  }
+
+ private:
+  const float* P(size_t off) const { return n_.params.data() + off; }
+
+  template <int NV>
+  void chunk(Work& w, const float* x, int count, float* f, float* dfdx) const {
+    constexpr int S = NV * kLanes;
+    const FieldNetSpec& s = n_.spec;
+    const int J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size();
+    const float beta = s.beta;
+    const size_t L = n_.dec.size();
+    w.xn.assign(size_t(D) * S, 0.0f);
+    for (int i = 0; i < count; ++i)
+      for (int k = 0; k < D; ++k) w.xn[size_t(k) * S + i] = (x[size_t(i) * D + k] - n_.input_mean[k]) / n_.input_scale[k];
+    w.u.resize(size_t(J) * (I + F) * S);
+    w.e1.resize(size_t(J) * H * S), w.e1s.resize(w.e1.size());
+    w.hcat.resize(size_t(J) * F * S), w.hslope.resize(w.hcat.size());
+    for (int j = 0; j < J; ++j) {
+      float* u = &w.u[size_t(j) * (I + F) * S];
+      std::memcpy(u, &w.xn[size_t(j) * I * S], sizeof(float) * I * S);
+      if (s.parents[j] >= 0)
+        std::memcpy(u + size_t(I) * S, &w.hcat[size_t(s.parents[j]) * F * S], sizeof(float) * F * S);
+      else
+        std::memset(u + size_t(I) * S, 0, sizeof(float) * F * S);
+      const LayerView &l1 = n_.enc1[j], &l2 = n_.enc2[j];
+      float* e1 = &w.e1[size_t(j) * H * S];
+      dense_forward_nv<NV>(P(l1.w), P(l1.b), l1.out, l1.in, u, S, e1);
+      activate(e1, &w.e1s[size_t(j) * H * S], size_t(H) * S, beta);
+      float* h = &w.hcat[size_t(j) * F * S];
+      dense_forward_nv<NV>(P(l2.w), P(l2.b), l2.out, l2.in, e1, S, h);
+      activate(h, &w.hslope[size_t(j) * F * S], size_t(F) * S, beta);
+    }
+    w.dec.resize(L * widest_ * S), w.decs.resize(w.dec.size());
+    const float* in = w.hcat.data();
+    for (size_t l = 0; l < L; ++l) {
+      const LayerView& v = n_.dec[l];
+      float* out = &w.dec[l * widest_ * S];
+      dense_forward_nv<NV>(P(v.w), P(v.b), v.out, v.in, in, S, out);
+      activate(out, &w.decs[l * widest_ * S], size_t(v.out) * S, beta);
+      in = out;
+    }
+    for (int i = 0; i < count; ++i) f[i] = in[i];
+    if (!dfdx) return;
+
+    // Backward: g holds dL/dz of the layer above (slope applied), din that of its input.
+    w.g0.assign(size_t(widest_) * S, 0.0f), w.g1.resize(size_t(widest_) * S);
+    for (int i = 0; i < S; ++i) w.g0[i] = w.decs[(L - 1) * widest_ * S + i];  // seed 1 times the output slope
+    float *g = w.g0.data(), *din = w.g1.data();
+    for (size_t l = L; l-- > 1;) {
+      const LayerView& v = n_.dec[l];
+      dense_backward_nv<NV>(P(v.w), v.out, v.in, g, S, &w.decs[(l - 1) * widest_ * S], din);
+      std::swap(g, din);
+    }
+    // dL/dh (encoder outputs, before their slope); children add into their parents below.
+    float* dh = din;
+    dense_backward_nv<NV>(P(n_.dec[0].w), n_.dec[0].out, n_.dec[0].in, g, S, nullptr, dh);
+    w.du.resize(size_t(I + F) * S + size_t(H) * S);
+    float* dz1 = &w.du[size_t(I + F) * S];
+    float* du = w.du.data();
+    for (int j = J; j-- > 0;) {
+      float* dz2 = dh + size_t(j) * F * S;
+      const float* sl = &w.hslope[size_t(j) * F * S];
+      for (int k = 0; k < F * S; ++k) dz2[k] *= sl[k];
+      const LayerView &l1 = n_.enc1[j], &l2 = n_.enc2[j];
+      dense_backward_nv<NV>(P(l2.w), l2.out, l2.in, dz2, S, &w.e1s[size_t(j) * H * S], dz1);
+      dense_backward_nv<NV>(P(l1.w), l1.out, l1.in, dz1, S, nullptr, du);
+      for (int k = 0; k < I; ++k)
+        for (int i = 0; i < count; ++i) dfdx[size_t(i) * D + j * I + k] = du[size_t(k) * S + i] / n_.input_scale[j * I + k];
+      if (s.parents[j] >= 0) {
+        float* dp = dh + size_t(s.parents[j]) * F * S;
+        for (int k = 0; k < F * S; ++k) dp[k] += du[size_t(I) * S + k];
+      }
+    }
+  }
+
+  // Samples [i0, i1) in chunks of 48, the last one narrower.
+  void range(Work& w, const float* x, int i0, int i1, float* f, float* dfdx) const {
+    const FlushDenormals ftz;
+    const int D = n_.spec.input_size();
+    for (int i = i0; i < i1; i += kMaxVectors * kLanes) {
+      const int c = std::min(kMaxVectors * kLanes, i1 - i), nv = (c + kLanes - 1) / kLanes;
+      const float* xi = x + size_t(i) * D;
+      float* di = dfdx ? dfdx + size_t(i) * D : nullptr;
+      if (nv == 3)
+        chunk<3>(w, xi, c, f + i, di);
+      else if (nv == 2)
+        chunk<2>(w, xi, c, f + i, di);
+      else
+        chunk<1>(w, xi, c, f + i, di);
+    }
+  }
+
+  void run(const float* x, int batch, float* f, float* dfdx) const {
+    // A few samples would fill one 16-lane vector mostly with padding; the Eigen path's
+    // matrix-vector products are faster there (bench_fields: batch 1, 22 vs 70 us).
+    if (batch <= kFewSamples) {
+      if (dfdx)
+        eigen_->forward_grad(x, batch, f, dfdx);
+      else
+        eigen_->forward(x, batch, f);
+      return;
+    }
+    // Each thread takes an equal share of 16-sample vectors, so batch 64 splits 32 + 32.
+    const int vectors = (batch + kLanes - 1) / kLanes;
+    const int threads = std::max(1, std::min(omp_get_max_threads(), vectors));
+    if (int(work_.size()) < threads) work_.resize(size_t(threads));
+    if (threads == 1) {
+      range(work_[0], x, 0, batch, f, dfdx);
+      return;
+    }
+#pragma omp parallel num_threads(threads)
+    {
+      const int t = omp_get_thread_num();
+      const int v0 = vectors * t / threads, v1 = vectors * (t + 1) / threads;
+      range(work_[size_t(t)], x, std::min(batch, v0 * kLanes), std::min(batch, v1 * kLanes), f, dfdx);
+    }
+  }
+
+  const FieldNet& n_;
+  std::unique_ptr<FieldEvaluator> eigen_;
+  int widest_ = 1;
+  mutable std::vector<Work> work_;  // per OpenMP thread; an evaluator is used by one caller at a time
+};
+
+}  // namespace
+
+std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return std::make_unique<Tiled>(net); }
+
+}  // namespace nrmf::mlp
