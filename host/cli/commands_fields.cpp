@@ -129,7 +129,7 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   for (float v : s.pose) mp += v;
   write_metrics(o, {{"command", "score"},
                     {"frames", im.motion.frames},
-                    {"backend", backend.name},
+                    {"backend", backend.name()},
                     {"device", backend.device()},
                     {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
                     {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
@@ -156,9 +156,9 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
   std::vector<ProjectionResult> res;
-  if (backend.vk) {
+  if (backend.context()) {
     // The whole loop runs on the device; the pose features are the quaternions themselves.
-    vk::VulkanFieldEvaluator dev(model.field(FieldKind::Pose), *backend.vk, 0);
+    vk::VulkanFieldEvaluator dev(model.field(FieldKind::Pose), *backend.context(), 0);
     std::vector<float> x(theta.size() * 4);
     for (size_t i = 0; i < theta.size(); ++i) {
       const Quatd q = so3::canonical_hemisphere(theta[i]);
@@ -187,7 +187,7 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   write_metrics(o, {{"command", "project"},
                     {"frames", m.frames},
                     {"rule", a.rule},
-                    {"backend", backend.name},
+                    {"backend", backend.name()},
                     {"device", backend.device()},
                     {"alpha", opt.alpha},
                     {"tolerance", opt.tolerance},

@@ -78,12 +78,21 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   const Skeleton s = v.skeleton();
   v.root.resize(T);
   v.rot.assign(size_t(T) * J, Quatd::identity());
-  for (int t = 0; t < T; ++t) {
-    // Warm start from the previous frame: consecutive poses are close.
-    if (t > 0) std::copy_n(&v.rot[size_t(t - 1) * J], J, &v.rot[size_t(t) * J]);
+  // The first frame of every segment of kSegment frames is solved first, in order, each from the
+  // previous one with four times the iterations; then the segments run in parallel, each frame
+  // warm-started from the one before (consecutive poses are close). The split does not depend on
+  // the thread count, so neither does the result.
+  constexpr int kSegment = 32;
+  auto solve = [&](int t, int from, int iterations) {
+    if (from >= 0) std::copy_n(&v.rot[size_t(from) * J], J, &v.rot[size_t(t) * J]);
     v.root[t] = target[size_t(t) * J];
-    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], t == 0 ? 4 * ik_iterations : ik_iterations);
-  }
+    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], iterations);
+  };
+  for (int t0 = 0; t0 < T; t0 += kSegment) solve(t0, t0 - kSegment, 4 * ik_iterations);
+  const int segments = (T + kSegment - 1) / kSegment;
+#pragma omp parallel for schedule(dynamic)
+  for (int k = 0; k < segments; ++k)
+    for (int t = k * kSegment + 1; t < std::min(T, (k + 1) * kSegment); ++t) solve(t, t - 1, ik_iterations);
   return v;
 }
 
@@ -103,8 +112,10 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   Gradient g(v);
   const std::vector<double> no_mask;
   auto energy = [&](bool stage2, Gradient* gr) {
-    double e = joints_energy(v, y, no_mask, gr);
-    if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, gr);
+    PositionTerms positions(v, gr != nullptr);
+    double e = positions.joints(y, no_mask);
+    if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+    positions.add_gradient(gr);
     if (o.use_priors) {
       e += pose_prior(*pose, v, o.w_pose, gr);
       if (stage2) {

@@ -35,24 +35,6 @@ void Gradient::clear() {
 
 namespace {
 
-// Positions and global rotations of every frame (what the position gradients need).
-struct Kinematics {
-  std::vector<Vector3d> P;
-  std::vector<Quatd> G;
-};
-
-Kinematics kinematics(const Variables& v, const Skeleton& s) {
-  Kinematics k{std::vector<Vector3d>(size_t(v.frames) * s.size()), std::vector<Quatd>(size_t(v.frames) * s.size())};
-  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), k.P.data(), k.G.data());
-  return k;
-}
-
-// Adds J^T r for frame t, r being dE/dp (J vectors).
-void add_frame_gradient(const Kinematics& k, const Skeleton& s, int t, const Vector3d* dEdp, Gradient* g) {
-  const size_t at = size_t(t) * s.size();
-  add_position_gradient(s, &k.P[at], &k.G[at], dEdp, &g->rot[at], g->root[t], g->bone.data());
-}
-
 Quatd modelled(const Variables& v, int t, int j) { return v.rot[size_t(t) * v.base.size() + j + 1]; }
 
 // The body-frame gradient of a quaternion input, following the w >= 0 feature convention.
@@ -65,37 +47,54 @@ Vector3d quat_input_gradient(const Quatd& q, const float* g) {
 
 namespace {
 
-// Energies that are a sum over (frame, joint) of a cost of the joint's position: cost(k, p, dEdp)
-// returns the term and writes its gradient with respect to p.
-template <typename Cost>
-double position_term(const Variables& v, Gradient* g, Cost cost) {
-  const Skeleton s = v.skeleton();
-  const int J = s.size();
-  const Kinematics k = kinematics(v, s);
-  double e = 0;
-  std::vector<Vector3d> d(J);
-  for (int t = 0; t < v.frames; ++t) {
-    for (int i = 0; i < J; ++i) {
-      d[i].setZero();
-      e += cost(size_t(t) * J + i, k.P[size_t(t) * J + i], d[i]);
-    }
-    if (g) add_frame_gradient(k, s, t, d.data(), g);
-  }
-  return e;
+// Frames run in parallel; per-frame results are summed in frame order afterwards, so every
+// thread count gives the same bits (the determinism contract of docs/robustness.md).
+template <typename F>
+void for_frames(int T, F f) {
+#pragma omp parallel for schedule(static) if (T >= 32)
+  for (int t = 0; t < T; ++t) f(t);
+}
+
+double sum(const std::vector<double>& e) {
+  double s = 0;
+  for (double x : e) s += x;
+  return s;
 }
 
 }  // namespace
 
-double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const std::vector<double>& mask, Gradient* g) {
-  return position_term(v, g, [&](size_t k, const Vector3d& p, Vector3d& d) {
+PositionTerms::PositionTerms(const Variables& v, bool want_gradient)
+    : v_(v), s_(v.skeleton()), P_(size_t(v.frames) * s_.size()), G_(P_.size()), grad_(want_gradient) {
+  forward_kinematics(s_, v.frames, v.root.data(), v.rot.data(), P_.data(), G_.data());
+  if (grad_) dEdp_.assign(P_.size(), Vector3d::Zero());
+}
+
+// A sum over (frame, joint) of w cost(k, p, d), cost returning the term and writing dcost/dp to d.
+template <typename Cost>
+double PositionTerms::per_joint(double w, Cost cost) {
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> e(T, 0.0);
+  for_frames(T, [&](int t) {
+    for (int i = 0; i < J; ++i) {
+      const size_t k = size_t(t) * J + i;
+      Vector3d d = Vector3d::Zero();
+      e[t] += cost(k, P_[k], d);
+      if (grad_) dEdp_[k] += w * d;
+    }
+  });
+  return w * sum(e);
+}
+
+double PositionTerms::joints(const std::vector<Vector3d>& y, const std::vector<double>& mask, double w) {
+  return per_joint(w, [&](size_t k, const Vector3d& p, Vector3d& d) {
     const double m = mask.empty() ? 1.0 : mask[k];
     d = m * (p - y[k]);
     return 0.5 * m * (p - y[k]).squaredNorm();
   });
 }
 
-double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g) {
-  return position_term(v, g, [&](size_t k, const Vector3d& p, Vector3d& d) {
+double PositionTerms::reprojection(const Camera& cam, const std::vector<double>& kp, double w) {
+  return per_joint(w, [&](size_t k, const Vector3d& p, Vector3d& d) {
     const double c = kp[3 * k + 2];
     if (c <= 0 || cam.to_camera(p).z() <= 1e-6) return 0.0;
     const Eigen::Vector2d r = cam.project(p) - Eigen::Vector2d(kp[3 * k], kp[3 * k + 1]);
@@ -104,37 +103,75 @@ double reprojection_energy(const Variables& v, const Camera& cam, const std::vec
   });
 }
 
-double smoothness(const Variables& v, double w, Gradient* g) {
-  const Skeleton s = v.skeleton();
-  const int J = s.size(), T = v.frames;
-  const Kinematics k = kinematics(v, s);
-  const auto& P = k.P;
-  double e = 0;
-  std::vector<Vector3d> dEdp(size_t(T) * J, Vector3d::Zero());
-  for (int t = 1; t + 1 < T; ++t)
+double PositionTerms::smoothness(double w) {
+  const int J = s_.size(), T = v_.frames;
+  // a_t = p_{t+1} - 2 p_t + p_{t-1} for 1 <= t <= T-2; frame u's gradient gathers w (a_{u-1} - 2 a_u + a_{u+1}).
+  std::vector<Vector3d> a(size_t(T) * J, Vector3d::Zero());
+  std::vector<double> e(T, 0.0);
+  for_frames(T, [&](int t) {
+    if (t < 1 || t + 1 >= T) return;
     for (int i = 0; i < J; ++i) {
-      const Vector3d a = P[size_t(t + 1) * J + i] - 2 * P[size_t(t) * J + i] + P[size_t(t - 1) * J + i];
-      e += 0.5 * w * a.squaredNorm();
-      dEdp[size_t(t + 1) * J + i] += w * a;
-      dEdp[size_t(t) * J + i] -= 2 * w * a;
-      dEdp[size_t(t - 1) * J + i] += w * a;
+      a[size_t(t) * J + i] = P_[size_t(t + 1) * J + i] - 2 * P_[size_t(t) * J + i] + P_[size_t(t - 1) * J + i];
+      e[t] += 0.5 * w * a[size_t(t) * J + i].squaredNorm();
     }
-  if (g)
-    for (int t = 0; t < T; ++t) add_frame_gradient(k, s, t, &dEdp[size_t(t) * J], g);
+  });
+  if (grad_)
+    for_frames(T, [&](int u) {
+      for (int i = 0; i < J; ++i) {
+        Vector3d d = -2 * w * a[size_t(u) * J + i];
+        if (u > 0) d += w * a[size_t(u - 1) * J + i];
+        if (u + 1 < T) d += w * a[size_t(u + 1) * J + i];
+        dEdp_[size_t(u) * J + i] += d;
+      }
+    });
+  return sum(e);
+}
+
+// J^T dEdp for every frame, bone gradients summed in frame order.
+void PositionTerms::add_gradient(Gradient* g) const {
+  if (!g || !grad_) return;
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> bone(size_t(T) * J, 0.0);
+  for_frames(T, [&](int t) {
+    const size_t at = size_t(t) * J;
+    add_position_gradient(s_, &P_[at], &G_[at], &dEdp_[at], &g->rot[at], g->root[t], &bone[at]);
+  });
+  for (int t = 0; t < T; ++t)
+    for (int m = 0; m < J; ++m) g->bone[m] += bone[size_t(t) * J + m];
+}
+
+double joints_energy(const Variables& v, const std::vector<Vector3d>& y, const std::vector<double>& mask, Gradient* g) {
+  PositionTerms p(v, g != nullptr);
+  const double e = p.joints(y, mask);
+  p.add_gradient(g);
+  return e;
+}
+
+double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g) {
+  PositionTerms p(v, g != nullptr);
+  const double e = p.reprojection(cam, kp);
+  p.add_gradient(g);
+  return e;
+}
+
+double smoothness(const Variables& v, double w, Gradient* g) {
+  PositionTerms p(v, g != nullptr);
+  const double e = p.smoothness(w);
+  p.add_gradient(g);
   return e;
 }
 
 double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g) {
   const int T = v.frames, J = v.base.size(), D = JM * 4;
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for (int t = 0; t < T; ++t) field_features(FieldKind::Pose, &v.rot[size_t(t) * J + 1], nullptr, nullptr, 1.0, &x[size_t(t) * D]);
+  for_frames(T, [&](int t) { field_features(FieldKind::Pose, &v.rot[size_t(t) * J + 1], nullptr, nullptr, 1.0, &x[size_t(t) * D]); });
   pose.forward_grad(x.data(), T, f.data(), gx.data());
-  double e = 0;
-  for (int t = 0; t < T; ++t) {
-    e += w * f[t];
-    if (g)
+  if (g)
+    for_frames(T, [&](int t) {
       for (int j = 0; j < JM; ++j) g->rot[size_t(t) * J + j + 1] += w * quat_input_gradient(modelled(v, t, j), &gx[size_t(t) * D + j * 4]);
-  }
+    });
+  double e = 0;
+  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 
@@ -149,14 +186,29 @@ struct Step {
 
 std::vector<Step> steps(const Variables& v) {
   std::vector<Step> s(size_t(std::max(0, v.frames - 1)) * JM);
-  for (int t = 0; t + 1 < v.frames; ++t)
+  for_frames(v.frames - 1, [&](int t) {
     for (int j = 0; j < JM; ++j) {
       Step& st = s[size_t(t) * JM + j];
       st.phi = so3::minus(modelled(v, t + 1, j), modelled(v, t, j));
       st.d_next = so3::right_jacobian_inverse(st.phi);
       st.d_prev = -so3::right_jacobian_inverse<double>(-st.phi);
     }
+  });
   return s;
+}
+
+// A prior over windows of K consecutive frames: sample t's gradient with respect to frame t + o
+// is c[(t K + o) JM + j]; each frame gathers its K contributions in a fixed order, so frames can
+// be written in parallel without two threads adding into one frame.
+void gather_window_gradients(const Variables& v, int samples, int K, const std::vector<Vector3d>& c, double w, Gradient* g) {
+  const int J = v.base.size();
+  for_frames(v.frames, [&](int u) {
+    for (int o = 0; o < K; ++o) {
+      const int t = u - o;
+      if (t < 0 || t >= samples) continue;
+      for (int j = 0; j < JM; ++j) g->rot[size_t(u) * J + j + 1] += w * c[(size_t(t) * K + o) * JM + j];
+    }
+  });
 }
 
 }  // namespace
@@ -166,24 +218,27 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
   if (T <= 0) return 0;
   const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  std::vector<Vector3d> w_t(JM);
-  for (int t = 0; t < T; ++t) {
+  for_frames(T, [&](int t) {
+    Vector3d w_t[JM];
     for (int j = 0; j < JM; ++j) w_t[j] = st[size_t(t) * JM + j].phi * fps;  // w = phi fps
-    field_features(FieldKind::Velocity, &v.rot[size_t(t) * J + 1], w_t.data(), nullptr, fps, &x[size_t(t) * D]);
-  }
+    field_features(FieldKind::Velocity, &v.rot[size_t(t) * J + 1], w_t, nullptr, fps, &x[size_t(t) * D]);
+  });
   vel.forward_grad(x.data(), T, f.data(), gx.data());
-  double e = 0;
-  for (int t = 0; t < T; ++t) {
-    e += w * f[t];
-    if (!g) continue;
-    for (int j = 0; j < JM; ++j) {
-      const float* gj = &gx[size_t(t) * D + j * 7];
-      const Step& s = st[size_t(t) * JM + j];
-      const Vector3d gphi(gj[4], gj[5], gj[6]);
-      g->rot[size_t(t) * J + j + 1] += w * (s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj));
-      g->rot[size_t(t + 1) * J + j + 1] += w * (s.d_next.transpose() * gphi);
-    }
+  if (g) {
+    std::vector<Vector3d> c(size_t(T) * 2 * JM);
+    for_frames(T, [&](int t) {
+      for (int j = 0; j < JM; ++j) {
+        const float* gj = &gx[size_t(t) * D + j * 7];
+        const Step& s = st[size_t(t) * JM + j];
+        const Vector3d gphi(gj[4], gj[5], gj[6]);
+        c[(size_t(t) * 2) * JM + j] = s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj);
+        c[(size_t(t) * 2 + 1) * JM + j] = s.d_next.transpose() * gphi;
+      }
+    });
+    gather_window_gradients(v, T, 2, c, w, g);
   }
+  double e = 0;
+  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 
@@ -192,31 +247,34 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
   if (T <= 0) return 0;
   const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  std::vector<Vector3d> w_t(JM), a_t(JM);
-  for (int t = 0; t < T; ++t) {
+  for_frames(T, [&](int t) {
+    Vector3d w_t[JM], a_t[JM];
     for (int j = 0; j < JM; ++j) {
       // w_t = phi_t fps and a_t = (phi_{t+1} - phi_t) fps^2.
       w_t[j] = st[size_t(t) * JM + j].phi * fps;
       a_t[j] = (st[size_t(t + 1) * JM + j].phi - st[size_t(t) * JM + j].phi) * fps * fps;
     }
-    field_features(FieldKind::Acceleration, &v.rot[size_t(t) * J + 1], w_t.data(), a_t.data(), fps, &x[size_t(t) * D]);
-  }
+    field_features(FieldKind::Acceleration, &v.rot[size_t(t) * J + 1], w_t, a_t, fps, &x[size_t(t) * D]);
+  });
   acc.forward_grad(x.data(), T, f.data(), gx.data());
-  double e = 0;
-  for (int t = 0; t < T; ++t) {
-    e += w * f[t];
-    if (!g) continue;
-    for (int j = 0; j < JM; ++j) {
-      const float* gj = &gx[size_t(t) * D + j * 10];
-      const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
-      const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
-      const Step& s0 = st[size_t(t) * JM + j];
-      const Step& s1 = st[size_t(t + 1) * JM + j];
-      g->rot[size_t(t) * J + j + 1] += w * (s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj));
-      g->rot[size_t(t + 1) * J + j + 1] += w * (s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1);
-      g->rot[size_t(t + 2) * J + j + 1] += w * (s1.d_next.transpose() * g1);
-    }
+  if (g) {
+    std::vector<Vector3d> c(size_t(T) * 3 * JM);
+    for_frames(T, [&](int t) {
+      for (int j = 0; j < JM; ++j) {
+        const float* gj = &gx[size_t(t) * D + j * 10];
+        const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
+        const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
+        const Step& s0 = st[size_t(t) * JM + j];
+        const Step& s1 = st[size_t(t + 1) * JM + j];
+        c[(size_t(t) * 3) * JM + j] = s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj);
+        c[(size_t(t) * 3 + 1) * JM + j] = s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1;
+        c[(size_t(t) * 3 + 2) * JM + j] = s1.d_next.transpose() * g1;
+      }
+    });
+    gather_window_gradients(v, T, 3, c, w, g);
   }
+  double e = 0;
+  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 

@@ -49,4 +49,24 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
 // E = w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
 double smoothness(const Variables& v, double w, Gradient* g);
 
+// The energies of joint positions above on one forward-kinematics pass: each term returns its
+// (weighted) value and accumulates dE/dp; add_gradient then runs one backward pass for all.
+class PositionTerms {
+ public:
+  PositionTerms(const Variables& v, bool want_gradient);
+  double joints(const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, double w = 1);
+  double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1);
+  double smoothness(double w);
+  void add_gradient(Gradient* g) const;
+
+ private:
+  template <typename Cost>
+  double per_joint(double w, Cost cost);
+  const Variables& v_;
+  Skeleton s_;
+  std::vector<Eigen::Vector3d> P_, dEdp_;
+  std::vector<Quatd> G_;
+  bool grad_;
+};
+
 }  // namespace nrmf::tto

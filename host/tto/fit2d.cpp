@@ -23,15 +23,13 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);
   const std::vector<double> no_mask;
-  Gradient tmp(v);
   auto energy = [&](Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
-    tmp.clear();
-    double e = o.w_reprojection * reprojection_energy(v, cam, kp, gr ? &tmp : nullptr);
-    if (gr) gr->add(tmp, o.w_reprojection), tmp.clear();
-    e += o.w_init * joints_energy(v, init, no_mask, gr ? &tmp : nullptr);
-    if (gr) gr->add(tmp, o.w_init);
-    if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, gr);
+    PositionTerms positions(v, gr != nullptr);
+    double e = positions.reprojection(cam, kp, o.w_reprojection);
+    e += positions.joints(init, no_mask, o.w_init);
+    if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+    positions.add_gradient(gr);
     if (o.use_priors) {
       e += pose_prior(*pose, v, o.w_pose, gr);
       e += velocity_prior(*vel, v, o.w_velocity, model.fps, gr);

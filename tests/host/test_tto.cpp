@@ -95,6 +95,24 @@ TEST(TtoEnergies, SmoothnessGradient) {
   check(v, [&](const Variables& x, Gradient* g) { return smoothness(x, 2.0, g); }, 1e-6, 1e-6, "smoothness");
 }
 
+// Several position terms on one kinematics pass, over enough frames that the frames run in
+// parallel: one backward pass must equal the finite differences of the weighted sum.
+TEST(TtoEnergies, PositionTermsShareOnePass) {
+  const Variables v = random_motion(40, 9);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0, 0.05);
+  std::vector<Eigen::Vector3d> y(size_t(v.frames) * v.base.size());
+  const Skeleton s = v.skeleton();
+  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), y.data());
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  check(v, [&](const Variables& x, Gradient* g) {
+    PositionTerms p(x, g != nullptr);
+    const double e = p.joints(y, {}, 0.7) + p.smoothness(3.0);
+    p.add_gradient(g);
+    return e;
+  }, 1e-6, 1e-6, "joints + smoothness");
+}
+
 TEST(TtoEnergies, PosePriorGradient) {
   const Variables v = random_motion(3, 4);
   const mlp::FieldNet net = smooth_net(4);
