@@ -16,7 +16,8 @@ def rows(path):
             continue
         ips = b.get("items_per_second")
         t = b["real_time"] if b.get("time_unit") == "ns" else b["real_time"]
-        yield b["name"], f"{ips:,.0f}" if ips else "", f"{t / 1e6:.3f}", ctx
+        rate = f"{ips:,.0f}" if ips else (f"{b['flops'] / 1e9:.1f} GFLOP/s" if "flops" in b else "")
+        yield b["name"], rate, f"{t / 1e6:.3f}", ctx
 
 
 def main():

@@ -86,7 +86,9 @@ def main():
     p.add_argument("--trial", default="../shared/data/cmu/01_06.bvh", help="a long data trial (CMU 01_06: 1284 frames at 30 fps)")
     p.add_argument("--frames", default="60,300,3000")
     p.add_argument("--runs", type=int, default=5)
-    p.add_argument("--backend", default="cpu", help="cpu measures the compute; auto adds the Vulkan probe (about 0.2 s here)")
+    p.add_argument("--backend", default="auto", help="what a user gets by default; cpu skips the Vulkan probe")
+    p.add_argument("--train-steps", type=int, default=0,
+                   help="also time `nrmf train --samples 300000` (the shipped model's sample count) with this many steps per field, once")
     p.add_argument("--out", required=True)
     args = p.parse_args()
     rng = np.random.default_rng(0)
@@ -136,6 +138,12 @@ def main():
             results["tasks"].append(r)
             for t in results["tasks"][-3:]:
                 print(f"{t['task']:9s} {T:5d} frames: {t['wall_s_median']:.3f} s, {t['peak_rss_mib']:.0f} MiB", flush=True)
+        if args.train_steps > 0:
+            cmd = [args.nrmf, "train", "--out", f"{d}/model.h5", "--samples", "300000", "--steps", str(args.train_steps),
+                   "--batch", "2048", "--seed", "0", "--metrics-out", f"{d}/m.json"]
+            wall, mem, m = run(cmd, f"{d}/m.json")
+            results["train"] = {"command": " ".join(cmd), "wall_s": wall, "peak_rss_mib": mem, "metrics": m}
+            print(f"train: {wall:.1f} s, {mem:.0f} MiB", flush=True)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(results, f, indent=2)

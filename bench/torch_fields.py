@@ -1,11 +1,12 @@
 #!/usr/bin/python3
 """The PyTorch side of the field-network comparison (issue 6): builds the network of
 docs/model-format.md from the model file with h5py, checks its values and input gradients against
-nrmf's (build/field_values, reference and fast CPU paths), then times forward + input gradient.
+nrmf's (build/field_values, reference and fast CPU paths), then times forward + input gradient (the best of 1 and all threads per batch).
 
-Run (Debian's python3-torch, python3-h5py; OpenBLAS's core type set explicitly, because 0.3.21
-does not know this CPU family and would otherwise pick a generic kernel):
-  OPENBLAS_CORETYPE=SkylakeX bench/torch_fields.py --out results/perf/torch.json
+Run (Debian's python3-torch and python3-h5py; PyTorch's Linear runs on OpenBLAS, whose core type
+is named so the AVX-512 kernels are used: OPENBLAS_VERBOSE=2 shows what it picked; 0.3.21 on this
+Zen 5 machine auto-detects Cooperlake, the same):
+  OPENBLAS_CORETYPE=Cooperlake bench/torch_fields.py --out results/perf/torch.json
 """
 import argparse
 import json
@@ -116,20 +117,27 @@ def main():
     p.add_argument("--model", default="models/nrmf.h5")
     p.add_argument("--field", default="pose", choices=["pose", "velocity", "acceleration"])
     p.add_argument("--values", default="build/field_values", help="nrmf's helper that writes values and gradients")
-    p.add_argument("--threads", type=int, default=os.cpu_count())
+    p.add_argument("--threads", default=",".join(str(t) for t in sorted({1, os.cpu_count()})),
+                   help="thread counts to try; each batch reports PyTorch's best")
     p.add_argument("--batches", default="1,64,512,1024,8192")
     p.add_argument("--out", required=True)
     args = p.parse_args()
-    torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)
     with h5py.File(args.model, "r") as f:
         net = FieldNet(f["fields"][args.field])
     agreement = check(net, args, rng)
     ok = all(a["max_value_rel"] <= 1e-4 and a["max_grad_rel"] <= 1e-3 for a in agreement.values())
-    timings = [time_batch(net, int(b), rng) for b in args.batches.split(",")]
+    timings = []
+    for b in args.batches.split(","):
+        tries = []
+        for t in args.threads.split(","):
+            torch.set_num_threads(int(t))
+            tries.append(dict(time_batch(net, int(b), rng), threads=int(t)))
+        best = max(tries, key=lambda r: r["items_per_second"])
+        timings.append(dict(best, all_threads=tries))
     result = {
         "command": "OPENBLAS_CORETYPE=%s %s" % (os.environ.get("OPENBLAS_CORETYPE", "(unset)"), " ".join(sys.argv)),
-        "torch": torch.__version__, "threads": torch.get_num_threads(),
+        "torch": torch.__version__, "threads_tried": args.threads,
         "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE", ""), "field": args.field, "model": args.model,
         "agreement": agreement, "agrees": ok, "timings": timings,
     }

@@ -1,5 +1,6 @@
 // The `nrmf` executable: subcommand dispatch and the exit-code contract of DESIGN §4
 // (0 success, 1 runtime/input error with one "nrmf: error: ..." line, 2 usage error).
+#include <malloc.h>
 #include <omp.h>
 
 #include <cstdio>
@@ -56,6 +57,11 @@ void require_output_dir(const std::string& path) {
 int main(int argc, char** argv) {
   using namespace nrmf::cli;
   nrmf::io::remove_temporaries_on_signals();
+  // The tasks allocate and free megabytes of per-iteration buffers on long clips; glibc would hand
+  // them back to the kernel each time (mmap above its threshold, heap trimming) and fault them in
+  // again zeroed, which made denoise on 3000 frames 1.8x slower than linear. Freed memory stays.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"nrmf: Neural Riemannian Motion Fields (human motion prior)", "nrmf"};
   app.set_version_flag("--version", NRMF_VERSION);
   app.require_subcommand(1);

@@ -103,13 +103,13 @@ inline V16 exp_nonpositive(V16 x) {
   p = p * r + 5.0000001201e-1f;
   p = p * r * r + r + 1.0f;
   const I16 bits = (__builtin_convertvector(n, I16) + 127) << 23;
-  return p * reinterpret_cast<const V16&>(bits);
+  return p * (V16)bits;
 }
 
 // 1 / x for x in [1, 6]: the 14-bit hardware estimate and one Newton step where AVX-512 exists.
 inline V16 reciprocal(V16 x) {
 #ifdef __AVX512F__
-  const V16 r = reinterpret_cast<const V16&>(static_cast<const __m512&>(_mm512_rcp14_ps(reinterpret_cast<const __m512&>(x))));
+  const V16 r = (V16)_mm512_rcp14_ps((__m512)x);  // vector casts keep the bits
   return r * (2.0f - x * r);
 #else
   return 1.0f / x;
