@@ -1,8 +1,9 @@
-// Experiment: denoising (issue 5, HuMoR/NRMF protocol on our validation split): 90-frame windows
-// at 30 fps, i.i.d. N(0, 4 cm) on every coordinate of the 22 joints; MPJPE (mm) and acceleration
-// error (m/s^2, a = (x_{t+1} - 2 x_t + x_{t-1}) fps^2) in global coordinates; rows: noisy input,
-// Gaussian smoothing (width tuned here, on validation), IK only, data + smoothness, Stage I
-// (pose prior), full NRMF (Stage I + II).
+// Experiment: denoising (issue 5, HuMoR/NRMF protocol on our validation split): 90- and 60-frame
+// windows at 30 fps, i.i.d. N(0, 4 cm) on every coordinate of the 22 joints; MPJPE (mm),
+// acceleration error (m/s^2, a = (x_{t+1} - 2 x_t + x_{t-1}) fps^2) in global coordinates and foot
+// skating; rows: noisy input, Gaussian and Savitzky-Golay smoothing (widths tuned here, on
+// validation), IK only, data + smoothness, the pose prior only (NRDF-like), pose + velocity
+// (T-NRDF-like), pose + acceleration (A-NRDF-like), full NRMF.
 // Usage: build/denoise_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
 //   w_smooth, stage1, stage2, lr_rotation, lr_root (the weight search is done with these).
@@ -24,12 +25,97 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int J = kCanonicalJoints, W = 90;
+constexpr int J = kCanonicalJoints;
 
 struct Row {
-  double mpjpe = 0, acc = 0, seconds = 0;
+  double mpjpe = 0, acc = 0, skate = 0, seconds = 0;
   int n = 0;
 };
+
+struct Protocol {
+  std::string md, csv;
+};
+
+const std::vector<std::string> kOrder = {"ground truth", "noisy input", "gaussian smoothing (best sigma)", "savitzky-golay (best window and order)",
+                                         "IK to smoothed joints (the initialisation)", "data + smoothness (no prior)",
+                                         "pose prior only (Stage I: NRDF-like)", "pose + velocity (T-NRDF-like)",
+                                         "pose + acceleration (A-NRDF-like)", "NRMF (pose + velocity + acceleration)"};
+
+// One window length: every row on every window, the smoothing widths tuned on these windows.
+Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int W, int max_windows, const tto::DenoiseOptions& tuned) {
+  const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
+  std::map<std::string, Row> rows;
+  const std::vector<double> sigmas = {1.0, 1.5, 2.0, 3.0, 4.0};
+  const std::vector<std::pair<int, int>> sg = {{2, 2}, {3, 2}, {4, 2}, {5, 2}, {7, 2}, {4, 3}, {5, 3}, {7, 3}, {9, 3}};
+  std::vector<Row> smooth(sigmas.size()), sgrows(sg.size());
+  auto score = [&](Row& r, const std::vector<Vector3d>& pred, const std::vector<Vector3d>& gt, double sec) {
+    r.mpjpe += experiments::mpjpe_mm(pred, gt), r.acc += experiments::acc_error(pred, gt, W, J);
+    r.skate += report::foot_skating_mm(pred, W, J), r.seconds += sec, ++r.n;
+  };
+  for (size_t w = 0; w < gts.size(); ++w) {
+    std::mt19937_64 rng(1000 + w);
+    std::normal_distribution<double> n(0, 0.04);
+    std::vector<Vector3d> y = gts[w];
+    for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
+    auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) { score(rows[name], pred, gts[w], sec); };
+    add("ground truth", gts[w], 0);
+    add("noisy input", y, 0);
+    for (size_t k = 0; k < sigmas.size(); ++k) score(smooth[k], tto::gaussian_smooth(y, W, J, sigmas[k]), gts[w], 0);
+    for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
+    auto run = [&](const std::string& name, tto::DenoiseOptions o) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = tto::denoise(model, y, W, o);
+      add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    };
+    tto::DenoiseOptions ik = tuned;
+    ik.use_priors = false, ik.stage1_iterations = 0, ik.stage2 = false;
+    run("IK to smoothed joints (the initialisation)", ik);
+    tto::DenoiseOptions ds = tuned;
+    ds.use_priors = false, ds.stage2 = false;
+    run("data + smoothness (no prior)", ds);
+    tto::DenoiseOptions s1 = tuned;
+    s1.stage2 = false;
+    run("pose prior only (Stage I: NRDF-like)", s1);
+    tto::DenoiseOptions tv = tuned;
+    tv.w_acceleration = 0;
+    run("pose + velocity (T-NRDF-like)", tv);
+    tto::DenoiseOptions ta = tuned;
+    ta.w_velocity = 0;
+    run("pose + acceleration (A-NRDF-like)", ta);
+    run("NRMF (pose + velocity + acceleration)", tuned);
+    std::fprintf(stderr, "%d frames: window %zu/%zu done\n", W, w + 1, gts.size());
+  }
+  size_t best = 0, best_sg = 0;
+  for (size_t k = 1; k < sigmas.size(); ++k)
+    if (smooth[k].mpjpe < smooth[best].mpjpe) best = k;
+  for (size_t k = 1; k < sg.size(); ++k)
+    if (sgrows[k].mpjpe < sgrows[best_sg].mpjpe) best_sg = k;
+  rows["gaussian smoothing (best sigma)"] = smooth[best];
+  rows["savitzky-golay (best window and order)"] = sgrows[best_sg];
+  Protocol out;
+  char buf[2048];
+  std::snprintf(buf, sizeof buf,
+                "## %d-frame windows\n\n%zu windows (the first %d frames of each validation trial that long). Gaussian smoothing: best "
+                "of sigma = 1, 1.5, 2, 3, 4 frames (sigma = %.1f); Savitzky-Golay: best of half-windows 2-9 and orders 2-3 "
+                "(half-window %d, order %d), both by MPJPE on these windows. Foot skating: mean horizontal displacement (mm "
+                "per frame) of ankles and feet in contact (within 5 cm of the clip's lowest foot).\n\n"
+                "| method | MPJPE (mm) | Acc Err (m/s^2) | foot skating (mm/frame) | runtime per clip (s) |\n|---|---|---|---|---|\n",
+                W, gts.size(), W, sigmas[best], sg[best_sg].first, sg[best_sg].second);
+  out.md = buf;
+  for (const auto& name : kOrder) {
+    const Row& r = rows[name];
+    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, r.seconds / r.n);
+    out.md += buf;
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, r.seconds / r.n);
+    out.csv += buf;
+  }
+  const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
+  const double best_smooth = std::min(g.mpjpe / g.n, sgb.mpjpe / sgb.n);
+  std::snprintf(buf, sizeof buf, "\nFull NRMF vs the best-tuned smoothing: %.1f %% lower MPJPE (floor: 15 %%).\n\n",
+                100 * (1 - (full.mpjpe / full.n) / best_smooth));
+  out.md += buf;
+  return out;
+}
 
 }  // namespace
 
@@ -60,69 +146,22 @@ int main(int argc, char** argv) {
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
-    const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
-    std::map<std::string, Row> rows;
-    std::vector<std::string> order = {"noisy input", "gaussian smoothing (best sigma)", "IK to smoothed joints (the initialisation)", "data + smoothness (no prior)",
-                                      "Stage I (data + pose prior)", "NRMF (Stage I + II)"};
-    const std::vector<double> sigmas = {1.0, 1.5, 2.0, 3.0, 4.0};
-    std::vector<Row> smooth(sigmas.size());
-    for (size_t w = 0; w < gts.size(); ++w) {
-      std::mt19937_64 rng(1000 + w);
-      std::normal_distribution<double> n(0, 0.04);
-      std::vector<Vector3d> y = gts[w];
-      for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
-      auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) {
-        Row& r = rows[name];
-        r.mpjpe += experiments::mpjpe_mm(pred, gts[w]), r.acc += experiments::acc_error(pred, gts[w], W, J), r.seconds += sec, ++r.n;
-      };
-      add("noisy input", y, 0);
-      for (size_t k = 0; k < sigmas.size(); ++k) {
-        const auto s = tto::gaussian_smooth(y, W, J, sigmas[k]);
-        smooth[k].mpjpe += experiments::mpjpe_mm(s, gts[w]), smooth[k].acc += experiments::acc_error(s, gts[w], W, J), ++smooth[k].n;
-      }
-      auto run = [&](const std::string& name, tto::DenoiseOptions o) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const auto r = tto::denoise(model, y, W, o);
-        add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-      };
-      tto::DenoiseOptions ik = tuned;
-      ik.use_priors = false, ik.stage1_iterations = 0, ik.stage2 = false;
-      run("IK to smoothed joints (the initialisation)", ik);
-      tto::DenoiseOptions ds = tuned;
-      ds.use_priors = false, ds.stage2 = false;
-      run("data + smoothness (no prior)", ds);
-      tto::DenoiseOptions s1 = tuned;
-      s1.stage2 = false;
-      run("Stage I (data + pose prior)", s1);
-      run("NRMF (Stage I + II)", tuned);
-      std::fprintf(stderr, "window %zu/%zu done\n", w + 1, gts.size());
-    }
-    size_t best = 0;
-    for (size_t k = 1; k < sigmas.size(); ++k)
-      if (smooth[k].mpjpe < smooth[best].mpjpe) best = k;
-    rows["gaussian smoothing (best sigma)"] = smooth[best];
     std::string md = "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
-                     "`. Protocol: " + std::to_string(gts.size()) +
-                     " windows of 90 frames (the first 90 frames of each validation trial), N(0, 4 cm) i.i.d. on every "
-                     "coordinate of the 22 joints, metrics in global coordinates. Gaussian smoothing: best of sigma = 1, 1.5, "
-                     "2, 3, 4 frames by MPJPE on these windows (sigma = " + std::to_string(sigmas[best]).substr(0, 4) +
-                     "). NRMF options: w_pose " + std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) +
+                     "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
+                     "NRMF options (every prior row): w_pose " + std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) +
                      ", w_acceleration " + std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) +
-                     ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " + std::to_string(tuned.stage1_iterations) + " + " + std::to_string(tuned.stage2_iterations) + ".\n\n"
-                     "| method | MPJPE (mm) | Acc Err (m/s^2) | runtime per clip (s) |\n|---|---|---|---|\n";
-    std::string csv = "method,mpjpe_mm,acc_err,seconds\n";
-    for (const auto& name : order) {
-      const Row& r = rows[name];
-      char line[256];
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.seconds / r.n);
-      md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.seconds / r.n);
-      csv += line;
+                     ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " + std::to_string(tuned.stage1_iterations) + " + " +
+                     std::to_string(tuned.stage2_iterations) + "; T-NRDF-like and A-NRDF-like rows set the other weight to 0.\n\n";
+    std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,seconds\n";
+    for (int W : {90, 60}) {
+      const Protocol p = run_protocol(model, trials, W, max_windows, tuned);
+      md += p.md;
+      csv += p.csv;
     }
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", gts.size()}, {"frames", W}, {"noise_m", 0.04}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", 0.04}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

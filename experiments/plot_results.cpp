@@ -1,11 +1,12 @@
 // Plots next to the experiments' summaries (issue 7): every numeric column of each
-// results/<experiment>/metrics.csv as an SVG bar chart (methods as bars; grouped by gap where the
-// table has one), listed in results/<experiment>/plots.md. Usage: build/plot_results [RESULTS_DIR]
+// results/<experiment>/metrics.csv as an SVG bar chart (methods as bars; grouped by gap, window
+// length or mask where the table has one), listed in results/<experiment>/plots.md. Usage: build/plot_results [RESULTS_DIR]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <tuple>
 #include <sstream>
 
 #include "experiment_support.hpp"
@@ -53,7 +54,13 @@ int main(int argc, char** argv) {
           if (head[i] == name) return int(i);
         return -1;
       };
-      const int method = col("method"), gap = col("gap");
+      // Tables with several protocols group the bars by them: in-betweening by gap, denoising by
+      // window length, partial observations by mask.
+      int gap = -1;
+      std::string group_prefix, group_suffix;
+      for (const auto& [name, prefix, suffix] : {std::tuple<const char*, const char*, const char*>{"gap", "gap ", ""}, {"frames", "", " frames"}, {"mask", "", ""}})
+        if (gap < 0 && col(name) >= 0) gap = col(name), group_prefix = prefix, group_suffix = suffix;
+      const int method = col("method");
       if (method < 0) continue;
       std::string md = "# Plots of `" + dir.path().filename().string() + "/metrics.csv`\n\nWritten by `build/plot_results` from the table " +
                        "the experiment wrote.\n\n";
@@ -68,7 +75,7 @@ int main(int argc, char** argv) {
             ok = false;
             break;
           }
-          const std::string label = gap >= 0 ? "gap " + r[size_t(gap)] : r[size_t(method)];
+          const std::string label = gap >= 0 ? group_prefix + r[size_t(gap)] + group_suffix : r[size_t(method)];
           if (std::find(labels.begin(), labels.end(), label) == labels.end()) labels.push_back(label);
           if (std::find(methods.begin(), methods.end(), r[size_t(method)]) == methods.end()) methods.push_back(r[size_t(method)]);
           value[r[size_t(method)]][label] = v;

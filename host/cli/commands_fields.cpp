@@ -224,9 +224,28 @@ std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {
 }
 
 struct DenoiseArgs {
-  std::string in, out, bvh, report;
+  std::string in, out, bvh, report, visibility;
   bool force = false;
 };
+
+// Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly
+// where the weight is 0. Returns the joints (hidden ones as read) and the weights.
+std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path, const std::string& vis_path) {
+  const npy::Array in = npy::read(joints_path);
+  npy::require_shape(in, {-1, kCanonicalJoints, 3}, joints_path);
+  const npy::Array v = npy::read(vis_path);
+  npy::require_shape(v, {in.shape[0], kCanonicalJoints}, vis_path);
+  npy::require_finite(v, vis_path);
+  std::vector<Eigen::Vector3d> y(size_t(in.shape[0]) * kCanonicalJoints);
+  std::vector<double> w(v.data.begin(), v.data.end());
+  for (size_t i = 0; i < y.size(); ++i) {
+    if (w[i] < 0 || w[i] > 1) throw Error(vis_path + ": visibility must lie in [0, 1], found " + std::to_string(w[i]) + " at " + npy::index_string(v.shape, i));
+    y[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
+    if (w[i] > 0 && !y[i].allFinite())
+      throw Error(joints_path + ": non-finite value at " + npy::index_string({in.shape[0], kCanonicalJoints}, i) + " of a seen joint (hidden ones need visibility 0)");
+  }
+  return {y, w};
+}
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   apply_common_options(o);
@@ -234,19 +253,28 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   if (!a.bvh.empty()) require_output_dir(a.bvh);
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  const std::vector<Eigen::Vector3d> y = read_joints(a.in, -1);
+  std::vector<Eigen::Vector3d> y;
+  tto::DenoiseOptions opt;
+  if (a.visibility.empty())
+    y = read_joints(a.in, -1);
+  else
+    std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility);
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
-  tto::DenoiseOptions opt;
   opt.fields = backend_fields(backend);
   Progress progress("nrmf denoise", opt.stage1_iterations + opt.stage2_iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::DenoiseResult r = tto::denoise(model, y, T, opt);
   progress.finish();
   write_fit(r, a.out, a.bvh);
-  if (!a.report.empty()) write_task_report(a.report, "denoise", {{"input", "#e15759", y}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
+  if (!a.report.empty()) {
+    std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
+    for (size_t i = 0; i < shown.size(); ++i)
+      if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
+    write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
+  }
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
                r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
@@ -463,10 +491,12 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
+  c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_denoise(*a, o);
+    if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
     run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
       DenoiseArgs b = *a;

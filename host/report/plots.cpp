@@ -57,14 +57,30 @@ std::string y_axis(const Frame& f, const std::string& label) {
   return s;
 }
 
-std::string legend(const std::vector<Series>& series, double x, double y) {
+// Legend entries left to right from (x0, y), wrapped at x1 into rows 16 px apart.
+std::string legend(const std::vector<Series>& series, double x0, double x1, double y) {
   std::string s;
+  double x = x0;
   for (const auto& se : series) {
+    const double w = 24 + 6.5 * double(se.name.size());
+    if (x > x0 && x + w > x1) x = x0, y += 16;
     s += "<rect x=\"" + px(x) + "\" y=\"" + px(y - 8) + "\" width=\"10\" height=\"10\" fill=\"" + se.color + "\"/>";
     s += "<text x=\"" + px(x + 14) + "\" y=\"" + px(y + 1) + "\">" + escape(se.name) + "</text>";
-    x += 24 + 6.5 * double(se.name.size());
+    x += w;
   }
   return s;
+}
+
+// Extra height the wrapped legend needs beyond its first row.
+int legend_extra(const std::vector<Series>& series, double x0, double x1) {
+  double x = x0;
+  int rows = 1;
+  for (const auto& se : series) {
+    const double w = 24 + 6.5 * double(se.name.size());
+    if (x > x0 && x + w > x1) x = x0, ++rows;
+    x += w;
+  }
+  return 16 * (rows - 1);
 }
 
 void range(const std::vector<Series>& series, double& lo, double& hi) {
@@ -102,7 +118,7 @@ std::string line_plot(const std::string& title, const std::string& x_label, cons
   size_t n = 1;
   for (const auto& se : series) n = std::max(n, se.values.size());
   auto map_x = [&](double i) { return f.x0 + i / double(std::max<size_t>(n - 1, 1)) * (f.x1 - f.x0); };
-  std::string s = open_svg(width, height, title) + y_axis(f, y_label);
+  std::string s = open_svg(width, height + legend_extra(series, f.x0, f.x1), title) + y_axis(f, y_label);
   for (double t : ticks(0, double(n - 1)))
     s += "<text x=\"" + px(map_x(t)) + "\" y=\"" + px(f.y1 + 14) + "\" text-anchor=\"middle\">" + num(t) + "</text>";
   s += "<text x=\"" + px((f.x0 + f.x1) / 2) + "\" y=\"" + px(f.y1 + 28) + "\" text-anchor=\"middle\">" + escape(x_label) + "</text>";
@@ -119,14 +135,14 @@ std::string line_plot(const std::string& title, const std::string& x_label, cons
     }
     if (!d.empty()) s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\" stroke-width=\"1.5\"/>";
   }
-  return s + legend(series, f.x0, double(height) - 6) + "</svg>\n";
+  return s + legend(series, f.x0, f.x1, double(height) - 6) + "</svg>\n";
 }
 
 std::string bar_chart(const std::string& title, const std::string& y_label, const std::vector<std::string>& labels,
                       const std::vector<Series>& series, int width, int height) {
   Frame f{56, 28, double(width) - 12, double(height) - 86, 0, 1};
   range(series, f.lo, f.hi);
-  std::string s = open_svg(width, height, title) + y_axis(f, y_label);
+  std::string s = open_svg(width, height + legend_extra(series, f.x0, f.x1), title) + y_axis(f, y_label);
   const double group = (f.x1 - f.x0) / double(std::max<size_t>(labels.size(), 1));
   const double bar = group * 0.8 / double(std::max<size_t>(series.size(), 1));
   for (size_t i = 0; i < labels.size(); ++i) {
@@ -142,7 +158,7 @@ std::string bar_chart(const std::string& title, const std::string& y_label, cons
     const double cx = gx + group * 0.4;
     s += "<text transform=\"translate(" + px(cx) + "," + px(f.y1 + 6) + ") rotate(60)\" font-size=\"10\">" + escape(labels[i]) + "</text>";
   }
-  return s + legend(series, f.x0, double(height) - 6) + "</svg>\n";
+  return s + legend(series, f.x0, f.x1, double(height) - 6) + "</svg>\n";
 }
 
 }  // namespace nrmf::report

@@ -15,21 +15,27 @@ namespace nrmf::tto {
 
 using Eigen::Vector3d;
 
-std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames) {
-  std::vector<double> out(s.size(), 0.0);
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames, const std::vector<double>& visibility) {
+  std::vector<double> out = s.bone_lengths();
   for (int j = 1; j < s.size(); ++j) {
     std::vector<double> d;
-    for (int t = 0; t < frames; ++t) d.push_back((y[size_t(t) * s.size() + j] - y[size_t(t) * s.size() + s.parents[j]]).norm());
+    for (int t = 0; t < frames; ++t) {
+      const size_t a = size_t(t) * s.size() + j, b = size_t(t) * s.size() + s.parents[j];
+      if (visibility.empty() || (visibility[a] > 0 && visibility[b] > 0)) d.push_back((y[a] - y[b]).norm());
+    }
+    if (d.empty()) continue;
     std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
     out[j] = d[d.size() / 2];
   }
+  out[0] = 0;
   return out;
 }
 
 namespace {
 
-// Levenberg-Marquardt on one frame's root translation and 22 rotations, bones fixed.
-void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, int iterations) {
+// Levenberg-Marquardt on one frame's root translation and 22 rotations, bones fixed; joint i's
+// residual is weighted by w[i] (null: all 1).
+void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& root, Quatd* rot, int iterations) {
   const int J = s.size();
   const FkJacobianLayout L{J};
   double lambda = 1e-3;
@@ -37,14 +43,16 @@ void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, 
     std::vector<Vector3d> P(J);
     forward_kinematics(s, 1, &r, q, P.data());
     e.resize(3 * J);
-    for (int i = 0; i < J; ++i) e.segment<3>(3 * i) = P[i] - y[i];
+    for (int i = 0; i < J; ++i) e.segment<3>(3 * i) = (w ? std::sqrt(w[i]) : 1.0) * (P[i] - y[i]);
     return 0.5 * e.squaredNorm();
   };
   Eigen::VectorXd e;
   double cost = residual(root, rot, e);
   for (int it = 0; it < iterations; ++it) {
     const Eigen::MatrixXd Jf = position_jacobian(s, root, rot);
-    const Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
+    Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
+    if (w)
+      for (int i = 0; i < J; ++i) A.middleRows(3 * i, 3) *= std::sqrt(w[i]);
     Eigen::MatrixXd H = A.transpose() * A;
     const Eigen::VectorXd b = A.transpose() * e;
     H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
@@ -66,27 +74,35 @@ void ik_frame(const Skeleton& s, const Vector3d* y, Vector3d& root, Quatd* rot, 
 
 }  // namespace
 
-Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations) {
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
+                                 const std::vector<double>& visibility) {
   const int J = base.size();
   Variables v;
   v.base = base;
   v.frames = T;
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
   // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
-  const std::vector<Vector3d> target = gaussian_smooth(y, T, J, sigma);
-  v.bone = median_bone_lengths(v.base, target, T);
+  const std::vector<Vector3d> target = visibility.empty() ? gaussian_smooth(y, T, J, sigma) : masked_gaussian_smooth(y, visibility, T, J, sigma);
+  v.bone = median_bone_lengths(v.base, target, T, visibility);
   const Skeleton s = v.skeleton();
   v.root.resize(T);
   v.rot.assign(size_t(T) * J, Quatd::identity());
-  // The first frame of every segment of kSegment frames is solved first, in order, each from the
-  // previous one with four times the iterations; then the segments run in parallel, each frame
-  // warm-started from the one before (consecutive poses are close). The split does not depend on
-  // the thread count, so neither does the result.
+  const double* w = visibility.empty() ? nullptr : visibility.data();
+  // The root starts at the pelvis when it is seen, else where the previous frame left it.
+  auto root_guess = [&](int t, int from) {
+    if (!w || w[size_t(t) * J] > 0) return target[size_t(t) * J];
+    if (from >= 0) return v.root[from];
+    Vector3d mean = Vector3d::Zero();
+    double n = 0;
+    for (int i = 0; i < J; ++i)
+      if (w[size_t(t) * J + i] > 0) mean += target[size_t(t) * J + i], n += 1;
+    return Vector3d(n > 0 ? Vector3d(mean / n) : Vector3d::Zero());
+  };
   constexpr int kSegment = 32;
   auto solve = [&](int t, int from, int iterations) {
     if (from >= 0) std::copy_n(&v.rot[size_t(from) * J], J, &v.rot[size_t(t) * J]);
-    v.root[t] = target[size_t(t) * J];
-    ik_frame(s, &target[size_t(t) * J], v.root[t], &v.rot[size_t(t) * J], iterations);
+    v.root[t] = root_guess(t, from);
+    ik_frame(s, &target[size_t(t) * J], w ? w + size_t(t) * J : nullptr, v.root[t], &v.rot[size_t(t) * J], iterations);
   };
   for (int t0 = 0; t0 < T; t0 += kSegment) solve(t0, t0 - kSegment, 4 * ik_iterations);
   const int segments = (T + kSegment - 1) / kSegment;
@@ -98,10 +114,15 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
 
 DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
   if (T < 3) throw Error("denoise needs at least 3 frames");
-  for (const auto& p : y)
-    if (!p.allFinite()) throw Error("denoise: the input holds non-finite joint positions");
+  if (!o.visibility.empty() && o.visibility.size() != y.size()) throw Error("denoise: the visibility mask does not match the joints");
+  for (size_t i = 0; i < y.size(); ++i)
+    if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0)) throw Error("denoise: the input holds non-finite joint positions");
+  // Hidden values are never read, but a NaN there would still poison 0 * NaN in the sums.
+  std::vector<Vector3d> seen = y;
+  for (size_t i = 0; i < seen.size(); ++i)
+    if (!o.visibility.empty() && o.visibility[i] <= 0) seen[i].setZero();
   const auto t0 = std::chrono::steady_clock::now();
-  Variables v = initialise_from_joints(model.skeleton, y, T, o.init_sigma, o.ik_iterations);
+  Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility);
   const auto t1 = std::chrono::steady_clock::now();
 
   auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
@@ -110,10 +131,9 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone};
   Gradient g(v);
-  const std::vector<double> no_mask;
   auto energy = [&](bool stage2, Gradient* gr) {
     PositionTerms positions(v, gr != nullptr);
-    double e = positions.joints(y, no_mask);
+    double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     positions.add_gradient(gr);
     if (o.use_priors) {

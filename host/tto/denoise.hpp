@@ -23,6 +23,9 @@ struct DenoiseOptions {
   bool use_priors = true;   // false: data term (+ smoothness) only, a baseline
   bool stage2 = true;
   double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
+  // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all
+  // seen. Hidden joints come from the skeleton, the prior and smoothness alone.
+  std::vector<double> visibility;
   FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
@@ -38,10 +41,14 @@ struct DenoiseResult {
 // y: T x 22 noisy joint positions. Throws nrmf::Error on non-finite input or T < 3.
 DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y, int frames, const DenoiseOptions& o);
 
-// The shared initialisation: bones from the smoothed joints, then per-frame IK to them.
-Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations);
+// The shared initialisation: bones from the smoothed joints, then per-frame IK to them. With a
+// visibility mask (T x 22, may be empty) only seen joints are smoothed, measured and fitted.
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
+                                 const std::vector<double>& visibility = {});
 
-// Bone lengths as medians over frames of the distances between each joint and its parent.
-std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames);
+// Bone lengths as medians over frames of the distances between each joint and its parent; over
+// the frames where both are seen when a mask is given, the base skeleton's length where never.
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
+                                        const std::vector<double>& visibility = {});
 
 }  // namespace nrmf::tto

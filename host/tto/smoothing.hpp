@@ -1,5 +1,5 @@
 // Temporal smoothing of joint positions (issue 5 baselines; also the denoiser's IK target):
-// a Gaussian kernel of width sigma frames, clamped at the clip ends.
+// a Gaussian kernel of width sigma frames, clamped at the clip ends, and Savitzky-Golay filtering.
 #pragma once
 
 #include <Eigen/Core>
@@ -8,5 +8,15 @@
 namespace nrmf::tto {
 
 std::vector<Eigen::Vector3d> gaussian_smooth(const std::vector<Eigen::Vector3d>& x, int frames, int joints, double sigma);
+
+// The same over the seen samples only (visibility: frames x joints, 0 = hidden), each output the
+// kernel-weighted mean of the seen neighbours; a joint with none in reach keeps its input value.
+std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& visibility, int frames,
+                                                    int joints, double sigma);
+
+// Savitzky-Golay: at every frame, the value at that frame of the least-squares polynomial of
+// degree `order` over the frames within `half_window` of it (the window shrinks at the clip ends,
+// so the fit is one-sided there). Polynomials of degree <= order pass through unchanged.
+std::vector<Eigen::Vector3d> savitzky_golay(const std::vector<Eigen::Vector3d>& x, int frames, int joints, int half_window, int order);
 
 }  // namespace nrmf::tto

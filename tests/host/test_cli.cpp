@@ -186,6 +186,53 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
   fs::remove_all(dir);
 }
 
+// --visibility: the hidden left leg may be NaN in the input, the output is finite everywhere and
+// the seen joints are cleaned; a mask of the wrong shape or out of [0, 1] is an input error.
+TEST(Cli, DenoiseTakesPartialObservations) {
+  const fs::path dir = test::scratch("cli_denoise_partial");
+  const Motion m = synthetic_walk(40);
+  const npy::Array clean = positions_array(m);
+  npy::Array noisy = clean;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& v : noisy.data) v += n(rng);
+  npy::Array vis{{40, 22}, std::vector<double>(40 * 22, 1.0)};
+  for (int t = 0; t < 40; ++t)
+    for (int j : {1, 4, 7, 10}) {
+      vis.data[size_t(t) * 22 + j] = 0;
+      for (int c = 0; c < 3; ++c) noisy.data[(size_t(t) * 22 + j) * 3 + c] = std::nan("");
+    }
+  npy::write(vis, (dir / "vis.npy").string());
+  const std::string in = (dir / "noisy.npy").string();
+  // npy::format refuses NaN (a writer must not produce it), but a caller's file may hold it: write
+  // a placeholder (float32 12345.0 = 0x4640E400) and turn it into NaN bytes.
+  npy::Array placeholder = noisy;
+  for (auto& v : placeholder.data)
+    if (!std::isfinite(v)) v = 12345.0;
+  std::string bytes = npy::format(placeholder);
+  const char pat[4] = {0x00, char(0xE4), 0x40, 0x46}, nan[4] = {0x00, 0x00, char(0xC0), 0x7F};
+  for (size_t p = bytes.find(std::string(pat, 4)); p != std::string::npos; p = bytes.find(std::string(pat, 4), p + 4)) bytes.replace(p, 4, nan, 4);
+  io::write_file_atomic(in, bytes);
+  ASSERT_EQ(run("denoise --in " + in + " --out " + (dir / "x.npy").string()).code, 1);  // NaN without a mask is refused
+  const Result r = run("denoise --in " + in + " --visibility " + (dir / "vis.npy").string() + " --out " + (dir / "clean.npy").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array out = npy::read((dir / "clean.npy").string());
+  npy::require_finite(out, "clean.npy");
+  double seen_in = 0, seen_out = 0;
+  for (size_t i = 0; i < vis.data.size(); ++i) {
+    if (vis.data[i] == 0) continue;
+    for (int c = 0; c < 3; ++c)
+      seen_in += std::abs(noisy.data[3 * i + c] - clean.data[3 * i + c]), seen_out += std::abs(out.data[3 * i + c] - clean.data[3 * i + c]);
+  }
+  EXPECT_LT(seen_out, 0.6 * seen_in);
+  npy::write(npy::Array{{40, 21}, std::vector<double>(40 * 21, 1.0)}, (dir / "bad_shape.npy").string());
+  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_shape.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  vis.data[5] = 1.5;
+  npy::write(vis, (dir / "bad_range.npy").string());
+  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_range.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  fs::remove_all(dir);
+}
+
 TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
   const fs::path dir = test::scratch("cli_inbetween");
   Motion m = synthetic_walk(60);

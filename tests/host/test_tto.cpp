@@ -7,7 +7,11 @@
 #include <functional>
 #include <random>
 
+#include "host/report/motion_metrics.hpp"
+#include "host/fields/model.hpp"
+#include "host/tto/denoise.hpp"
 #include "host/tto/energies.hpp"
+#include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
 
@@ -185,4 +189,87 @@ TEST(StageReport, ConvergenceIsReportedAndDivergenceRefused) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("stage II: the optimisation diverged at iteration 1"), std::string::npos) << e.what();
   }
+}
+
+// Savitzky-Golay keeps polynomials up to its order exactly, also in the one-sided windows at the
+// ends, and lowers the noise of a constant signal; a cubic passes a quadratic filter changed.
+TEST(Smoothing, SavitzkyGolayKeepsPolynomialsAndRemovesNoise) {
+  const int T = 40, J = 2;
+  std::vector<Eigen::Vector3d> quad(size_t(T) * J), cubic(quad.size()), noisy(quad.size());
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0, 0.01);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < J; ++j) {
+      const double s = 0.1 * t;
+      quad[size_t(t) * J + j] = Eigen::Vector3d(1 + s - 2 * s * s, j + 0.5 * s * s, -s);
+      cubic[size_t(t) * J + j] = Eigen::Vector3d(s * s * s, 0, 0);
+      noisy[size_t(t) * J + j] = Eigen::Vector3d(1 + n(rng), 2 + n(rng), 3 + n(rng));
+    }
+  const auto q = nrmf::tto::savitzky_golay(quad, T, J, 4, 2);
+  double worst = 0;
+  for (size_t i = 0; i < q.size(); ++i) worst = std::max(worst, (q[i] - quad[i]).norm());
+  EXPECT_LT(worst, 1e-10);
+  const auto c = nrmf::tto::savitzky_golay(cubic, T, J, 4, 2);
+  double moved = 0;
+  for (size_t i = 0; i < c.size(); ++i) moved = std::max(moved, (c[i] - cubic[i]).norm());
+  EXPECT_GT(moved, 1e-3);
+  const auto s = nrmf::tto::savitzky_golay(noisy, T, J, 4, 2);
+  double before = 0, after = 0;
+  for (size_t i = 0; i < s.size(); ++i)
+    before += (noisy[i] - Eigen::Vector3d(1, 2, 3)).squaredNorm(), after += (s[i] - Eigen::Vector3d(1, 2, 3)).squaredNorm();
+  EXPECT_LT(after, 0.6 * before);
+}
+
+// A foot sliding on the floor skates by its speed per frame; the same slide 20 cm up does not count.
+TEST(MotionMetrics, FootSkatingCountsOnlyContactFrames) {
+  const int T = 10, J = 22;
+  std::vector<Eigen::Vector3d> x(size_t(T) * J, Eigen::Vector3d(0, 1, 0));
+  for (int t = 0; t < T; ++t)
+    for (int f : {7, 8, 10, 11}) x[size_t(t) * J + f] = Eigen::Vector3d(f == 7 ? 0.01 * t : 0.0, f == 7 ? 0.0 : 0.2, 0);
+  EXPECT_NEAR(nrmf::report::foot_skating_mm(x, T, J), 10.0, 1e-9);
+  for (int t = 0; t < T; ++t) x[size_t(t) * J + 7].y() = 0.3;
+  for (int t = 0; t < T; ++t) x[size_t(t) * J + 8].y() = 0.0;  // a planted foot now defines the floor
+  EXPECT_NEAR(nrmf::report::foot_skating_mm(x, T, J), 0.0, 1e-12);
+}
+
+// Partial observations: hidden joints may be NaN and their values are never read (two different
+// garbage values give the same fit), a NaN on a seen joint is refused, and the seen joints are
+// still fitted (their error drops well below the noise).
+TEST(Denoise, HiddenJointsAreUnknownsNotData) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const int T = 40, J = 22;
+  nrmf::Motion m;
+  m.skeleton = model.skeleton;
+  m.frames = T;
+  m.root.assign(T, Eigen::Vector3d(0, 0.95, 0));
+  m.local.assign(size_t(T) * J, nrmf::Quatd::identity());
+  for (int t = 0; t < T; ++t) {
+    m.root[t].x() = 0.02 * t;
+    m.local[size_t(t) * J + 4] = nrmf::so3::exp_quat(Eigen::Vector3d(0.4 + 0.01 * t, 0, 0));  // a bending knee
+  }
+  const auto gt = m.joint_positions();
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 0.02);
+  std::vector<Eigen::Vector3d> y = gt;
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  std::vector<double> vis(y.size(), 1.0);
+  for (int t = 0; t < T; ++t) vis[size_t(t) * J + 7] = vis[size_t(t) * J + 10] = 0;  // left ankle and foot
+  nrmf::tto::DenoiseOptions o;
+  o.stage1_iterations = o.stage2_iterations = 20;
+  o.visibility = vis;
+  auto a = y, b = y;
+  for (size_t k = 0; k < y.size(); ++k)
+    if (vis[k] == 0) a[k].setConstant(std::nan("")), b[k] = Eigen::Vector3d(5, -3, 9);
+  const auto ra = nrmf::tto::denoise(model, a, T, o), rb = nrmf::tto::denoise(model, b, T, o);
+  double diff = 0, seen_err = 0, noise = 0;
+  long seen = 0;
+  for (size_t k = 0; k < y.size(); ++k) {
+    diff = std::max(diff, (ra.joints[k] - rb.joints[k]).norm());
+    if (vis[k] > 0) seen_err += (ra.joints[k] - gt[k]).norm(), noise += (y[k] - gt[k]).norm(), ++seen;
+  }
+  EXPECT_EQ(diff, 0.0);
+  EXPECT_LT(seen_err, 0.7 * noise);
+  auto c = a;
+  c[0].x() = std::nan("");  // the pelvis is seen
+  EXPECT_THROW(nrmf::tto::denoise(model, c, T, o), nrmf::Error);
 }
