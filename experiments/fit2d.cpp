@@ -64,8 +64,10 @@ int main(int argc, char** argv) {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
-    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior", "NRMF (full)"};
-    Row rows[5];
+    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior", "NRMF (full)",
+                           "2-D alone: start from the keypoints", "2-D alone: NRMF (full)"};
+    constexpr int kRows = 7;
+    Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
       const auto& g = gts[w];
       Vector3d centre = Vector3d::Zero();
@@ -97,17 +99,28 @@ int main(int argc, char** argv) {
         const auto res = tto::fit2d(model, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
+      // No per-frame 3-D estimate: what `nrmf fit2d` does without --init.
+      const auto start = tto::joints_from_keypoints(model.skeleton, cam, kp, W);
+      add(rows[5], start, g, 0);
+      tto::Fit2dOptions alone;
+      alone.init_mask = tto::pelvis_only_mask(W);
+      alone.fit_bones = false;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto res = tto::fit2d(model, cam, kp, start, W, alone);
+      add(rows[6], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
     std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
                      std::to_string(max_windows) + "`. " + std::to_string(gts.size()) +
                      " windows of 90 frames; frontal camera (f = 1000 px) 6 m away; keypoints with 2 px noise, 10 % dropped; "
                      "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
-                     "defaults of `tto::Fit2dOptions`, prior terms switched on row by row.\n\n"
+                     "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
+                     "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
+                     "lengths, and a pull on the pelvis only.\n\n"
                      "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | runtime per clip (s) |\n"
                      "|---|---|---|---|---|---|\n";
     std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,seconds\n";
-    for (int r = 0; r < 5; ++r) {
+    for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
       char line[320];
       std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n, x.seconds / x.n);

@@ -381,8 +381,6 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output_dir(a.out);
   if (!a.bvh.empty()) require_output_dir(a.bvh);
-  if (a.init.empty())
-    throw Error("fit2d needs a per-frame 3-D initialisation (--init INIT.npy, (T,22,3)); fitting from 2-D alone is not implemented yet");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
@@ -395,11 +393,19 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   npy::require_finite(kp_clean, a.keypoints);
   for (size_t i = 2; i < kp_clean.data.size(); i += 3)
     if (kp_clean.data[i] < 0) throw Error(a.keypoints + ": confidence at " + npy::index_string(kp.shape, i) + " is negative");
-  const std::vector<Eigen::Vector3d> init = read_joints(a.init, kp.shape[0]);
   const int T = int(kp.shape[0]);
+  if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames, found " + std::to_string(T));
+  tto::Fit2dOptions opt;
+  std::vector<Eigen::Vector3d> init;
+  if (a.init.empty()) {
+    init = tto::joints_from_keypoints(model.skeleton, cam, kp_clean.data, T);
+    opt.init_mask = tto::pelvis_only_mask(T);
+    opt.fit_bones = false;
+  } else {
+    init = read_joints(a.init, kp.shape[0]);
+  }
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
-  tto::Fit2dOptions opt;
   opt.fields = backend_fields(backend);
   Progress progress("nrmf fit2d", opt.iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
@@ -424,7 +430,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("fit2d", "2-D keypoints (T,22,3: u, v, confidence) + camera -> 3-D joints (T,22,3)");
   c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
   c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
-  c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (required for now)");
+  c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");

@@ -2,6 +2,7 @@
 #include "host/tto/fit2d.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "host/tto/adam.hpp"
@@ -22,12 +23,11 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   Adam adam(v);
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);
-  const std::vector<double> no_mask;
   auto energy = [&](Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
     PositionTerms positions(v, gr != nullptr);
     double e = positions.reprojection(cam, kp, o.w_reprojection);
-    e += positions.joints(init, no_mask, o.w_init);
+    e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     positions.add_gradient(gr);
     if (o.use_priors) {
@@ -43,7 +43,7 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
     r.stages.back().record(energy(&g));
-    adam.step(v, g, rates);
+    adam.step(v, g, rates, {}, !o.fit_bones);
     if (o.progress) o.progress(it + 1, o.iterations);
   }
   r.stages.back().finish();
@@ -54,6 +54,86 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();
   r.seconds_stage1 = std::chrono::duration<double>(t2 - t1).count();
   return r;
+}
+
+namespace {
+
+using Eigen::Vector3d;
+
+// Orthonormal frame (columns up, side, up x side) from an up direction and a rough side direction.
+Eigen::Matrix3d frame_of(const Vector3d& up, const Vector3d& side) {
+  const Vector3d u = up.normalized();
+  Vector3d s = side - side.dot(u) * u;
+  if (s.norm() < 1e-9) s = u.unitOrthogonal();
+  s.normalize();
+  Eigen::Matrix3d F;
+  F << u, s, u.cross(s);
+  return F;
+}
+
+}  // namespace
+
+std::vector<double> pelvis_only_mask(int T) {
+  std::vector<double> m(size_t(T) * kCanonicalJoints, 0.0);
+  for (int t = 0; t < T; ++t) m[size_t(t) * kCanonicalJoints] = 1.0;
+  return m;
+}
+
+std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int T) {
+  const int J = body.size();
+  std::vector<Vector3d> rest(J);
+  const std::vector<Quatd> identity(J, Quatd::identity());
+  const Vector3d origin = Vector3d::Zero();
+  forward_kinematics(body, 1, &origin, identity.data(), rest.data());
+  auto seen = [&](int t, int j) { return kp[(size_t(t) * J + j) * 3 + 2] > 0; };
+  // Focal-normalised image point of joint j: the direction of its viewing ray at unit depth.
+  auto ray = [&](int t, int j) {
+    const double* k = &kp[(size_t(t) * J + j) * 3];
+    return Vector3d((k[0] - cam.cx) / cam.fx, (k[1] - cam.cy) / cam.fy, 1.0);
+  };
+  // Segments whose rest length sets the scale: torso, upper and lower legs, upper arms.
+  const int segments[][2] = {{0, 12}, {1, 4}, {2, 5}, {4, 7}, {5, 8}, {16, 18}, {17, 19}, {1, 2}, {16, 17}, {3, 12}, {9, 12}};
+  std::vector<double> depth(T, std::nan(""));
+  for (int t = 0; t < T; ++t) {
+    double best = 0;
+    for (const auto& sg : segments)
+      if (seen(t, sg[0]) && seen(t, sg[1])) best = std::max(best, (ray(t, sg[0]) - ray(t, sg[1])).norm() / (rest[sg[0]] - rest[sg[1]]).norm());
+    if (best > 0) depth[t] = 1.0 / best;
+  }
+  std::vector<double> z(T, 3.0);  // nothing seen anywhere: 3 m in front of the camera
+  for (int t = 0; t < T; ++t) {
+    std::vector<double> near;
+    for (int u = std::max(0, t - 7); u <= std::min(T - 1, t + 7); ++u)
+      if (std::isfinite(depth[u])) near.push_back(depth[u]);
+    if (near.empty()) continue;
+    std::nth_element(near.begin(), near.begin() + long(near.size() / 2), near.end());
+    z[t] = near[near.size() / 2];
+  }
+  const Eigen::Matrix3d rest_frame = frame_of(rest[12] - rest[0], rest[2] - rest[1]);
+  std::vector<Vector3d> out(size_t(T) * J);
+  Vector3d pelvis_c(0, 0, 3.0);
+  Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
+  for (int t = 0; t < T; ++t) {
+    // The pelvis's viewing ray, or the hips' midpoint's when the pelvis is not seen.
+    const bool hips = seen(t, 1) && seen(t, 2), pelvis = seen(t, 0) || hips;
+    const Vector3d pelvis_ray = seen(t, 0) ? ray(t, 0) : Vector3d(0.5 * (ray(t, 1) + ray(t, 2)));
+    // Image directions at the body's depth, in camera coordinates, then in the world.
+    if (pelvis && seen(t, 12)) {
+      const Vector3d up_c = z[t] * (ray(t, 12) - pelvis_ray);
+      const Vector3d side_c = hips ? Vector3d(z[t] * (ray(t, 2) - ray(t, 1))) : Vector3d(cam.R * turn * rest_frame.col(1));
+      turn = frame_of(cam.R.transpose() * up_c, cam.R.transpose() * side_c) * rest_frame.transpose();
+    }
+    // Place the pelvis so the seen joints' rays, at the body's depth, match the turned rest body
+    // on average (exact for the pelvis itself when it alone is seen).
+    Vector3d sum = Vector3d::Zero();
+    int n = 0;
+    for (int j = 0; j < J; ++j)
+      if (seen(t, j)) sum += z[t] * ray(t, j) - cam.R * turn * (rest[j] - rest[0]), ++n;
+    if (n > 0) pelvis_c = sum / n;
+    const Vector3d pelvis_w = cam.R.transpose() * (pelvis_c - cam.t);
+    for (int j = 0; j < J; ++j) out[size_t(t) * J + j] = pelvis_w + turn * (rest[j] - rest[0]);
+  }
+  return out;
 }
 
 }  // namespace nrmf::tto

@@ -1,7 +1,9 @@
 // Monocular fitting (issue 5, DESIGN §4 fit2d): 2-D keypoints (T, 22, 3: u, v, confidence) and a
 // pinhole camera -> 3-D joints. Initialised from a per-frame 3-D estimate (--init) by IK to its
-// smoothed joints; then Adam on reprojection + a weak pull to the initial 3-D joints (monocular
-// depth is ambiguous) + smoothness + the pose, velocity and acceleration priors.
+// smoothed joints, or from the keypoints alone (a rest body placed and turned per frame); then
+// Adam on reprojection + a weak pull to the initial 3-D joints (monocular depth is ambiguous; only
+// the pelvis when the start came from 2-D alone) + smoothness + the pose, velocity and
+// acceleration priors.
 #pragma once
 
 #include <vector>
@@ -19,6 +21,10 @@ struct Fit2dOptions {
   bool use_priors = true;
   int iterations = 200;
   double init_sigma = 2.0;
+  std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1
+  // Bone lengths are free when a 3-D start fixes the scale; from 2-D alone a body scaled about the
+  // camera projects the same, so the model's body is kept.
+  bool fit_bones = true;
   FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
@@ -26,5 +32,14 @@ struct Fit2dOptions {
 // kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints (DenoiseResult shape).
 DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init, int frames,
                     const Fit2dOptions& o);
+
+// A start from the 2-D keypoints alone: per frame, the body's depth from the longest focal-
+// normalised limb and torso lengths relative to the rest body (foreshortening only shortens them),
+// median-filtered over time, the pelvis back-projected at that depth, and the rest body turned so
+// its up (pelvis to neck) and left-right (hips) directions match the image's. T x 22 joints.
+std::vector<Eigen::Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int frames);
+
+// The mask for a start from joints_from_keypoints: pull the pelvis only (its depth), not the pose.
+std::vector<double> pelvis_only_mask(int frames);
 
 }  // namespace nrmf::tto

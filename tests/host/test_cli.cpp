@@ -324,9 +324,23 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
     return s / double(P.size());
   };
   EXPECT_LT(mpjpe(fit), 0.8 * mpjpe(init)) << mpjpe(init) << " -> " << mpjpe(fit);
-  expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "cam.json").string() + " --out " +
-                         (dir / "x.npy").string(),
-                     dir / "x.npy");
+  // From the keypoints alone: the fit reprojects onto them (mean under 8 px; the noise is 2 px)
+  // and lands at about the right depth (pelvis within 20 % of its distance to the camera in every
+  // frame; the fixed 3 m a start without a depth estimate would use is 50 % off).
+  const Result r2 = run("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "cam.json").string() + " --out " +
+                        (dir / "x.npy").string());
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  const npy::Array alone = npy::read((dir / "x.npy").string());
+  double reproj = 0, depth_err = 0;
+  long seen = 0;
+  for (size_t k = 0; k < P.size(); ++k) {
+    const Eigen::Vector3d X(alone.data[3 * k], alone.data[3 * k + 1], alone.data[3 * k + 2]);
+    if (kp.data[3 * k + 2] > 0) reproj += (cam.project(X) - Eigen::Vector2d(kp.data[3 * k], kp.data[3 * k + 1])).norm(), ++seen;
+    if (k % 22 == 0) depth_err = std::max(depth_err, std::abs(cam.to_camera(X).z() - cam.to_camera(P[k]).z()) / cam.to_camera(P[k]).z());
+  }
+  EXPECT_LT(reproj / double(seen), 8.0);
+  EXPECT_LT(depth_err, 0.2);
+  std::fprintf(stderr, "fit2d from 2-D alone: %.1f px, depth error %.3f, MPJPE %.0f mm\n", reproj / double(seen), depth_err, 1000 * mpjpe(alone));
   std::ofstream(dir / "bad.json") << "{\"fx\": 1}";
   expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "bad.json").string() + " --init " +
                          (dir / "init.npy").string() + " --out " + (dir / "y.npy").string(),
