@@ -6,7 +6,9 @@
 // spectrum similarity, lower is better): per global-quaternion component over the gap frames, the
 // earth mover's distance between the normalised power spectra of prediction and ground truth,
 // weighted by the ground truth's power.
-// Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR]
+// Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
+//   keys override tto::InbetweenOptions: w_pose, w_velocity, w_acceleration, w_smooth, iterations,
+//   lr_rotation, lr_root (the weight search is done with these).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -99,6 +101,24 @@ int main(int argc, char** argv) {
   const int max_windows = argc > 1 ? std::atoi(argv[1]) : 24;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/inbetween");
+  tto::InbetweenOptions tuned;
+  for (int i = 4; i < argc; ++i) {
+    const std::string kv = argv[i];
+    const auto eq = kv.find('=');
+    const std::string k = kv.substr(0, eq);
+    const double x = std::atof(kv.substr(eq + 1).c_str());
+    if (k == "w_pose") tuned.w_pose = x;
+    else if (k == "w_velocity") tuned.w_velocity = x;
+    else if (k == "w_acceleration") tuned.w_acceleration = x;
+    else if (k == "w_smooth") tuned.w_smooth = x;
+    else if (k == "iterations") tuned.iterations = int(x);
+    else if (k == "lr_rotation") tuned.lr_rotation = x;
+    else if (k == "lr_root") tuned.lr_root = x;
+    else {
+      std::fprintf(stderr, "inbetween_experiment: unknown option '%s'\n", k.c_str());
+      return 2;
+    }
+  }
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
@@ -128,7 +148,7 @@ int main(int argc, char** argv) {
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred = k == 0 ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                                       : tto::nrmf_inbetween(model, gt, start, end, tto::InbetweenOptions{});
+                                       : tto::nrmf_inbetween(model, gt, start, end, tuned);
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
