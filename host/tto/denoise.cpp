@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "host/tto/adam.hpp"
 #include "host/tto/smoothing.hpp"
@@ -75,7 +76,8 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
 }  // namespace
 
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
-                                 const std::vector<double>& visibility) {
+                                 const std::vector<double>& visibility, const std::vector<double>& bones,
+                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot) {
   const int J = base.size();
   Variables v;
   v.base = base;
@@ -83,7 +85,7 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
   // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
   const std::vector<Vector3d> target = visibility.empty() ? gaussian_smooth(y, T, J, sigma) : masked_gaussian_smooth(y, visibility, T, J, sigma);
-  v.bone = median_bone_lengths(v.base, target, T, visibility);
+  v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility) : bones;
   const Skeleton s = v.skeleton();
   v.root.resize(T);
   v.rot.assign(size_t(T) * J, Quatd::identity());
@@ -104,25 +106,96 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
     v.root[t] = root_guess(t, from);
     ik_frame(s, &target[size_t(t) * J], w ? w + size_t(t) * J : nullptr, v.root[t], &v.rot[size_t(t) * J], iterations);
   };
-  for (int t0 = 0; t0 < T; t0 += kSegment) solve(t0, t0 - kSegment, 4 * ik_iterations);
-  const int segments = (T + kSegment - 1) / kSegment;
+  const int warm = std::min(T, int(warm_root.size()));
+  for (int t = 0; t < warm; ++t) {
+    v.root[t] = warm_root[t];
+    std::copy_n(&warm_rot[size_t(t) * J], J, &v.rot[size_t(t) * J]);
+  }
+  for (int t0 = warm; t0 < T; t0 += kSegment) solve(t0, t0 == warm ? warm - 1 : t0 - kSegment, 4 * ik_iterations);
+  const int segments = (T - warm + kSegment - 1) / kSegment;
 #pragma omp parallel for schedule(dynamic)
   for (int k = 0; k < segments; ++k)
-    for (int t = k * kSegment + 1; t < std::min(T, (k + 1) * kSegment); ++t) solve(t, t - 1, ik_iterations);
+    for (int t = warm + k * kSegment + 1; t < std::min(T, warm + (k + 1) * kSegment); ++t) solve(t, t - 1, ik_iterations);
   return v;
 }
 
+namespace {
+
+// Clips longer than o.window: overlapping windows, each a plain denoise with the clip's bones held,
+// blended in the overlaps (root by lerp, rotations by slerp), the joints from the blended motion.
+DenoiseResult denoise_windows(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
+  const int J = model.skeleton.size(), step = o.window - o.overlap;
+  DenoiseOptions each = o;
+  each.window = std::numeric_limits<int>::max();
+  each.lr_bone = 0;
+  if (each.bones.empty()) {
+    std::vector<Vector3d> seen = y;
+    for (size_t i = 0; i < seen.size(); ++i)
+      if (!o.visibility.empty() && o.visibility[i] <= 0) seen[i].setZero();
+    const auto smoothed = o.visibility.empty() ? gaussian_smooth(seen, T, J, o.init_sigma) : masked_gaussian_smooth(seen, o.visibility, T, J, o.init_sigma);
+    each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility);
+  }
+  std::vector<int> starts;
+  for (int s0 = 0;; s0 += step) {
+    starts.push_back(std::min(s0, T - o.window));
+    if (starts.back() + o.window >= T) break;
+  }
+  const int per_window = o.stage1_iterations + (o.stage2 ? o.stage2_iterations : 0);
+  DenoiseResult r;
+  r.motion.skeleton = model.skeleton.with_bone_lengths(each.bones);
+  r.motion.fps = model.fps;
+  r.motion.frames = T;
+  r.motion.root.assign(T, Vector3d::Zero());
+  r.motion.local.assign(size_t(T) * J, Quatd::identity());
+  for (size_t k = 0; k < starts.size(); ++k) {
+    const int a = starts[k], b = a + o.window;
+    const std::vector<Vector3d> part(y.begin() + long(a) * J, y.begin() + long(b) * J);
+    if (!o.visibility.empty()) each.visibility.assign(o.visibility.begin() + long(a) * J, o.visibility.begin() + long(b) * J);
+    if (o.progress) each.progress = [&, k](int done, int) { o.progress(int(k) * per_window + done, int(starts.size()) * per_window); };
+    // The overlap starts from the previous window's solution, so both windows settle on the same
+    // branch there (twists the joints do not constrain would otherwise differ and blend badly).
+    const int prev_end = k == 0 ? a : starts[k - 1] + o.window;
+    each.warm_root.assign(r.motion.root.begin() + a, r.motion.root.begin() + prev_end);
+    each.warm_rot.assign(r.motion.local.begin() + long(a) * J, r.motion.local.begin() + long(prev_end) * J);
+    const DenoiseResult w = denoise(model, part, o.window, each);
+    // Frames already written by the previous window blend towards this one across the overlap.
+    for (int t = a; t < b; ++t) {
+      const double u = t < prev_end ? (double(t - a) + 0.5) / double(prev_end - a) : 1.0;
+      r.motion.root[t] = (1 - u) * r.motion.root[t] + u * w.motion.root[t - a];
+      for (int j = 0; j < J; ++j) {
+        Quatd& q = r.motion.local[size_t(t) * J + j];
+        q = u >= 1.0 ? w.motion.local[size_t(t - a) * J + j] : so3::canonical_hemisphere(so3::slerp(q, w.motion.local[size_t(t - a) * J + j], u));
+      }
+    }
+    for (StageReport s : w.stages) {
+      s.name += " (frames " + std::to_string(a) + ".." + std::to_string(b - 1) + ")";
+      r.stages.push_back(s);
+    }
+    r.energy_initial += w.energy_initial, r.energy_final += w.energy_final;
+    r.seconds_init += w.seconds_init, r.seconds_stage1 += w.seconds_stage1, r.seconds_stage2 += w.seconds_stage2;
+  }
+  r.joints = r.motion.joint_positions();
+  return r;
+}
+
+}  // namespace
+
 DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
   if (T < 3) throw Error("denoise needs at least 3 frames");
+  if (o.overlap < 2 || o.window < 2 * o.overlap) throw Error("denoise: the window must hold at least two overlaps of at least 2 frames");
+  if (y.size() != size_t(T) * size_t(model.skeleton.size())) throw Error("denoise: the joints do not hold frames x 22 positions");
   if (!o.visibility.empty() && o.visibility.size() != y.size()) throw Error("denoise: the visibility mask does not match the joints");
+  if (!o.bones.empty() && o.bones.size() != size_t(model.skeleton.size())) throw Error("denoise: fixed bone lengths need one per joint");
   for (size_t i = 0; i < y.size(); ++i)
     if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0)) throw Error("denoise: the input holds non-finite joint positions");
+  if (T > o.window) return denoise_windows(model, y, T, o);
   // Hidden values are never read, but a NaN there would still poison 0 * NaN in the sums.
   std::vector<Vector3d> seen = y;
   for (size_t i = 0; i < seen.size(); ++i)
     if (!o.visibility.empty() && o.visibility[i] <= 0) seen[i].setZero();
   const auto t0 = std::chrono::steady_clock::now();
-  Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility);
+  if (o.warm_rot.size() != o.warm_root.size() * size_t(model.skeleton.size())) throw Error("denoise: the warm start needs 22 rotations per frame");
+  Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
   const auto t1 = std::chrono::steady_clock::now();
 
   auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);

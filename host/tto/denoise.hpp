@@ -26,6 +26,15 @@ struct DenoiseOptions {
   // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all
   // seen. Hidden joints come from the skeleton, the prior and smoothness alone.
   std::vector<double> visibility;
+  // Long clips: more than `window` frames are denoised in windows of that length overlapping by
+  // `overlap` frames, blended linearly there, with bone lengths measured once on the whole clip
+  // and held, so the optimisation's memory is bounded by the window (about 40 KB a frame).
+  int window = 4500, overlap = 60;
+  std::vector<double> bones;  // fixed bone lengths (22); empty: measured from the clip and optimised
+  // Warm start: the first frames' root and rotations (22 per frame) are taken as given instead of
+  // by IK, and IK continues from them (how a window continues the previous one's solution).
+  std::vector<Eigen::Vector3d> warm_root;
+  std::vector<Quatd> warm_rot;
   FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
@@ -44,7 +53,8 @@ DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y,
 // The shared initialisation: bones from the smoothed joints, then per-frame IK to them. With a
 // visibility mask (T x 22, may be empty) only seen joints are smoothed, measured and fitted.
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
-                                 const std::vector<double>& visibility = {});
+                                 const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
+                                 const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {});
 
 // Bone lengths as medians over frames of the distances between each joint and its parent; over
 // the frames where both are seen when a mask is given, the base skeleton's length where never.

@@ -10,6 +10,8 @@
 #include "host/report/motion_metrics.hpp"
 #include "host/fields/model.hpp"
 #include "host/tto/denoise.hpp"
+#include "host/import/import.hpp"
+#include "test_support.hpp"
 #include "host/tto/energies.hpp"
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
@@ -272,4 +274,45 @@ TEST(Denoise, HiddenJointsAreUnknownsNotData) {
   auto c = a;
   c[0].x() = std::nan("");  // the pelvis is seen
   EXPECT_THROW(nrmf::tto::denoise(model, c, T, o), nrmf::Error);
+}
+
+// Long clips in overlapping windows: as accurate as one window over the whole clip (within 10 %),
+// no step at the seams (the worst joint acceleration error stays within 1.5x of the whole-clip
+// run's), and every window's stages are reported. Real motion, which turns back on itself at the
+// end of CMU 01_06 (played forward, then backward), inside an overlap.
+TEST(Denoise, WindowsBlendWithoutSeams) {
+  const std::string path = test::data_file("cmu/01_06.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const auto full = nrmf::import_file(path).motion.joint_positions();
+  const int F = int(full.size() / 22), T = 240;
+  std::vector<Eigen::Vector3d> gt;
+  for (int t = 0; t < T; ++t) {
+    const int u = t < 120 ? F - 120 + t : F - 2 - (t - 120);
+    gt.insert(gt.end(), full.begin() + long(u) * 22, full.begin() + long(u + 1) * 22);
+  }
+  std::mt19937 rng(6);
+  std::normal_distribution<double> n(0, 0.04);
+  std::vector<Eigen::Vector3d> y = gt;
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  nrmf::tto::DenoiseOptions whole;
+  whole.stage1_iterations = whole.stage2_iterations = 60;
+  nrmf::tto::DenoiseOptions windows = whole;
+  windows.window = 160, windows.overlap = 80;
+  const auto a = nrmf::tto::denoise(model, y, T, whole), b = nrmf::tto::denoise(model, y, T, windows);
+  auto worst_acc = [&](const std::vector<Eigen::Vector3d>& x) {
+    double w = 0;
+    for (int t = 1; t + 1 < T; ++t)
+      for (int j = 0; j < 22; ++j) {
+        auto acc = [&](const std::vector<Eigen::Vector3d>& p) {
+          return Eigen::Vector3d(p[size_t(t + 1) * 22 + j] - 2 * p[size_t(t) * 22 + j] + p[size_t(t - 1) * 22 + j]);
+        };
+        w = std::max(w, (acc(x) - acc(gt)).norm());
+      }
+    return w;
+  };
+  const double ea = nrmf::report::mpjpe_mm(a.joints, gt), eb = nrmf::report::mpjpe_mm(b.joints, gt);
+  EXPECT_LT(eb, 1.1 * ea) << ea << " vs " << eb;
+  EXPECT_LT(worst_acc(b.joints), 1.5 * worst_acc(a.joints)) << worst_acc(a.joints) << " vs " << worst_acc(b.joints);
+  EXPECT_EQ(b.stages.size(), 2 * a.stages.size());  // windows at 0 and 80
 }
