@@ -38,8 +38,10 @@ struct Protocol {
 
 const std::vector<std::string> kOrder = {"ground truth", "noisy input", "gaussian smoothing (best sigma)", "savitzky-golay (best window and order)",
                                          "IK to smoothed joints (the initialisation)", "data + smoothness (no prior)",
+                                         "data + smoothness + foot contact (no prior)",
                                          "pose prior only (Stage I: NRDF-like)", "pose + velocity (T-NRDF-like)",
-                                         "pose + acceleration (A-NRDF-like)", "NRMF (pose + velocity + acceleration)"};
+                                         "pose + acceleration (A-NRDF-like)", "NRMF without foot contact",
+                                         "NRMF (pose + velocity + acceleration)"};
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int W, int max_windows, const tto::DenoiseOptions& tuned) {
@@ -71,8 +73,10 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     ik.use_priors = false, ik.stage1_iterations = 0, ik.stage2 = false;
     run("IK to smoothed joints (the initialisation)", ik);
     tto::DenoiseOptions ds = tuned;
-    ds.use_priors = false, ds.stage2 = false;
+    ds.use_priors = false, ds.stage2 = false, ds.w_contact = ds.w_penetration = 0;
     run("data + smoothness (no prior)", ds);
+    ds.w_contact = tuned.w_contact, ds.w_penetration = tuned.w_penetration;
+    run("data + smoothness + foot contact (no prior)", ds);
     tto::DenoiseOptions s1 = tuned;
     s1.stage2 = false;
     run("pose prior only (Stage I: NRDF-like)", s1);
@@ -83,6 +87,9 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     ta.w_velocity = 0;
     run("pose + acceleration (A-NRDF-like)", ta);
     run("NRMF (pose + velocity + acceleration)", tuned);
+    tto::DenoiseOptions nc = tuned;
+    nc.w_contact = nc.w_penetration = 0;
+    run("NRMF without foot contact", nc);
     std::fprintf(stderr, "%d frames: window %zu/%zu done\n", W, w + 1, gts.size());
   }
   size_t best = 0, best_sg = 0;
@@ -138,6 +145,8 @@ int main(int argc, char** argv) {
     else if (k == "lr_rotation") tuned.lr_rotation = x;
     else if (k == "lr_root") tuned.lr_root = x;
     else if (k == "init_sigma") tuned.init_sigma = x;
+    else if (k == "w_contact") tuned.w_contact = x;
+    else if (k == "w_penetration") tuned.w_penetration = x;
     else {
       std::fprintf(stderr, "denoise_experiment: unknown option '%s'\n", k.c_str());
       return 2;
@@ -150,8 +159,10 @@ int main(int argc, char** argv) {
                      "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
                      "NRMF options (every prior row): w_pose " + std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) +
                      ", w_acceleration " + std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) +
+                     ", w_contact " + std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) +
                      ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " + std::to_string(tuned.stage1_iterations) + " + " +
-                     std::to_string(tuned.stage2_iterations) + "; T-NRDF-like and A-NRDF-like rows set the other weight to 0.\n\n";
+                     std::to_string(tuned.stage2_iterations) + "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
+                     "floor terms unless it says otherwise.\n\n";
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,seconds\n";
     for (int W : {90, 60}) {
       const Protocol p = run_protocol(model, trials, W, max_windows, tuned);

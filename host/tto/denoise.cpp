@@ -119,6 +119,28 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   return v;
 }
 
+std::vector<double> foot_contacts(const std::vector<Vector3d>& P, int T, double fps, double& floor) {
+  const int J = kCanonicalJoints;
+  std::vector<double> h;
+  for (int t = 0; t < T; ++t)
+    for (int j : kFootJoints) h.push_back(P[size_t(t) * J + j].y());
+  std::nth_element(h.begin(), h.begin() + long(h.size() / 50), h.end());
+  floor = h[h.size() / 50];
+  std::vector<double> c(size_t(T) * 4, 0.0);
+  for (int t = 0; t < T; ++t)
+    for (int f = 0; f < 4; ++f) {
+      const int j = kFootJoints[f];
+      const Vector3d& p = P[size_t(t) * J + j];
+      const Vector3d& q = P[size_t(std::min(t + 1, T - 1)) * J + j];
+      const Vector3d& o = P[size_t(std::max(t - 1, 0)) * J + j];
+      Vector3d d = q - o;
+      d.y() = 0;
+      const double speed = d.norm() * fps / std::max(1, std::min(t + 1, T - 1) - std::max(t - 1, 0));
+      c[size_t(t) * 4 + f] = p.y() - floor < 0.05 && speed < 0.5 ? 1.0 : 0.0;
+    }
+  return c;
+}
+
 namespace {
 
 // Clips longer than o.window: overlapping windows, each a plain denoise with the clip's bones held,
@@ -198,6 +220,9 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
   const auto t1 = std::chrono::steady_clock::now();
 
+  double floor = 0;
+  std::vector<double> contact;
+  if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
   auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
   auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
   auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
@@ -208,6 +233,8 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
     PositionTerms positions(v, gr != nullptr);
     double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+    if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
+    if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     positions.add_gradient(gr);
     if (o.use_priors) {
       e += pose_prior(*pose, v, o.w_pose, gr);

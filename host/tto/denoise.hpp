@@ -18,6 +18,9 @@ namespace nrmf::tto {
 struct DenoiseOptions {
   // Defaults from the search in results/denoise/summary.md (validation split).
   double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 8.0;
+  // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
+  // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
+  double w_contact = 100, w_penetration = 100;
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   bool use_priors = true;   // false: data term (+ smoothness) only, a baseline
@@ -55,6 +58,9 @@ DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y,
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
                                  const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
                                  const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {});
+
+// Contact weights (frames x 4, kFootJoints) and the floor height of a motion's joints (Y up).
+std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, int frames, double fps, double& floor);
 
 // Bone lengths as medians over frames of the distances between each joint and its parent; over
 // the frames where both are seen when a mask is given, the base skeleton's length where never.

@@ -127,6 +127,47 @@ double PositionTerms::smoothness(double w) {
   return sum(e);
 }
 
+double PositionTerms::foot_contact(const std::vector<double>& contact, double w) {
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> e(T, 0.0);
+  // Frame u's gradient gathers the steps (u-1, u) and (u, u+1), so frames can run in parallel.
+  for_frames(T, [&](int u) {
+    for (int f = 0; f < 4; ++f) {
+      const int j = kFootJoints[f];
+      auto step = [&](int t) {  // horizontal step from t to t + 1, weighted by both frames' contact
+        const double c = contact[size_t(t) * 4 + f] * contact[size_t(t + 1) * 4 + f];
+        Vector3d d = P_[size_t(t + 1) * J + j] - P_[size_t(t) * J + j];
+        d.y() = 0;
+        return std::pair<double, Vector3d>(c, d);
+      };
+      if (u + 1 < T) {
+        const auto [c, d] = step(u);
+        e[u] += 0.5 * w * c * d.squaredNorm();
+        if (grad_) dEdp_[size_t(u) * J + j] -= w * c * d;
+      }
+      if (grad_ && u > 0) {
+        const auto [c, d] = step(u - 1);
+        dEdp_[size_t(u) * J + j] += w * c * d;
+      }
+    }
+  });
+  return sum(e);
+}
+
+double PositionTerms::floor_penetration(double floor, double w) {
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> e(T, 0.0);
+  for_frames(T, [&](int t) {
+    for (int j : kFootJoints) {
+      const double below = floor - P_[size_t(t) * J + j].y();
+      if (below <= 0) continue;
+      e[t] += 0.5 * w * below * below;
+      if (grad_) dEdp_[size_t(t) * J + j].y() -= w * below;
+    }
+  });
+  return sum(e);
+}
+
 // J^T dEdp for every frame, bone gradients summed in frame order.
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;

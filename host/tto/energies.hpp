@@ -51,12 +51,19 @@ double smoothness(const Variables& v, double w, Gradient* g);
 
 // The energies of joint positions above on one forward-kinematics pass: each term returns its
 // (weighted) value and accumulates dE/dp; add_gradient then runs one backward pass for all.
+constexpr int kFootJoints[4] = {7, 8, 10, 11};  // SMPL-22 left/right ankle, left/right foot
+
 class PositionTerms {
  public:
   PositionTerms(const Variables& v, bool want_gradient);
   double joints(const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, double w = 1);
   double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1);
   double smoothness(double w);
+  // Foot-floor terms (Y up) on the ankles and feet: w/2 sum c_tf |dp_xz|^2 over consecutive frames
+  // in contact (contact: frames x 4 weights for joints 7, 8, 10, 11, fixed for the optimisation),
+  // and w_pen/2 sum max(0, floor - y)^2 for every foot point below the floor.
+  double foot_contact(const std::vector<double>& contact, double w);
+  double floor_penetration(double floor, double w);
   void add_gradient(Gradient* g) const;
 
  private:

@@ -119,6 +119,33 @@ TEST(TtoEnergies, PositionTermsShareOnePass) {
   }, 1e-6, 1e-6, "joints + smoothness");
 }
 
+// Foot terms: contact weights that vary by frame and foot, and a floor between the feet's heights
+// so some points are below it and some above.
+TEST(TtoEnergies, FootContactAndPenetrationGradients) {
+  const Variables v = random_motion(36, 12);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<double> contact(size_t(v.frames) * 4);
+  for (auto& c : contact) c = u(rng) < 0.3 ? 0.0 : u(rng);
+  std::vector<Eigen::Vector3d> P(size_t(v.frames) * v.base.size());
+  const Skeleton s = v.skeleton();
+  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), P.data());
+  std::vector<double> heights;
+  for (int t = 0; t < v.frames; ++t)
+    for (int j : kFootJoints) heights.push_back(P[size_t(t) * v.base.size() + j].y());
+  std::nth_element(heights.begin(), heights.begin() + long(heights.size() / 2), heights.end());
+  const double floor = heights[heights.size() / 2];
+  check(v, [&](const Variables& x, Gradient* g) {
+    PositionTerms p(x, g != nullptr);
+    const double e = p.foot_contact(contact, 5.0) + p.floor_penetration(floor, 20.0);
+    p.add_gradient(g);
+    return e;
+  }, 1e-6, 1e-5, "foot contact + penetration");
+  PositionTerms p(v, false);
+  EXPECT_GT(p.floor_penetration(floor, 1.0), 0.0);
+  EXPECT_GT(p.foot_contact(contact, 1.0), 0.0);
+}
+
 TEST(TtoEnergies, PosePriorGradient) {
   const Variables v = random_motion(3, 4);
   const mlp::FieldNet net = smooth_net(4);
