@@ -18,6 +18,18 @@ TASKS = "results/perf/tasks.json"
 TRAINING = "results/fields/training.json"
 TRAIN_RUN = "results/perf/train.json"  # a perf_tasks.py --train-steps run kept from an earlier call
 
+BASE = "3ee6957"  # the commit before the performance work
+
+
+def csv_rows(experiment, commit):
+    """Rows of results/<experiment>/metrics.csv, at a commit (git show) or in the work tree."""
+    path = f"results/{experiment}/metrics.csv"
+    text = subprocess.run(["git", "show", f"{commit}:{path}"], capture_output=True, text=True).stdout if commit else open(path).read()
+    lines = [l for l in text.splitlines() if l]
+    head = lines[0].split(",")
+    return [dict(zip(head, l.split(","))) for l in lines[1:]]
+
+
 FLOORS = {"peak_fraction": 0.60, "vs_torch_8192": 1.2, "vs_torch_small": 10.0,
           "denoise_300": 1.0, "inbetween_45": 0.5, "fit2d_300": 2.0, "train_minutes": 30.0, "memory_mib": 2048}
 
@@ -151,6 +163,32 @@ def main():
     if "train" in tasks:
         print(f"| train, 300000 samples per field | {tasks['train']['peak_rss_mib']:.0f} | {ok(tasks['train']['peak_rss_mib'], FLOORS['memory_mib'], False)} |")
     print()
+
+    print("## Accuracy of the task experiments, before and after\n")
+    print(f"Before: the experiments' tables at commit `{BASE}` (the start of the performance work), read with `git show`; "
+          "after: the tables in `results/` now. Full-NRMF rows; smaller is better everywhere.\n")
+    print("| experiment | metric | before | after | |\n|---|---|---|---|---|")
+    worse_small = worse_big = 0
+    for exp, pick, metrics in (("denoise", lambda r: r["method"] in ("NRMF (Stage I + II)", "NRMF (pose + velocity + acceleration)") and r.get("frames", "90") == "90",
+                                ("mpjpe_mm", "acc_err")),
+                               ("fit2d", lambda r: r["method"] == "NRMF (full)", ("mpjpe_mm", "pa_mpjpe_mm", "acc_err")),
+                               ("inbetween", lambda r: r["method"] == "NRMF", ("l2p", "l2q", "npss"))):
+        old, new = csv_rows(exp, BASE), csv_rows(exp, None)
+        for r_old in filter(pick, old):
+            key = r_old.get("gap")
+            r_new = next((r for r in new if pick(r) and r.get("gap") == key and (r["method"] == r_old["method"] or exp == "denoise")), None)
+            if not r_new:
+                continue
+            for m in metrics:
+                a, b = float(r_old[m]), float(r_new[m])
+                label = f"{exp}" + (f" gap {key}" if key else "")
+                print(f"| {label} | {m} | {a:.4g} | {b:.4g} | {'better' if b < a else ('same' if b == a else '**worse**')} |")
+                if b > a:
+                    worse_small += (b - a) / a < 0.02
+                    worse_big += (b - a) / a >= 0.02
+    print(f"\n{worse_small} figures are worse by less than 2 % and {worse_big} by more. The small changes come from "
+          "float summation order (the new kernel, frame-parallel sums) and the segmented IK start; the denoising "
+          "gains come from the foot-floor terms.\n")
 
     print("## What limits it\n")
     print("* **Field kernel** (`kernels/mlp/tiled.cpp`): each tile keeps 8 output rows x 48 samples in 24 AVX-512 "

@@ -37,6 +37,7 @@ const char* kConvert = "convert --in {IN} --out {OUT}";
 const char* kDenoise = "denoise --backend cpu --in {IN} --out {OUT}";
 const char* kFit2dCamera = "fit2d --backend cpu --keypoints {KP} --camera {IN} --init {NPY} --out {OUT}";
 const char* kFit2dKeypoints = "fit2d --backend cpu --keypoints {IN} --camera {CAM} --init {NPY} --out {OUT}";
+const char* kDenoiseVisibility = "denoise --backend cpu --in {NPY} --visibility {IN} --out {OUT}";
 const char* kConvertAmass = "convert --in {IN} --skeleton {BVH} --out {OUT}";
 const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
 
@@ -173,6 +174,13 @@ const std::vector<Row>& rows() {
        [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, raw_npy(a)); }},
       {"npy-directory", kDenoise, "no .npy files match", [](auto& in) { fs::create_directories(in); }},
       {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
+      // Visibility masks (denoise --visibility) beside 10 frames of good joints
+      {"visibility-wrong-shape", kDenoiseVisibility, "expected shape",
+       [](auto& in) { write_text(in, npy::format(npy::Array{{10, 21}, std::vector<double>(210, 1.0)})); }},
+      {"visibility-out-of-range", kDenoiseVisibility, "must lie in [0, 1]",
+       [](auto& in) { npy::Array a{{10, 22}, std::vector<double>(220, 1.0)}; a.data[47] = 2; write_text(in, npy::format(a)); }},
+      {"visibility-nan", kDenoiseVisibility, "is NaN",
+       [](auto& in) { npy::Array a{{10, 22}, std::vector<double>(220, 1.0)}; a.data[47] = std::nan(""); write_text(in, raw_npy(a)); }},
       // 2-D keypoints
       {"keypoints-nan-with-confidence", kFit2dKeypoints, "is NaN",
        [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3] = std::nan(""); write_text(in, raw_npy(a)); }},
