@@ -131,27 +131,20 @@ int main(int argc, char** argv) {
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/denoise");
   tto::DenoiseOptions tuned;
-  for (int i = 4; i < argc; ++i) {
-    const std::string kv = argv[i];
-    const auto eq = kv.find('=');
-    const std::string k = kv.substr(0, eq);
-    const double x = std::atof(kv.substr(eq + 1).c_str());
-    if (k == "w_pose") tuned.w_pose = x;
-    else if (k == "w_velocity") tuned.w_velocity = x;
-    else if (k == "w_acceleration") tuned.w_acceleration = x;
-    else if (k == "w_smooth") tuned.w_smooth = x;
-    else if (k == "stage1") tuned.stage1_iterations = int(x);
-    else if (k == "stage2") tuned.stage2_iterations = int(x);
-    else if (k == "lr_rotation") tuned.lr_rotation = x;
-    else if (k == "lr_root") tuned.lr_root = x;
-    else if (k == "init_sigma") tuned.init_sigma = x;
-    else if (k == "w_contact") tuned.w_contact = x;
-    else if (k == "w_penetration") tuned.w_penetration = x;
-    else {
-      std::fprintf(stderr, "denoise_experiment: unknown option '%s'\n", k.c_str());
-      return 2;
-    }
-  }
+  auto& o = tuned;
+  if (!experiments::apply_overrides(argc, argv, 4, "denoise_experiment",
+                                    {{"w_pose", [&](double x) { o.w_pose = x; }},
+                                     {"w_velocity", [&](double x) { o.w_velocity = x; }},
+                                     {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
+                                     {"w_smooth", [&](double x) { o.w_smooth = x; }},
+                                     {"stage1", [&](double x) { o.stage1_iterations = int(x); }},
+                                     {"stage2", [&](double x) { o.stage2_iterations = int(x); }},
+                                     {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
+                                     {"lr_root", [&](double x) { o.lr_root = x; }},
+                                     {"init_sigma", [&](double x) { o.init_sigma = x; }},
+                                     {"w_contact", [&](double x) { o.w_contact = x; }},
+                                     {"w_penetration", [&](double x) { o.w_penetration = x; }}}))
+    return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});

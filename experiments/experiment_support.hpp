@@ -1,7 +1,10 @@
 // What every experiment program shares: where the data is and where its results go.
 #pragma once
 
+#include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -19,6 +22,23 @@ inline std::string data_dir_arg(int argc, char** argv, int index) {
 
 inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) {
   return argc > index ? argv[index] : fallback;
+}
+
+// key=value arguments from argv[first] on, each applied by the setter of its key; false (after a
+// message naming the program and the key) when a key is unknown. The weight searches use these.
+inline bool apply_overrides(int argc, char** argv, int first, const char* program,
+                            const std::map<std::string, std::function<void(double)>>& setters) {
+  for (int i = first; i < argc; ++i) {
+    const std::string kv = argv[i];
+    const auto eq = kv.find('=');
+    const auto it = setters.find(kv.substr(0, eq));
+    if (eq == std::string::npos || it == setters.end()) {
+      std::fprintf(stderr, "%s: unknown option '%s'\n", program, kv.c_str());
+      return false;
+    }
+    it->second(std::atof(kv.substr(eq + 1).c_str()));
+  }
+  return true;
 }
 
 using report::acc_error;

@@ -102,23 +102,16 @@ int main(int argc, char** argv) {
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/inbetween");
   tto::InbetweenOptions tuned;
-  for (int i = 4; i < argc; ++i) {
-    const std::string kv = argv[i];
-    const auto eq = kv.find('=');
-    const std::string k = kv.substr(0, eq);
-    const double x = std::atof(kv.substr(eq + 1).c_str());
-    if (k == "w_pose") tuned.w_pose = x;
-    else if (k == "w_velocity") tuned.w_velocity = x;
-    else if (k == "w_acceleration") tuned.w_acceleration = x;
-    else if (k == "w_smooth") tuned.w_smooth = x;
-    else if (k == "iterations") tuned.iterations = int(x);
-    else if (k == "lr_rotation") tuned.lr_rotation = x;
-    else if (k == "lr_root") tuned.lr_root = x;
-    else {
-      std::fprintf(stderr, "inbetween_experiment: unknown option '%s'\n", k.c_str());
-      return 2;
-    }
-  }
+  auto& o = tuned;
+  if (!experiments::apply_overrides(argc, argv, 4, "inbetween_experiment",
+                                    {{"w_pose", [&](double x) { o.w_pose = x; }},
+                                     {"w_velocity", [&](double x) { o.w_velocity = x; }},
+                                     {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
+                                     {"w_smooth", [&](double x) { o.w_smooth = x; }},
+                                     {"iterations", [&](double x) { o.iterations = int(x); }},
+                                     {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
+                                     {"lr_root", [&](double x) { o.lr_root = x; }}}))
+    return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});

@@ -9,21 +9,7 @@ namespace nrmf::tto {
 
 std::vector<Eigen::Vector3d> gaussian_smooth(const std::vector<Eigen::Vector3d>& x, int T, int J, double sigma) {
   if (sigma <= 0) return x;
-  const int r = int(std::ceil(3 * sigma));
-  std::vector<Eigen::Vector3d> out(x.size(), Eigen::Vector3d::Zero());
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < J; ++j) {
-      double ws = 0;
-      Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-      for (int k = -r; k <= r; ++k) {
-        const int u = std::clamp(t + k, 0, T - 1);
-        const double w = std::exp(-0.5 * k * k / (sigma * sigma));
-        acc += w * x[size_t(u) * J + j];
-        ws += w;
-      }
-      out[size_t(t) * J + j] = acc / ws;
-    }
-  return out;
+  return masked_gaussian_smooth(x, std::vector<double>(x.size(), 1.0), T, J, sigma);
 }
 
 std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& vis, int T, int J,
