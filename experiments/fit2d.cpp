@@ -64,9 +64,12 @@ int main(int argc, char** argv) {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const auto trials = import_trials({data});
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
-    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior", "NRMF (full)",
-                           "2-D alone: start from the keypoints", "2-D alone: NRMF (full)"};
-    constexpr int kRows = 7;
+    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior",
+                           "+ acceleration prior (pose + acceleration)", "NRMF (full)", "2-D alone: start from the keypoints",
+                           "2-D alone: NRMF (full)"};
+    constexpr int kRows = 8;
+    // Rows 1..5: which priors are on (pose, velocity, acceleration).
+    const bool priors[6][3] = {{}, {false, false, false}, {true, false, false}, {true, true, false}, {true, false, true}, {true, true, true}};
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
       const auto& g = gts[w];
@@ -90,24 +93,24 @@ int main(int argc, char** argv) {
         }
       }
       add(rows[0], init, g, 0);
-      for (int r = 1; r < 5; ++r) {
+      for (int r = 1; r <= 5; ++r) {
         tto::Fit2dOptions o;
-        o.use_priors = r >= 2;
-        if (r < 3) o.w_velocity = 0;
-        if (r < 4) o.w_acceleration = 0;
+        o.use_priors = priors[r][0];
+        if (!priors[r][1]) o.w_velocity = 0;
+        if (!priors[r][2]) o.w_acceleration = 0;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
       // No per-frame 3-D estimate: what `nrmf fit2d` does without --init.
       const auto start = tto::joints_from_keypoints(model.skeleton, cam, kp, W);
-      add(rows[5], start, g, 0);
+      add(rows[6], start, g, 0);
       tto::Fit2dOptions alone;
       alone.init_mask = tto::pelvis_only_mask(W);
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = tto::fit2d(model, cam, kp, start, W, alone);
-      add(rows[6], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      add(rows[7], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
     std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
