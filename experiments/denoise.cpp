@@ -41,6 +41,7 @@ const std::vector<std::string> kOrder = {"ground truth", "noisy input", "gaussia
                                          "data + smoothness + foot contact (no prior)",
                                          "pose prior only (Stage I: NRDF-like)", "pose + velocity (T-NRDF-like)",
                                          "pose + acceleration (A-NRDF-like)", "NRMF without foot contact",
+                                         "NRMF + integrator refinement every 40 Stage II iterations",
                                          "NRMF (pose + velocity + acceleration)"};
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
@@ -90,6 +91,9 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     tto::DenoiseOptions nc = tuned;
     nc.w_contact = nc.w_penetration = 0;
     run("NRMF without foot contact", nc);
+    tto::DenoiseOptions ir = tuned;
+    ir.refine_every = 40;
+    run("NRMF + integrator refinement every 40 Stage II iterations", ir);
     std::fprintf(stderr, "%d frames: window %zu/%zu done\n", W, w + 1, gts.size());
   }
   size_t best = 0, best_sg = 0;
@@ -143,7 +147,8 @@ int main(int argc, char** argv) {
                                      {"lr_root", [&](double x) { o.lr_root = x; }},
                                      {"init_sigma", [&](double x) { o.init_sigma = x; }},
                                      {"w_contact", [&](double x) { o.w_contact = x; }},
-                                     {"w_penetration", [&](double x) { o.w_penetration = x; }}}))
+                                     {"w_penetration", [&](double x) { o.w_penetration = x; }},
+                                     {"refine_every", [&](double x) { o.refine_every = int(x); }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 
+#include "kernels/projection/rmf_grad.hpp"
 #include "host/tto/adam.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
@@ -143,6 +144,31 @@ std::vector<double> foot_contacts(const std::vector<Vector3d>& P, int T, double 
 
 namespace {
 
+// One integrator step from every frame of the current motion, in one batch: the frame's velocity
+// projected onto the velocity field's set, theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)). Each step
+// starts from the current motion, not from the previous step, so nothing drifts (an open-loop
+// rollout from the first frame moved 90-frame windows by 16 cm).
+void integrator_refine(const Model& model, Variables& v, const FieldFactory& fields) {
+  const int T = v.frames, J = v.base.size(), JM = kModelledJoints;
+  if (T < 2) return;
+  std::vector<Quatd> theta(size_t(T - 1) * JM), next(theta.size());
+  std::vector<Vector3d> omega(theta.size());
+  for (int t = 0; t + 1 < T; ++t)
+    for (int j = 0; j < JM; ++j) {
+      theta[size_t(t) * JM + j] = v.rot[size_t(t) * J + j + 1];
+      omega[size_t(t) * JM + j] = so3::minus(v.rot[size_t(t + 1) * J + j + 1], theta[size_t(t) * JM + j]) * model.fps;
+    }
+  ProjectionOptions po;
+  po.max_iterations = 3;
+  auto vel = fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  auto pose = fields(model.field(FieldKind::Pose), FieldKind::Pose);
+  project_motion(*vel, 1, theta.data(), nullptr, omega.data(), T - 1, model.fps, po);
+  for (size_t k = 0; k < theta.size(); ++k) next[k] = so3::canonical_hemisphere(so3::plus(theta[k], Vector3d(omega[k] / model.fps)));
+  project_poses(*pose, next.data(), T - 1, po);
+  for (int t = 1; t < T; ++t)
+    for (int j = 0; j < JM; ++j) v.rot[size_t(t) * J + j + 1] = next[size_t(t - 1) * JM + j];
+}
+
 // Clips longer than o.window: overlapping windows, each a plain denoise with the clip's bones held,
 // blended in the overlaps (root by lerp, rotations by slerp), the joints from the blended motion.
 DenoiseResult denoise_windows(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
@@ -262,6 +288,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
       g.clear();
       r.stages.back().record(energy(true, &g));
       adam.step(v, g, rates);
+      if (o.refine_every > 0 && (it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(model, v, o.fields);
       if (o.progress) o.progress(o.stage1_iterations + it + 1, o.stage1_iterations + o.stage2_iterations);
     }
     r.stages.back().finish();

@@ -21,6 +21,10 @@ struct DenoiseOptions {
   // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
   // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
   double w_contact = 100, w_penetration = 100;
+  // Integrator refinement (DESIGN §8): every this many Stage II iterations (0: never) each frame
+  // after the first is re-made by one RMF-Integrator step from the frame before (its velocity and
+  // the resulting pose projected onto the fields' sets).
+  int refine_every = 0;
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   bool use_priors = true;   // false: data term (+ smoothness) only, a baseline

@@ -11,6 +11,7 @@
 #include "host/fields/model.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
+#include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
 #include "host/tto/energies.hpp"
 #include "host/tto/smoothing.hpp"
@@ -342,4 +343,31 @@ TEST(Denoise, WindowsBlendWithoutSeams) {
   EXPECT_LT(eb, 1.1 * ea) << ea << " vs " << eb;
   EXPECT_LT(worst_acc(b.joints), 1.5 * worst_acc(a.joints)) << worst_acc(a.joints) << " vs " << worst_acc(b.joints);
   EXPECT_EQ(b.stages.size(), 2 * a.stages.size());  // windows at 0 and 80
+}
+
+// Integrator refinement re-makes frames by projected steps: the result sits lower on the pose
+// field than the same run without it (which an unprojected or wrongly indexed step would not do).
+TEST(Denoise, IntegratorRefinementLowersThePoseField) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  auto y = m.joint_positions();
+  std::mt19937 rng(8);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  nrmf::tto::DenoiseOptions o;
+  o.stage1_iterations = 10, o.stage2_iterations = 3;
+  const auto plain = nrmf::tto::denoise(model, y, 30, o);
+  o.refine_every = 1;
+  const auto refined = nrmf::tto::denoise(model, y, 30, o);
+  auto mean_f = [&](const nrmf::Motion& x) {
+    auto e = nrmf::mlp::make_reference_evaluator(model.field(nrmf::FieldKind::Pose));
+    std::vector<float> in(size_t(x.frames) * 84), f(x.frames);
+    for (int t = 0; t < x.frames; ++t)
+      nrmf::field_features(nrmf::FieldKind::Pose, &x.local[size_t(t) * 22 + 1], nullptr, nullptr, 1.0, &in[size_t(t) * 84]);
+    e->forward(in.data(), x.frames, f.data());
+    double s = 0;
+    for (float v : f) s += v;
+    return s / x.frames;
+  };
+  EXPECT_LT(mean_f(refined.motion), 0.8 * mean_f(plain.motion)) << mean_f(plain.motion) << " vs " << mean_f(refined.motion);
 }
