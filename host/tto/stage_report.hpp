@@ -18,7 +18,7 @@ struct StageReport {
   // Relative energy decrease over the last tenth of the iterations (at least 5).
   double last_relative_change = NAN;
   bool converged = false;
-  std::vector<double> trace;  // energy per iteration
+  std::vector<double> trace = {};  // energy per iteration
 
   // Records the energy of an iteration; a non-finite energy is a divergence, reported at once.
   void record(double e) {
