@@ -33,11 +33,12 @@ def run(cmd, metrics):
     return wall, ru.ru_maxrss / 1024.0, m
 
 
-def tile(a, frames):
-    """frames of a, then a reversed, then a again..., so long clips have no jump."""
-    period = 2 * len(a) - 2
+def tiled_frames(n, frames):
+    """Indices of `frames` frames of an n-frame clip played forward, then backward, then forward...,
+    so long clips have no jump."""
+    period = 2 * n - 2
     idx = np.arange(frames) % period
-    return a[np.where(idx < len(a), idx, period - idx)]
+    return np.where(idx < n, idx, period - idx)
 
 
 def write_bvh(template, frames_idx, path):
@@ -104,10 +105,9 @@ def main():
         with open(f"{d}/cam.json", "w") as f:
             json.dump(cam, f)
         for T in (int(x) for x in args.frames.split(",")):
-            clean = tile(full, T)
-            period = 2 * len(full) - 2
-            idx = np.arange(T) % period
-            write_bvh(f"{d}/trial.bvh", list(np.where(idx < len(full), idx, period - idx)), f"{d}/clip{T}.bvh")
+            idx = tiled_frames(len(full), T)
+            clean = full[idx]
+            write_bvh(f"{d}/trial.bvh", list(idx), f"{d}/clip{T}.bvh")
             noisy = clean + rng.normal(0, 0.04, clean.shape)
             np.save(f"{d}/noisy{T}.npy", noisy.astype(np.float32))
             r = median_of([args.nrmf, "denoise", "--in", f"{d}/noisy{T}.npy", "--out", f"{d}/den{T}.npy",

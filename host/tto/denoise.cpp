@@ -35,6 +35,14 @@ std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vec
 
 namespace {
 
+// Hidden joints' values are never read, but a NaN there would still poison 0 * NaN in the sums.
+std::vector<Vector3d> without_hidden(const std::vector<Vector3d>& y, const std::vector<double>& visibility) {
+  std::vector<Vector3d> seen = y;
+  for (size_t i = 0; i < seen.size() && !visibility.empty(); ++i)
+    if (visibility[i] <= 0) seen[i].setZero();
+  return seen;
+}
+
 // Levenberg-Marquardt on one frame's root translation and 22 rotations, bones fixed; joint i's
 // residual is weighted by w[i] (null: all 1).
 void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& root, Quatd* rot, int iterations) {
@@ -85,7 +93,7 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   v.frames = T;
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
   // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
-  const std::vector<Vector3d> target = visibility.empty() ? gaussian_smooth(y, T, J, sigma) : masked_gaussian_smooth(y, visibility, T, J, sigma);
+  const std::vector<Vector3d> target = masked_gaussian_smooth(y, visibility, T, J, sigma);
   v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility) : bones;
   const Skeleton s = v.skeleton();
   v.root.resize(T);
@@ -148,7 +156,7 @@ namespace {
 // projected onto the velocity field's set, theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)). Each step
 // starts from the current motion, not from the previous step, so nothing drifts (an open-loop
 // rollout from the first frame moved 90-frame windows by 16 cm).
-void integrator_refine(const Model& model, Variables& v, const FieldFactory& fields) {
+void integrator_refine(const Model& model, Variables& v, mlp::FieldEvaluator& pose, mlp::FieldEvaluator& vel) {
   const int T = v.frames, J = v.base.size(), JM = kModelledJoints;
   if (T < 2) return;
   std::vector<Quatd> theta(size_t(T - 1) * JM), next(theta.size());
@@ -160,11 +168,9 @@ void integrator_refine(const Model& model, Variables& v, const FieldFactory& fie
     }
   ProjectionOptions po;
   po.max_iterations = 3;
-  auto vel = fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
-  auto pose = fields(model.field(FieldKind::Pose), FieldKind::Pose);
-  project_motion(*vel, 1, theta.data(), nullptr, omega.data(), T - 1, model.fps, po);
+  project_motion(vel, 1, theta.data(), nullptr, omega.data(), T - 1, model.fps, po);
   for (size_t k = 0; k < theta.size(); ++k) next[k] = so3::canonical_hemisphere(so3::plus(theta[k], Vector3d(omega[k] / model.fps)));
-  project_poses(*pose, next.data(), T - 1, po);
+  project_poses(pose, next.data(), T - 1, po);
   for (int t = 1; t < T; ++t)
     for (int j = 0; j < JM; ++j) v.rot[size_t(t) * J + j + 1] = next[size_t(t - 1) * JM + j];
 }
@@ -176,13 +182,10 @@ DenoiseResult denoise_windows(const Model& model, const std::vector<Vector3d>& y
   DenoiseOptions each = o;
   each.window = std::numeric_limits<int>::max();
   each.lr_bone = 0;
-  if (each.bones.empty()) {
-    std::vector<Vector3d> seen = y;
-    for (size_t i = 0; i < seen.size(); ++i)
-      if (!o.visibility.empty() && o.visibility[i] <= 0) seen[i].setZero();
-    const auto smoothed = o.visibility.empty() ? gaussian_smooth(seen, T, J, o.init_sigma) : masked_gaussian_smooth(seen, o.visibility, T, J, o.init_sigma);
-    each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility);
-  }
+  // The clip's bones, measured as initialise_from_joints measures a window's.
+  if (each.bones.empty())
+    each.bones = median_bone_lengths(model.skeleton, masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma), T,
+                                     o.visibility);
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {
     starts.push_back(std::min(s0, T - o.window));
@@ -237,10 +240,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   for (size_t i = 0; i < y.size(); ++i)
     if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0)) throw Error("denoise: the input holds non-finite joint positions");
   if (T > o.window) return denoise_windows(model, y, T, o);
-  // Hidden values are never read, but a NaN there would still poison 0 * NaN in the sums.
-  std::vector<Vector3d> seen = y;
-  for (size_t i = 0; i < seen.size(); ++i)
-    if (!o.visibility.empty() && o.visibility[i] <= 0) seen[i].setZero();
+  const std::vector<Vector3d> seen = without_hidden(y, o.visibility);
   const auto t0 = std::chrono::steady_clock::now();
   if (o.warm_rot.size() != o.warm_root.size() * size_t(model.skeleton.size())) throw Error("denoise: the warm start needs 22 rotations per frame");
   Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
@@ -288,7 +288,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
       g.clear();
       r.stages.back().record(energy(true, &g));
       adam.step(v, g, rates);
-      if (o.refine_every > 0 && (it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(model, v, o.fields);
+      if (o.refine_every > 0 && (it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(model, v, *pose, *vel);
       if (o.progress) o.progress(o.stage1_iterations + it + 1, o.stage1_iterations + o.stage2_iterations);
     }
     r.stages.back().finish();

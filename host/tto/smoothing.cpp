@@ -9,7 +9,7 @@ namespace nrmf::tto {
 
 std::vector<Eigen::Vector3d> gaussian_smooth(const std::vector<Eigen::Vector3d>& x, int T, int J, double sigma) {
   if (sigma <= 0) return x;
-  return masked_gaussian_smooth(x, std::vector<double>(x.size(), 1.0), T, J, sigma);
+  return masked_gaussian_smooth(x, {}, T, J, sigma);
 }
 
 std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& vis, int T, int J,
@@ -22,7 +22,7 @@ std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vec
       Eigen::Vector3d acc = Eigen::Vector3d::Zero();
       for (int k = -r; k <= r; ++k) {
         const int u = std::clamp(t + k, 0, T - 1);
-        const double w = (sigma > 0 ? std::exp(-0.5 * k * k / (sigma * sigma)) : 1.0) * vis[size_t(u) * J + j];
+        const double w = (sigma > 0 ? std::exp(-0.5 * k * k / (sigma * sigma)) : 1.0) * (vis.empty() ? 1.0 : vis[size_t(u) * J + j]);
         acc += w * x[size_t(u) * J + j];
         ws += w;
       }

@@ -9,7 +9,7 @@ namespace nrmf::tto {
 
 std::vector<Eigen::Vector3d> gaussian_smooth(const std::vector<Eigen::Vector3d>& x, int frames, int joints, double sigma);
 
-// The same over the seen samples only (visibility: frames x joints, 0 = hidden), each output the
+// The same over the seen samples only (visibility: frames x joints, 0 = hidden; empty: all seen), each output the
 // kernel-weighted mean of the seen neighbours; a joint with none in reach keeps its input value.
 std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& visibility, int frames,
                                                     int joints, double sigma);

@@ -157,14 +157,23 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   fs::remove_all(dir);
 }
 
-TEST(Cli, DenoiseCleansNoisyJoints) {
-  const fs::path dir = test::scratch("cli_denoise");
-  const Motion m = synthetic_walk(60);
-  const npy::Array clean = positions_array(m);
+namespace {
+
+// Joints with N(0, 4 cm) on every coordinate.
+npy::Array noisy_joints(const npy::Array& clean, unsigned seed) {
   npy::Array noisy = clean;
-  std::mt19937 rng(3);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> n(0, 0.04);
   for (auto& v : noisy.data) v += n(rng);
+  return noisy;
+}
+
+}  // namespace
+
+TEST(Cli, DenoiseCleansNoisyJoints) {
+  const fs::path dir = test::scratch("cli_denoise");
+  const npy::Array clean = positions_array(synthetic_walk(60));
+  const npy::Array noisy = noisy_joints(clean, 3);
   npy::write(noisy, (dir / "noisy.npy").string());
   const Result r = run("denoise --in " + (dir / "noisy.npy").string() + " --out " + (dir / "clean.npy").string() + " --bvh " +
                        (dir / "clean.bvh").string() + " --metrics-out " + (dir / "m.json").string());
@@ -190,12 +199,8 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
 // the seen joints are cleaned; a mask of the wrong shape or out of [0, 1] is an input error.
 TEST(Cli, DenoiseTakesPartialObservations) {
   const fs::path dir = test::scratch("cli_denoise_partial");
-  const Motion m = synthetic_walk(40);
-  const npy::Array clean = positions_array(m);
-  npy::Array noisy = clean;
-  std::mt19937 rng(4);
-  std::normal_distribution<double> n(0, 0.04);
-  for (auto& v : noisy.data) v += n(rng);
+  const npy::Array clean = positions_array(synthetic_walk(40));
+  npy::Array noisy = noisy_joints(clean, 4);
   npy::Array vis{{40, 22}, std::vector<double>(40 * 22, 1.0)};
   for (int t = 0; t < 40; ++t)
     for (int j : {1, 4, 7, 10}) {
