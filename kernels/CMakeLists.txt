@@ -1,5 +1,5 @@
 # Computing code: SO(3), skeleton and forward kinematics, MLP, projection, Vulkan (DESIGN §5).
-set(NRMF_SHADERS dense_forward dense_backward affine projection_status pose_step motion_step)
+set(NRMF_SHADERS dense_forward dense_backward encoder_forward encoder_backward affine projection_status pose_step motion_step)
 set(spv_dir ${CMAKE_BINARY_DIR}/shaders)
 file(MAKE_DIRECTORY ${spv_dir})
 set(spv_files "")

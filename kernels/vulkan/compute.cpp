@@ -8,7 +8,7 @@ namespace nrmf::vk {
 Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bi.size = bytes;
-  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
   bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   check(vkCreateBuffer(c.device(), &bi, nullptr, &buffer_), "vkCreateBuffer");
   VkMemoryRequirements req;
@@ -23,25 +23,33 @@ Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
   }
   check(vkBindBufferMemory(c.device(), buffer_, memory_, 0), "vkBindBufferMemory");
   check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+  // The layer shaders fetch RGBA32F texels (shaders/texel_tile.glsl); a mandatory format for texel buffers.
+  VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  vi.buffer = buffer_;
+  vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+  vi.range = bytes / 16 * 16;
+  check(vkCreateBufferView(c.device(), &vi, nullptr, &view_), "vkCreateBufferView");
 }
 
 Buffer::~Buffer() {
+  if (view_) vkDestroyBufferView(c_.device(), view_, nullptr);
   if (mapped_) vkUnmapMemory(c_.device(), memory_);
   if (buffer_) vkDestroyBuffer(c_.device(), buffer_, nullptr);
   if (memory_) vkFreeMemory(c_.device(), memory_, nullptr);
 }
 
-Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, int bindings, uint32_t push_bytes, const std::string& name)
+Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, const std::vector<VkDescriptorType>& bindings, uint32_t push_bytes,
+                   const std::string& name)
     : c_(c) {
   try {
     VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     si.codeSize = words * 4;
     si.pCode = spirv;
     check(vkCreateShaderModule(c.device(), &si, nullptr, &module_), ("vkCreateShaderModule " + name).c_str());
-    std::vector<VkDescriptorSetLayoutBinding> b(bindings);
-    for (int i = 0; i < bindings; ++i) b[i] = {uint32_t(i), VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    std::vector<VkDescriptorSetLayoutBinding> b(bindings.size());
+    for (size_t i = 0; i < b.size(); ++i) b[i] = {uint32_t(i), bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    li.bindingCount = uint32_t(bindings);
+    li.bindingCount = uint32_t(b.size());
     li.pBindings = b.data();
     check(vkCreateDescriptorSetLayout(c.device(), &li, nullptr, &set_layout_), "vkCreateDescriptorSetLayout");
     VkPushConstantRange pr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};

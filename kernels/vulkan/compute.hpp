@@ -19,19 +19,22 @@ class Buffer {
   VkBuffer handle() const { return buffer_; }
   float* data() const { return static_cast<float*>(mapped_); }
   size_t bytes() const { return bytes_; }
+  VkBufferView texel_view() const { return view_; }  // the whole buffer as RGBA32F texels
 
  private:
   const Context& c_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkBufferView view_ = VK_NULL_HANDLE;
   void* mapped_ = nullptr;
   size_t bytes_ = 0;
 };
 
-// A compute pipeline over `bindings` storage buffers (set 0, bindings 0..n-1) with push constants.
+// A compute pipeline over descriptors of the given types (set 0, bindings 0..n-1) with push constants.
 class Pipeline {
  public:
-  Pipeline(const Context& c, const uint32_t* spirv, size_t words, int bindings, uint32_t push_bytes, const std::string& name);
+  Pipeline(const Context& c, const uint32_t* spirv, size_t words, const std::vector<VkDescriptorType>& bindings, uint32_t push_bytes,
+           const std::string& name);
   ~Pipeline();
   Pipeline(const Pipeline&) = delete;
   Pipeline& operator=(const Pipeline&) = delete;

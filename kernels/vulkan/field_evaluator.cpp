@@ -17,6 +17,12 @@ uint32_t fbits(float f) {
   return u;
 }
 uint32_t groups(uint32_t n, uint32_t size = 64) { return (n + size - 1) / size; }
+// Every pipeline shares one set: the parameters and the work buffer as storage buffers and as
+// RGBA32F texel buffers (shaders/common.glsl, shaders/texel_tile.glsl).
+const std::vector<VkDescriptorType> kBindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                                 VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER};
+// Outputs (forward) or inputs (backward) per invocation: R in shaders/texel_tile.glsl.
+constexpr uint32_t kTile = 8;
 
 }  // namespace
 
@@ -27,28 +33,31 @@ struct VulkanFieldEvaluator::Impl {
   int J, I, F, H, D, L;
   std::vector<int> widths;  // decoder output widths
   // Work-buffer offsets (floats).
-  uint32_t mean, scale, zeros, ones, X, XN, HC, S2, GHC, GXN, DFDX, DONE, LAST, FINAL, ITERS, INIT;
+  uint32_t mean, scale, zeros, ones, zero_rows, X, XN, HC, S2, GHC, GXN, DFDX, DONE, LAST, FINAL, ITERS, INIT;
   std::vector<uint32_t> A1, S1, GA1, DA, DS, GD;
   size_t total = 0;
-  // The device copy of the weights: each row's input segments padded to 4 columns so the shaders
-  // read whole vec4s; biases as they are.
+  // The device copy of the weights, twice: W with each row's input segments padded to 4 columns
+  // (dense_forward) and W^T with rows padded to 4 (dense_backward); biases as they are.
   struct DevLayer {
-    uint32_t w = 0, b = 0, rs = 0, pa = 0, pb = 0, in_a = 0, in_b = 0;
+    uint32_t w = 0, wt = 0, b = 0, rs = 0, cols = 0, pa = 0, pb = 0, in_a = 0, in_b = 0;
     mlp::LayerView src;
   };
   std::vector<DevLayer> d_enc1, d_enc2, d_dec;
   size_t dev_size = 0;
+  uint32_t table = 0;  // texel of the encoder joint table
 
   DevLayer pack(const mlp::LayerView& v, int seg_a) {
-    auto ceil4 = [](uint32_t x) { return (x + 3) / 4 * 4; };
+    auto ceil = [](uint32_t x, uint32_t m) { return (x + m - 1) / m * m; };
     DevLayer d;
     d.src = v;
     d.in_a = uint32_t(seg_a), d.in_b = uint32_t(v.in - seg_a);
-    d.pa = ceil4(d.in_a), d.pb = ceil4(d.in_b), d.rs = d.pa + d.pb;
+    d.pa = ceil(d.in_a, 4), d.pb = ceil(d.in_b, 4), d.rs = d.pa + d.pb, d.cols = ceil(uint32_t(v.out), 4);
     d.w = uint32_t(dev_size);
     dev_size += size_t(d.rs) * v.out;
+    d.wt = uint32_t(dev_size);
+    dev_size += size_t(d.cols) * v.in;
     d.b = uint32_t(dev_size);
-    dev_size += (size_t(v.out) + 3) / 4 * 4;
+    dev_size += ceil(uint32_t(v.out), 4);
     return d;
   }
 
@@ -56,18 +65,19 @@ struct VulkanFieldEvaluator::Impl {
     for (const auto* layers : {&d_enc1, &d_enc2, &d_dec})
       for (const DevLayer& d : *layers) {
         const mlp::LayerView& v = d.src;
+        std::fill(out + d.w, out + d.b, 0.0f);
         for (int o = 0; o < v.out; ++o) {
           float* row = out + d.w + size_t(o) * d.rs;
           const float* src = net.params.data() + v.w + size_t(o) * v.in;
-          std::fill(row, row + d.rs, 0.0f);
           std::copy(src, src + d.in_a, row);
           std::copy(src + d.in_a, src + v.in, row + d.pa);
+          for (int k = 0; k < v.in; ++k) out[d.wt + size_t(k) * d.cols + o] = src[k];
         }
         std::copy(net.params.data() + v.b, net.params.data() + v.b + v.out, out + d.b);
       }
   }
   std::unique_ptr<Buffer> params, work;
-  std::unique_ptr<Pipeline> dense_f, dense_b, affine, status, pose_step, motion_step;
+  std::unique_ptr<Pipeline> dense_f, dense_b, enc_f, enc_b, affine, status, pose_step, motion_step;
   VkDescriptorPool dpool = VK_NULL_HANDLE;
   VkDescriptorSet set = VK_NULL_HANDLE;
   VkCommandBuffer cmd = VK_NULL_HANDLE;
@@ -77,15 +87,22 @@ struct VulkanFieldEvaluator::Impl {
 
   Impl(const mlp::FieldNet& n, Context& c, int k) : net(n), ctx(c), kind(k) {
     const auto& s = n.spec;
+    // The layer shaders hand weights across a subgroup by shuffles from lanes 0-7 (layer_tile.glsl).
+    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    props.pNext = &sg;
+    vkGetPhysicalDeviceProperties2(ctx.physical(), &props);
+    if (sg.subgroupSize < 8 || !(sg.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT) || !(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT))
+      throw Error("vulkan: " + ctx.device_info().name + " lacks compute subgroup shuffles over at least 8 lanes (has " + std::to_string(sg.subgroupSize) +
+                  "); use --backend cpu");
     J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size(), L = int(n.dec.size());
-    const uint32_t C = kCapacity;
     // Every region starts on a 4-float boundary: the layer shaders read and write vec4s.
     auto take = [&](size_t count) {
       const uint32_t o = uint32_t(total);
       total += (count + 3) / 4 * 4;
       return o;
     };
-    mean = take(D), scale = take(D), zeros = take(D), ones = take(C);
+    mean = take(D), scale = take(D), zeros = take(D), ones = take(1), zero_rows = take(size_t(C) * F);
     X = take(size_t(C) * D), XN = take(size_t(C) * D);
     for (int j = 0; j < J; ++j) A1.push_back(take(size_t(C) * H)), S1.push_back(take(size_t(C) * H)), GA1.push_back(take(size_t(C) * H));
     HC = take(size_t(C) * J * F), S2 = take(size_t(C) * J * F), GHC = take(size_t(C) * J * F);
@@ -101,26 +118,39 @@ struct VulkanFieldEvaluator::Impl {
       d_enc2.push_back(pack(n.enc2[j], H));
     }
     for (int l = 0; l < L; ++l) d_dec.push_back(pack(n.dec[l], n.dec[l].in));
-    // Eight floats of slack: the backward shader's last vec4 pair may read past the final row.
-    params = std::make_unique<Buffer>(ctx, (dev_size + 8) * 4);
-    std::memset(params->data(), 0, (dev_size + 8) * 4);
+    // The encoder shaders' joint table, 3 texels per joint (shaders/encoder_forward.comp):
+    // (w1, b1, w2, b2), (a1, s1, ga1, parent), (wt1, wt2, 0, 0); weights and regions in texels,
+    // biases in floats, all exact in a float.
+    table = uint32_t(dev_size / 4);
+    dev_size += size_t(12) * J;
+    if (dev_size >= (size_t(1) << 24) || total / 4 >= (size_t(1) << 24)) throw Error("vulkan: network too large for the device layout");
+    params = std::make_unique<Buffer>(ctx, dev_size * 4);
+    std::memset(params->data(), 0, dev_size * 4);
+    for (int j = 0; j < J; ++j) {
+      const DevLayer &e1 = d_enc1[j], &e2 = d_enc2[j];
+      const float row[12] = {float(e1.w / 4), float(e1.b),      float(e2.w / 4),           float(e2.b),  float(A1[j] / 4), float(S1[j] / 4),
+                             float(GA1[j] / 4), float(n.spec.parents[j]), float(e1.wt / 4), float(e2.wt / 4), 0.0f, 0.0f};
+      std::copy(row, row + 12, params->data() + size_t(table) * 4 + size_t(j) * 12);
+    }
     work = std::make_unique<Buffer>(ctx, total * 4);
     auto make = [&](const char* name, uint32_t push) {
       const Spirv sp = shader(name);
-      return std::make_unique<Pipeline>(ctx, sp.words, sp.count, 2, push, name);
+      return std::make_unique<Pipeline>(ctx, sp.words, sp.count, kBindings, push, name);
     };
-    dense_f = make("dense_forward", 13 * 4);
-    dense_b = make("dense_backward", 14 * 4);
+    dense_f = make("dense_forward", 12 * 4);
+    dense_b = make("dense_backward", 9 * 4);
+    enc_f = make("encoder_forward", 15 * 4);
+    enc_b = make("encoder_backward", 12 * 4);
     affine = make("affine", 10 * 4);
     status = make("projection_status", 10 * 4);
     pose_step = make("pose_step", 8 * 4);
     motion_step = make("motion_step", 9 * 4);
 
-    VkDescriptorPoolSize ps{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2};
+    VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, 2}};
     VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pi.maxSets = 1;
-    pi.poolSizeCount = 1;
-    pi.pPoolSizes = &ps;
+    pi.poolSizeCount = 2;
+    pi.pPoolSizes = ps;
     check(vkCreateDescriptorPool(ctx.device(), &pi, nullptr, &dpool), "vkCreateDescriptorPool");
     VkDescriptorSetLayout sl = dense_f->set_layout();
     VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
@@ -129,16 +159,18 @@ struct VulkanFieldEvaluator::Impl {
     ai.pSetLayouts = &sl;
     check(vkAllocateDescriptorSets(ctx.device(), &ai, &set), "vkAllocateDescriptorSets");
     VkDescriptorBufferInfo bi[2] = {{params->handle(), 0, VK_WHOLE_SIZE}, {work->handle(), 0, VK_WHOLE_SIZE}};
-    VkWriteDescriptorSet wr[2];
-    for (int i = 0; i < 2; ++i) {
+    VkBufferView views[2] = {params->texel_view(), work->texel_view()};
+    VkWriteDescriptorSet wr[4];
+    for (int i = 0; i < 4; ++i) {
       wr[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
       wr[i].dstSet = set;
       wr[i].dstBinding = uint32_t(i);
       wr[i].descriptorCount = 1;
-      wr[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      wr[i].pBufferInfo = &bi[i];
+      wr[i].descriptorType = kBindings[i];
+      if (i < 2) wr[i].pBufferInfo = &bi[i];
+      else wr[i].pTexelBufferView = &views[i - 2];
     }
-    vkUpdateDescriptorSets(ctx.device(), 2, wr, 0, nullptr);
+    vkUpdateDescriptorSets(ctx.device(), 4, wr, 0, nullptr);
     VkCommandBufferAllocateInfo ci{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     ci.commandPool = ctx.command_pool();
     ci.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -155,8 +187,7 @@ struct VulkanFieldEvaluator::Impl {
     float* wp = work->data();
     // Zeroed once: padded vec4 reads may touch rows that are never written, and must see finite values.
     std::memset(wp, 0, total * 4);
-    for (int i = 0; i < D; ++i) wp[zeros + i] = 0.0f;
-    for (uint32_t i = 0; i < C; ++i) wp[ones + i] = 1.0f;
+    wp[ones] = 1.0f;
   }
 
   ~Impl() {
@@ -215,43 +246,45 @@ struct VulkanFieldEvaluator::Impl {
   }
 
   // Activations are feature-major with leading dimension C: element (s, k) at off + k * C + s.
-  static constexpr uint32_t C = kCapacity;
+  // C is the capacity plus one cache line: a stride of exactly 16 KiB maps every feature of a
+  // sample to the same cache sets, and the layer loops, walking k, then miss in L1 and L2.
+  static constexpr uint32_t C = kCapacity + 16;
 
-  // with_b: whether the b segment (a parent's encoding) is present for this joint.
-  void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, bool with_b, uint32_t off_b, uint32_t off_out, uint32_t off_s) {
-    dispatch(*dense_f, {n, d.pa, with_b ? d.pb : 0u, uint32_t(d.src.out), off_a, off_b, d.w, d.b, off_out, off_s, d.rs, C, fbits(net.spec.beta)},
-             groups((n + 7) / 8), (uint32_t(d.src.out) + 7) / 8);
+  // The decoder's dense layers; shaders take texel offsets (every region starts on a texel).
+  void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, uint32_t off_out, uint32_t off_s) {
+    dispatch(*dense_f, {n, d.pa, uint32_t(d.src.out), off_a / 4, 0u, d.w / 4, d.b, off_out / 4, off_s / 4, d.rs, C / 4, fbits(net.spec.beta)},
+             (uint32_t(d.src.out) + kTile - 1) / kTile, groups((n + 3) / 4));
   }
 
-  void dense_backward(uint32_t n, const DevLayer& d, bool with_b, uint32_t off_g, uint32_t off_s, uint32_t off_ga, uint32_t off_gb,
-                      uint32_t accum_b) {
-    dispatch(*dense_b, {n, d.in_a, with_b ? d.in_b : 0u, uint32_t(d.src.out), d.w, off_g, off_s, off_ga, off_gb, 0u, accum_b, d.rs, C, d.pa},
-             groups((n + 7) / 8), (d.rs + 7) / 8);
+  // The gradient with respect to a decoder layer's inputs from dz = g * slope at off_dz, times
+  // the slope below at off_slope, into off_out.
+  void dense_backward(uint32_t n, const DevLayer& d, uint32_t off_dz, uint32_t off_out, uint32_t off_slope) {
+    const uint32_t rows = uint32_t(d.src.in);
+    dispatch(*dense_b, {n, rows, d.cols, d.wt / 4, off_dz / 4, off_out / 4, off_slope / 4, 0u, C / 4}, (rows + kTile - 1) / kTile,
+             groups((n + 3) / 4));
   }
 
   // out(s, k) = (in(s, k) - shift[k]) / scale[k] with explicit strides.
   void affine_pass(uint32_t n, uint32_t dim, uint32_t off_in, uint32_t in_s, uint32_t in_k, uint32_t off_out, uint32_t out_s, uint32_t out_k,
                    uint32_t shift, uint32_t scl) {
-    dispatch(*affine, {n, dim, off_in, in_s, in_k, off_out, out_s, out_k, shift, scl}, groups(n), dim);
+    dispatch(*affine, {n, dim, off_in, in_s, in_k, off_out, out_s, out_k, shift, scl}, groups(n), 1);
   }
 
   void record_forward(uint32_t n) {
     affine_pass(n, uint32_t(D), X, uint32_t(D), 1, XN, 1, C, mean, scale);  // raw rows -> normalised, feature-major
-    for (int j = 0; j < J; ++j) {
-      const int p = net.spec.parents[j];
-      dense_forward(n, d_enc1[j], XN + uint32_t(j * I) * C, p >= 0, HC + uint32_t(std::max(p, 0) * F) * C, A1[j], S1[j]);
-      dense_forward(n, d_enc2[j], A1[j], false, 0, HC + uint32_t(j * F) * C, S2 + uint32_t(j * F) * C);
-    }
-    for (int l = 0; l < L; ++l) dense_forward(n, d_dec[l], l == 0 ? HC : DA[l - 1], false, 0, DA[l], DS[l]);
+    const DevLayer &e1 = d_enc1[0], &e2 = d_enc2[0];
+    dispatch(*enc_f, {n, uint32_t(J), table, uint32_t(I), uint32_t(F), uint32_t(H), e1.rs, e1.pa, e2.rs, XN / 4, HC / 4, S2 / 4, zero_rows / 4, C / 4,
+                      fbits(net.spec.beta)},
+             groups((n + 7) / 8), 1);
+    for (int l = 0; l < L; ++l) dense_forward(n, d_dec[l], l == 0 ? HC : DA[l - 1], DA[l], DS[l]);
   }
 
+  // Every pass leaves g * slope of the layer below, so the next one reads its dz directly; the
+  // output layer's dz is its slope (df/df = 1).
   void record_backward(uint32_t n) {
-    for (int l = L - 1; l >= 0; --l) dense_backward(n, d_dec[l], false, l == L - 1 ? ones : GD[l], DS[l], l == 0 ? GHC : GD[l - 1], 0, 0);
-    for (int j = J - 1; j >= 0; --j) {
-      const int p = net.spec.parents[j];
-      dense_backward(n, d_enc2[j], false, GHC + uint32_t(j * F) * C, S2 + uint32_t(j * F) * C, GA1[j], 0, 0);
-      dense_backward(n, d_enc1[j], p >= 0, GA1[j], S1[j], GXN + uint32_t(j * I) * C, GHC + uint32_t(std::max(p, 0) * F) * C, 1u);
-    }
+    for (int l = L - 1; l >= 0; --l) dense_backward(n, d_dec[l], l == L - 1 ? DS[l] : GD[l], l == 0 ? GHC : GD[l - 1], l == 0 ? S2 : DS[l - 1]);
+    dispatch(*enc_b, {n, uint32_t(J), table, uint32_t(I), uint32_t(F), uint32_t(H), d_enc1[0].cols, d_enc2[0].cols, GHC / 4, S2 / 4, GXN / 4, C / 4},
+             groups((n + 7) / 8), 1);
     affine_pass(n, uint32_t(D), GXN, 1, C, DFDX, uint32_t(D), 1, zeros, scale);  // back to raw units, sample-major
   }
 
