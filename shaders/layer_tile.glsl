@@ -44,14 +44,19 @@ void tile_product(out vec4 acc[R], uint r0, uint rows, uint w_first, uint row_le
 }
 
 // Rows [r0, r0 + R) of a forward layer: y = softplus(acc + bias) at out, its slope at slope.
-// bias: float offset of the layer's biases in the parameters.
+// bias: float offset of the layer's biases in the parameters; lane i fetches row r0 + i's.
 void store_forward(vec4 acc[R], uint r0, uint rows, uint bias, uint out_t, uint slope_t, uint la, uint s4, bool live, float beta) {
+  uint bi = bias + min(r0 + (gl_SubgroupInvocationID & 7u), rows - 1u);
+  float lane_bias = imageLoad(params_t, int(bi / 4u))[bi & 3u];
+  float b[R];
+  b[0] = subgroupShuffle(lane_bias, 0u), b[1] = subgroupShuffle(lane_bias, 1u), b[2] = subgroupShuffle(lane_bias, 2u);
+  b[3] = subgroupShuffle(lane_bias, 3u), b[4] = subgroupShuffle(lane_bias, 4u), b[5] = subgroupShuffle(lane_bias, 5u);
+  b[6] = subgroupShuffle(lane_bias, 6u), b[7] = subgroupShuffle(lane_bias, 7u);
   [[unroll]] for (uint i = 0; i < R; ++i) {
     uint r = r0 + i;
     if (live && r < rows) {
-      float b = imageLoad(params_t, int((bias + r) / 4u))[(bias + r) & 3u];
       vec4 act, sl;
-      [[unroll]] for (uint c = 0; c < 4u; ++c) act[c] = softplus_b(acc[i][c] + b, beta), sl[c] = softplus_slope(acc[i][c] + b, beta);
+      softplus_and_slope(acc[i] + b[i], beta, act, sl);
       imageStore(work_t, int(out_t + r * la + s4), act);
       imageStore(work_t, int(slope_t + r * la + s4), sl);
     }
