@@ -50,10 +50,24 @@ def ratios(ips):
         for batch in ("1024", "8192", "65536"):
             v, c = ips.get(f"{op}/vulkan/{batch}"), ips.get(f"{op}/cpu/{batch}")
             if v and c:
-                print(f"* {op} at batch {batch}: vulkan / cpu = {v / c:.3f} (issue 4 floor for EvalGrad at 8192 on lavapipe: 0.08)")
+                print(f"* {op} at batch {batch}: vulkan / cpu = {v / c:.3f} (issue 4 floor for EvalGrad at 8192 on lavapipe: 0.08; "
+                      "the median of several same-run ratios is in results/bench/vulkan_ratio.md)")
         r, c = ips.get(f"{op}/reference/1024"), ips.get(f"{op}/cpu/1024")
         if r and c:
             print(f"* {op} at batch 1024: cpu / reference = {c / r:.1f}")
+    print("""
+## What limits the lavapipe path
+
+What the generated code of the layer shaders (`shaders/layer_tile.glsl`) was seen to do, read from
+the JIT code under perf: lavapipe runs 8 invocations as one 256-bit SIMD program and multiplies and
+adds separately (no fused multiply-add), so each multiply-add of a 4-sample x 8-row tile costs two
+instructions before any load. Image loads of RGBA32F texels are gathered with eight 128-bit loads
+and a transpose (about one instruction per float); storage-buffer loads are per-lane scalar loops
+with a bounds test each (several times that), and subgroupBroadcast is a loop over the lanes
+(subgroupShuffle by a constant is one broadcast). The 32 accumulators of a tile fill the register
+file, so the products spill. Writes read back at once by the same invocation stall the loads
+behind them, which is why the encoder alternates two texel columns. The fast CPU path it is
+compared with runs at about two thirds of the FMA peak with 512-bit FMAs.""")
 
 
 if __name__ == "__main__":
