@@ -174,21 +174,23 @@ void BM_Field_EvalGrad_vulkan(benchmark::State& s) { run_vulkan<true>(s); }
 BENCHMARK(BM_Peak_FMA)->Name("BM_Peak_FMA")->UseRealTime()->MinTime(0.5);
 // Slow backends at large batches run a single iteration (seconds each on lavapipe or the reference).
 BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(1)->Arg(64)->Arg(1024);
-BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(8192)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Field_Eval_reference)->Name("BM_Field_Eval/reference")->Arg(8192)->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_Eval_cpu)->Name("BM_Field_Eval/cpu")->Arg(1)->Arg(64)->Arg(512)->Arg(1024)->Arg(8192)->Arg(65536);
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_Eval_vulkan)->Name("BM_Field_Eval/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(1)->Arg(64)->Arg(1024);
-BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(8192)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Field_EvalGrad_reference)->Name("BM_Field_EvalGrad/reference")->Arg(8192)->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_cpu)->Name("BM_Field_EvalGrad/cpu")->Arg(1)->Arg(16)->Arg(64)->Arg(512)->Arg(1024)->Arg(8192)->Arg(65536);
 BENCHMARK(BM_Field_EvalGrad_eigen)->Name("BM_Field_EvalGrad/cpu-eigen")->Arg(1)->Arg(16)->Arg(64)->Arg(512)->Arg(8192);
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1)->Arg(64)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1024)->Arg(8192)->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Project_cpu)->Name("BM_Project/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192);
-BENCHMARK(BM_Project_vulkan)->Name("BM_Project/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Project_cpu)->Name("BM_Project/cpu")->Arg(65536)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Project_vulkan)->Name("BM_Project/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192)->Arg(65536)->Iterations(1)->UseRealTime();
 
 // The Vulkan device is opened before the run so the JSON context names it.
 int main(int argc, char** argv) {

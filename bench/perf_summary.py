@@ -186,9 +186,11 @@ def main():
                 if b > a:
                     worse_small += (b - a) / a < 0.02
                     worse_big += (b - a) / a >= 0.02
-    print(f"\n{worse_small} figures are worse by less than 2 % and {worse_big} by more. The small changes come from "
-          "float summation order (the new kernel, frame-parallel sums) and the segmented IK start; the denoising "
-          "gains come from the foot-floor terms.\n")
+    print(f"\n{worse_small} figures are worse by less than 2 % and {worse_big} by more. The denoising gains come "
+          "from the foot-floor terms; fit2d runs 250 iterations instead of 200 (the faster kernels paid for "
+          "them); in-betweening runs Adam with a shared scale (`AdamRates::shared_scale`) for 180 iterations "
+          "instead of plain Adam for 150. Float summation order (the new kernel, frame-parallel sums) and the "
+          "segmented IK start move the last digits.\n")
 
     print("## What limits it\n")
     print("* **Field kernel** (`kernels/mlp/tiled.cpp`): each tile keeps 8 output rows x 48 samples in 24 AVX-512 "

@@ -2,13 +2,14 @@
 // 10 context frames, a gap of G frames, one target frame after it; G in {5, 15, 30, 45}. L2P:
 // mean over gap frames of the L2 norm of the stacked global joint positions' error (m); L2Q: the
 // same for stacked global quaternions (each aligned to the ground truth's hemisphere). Rows:
-// zero-velocity (hold), SLERP/LERP, NRMF (SLERP refined by the priors). NPSS (normalised power
+// zero-velocity (hold), SLERP/LERP, the same refinement with the smoothness term only (the
+// priors' ablation), NRMF (SLERP refined by the priors). NPSS (normalised power
 // spectrum similarity, lower is better): per global-quaternion component over the gap frames, the
 // earth mover's distance between the normalised power spectra of prediction and ground truth,
 // weighted by the ground truth's power.
 // Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::InbetweenOptions: w_pose, w_velocity, w_acceleration, w_smooth, iterations,
-//   lr_rotation, lr_root (the weight search is done with these).
+//   lr_rotation, lr_root, shared_scale (the weight search is done with these).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -110,7 +111,8 @@ int main(int argc, char** argv) {
                                      {"w_smooth", [&](double x) { o.w_smooth = x; }},
                                      {"iterations", [&](double x) { o.iterations = int(x); }},
                                      {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
-                                     {"lr_root", [&](double x) { o.lr_root = x; }}}))
+                                     {"lr_root", [&](double x) { o.lr_root = x; }},
+                                     {"shared_scale", [&](double x) { o.shared_scale = x; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -119,7 +121,9 @@ int main(int argc, char** argv) {
     for (const auto& t : trials)
       if (t.validation && t.imported.motion.frames >= 65 && int(clips.size()) < max_windows) clips.push_back(&t.imported.motion);
     const int gaps[] = {5, 15, 30, 45};
-    const char* names[] = {"zero-velocity", "SLERP / LERP", "NRMF"};
+    const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF"};
+    tto::InbetweenOptions no_prior = tuned;
+    no_prior.w_pose = no_prior.w_velocity = no_prior.w_acceleration = 0;
     std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) +
                      "`. " + std::to_string(clips.size()) +
                      " windows (the first frames of each validation trial with at least 65 frames): 10 context frames, the "
@@ -128,24 +132,24 @@ int main(int argc, char** argv) {
                      "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
                      "`tto::InbetweenOptions`.\n\n"
                      "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
-    std::string csv = "gap,method,l2p,l2q,npss,seconds\n";
+    std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
-      Score s[3];
+      Score s[4];
       for (const Motion* full : clips) {
         Motion gt = *full;
         gt.frames = 10 + G + 1;
         gt.root.resize(gt.frames);
         gt.local.resize(size_t(gt.frames) * gt.joints());
         const int start = 10, end = 10 + G;
-        for (int k = 0; k < 3; ++k) {
+        for (int k = 0; k < 4; ++k) {
           const auto t0 = std::chrono::steady_clock::now();
-          const Motion pred = k == 0 ? tto::hold_inbetween(gt, start, end)
+          const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                                       : tto::nrmf_inbetween(model, gt, start, end, tuned);
+                                       : tto::nrmf_inbetween(model, gt, start, end, k == 2 ? no_prior : tuned);
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
-      for (int k = 0; k < 3; ++k) {
+      for (int k = 0; k < 4; ++k) {
         char line[256];
         std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].npss / s[k].n,
                       s[k].seconds / s[k].n);
@@ -154,8 +158,21 @@ int main(int argc, char** argv) {
                       s[k].seconds / s[k].n);
         csv += line;
       }
+      auto mean = [&](int k, double Score::*f) { return s[k].*f / s[k].n; };
+      char line[512];
+      if (G >= 30) {
+        const bool l2p = mean(3, &Score::l2p) < mean(1, &Score::l2p), np = mean(3, &Score::npss) < mean(1, &Score::npss);
+        std::snprintf(line, sizeof line, "* gap %d, NRMF vs SLERP (issue 5 floor: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
+                      mean(3, &Score::l2p), mean(1, &Score::l2p), l2p ? "met" : "missed", mean(3, &Score::npss), mean(1, &Score::npss),
+                      np ? "met" : "missed");
+        floors += line;
+      }
+      std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
+                    mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q), mean(3, &Score::npss) - mean(2, &Score::npss));
+      floors += line;
       std::fprintf(stderr, "gap %d done\n", G);
     }
+    md += "\n" + floors;
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);

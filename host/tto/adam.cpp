@@ -15,18 +15,34 @@ void Adam::step(Variables& v, const Gradient& g, const AdamRates& r, const std::
   const double b1 = 0.9, b2 = 0.999, eps = 1e-12;
   ++t_;
   const double c1 = 1 - std::pow(b1, t_), c2 = 1 - std::pow(b2, t_);
-  auto upd = [&](const Vector3d& gr, Vector3d& m, Vector3d& s) {
+  auto moments = [&](const Vector3d& gr, Vector3d& m, Vector3d& s) {
     m = b1 * m + (1 - b1) * gr;
     s = b2 * s + (1 - b2) * gr.cwiseProduct(gr);
-    return Vector3d((m / c1).array() / ((s / c2).array().sqrt() + eps));
+    return s.sum();
   };
   const int J = v.base.size();
+  auto moving = [&](int t) { return frozen.empty() || !frozen[size_t(t)]; };
+  double sum_root = 0, sum_rot = 0;
+  long n = 0;
   for (int t = 0; t < v.frames; ++t) {
-    if (!frozen.empty() && frozen[size_t(t)]) continue;
-    v.root[t] -= r.root * upd(g.root[t], m_root_[t], v_root_[t]);
+    if (!moving(t)) continue;
+    sum_root += moments(g.root[t], m_root_[t], v_root_[t]);
+    for (int j = 0; j < J; ++j) sum_rot += moments(g.rot[size_t(t) * J + j], m_rot_[size_t(t) * J + j], v_rot_[size_t(t) * J + j]);
+    ++n;
+  }
+  // r.shared_scale = 0 is plain Adam; otherwise each denominator also gets kappa times the RMS of
+  // its kind (root or rotation) over every moving coordinate.
+  const double kappa = r.shared_scale;
+  const double rms_root = n ? std::sqrt(sum_root / (3.0 * n) / c2) : 0, rms_rot = n ? std::sqrt(sum_rot / (3.0 * n * J) / c2) : 0;
+  auto step_of = [&](const Vector3d& m, const Vector3d& s, double rms) {
+    return Vector3d((1 + kappa) * (m / c1).array() / ((s / c2).array().sqrt() + kappa * rms + eps));
+  };
+  for (int t = 0; t < v.frames; ++t) {
+    if (!moving(t)) continue;
+    v.root[t] -= r.root * step_of(m_root_[t], v_root_[t], rms_root);
     for (int j = 0; j < J; ++j) {
       const size_t k = size_t(t) * J + j;
-      v.rot[k] = so3::canonical_hemisphere(so3::plus(v.rot[k], Vector3d(-r.rotation * upd(g.rot[k], m_rot_[k], v_rot_[k]))));
+      v.rot[k] = so3::canonical_hemisphere(so3::plus(v.rot[k], Vector3d(-r.rotation * step_of(m_rot_[k], v_rot_[k], rms_rot))));
     }
   }
   if (freeze_bones) return;

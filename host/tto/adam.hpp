@@ -11,6 +11,11 @@ namespace nrmf::tto {
 
 struct AdamRates {
   double rotation = 0.01, root = 0.004, bone = 0.001;
+  // kappa >= 0: each coordinate's Adam denominator gains kappa times the RMS of all moving
+  // coordinates of its kind (root or rotation), and the step is scaled by 1 + kappa. Plain Adam
+  // (0) turns small, noisy gradients into full-size steps; in-betweening measured that as
+  // high-frequency content the motion does not have (NPSS).
+  double shared_scale = 0.0;
 };
 
 class Adam {

@@ -19,7 +19,7 @@ struct Fit2dOptions {
   double w_init = 0.5, w_smooth = 8.0;
   double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05;
   bool use_priors = true;
-  int iterations = 200;
+  int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
   double init_sigma = 2.0;
   std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1
   // Bone lengths are free when a 3-D start fixes the scale; from 2-D alone a body scaled about the

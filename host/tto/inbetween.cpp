@@ -55,7 +55,7 @@ Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, c
   auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
   auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
-  const AdamRates rates{o.lr_rotation, o.lr_root, 0.0};
+  const AdamRates rates{o.lr_rotation, o.lr_root, 0.0, o.shared_scale};
   Gradient g(v);
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {

@@ -9,6 +9,7 @@
 
 #include "host/report/motion_metrics.hpp"
 #include "host/fields/model.hpp"
+#include "host/tto/adam.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
 #include "host/motion/synthetic.hpp"
@@ -177,6 +178,29 @@ TEST(TtoEnergies, ReprojectionGradient) {
   std::normal_distribution<double> n(0, 20);
   for (int i = 0; i < 3 * 22; ++i) kp.insert(kp.end(), {500 + n(rng), 500 + n(rng), i % 7 == 0 ? 0.0 : 0.8});
   check(v, [&](const Variables& x, Gradient* g) { return reprojection_energy(x, cam, kp, g); }, 1e-6, 1e-5, "reprojection");
+}
+
+// Plain Adam's first step is lr * sign(g) for every coordinate, however small its gradient; with a
+// shared scale a coordinate far below its kind's RMS moves by about (1 + kappa) |g| / (kappa RMS)
+// of that, while the large ones still move by about lr, and frozen frames do not move at all.
+TEST(Adam, SharedScaleDampsSmallGradients) {
+  Variables v0 = random_motion(3, 5);
+  Gradient g(v0);
+  for (auto& x : g.rot) x = Vector3d(1.0, 1.0, 1.0);
+  g.rot[22 + 5] = Vector3d(1e-4, 0, 0);  // frame 1, joint 5: a tiny gradient
+  g.root[1] = Vector3d(1.0, -1.0, 1.0);
+  const std::vector<bool> frozen = {true, false, false};
+  auto moved = [&](double kappa, size_t k) {
+    Variables v = v0;
+    Adam adam(v);
+    adam.step(v, g, AdamRates{0.01, 0.004, 0.0, kappa}, frozen, true);
+    return so3::minus(v.rot[k], v0.rot[k]).norm();
+  };
+  const double lr = 0.01;
+  EXPECT_NEAR(moved(0.0, 22 + 5), lr, 1e-6);             // plain Adam: full step for 1e-4
+  EXPECT_LT(moved(0.3, 22 + 5), 1e-3 * lr);               // shared: a tiny step
+  EXPECT_NEAR(moved(0.3, 22 + 6), std::sqrt(3.0) * lr, 2e-2 * lr);  // (1, 1, 1) still moves lr per axis
+  EXPECT_LT(moved(0.3, 6), 1e-12);                        // frame 0 is frozen
 }
 
 TEST(Camera, ProjectsAndRejectsBadFiles) {
