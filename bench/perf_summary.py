@@ -187,7 +187,7 @@ def main():
                     worse_small += (b - a) / a < 0.02
                     worse_big += (b - a) / a >= 0.02
     print(f"\n{worse_small} figures are worse by less than 2 % and {worse_big} by more. The denoising gains come "
-          "from the foot-floor terms; fit2d runs 250 iterations instead of 200 (the faster kernels paid for "
+          "from the foot-floor terms and Adam's shared scale (`DenoiseOptions::shared_scale`); fit2d runs 250 iterations instead of 200 (the faster kernels paid for "
           "them); in-betweening runs Adam with a shared scale (`AdamRates::shared_scale`) for 180 iterations "
           "instead of plain Adam for 150. Float summation order (the new kernel, frame-parallel sums) and the "
           "segmented IK start move the last digits.\n")

@@ -6,7 +6,8 @@
 // (T-NRDF-like), pose + acceleration (A-NRDF-like), full NRMF.
 // Usage: build/denoise_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
-//   w_smooth, stage1, stage2, lr_rotation, lr_root (the weight search is done with these).
+//   w_smooth, stage1, stage2, lr_rotation, lr_root, init_sigma, w_contact, w_penetration,
+//   refine_every, shared_scale (the weight search is done with these).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -148,7 +149,8 @@ int main(int argc, char** argv) {
                                      {"init_sigma", [&](double x) { o.init_sigma = x; }},
                                      {"w_contact", [&](double x) { o.w_contact = x; }},
                                      {"w_penetration", [&](double x) { o.w_penetration = x; }},
-                                     {"refine_every", [&](double x) { o.refine_every = int(x); }}}))
+                                     {"refine_every", [&](double x) { o.refine_every = int(x); }},
+                                     {"shared_scale", [&](double x) { o.shared_scale = x; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -158,6 +160,7 @@ int main(int argc, char** argv) {
                      "NRMF options (every prior row): w_pose " + std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) +
                      ", w_acceleration " + std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) +
                      ", w_contact " + std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) +
+                     ", Adam shared_scale " + std::to_string(tuned.shared_scale) +
                      ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) + "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
                      "floor terms unless it says otherwise.\n\n";

@@ -253,7 +253,7 @@ DenoiseResult denoise(const Model& model, const std::vector<Vector3d>& y, int T,
   auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
   auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
-  const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone};
+  const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
   Gradient g(v);
   auto energy = [&](bool stage2, Gradient* gr) {
     PositionTerms positions(v, gr != nullptr);
