@@ -1,5 +1,6 @@
 // Experiment: generation (issue 5): 64 motions of 120 frames from random plausible states, by
-// the RMF-Integrator with projection, the same integrator without projection, and a random walk
+// the RMF-Integrator with projection (generation's pose step, and the integrator's default one
+// as an ablation), the same integrator without projection, and a random walk
 // in rotation space (each joint a Brownian rotation). Metrics on root-relative joint positions:
 // mean joint acceleration (m/s^2) against the validation split's, diversity (APD: mean distance
 // between the motions' poses at the same frame, m), FID between the per-frame pose feature
@@ -125,16 +126,19 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | |\n", mean_acceleration(val_windows, T));
     md += line;
     std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
-    for (int method = 0; method < 3; ++method) {
-      const char* name = method == 0 ? "NRMF (projected integrator)" : method == 1 ? "integrator without projection" : "random walk";
+    const char* names[] = {"NRMF (projected integrator)", "NRMF, the integrator's default pose step (alpha 1)", "integrator without projection",
+                           "random walk"};
+    for (int method = 0; method < 4; ++method) {
+      const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
       double f_sum = 0, seconds = 0;
       for (int k = 0; k < count; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
         tto::GenerateOptions go;
-        go.project = method == 0;
-        const Motion m = method == 2 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, T, 1000 + k, go);
+        go.project = method <= 1;
+        if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
+        const Motion m = method == 3 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, T, 1000 + k, go);
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const auto s = score_motion(model, m, [](const mlp::FieldNet& n) { return mlp::make_fast_evaluator(n); });
         for (float v : s.pose) f_sum += v / s.pose.size();

@@ -1,6 +1,7 @@
 // RMF-Grad and the RMF-Integrator on the shipped model and real motion (issue 5 items 1-2):
 // projection lowers f and brings noisy poses closer to their clean source; the integrator
-// without projection reproduces clean data exactly and with projection stays on the set.
+// without projection reproduces clean data exactly and with projection stays on the set;
+// generation's gentle pose step keeps poses plausible without the full step's jolts.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -8,6 +9,8 @@
 #include "host/import/import.hpp"
 #include "host/motion/integrator.hpp"
 #include "host/motion/states.hpp"
+#include "host/fields/scoring.hpp"
+#include "host/tto/generate.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
@@ -103,4 +106,35 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
   EXPECT_LT(mean(a.f_velocity), 0.5 * mean(b.f_velocity)) << mean(a.f_velocity) << " vs " << mean(b.f_velocity);
   const std::vector<float> first_second(a.f_pose.begin(), a.f_pose.begin() + 30);
   EXPECT_LT(mean(first_second), 0.05);
+}
+
+// Generation's gentle pose step (GenerateOptions: alpha 0.25) against the integrator's default
+// (alpha 1): both keep poses far more plausible than no projection, and the gentle one roughly
+// halves the joint accelerations (measured on 64 motions: 4.5 vs 11.3 m/s^2, data 4.3).
+TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
+  const std::string model_path = shipped_model();
+  NRMF_REQUIRE_DATA(model_path);
+  const Model model = load_model(model_path);
+  auto stats = [&](const tto::GenerateOptions& o) {
+    double acc = 0, f = 0;
+    int n = 0;
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+      const Motion m = tto::generate_motion(model, 60, seed, o);
+      const auto p = m.joint_positions();
+      const int Jp = m.joints();
+      for (int t = 1; t + 1 < m.frames; ++t)
+        for (int j = 0; j < Jp; ++j, ++n)
+          acc += ((p[size_t(t + 1) * Jp + j] - 2 * p[size_t(t) * Jp + j] + p[size_t(t - 1) * Jp + j]) * m.fps * m.fps).norm();
+      const auto s = score_motion(model, m, [](const mlp::FieldNet& net) { return mlp::make_fast_evaluator(net); });
+      for (float v : s.pose) f += v / double(s.pose.size()) / 4;
+    }
+    return std::make_pair(acc / n, f);
+  };
+  tto::GenerateOptions gentle, full, none;
+  full.integrator.projection.alpha = 1.0;
+  none.project = false;
+  const auto g = stats(gentle), h = stats(full), u = stats(none);
+  EXPECT_LT(g.first, 0.7 * h.first) << "accelerations " << g.first << " vs " << h.first;
+  EXPECT_LT(g.second, 0.2 * u.second) << "pose f " << g.second << " vs unprojected " << u.second;
+  EXPECT_LT(h.second, 0.2 * u.second);
 }
