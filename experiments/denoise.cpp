@@ -123,8 +123,26 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   }
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
   const double best_smooth = std::min(g.mpjpe / g.n, sgb.mpjpe / sgb.n);
-  std::snprintf(buf, sizeof buf, "\nFull NRMF vs the best-tuned smoothing: %.1f %% lower MPJPE (floor: 15 %%).\n\n",
+  std::snprintf(buf, sizeof buf, "\nFull NRMF vs the best-tuned smoothing: %.1f %% lower MPJPE (floor: 15 %%).\n",
                 100 * (1 - (full.mpjpe / full.n) / best_smooth));
+  out.md += buf;
+  // Where the gain comes from: the optimisation without priors, then what the priors add.
+  const Row& np = rows["data + smoothness + foot contact (no prior)"];
+  std::snprintf(buf, sizeof buf,
+                "Of the %.2f mm gained over the best smoothing, the same optimisation without any prior gets %.2f mm "
+                "(%.2f mm) and the priors add %.2f mm: the fields sharpen the fit only a little.\n",
+                best_smooth - full.mpjpe / full.n, best_smooth - np.mpjpe / np.n, np.mpjpe / np.n, np.mpjpe / np.n - full.mpjpe / full.n);
+  out.md += buf;
+  std::string best_m = "NRMF (pose + velocity + acceleration)", best_a = best_m;
+  for (const auto& name : kOrder) {
+    if (name == "ground truth") continue;
+    const Row& r = rows[name];
+    if (r.mpjpe / r.n < rows[best_m].mpjpe / rows[best_m].n) best_m = name;
+    if (r.acc / r.n < rows[best_a].acc / rows[best_a].n) best_a = name;
+  }
+  const bool both = best_m == "NRMF (pose + velocity + acceleration)" && best_a == best_m;
+  std::snprintf(buf, sizeof buf, "Lowest MPJPE: %s (%.2f mm); lowest Acc Err: %s (%.2f m/s^2); floor (full NRMF best on both): %s.\n\n",
+                best_m.c_str(), rows[best_m].mpjpe / rows[best_m].n, best_a.c_str(), rows[best_a].acc / rows[best_a].n, both ? "met" : "missed");
   out.md += buf;
   return out;
 }
