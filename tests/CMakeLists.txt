@@ -34,5 +34,6 @@ gtest_discover_tests(test_host PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
 
 add_executable(test_vulkan vulkan/test_vulkan.cpp)
 target_link_libraries(test_vulkan PRIVATE nrmf_host GTest::gtest_main)
-target_compile_definitions(test_vulkan PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(test_vulkan PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" NRMF_BINARY="$<TARGET_FILE:nrmf>")
+add_dependencies(test_vulkan nrmf)
 gtest_discover_tests(test_vulkan PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)

@@ -1,10 +1,15 @@
 // Vulkan backend parity on the available device (lavapipe in CI) against the CPU reference and
 // the fast path: values, input gradients, the loop-limit guard batch (>= 65536) and a device
-// projection loop; device selection errors. Validation is on and any validation error fails.
+// projection loop; device selection errors and a device whose subgroups are too narrow.
+// Validation is on and any validation error fails.
 // No device: a failure in CI (CI set), a visible skip elsewhere.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sys/wait.h>
 #include <random>
 
 #include "host/motion/synthetic.hpp"
@@ -114,6 +119,31 @@ TEST_F(VulkanTest, BadSelectionsAreClearErrors) {
   }
   o.device = "no-such-gpu";
   EXPECT_THROW(vk::Context c(o), Error);
+}
+
+// The layer shaders need subgroup shuffles over at least 8 lanes; lavapipe at 128 bits has 4.
+// A command on such a device says so in one error line and writes nothing.
+TEST_F(VulkanTest, NarrowSubgroupsAreAClearError) {
+  if (ctx_->device_info().name.find("llvmpipe") == std::string::npos) GTEST_SKIP() << "needs lavapipe to narrow its subgroups";
+  const std::string in = std::string(NRMF_SOURCE_DIR) + "/../shared/data/cmu/07_05.bvh";
+  if (!std::filesystem::exists(in)) {
+    if (std::getenv("CI")) FAIL() << "missing " << in;
+    GTEST_SKIP() << "no data at " << in;
+  }
+  const auto dir = std::filesystem::temp_directory_path() / "nrmf_vk_narrow";
+  std::filesystem::create_directories(dir);
+  const auto out = dir / "scores.csv", err = dir / "stderr";
+  std::filesystem::remove(out);
+  const std::string cmd = "LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " score --backend vulkan --in " + in + " --out " + out.string() +
+                          " 2>" + err.string();
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream f(err);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("nrmf: error: vulkan: "), std::string::npos) << text;
+  EXPECT_NE(text.find("lacks compute subgroup shuffles over at least 8 lanes (has 4)"), std::string::npos) << text;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST_F(VulkanTest, MatchesReferenceOnValuesAndGradients) {
