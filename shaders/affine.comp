@@ -2,9 +2,6 @@
 // out(s, k) = (in(s, k) - shift[k]) / scale[k] with arbitrary strides on both sides: the input
 // normalisation (sample-major raw rows -> feature-major), the chain rule back to raw inputs
 // (feature-major -> sample-major), and plain copies. Mirrors the normalisation in Fast::run.
-// One invocation per sample walking its dim (<= a few hundred) features: one workgroup per
-// 64 samples, where one per (64 samples, feature) cost lavapipe more in workgroup set-up than
-// in arithmetic.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"
@@ -16,8 +13,7 @@ layout(push_constant) uniform Push {
 } pc;
 
 void main() {
-  uint s = gl_GlobalInvocationID.x;
-  if (s >= pc.batch) return;
-  for (uint k = 0; k < pc.dim; ++k)
-    w[pc.off_out + s * pc.out_s + k * pc.out_k] = (w[pc.off_in + s * pc.in_s + k * pc.in_k] - w[pc.off_shift + k]) / w[pc.off_scale + k];
+  uint s = gl_GlobalInvocationID.x, k = gl_GlobalInvocationID.y;
+  if (s >= pc.batch || k >= pc.dim) return;
+  w[pc.off_out + s * pc.out_s + k * pc.out_k] = (w[pc.off_in + s * pc.in_s + k * pc.in_k] - w[pc.off_shift + k]) / w[pc.off_scale + k];
 }

@@ -1,7 +1,6 @@
-// Shared declarations of the field-network shaders: the parameter buffer (the CPU's flat layout,
-// kernels/mlp/field_net.hpp) and the work buffer (inputs, activations, gradients).
-layout(std430, set = 0, binding = 0) readonly buffer Params { float p[]; };
-layout(std430, set = 0, binding = 1) buffer Work { float w[]; };
+// Shared declarations of the field-network shaders: the work buffer (inputs, activations,
+// gradients; the layer shaders read it, and the parameters, as texels: layer_tile.glsl).
+layout(std430, set = 0, binding = 0) buffer Work { float w[]; };
 
 // softplus_beta(z) = log(1 + exp(beta z)) / beta (as nrmf::mlp::softplus) and its slope
 // sigmoid(beta z), for 4 samples, sharing one exp. lavapipe does not flush subnormals, and an

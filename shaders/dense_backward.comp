@@ -1,6 +1,6 @@
 #version 450
-// Input gradient of one dense layer over rows [row0, row0 + rows) of W^T (one input segment):
-// g_in[k] = (sum_o W[o, k] * dz[o]) * slope_below[k], written or accumulated. dz = g_out * slope
+// Input gradient of one dense layer of the decoder from its transposed weights W^T:
+// g_in[k] = (sum_o W[o, k] * dz[o]) * slope_below[k]. dz = g_out * slope
 // arrives already multiplied (every backward pass applies the slope of the layer below, so a
 // slope is read once per output, not once per product). Mirrors Fast::chunk_backward's `back`
 // (kernels/mlp/fast.cpp) without the parameter gradients. layer_tile.glsl's product over W^T
@@ -13,14 +13,13 @@ layout(local_size_x = 64) in;
 #include "layer_tile.glsl"
 
 layout(push_constant) uniform Push {
-  uint batch, rows, cols, off_wt;  // cols: padded row length of W^T (floats); off_wt: row row0's texel
-  uint off_dz, off_out, off_slope, accum;  // texels; off_slope: the layer below's slope, or kNone
-  uint la;
+  uint batch, rows, cols, off_wt;  // rows: the layer's inputs; cols: padded row length of W^T (floats)
+  uint off_dz, off_out, off_slope, la;  // texels; off_slope: the slope of the layer below
 } pc;
 
 void main() {
   uint s4 = min(SAMPLE4, (pc.batch - 1u) / 4u), r0 = gl_WorkGroupID.x * R;
   vec4 g[R];
   tile_product(g, r0, pc.rows, pc.off_wt, pc.cols, pc.cols, pc.off_dz, 0u, pc.la, s4);
-  store_backward(g, r0, pc.rows, pc.off_out, pc.off_slope, pc.accum != 0u, pc.la, s4, SAMPLE4 * 4u < pc.batch);
+  store_backward(g, r0, pc.rows, pc.off_out, pc.off_slope, false, pc.la, s4, SAMPLE4 * 4u < pc.batch);
 }

@@ -8,8 +8,8 @@
 // r0 + i's weights and subgroupShuffle hands them to every lane: one load per 4 columns for all
 // 8 rows. (subgroupBroadcast would be the natural call, but lavapipe compiles it to a loop over
 // the lanes; a shuffle by a constant index becomes one vector broadcast.) All offsets are texels.
-layout(set = 0, binding = 2, rgba32f) readonly uniform imageBuffer params_t;
-layout(set = 0, binding = 3, rgba32f) uniform imageBuffer work_t;
+layout(set = 0, binding = 1, rgba32f) readonly uniform imageBuffer params_t;
+layout(set = 0, binding = 2, rgba32f) uniform imageBuffer work_t;
 
 const uint R = 8u;  // rows per invocation; needs subgroups of at least 8 lanes
 const uint kNone = 0xffffffffu;

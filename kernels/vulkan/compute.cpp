@@ -23,7 +23,7 @@ Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
   }
   check(vkBindBufferMemory(c.device(), buffer_, memory_, 0), "vkBindBufferMemory");
   check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
-  // The layer shaders fetch RGBA32F texels (shaders/texel_tile.glsl); a mandatory format for texel buffers.
+  // The layer shaders fetch RGBA32F texels (shaders/layer_tile.glsl); a mandatory format for texel buffers.
   VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
   vi.buffer = buffer_;
   vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;

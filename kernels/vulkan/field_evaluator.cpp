@@ -17,11 +17,11 @@ uint32_t fbits(float f) {
   return u;
 }
 uint32_t groups(uint32_t n, uint32_t size = 64) { return (n + size - 1) / size; }
-// Every pipeline shares one set: the parameters and the work buffer as storage buffers and as
-// RGBA32F texel buffers (shaders/common.glsl, shaders/texel_tile.glsl).
-const std::vector<VkDescriptorType> kBindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                                 VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER};
-// Outputs (forward) or inputs (backward) per invocation: R in shaders/texel_tile.glsl.
+// Every pipeline shares one set: the work buffer as a storage buffer (shaders/common.glsl), then
+// the parameters and the work buffer as RGBA32F texel buffers (shaders/layer_tile.glsl).
+const std::vector<VkDescriptorType> kBindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
+                                                 VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER};
+// Outputs (forward) or inputs (backward) per invocation: R in shaders/layer_tile.glsl.
 constexpr uint32_t kTile = 8;
 
 }  // namespace
@@ -39,7 +39,7 @@ struct VulkanFieldEvaluator::Impl {
   // The device copy of the weights, twice: W with each row's input segments padded to 4 columns
   // (dense_forward) and W^T with rows padded to 4 (dense_backward); biases as they are.
   struct DevLayer {
-    uint32_t w = 0, wt = 0, b = 0, rs = 0, cols = 0, pa = 0, pb = 0, in_a = 0, in_b = 0;
+    uint32_t w = 0, wt = 0, b = 0, rs = 0, cols = 0, pa = 0, in_a = 0;
     mlp::LayerView src;
   };
   std::vector<DevLayer> d_enc1, d_enc2, d_dec;
@@ -50,8 +50,8 @@ struct VulkanFieldEvaluator::Impl {
     auto ceil = [](uint32_t x, uint32_t m) { return (x + m - 1) / m * m; };
     DevLayer d;
     d.src = v;
-    d.in_a = uint32_t(seg_a), d.in_b = uint32_t(v.in - seg_a);
-    d.pa = ceil(d.in_a, 4), d.pb = ceil(d.in_b, 4), d.rs = d.pa + d.pb, d.cols = ceil(uint32_t(v.out), 4);
+    d.in_a = uint32_t(seg_a);
+    d.pa = ceil(d.in_a, 4), d.rs = d.pa + ceil(uint32_t(v.in - seg_a), 4), d.cols = ceil(uint32_t(v.out), 4);
     d.w = uint32_t(dev_size);
     dev_size += size_t(d.rs) * v.out;
     d.wt = uint32_t(dev_size);
@@ -137,8 +137,8 @@ struct VulkanFieldEvaluator::Impl {
       const Spirv sp = shader(name);
       return std::make_unique<Pipeline>(ctx, sp.words, sp.count, kBindings, push, name);
     };
-    dense_f = make("dense_forward", 12 * 4);
-    dense_b = make("dense_backward", 9 * 4);
+    dense_f = make("dense_forward", 10 * 4);
+    dense_b = make("dense_backward", 8 * 4);
     enc_f = make("encoder_forward", 15 * 4);
     enc_b = make("encoder_backward", 12 * 4);
     affine = make("affine", 10 * 4);
@@ -146,7 +146,7 @@ struct VulkanFieldEvaluator::Impl {
     pose_step = make("pose_step", 8 * 4);
     motion_step = make("motion_step", 9 * 4);
 
-    VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, 2}};
+    VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}, {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, 2}};
     VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pi.maxSets = 1;
     pi.poolSizeCount = 2;
@@ -158,19 +158,19 @@ struct VulkanFieldEvaluator::Impl {
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &sl;
     check(vkAllocateDescriptorSets(ctx.device(), &ai, &set), "vkAllocateDescriptorSets");
-    VkDescriptorBufferInfo bi[2] = {{params->handle(), 0, VK_WHOLE_SIZE}, {work->handle(), 0, VK_WHOLE_SIZE}};
-    VkBufferView views[2] = {params->texel_view(), work->texel_view()};
-    VkWriteDescriptorSet wr[4];
-    for (int i = 0; i < 4; ++i) {
+    const VkDescriptorBufferInfo bi{work->handle(), 0, VK_WHOLE_SIZE};
+    const VkBufferView views[2] = {params->texel_view(), work->texel_view()};
+    VkWriteDescriptorSet wr[3];
+    for (int i = 0; i < 3; ++i) {
       wr[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
       wr[i].dstSet = set;
       wr[i].dstBinding = uint32_t(i);
       wr[i].descriptorCount = 1;
       wr[i].descriptorType = kBindings[i];
-      if (i < 2) wr[i].pBufferInfo = &bi[i];
-      else wr[i].pTexelBufferView = &views[i - 2];
+      if (i == 0) wr[i].pBufferInfo = &bi;
+      else wr[i].pTexelBufferView = &views[i - 1];
     }
-    vkUpdateDescriptorSets(ctx.device(), 4, wr, 0, nullptr);
+    vkUpdateDescriptorSets(ctx.device(), 3, wr, 0, nullptr);
     VkCommandBufferAllocateInfo ci{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     ci.commandPool = ctx.command_pool();
     ci.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -252,7 +252,7 @@ struct VulkanFieldEvaluator::Impl {
 
   // The decoder's dense layers; shaders take texel offsets (every region starts on a texel).
   void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, uint32_t off_out, uint32_t off_s) {
-    dispatch(*dense_f, {n, d.pa, uint32_t(d.src.out), off_a / 4, 0u, d.w / 4, d.b, off_out / 4, off_s / 4, d.rs, C / 4, fbits(net.spec.beta)},
+    dispatch(*dense_f, {n, uint32_t(d.src.out), off_a / 4, d.w / 4, d.b, off_out / 4, off_s / 4, d.rs, C / 4, fbits(net.spec.beta)},
              (uint32_t(d.src.out) + kTile - 1) / kTile, groups((n + 3) / 4));
   }
 
@@ -260,14 +260,14 @@ struct VulkanFieldEvaluator::Impl {
   // the slope below at off_slope, into off_out.
   void dense_backward(uint32_t n, const DevLayer& d, uint32_t off_dz, uint32_t off_out, uint32_t off_slope) {
     const uint32_t rows = uint32_t(d.src.in);
-    dispatch(*dense_b, {n, rows, d.cols, d.wt / 4, off_dz / 4, off_out / 4, off_slope / 4, 0u, C / 4}, (rows + kTile - 1) / kTile,
+    dispatch(*dense_b, {n, rows, d.cols, d.wt / 4, off_dz / 4, off_out / 4, off_slope / 4, C / 4}, (rows + kTile - 1) / kTile,
              groups((n + 3) / 4));
   }
 
   // out(s, k) = (in(s, k) - shift[k]) / scale[k] with explicit strides.
   void affine_pass(uint32_t n, uint32_t dim, uint32_t off_in, uint32_t in_s, uint32_t in_k, uint32_t off_out, uint32_t out_s, uint32_t out_k,
                    uint32_t shift, uint32_t scl) {
-    dispatch(*affine, {n, dim, off_in, in_s, in_k, off_out, out_s, out_k, shift, scl}, groups(n), 1);
+    dispatch(*affine, {n, dim, off_in, in_s, in_k, off_out, out_s, out_k, shift, scl}, groups(n), dim);
   }
 
   void record_forward(uint32_t n) {

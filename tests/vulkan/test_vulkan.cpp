@@ -7,11 +7,11 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <sys/wait.h>
 #include <random>
 
+#include <sys/wait.h>
+
+#include "host/io/text_file.hpp"
 #include "host/motion/synthetic.hpp"
 #include "host/tto/denoise.hpp"
 #include "kernels/error.hpp"
@@ -134,19 +134,15 @@ TEST_F(VulkanTest, NarrowSubgroupsAreAClearError) {
   std::filesystem::create_directories(dir);
   const auto out = dir / "scores.csv", err = dir / "stderr", listing = dir / "info";
   std::filesystem::remove(out);
-  auto read = [](const std::filesystem::path& p) {
-    std::ifstream f(p);
-    return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  };
   // Only where this lavapipe honours the narrower vector width (its name then says 128 bits).
   ASSERT_EQ(std::system(("LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " info >" + listing.string() + " 2>&1").c_str()), 0);
-  if (read(listing).find("128 bits") == std::string::npos) GTEST_SKIP() << "this lavapipe ignores LP_NATIVE_VECTOR_WIDTH=128";
+  if (io::read_file(listing.string()).find("128 bits") == std::string::npos) GTEST_SKIP() << "this lavapipe ignores LP_NATIVE_VECTOR_WIDTH=128";
   const std::string cmd = "LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " score --backend vulkan --in " + in + " --out " + out.string() +
                           " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
-  const std::string text = read(err);
+  const std::string text = io::read_file(err.string());
   EXPECT_NE(text.find("nrmf: error: vulkan: "), std::string::npos) << text;
   EXPECT_NE(text.find("lacks compute subgroup shuffles over at least 8 lanes (has 4)"), std::string::npos) << text;
   EXPECT_FALSE(std::filesystem::exists(out));
