@@ -13,7 +13,7 @@
 #include "host/fields/model.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_grad.hpp"
-#include "kernels/vulkan/field_evaluator.hpp"
+#include "kernels/vulkan/evaluator_vulkan.hpp"
 
 using namespace nrmf::mlp;
 
@@ -95,7 +95,7 @@ void run_vulkan(benchmark::State& state) {
     state.SkipWithError("no Vulkan device");
     return;
   }
-  nrmf::vk::VulkanFieldEvaluator e(bench_net(), *vulkan(), 0);
+  nrmf::vk::VulkanFieldEvaluator e(bench_net(), *vulkan(), nrmf::FieldKind::Pose);
   // Timestamp queries cover the last submission (a batch above the capacity takes several).
   measure<Grad>(state, e, [&] { return e.last_device_seconds(); });
 }
@@ -109,26 +109,18 @@ void project(benchmark::State& state, int backend) {
   std::vector<nrmf::Quatd> theta0(size_t(batch) * 21);
   for (auto& q : theta0) q = nrmf::so3::canonical_hemisphere(nrmf::so3::exp_quat(Eigen::Vector3d(g(rng), g(rng), g(rng))));
   nrmf::ProjectionOptions o;
-  std::unique_ptr<FieldEvaluator> e = backend == 0 ? make_reference_evaluator(n) : make_fast_evaluator(n);
-  std::unique_ptr<nrmf::vk::VulkanFieldEvaluator> dev;
-  if (backend == 2) {
-    if (!vulkan()) {
-      state.SkipWithError("no Vulkan device");
-      return;
-    }
-    dev = std::make_unique<nrmf::vk::VulkanFieldEvaluator>(n, *vulkan(), 0);
+  if (backend == 2 && !vulkan()) {
+    state.SkipWithError("no Vulkan device");
+    return;
   }
+  // The evaluator runs the loop where its backend does: on the device for Vulkan.
+  std::unique_ptr<FieldEvaluator> e = backend == 0   ? make_reference_evaluator(n)
+                                      : backend == 1 ? make_fast_evaluator(n)
+                                                     : nrmf::vk::make_vulkan_evaluator(n, *vulkan(), nrmf::FieldKind::Pose);
   for (auto _ : state) {
     auto theta = theta0;
-    if (dev) {
-      std::vector<float> x(theta.size() * 4);
-      for (size_t i = 0; i < theta.size(); ++i) x[4 * i] = float(theta[i].w), x[4 * i + 1] = float(theta[i].x), x[4 * i + 2] = float(theta[i].y), x[4 * i + 3] = float(theta[i].z);
-      benchmark::DoNotOptimize(dev->project(x.data(), batch, o).data());
-    } else {
-      benchmark::DoNotOptimize(nrmf::project_poses(*e, theta.data(), batch, o).data());
-    }
+    benchmark::DoNotOptimize(nrmf::project_poses(*e, theta.data(), batch, o).data());
   }
-  state.SetItemsProcessed(state.iterations() * batch);
 }
 void BM_Project_reference(benchmark::State& s) { project(s, 0); }
 void BM_Project_cpu(benchmark::State& s) { project(s, 1); }

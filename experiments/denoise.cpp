@@ -15,6 +15,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
+#include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
@@ -47,6 +48,7 @@ const std::vector<std::string> kOrder = {"ground truth", "noisy input", "gaussia
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int W, int max_windows, const tto::DenoiseOptions& tuned) {
+  const FieldSet fields = cpu_field_set(model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
   std::map<std::string, Row> rows;
   const std::vector<double> sigmas = {1.0, 1.5, 2.0, 3.0, 4.0};
@@ -68,7 +70,7 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
     auto run = [&](const std::string& name, tto::DenoiseOptions o) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto r = tto::denoise(model, y, W, o);
+      const auto r = tto::denoise(model, fields, y, W, o);
       add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     };
     tto::DenoiseOptions ik = tuned;

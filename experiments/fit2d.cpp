@@ -13,6 +13,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
+#include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/fit2d.hpp"
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/fit2d");
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
     const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior",
@@ -99,7 +101,7 @@ int main(int argc, char** argv) {
         if (!priors[r][1]) o.w_velocity = 0;
         if (!priors[r][2]) o.w_acceleration = 0;
         const auto t0 = std::chrono::steady_clock::now();
-        const auto res = tto::fit2d(model, cam, kp, init, W, o);
+        const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
       // No per-frame 3-D estimate: what `nrmf fit2d` does without --init.
@@ -109,7 +111,7 @@ int main(int argc, char** argv) {
       alone.init_mask = tto::pelvis_only_mask(W);
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
-      const auto res = tto::fit2d(model, cam, kp, start, W, alone);
+      const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);
       add(rows[7], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }

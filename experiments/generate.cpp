@@ -14,6 +14,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
+#include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/io/text_file.hpp"
@@ -108,6 +109,7 @@ int main(int argc, char** argv) {
   const int T = 120;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     std::vector<Eigen::VectorXd> val;
     std::vector<Eigen::VectorXd> val_windows;
@@ -138,9 +140,9 @@ int main(int argc, char** argv) {
         tto::GenerateOptions go;
         go.project = method <= 1;
         if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
-        const Motion m = method == 3 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, T, 1000 + k, go);
+        const Motion m = method == 3 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, fields, T, 1000 + k, go);
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const auto s = score_motion(model, m, [](const mlp::FieldNet& n) { return mlp::make_fast_evaluator(n); });
+        const auto s = score_motion(model, fields, m);
         for (float v : s.pose) f_sum += v / s.pose.size();
         motions.push_back(features(m));
         all.insert(all.end(), motions.back().begin(), motions.back().end());

@@ -16,6 +16,7 @@
 #include <filesystem>
 
 #include "experiment_support.hpp"
+#include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/inbetween.hpp"
@@ -116,6 +117,7 @@ int main(int argc, char** argv) {
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     std::vector<const Motion*> clips;
     for (const auto& t : trials)
@@ -145,7 +147,7 @@ int main(int argc, char** argv) {
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                                       : tto::nrmf_inbetween(model, gt, start, end, k == 2 ? no_prior : tuned);
+                                       : tto::nrmf_inbetween(fields, gt, start, end, k == 2 ? no_prior : tuned).motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
+#include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/partial");
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     const auto gts = experiments::validation_windows(trials, W, max_windows);
     const int lower_body[] = {1, 2, 4, 5, 7, 8, 10, 11};  // hips, knees, ankles, feet (SMPL-22)
@@ -82,7 +84,7 @@ int main(int argc, char** argv) {
           if (name == kRows[0]) o.use_priors = false, o.stage2 = false;
           if (name == kRows[1]) o.stage2 = false;
           const auto t0 = std::chrono::steady_clock::now();
-          const auto r = tto::denoise(model, y, W, o);
+          const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];
           row.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           row.hidden += masked_mpjpe_mm(r.joints, gts[w], vis, false), row.seen += masked_mpjpe_mm(r.joints, gts[w], vis, true);

@@ -13,11 +13,12 @@ add_library(nrmf_host STATIC
   import/resample.cpp
   import/import.cpp
   motion/motion.cpp
+  motion/motion_formats.cpp
   motion/states.cpp
   motion/synthetic.cpp
-  motion/integrator.cpp
   tto/energies.cpp
   tto/adam.cpp
+  tto/initialise.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
   tto/fit2d.cpp
@@ -30,6 +31,7 @@ add_library(nrmf_host STATIC
   fields/model.cpp
   fields/train_model.cpp
   fields/scoring.cpp
+  fields/backend.cpp
   report/plots.cpp
   report/viewer.cpp
   report/demo_page.cpp
@@ -44,7 +46,8 @@ add_executable(nrmf
   cli/commands_info.cpp
   cli/commands_check.cpp
   cli/commands_fields.cpp
-  cli/backend.cpp
+  cli/commands_tasks.cpp
+  cli/task_io.cpp
   cli/demo.cpp
   cli/batch.cpp
   cli/progress.cpp

@@ -27,13 +27,14 @@ add_library(nrmf_kernels STATIC
   skeleton/skeleton.cpp
   skeleton/forward_kinematics.cpp
   mlp/field_net.cpp
-  mlp/reference.cpp
-  mlp/fast.cpp
-  mlp/tiled.cpp
+  mlp/evaluator_reference.cpp
+  mlp/evaluator_eigen.cpp
+  mlp/evaluator_tiled.cpp
   projection/rmf_grad.cpp
+  projection/rmf_integrator.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
-  vulkan/field_evaluator.cpp
+  vulkan/evaluator_vulkan.cpp
   ${spv_dir}/embedded_shaders.cpp
 )
 target_include_directories(nrmf_kernels PUBLIC ${CMAKE_SOURCE_DIR})

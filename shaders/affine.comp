@@ -1,7 +1,8 @@
 #version 450
 // out(s, k) = (in(s, k) - shift[k]) / scale[k] with arbitrary strides on both sides: the input
 // normalisation (sample-major raw rows -> feature-major), the chain rule back to raw inputs
-// (feature-major -> sample-major), and plain copies. Mirrors the normalisation in Fast::run.
+// (feature-major -> sample-major), and plain copies. Mirrors the normalisation in
+// TiledEvaluator::chunk (kernels/mlp/evaluator_tiled.cpp) and EigenEvaluator::chunk_forward.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"

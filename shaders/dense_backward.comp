@@ -2,8 +2,8 @@
 // Input gradient of one dense layer of the decoder from its transposed weights W^T:
 // g_in[k] = (sum_o W[o, k] * dz[o]) * slope_below[k]. dz = g_out * slope
 // arrives already multiplied (every backward pass applies the slope of the layer below, so a
-// slope is read once per output, not once per product). Mirrors Fast::chunk_backward's `back`
-// (kernels/mlp/fast.cpp) without the parameter gradients. layer_tile.glsl's product over W^T
+// slope is read once per output, not once per product). Mirrors dense_backward_nv
+// (kernels/mlp/evaluator_tiled.cpp) and EigenEvaluator::chunk_backward without the parameter gradients. layer_tile.glsl's product over W^T
 // (row k holds W[., k], padded to 4 columns); the loop runs cols / 4 (<= 64) times.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require

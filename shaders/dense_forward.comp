@@ -1,6 +1,7 @@
 #version 450
 // One dense layer of the decoder, y = softplus(W x + bias), for a batch, storing the softplus
-// slope for the backward pass. Mirrors Fast::dense / Reference dense_forward (kernels/mlp/*.cpp).
+// slope for the backward pass. Mirrors dense_forward_nv
+// (kernels/mlp/evaluator_tiled.cpp), EigenEvaluator::dense and the reference Pass::dense_forward.
 // layer_tile.glsl's product: 4 samples x 8 outputs per invocation; the loop runs row_len / 4
 // (<= 64) times. Workgroups: x = output tiles, y = blocks of 256 samples.
 #extension GL_GOOGLE_include_directive : require

@@ -2,8 +2,8 @@
 // The whole encoder's input gradient in one dispatch, joints in reverse kinematic order: from
 // dz_j = g(h_j) * slope (already multiplied, see dense_backward), GA1_j = (W2_j^T dz_j) * slope1_j,
 // then the joint's own inputs get W1a_j^T GA1_j and its parent's encoding gains
-// (W1b_j^T GA1_j) * slope2_parent before the parent's turn. Mirrors Fast::chunk_backward's
-// encoder loop (kernels/mlp/fast.cpp). Same table, layouts and two-column alternation as
+// (W1b_j^T GA1_j) * slope2_parent before the parent's turn. Mirrors the encoder loop of
+// TiledEvaluator::chunk's backward half (kernels/mlp/evaluator_tiled.cpp). Same table, layouts and two-column alternation as
 // encoder_forward.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require

@@ -1,8 +1,8 @@
 #version 450
 // The whole hierarchical encoder forward in one dispatch (DESIGN §6): for every joint j in
 // kinematic order, A1_j = softplus(W1_j [x_j; h_parent] + b1_j) and h_j = softplus(W2_j A1_j + b2_j),
-// slopes kept for the backward pass. Mirrors the encoder loop of Fast::run / the reference
-// (kernels/mlp/*.cpp). A sample's joints depend only on that sample, so each invocation walks
+// slopes kept for the backward pass. Mirrors the encoder loop of TiledEvaluator::chunk
+// (kernels/mlp/evaluator_tiled.cpp) and the reference Pass::run. A sample's joints depend only on that sample, so each invocation walks
 // the chain for its own 4 samples: one dispatch instead of two per joint, whose fixed cost was
 // about half of the network's time on lavapipe. Each invocation takes two texel columns (8
 // samples) and alternates them step by step: a value stored for one is read back only after a

@@ -1,7 +1,7 @@
 #version 450
 // One RMF-Grad Newton step for a velocity (kind 1) or acceleration (kind 2) sample x: in feature
 // units v <- v - eta f g / |g|^2 over the sample's moving components, the conditioning fixed.
-// Mirrors nrmf::project_motion (kernels/projection/rmf_grad.cpp); loops: 21 joints x 3.
+// Mirrors nrmf::project_motion_cpu (kernels/projection/rmf_grad.cpp); loops: 21 joints x 3.
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"

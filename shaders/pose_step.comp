@@ -1,7 +1,7 @@
 #version 450
 // One RMF-Grad pose step for joint x of sample y: the exp-map step q <- q Exp(-alpha f b/|b|)
 // along the body-frame gradient b = 1/2 vec(conj(q) g) (rule 0), or NRDF's normalised tangent
-// step (rule 1). Mirrors nrmf::project_poses (kernels/projection/rmf_grad.cpp).
+// step (rule 1). Mirrors nrmf::project_poses_cpu (kernels/projection/rmf_grad.cpp).
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"

@@ -1,7 +1,7 @@
 #version 450
 // Per-sample bookkeeping of one RMF-Grad iteration: record f, count the iteration, and stop the
 // sample when f <= tolerance, the iteration budget is spent, or f stopped decreasing. Mirrors the
-// stopping test of nrmf::project_poses / project_motion (kernels/projection/rmf_grad.cpp).
+// stopping test of projection_loop (kernels/projection/rmf_grad.cpp).
 #extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 64) in;
 #include "common.glsl"

@@ -6,6 +6,7 @@
 #include "host/cli/cli.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/import/import.hpp"
+#include "host/io/npy.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::cli {

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "host/motion/motion_formats.hpp"
 #include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
 #include "host/dataset/dataset.hpp"

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "host/fields/backend.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/io/text_file.hpp"
 #include "host/report/motion_metrics.hpp"
@@ -22,7 +23,7 @@ void write_task_report(const std::string& dir, const std::string& title, const s
                         report::line_plot(title + ": how far each frame moved", "frame", "mm",
                                           {{"mean joint distance, input to result", "#4e79a7",
                                             report::frame_errors_mm(tracks.front().joints, tracks.back().joints, kCanonicalJoints)}}));
-  const FrameScores f = score_motion(model, result, &mlp::make_fast_evaluator);
+  const FrameScores f = score_motion(model, cpu_field_set(model), result);
   io::write_file_atomic(dir + "/fields.svg",
                         report::line_plot(title + ": field values of the result", "frame", "f",
                                           {{"pose", "#4e79a7", {f.pose.begin(), f.pose.end()}},

@@ -36,13 +36,6 @@ constexpr const char* kDistances =
     "pose: mean_j arccos|<q_j,q'_j>| (half angle); velocity: mean_j |w_j - w'_j| / fps; acceleration: "
     "mean_j |a_j - a'_j| / fps^2; means over the 21 non-root joints";
 
-// Makes the evaluator of one of a model's fields: the backend choice the tasks take. The default
-// is the fast CPU path.
-using FieldFactory = std::function<std::unique_ptr<mlp::FieldEvaluator>(const mlp::FieldNet&, FieldKind)>;
-inline FieldFactory cpu_fields() {
-  return [](const mlp::FieldNet& n, FieldKind) { return mlp::make_fast_evaluator(n); };
-}
-
 void save_model(const Model& m, const std::string& path);  // atomic
 // Validates structure, shapes and finiteness; errors name the file and the offending part.
 Model load_model(const std::string& path);

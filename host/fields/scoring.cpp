@@ -6,7 +6,7 @@
 
 namespace nrmf {
 
-FrameScores score_motion(const Model& model, const Motion& m, const EvaluatorFactory& make) {
+FrameScores score_motion(const Model& model, const FieldSet& fields, const Motion& m) {
   if (!m.skeleton.same_topology(model.skeleton)) throw Error("the motion's skeleton is not the model's");
   const MotionStates st = compute_states(m);
   FrameScores out;
@@ -19,7 +19,7 @@ FrameScores score_motion(const Model& model, const Motion& m, const EvaluatorFac
     for (int t = 0; t < rows; ++t)
       field_features(kind, &st.theta[size_t(t) * J], k >= 1 ? &st.omega[size_t(t) * J] : nullptr, k >= 2 ? &st.acc[size_t(t) * J] : nullptr,
                      st.fps, &x[size_t(t) * D]);
-    if (rows > 0) make(model.field(kind))->forward(x.data(), rows, f.data());
+    if (rows > 0) fields[kind].forward(x.data(), rows, f.data());
     (k == 0 ? out.pose : k == 1 ? out.velocity : out.acceleration) = f;
   }
   return out;

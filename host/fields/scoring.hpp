@@ -7,7 +7,7 @@
 
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
-#include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/field_set.hpp"
 
 namespace nrmf {
 
@@ -17,8 +17,7 @@ struct FrameScores {
   std::vector<float> acceleration;  // T - 2 values
 };
 
-// One evaluator per field, created by make(net) (the backend choice).
-using EvaluatorFactory = std::function<std::unique_ptr<mlp::FieldEvaluator>(const mlp::FieldNet&)>;
-FrameScores score_motion(const Model& model, const Motion& m, const EvaluatorFactory& make);
+// The model gives the skeleton the motion must have; the fields are its fields on some backend.
+FrameScores score_motion(const Model& model, const FieldSet& fields, const Motion& m);
 
 }  // namespace nrmf

@@ -1,4 +1,4 @@
-// Motion helpers: FK of a whole motion, validation, BVH and NPY views (DESIGN §2, §4).
+// Motion helpers: FK of a whole motion and validation (DESIGN §2).
 #include "host/motion/motion.hpp"
 
 #include <cmath>
@@ -28,18 +28,5 @@ void Motion::validate(const std::string& source) const {
     }
   }
 }
-
-bvh::File to_bvh(const Motion& m) { return bvh::from_motion(m.skeleton, m.fps, m.frames, m.root.data(), m.local.data()); }
-
-npy::Array positions_array(const std::vector<Eigen::Vector3d>& joints, int frames) {
-  npy::Array a;
-  a.shape = {frames, frames ? long(joints.size()) / frames : 0, 3};
-  a.data.reserve(joints.size() * 3);
-  for (const auto& p : joints)
-    for (int k = 0; k < 3; ++k) a.data.push_back(p[k]);
-  return a;
-}
-
-npy::Array positions_array(const Motion& m) { return positions_array(m.joint_positions(), m.frames); }
 
 }  // namespace nrmf

@@ -5,8 +5,6 @@
 #include <string>
 #include <vector>
 
-#include "host/io/bvh.hpp"
-#include "host/io/npy.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf {
@@ -27,10 +25,5 @@ struct Motion {
   // Throws when arrays disagree in size or hold non-finite or non-unit rotations.
   void validate(const std::string& source) const;
 };
-
-bvh::File to_bvh(const Motion& m);
-// Joint positions (frames x J) as a (T, J, 3) array.
-npy::Array positions_array(const std::vector<Eigen::Vector3d>& joints, int frames);
-npy::Array positions_array(const Motion& m);
 
 }  // namespace nrmf

@@ -10,8 +10,10 @@
 
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
-#include "host/tto/stage_report.hpp"
 #include "host/tto/energies.hpp"
+#include "host/tto/initialise.hpp"
+#include "host/tto/task_result.hpp"
+#include "kernels/projection/field_set.hpp"
 
 namespace nrmf::tto {
 
@@ -43,33 +45,11 @@ struct DenoiseOptions {
   // by IK, and IK continues from them (how a window continues the previous one's solution).
   std::vector<Eigen::Vector3d> warm_root;
   std::vector<Quatd> warm_rot;
-  FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
-struct DenoiseResult {
-  Motion motion;
-  std::vector<Eigen::Vector3d> joints;  // T x 22
-  double seconds_init = 0, seconds_stage1 = 0, seconds_stage2 = 0;
-  double energy_initial = 0, energy_final = 0;
-  std::vector<StageReport> stages;
-};
-
-// y: T x 22 noisy joint positions. Throws nrmf::Error on non-finite input or T < 3.
-DenoiseResult denoise(const Model& model, const std::vector<Eigen::Vector3d>& y, int frames, const DenoiseOptions& o);
-
-// The shared initialisation: bones from the smoothed joints, then per-frame IK to them. With a
-// visibility mask (T x 22, may be empty) only seen joints are smoothed, measured and fitted.
-Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
-                                 const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
-                                 const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {});
-
-// Contact weights (frames x 4, kFootJoints) and the floor height of a motion's joints (Y up).
-std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, int frames, double fps, double& floor);
-
-// Bone lengths as medians over frames of the distances between each joint and its parent; over
-// the frames where both are seen when a mask is given, the base skeleton's length where never.
-std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
-                                        const std::vector<double>& visibility = {});
+// y: T x 22 noisy joint positions; the fields are the model's on some backend. Throws
+// nrmf::Error on non-finite input or T < 3.
+TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector<Eigen::Vector3d>& y, int frames, const DenoiseOptions& o);
 
 }  // namespace nrmf::tto

@@ -11,15 +11,12 @@
 
 namespace nrmf::tto {
 
-DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init, int T,
-                    const Fit2dOptions& o) {
+TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init,
+                 int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
   Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15);
   const auto t1 = std::chrono::steady_clock::now();
-  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
-  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
-  auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);
@@ -31,13 +28,13 @@ DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<dou
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     positions.add_gradient(gr);
     if (o.use_priors) {
-      e += pose_prior(*pose, v, o.w_pose, gr);
-      e += velocity_prior(*vel, v, o.w_velocity, model.fps, gr);
-      e += acceleration_prior(*acc, v, o.w_acceleration, model.fps, gr);
+      e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
+      e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
+      e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
     }
     return e;
   };
-  DenoiseResult r;
+  TaskResult r;
   r.energy_initial = energy(nullptr);
   r.stages.push_back({"fit2d"});
   for (int it = 0; it < o.iterations; ++it) {

@@ -10,7 +10,9 @@
 
 #include "host/fields/model.hpp"
 #include "host/io/camera.hpp"
-#include "host/tto/denoise.hpp"
+#include "host/tto/initialise.hpp"
+#include "host/tto/task_result.hpp"
+#include "kernels/projection/field_set.hpp"
 
 namespace nrmf::tto {
 
@@ -25,13 +27,12 @@ struct Fit2dOptions {
   // Bone lengths are free when a 3-D start fixes the scale; from 2-D alone a body scaled about the
   // camera projects the same, so the model's body is kept.
   bool fit_bones = true;
-  FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
-// kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints (DenoiseResult shape).
-DenoiseResult fit2d(const Model& model, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init, int frames,
-                    const Fit2dOptions& o);
+// kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints.
+TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init,
+                 int frames, const Fit2dOptions& o);
 
 // A start from the 2-D keypoints alone: per frame, the body's depth from the longest focal-
 // normalised limb and torso lengths relative to the rest body (foreshortening only shortens them),

@@ -11,7 +11,7 @@ namespace nrmf::tto {
 
 using Eigen::Vector3d;
 
-Motion generate_motion(const Model& model, int frames, uint64_t seed, const GenerateOptions& o) {
+Motion generate_motion(const Model& model, const FieldSet& fields, int frames, uint64_t seed, const GenerateOptions& o) {
   if (frames < 2) throw Error("generate needs at least 2 frames");
   constexpr int J = kModelledJoints;
   std::mt19937_64 rng(seed);
@@ -23,13 +23,11 @@ Motion generate_motion(const Model& model, int frames, uint64_t seed, const Gene
   for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
   ProjectionOptions start;
   start.max_iterations = 60;
-  auto pose = o.integrator.fields(model.field(FieldKind::Pose), FieldKind::Pose);
-  auto vel = o.integrator.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
-  project_poses(*pose, theta.data(), 1, start);
-  project_motion(*vel, 1, theta.data(), nullptr, omega.data(), 1, model.fps, start);
+  project_poses(fields[FieldKind::Pose], theta.data(), 1, start);
+  project_motion(fields[FieldKind::Velocity], FieldKind::Velocity, theta.data(), nullptr, omega.data(), 1, fields.fps, start);
   IntegratorOptions io = o.integrator;
   io.project = o.project;
-  const Rollout r = integrate(model, theta.data(), omega.data(), nullptr, frames - 1, io);
+  const Rollout r = integrate(fields, theta.data(), omega.data(), nullptr, frames - 1, io);
   Motion m;
   m.skeleton = model.skeleton;
   m.fps = model.fps;

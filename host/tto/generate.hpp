@@ -7,7 +7,7 @@
 #include <cstdint>
 
 #include "host/fields/model.hpp"
-#include "host/motion/integrator.hpp"
+#include "kernels/projection/rmf_integrator.hpp"
 #include "host/motion/motion.hpp"
 
 namespace nrmf::tto {
@@ -27,6 +27,7 @@ struct GenerateOptions {
   }();
 };
 
-Motion generate_motion(const Model& model, int frames, uint64_t seed, const GenerateOptions& o);
+// The model gives the skeleton; the fields are its fields on some backend.
+Motion generate_motion(const Model& model, const FieldSet& fields, int frames, uint64_t seed, const GenerateOptions& o);
 
 }  // namespace nrmf::tto

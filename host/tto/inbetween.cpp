@@ -2,6 +2,7 @@
 #include "host/tto/inbetween.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 #include "host/tto/adam.hpp"
 #include "host/tto/energies.hpp"
@@ -38,7 +39,8 @@ Motion hold_inbetween(const Motion& m, int start, int end) {
   return out;
 }
 
-Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o, StageReport* report) {
+TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
   Motion out = slerp_inbetween(m, start, end);
   // Optimise a window: the gap plus some known context on each side, which stays fixed.
   const int w0 = std::max(0, start - o.context), w1 = std::min(m.frames, end + o.context);
@@ -51,30 +53,33 @@ Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, c
   v.rot.assign(out.local.begin() + long(w0) * J, out.local.begin() + long(w1) * J);
   std::vector<bool> frozen(size_t(v.frames));
   for (int t = 0; t < v.frames; ++t) frozen[size_t(t)] = w0 + t < start || w0 + t >= end;
-  auto pose = o.fields(model.field(FieldKind::Pose), FieldKind::Pose);
-  auto vel = o.fields(model.field(FieldKind::Velocity), FieldKind::Velocity);
-  auto acc = o.fields(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, 0.0, o.shared_scale};
   Gradient g(v);
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
-    double e = pose_prior(*pose, v, o.w_pose, &g);
-    e += velocity_prior(*vel, v, o.w_velocity, model.fps, &g);
-    e += acceleration_prior(*acc, v, o.w_acceleration, model.fps, &g);
+    double e = pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
+    e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
+    e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
     if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, &g);
     stage.record(e);
     adam.step(v, g, rates, frozen, true);
     if (o.progress) o.progress(it + 1, o.iterations);
   }
   stage.finish();
-  if (report) *report = stage;
   for (int t = start; t < end; ++t) {
     out.root[t] = v.root[t - w0];
     for (int j = 0; j < J; ++j) out.rotation(t, j) = v.rot[size_t(t - w0) * J + j];
   }
-  return out;
+  TaskResult r;
+  r.energy_initial = stage.energy_start;
+  r.energy_final = stage.energy_end;
+  r.stages = {stage};
+  r.motion = std::move(out);
+  r.joints = r.motion.joint_positions();
+  r.seconds_stage1 = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
 }
 
 }  // namespace nrmf::tto

@@ -4,9 +4,11 @@
 // priors and position smoothness, the known frames held fixed (Adam on the manifold).
 #pragma once
 
-#include "host/tto/stage_report.hpp"
-#include "host/fields/model.hpp"
+#include <functional>
+
 #include "host/motion/motion.hpp"
+#include "host/tto/task_result.hpp"
+#include "kernels/projection/field_set.hpp"
 
 namespace nrmf::tto {
 
@@ -16,7 +18,6 @@ struct InbetweenOptions {
   double lr_rotation = 0.005, lr_root = 0.002;
   double shared_scale = 0.3;  // AdamRates::shared_scale, swept on the validation split
   int context = 10;  // known frames on each side that take part in the priors
-  FieldFactory fields = cpu_fields();  // the backend the fields run on
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
@@ -25,8 +26,7 @@ void check_gap(const Motion& m, int start, int end);
 Motion slerp_inbetween(const Motion& m, int start, int end);
 // Holds the last known frame through the gap (the zero-velocity baseline).
 Motion hold_inbetween(const Motion& m, int start, int end);
-// `report` (optional) receives the optimisation's energies and convergence.
-Motion nrmf_inbetween(const Model& model, const Motion& m, int start, int end, const InbetweenOptions& o,
-                      StageReport* report = nullptr);
+// The filled motion with the optimisation's energies and convergence (one stage).
+TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o);
 
 }  // namespace nrmf::tto

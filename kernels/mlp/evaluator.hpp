@@ -1,11 +1,14 @@
 // One interface for every backend that evaluates a field network (DESIGN §5): the plain
-// reference (double loops, the oracle), the fast CPU path (register-tiled loops; Eigen GEMM for
-// training; OpenMP), Vulkan.
+// reference (evaluator_reference.cpp, the oracle), the Eigen path (evaluator_eigen.cpp), the
+// register-tiled fast path (evaluator_tiled.cpp) and Vulkan (vulkan/evaluator_vulkan.cpp).
 #pragma once
 
 #include <memory>
+#include <vector>
 
+#include "kernels/fields/field_kind.hpp"
 #include "kernels/mlp/field_net.hpp"
+#include "kernels/projection/projection_options.hpp"
 
 namespace nrmf::mlp {
 
@@ -19,12 +22,18 @@ class FieldEvaluator {
   virtual void forward_grad(const float* x, int batch, float* f, float* dfdx) = 0;
   // Training: f, and grad (param_count) += sum_i dl_df[i] * d f_i / d params.
   virtual void backward_params(const float* x, int batch, const float* dl_df, float* f, float* grad) = 0;
+
+  // RMF-Grad (kernels/projection/rmf_grad.hpp has the semantics). The default runs the loop on
+  // the CPU around forward_grad (rmf_grad.cpp); a device backend runs the whole loop on the device.
+  virtual std::vector<ProjectionResult> project_poses(Quatd* theta, int batch, const ProjectionOptions& o);
+  virtual std::vector<ProjectionResult> project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
+                                                       int batch, double fps, const ProjectionOptions& o);
 };
 
 // Evaluators read net.params at every call, so they follow a net that is being trained.
 std::unique_ptr<FieldEvaluator> make_reference_evaluator(const FieldNet& net);
-// The fast CPU path: register-tiled values and input gradients (tiled.cpp); parameter gradients
-// through the Eigen path (fast.cpp), which is also available on its own.
+// The fast CPU path: register-tiled values and input gradients (evaluator_tiled.cpp); parameter
+// gradients through the Eigen path (evaluator_eigen.cpp), which is also available on its own.
 std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net);
 std::unique_ptr<FieldEvaluator> make_eigen_evaluator(const FieldNet& net);
 

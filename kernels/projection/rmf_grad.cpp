@@ -1,9 +1,11 @@
 // RMF-Grad projection loops over a batch (issue 5 item 1). Each iteration is one batched field
-// evaluation with input gradient; converged samples leave the batch.
+// evaluation with input gradient; converged samples leave the batch. The device loop of
+// kernels/vulkan/evaluator_vulkan.cpp mirrors it: shaders/projection_status.comp, pose_step.comp, motion_step.comp.
 #include "kernels/projection/rmf_grad.hpp"
 
 #include <cmath>
 
+#include "kernels/error.hpp"
 #include "kernels/fields/field_kind.hpp"
 
 namespace nrmf {
@@ -52,7 +54,7 @@ std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int ba
 
 }  // namespace
 
-std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
+std::vector<ProjectionResult> project_poses_cpu(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
   return projection_loop(
       field, batch, J * 4, o, [&](int i, float* x) { field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, x); },
       [&](int i, double f, const float* g) {
@@ -78,23 +80,25 @@ std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& field, Quatd* t
       });
 }
 
-std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kind, const Quatd* theta, const Vector3d* omega, Vector3d* v,
-                                             int batch, double fps, const ProjectionOptions& o) {
-  const int D = 4 + 3 * kind;
-  // The field sees v / fps^kind; its gradient in v's own units carries that factor.
-  const double unit = kind == 1 ? fps : fps * fps;
+std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, FieldKind k, const Quatd* theta, const Vector3d* omega, Vector3d* v,
+                                                 int batch, double fps, const ProjectionOptions& o) {
+  if (k == FieldKind::Pose) throw Error("project_motion: the pose field moves rotations (project_poses)");
+  const bool velocity = k == FieldKind::Velocity;
+  const int D = field_in_dim(k);
+  // The field sees v / fps (velocity) or v / fps^2; its gradient in v's own units carries that factor.
+  const double unit = velocity ? fps : fps * fps;
   return projection_loop(
       field, batch, J * D, o,
       [&](int i, float* x) {
         const size_t r = size_t(i) * J;
         // Velocity: v is the velocity; acceleration: v is the acceleration, omega the conditioning.
-        field_features(FieldKind(kind), theta + r, kind == 1 ? v + r : omega + r, kind == 2 ? v + r : nullptr, fps, x);
+        field_features(k, theta + r, velocity ? v + r : omega + r, velocity ? nullptr : v + r, fps, x);
       },
       [&](int i, double f, const float* g) {
         double n2 = 0;
         std::vector<Vector3d> gv(J);
         for (int j = 0; j < J; ++j) {
-          const float* gj = g + j * D + (kind == 1 ? 4 : 7);
+          const float* gj = g + j * D + (velocity ? 4 : 7);
           gv[j] = Vector3d(gj[0], gj[1], gj[2]) / unit;
           n2 += gv[j].squaredNorm();
         }
@@ -103,4 +107,26 @@ std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, int kin
       });
 }
 
+std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& pose, Quatd* theta, int batch, const ProjectionOptions& o) {
+  return pose.project_poses(theta, batch, o);
+}
+
+std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, FieldKind kind, const Quatd* theta, const Vector3d* omega, Vector3d* v,
+                                             int batch, double fps, const ProjectionOptions& o) {
+  return field.project_motion(kind, theta, omega, v, batch, fps, o);
+}
+
 }  // namespace nrmf
+
+namespace nrmf::mlp {
+
+std::vector<ProjectionResult> FieldEvaluator::project_poses(Quatd* theta, int batch, const ProjectionOptions& o) {
+  return project_poses_cpu(*this, theta, batch, o);
+}
+
+std::vector<ProjectionResult> FieldEvaluator::project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
+                                                             int batch, double fps, const ProjectionOptions& o) {
+  return project_motion_cpu(*this, kind, theta, omega, v, batch, fps, o);
+}
+
+}  // namespace nrmf::mlp

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "host/motion/motion_formats.hpp"
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/io/npy.hpp"

@@ -5,6 +5,7 @@
 #include "host/io/bvh.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
+#include "host/motion/motion_formats.hpp"
 #include "host/motion/synthetic.hpp"
 #include "kernels/error.hpp"
 #include "test_support.hpp"

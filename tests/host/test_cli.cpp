@@ -16,6 +16,7 @@
 #include "host/io/npy.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
+#include "host/motion/motion_formats.hpp"
 #include "host/motion/synthetic.hpp"
 #include "cli_support.hpp"
 #include "test_support.hpp"

@@ -1,6 +1,7 @@
 // Data set builder: the split rule, state rows against the motions, and reading back.
 #include <gtest/gtest.h>
 
+#include "host/motion/motion_formats.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/states.hpp"

@@ -2,6 +2,7 @@
 // exact positions, twist preservation, resampling times and the T-pose rest of the output.
 #include <gtest/gtest.h>
 
+#include "host/motion/motion_formats.hpp"
 #include "host/import/import.hpp"
 #include "host/import/resample.hpp"
 #include "host/motion/synthetic.hpp"

@@ -7,7 +7,8 @@
 #include <random>
 
 #include "host/import/import.hpp"
-#include "host/motion/integrator.hpp"
+#include "host/fields/backend.hpp"
+#include "kernels/projection/rmf_integrator.hpp"
 #include "host/motion/states.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/tto/generate.hpp"
@@ -71,7 +72,7 @@ TEST(RmfIntegrator, WithoutProjectionReproducesCleanData) {
   IntegratorOptions o;
   o.project = false;
   const int steps = std::min(60, st.frames - 1);
-  const Rollout r = integrate(model, st.theta.data(), st.omega.data(), st.acc.data(), steps, o);
+  const Rollout r = integrate(cpu_field_set(model), st.theta.data(), st.omega.data(), st.acc.data(), steps, o);
   double worst = 0;
   for (size_t i = 0; i < r.theta.size(); ++i) worst = std::max(worst, so3::geodesic_distance(r.theta[i], st.theta[i]));
   EXPECT_LT(worst, 1e-9);
@@ -92,8 +93,9 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
   for (auto& v : w) v += Vector3d(n(rng), n(rng), n(rng)) * 1.0;
   IntegratorOptions on, off;
   off.project = false;
-  const Rollout a = integrate(model, th.data(), w.data(), nullptr, 150, on);
-  const Rollout b = integrate(model, th.data(), w.data(), nullptr, 150, off);
+  const FieldSet fields = cpu_field_set(model);
+  const Rollout a = integrate(fields, th.data(), w.data(), nullptr, 150, on);
+  const Rollout b = integrate(fields, th.data(), w.data(), nullptr, 150, off);
   auto mean = [](const std::vector<float>& v) {
     double s = 0;
     for (float x : v) s += x;
@@ -115,17 +117,18 @@ TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
   const std::string model_path = shipped_model();
   NRMF_REQUIRE_DATA(model_path);
   const Model model = load_model(model_path);
+  const FieldSet fields = cpu_field_set(model);
   auto stats = [&](const tto::GenerateOptions& o) {
     double acc = 0, f = 0;
     int n = 0;
     for (uint64_t seed = 1; seed <= 4; ++seed) {
-      const Motion m = tto::generate_motion(model, 60, seed, o);
+      const Motion m = tto::generate_motion(model, fields, 60, seed, o);
       const auto p = m.joint_positions();
       const int Jp = m.joints();
       for (int t = 1; t + 1 < m.frames; ++t)
         for (int j = 0; j < Jp; ++j, ++n)
           acc += ((p[size_t(t + 1) * Jp + j] - 2 * p[size_t(t) * Jp + j] + p[size_t(t - 1) * Jp + j]) * m.fps * m.fps).norm();
-      const auto s = score_motion(model, m, [](const mlp::FieldNet& net) { return mlp::make_fast_evaluator(net); });
+      const auto s = score_motion(model, fields, m);
       for (float v : s.pose) f += v / double(s.pose.size()) / 4;
     }
     return std::make_pair(acc / n, f);

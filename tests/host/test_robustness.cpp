@@ -22,6 +22,7 @@
 #include "host/io/npy.hpp"
 #include "host/io/npz.hpp"
 #include "host/motion/motion.hpp"
+#include "host/motion/motion_formats.hpp"
 #include "host/motion/synthetic.hpp"
 #include "kernels/error.hpp"
 #include "test_support.hpp"

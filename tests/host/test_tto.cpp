@@ -10,6 +10,7 @@
 #include "host/report/motion_metrics.hpp"
 #include "host/fields/model.hpp"
 #include "host/tto/adam.hpp"
+#include "host/fields/backend.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
 #include "host/motion/synthetic.hpp"
@@ -291,6 +292,7 @@ TEST(MotionMetrics, FootSkatingCountsOnlyContactFrames) {
 // still fitted (their error drops well below the noise).
 TEST(Denoise, HiddenJointsAreUnknownsNotData) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   const int T = 40, J = 22;
   nrmf::Motion m;
   m.skeleton = model.skeleton;
@@ -314,7 +316,7 @@ TEST(Denoise, HiddenJointsAreUnknownsNotData) {
   auto a = y, b = y;
   for (size_t k = 0; k < y.size(); ++k)
     if (vis[k] == 0) a[k].setConstant(std::nan("")), b[k] = Eigen::Vector3d(5, -3, 9);
-  const auto ra = nrmf::tto::denoise(model, a, T, o), rb = nrmf::tto::denoise(model, b, T, o);
+  const auto ra = nrmf::tto::denoise(model, fields, a, T, o), rb = nrmf::tto::denoise(model, fields, b, T, o);
   double diff = 0, seen_err = 0, noise = 0;
   long seen = 0;
   for (size_t k = 0; k < y.size(); ++k) {
@@ -325,7 +327,7 @@ TEST(Denoise, HiddenJointsAreUnknownsNotData) {
   EXPECT_LT(seen_err, 0.7 * noise);
   auto c = a;
   c[0].x() = std::nan("");  // the pelvis is seen
-  EXPECT_THROW(nrmf::tto::denoise(model, c, T, o), nrmf::Error);
+  EXPECT_THROW(nrmf::tto::denoise(model, fields, c, T, o), nrmf::Error);
 }
 
 // Long clips in overlapping windows: as accurate as one window over the whole clip (within 10 %),
@@ -336,6 +338,7 @@ TEST(Denoise, WindowsBlendWithoutSeams) {
   const std::string path = test::data_file("cmu/01_06.bvh");
   NRMF_REQUIRE_DATA(path);
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   const auto full = nrmf::import_file(path).motion.joint_positions();
   const int F = int(full.size() / 22), T = 240;
   std::vector<Eigen::Vector3d> gt;
@@ -351,7 +354,7 @@ TEST(Denoise, WindowsBlendWithoutSeams) {
   whole.stage1_iterations = whole.stage2_iterations = 60;
   nrmf::tto::DenoiseOptions windows = whole;
   windows.window = 160, windows.overlap = 80;
-  const auto a = nrmf::tto::denoise(model, y, T, whole), b = nrmf::tto::denoise(model, y, T, windows);
+  const auto a = nrmf::tto::denoise(model, fields, y, T, whole), b = nrmf::tto::denoise(model, fields, y, T, windows);
   auto worst_acc = [&](const std::vector<Eigen::Vector3d>& x) {
     double w = 0;
     for (int t = 1; t + 1 < T; ++t)
@@ -373,6 +376,7 @@ TEST(Denoise, WindowsBlendWithoutSeams) {
 // field than the same run without it (which an unprojected or wrongly indexed step would not do).
 TEST(Denoise, IntegratorRefinementLowersThePoseField) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   const nrmf::Motion m = nrmf::synthetic_walk(30);
   auto y = m.joint_positions();
   std::mt19937 rng(8);
@@ -380,9 +384,9 @@ TEST(Denoise, IntegratorRefinementLowersThePoseField) {
   for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
   nrmf::tto::DenoiseOptions o;
   o.stage1_iterations = 10, o.stage2_iterations = 3;
-  const auto plain = nrmf::tto::denoise(model, y, 30, o);
+  const auto plain = nrmf::tto::denoise(model, fields, y, 30, o);
   o.refine_every = 1;
-  const auto refined = nrmf::tto::denoise(model, y, 30, o);
+  const auto refined = nrmf::tto::denoise(model, fields, y, 30, o);
   auto mean_f = [&](const nrmf::Motion& x) {
     auto e = nrmf::mlp::make_reference_evaluator(model.field(nrmf::FieldKind::Pose));
     std::vector<float> in(size_t(x.frames) * 84), f(x.frames);

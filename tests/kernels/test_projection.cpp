@@ -154,7 +154,7 @@ TEST(Projection, VelocitiesTakeNewtonStepsToTheSet) {
   ProjectionOptions o;
   o.max_iterations = 40;
   o.tolerance = 1e-5;
-  const auto res = project_motion(field, 1, theta.data(), nullptr, w.data(), 1, 30.0, o);
+  const auto res = project_motion(field, FieldKind::Velocity, theta.data(), nullptr, w.data(), 1, 30.0, o);
   EXPECT_TRUE(res[0].converged) << res[0].f_final;
   double err2 = 0;
   for (int j = 0; j < J; ++j) err2 += (w[j] - target[j]).squaredNorm();

@@ -16,7 +16,9 @@
 #include "host/tto/denoise.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
-#include "kernels/vulkan/field_evaluator.hpp"
+#include "host/fields/backend.hpp"
+#include "kernels/projection/rmf_grad.hpp"
+#include "kernels/vulkan/evaluator_vulkan.hpp"
 
 using namespace nrmf;
 using Eigen::Vector3d;
@@ -152,7 +154,7 @@ TEST_F(VulkanTest, MatchesReferenceOnValuesAndGradients) {
   for (int in_dim : {4, 7, 10}) {
     const mlp::FieldNet n = random_net(in_dim, 11 + in_dim);
     auto ref = mlp::make_reference_evaluator(n);
-    vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+    vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
     const int D = n.spec.input_size();
     for (int batch : {1, 63, 64, 1000}) {
       const auto x = quaternion_inputs(n, batch, 100 + batch);
@@ -172,7 +174,7 @@ TEST_F(VulkanTest, LargeBatchGuardsTheLoopLimit) {
   const int batch = 65600, D = n.spec.input_size();
   const auto x = quaternion_inputs(n, batch, 9);
   std::vector<float> f(batch), g(size_t(batch) * D), fc(batch), gc(size_t(batch) * D);
-  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
   vke.forward_grad(x.data(), batch, f.data(), g.data());
   mlp::make_fast_evaluator(n)->forward_grad(x.data(), batch, fc.data(), gc.data());
   expect_parity(f, fc, g, gc, D, 1e-4, 1e-3, "batch 65600 vs fast");
@@ -200,7 +202,7 @@ TEST_F(VulkanTest, DeviceProjectionEndsWhereTheCpuDoes) {
   o.tolerance = 1e-4;
   auto cpu = mlp::make_fast_evaluator(n);
   const auto rc = project_poses(*cpu, theta.data(), batch, o);
-  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
   const auto rv = vke.project(x.data(), batch, o);
   double worst = 0;
   for (int i = 0; i < batch; ++i) {
@@ -218,9 +220,50 @@ TEST_F(VulkanTest, DeviceProjectionEndsWhereTheCpuDoes) {
   (void)D;
 }
 
+// motion_step.comp: velocity and acceleration projection on the device, through the evaluator
+// interface (FieldEvaluator::project_motion), against the CPU loop on the same network.
+TEST_F(VulkanTest, DeviceMotionProjectionEndsWhereTheCpuDoes) {
+  for (FieldKind kind : {FieldKind::Velocity, FieldKind::Acceleration}) {
+    const mlp::FieldNet n = random_net(field_in_dim(kind), 31 + int(kind));
+    const int batch = 64;
+    const double fps = 30.0;
+    std::mt19937 rng(8);
+    std::normal_distribution<double> g(0, 1);
+    std::vector<Quatd> theta(size_t(batch) * J);
+    std::vector<Vector3d> omega(theta.size()), v0(theta.size());
+    for (auto& q : theta) q = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0.3 * g(rng), 0.3 * g(rng), 0.3 * g(rng))));
+    for (auto& w : omega) w = Vector3d(g(rng), g(rng), g(rng)) * 2.0;
+    for (auto& a : v0) a = Vector3d(g(rng), g(rng), g(rng)) * (kind == FieldKind::Velocity ? 2.0 : 20.0);
+    ProjectionOptions o;
+    o.max_iterations = 6;
+    o.tolerance = 1e-5;
+    const Vector3d* cond = kind == FieldKind::Velocity ? nullptr : omega.data();
+    auto cpu = mlp::make_fast_evaluator(n);
+    auto vc = v0, vd = v0;
+    const auto rc = project_motion(*cpu, kind, theta.data(), cond, vc.data(), batch, fps, o);
+    auto dev = vk::make_vulkan_evaluator(n, *ctx_, kind);
+    const auto rd = project_motion(*dev, kind, theta.data(), cond, vd.data(), batch, fps, o);
+    double worst = 0, moved = 0;
+    for (size_t i = 0; i < vc.size(); ++i) worst = std::max(worst, (vc[i] - vd[i]).norm()), moved = std::max(moved, (vc[i] - v0[i]).norm());
+    // The device holds the moving components in float feature units (v / fps^k); a few ulps of
+    // each of 6 Newton steps, scaled back by fps^k.
+    EXPECT_GT(moved, 1e-3) << field_name(kind) << ": the projection must move something for the comparison to mean anything";
+    EXPECT_LT(worst, 1e-3 * std::max(1.0, moved)) << field_name(kind);
+    for (int i = 0; i < batch; ++i) {
+      EXPECT_EQ(rd[i].iterations, rc[i].iterations) << field_name(kind) << " sample " << i;
+      EXPECT_NEAR(rd[i].f_final, rc[i].f_final, 1e-4 * std::max(1.0, rc[i].f_initial));
+    }
+    // The pose field's evaluator cannot project a velocity, and a velocity evaluator no pose.
+    EXPECT_THROW(project_motion(*dev, kind == FieldKind::Velocity ? FieldKind::Acceleration : FieldKind::Velocity, theta.data(), omega.data(),
+                                vd.data(), batch, fps, o),
+                 Error);
+    EXPECT_THROW(project_poses(*dev, theta.data(), batch, o), Error);
+  }
+}
+
 TEST_F(VulkanTest, TrainingIsRefused) {
   const mlp::FieldNet n = random_net(4, 1);
-  vk::VulkanFieldEvaluator vke(n, *ctx_, 0);
+  vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
   std::vector<float> x(size_t(n.spec.input_size())), f(1), seed(1, 1.0f), g(n.param_count());
   EXPECT_THROW(vke.backward_params(x.data(), 1, seed.data(), f.data(), g.data()), Error);
 }
@@ -234,12 +277,11 @@ TEST_F(VulkanTest, TasksRunOnTheDeviceLikeOnTheCpu) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 0.04);
   for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
-  tto::DenoiseOptions cpu;
-  cpu.stage1_iterations = cpu.stage2_iterations = 30;
-  tto::DenoiseOptions dev = cpu;
-  dev.fields = [&](const mlp::FieldNet& net, FieldKind k) { return vk::make_vulkan_evaluator(net, *ctx_, int(k)); };
-  const auto a = tto::denoise(model, y, m.frames, cpu);
-  const auto b = tto::denoise(model, y, m.frames, dev);
+  tto::DenoiseOptions o;
+  o.stage1_iterations = o.stage2_iterations = 30;
+  const FieldSet dev = make_field_set(model, [&](const mlp::FieldNet& net, FieldKind k) { return vk::make_vulkan_evaluator(net, *ctx_, k); });
+  const auto a = tto::denoise(model, cpu_field_set(model), y, m.frames, o);
+  const auto b = tto::denoise(model, dev, y, m.frames, o);
   double worst = 0;
   for (size_t i = 0; i < a.joints.size(); ++i) worst = std::max(worst, (a.joints[i] - b.joints[i]).norm());
   EXPECT_LT(worst, 5e-3) << "max joint difference cpu vs vulkan (m)";

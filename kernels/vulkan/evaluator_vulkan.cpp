@@ -1,5 +1,5 @@
 // Vulkan field evaluation and projection: work-buffer layout, dispatch recording, submission.
-#include "kernels/vulkan/field_evaluator.hpp"
+#include "kernels/vulkan/evaluator_vulkan.hpp"
 
 #include <cstring>
 
@@ -29,7 +29,7 @@ constexpr uint32_t kTile = 8;
 struct VulkanFieldEvaluator::Impl {
   const mlp::FieldNet& net;
   Context& ctx;
-  int kind;
+  FieldKind kind;
   int J, I, F, H, D, L;
   std::vector<int> widths;  // decoder output widths
   // Work-buffer offsets (floats).
@@ -85,7 +85,7 @@ struct VulkanFieldEvaluator::Impl {
   VkQueryPool queries = VK_NULL_HANDLE;
   double last_seconds = -1;
 
-  Impl(const mlp::FieldNet& n, Context& c, int k) : net(n), ctx(c), kind(k) {
+  Impl(const mlp::FieldNet& n, Context& c, FieldKind k) : net(n), ctx(c), kind(k) {
     const auto& s = n.spec;
     // The layer shaders hand weights across a subgroup by shuffles from lanes 0-7 (layer_tile.glsl).
     VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
@@ -325,11 +325,11 @@ struct VulkanFieldEvaluator::Impl {
                    groups(n), 1);
           if (it == o.max_iterations) break;
           record_backward(n);
-          if (kind == 0)
+          if (kind == FieldKind::Pose)
             dispatch(*pose_step, {n, uint32_t(J), X, DFDX, DA[L - 1], DONE, o.rule == PoseStepRule::Nrdf ? 1u : 0u, fbits(float(o.alpha))},
                      groups(uint32_t(J)), n);
           else
-            dispatch(*motion_step, {n, uint32_t(J), uint32_t(I), kind == 1 ? 4u : 7u, X, DFDX, DA[L - 1], DONE, fbits(float(o.eta))}, groups(n), 1);
+            dispatch(*motion_step, {n, uint32_t(J), uint32_t(I), kind == FieldKind::Velocity ? 4u : 7u, X, DFDX, DA[L - 1], DONE, fbits(float(o.eta))}, groups(n), 1);
         }
         submit();
         bool all_done = true;
@@ -349,7 +349,7 @@ struct VulkanFieldEvaluator::Impl {
   }
 };
 
-VulkanFieldEvaluator::VulkanFieldEvaluator(const mlp::FieldNet& net, Context& ctx, int kind) : impl_(std::make_unique<Impl>(net, ctx, kind)) {}
+VulkanFieldEvaluator::VulkanFieldEvaluator(const mlp::FieldNet& net, Context& ctx, FieldKind kind) : impl_(std::make_unique<Impl>(net, ctx, kind)) {}
 VulkanFieldEvaluator::~VulkanFieldEvaluator() = default;
 void VulkanFieldEvaluator::forward(const float* x, int batch, float* f) { impl_->evaluate(x, batch, f, nullptr); }
 void VulkanFieldEvaluator::forward_grad(const float* x, int batch, float* f, float* dfdx) { impl_->evaluate(x, batch, f, dfdx); }
@@ -359,7 +359,43 @@ void VulkanFieldEvaluator::backward_params(const float*, int, const float*, floa
 std::vector<ProjectionResult> VulkanFieldEvaluator::project(float* x, int batch, const ProjectionOptions& o) { return impl_->project(x, batch, o); }
 double VulkanFieldEvaluator::last_device_seconds() const { return impl_->last_seconds; }
 
-std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, int kind) {
+std::vector<ProjectionResult> VulkanFieldEvaluator::project_poses(Quatd* theta, int batch, const ProjectionOptions& o) {
+  if (impl_->kind != FieldKind::Pose) throw Error("vulkan: project_poses needs the pose field's evaluator");
+  constexpr int J = kModelledJoints;
+  // The pose features are the quaternions themselves (w >= 0 representatives).
+  std::vector<float> x(size_t(batch) * J * 4);
+  for (size_t i = 0; i < size_t(batch) * J; ++i) {
+    const Quatd q = so3::canonical_hemisphere(theta[i]);
+    x[4 * i] = float(q.w), x[4 * i + 1] = float(q.x), x[4 * i + 2] = float(q.y), x[4 * i + 3] = float(q.z);
+  }
+  std::vector<ProjectionResult> res = project(x.data(), batch, o);
+  for (size_t i = 0; i < size_t(batch) * J; ++i) theta[i] = Quatd{x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]}.normalized();
+  return res;
+}
+
+std::vector<ProjectionResult> VulkanFieldEvaluator::project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
+                                                                   int batch, double fps, const ProjectionOptions& o) {
+  if (kind == FieldKind::Pose || kind != impl_->kind) throw Error("vulkan: project_motion needs the evaluator of the field it projects");
+  constexpr int J = kModelledJoints;
+  const bool velocity = kind == FieldKind::Velocity;
+  const int D = field_in_dim(kind) * J, at = velocity ? 4 : 7;
+  // The device moves the features (v / fps or v / fps^2); the rows go back to v's own units.
+  const double unit = velocity ? fps : fps * fps;
+  std::vector<float> x(size_t(batch) * D);
+  for (int i = 0; i < batch; ++i) {
+    const size_t r = size_t(i) * J;
+    field_features(kind, theta + r, velocity ? v + r : omega + r, velocity ? nullptr : v + r, fps, &x[size_t(i) * D]);
+  }
+  std::vector<ProjectionResult> res = project(x.data(), batch, o);
+  for (int i = 0; i < batch; ++i)
+    for (int j = 0; j < J; ++j) {
+      const float* xj = &x[size_t(i) * D + size_t(j) * field_in_dim(kind) + at];
+      v[size_t(i) * J + j] = Eigen::Vector3d(xj[0], xj[1], xj[2]) * unit;
+    }
+  return res;
+}
+
+std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, FieldKind kind) {
   return std::make_unique<VulkanFieldEvaluator>(net, ctx, kind);
 }
 

@@ -1,5 +1,5 @@
 // The reference field-network evaluator: one sample at a time, obvious loops, double
-// accumulation. It is the oracle the fast and Vulkan paths are tested against.
+// accumulation. It is the oracle the fast and Vulkan paths (shaders/*.comp) are tested against.
 #include <cmath>
 #include <vector>
 
@@ -93,9 +93,9 @@ class Pass {
   const double* p_;
 };
 
-class Reference final : public FieldEvaluator {
+class ReferenceEvaluator final : public FieldEvaluator {
  public:
-  explicit Reference(const FieldNet& n) : n_(n) {}
+  explicit ReferenceEvaluator(const FieldNet& n) : n_(n) {}
   const char* name() const override { return "reference"; }
 
   void forward(const float* x, int batch, float* f) override { loop(x, batch, nullptr, f, nullptr, nullptr); }
@@ -129,6 +129,6 @@ double reference_value(const FieldNet& net, const double* params, const double* 
   return Pass(net, params).run(x, 1.0, dfdp, dfdx);
 }
 
-std::unique_ptr<FieldEvaluator> make_reference_evaluator(const FieldNet& net) { return std::make_unique<Reference>(net); }
+std::unique_ptr<FieldEvaluator> make_reference_evaluator(const FieldNet& net) { return std::make_unique<ReferenceEvaluator>(net); }
 
 }  // namespace nrmf::mlp

@@ -6,15 +6,16 @@
 #include <memory>
 
 #include "kernels/mlp/evaluator.hpp"
-#include "kernels/projection/rmf_grad.hpp"
+#include "kernels/projection/projection_options.hpp"
 #include "kernels/vulkan/context.hpp"
 
 namespace nrmf::vk {
 
 class VulkanFieldEvaluator : public mlp::FieldEvaluator {
  public:
-  // kind: 0 pose, 1 velocity, 2 acceleration (which components a projection step moves).
-  VulkanFieldEvaluator(const mlp::FieldNet& net, Context& ctx, int kind);
+  // kind: which components a projection step moves (the pose's q, or the moving velocity or
+  // acceleration components).
+  VulkanFieldEvaluator(const mlp::FieldNet& net, Context& ctx, FieldKind kind);
   ~VulkanFieldEvaluator() override;
   const char* name() const override { return "vulkan"; }
   void forward(const float* x, int batch, float* f) override;
@@ -25,6 +26,11 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   // The RMF-Grad loop on the device. x: batch raw feature rows, moved in place (pose: q; velocity
   // and acceleration: their moving components). Same semantics as project_poses/project_motion.
   std::vector<ProjectionResult> project(float* x, int batch, const ProjectionOptions& o);
+  // The evaluator interface's projections, run by project() on feature rows; the kind must be
+  // this evaluator's.
+  std::vector<ProjectionResult> project_poses(Quatd* theta, int batch, const ProjectionOptions& o) override;
+  std::vector<ProjectionResult> project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v, int batch,
+                                               double fps, const ProjectionOptions& o) override;
   // Seconds of device time of the last submission (timestamp queries), or -1 when unsupported.
   double last_device_seconds() const;
 
@@ -35,7 +41,7 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   std::unique_ptr<Impl> impl_;
 };
 
-// The CPU-side factory used by the commands (`--backend vulkan`).
-std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, int kind);
+// The factory behind `--backend vulkan` (host/fields/backend.hpp).
+std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, FieldKind kind);
 
 }  // namespace nrmf::vk

@@ -1,6 +1,7 @@
 // The Eigen CPU field-network evaluator (training's parameter gradients): samples in chunks of kChunk columns, every layer one
 // Eigen float GEMM, OpenMP over chunks. Parameter gradients are summed chunk by chunk in a fixed
-// order, so training is deterministic for a seed whatever the thread count.
+// order, so training is deterministic for a seed whatever the thread count. The Vulkan shaders
+// shaders/dense_forward.comp, dense_backward.comp and affine.comp compute the same layers.
 #include <omp.h>
 
 #include <Eigen/Core>
@@ -24,9 +25,9 @@ struct Work {
   std::vector<Mat> dz_slope, dact;           // decoder: slope and activation per layer
 };
 
-class Fast final : public FieldEvaluator {
+class EigenEvaluator final : public FieldEvaluator {
  public:
-  explicit Fast(const FieldNet& n) : n_(n) {}
+  explicit EigenEvaluator(const FieldNet& n) : n_(n) {}
   const char* name() const override { return "cpu-eigen"; }
 
   void forward(const float* x, int batch, float* f) override { run(x, batch, nullptr, f, nullptr, nullptr); }
@@ -149,6 +150,6 @@ class Fast final : public FieldEvaluator {
 
 }  // namespace
 
-std::unique_ptr<FieldEvaluator> make_eigen_evaluator(const FieldNet& net) { return std::make_unique<Fast>(net); }
+std::unique_ptr<FieldEvaluator> make_eigen_evaluator(const FieldNet& net) { return std::make_unique<EigenEvaluator>(net); }
 
 }  // namespace nrmf::mlp

@@ -1,12 +1,12 @@
 // Opening the requested backend; Vulkan failures name what was found.
-#include "host/cli/backend.hpp"
+#include "host/fields/backend.hpp"
 
 #include <cstdio>
 
 #include "kernels/error.hpp"
-#include "kernels/vulkan/field_evaluator.hpp"
+#include "kernels/vulkan/evaluator_vulkan.hpp"
 
-namespace nrmf::cli {
+namespace nrmf {
 
 void Backend::resolve() const {
   if (!probe_.valid()) return;
@@ -24,9 +24,28 @@ vk::Context* Backend::context() const {
   return vk_.get();
 }
 
-std::unique_ptr<mlp::FieldEvaluator> Backend::make(const mlp::FieldNet& net, int kind) const {
+std::unique_ptr<mlp::FieldEvaluator> Backend::make(const mlp::FieldNet& net, FieldKind kind) const {
   if (context()) return vk::make_vulkan_evaluator(net, *vk_, kind);
   return mlp::make_fast_evaluator(net);
+}
+
+FieldFactory Backend::factory() const {
+  return [this](const mlp::FieldNet& n, FieldKind k) { return make(n, k); };
+}
+
+FieldSet Backend::fields(const Model& model) const { return make_field_set(model, factory()); }
+
+FieldSet make_field_set(const Model& model, const FieldFactory& make) {
+  FieldSet s;
+  s.pose = make(model.field(FieldKind::Pose), FieldKind::Pose);
+  s.velocity = make(model.field(FieldKind::Velocity), FieldKind::Velocity);
+  s.acceleration = make(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
+  s.fps = model.fps;
+  return s;
+}
+
+FieldSet cpu_field_set(const Model& model) {
+  return make_field_set(model, [](const mlp::FieldNet& n, FieldKind) { return mlp::make_fast_evaluator(n); });
 }
 
 std::string Backend::device() const { return context() ? vk_->device_info().name : "cpu (OpenMP)"; }
@@ -50,17 +69,17 @@ std::unique_ptr<vk::Context> probe_gpu(vk::ContextOptions vo) {
 
 }  // namespace
 
-Backend open_backend(const CommonOptions& o) {
+Backend open_backend(const BackendOptions& o) {
   Backend b;
   vk::ContextOptions vo;
   vo.device = o.vk_device;
-  if (o.backend == "vulkan") {
+  if (o.name == "vulkan") {
     b.vk_ = std::make_unique<vk::Context>(vo);
     b.name_ = "vulkan";
-  } else if (o.backend == "auto") {
+  } else if (o.name == "auto") {
     b.probe_ = std::async(std::launch::async, probe_gpu, vo);
   }
   return b;
 }
 
-}  // namespace nrmf::cli
+}  // namespace nrmf

@@ -1,6 +1,7 @@
 // The fast CPU path for field values and input gradients (issue 6): activations feature-major in
 // chunks of up to 48 samples, every dense layer one register-tiled loop (8 outputs x 3 vectors of
 // 16 samples, weights broadcast from their row-major storage) with bias and Softplus fused.
+// Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
 #include <omp.h>
 #include <immintrin.h>
 
@@ -151,9 +152,9 @@ struct Work {
   std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du;
 };
 
-class Tiled final : public FieldEvaluator {
+class TiledEvaluator final : public FieldEvaluator {
  public:
-  explicit Tiled(const FieldNet& n) : n_(n), eigen_(make_eigen_evaluator(n)) {
+  explicit TiledEvaluator(const FieldNet& n) : n_(n), eigen_(make_eigen_evaluator(n)) {
     const FieldNetSpec& s = n.spec;
     for (int h : s.dec_hidden) widest_ = std::max(widest_, h);
     widest_ = std::max(widest_, s.joints * s.enc_out);
@@ -292,6 +293,6 @@ class Tiled final : public FieldEvaluator {
 
 }  // namespace
 
-std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return std::make_unique<Tiled>(net); }
+std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
 
 }  // namespace nrmf::mlp

@@ -1,0 +1,304 @@
+// The task commands `nrmf denoise`, `inbetween`, `fit2d` and `generate` (DESIGN §4): read and
+// check the inputs, run the task on the chosen backend, write outputs atomically and metrics.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "host/cli/batch.hpp"
+#include "host/cli/cli.hpp"
+#include "host/cli/progress.hpp"
+#include "host/cli/task_io.hpp"
+#include "host/cli/task_report.hpp"
+#include "host/import/import.hpp"
+#include "host/io/camera.hpp"
+#include "host/io/text_file.hpp"
+#include "host/motion/motion_formats.hpp"
+#include "host/tto/denoise.hpp"
+#include "host/tto/fit2d.hpp"
+#include "host/tto/generate.hpp"
+#include "host/tto/inbetween.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+namespace {
+
+struct DenoiseArgs {
+  std::string in, out, bvh, report, visibility;
+  bool force = false;
+};
+
+void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  std::vector<Eigen::Vector3d> y;
+  tto::DenoiseOptions opt;
+  if (a.visibility.empty())
+    y = read_joints(a.in, -1);
+  else
+    std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility);
+  const int T = int(y.size() / kCanonicalJoints);
+  if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
+  const auto t1 = std::chrono::steady_clock::now();
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  Progress progress("nrmf denoise", opt.stage1_iterations + opt.stage2_iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
+  const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
+  progress.finish();
+  write_fit(r, a.out, a.bvh);
+  if (!a.report.empty()) {
+    std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
+    for (size_t i = 0; i < shown.size(); ++i)
+      if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
+    write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
+  }
+  std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
+               r.seconds_init, r.seconds_stage1, r.seconds_stage2);
+  write_metrics(o, {{"command", "denoise"},
+                    {"frames", T},
+                    {"energy_initial", r.energy_initial},
+                    {"energy_final", r.energy_final},
+                    {"stages", stages_json(r.stages)},
+                    {"converged", all_converged(r.stages)},
+                    {"timings_s",
+                     {{"load", std::chrono::duration<double>(t1 - t0).count()},
+                      {"init", r.seconds_init},
+                      {"stage1", r.seconds_stage1},
+                      {"stage2", r.seconds_stage2}}}});
+}
+
+struct InbetweenArgs {
+  std::string in, gap, out, joints, report, method = "nrmf";
+  bool force = false;
+};
+
+void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.joints.empty()) require_output_dir(a.joints);
+  int start = 0, end = 0;
+  char extra = 0;
+  if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Motion m = import_file(a.in).motion;
+  // Input errors first: opening the backend may print a notice, and an error must stand alone.
+  tto::check_gap(m, start, end);
+  // The baselines need no model, unless the report scores their result.
+  const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
+  const auto t1 = std::chrono::steady_clock::now();
+  const Backend backend = open_backend(o);
+  tto::InbetweenOptions opt;
+  Progress progress("nrmf inbetween", opt.iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
+  std::vector<tto::StageReport> stages;
+  Motion out;
+  if (a.method == "slerp") {
+    out = tto::slerp_inbetween(m, start, end);
+  } else if (a.method == "hold") {
+    out = tto::hold_inbetween(m, start, end);
+  } else {
+    tto::TaskResult r = tto::nrmf_inbetween(backend.fields(model), m, start, end, opt);
+    out = std::move(r.motion);
+    stages = r.stages;
+  }
+  progress.finish();
+  const auto t2 = std::chrono::steady_clock::now();
+  const std::string bvh_bytes = bvh::format(to_bvh(out));
+  const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
+  io::write_file_atomic(a.out, bvh_bytes);
+  if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  if (!a.report.empty())
+    write_task_report(a.report, "inbetween", {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
+                      model, out);
+  std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
+               std::chrono::duration<double>(t2 - t1).count());
+  write_metrics(o, {{"command", "inbetween"},
+                    {"frames", m.frames},
+                    {"gap", {start, end}},
+                    {"method", a.method},
+                    {"stages", stages_json(stages)},
+                    {"converged", all_converged(stages)},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
+}
+
+struct GenerateArgs {
+  int frames = 120, count = 1;
+  std::string out, bvh_prefix;
+};
+
+void run_generate(const GenerateArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
+  if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  tto::GenerateOptions opt;
+  std::vector<Motion> motions(size_t(a.count));
+  Progress progress("nrmf generate", a.count, "motions");
+  for (int k = 0; k < a.count; ++k) {
+    motions[size_t(k)] = tto::generate_motion(model, fields, a.frames, o.seed * 1000003 + uint64_t(k), opt);
+    progress.update(k + 1);
+  }
+  progress.finish();
+  npy::Array out;
+  out.shape = {a.count, a.frames, kCanonicalJoints, 3};
+  for (const Motion& m : motions)
+    for (const auto& p : m.joint_positions()) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+  io::write_file_atomic(a.out, npy::format(out));
+  if (!a.bvh_prefix.empty())
+    for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
+  write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
+}
+
+struct Fit2dArgs {
+  std::string keypoints, camera, init, out, bvh, report;
+  bool force = false;
+};
+
+void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model model = load_model_option(o);
+  const Camera cam = read_camera(a.camera);
+  const npy::Array kp = npy::read(a.keypoints);
+  npy::require_shape(kp, {-1, kCanonicalJoints, 3}, a.keypoints);
+  npy::Array kp_clean = kp;
+  // A missing keypoint (confidence 0) may carry NaN coordinates, as detectors often write them.
+  for (size_t i = 0; i + 2 < kp_clean.data.size(); i += 3)
+    if (kp_clean.data[i + 2] == 0) kp_clean.data[i] = kp_clean.data[i + 1] = 0;
+  npy::require_finite(kp_clean, a.keypoints);
+  for (size_t i = 2; i < kp_clean.data.size(); i += 3)
+    if (kp_clean.data[i] < 0) throw Error(a.keypoints + ": confidence at " + npy::index_string(kp.shape, i) + " is negative");
+  const int T = int(kp.shape[0]);
+  if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames, found " + std::to_string(T));
+  tto::Fit2dOptions opt;
+  std::vector<Eigen::Vector3d> init;
+  if (a.init.empty()) {
+    init = tto::joints_from_keypoints(model.skeleton, cam, kp_clean.data, T);
+    opt.init_mask = tto::pelvis_only_mask(T);
+    opt.fit_bones = false;
+  } else {
+    init = read_joints(a.init, kp.shape[0]);
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  Progress progress("nrmf fit2d", opt.iterations, "iterations");
+  opt.progress = [&](int done, int) { progress.update(done); };
+  const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean.data, init, T, opt);
+  progress.finish();
+  write_fit(r, a.out, a.bvh);
+  if (!a.report.empty()) write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
+  std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
+  write_metrics(o, {{"command", "fit2d"},
+                    {"frames", T},
+                    {"stages", stages_json(r.stages)},
+                    {"converged", all_converged(r.stages)},
+                    {"energy_initial", r.energy_initial},
+                    {"energy_final", r.energy_final},
+                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
+}
+
+}  // namespace
+
+void register_fit2d(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<Fit2dArgs>();
+  CLI::App* c = app.add_subcommand("fit2d", "2-D keypoints (T,22,3: u, v, confidence) + camera -> 3-D joints (T,22,3)");
+  c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
+  c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
+  c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
+  c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
+  add_common_options(c, o);
+  c->callback([a, &o] {
+    if (!is_batch_input(a->keypoints)) return run_fit2d(*a, o);
+    if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    // Per keypoint file X.npy: --init and --camera may be folders holding X.npy and X.json.
+    run_batch("fit2d", a->keypoints, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      Fit2dArgs b = *a;
+      const std::string s = stem_of(in);
+      b.keypoints = in, b.out = out;
+      if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
+      if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
+      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
+      if (!a->report.empty()) b.report = a->report + "/" + s;
+      run_fit2d(b, each);
+    });
+  });
+}
+
+void register_generate(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<GenerateArgs>();
+  CLI::App* c = app.add_subcommand("generate", "Roll out K motions of N frames from random plausible states (RMF-Integrator)");
+  c->add_option("--frames", a->frames, "Frames per motion (30 fps)")->capture_default_str();
+  c->add_option("--count", a->count, "Number of motions")->capture_default_str();
+  c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
+  c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_generate(*a, o); });
+}
+
+void register_inbetween(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<InbetweenArgs>();
+  CLI::App* c = app.add_subcommand("inbetween", "Fill frames START..END-1 of a motion (their values are ignored); all others are kept");
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--gap", a->gap, "START:END, the unknown frames (30 fps frame indices)")->required();
+  c->add_option("--out", a->out, "Canonical BVH with the gap filled")->required();
+  c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
+  c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
+      ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
+      ->capture_default_str();
+  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
+  add_common_options(c, o);
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_inbetween(*a, o);
+    if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
+    run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      InbetweenArgs b = *a;
+      b.in = in, b.out = out;
+      if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
+      run_inbetween(b, each);
+    });
+  });
+}
+
+void register_denoise(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<DenoiseArgs>();
+  CLI::App* c = app.add_subcommand("denoise", "Noisy 3-D joints (T,22,3) -> clean joints by test-time optimisation with the motion prior");
+  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")->required();
+  c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
+  c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
+  c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
+  c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
+  add_common_options(c, o);
+  c->callback([a, &o] {
+    if (!is_batch_input(a->in)) return run_denoise(*a, o);
+    if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
+    if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+      DenoiseArgs b = *a;
+      b.in = in, b.out = out;
+      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
+      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
+      run_denoise(b, each);
+    });
+  });
+}
+
+}  // namespace nrmf::cli

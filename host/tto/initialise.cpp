@@ -1,0 +1,140 @@
+// The tasks' shared initialisation (DESIGN §8 recipe): bone lengths as medians of measured bones,
+// per-frame Levenberg-Marquardt IK to (smoothed) joints, and foot contacts from the result.
+#include "host/tto/initialise.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "host/tto/smoothing.hpp"
+
+namespace nrmf::tto {
+
+using Eigen::Vector3d;
+
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames, const std::vector<double>& visibility) {
+  std::vector<double> out = s.bone_lengths();
+  for (int j = 1; j < s.size(); ++j) {
+    std::vector<double> d;
+    for (int t = 0; t < frames; ++t) {
+      const size_t a = size_t(t) * s.size() + j, b = size_t(t) * s.size() + s.parents[j];
+      if (visibility.empty() || (visibility[a] > 0 && visibility[b] > 0)) d.push_back((y[a] - y[b]).norm());
+    }
+    if (d.empty()) continue;
+    std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
+    out[j] = d[d.size() / 2];
+  }
+  out[0] = 0;
+  return out;
+}
+
+namespace {
+
+// Levenberg-Marquardt on one frame's root translation and 22 rotations, bones fixed; joint i's
+// residual is weighted by w[i] (null: all 1).
+void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& root, Quatd* rot, int iterations) {
+  const int J = s.size();
+  const FkJacobianLayout L{J};
+  double lambda = 1e-3;
+  auto residual = [&](const Vector3d& r, const Quatd* q, Eigen::VectorXd& e) {
+    std::vector<Vector3d> P(J);
+    forward_kinematics(s, 1, &r, q, P.data());
+    e.resize(3 * J);
+    for (int i = 0; i < J; ++i) e.segment<3>(3 * i) = (w ? std::sqrt(w[i]) : 1.0) * (P[i] - y[i]);
+    return 0.5 * e.squaredNorm();
+  };
+  Eigen::VectorXd e;
+  double cost = residual(root, rot, e);
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::MatrixXd Jf = position_jacobian(s, root, rot);
+    Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
+    if (w)
+      for (int i = 0; i < J; ++i) A.middleRows(3 * i, 3) *= std::sqrt(w[i]);
+    Eigen::MatrixXd H = A.transpose() * A;
+    const Eigen::VectorXd b = A.transpose() * e;
+    H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
+    const Eigen::VectorXd dx = -H.ldlt().solve(b);
+    std::vector<Quatd> q2(rot, rot + J);
+    for (int k = 0; k < J; ++k) q2[k] = so3::canonical_hemisphere(so3::plus(rot[k], Vector3d(dx.segment<3>(L.rotation(k)))));
+    const Vector3d r2 = root + dx.segment<3>(L.translation());
+    Eigen::VectorXd e2;
+    const double c2 = residual(r2, q2.data(), e2);
+    if (c2 < cost) {
+      std::copy(q2.begin(), q2.end(), rot);
+      root = r2, e = e2, cost = c2;
+      lambda = std::max(1e-6, lambda * 0.3);
+    } else {
+      lambda *= 10;
+    }
+  }
+}
+
+}  // namespace
+
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
+                                 const std::vector<double>& visibility, const std::vector<double>& bones,
+                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot) {
+  const int J = base.size();
+  Variables v;
+  v.base = base;
+  v.frames = T;
+  // Bones from the smoothed joints: a length measured between two noisy points is biased upward
+  // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
+  const std::vector<Vector3d> target = masked_gaussian_smooth(y, visibility, T, J, sigma);
+  v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility) : bones;
+  const Skeleton s = v.skeleton();
+  v.root.resize(T);
+  v.rot.assign(size_t(T) * J, Quatd::identity());
+  const double* w = visibility.empty() ? nullptr : visibility.data();
+  // The root starts at the pelvis when it is seen, else where the previous frame left it.
+  auto root_guess = [&](int t, int from) {
+    if (!w || w[size_t(t) * J] > 0) return target[size_t(t) * J];
+    if (from >= 0) return v.root[from];
+    Vector3d mean = Vector3d::Zero();
+    double n = 0;
+    for (int i = 0; i < J; ++i)
+      if (w[size_t(t) * J + i] > 0) mean += target[size_t(t) * J + i], n += 1;
+    return Vector3d(n > 0 ? Vector3d(mean / n) : Vector3d::Zero());
+  };
+  constexpr int kSegment = 32;
+  auto solve = [&](int t, int from, int iterations) {
+    if (from >= 0) std::copy_n(&v.rot[size_t(from) * J], J, &v.rot[size_t(t) * J]);
+    v.root[t] = root_guess(t, from);
+    ik_frame(s, &target[size_t(t) * J], w ? w + size_t(t) * J : nullptr, v.root[t], &v.rot[size_t(t) * J], iterations);
+  };
+  const int warm = std::min(T, int(warm_root.size()));
+  for (int t = 0; t < warm; ++t) {
+    v.root[t] = warm_root[t];
+    std::copy_n(&warm_rot[size_t(t) * J], J, &v.rot[size_t(t) * J]);
+  }
+  for (int t0 = warm; t0 < T; t0 += kSegment) solve(t0, t0 == warm ? warm - 1 : t0 - kSegment, 4 * ik_iterations);
+  const int segments = (T - warm + kSegment - 1) / kSegment;
+#pragma omp parallel for schedule(dynamic)
+  for (int k = 0; k < segments; ++k)
+    for (int t = warm + k * kSegment + 1; t < std::min(T, warm + (k + 1) * kSegment); ++t) solve(t, t - 1, ik_iterations);
+  return v;
+}
+
+std::vector<double> foot_contacts(const std::vector<Vector3d>& P, int T, double fps, double& floor) {
+  const int J = kCanonicalJoints;
+  std::vector<double> h;
+  for (int t = 0; t < T; ++t)
+    for (int j : kFootJoints) h.push_back(P[size_t(t) * J + j].y());
+  std::nth_element(h.begin(), h.begin() + long(h.size() / 50), h.end());
+  floor = h[h.size() / 50];
+  std::vector<double> c(size_t(T) * 4, 0.0);
+  for (int t = 0; t < T; ++t)
+    for (int f = 0; f < 4; ++f) {
+      const int j = kFootJoints[f];
+      const Vector3d& p = P[size_t(t) * J + j];
+      const Vector3d& q = P[size_t(std::min(t + 1, T - 1)) * J + j];
+      const Vector3d& o = P[size_t(std::max(t - 1, 0)) * J + j];
+      Vector3d d = q - o;
+      d.y() = 0;
+      const double speed = d.norm() * fps / std::max(1, std::min(t + 1, T - 1) - std::max(t - 1, 0));
+      c[size_t(t) * 4 + f] = p.y() - floor < 0.05 && speed < 0.5 ? 1.0 : 0.0;
+    }
+  return c;
+}
+
+}  // namespace nrmf::tto

@@ -1,0 +1,26 @@
+// The tasks' shared initialisation (DESIGN §8 recipe): median bone lengths, per-frame
+// Levenberg-Marquardt IK on the FK Jacobian, and foot contacts of the initial motion (denoise and
+// fit2d start here).
+#pragma once
+
+#include <vector>
+
+#include "host/tto/energies.hpp"
+
+namespace nrmf::tto {
+
+// The shared initialisation: bones from the smoothed joints, then per-frame IK to them. With a
+// visibility mask (T x 22, may be empty) only seen joints are smoothed, measured and fitted.
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
+                                 const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
+                                 const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {});
+
+// Contact weights (frames x 4, kFootJoints) and the floor height of a motion's joints (Y up).
+std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, int frames, double fps, double& floor);
+
+// Bone lengths as medians over frames of the distances between each joint and its parent; over
+// the frames where both are seen when a mask is given, the base skeleton's length where never.
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
+                                        const std::vector<double>& visibility = {});
+
+}  // namespace nrmf::tto
