@@ -12,6 +12,7 @@
 
 #include "host/fields/model.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/vulkan/evaluator_vulkan.hpp"
 
@@ -127,9 +128,28 @@ void BM_Project_cpu(benchmark::State& s) { project(s, 1); }
 void BM_Project_vulkan(benchmark::State& s) { project(s, 2); }
 
 // 16 independent chains of 16-float FMAs per thread on every core: the fp32 peak the field
-// kernels are measured against (2 flops per lane per FMA).
+// kernels are measured against (2 flops per lane per FMA). AVX-512 code in a portable build, so
+// only this function is compiled for it and it runs only where the CPU has it.
 typedef float Lanes __attribute__((vector_size(64)));
+__attribute__((target("avx512f,fma"))) float fma_chains(long steps) {
+  constexpr int kChains = 16;
+  Lanes a[kChains], b = Lanes{} + 0.999f, c = Lanes{} + 1e-4f;
+  for (int i = 0; i < kChains; ++i) a[i] = Lanes{} + float(i) * 1e-3f;
+  for (long it = 0; it < steps; ++it) {
+#pragma GCC unroll 16
+    for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c;
+    asm volatile("" : "+v"(b));
+  }
+  float sum = 0;
+  for (int i = 0; i < kChains; ++i) sum += a[i][0];
+  return sum;
+}
+
 void BM_Peak_FMA(benchmark::State& state) {
+  if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("fma")) {
+    state.SkipWithError("the peak is measured with AVX-512 FMAs; this CPU has none");
+    return;
+  }
   constexpr int kChains = 16;
   const long steps = 2000000;
   int threads = 1;
@@ -138,14 +158,7 @@ void BM_Peak_FMA(benchmark::State& state) {
     {
 #pragma omp single
       threads = omp_get_num_threads();
-      Lanes a[kChains], b = Lanes{} + 0.999f, c = Lanes{} + 1e-4f;
-      for (int i = 0; i < kChains; ++i) a[i] = Lanes{} + float(i) * 1e-3f;
-      for (long it = 0; it < steps; ++it) {
-#pragma GCC unroll 16
-        for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c;
-        asm volatile("" : "+v"(b));
-      }
-      for (int i = 0; i < kChains; ++i) benchmark::DoNotOptimize(a[i]);
+      benchmark::DoNotOptimize(fma_chains(steps));
     }
   }
   const double flops = double(steps) * kChains * 16 * 2 * threads;
@@ -189,6 +202,7 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   vulkan();
+  benchmark::AddCustomContext("cpu_kernel", nrmf::mlp::tiled_kernel_isa());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -29,7 +29,7 @@ add_library(nrmf_kernels STATIC
   mlp/field_net.cpp
   mlp/evaluator_reference.cpp
   mlp/evaluator_eigen.cpp
-  mlp/evaluator_tiled.cpp
+  mlp/evaluator_dispatch.cpp
   projection/rmf_grad.cpp
   projection/rmf_integrator.cpp
   vulkan/context.cpp
@@ -39,3 +39,28 @@ add_library(nrmf_kernels STATIC
 )
 target_include_directories(nrmf_kernels PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrmf_kernels PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX Vulkan::Vulkan)
+
+# The register-tiled kernel once per instruction set, chosen at run time (mlp/evaluator_dispatch.cpp).
+# Its own code has internal linkage; the std:: inline functions it instantiates are shared COMDAT
+# copies, and the linker keeps the first one it loads: the generic variant comes first (and every
+# other translation unit is generic too), so no AVX instruction leaks into code a plain CPU runs.
+if(NRMF_NATIVE)
+  set(NRMF_TILED_ISAS native)
+  target_compile_definitions(nrmf_kernels PRIVATE NRMF_TILED_NATIVE)
+else()
+  set(NRMF_TILED_ISAS generic avx2 avx512)
+endif()
+# -Wno-psabi: the 64-byte vectors of the narrower variants pass between functions with internal
+# linkage only, so the ABI note GCC gives for them concerns no call across translation units.
+set(tiled_flags_native -Wno-psabi)
+set(tiled_flags_generic -Wno-psabi)
+set(tiled_flags_avx2 -march=x86-64-v3 -Wno-psabi)
+set(tiled_flags_avx512 -march=x86-64-v4)
+foreach(isa ${NRMF_TILED_ISAS})
+  add_library(nrmf_tiled_${isa} OBJECT mlp/evaluator_tiled.cpp)
+  target_compile_definitions(nrmf_tiled_${isa} PRIVATE NRMF_ISA=${isa})
+  target_compile_options(nrmf_tiled_${isa} PRIVATE ${tiled_flags_${isa}})
+  target_include_directories(nrmf_tiled_${isa} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(nrmf_tiled_${isa} PRIVATE Eigen3::Eigen OpenMP::OpenMP_CXX)
+  target_sources(nrmf_kernels PRIVATE $<TARGET_OBJECTS:nrmf_tiled_${isa}>)
+endforeach()

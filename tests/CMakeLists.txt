@@ -1,39 +1,64 @@
-# One GoogleTest executable per module folder (DESIGN §5), labelled by backend.
+# One GoogleTest executable per module folder (DESIGN §5), labelled by backend (cpu, vulkan) and,
+# for the end-to-end runs that take seconds each, slow (ctest -LE slow skips them).
 include(GoogleTest)
+
+# Tests that run whole commands or trainings (2.5-10 s each on two cores).
+set(NRMF_SLOW_TESTS
+  Cli.DemoWritesReport Cli.InbetweenFillsTheGapAndKeepsTheRest Cli.Fit2dImprovesAJitteryInitialisation Cli.DenoiseCleansNoisyJoints
+  Interrupt.KilledTrainingResumesToTheSameModel Interrupt.KilledWritesLeaveTheOldOrTheCompleteFile
+  Trainer.LearnsDeterministicallyAndResumesExactly Denoise.WindowsBlendWithoutSeams
+  VulkanTest.LargeBatchGuardsTheLoopLimit VulkanTest.TasksRunOnTheDeviceLikeOnTheCpu)
+string(JOIN ":" slow_filter ${NRMF_SLOW_TESTS})
+
+# Registers a test executable's tests: those matching `vulkan_filter` under the vulkan label, the
+# slow ones with the slow label as well, the rest as cpu.
+function(nrmf_discover target label vulkan_filter)
+  if(vulkan_filter)
+    gtest_discover_tests(${target} TEST_FILTER "${vulkan_filter}:-${slow_filter}" PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${target} TEST_FILTER "-${vulkan_filter}:${slow_filter}" PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${target} TEST_FILTER "-${slow_filter}" PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  endif()
+  gtest_discover_tests(${target} TEST_FILTER "${slow_filter}" PROPERTIES LABELS "${label};slow" DISCOVERY_TIMEOUT 60)
+endfunction()
 
 add_executable(test_kernels
   kernels/test_so3.cpp
   kernels/test_skeleton.cpp
   kernels/test_mlp.cpp
+  kernels/test_parity.cpp
   kernels/test_projection.cpp
 )
+target_include_directories(test_kernels PRIVATE support)
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)
-gtest_discover_tests(test_kernels PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
+nrmf_discover(test_kernels cpu "*Vulkan*")
 
 add_executable(test_host
-  host/test_bvh.cpp
-  host/test_npy.cpp
-  host/test_import.cpp
-  host/test_states.cpp
-  host/test_dataset.cpp
-  host/test_fields.cpp
-  host/test_projection.cpp
-  host/test_tto.cpp
-  host/test_cli.cpp
-  host/test_robustness.cpp
-  host/test_amass.cpp
-  host/test_report.cpp
+  host/io/test_bvh.cpp
+  host/io/test_npy.cpp
+  host/import/test_import.cpp
+  host/import/test_amass.cpp
+  host/motion/test_states.cpp
+  host/dataset/test_dataset.cpp
+  host/fields/test_fields.cpp
+  host/fields/test_projection.cpp
+  host/tto/test_tto.cpp
+  host/cli/test_cli.cpp
+  host/cli/test_robustness.cpp
+  host/report/test_report.cpp
 )
+target_include_directories(test_host PRIVATE support)
 target_link_libraries(test_host PRIVATE nrmf_host GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(test_host PRIVATE
   NRMF_TEST_DATA="${NRMF_DEFAULT_DATA}"
   NRMF_BINARY="$<TARGET_FILE:nrmf>"
   NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_host nrmf)
-gtest_discover_tests(test_host PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
+nrmf_discover(test_host cpu "")
 
 add_executable(test_vulkan vulkan/test_vulkan.cpp)
+target_include_directories(test_vulkan PRIVATE support)
 target_link_libraries(test_vulkan PRIVATE nrmf_host GTest::gtest_main)
 target_compile_definitions(test_vulkan PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" NRMF_BINARY="$<TARGET_FILE:nrmf>")
 add_dependencies(test_vulkan nrmf)
-gtest_discover_tests(test_vulkan PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)
+nrmf_discover(test_vulkan vulkan "")

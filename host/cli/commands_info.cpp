@@ -6,6 +6,7 @@
 
 #include "host/cli/cli.hpp"
 #include "host/fields/model.hpp"
+#include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/vulkan/context.hpp"
 #include "kernels/error.hpp"
 
@@ -20,7 +21,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
     const std::string data = default_data_dir();
     std::error_code ec;
     std::printf("nrmf %s\n", NRMF_VERSION);
-    std::printf("backends:\n  cpu     available (OpenMP, %d threads)\n", omp_get_max_threads());
+    std::printf("backends:\n  cpu     available (OpenMP, %d threads; field kernel: %s)\n", omp_get_max_threads(), mlp::tiled_kernel_isa());
     nlohmann::json devices = nlohmann::json::array();
     try {
       const auto devs = vk::list_devices();
@@ -54,7 +55,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
     }
     std::printf("data:  %s (%s)\n", data.c_str(), std::filesystem::is_directory(data, ec) ? "present" : "not found");
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
-    write_metrics(o, {{"command", "info"}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
+    write_metrics(o, {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
   });
 }
 

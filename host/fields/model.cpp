@@ -21,7 +21,10 @@ std::string layer_name(const std::string& g, const char* part, int i) {
 
 std::string join(const std::vector<int>& v) {
   std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ',';
+    s += std::to_string(v[i]);
+  }
   return s;
 }
 
@@ -157,7 +160,10 @@ void save_model(const Model& m, const std::string& path) {
     h.set_attr("/", "provenance", m.provenance.dump());
     h.create_group("/skeleton");
     std::string names;
-    for (size_t j = 0; j < m.skeleton.names.size(); ++j) names += (j ? "," : "") + m.skeleton.names[j];
+    for (size_t j = 0; j < m.skeleton.names.size(); ++j) {
+      if (j) names += ',';
+      names += m.skeleton.names[j];
+    }
     h.set_attr("/skeleton", "names", names);
     h.write("/skeleton/parents", std::vector<int64_t>(m.skeleton.parents.begin(), m.skeleton.parents.end()), {m.skeleton.size()});
     std::vector<double> off;

@@ -19,7 +19,10 @@ long Array::size() const {
 
 std::string shape_string(const std::vector<long>& shape) {
   std::string s = "(";
-  for (size_t i = 0; i < shape.size(); ++i) s += (i ? "," : "") + (shape[i] < 0 ? std::string("*") : std::to_string(shape[i]));
+  for (size_t i = 0; i < shape.size(); ++i) {
+    if (i) s += ',';
+    s += (shape[i] < 0 ? std::string("*") : std::to_string(shape[i]));
+  }
   return s + ")";
 }
 
@@ -177,7 +180,10 @@ std::string index_string(const std::vector<long>& shape, size_t flat) {
     flat = shape[d] ? flat / size_t(shape[d]) : 0;
   }
   std::string s = "[";
-  for (size_t d = 0; d < idx.size(); ++d) s += (d ? "," : "") + std::to_string(idx[d]);
+  for (size_t d = 0; d < idx.size(); ++d) {
+    if (d) s += ',';
+    s += std::to_string(idx[d]);
+  }
   s += "]";
   // Joint arrays are (T, J, C) or (K, T, J, C): name the frame and joint a user looks for.
   if (idx.size() == 3) s += " (frame " + std::to_string(idx[0]) + ", joint " + std::to_string(idx[1]) + ")";

@@ -130,7 +130,10 @@ std::string line_plot(const std::string& title, const std::string& x_label, cons
         pen = false;
         continue;
       }
-      d += (pen ? "L" : "M") + px(map_x(double(i))) + "," + px(f.map_y(se.values[i]));
+      d += pen ? 'L' : 'M';
+      d += px(map_x(double(i)));
+      d += ',';
+      d += px(f.map_y(se.values[i]));
       pen = true;
     }
     if (!d.empty()) s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\" stroke-width=\"1.5\"/>";

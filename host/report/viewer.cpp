@@ -13,9 +13,15 @@ namespace {
 // Millimetre precision keeps a 10-second clip with three skeletons near 0.5 MB.
 std::string scene_json(const Scene& s) {
   std::string o = "{\"fps\":" + std::to_string(s.fps) + ",\"parents\":[";
-  for (size_t j = 0; j < s.parents.size(); ++j) o += (j ? "," : "") + std::to_string(s.parents[j]);
+  for (size_t j = 0; j < s.parents.size(); ++j) {
+    if (j) o += ',';
+    o += std::to_string(s.parents[j]);
+  }
   o += "],\"feet\":[";
-  for (size_t j = 0; j < s.feet.size(); ++j) o += (j ? "," : "") + std::to_string(s.feet[j]);
+  for (size_t j = 0; j < s.feet.size(); ++j) {
+    if (j) o += ',';
+    o += std::to_string(s.feet[j]);
+  }
   o += "],\"tracks\":[";
   char b[64];
   for (size_t k = 0; k < s.tracks.size(); ++k) {

@@ -2,6 +2,9 @@
 // chunks of up to 48 samples, every dense layer one register-tiled loop (8 outputs x 3 vectors of
 // 16 samples, weights broadcast from their row-major storage) with bias and Softplus fused.
 // Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
+// Compiled once per instruction set (NRMF_ISA: avx512, avx2, generic or native; kernels/CMakeLists.txt)
+// and chosen at run time by evaluator_dispatch.cpp; everything here has internal linkage but the
+// one entry point in nrmf::mlp::isa_<NRMF_ISA>.
 #include <omp.h>
 #include <immintrin.h>
 
@@ -110,7 +113,9 @@ inline V16 exp_nonpositive(V16 x) {
 // 1 / x for x in [1, 6]: the 14-bit hardware estimate and one Newton step where AVX-512 exists.
 inline V16 reciprocal(V16 x) {
 #ifdef __AVX512F__
-  const V16 r = (V16)_mm512_rcp14_ps((__m512)x);  // vector casts keep the bits
+  // The zero-masked form: the plain one starts from _mm512_undefined_ps, which GCC 12 reports as
+  // maybe-uninitialized (GCC bug 105593); every lane is computed either way.
+  const V16 r = (V16)_mm512_maskz_rcp14_ps(0xFFFF, (__m512)x);  // vector casts keep the bits
   return r * (2.0f - x * r);
 #else
   return 1.0f / x;
@@ -293,6 +298,12 @@ class TiledEvaluator final : public FieldEvaluator {
 
 }  // namespace
 
-std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
-
 }  // namespace nrmf::mlp
+
+#define NRMF_CAT2(a, b) a##b
+#define NRMF_CAT(a, b) NRMF_CAT2(a, b)
+namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA) {
+
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
+
+}  // namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA)

@@ -6,14 +6,16 @@
 namespace nrmf::vk {
 
 Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
-  VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  VkBufferCreateInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   bi.size = bytes;
   bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
   bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   check(vkCreateBuffer(c.device(), &bi, nullptr, &buffer_), "vkCreateBuffer");
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(c.device(), buffer_, &req);
-  VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  VkMemoryAllocateInfo ai{};
+  ai.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   ai.allocationSize = req.size;
   ai.memoryTypeIndex = c.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
   const VkResult r = vkAllocateMemory(c.device(), &ai, nullptr, &memory_);
@@ -24,7 +26,8 @@ Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
   check(vkBindBufferMemory(c.device(), buffer_, memory_, 0), "vkBindBufferMemory");
   check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
   // The layer shaders fetch RGBA32F texels (shaders/layer_tile.glsl); a mandatory format for texel buffers.
-  VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  VkBufferViewCreateInfo vi{};
+  vi.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
   vi.buffer = buffer_;
   vi.format = VK_FORMAT_R32G32B32A32_SFLOAT;
   vi.range = bytes / 16 * 16;
@@ -42,24 +45,28 @@ Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, const 
                    const std::string& name)
     : c_(c) {
   try {
-    VkShaderModuleCreateInfo si{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    VkShaderModuleCreateInfo si{};
+    si.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
     si.codeSize = words * 4;
     si.pCode = spirv;
     check(vkCreateShaderModule(c.device(), &si, nullptr, &module_), ("vkCreateShaderModule " + name).c_str());
     std::vector<VkDescriptorSetLayoutBinding> b(bindings.size());
     for (size_t i = 0; i < b.size(); ++i) b[i] = {uint32_t(i), bindings[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-    VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    VkDescriptorSetLayoutCreateInfo li{};
+    li.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
     li.bindingCount = uint32_t(b.size());
     li.pBindings = b.data();
     check(vkCreateDescriptorSetLayout(c.device(), &li, nullptr, &set_layout_), "vkCreateDescriptorSetLayout");
     VkPushConstantRange pr{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
-    VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    VkPipelineLayoutCreateInfo pli{};
+    pli.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
     pli.setLayoutCount = 1;
     pli.pSetLayouts = &set_layout_;
     pli.pushConstantRangeCount = push_bytes ? 1 : 0;
     pli.pPushConstantRanges = &pr;
     check(vkCreatePipelineLayout(c.device(), &pli, nullptr, &layout_), "vkCreatePipelineLayout");
-    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    VkComputePipelineCreateInfo ci{};
+    ci.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
     ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module_, "main", nullptr};
     ci.layout = layout_;
     check(vkCreateComputePipelines(c.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), ("vkCreateComputePipelines " + name).c_str());

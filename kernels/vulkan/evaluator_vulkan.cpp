@@ -88,8 +88,10 @@ struct VulkanFieldEvaluator::Impl {
   Impl(const mlp::FieldNet& n, Context& c, FieldKind k) : net(n), ctx(c), kind(k) {
     const auto& s = n.spec;
     // The layer shaders hand weights across a subgroup by shuffles from lanes 0-7 (layer_tile.glsl).
-    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
-    VkPhysicalDeviceProperties2 props{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    VkPhysicalDeviceSubgroupProperties sg{};
+    sg.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES;
+    VkPhysicalDeviceProperties2 props{};
+    props.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
     props.pNext = &sg;
     vkGetPhysicalDeviceProperties2(ctx.physical(), &props);
     if (sg.subgroupSize < 8 || !(sg.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT) || !(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT))
@@ -147,13 +149,15 @@ struct VulkanFieldEvaluator::Impl {
     motion_step = make("motion_step", 9 * 4);
 
     VkDescriptorPoolSize ps[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}, {VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, 2}};
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    VkDescriptorPoolCreateInfo pi{};
+    pi.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     pi.maxSets = 1;
     pi.poolSizeCount = 2;
     pi.pPoolSizes = ps;
     check(vkCreateDescriptorPool(ctx.device(), &pi, nullptr, &dpool), "vkCreateDescriptorPool");
     VkDescriptorSetLayout sl = dense_f->set_layout();
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    VkDescriptorSetAllocateInfo ai{};
+    ai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     ai.descriptorPool = dpool;
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &sl;
@@ -162,7 +166,8 @@ struct VulkanFieldEvaluator::Impl {
     const VkBufferView views[2] = {params->texel_view(), work->texel_view()};
     VkWriteDescriptorSet wr[3];
     for (int i = 0; i < 3; ++i) {
-      wr[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      wr[i] = {};
+      wr[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
       wr[i].dstSet = set;
       wr[i].dstBinding = uint32_t(i);
       wr[i].descriptorCount = 1;
@@ -171,15 +176,18 @@ struct VulkanFieldEvaluator::Impl {
       else wr[i].pTexelBufferView = &views[i - 1];
     }
     vkUpdateDescriptorSets(ctx.device(), 3, wr, 0, nullptr);
-    VkCommandBufferAllocateInfo ci{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    VkCommandBufferAllocateInfo ci{};
+    ci.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
     ci.commandPool = ctx.command_pool();
     ci.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     ci.commandBufferCount = 1;
     check(vkAllocateCommandBuffers(ctx.device(), &ci, &cmd), "vkAllocateCommandBuffers");
-    VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    VkFenceCreateInfo fi{};
+    fi.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
     check(vkCreateFence(ctx.device(), &fi, nullptr, &fence), "vkCreateFence");
     if (ctx.timestamps_supported()) {
-      VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+      VkQueryPoolCreateInfo qi{};
+      qi.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
       qi.queryType = VK_QUERY_TYPE_TIMESTAMP;
       qi.queryCount = 2;
       check(vkCreateQueryPool(ctx.device(), &qi, nullptr, &queries), "vkCreateQueryPool");
@@ -208,7 +216,8 @@ struct VulkanFieldEvaluator::Impl {
 
   void begin() {
     check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
-    VkCommandBufferBeginInfo b{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    VkCommandBufferBeginInfo b{};
+    b.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     b.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     check(vkBeginCommandBuffer(cmd, &b), "vkBeginCommandBuffer");
     if (queries) {
@@ -220,7 +229,8 @@ struct VulkanFieldEvaluator::Impl {
   void submit() {
     if (queries) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries, 1);
     check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    VkSubmitInfo si{};
+    si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
     si.commandBufferCount = 1;
     si.pCommandBuffers = &cmd;
     check(vkQueueSubmit(ctx.queue(), 1, &si, fence), "vkQueueSubmit");
@@ -239,7 +249,8 @@ struct VulkanFieldEvaluator::Impl {
     vkCmdPushConstants(cmd, p.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, uint32_t(push.size() * 4), push.data());
     vkCmdDispatch(cmd, gx, gy, 1);
     // Every dispatch reads what the previous ones wrote.
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    VkMemoryBarrier mb{};
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);

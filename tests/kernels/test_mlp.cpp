@@ -1,30 +1,18 @@
-// Field network kernels: fast vs reference on values and gradients (batches 1, 7, 1000), and the
+// Field network kernels: layout, parameter gradients of the CPU paths against the reference, and the
 // reference's input and parameter gradients against central finite differences in double.
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "kernels/mlp/evaluator.hpp"
+#include "random_net.hpp"
 
 using namespace nrmf::mlp;
 
 namespace {
 
-FieldNet test_net(int in_dim, uint64_t seed) {
-  FieldNetSpec s;
-  s.parents = modelled_parents();
-  s.in_dim = in_dim;
-  s.beta = 20.0f;  // softer than the default so finite differences see a smooth function
-  FieldNet n = FieldNet::create(s, seed);
-  std::mt19937 rng(seed + 1);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f), sc(0.5f, 2.0f);
-  for (auto& m : n.input_mean) m = u(rng);
-  for (auto& c : n.input_scale) c = sc(rng);
-  // Non-zero biases so no layer sits exactly at the softplus kink.
-  for (const auto& v : n.dec)
-    for (int o = 0; o < v.out; ++o) n.params[v.b + o] = u(rng) * 0.1f;
-  return n;
-}
+// Softer than the default (beta 20) so finite differences see a smooth function.
+FieldNet test_net(int in_dim, uint64_t seed) { return nrmf::test::random_net(in_dim, seed, 20.0f); }
 
 std::vector<float> inputs(const FieldNet& n, int batch, uint64_t seed) {
   std::mt19937 rng(seed);
@@ -33,8 +21,6 @@ std::vector<float> inputs(const FieldNet& n, int batch, uint64_t seed) {
   for (auto& v : x) v = g(rng);
   return x;
 }
-
-double rel(double a, double b, double floor) { return std::abs(a - b) / std::max(floor, std::abs(b)); }
 
 }  // namespace
 
@@ -50,38 +36,16 @@ TEST(Mlp, LayoutAndParameterCount) {
   EXPECT_EQ(s.parents[3], 0);    // left_knee's parent is left_hip
 }
 
-TEST(Mlp, FastMatchesReference) {
+// Training's parameter gradients (the Eigen path behind every CPU evaluator) against the
+// reference; values and input gradients of every backend are in test_parity.cpp.
+TEST(Mlp, ParameterGradientsMatchReference) {
   for (int in_dim : {4, 7, 10}) {
     const FieldNet n = test_net(in_dim, 7 + in_dim);
     auto ref = make_reference_evaluator(n);
     auto fast = make_fast_evaluator(n);
-    for (int batch : {1, 7, 16, 17, 47, 48, 49, 64, 97, 1000}) {
+    for (int batch : {1, 7, 97, 1000}) {
       const auto x = inputs(n, batch, 100 + batch);
-      const int D = n.spec.input_size();
-      std::vector<float> fr(batch), ff(batch), gr(size_t(batch) * D), gf(size_t(batch) * D);
-      ref->forward_grad(x.data(), batch, fr.data(), gr.data());
-      fast->forward_grad(x.data(), batch, ff.data(), gf.data());
-      for (int i = 0; i < batch; ++i) EXPECT_LT(rel(ff[i], fr[i], 1e-3), 1e-5) << "batch " << batch << " sample " << i;
-      // Gradients: each sample's gradient vector within 1e-5 of the reference relative to its norm
-      // (float32 sums over 256-wide layers), and no element off by more than 1e-4 of that norm.
-      double worst = 0, worst_elem = 0;
-      for (int i = 0; i < batch; ++i) {
-        double d2 = 0, r2 = 0, de = 0;
-        for (int k = 0; k < D; ++k) {
-          const double d = gf[size_t(i) * D + k] - gr[size_t(i) * D + k];
-          d2 += d * d;
-          r2 += double(gr[size_t(i) * D + k]) * gr[size_t(i) * D + k];
-          de = std::max(de, std::abs(d));
-        }
-        worst = std::max(worst, std::sqrt(d2 / std::max(r2, 1e-30)));
-        worst_elem = std::max(worst_elem, de / std::sqrt(std::max(r2, 1e-30)));
-      }
-      EXPECT_LT(worst, 1e-5) << "in_dim " << in_dim << " batch " << batch;
-      EXPECT_LT(worst_elem, 1e-4) << "in_dim " << in_dim << " batch " << batch;
-      std::vector<float> fo(batch);
-      fast->forward(x.data(), batch, fo.data());
-      for (int i = 0; i < batch; ++i) EXPECT_EQ(fo[i], ff[i]);
-
+      std::vector<float> fr(batch), ff(batch);
       std::vector<float> seed(batch);
       for (int i = 0; i < batch; ++i) seed[i] = (i % 3 == 0 ? -0.5f : 1.0f) / batch;
       std::vector<float> pr(n.param_count(), 0.0f), pf(n.param_count(), 0.0f);
@@ -92,6 +56,7 @@ TEST(Mlp, FastMatchesReference) {
         d2 += double(pf[k] - pr[k]) * (pf[k] - pr[k]);
         r2 += double(pr[k]) * pr[k];
       }
+      // float32 sums over the batch and 256-wide layers: about 1e-6 relative, tenfold margin.
       EXPECT_LT(std::sqrt(d2 / r2), 1e-5) << "param grads, in_dim " << in_dim << " batch " << batch;
     }
   }

@@ -1,6 +1,6 @@
-// Vulkan backend parity on the available device (lavapipe in CI) against the CPU reference and
-// the fast path: values, input gradients, the loop-limit guard batch (>= 65536) and a device
-// projection loop; device selection errors and a device whose subgroups are too narrow.
+// The Vulkan backend on the available device (lavapipe in CI) beyond the parity sweep of
+// tests/kernels/test_parity.cpp: the loop-limit guard batch (>= 65536), the device projection
+// loops, tasks on the device, device selection errors and a device whose subgroups are too narrow.
 // Validation is on and any validation error fails.
 // No device: a failure in CI (CI set), a visible skip elsewhere.
 #include <gtest/gtest.h>
@@ -18,6 +18,7 @@
 #include "kernels/mlp/evaluator.hpp"
 #include "host/fields/backend.hpp"
 #include "kernels/projection/rmf_grad.hpp"
+#include "random_net.hpp"
 #include "kernels/vulkan/evaluator_vulkan.hpp"
 
 using namespace nrmf;
@@ -48,34 +49,8 @@ class VulkanTest : public ::testing::Test {
   std::unique_ptr<vk::Context> ctx_;
 };
 
-mlp::FieldNet random_net(int in_dim, uint64_t seed) {
-  mlp::FieldNetSpec s;
-  s.parents = mlp::modelled_parents();
-  s.in_dim = in_dim;
-  mlp::FieldNet n = mlp::FieldNet::create(s, seed);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-0.2f, 0.2f), sc(0.5f, 2.0f);
-  for (auto& m : n.input_mean) m = u(rng);
-  for (auto& c : n.input_scale) c = sc(rng);
-  for (const auto& v : n.dec)
-    for (int o = 0; o < v.out; ++o) n.params[v.b + o] = u(rng) * 0.1f;
-  return n;
-}
-
-std::vector<float> quaternion_inputs(const mlp::FieldNet& n, int batch, uint64_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g(0, 0.5);
-  const int I = n.spec.in_dim;
-  std::vector<float> x(size_t(batch) * n.spec.input_size());
-  for (int i = 0; i < batch; ++i)
-    for (int j = 0; j < J; ++j) {
-      float* o = &x[(size_t(i) * J + j) * I];
-      const Quatd q = so3::canonical_hemisphere(so3::exp_quat(Vector3d(g(rng), g(rng), g(rng))));
-      o[0] = float(q.w), o[1] = float(q.x), o[2] = float(q.y), o[3] = float(q.z);
-      for (int k = 4; k < I; ++k) o[k] = float(g(rng) * 0.05);
-    }
-  return x;
-}
+mlp::FieldNet random_net(int in_dim, uint64_t seed) { return test::random_net(in_dim, seed); }
+std::vector<float> quaternion_inputs(const mlp::FieldNet& n, int batch, uint64_t seed) { return test::field_inputs(n, batch, seed); }
 
 // Values within `vt` relative (floor 1e-3), gradients within `gt` of each sample's gradient norm
 // per element and gt/10 on average.
@@ -148,24 +123,6 @@ TEST_F(VulkanTest, NarrowSubgroupsAreAClearError) {
   EXPECT_NE(text.find("nrmf: error: vulkan: "), std::string::npos) << text;
   EXPECT_NE(text.find("lacks compute subgroup shuffles over at least 8 lanes (has 4)"), std::string::npos) << text;
   EXPECT_FALSE(std::filesystem::exists(out));
-}
-
-TEST_F(VulkanTest, MatchesReferenceOnValuesAndGradients) {
-  for (int in_dim : {4, 7, 10}) {
-    const mlp::FieldNet n = random_net(in_dim, 11 + in_dim);
-    auto ref = mlp::make_reference_evaluator(n);
-    vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
-    const int D = n.spec.input_size();
-    for (int batch : {1, 63, 64, 1000}) {
-      const auto x = quaternion_inputs(n, batch, 100 + batch);
-      std::vector<float> fr(batch), gr(size_t(batch) * D), f(batch), g(size_t(batch) * D), f2(batch);
-      ref->forward_grad(x.data(), batch, fr.data(), gr.data());
-      vke.forward_grad(x.data(), batch, f.data(), g.data());
-      vke.forward(x.data(), batch, f2.data());
-      expect_parity(f, fr, g, gr, D, 1e-4, 1e-3, "in_dim " + std::to_string(in_dim) + " batch " + std::to_string(batch));
-      for (int i = 0; i < batch; ++i) EXPECT_EQ(f2[i], f[i]);
-    }
-  }
 }
 
 TEST_F(VulkanTest, LargeBatchGuardsTheLoopLimit) {

@@ -366,7 +366,9 @@ TEST(Cli, DocsListEveryFlag) {
       size_t e = p + 2;
       while (e < help.size() && (std::isalnum(static_cast<unsigned char>(help[e])) || help[e] == '-')) ++e;
       const std::string flag = help.substr(p, e - p);
-      if (flag.size() > 2) EXPECT_NE(section.find(flag), std::string::npos) << c << ": " << flag << " is not in docs/cli.md";
+      if (flag.size() > 2) {
+        EXPECT_NE(section.find(flag), std::string::npos) << c << ": " << flag << " is not in docs/cli.md";
+      }
       p = e;
     }
   }

@@ -396,7 +396,9 @@ TEST(Interrupt, KilledWritesLeaveTheOldOrTheCompleteFile) {
     const std::string now = io::read_file(out);
     EXPECT_TRUE(now == old_bytes || now == new_bytes) << "trial " << trial << ": a partial file of " << now.size() << " bytes";
     // SIGINT and SIGTERM clean up after themselves; SIGKILL cannot, and leaves only a .tmp file.
-    if (sig != SIGKILL) EXPECT_FALSE(has_temp(dir)) << "trial " << trial << " left a temporary file";
+    if (sig != SIGKILL) {
+      EXPECT_FALSE(has_temp(dir)) << "trial " << trial << " left a temporary file";
+    }
     remove_temps(dir);
   }
   EXPECT_EQ(mid_write, 3) << "the kills meant to land mid-write did not";

@@ -1,0 +1,52 @@
+// make_fast_evaluator: the register-tiled variant this CPU can run (evaluator_dispatch.hpp).
+#include "kernels/mlp/evaluator_dispatch.hpp"
+
+#include <string_view>
+
+namespace nrmf::mlp {
+
+#ifdef NRMF_TILED_NATIVE
+namespace isa_native {
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+}
+const char* tiled_kernel_isa() { return "native"; }
+std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return isa_native::make_tiled_evaluator(net); }
+#else
+namespace isa_avx512 {
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+}
+namespace isa_avx2 {
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+}
+namespace isa_generic {
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+}
+
+namespace {
+
+// x86-64-v4's and x86-64-v3's defining features (the -march levels the variants are built for).
+const char* detect() {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512cd"))
+    return "avx512";
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2")) return "avx2";
+  return "generic";
+}
+
+}  // namespace
+
+const char* tiled_kernel_isa() {
+  static const char* isa = detect();
+  return isa;
+}
+
+std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) {
+  const std::string_view isa = tiled_kernel_isa();
+  if (isa == "avx512") return isa_avx512::make_tiled_evaluator(net);
+  if (isa == "avx2") return isa_avx2::make_tiled_evaluator(net);
+  return isa_generic::make_tiled_evaluator(net);
+}
+#endif
+
+}  // namespace nrmf::mlp
