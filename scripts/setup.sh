@@ -19,5 +19,6 @@ if [ "${1:-}" != "--no-install" ]; then
   $SUDO apt-get update -q
   $SUDO apt-get install -y -q --no-install-recommends "${PACKAGES[@]}"
 fi
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+# CI builds with warnings as errors (NRMF_WERROR); a user's build only reports them.
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DNRMF_WERROR="${CI:+ON}"
 cmake --build build -j"$(nproc)"

@@ -2,24 +2,15 @@
 # for the end-to-end runs that take seconds each, slow (ctest -LE slow skips them).
 include(GoogleTest)
 
-# Tests that run whole commands or trainings (2.5-10 s each on two cores).
-set(NRMF_SLOW_TESTS
-  Cli.DemoWritesReport Cli.InbetweenFillsTheGapAndKeepsTheRest Cli.Fit2dImprovesAJitteryInitialisation Cli.DenoiseCleansNoisyJoints
-  Interrupt.KilledTrainingResumesToTheSameModel Interrupt.KilledWritesLeaveTheOldOrTheCompleteFile
-  Trainer.LearnsDeterministicallyAndResumesExactly Denoise.WindowsBlendWithoutSeams
-  VulkanTest.LargeBatchGuardsTheLoopLimit VulkanTest.TasksRunOnTheDeviceLikeOnTheCpu)
-string(JOIN ":" slow_filter ${NRMF_SLOW_TESTS})
-
-# Registers a test executable's tests: those matching `vulkan_filter` under the vulkan label, the
-# slow ones with the slow label as well, the rest as cpu.
+# Registers a test executable's tests: those matching `vulkan_filter` under the vulkan label,
+# the rest as `label`.
 function(nrmf_discover target label vulkan_filter)
   if(vulkan_filter)
-    gtest_discover_tests(${target} TEST_FILTER "${vulkan_filter}:-${slow_filter}" PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)
-    gtest_discover_tests(${target} TEST_FILTER "-${vulkan_filter}:${slow_filter}" PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${target} TEST_FILTER "${vulkan_filter}" PROPERTIES LABELS vulkan DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${target} TEST_FILTER "-${vulkan_filter}" PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
   else()
-    gtest_discover_tests(${target} TEST_FILTER "-${slow_filter}" PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
   endif()
-  gtest_discover_tests(${target} TEST_FILTER "${slow_filter}" PROPERTIES LABELS "${label};slow" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_executable(test_kernels
@@ -62,3 +53,14 @@ target_link_libraries(test_vulkan PRIVATE nrmf_host GTest::gtest_main)
 target_compile_definitions(test_vulkan PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" NRMF_BINARY="$<TARGET_FILE:nrmf>")
 add_dependencies(test_vulkan nrmf)
 nrmf_discover(test_vulkan vulkan "")
+
+# The end-to-end runs that take 2.5-10 s each on two cores also carry the slow label (ctest -LE
+# slow leaves them out). Set by a CTest include file that runs after the discovered tests are
+# defined: gtest_discover_tests (CMake 3.25) flattens list-valued properties.
+set(slow_cpu Cli.DemoWritesReport Cli.InbetweenFillsTheGapAndKeepsTheRest Cli.Fit2dImprovesAJitteryInitialisation
+  Cli.DenoiseCleansNoisyJoints Interrupt.KilledTrainingResumesToTheSameModel Interrupt.KilledWritesLeaveTheOldOrTheCompleteFile
+  Trainer.LearnsDeterministicallyAndResumesExactly Denoise.WindowsBlendWithoutSeams)
+set(slow_vulkan VulkanTest.LargeBatchGuardsTheLoopLimit VulkanTest.TasksRunOnTheDeviceLikeOnTheCpu)
+set(slow_file ${CMAKE_CURRENT_BINARY_DIR}/slow_labels.cmake)
+file(WRITE ${slow_file} "set_tests_properties(${slow_cpu} PROPERTIES LABELS \"cpu;slow\")\nset_tests_properties(${slow_vulkan} PROPERTIES LABELS \"vulkan;slow\")\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${slow_file})
