@@ -38,11 +38,17 @@ struct Protocol {
   std::string md, csv;
 };
 
-const std::vector<std::string> kOrder = {"ground truth", "noisy input", "gaussian smoothing (best sigma)", "savitzky-golay (best window and order)",
-                                         "IK to smoothed joints (the initialisation)", "data + smoothness (no prior)",
+const std::vector<std::string> kOrder = {"ground truth",
+                                         "noisy input",
+                                         "gaussian smoothing (best sigma)",
+                                         "savitzky-golay (best window and order)",
+                                         "IK to smoothed joints (the initialisation)",
+                                         "data + smoothness (no prior)",
                                          "data + smoothness + foot contact (no prior)",
-                                         "pose prior only (Stage I: NRDF-like)", "pose + velocity (T-NRDF-like)",
-                                         "pose + acceleration (A-NRDF-like)", "NRMF without foot contact",
+                                         "pose prior only (Stage I: NRDF-like)",
+                                         "pose + velocity (T-NRDF-like)",
+                                         "pose + acceleration (A-NRDF-like)",
+                                         "NRMF without foot contact",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
                                          "NRMF (pose + velocity + acceleration)"};
 
@@ -118,9 +124,11 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   out.md = buf;
   for (const auto& name : kOrder) {
     const Row& r = rows[name];
-    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, r.seconds / r.n);
+    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n,
+                  r.seconds / r.n);
     out.md += buf;
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, r.seconds / r.n);
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n,
+                  r.seconds / r.n);
     out.csv += buf;
   }
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
@@ -144,7 +152,8 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   }
   const bool both = best_m == "NRMF (pose + velocity + acceleration)" && best_a == best_m;
   std::snprintf(buf, sizeof buf, "Lowest MPJPE: %s (%.2f mm); lowest Acc Err: %s (%.2f m/s^2); floor (full NRMF best on both): %s.\n\n",
-                best_m.c_str(), rows[best_m].mpjpe / rows[best_m].n, best_a.c_str(), rows[best_a].acc / rows[best_a].n, both ? "met" : "missed");
+                best_m.c_str(), rows[best_m].mpjpe / rows[best_m].n, best_a.c_str(), rows[best_a].acc / rows[best_a].n,
+                both ? "met" : "missed");
   out.md += buf;
   return out;
 }
@@ -177,12 +186,13 @@ int main(int argc, char** argv) {
     const auto trials = import_trials({data});
     std::string md = "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
                      "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
-                     "NRMF options (every prior row): w_pose " + std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) +
-                     ", w_acceleration " + std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) +
-                     ", w_contact " + std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) +
-                     ", Adam shared_scale " + std::to_string(tuned.shared_scale) +
-                     ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " + std::to_string(tuned.stage1_iterations) + " + " +
-                     std::to_string(tuned.stage2_iterations) + "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
+                     "NRMF options (every prior row): w_pose " +
+                     std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
+                     std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
+                     std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
+                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " +
+                     std::to_string(tuned.stage1_iterations) + " + " + std::to_string(tuned.stage2_iterations) +
+                     "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
                      "floor terms unless it says otherwise.\n\n";
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,seconds\n";
     for (int W : {90, 60}) {
@@ -193,7 +203,9 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", 0.04}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(
+        out_dir + "/config.json",
+        nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", 0.04}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

@@ -20,9 +20,7 @@ inline std::string data_dir_arg(int argc, char** argv, int index) {
   return env && *env ? env : NRMF_DEFAULT_DATA;
 }
 
-inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) {
-  return argc > index ? argv[index] : fallback;
-}
+inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) { return argc > index ? argv[index] : fallback; }
 
 // key=value arguments from argv[first] on, each applied by the setter of its key; false (after a
 // message naming the program and the key) when a key is unknown. The weight searches use these.

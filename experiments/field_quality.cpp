@@ -85,9 +85,9 @@ int main(int argc, char** argv) {
     val.omega_spread = train.omega_spread;
     val.acc_spread = train.acc_spread;
     const long per_scale = 2000;
-    std::string md = "# Field quality (validation split)\n\nCommand: `build/field_quality " + model_path + "`  \nModel: `" +
-                     model_path + "` (git " + model.provenance.value("git_revision", "?") + "). Training states: " +
-                     std::to_string(train.n) + ", validation states: " + std::to_string(val.n) +
+    std::string md = "# Field quality (validation split)\n\nCommand: `build/field_quality " + model_path + "`  \nModel: `" + model_path +
+                     "` (git " + model.provenance.value("git_revision", "?") + "). Training states: " + std::to_string(train.n) +
+                     ", validation states: " + std::to_string(val.n) +
                      ". Targets: distance (DESIGN §2) to the nearest training sample by the definition of "
                      "`docs/field-targets.md` (faiss candidates, exact re-ranking; audited in `targets.md`).\n\n";
     std::string csv = "field,scale,n,mae,spearman,mean_f,mean_target,spearman_strict,mean_target_strict\n";
@@ -101,7 +101,9 @@ int main(int argc, char** argv) {
           "(the validation frame itself is not data), which also measures how far validation lies from training.\n\n"
           "| field | noise scale | MAE | Spearman | mean f | mean target | Spearman (strict) | mean strict target |\n"
           "|---|---|---|---|---|---|---|---|\n";
-    std::string dist = "\n## f on clean validation frames vs noisy (fixed budget)\n\n| field | budget | clean mean | clean p95 | noisy mean | noisy p5 | AUC |\n|---|---|---|---|---|---|---|\n";
+    std::string dist =
+        "\n## f on clean validation frames vs noisy (fixed budget)\n\n| field | budget | clean mean | clean p95 | noisy mean | noisy p5 | "
+        "AUC |\n|---|---|---|---|---|---|---|\n";
     NoiseConfig noise;
     bool floors = true;
     for (int k = 0; k < 3; ++k) {
@@ -136,8 +138,8 @@ int main(int argc, char** argv) {
         std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f |\n", field_name(kind), scales[si], mae, rho,
                       mf, mt, rho_strict, ms);
         md += line;
-        std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f,%.4f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho,
-                      mf, mt, rho_strict, ms);
+        std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f,%.4f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho, mf,
+                      mt, rho_strict, ms);
         csv += line;
         all_f.insert(all_f.end(), f.begin(), f.end());
         all_t.insert(all_t.end(), t.begin(), t.end());
@@ -163,7 +165,8 @@ int main(int argc, char** argv) {
       const auto fc = evaluate(net, xc);
       const double a = auc(fc, fn);
       floors = floors && a >= 0.95;
-      double mc = std::accumulate(fc.begin(), fc.end(), 0.0) / double(fc.size()), mn = std::accumulate(fn.begin(), fn.end(), 0.0) / double(fn.size());
+      double mc = std::accumulate(fc.begin(), fc.end(), 0.0) / double(fc.size()),
+             mn = std::accumulate(fn.begin(), fn.end(), 0.0) / double(fn.size());
       std::snprintf(line, sizeof line, "| %s | %g%s | %.5f | %.5f | %.5f | %.5f | **%.4f** |\n", field_name(kind), budget,
                     kind == FieldKind::Pose ? " rad mean per joint" : " x data spread", mc, quantile(fc, 0.95), mn, quantile(fn, 0.05), a);
       dist += line;
@@ -186,17 +189,21 @@ int main(int argc, char** argv) {
                     noise.neighbours, 100.0 * misses / double(as.n), excess / double(as.n), max_excess, mean_t / double(as.n));
       audit += line;
     }
-    md += "\nNoise scales: pose = sigma (rad) of the NRDF total angle; velocity/acceleration = sigma of the budget in "
-          "units of the training data's mean per-joint |w|/fps (resp. |a|/fps^2).\n";
+    md +=
+        "\nNoise scales: pose = sigma (rad) of the NRDF total angle; velocity/acceleration = sigma of the budget in "
+        "units of the training data's mean per-joint |w|/fps (resp. |a|/fps^2).\n";
     md += dist;
-    md += "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
-          "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
-    md += std::string("\nFloors (Spearman >= 0.9 over all scales against the target, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
+    md +=
+        "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
+        "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
+    md +=
+        std::string("\nFloors (Spearman >= 0.9 over all scales against the target, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/targets.md", audit);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"model", model_path}, {"data", data}, {"samples_per_scale", per_scale}}).dump(2) + "\n");
+    io::write_file_atomic(out_dir + "/config.json",
+                          nlohmann::json({{"model", model_path}, {"data", data}, {"samples_per_scale", per_scale}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     std::fputs(audit.c_str(), stdout);
     return 0;

@@ -37,7 +37,8 @@ double pa_mpjpe(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b) 
     Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
     D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
     const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
-    const double scale = (svd.singularValues().asDiagonal() * D).trace() / A.squaredNorm();
+    const Vector3d sv = svd.singularValues();
+    const double scale = (sv(0) * D(0, 0) + sv(1) * D(1, 1) + sv(2) * D(2, 2)) / A.squaredNorm();
     for (int j = 0; j < J; ++j) s += (scale * R * A.col(j) - B.col(j)).norm();
   }
   return 1000 * s / (W * J);
@@ -66,12 +67,18 @@ int main(int argc, char** argv) {
     const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
-    const char* names[] = {"initial per-frame estimate", "data only (no prior)", "+ pose prior", "+ velocity prior",
-                           "+ acceleration prior (pose + acceleration)", "NRMF (full)", "2-D alone: start from the keypoints",
+    const char* names[] = {"initial per-frame estimate",
+                           "data only (no prior)",
+                           "+ pose prior",
+                           "+ velocity prior",
+                           "+ acceleration prior (pose + acceleration)",
+                           "NRMF (full)",
+                           "2-D alone: start from the keypoints",
                            "2-D alone: NRMF (full)"};
     constexpr int kRows = 8;
     // Rows 1..5: which priors are on (pose, velocity, acceleration).
-    const bool priors[6][3] = {{}, {false, false, false}, {true, false, false}, {true, true, false}, {true, false, true}, {true, true, true}};
+    const bool priors[6][3] = {
+        {}, {false, false, false}, {true, false, false}, {true, true, false}, {true, false, true}, {true, true, true}};
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
       const auto& g = gts[w];
@@ -128,15 +135,18 @@ int main(int argc, char** argv) {
     for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
       char line[320];
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n, x.seconds / x.n);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
+                    x.trans / x.n, x.seconds / x.n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n, x.seconds / x.n);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n,
+                    x.seconds / x.n);
       csv += line;
     }
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", gts.size()}, {"frames", W}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(out_dir + "/config.json",
+                          nlohmann::json({{"windows", gts.size()}, {"frames", W}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

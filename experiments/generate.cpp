@@ -119,17 +119,18 @@ int main(int argc, char** argv) {
       val.insert(val.end(), f.begin(), f.end());
       if (t.imported.motion.frames >= T) val_windows.insert(val_windows.end(), f.begin(), f.begin() + T);
     }
-    std::string md = "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(count) +
-                     " motions of " + std::to_string(T) +
-                     " frames per method; validation reference: every validation frame (FID) and the first 120 frames of "
-                     "each validation trial (acceleration). Features: root-relative joint positions in the root frame.\n\n"
-                     "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | seconds per motion |\n|---|---|---|---|---|---|\n";
+    std::string md =
+        "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(count) + " motions of " +
+        std::to_string(T) +
+        " frames per method; validation reference: every validation frame (FID) and the first 120 frames of "
+        "each validation trial (acceleration). Features: root-relative joint positions in the root frame.\n\n"
+        "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | seconds per motion |\n|---|---|---|---|---|---|\n";
     char line[256];
     std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | |\n", mean_acceleration(val_windows, T));
     md += line;
     std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
-    const char* names[] = {"NRMF (projected integrator)", "NRMF, the integrator's default pose step (alpha 1)", "integrator without projection",
-                           "random walk"};
+    const char* names[] = {"NRMF (projected integrator)", "NRMF, the integrator's default pose step (alpha 1)",
+                           "integrator without projection", "random walk"};
     for (int method = 0; method < 4; ++method) {
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
@@ -147,11 +148,11 @@ int main(int argc, char** argv) {
         motions.push_back(features(m));
         all.insert(all.end(), motions.back().begin(), motions.back().end());
       }
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.3f |\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val),
-                    f_sum / count, seconds / count);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.3f |\n", name, mean_acceleration(all, T), apd(motions, T),
+                    fid(all, val), f_sum / count, seconds / count);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val), f_sum / count,
-                    seconds / count);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val),
+                    f_sum / count, seconds / count);
       csv += line;
     }
     fs::create_directories(out_dir);

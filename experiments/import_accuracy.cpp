@@ -69,8 +69,8 @@ int main(int argc, char** argv) {
         ++a.samples;
       }
       char line[512];
-      std::snprintf(line, sizeof line, "%s,%s,%d,%.6f,%.6f\n", fs::relative(files[i], data).string().c_str(),
-                    x.report.profile.c_str(), x.motion.frames, fn ? fsum / fn : 0.0, fmax);
+      std::snprintf(line, sizeof line, "%s,%s,%d,%.6f,%.6f\n", fs::relative(files[i], data).string().c_str(), x.report.profile.c_str(),
+                    x.motion.frames, fn ? fsum / fn : 0.0, fmax);
       csv += line;
     }
 
@@ -122,9 +122,10 @@ int main(int argc, char** argv) {
     }
     // Consistency of the rest-pose alignment: one skeleton (Bandai) or one subject should give
     // the same A_j in every file; the spread is the twist/swing disagreement between files.
-    md += "\n## Rest-pose alignment spread across files\n\nPer joint, mean and max angle (degrees) between a "
-          "file's alignment A_j and the chordal mean of its source. Large values mean the same source rotation "
-          "becomes different canonical rotations in different files.\n\n| joint |";
+    md +=
+        "\n## Rest-pose alignment spread across files\n\nPer joint, mean and max angle (degrees) between a "
+        "file's alignment A_j and the chordal mean of its source. Large values mean the same source rotation "
+        "becomes different canonical rotations in different files.\n\n| joint |";
     std::map<std::string, std::vector<const Imported*>> by_profile;
     for (const auto& x : im) by_profile[x.report.profile].push_back(&x);
     for (auto& [k, v] : by_profile) md += " " + k + " mean | " + k + " max |";
@@ -154,8 +155,8 @@ int main(int argc, char** argv) {
       md += "\n";
     }
     char c[256];
-    std::snprintf(c, sizeof c, "\nAll sources: mean over joints %.4f mm, worst joint mean %.4f mm. Floor met: %s.\n", all_mean,
-                  all_worst, pass ? "yes" : "NO");
+    std::snprintf(c, sizeof c, "\nAll sources: mean over joints %.4f mm, worst joint mean %.4f mm. Floor met: %s.\n", all_mean, all_worst,
+                  pass ? "yes" : "NO");
     md += c;
     summary["all"] = {{"mean_mm", all_mean}, {"worst_joint_mean_mm", all_worst}, {"floor_met", pass}};
 

@@ -126,8 +126,8 @@ int main(int argc, char** argv) {
     const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF"};
     tto::InbetweenOptions no_prior = tuned;
     no_prior.w_pose = no_prior.w_velocity = no_prior.w_acceleration = 0;
-    std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) +
-                     "`. " + std::to_string(clips.size()) +
+    std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
+                     std::to_string(clips.size()) +
                      " windows (the first frames of each validation trial with at least 65 frames): 10 context frames, the "
                      "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
                      "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
@@ -153,24 +153,26 @@ int main(int argc, char** argv) {
       }
       for (int k = 0; k < 4; ++k) {
         char line[256];
-        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].npss / s[k].n,
-                      s[k].seconds / s[k].n);
+        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
+                      s[k].npss / s[k].n, s[k].seconds / s[k].n);
         md += line;
-        std::snprintf(line, sizeof line, "%d,%s,%.6f,%.6f,%.6f,%.4f\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n, s[k].npss / s[k].n,
-                      s[k].seconds / s[k].n);
+        std::snprintf(line, sizeof line, "%d,%s,%.6f,%.6f,%.6f,%.4f\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
+                      s[k].npss / s[k].n, s[k].seconds / s[k].n);
         csv += line;
       }
       auto mean = [&](int k, double Score::*f) { return s[k].*f / s[k].n; };
       char line[512];
       if (G >= 30) {
         const bool l2p = mean(3, &Score::l2p) < mean(1, &Score::l2p), np = mean(3, &Score::npss) < mean(1, &Score::npss);
-        std::snprintf(line, sizeof line, "* gap %d, NRMF vs SLERP (issue 5 floor: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
+        std::snprintf(line, sizeof line,
+                      "* gap %d, NRMF vs SLERP (issue 5 floor: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
                       mean(3, &Score::l2p), mean(1, &Score::l2p), l2p ? "met" : "missed", mean(3, &Score::npss), mean(1, &Score::npss),
                       np ? "met" : "missed");
         floors += line;
       }
       std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
-                    mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q), mean(3, &Score::npss) - mean(2, &Score::npss));
+                    mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
+                    mean(3, &Score::npss) - mean(2, &Score::npss));
       floors += line;
       std::fprintf(stderr, "gap %d done\n", G);
     }
@@ -178,7 +180,9 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", clips.size()}, {"context", 10}, {"gaps", {5, 15, 30, 45}}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(
+        out_dir + "/config.json",
+        nlohmann::json({{"windows", clips.size()}, {"context", 10}, {"gaps", {5, 15, 30, 45}}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

@@ -37,7 +37,8 @@ double masked_mpjpe_mm(const std::vector<Vector3d>& a, const std::vector<Vector3
   return n ? 1000 * s / double(n) : 0.0;
 }
 
-const std::vector<std::string> kRows = {"data + smoothness (no prior)", "pose prior only (Stage I)", "NRMF (pose + velocity + acceleration)"};
+const std::vector<std::string> kRows = {"data + smoothness (no prior)", "pose prior only (Stage I)",
+                                        "NRMF (pose + velocity + acceleration)"};
 
 }  // namespace
 
@@ -93,18 +94,19 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s: window %zu/%zu done\n", mask.c_str(), w + 1, gts.size());
       }
       char buf[1024];
-      std::snprintf(buf, sizeof buf,
-                    "## %s hidden\n\n%.1f %% of the joint observations hidden.\n\n| method | MPJPE hidden (mm) | MPJPE seen (mm) | MPJPE all (mm) "
-                    "| Acc Err (m/s^2) | runtime per clip (s) |\n|---|---|---|---|---|---|\n",
-                    mask.c_str(), 100 * hidden_share);
+      std::snprintf(
+          buf, sizeof buf,
+          "## %s hidden\n\n%.1f %% of the joint observations hidden.\n\n| method | MPJPE hidden (mm) | MPJPE seen (mm) | MPJPE all (mm) "
+          "| Acc Err (m/s^2) | runtime per clip (s) |\n|---|---|---|---|---|---|\n",
+          mask.c_str(), 100 * hidden_share);
       md += buf;
       for (const auto& name : kRows) {
         const Row& r = rows[name];
-        std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.hidden / r.n, r.seen / r.n, r.all / r.n,
-                      r.acc / r.n, r.seconds / r.n);
+        std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.hidden / r.n, r.seen / r.n,
+                      r.all / r.n, r.acc / r.n, r.seconds / r.n);
         md += buf;
-        std::snprintf(buf, sizeof buf, "%s,%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", mask.c_str(), name.c_str(), r.hidden / r.n, r.seen / r.n, r.all / r.n,
-                      r.acc / r.n, r.seconds / r.n);
+        std::snprintf(buf, sizeof buf, "%s,%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", mask.c_str(), name.c_str(), r.hidden / r.n, r.seen / r.n,
+                      r.all / r.n, r.acc / r.n, r.seconds / r.n);
         csv += buf;
       }
       md += "\n";

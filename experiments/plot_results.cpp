@@ -58,12 +58,13 @@ int main(int argc, char** argv) {
       // window length, partial observations by mask.
       int gap = -1;
       std::string group_prefix, group_suffix;
-      for (const auto& [name, prefix, suffix] : {std::tuple<const char*, const char*, const char*>{"gap", "gap ", ""}, {"frames", "", " frames"}, {"mask", "", ""}})
+      for (const auto& [name, prefix, suffix] :
+           {std::tuple<const char*, const char*, const char*>{"gap", "gap ", ""}, {"frames", "", " frames"}, {"mask", "", ""}})
         if (gap < 0 && col(name) >= 0) gap = col(name), group_prefix = prefix, group_suffix = suffix;
       const int method = col("method");
       if (method < 0) continue;
-      std::string md = "# Plots of `" + dir.path().filename().string() + "/metrics.csv`\n\nWritten by `build/plot_results` from the table " +
-                       "the experiment wrote.\n\n";
+      std::string md = "# Plots of `" + dir.path().filename().string() +
+                       "/metrics.csv`\n\nWritten by `build/plot_results` from the table " + "the experiment wrote.\n\n";
       for (size_t c = 0; c < head.size(); ++c) {
         if (int(c) == method || int(c) == gap || head[c] == "seconds") continue;
         std::vector<std::string> labels, methods;
@@ -94,7 +95,8 @@ int main(int argc, char** argv) {
           series.push_back(s);
         }
         const std::string name = head[c] + ".svg";
-        io::write_file_atomic((dir.path() / name).string(), report::bar_chart(dir.path().filename().string() + ": " + head[c], head[c], labels, series));
+        io::write_file_atomic((dir.path() / name).string(),
+                              report::bar_chart(dir.path().filename().string() + ": " + head[c], head[c], labels, series));
         md += "![" + head[c] + "](" + name + ")\n\n";
       }
       io::write_file_atomic((dir.path() / "plots.md").string(), md);

@@ -34,6 +34,8 @@ add_library(nrmf_kernels STATIC
   projection/rmf_integrator.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
+  vulkan/device_layout.cpp
+  vulkan/recorder.cpp
   vulkan/evaluator_vulkan.cpp
   ${spv_dir}/embedded_shaders.cpp
 )

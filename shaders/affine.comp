@@ -7,6 +7,7 @@
 layout(local_size_x = 64) in;
 #include "common.glsl"
 
+// The C++ side: nrmf::vk::abi::AffinePush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, dim, off_in, in_s;
   uint in_k, off_out, out_s, out_k;

@@ -12,6 +12,7 @@ layout(local_size_x = 64) in;
 #include "common.glsl"
 #include "layer_tile.glsl"
 
+// The C++ side: nrmf::vk::abi::DenseBackwardPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, rows, cols, off_wt;  // rows: the layer's inputs; cols: padded row length of W^T (floats)
   uint off_dz, off_out, off_slope, la;  // texels; off_slope: the slope of the layer below

@@ -11,6 +11,7 @@ layout(local_size_x = 64) in;
 #include "common.glsl"
 #include "layer_tile.glsl"
 
+// The C++ side: nrmf::vk::abi::DenseForwardPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, outs, off_x, off_w;  // texels
   uint bias, off_out, off_slope, row_len;  // texels, except bias (floats); row_len: floats

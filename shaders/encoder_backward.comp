@@ -12,6 +12,7 @@ layout(local_size_x = 64) in;
 #include "common.glsl"
 #include "layer_tile.glsl"
 
+// The C++ side: nrmf::vk::abi::EncoderBackwardPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, joints, table, I;
   uint F, H, cols1, cols2;        // padded row lengths of W1^T (H outputs) and W2^T (F outputs)

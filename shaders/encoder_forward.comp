@@ -16,6 +16,7 @@ layout(local_size_x = 64) in;
 #include "common.glsl"
 #include "layer_tile.glsl"
 
+// The C++ side: nrmf::vk::abi::EncoderForwardPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, joints, table, I;   // table: texel of the joint table (3 texels per joint)
   uint F, H, rs1, pa1;            // rs1, pa1: enc1 row length and its padded segment a (floats)

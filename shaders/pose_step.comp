@@ -6,6 +6,7 @@
 layout(local_size_x = 64) in;
 #include "common.glsl"
 
+// The C++ side: nrmf::vk::abi::PoseStepPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, joints, off_x, off_g;
   uint off_f, off_done, rule;

@@ -6,6 +6,7 @@
 layout(local_size_x = 64) in;
 #include "common.glsl"
 
+// The C++ side: nrmf::vk::abi::ProjectionStatusPush (kernels/vulkan/shader_abi.hpp), checked by ShaderAbi.PushBlocksMatchTheShaders.
 layout(push_constant) uniform Push {
   uint batch, iteration, max_iterations, off_f;
   uint off_done, off_last, off_final, off_iters;

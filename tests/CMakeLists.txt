@@ -18,10 +18,12 @@ add_executable(test_kernels
   kernels/test_skeleton.cpp
   kernels/test_mlp.cpp
   kernels/test_parity.cpp
+  kernels/test_vulkan_abi.cpp
   kernels/test_projection.cpp
 )
 target_include_directories(test_kernels PRIVATE support)
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)
+target_compile_definitions(test_kernels PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 nrmf_discover(test_kernels cpu "*Vulkan*")
 
 add_executable(test_host

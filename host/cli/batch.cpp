@@ -25,7 +25,9 @@ bool is_batch_input(const std::string& in) {
 std::string stem_of(const std::string& path) { return fs::path(path).stem().string(); }
 
 std::vector<std::string> expand_inputs(const std::string& in, const std::vector<std::string>& extensions) {
-  auto wanted = [&](const fs::path& p) { return std::find(extensions.begin(), extensions.end(), p.extension().string()) != extensions.end(); };
+  auto wanted = [&](const fs::path& p) {
+    return std::find(extensions.begin(), extensions.end(), p.extension().string()) != extensions.end();
+  };
   std::vector<std::string> out;
   std::error_code ec;
   if (fs::is_directory(in, ec)) {
@@ -45,13 +47,14 @@ std::vector<std::string> expand_inputs(const std::string& in, const std::vector<
   return out;
 }
 
-void run_batch(const std::string& command, const std::string& in, const std::string& out_dir,
-               const std::vector<std::string>& extensions, const std::string& out_ext, bool force, const CommonOptions& o,
+void run_batch(const std::string& command, const std::string& in, const std::string& out_dir, const std::vector<std::string>& extensions,
+               const std::string& out_ext, bool force, const CommonOptions& o,
                const std::function<void(const std::string&, const std::string&, const CommonOptions&)>& one) {
   const std::vector<std::string> inputs = expand_inputs(in, extensions);
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (ec || !fs::is_directory(out_dir, ec)) throw Error("with a folder or glob as --in, --out must be a folder; cannot create '" + out_dir + "'");
+  if (ec || !fs::is_directory(out_dir, ec))
+    throw Error("with a folder or glob as --in, --out must be a folder; cannot create '" + out_dir + "'");
   nlohmann::json items = nlohmann::json::array();
   int written = 0, skipped = 0, failed = 0;
   std::vector<std::string> failures;
@@ -83,10 +86,11 @@ void run_batch(const std::string& command, const std::string& in, const std::str
     progress.update(int(i + 1));
   }
   progress.finish();
-  const nlohmann::json aggregate = {{"command", command},  {"inputs", items}, {"written", written},
-                                    {"skipped", skipped},  {"failed", failed}, {"version", NRMF_VERSION}};
+  const nlohmann::json aggregate = {{"command", command}, {"inputs", items},  {"written", written},
+                                    {"skipped", skipped}, {"failed", failed}, {"version", NRMF_VERSION}};
   io::write_file_atomic(o.metrics_out.empty() ? out_dir + "/metrics.json" : o.metrics_out, aggregate.dump(2) + "\n");
-  std::fprintf(stderr, "nrmf %s: %zu inputs: %d written, %d skipped, %d failed\n", command.c_str(), inputs.size(), written, skipped, failed);
+  std::fprintf(stderr, "nrmf %s: %zu inputs: %d written, %d skipped, %d failed\n", command.c_str(), inputs.size(), written, skipped,
+               failed);
   for (const auto& f : failures) std::fprintf(stderr, "  failed: %s\n", f.c_str());
   if (failed) throw Error(std::to_string(failed) + " of " + std::to_string(inputs.size()) + " inputs failed (listed above)");
 }

@@ -22,8 +22,8 @@ std::string stem_of(const std::string& path);
 
 // Runs `one(in, out, options)` for every input, out = OUT_DIR/<stem><out_ext>. Writes the aggregate
 // to --metrics-out or OUT_DIR/metrics.json. Throws after the last input if any failed.
-void run_batch(const std::string& command, const std::string& in, const std::string& out_dir,
-               const std::vector<std::string>& extensions, const std::string& out_ext, bool force, const CommonOptions& o,
+void run_batch(const std::string& command, const std::string& in, const std::string& out_dir, const std::vector<std::string>& extensions,
+               const std::string& out_ext, bool force, const CommonOptions& o,
                const std::function<void(const std::string& in, const std::string& out, const CommonOptions& o)>& one);
 
 }  // namespace nrmf::cli

@@ -22,8 +22,8 @@ void register_check(CLI::App& app, CommonOptions& o) {
     nlohmann::json m = {{"command", "check"}, {"file", *in}};
     if (ext == ".bvh") {
       const Imported im = import_file(*in);
-      std::printf("%s: BVH, %s skeleton, %d frames at %.4g fps -> %d canonical frames at 30 fps\n", in->c_str(),
-                  im.report.profile.c_str(), im.report.source_frames, im.report.source_fps, im.report.frames);
+      std::printf("%s: BVH, %s skeleton, %d frames at %.4g fps -> %d canonical frames at 30 fps\n", in->c_str(), im.report.profile.c_str(),
+                  im.report.source_frames, im.report.source_fps, im.report.frames);
       m["import"] = im.report.to_json();
     } else if (ext == ".npy") {
       const npy::Array a = npy::read(*in);

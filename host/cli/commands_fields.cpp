@@ -97,12 +97,14 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   io::write_file_atomic(a.out, csv);
   double mp = 0;
   for (float v : s.pose) mp += v;
-  write_metrics(o, {{"command", "score"},
-                    {"frames", im.motion.frames},
-                    {"backend", backend.name()},
-                    {"device", backend.device()},
-                    {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
-                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
+  write_metrics(o,
+                {{"command", "score"},
+                 {"frames", im.motion.frames},
+                 {"backend", backend.name()},
+                 {"device", backend.device()},
+                 {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
+                 {"timings_s",
+                  {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
 struct ProjectArgs {
@@ -126,7 +128,8 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
   // The evaluator runs the loop where its backend does (on the device for Vulkan).
-  const std::vector<ProjectionResult> res = project_poses(*backend.make(model.field(FieldKind::Pose), FieldKind::Pose), theta.data(), m.frames, opt);
+  const std::vector<ProjectionResult> res =
+      project_poses(*backend.make(model.field(FieldKind::Pose), FieldKind::Pose), theta.data(), m.frames, opt);
   const auto t2 = std::chrono::steady_clock::now();
   for (int t = 0; t < m.frames; ++t)
     for (int j = 0; j < J; ++j) m.rotation(t, j + 1) = theta[size_t(t) * J + j];
@@ -139,21 +142,23 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
     max_it = std::max(max_it, r.iterations);
   }
   const double n = std::max(1, m.frames);
-  std::fprintf(stderr, "nrmf project: %d frames, pose field %.4f -> %.4f (mean), %d/%d converged, %.1f iterations on average\n",
-               m.frames, f0 / n, f1 / n, converged, m.frames, iters / n);
-  write_metrics(o, {{"command", "project"},
-                    {"frames", m.frames},
-                    {"rule", a.rule},
-                    {"backend", backend.name()},
-                    {"device", backend.device()},
-                    {"alpha", opt.alpha},
-                    {"tolerance", opt.tolerance},
-                    {"pose_f_mean_before", f0 / n},
-                    {"pose_f_mean_after", f1 / n},
-                    {"converged", converged},
-                    {"iterations_mean", iters / n},
-                    {"iterations_max", max_it},
-                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
+  std::fprintf(stderr, "nrmf project: %d frames, pose field %.4f -> %.4f (mean), %d/%d converged, %.1f iterations on average\n", m.frames,
+               f0 / n, f1 / n, converged, m.frames, iters / n);
+  write_metrics(
+      o, {{"command", "project"},
+          {"frames", m.frames},
+          {"rule", a.rule},
+          {"backend", backend.name()},
+          {"device", backend.device()},
+          {"alpha", opt.alpha},
+          {"tolerance", opt.tolerance},
+          {"pose_f_mean_before", f0 / n},
+          {"pose_f_mean_after", f1 / n},
+          {"converged", converged},
+          {"iterations_mean", iters / n},
+          {"iterations_max", max_it},
+          {"timings_s",
+           {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"project", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
 }  // namespace
@@ -173,11 +178,12 @@ void register_project(CLI::App& app, CommonOptions& o) {
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_project(*a, o);
-    run_batch("project", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      ProjectArgs b = *a;
-      b.in = in, b.out = out;
-      run_project(b, each);
-    });
+    run_batch("project", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                ProjectArgs b = *a;
+                b.in = in, b.out = out;
+                run_project(b, each);
+              });
   });
 }
 
@@ -191,15 +197,16 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str();
   c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str();
   c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
-  c->add_option("--skeleton", a->skeleton, "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
+  c->add_option("--skeleton", a->skeleton,
+                "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   c->add_option("--checkpoint-every", a->checkpoint_every, "Steps between checkpoints (OUT.<field>.ckpt.h5)")->capture_default_str();
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
   add_common_options(c, o);
   c->callback([a, &o] {
     std::string cmd = "nrmf train";
     for (const auto& d : a->data) cmd += " --data " + d;
-    cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) +
-           " --batch " + std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
+    cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) + " --batch " +
+           std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
     run_train(*a, o, cmd);
   });
 }
@@ -213,11 +220,12 @@ void register_score(CLI::App& app, CommonOptions& o) {
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_score(*a, o);
-    run_batch("score", a->in, a->out, {".bvh", ".npz"}, ".csv", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      ScoreArgs b = *a;
-      b.in = in, b.out = out;
-      run_score(b, each);
-    });
+    run_batch("score", a->in, a->out, {".bvh", ".npz"}, ".csv", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                ScoreArgs b = *a;
+                b.in = in, b.out = out;
+                run_score(b, each);
+              });
   });
 }
 

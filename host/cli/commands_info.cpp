@@ -27,7 +27,8 @@ void register_info(CLI::App& app, CommonOptions& o) {
       const auto devs = vk::list_devices();
       std::printf("  vulkan  %zu device%s\n", devs.size(), devs.size() == 1 ? "" : "s");
       for (const auto& d : devs) {
-        std::printf("    [%d] %s (%s), driver %s, Vulkan %s\n", d.index, d.name.c_str(), d.type.c_str(), d.driver.c_str(), d.api_string().c_str());
+        std::printf("    [%d] %s (%s), driver %s, Vulkan %s\n", d.index, d.name.c_str(), d.type.c_str(), d.driver.c_str(),
+                    d.api_string().c_str());
         devices.push_back({{"index", d.index}, {"name", d.name}, {"type", d.type}, {"driver", d.driver}, {"api", d.api_string()}});
       }
     } catch (const Error& e) {
@@ -46,7 +47,8 @@ void register_info(CLI::App& app, CommonOptions& o) {
                       f.param_count(), f.spec.joints, f.spec.in_dim, p.value("steps", 0), p.value("final_l1", 0.0));
           model_info[field_name(FieldKind(k))] = f.param_count();
         }
-        std::printf("  trained by: %s (git %s)\n", m.provenance.value("command", "?").c_str(), m.provenance.value("git_revision", "?").c_str());
+        std::printf("  trained by: %s (git %s)\n", m.provenance.value("command", "?").c_str(),
+                    m.provenance.value("git_revision", "?").c_str());
       } catch (const Error& e) {
         std::printf("model: %s (unusable: %s)\n", model.c_str(), e.what());
       }
@@ -55,7 +57,9 @@ void register_info(CLI::App& app, CommonOptions& o) {
     }
     std::printf("data:  %s (%s)\n", data.c_str(), std::filesystem::is_directory(data, ec) ? "present" : "not found");
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
-    write_metrics(o, {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
+    write_metrics(
+        o,
+        {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
   });
 }
 

@@ -36,16 +36,15 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   const auto t2 = std::chrono::steady_clock::now();
 
   const ImportReport& r = im.report;
-  std::fprintf(stderr, "nrmf convert: %s (%s, %d frames at %.4g fps) -> %s (%d frames at 30 fps)\n", a.in.c_str(),
-               r.profile.c_str(), r.source_frames, r.source_fps, a.out.c_str(), r.frames);
+  std::fprintf(stderr, "nrmf convert: %s (%s, %d frames at %.4g fps) -> %s (%d frames at 30 fps)\n", a.in.c_str(), r.profile.c_str(),
+               r.source_frames, r.source_fps, a.out.c_str(), r.frames);
   if (!r.synthetic.empty() || !r.dropout.empty())
     std::fprintf(stderr, "  dropped %zu synthetic and %zu all-zero dropout source frames\n", r.synthetic.size(), r.dropout.size());
   for (size_t i = 0; i < r.frozen.size(); ++i)
-    std::fprintf(stderr, "  frozen stretch: source frames %d-%d (output frames %d-%d)\n", r.frozen_source[i].first,
-                 r.frozen_source[i].last, r.frozen[i].first, r.frozen[i].last);
+    std::fprintf(stderr, "  frozen stretch: source frames %d-%d (output frames %d-%d)\n", r.frozen_source[i].first, r.frozen_source[i].last,
+                 r.frozen[i].first, r.frozen[i].last);
   nlohmann::json m = {{"command", "convert"}, {"import", r.to_json()}};
-  m["timings_s"] = {{"import", std::chrono::duration<double>(t1 - t0).count()},
-                    {"write", std::chrono::duration<double>(t2 - t1).count()}};
+  m["timings_s"] = {{"import", std::chrono::duration<double>(t1 - t0).count()}, {"write", std::chrono::duration<double>(t2 - t1).count()}};
   write_metrics(o, m);
 }
 
@@ -66,8 +65,7 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
   std::fprintf(stderr,
                "nrmf dataset: %d trials (%d train, %d validation), %ld frames at 30 fps, %ld train / %ld validation "
                "states -> %s in %.1f s\n",
-               s.trials, s.train_trials, s.validation_trials, s.frames, s.train_states, s.validation_states, a.out.c_str(),
-               s.seconds);
+               s.trials, s.train_trials, s.validation_trials, s.frames, s.train_states, s.validation_states, a.out.c_str(), s.seconds);
   write_metrics(o, {{"command", "dataset"},
                     {"trials", s.trials},
                     {"train_trials", s.train_trials},
@@ -82,7 +80,8 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
 
 void register_convert(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ConvertArgs>();
-  CLI::App* c = app.add_subcommand("convert", "Convert a CMU, Bandai Namco or canonical BVH, or an AMASS .npz, to the canonical 22-joint body at 30 fps");
+  CLI::App* c = app.add_subcommand(
+      "convert", "Convert a CMU, Bandai Namco or canonical BVH, or an AMASS .npz, to the canonical 22-joint body at 30 fps");
   c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
@@ -92,12 +91,13 @@ void register_convert(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_convert(*a, o);
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
-    run_batch("convert", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      ConvertArgs b = *a;
-      b.in = in, b.out = out;
-      if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
-      run_convert(b, each);
-    });
+    run_batch("convert", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                ConvertArgs b = *a;
+                b.in = in, b.out = out;
+                if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+                run_convert(b, each);
+              });
   });
 }
 
@@ -106,7 +106,8 @@ void register_dataset(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("dataset", "Build the HDF5 data set of canonical motions and states (train/validation split)");
   c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
   c->add_option("--out", a->out, "HDF5 file to write")->required();
-  c->add_option("--skeleton", a->skeleton, "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
+  c->add_option("--skeleton", a->skeleton,
+                "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   add_common_options(c, o);
   c->callback([a, &o] {
     std::string cmd = "nrmf dataset";

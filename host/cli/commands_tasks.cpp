@@ -56,8 +56,8 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
       if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
     write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
   }
-  std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T, r.seconds_init + r.seconds_stage1 + r.seconds_stage2,
-               r.seconds_init, r.seconds_stage1, r.seconds_stage2);
+  std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
+               r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
                     {"frames", T},
                     {"energy_initial", r.energy_initial},
@@ -112,17 +112,20 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   io::write_file_atomic(a.out, bvh_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
   if (!a.report.empty())
-    write_task_report(a.report, "inbetween", {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
+    write_task_report(a.report, "inbetween",
+                      {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
                       model, out);
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
-  write_metrics(o, {{"command", "inbetween"},
-                    {"frames", m.frames},
-                    {"gap", {start, end}},
-                    {"method", a.method},
-                    {"stages", stages_json(stages)},
-                    {"converged", all_converged(stages)},
-                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
+  write_metrics(
+      o, {{"command", "inbetween"},
+          {"frames", m.frames},
+          {"gap", {start, end}},
+          {"method", a.method},
+          {"stages", stages_json(stages)},
+          {"converged", all_converged(stages)},
+          {"timings_s",
+           {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
 struct GenerateArgs {
@@ -199,15 +202,18 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean.data, init, T, opt);
   progress.finish();
   write_fit(r, a.out, a.bvh);
-  if (!a.report.empty()) write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
+  if (!a.report.empty())
+    write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
-  write_metrics(o, {{"command", "fit2d"},
-                    {"frames", T},
-                    {"stages", stages_json(r.stages)},
-                    {"converged", all_converged(r.stages)},
-                    {"energy_initial", r.energy_initial},
-                    {"energy_final", r.energy_final},
-                    {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
+  write_metrics(o,
+                {{"command", "fit2d"},
+                 {"frames", T},
+                 {"stages", stages_json(r.stages)},
+                 {"converged", all_converged(r.stages)},
+                 {"energy_initial", r.energy_initial},
+                 {"energy_final", r.energy_final},
+                 {"timings_s",
+                  {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
 }
 
 }  // namespace
@@ -227,16 +233,17 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
     if (!is_batch_input(a->keypoints)) return run_fit2d(*a, o);
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
     // Per keypoint file X.npy: --init and --camera may be folders holding X.npy and X.json.
-    run_batch("fit2d", a->keypoints, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      Fit2dArgs b = *a;
-      const std::string s = stem_of(in);
-      b.keypoints = in, b.out = out;
-      if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
-      if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
-      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
-      if (!a->report.empty()) b.report = a->report + "/" + s;
-      run_fit2d(b, each);
-    });
+    run_batch("fit2d", a->keypoints, a->out, {".npy"}, ".npy", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                Fit2dArgs b = *a;
+                const std::string s = stem_of(in);
+                b.keypoints = in, b.out = out;
+                if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
+                if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
+                if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
+                if (!a->report.empty()) b.report = a->report + "/" + s;
+                run_fit2d(b, each);
+              });
   });
 }
 
@@ -267,20 +274,22 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_inbetween(*a, o);
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
-    run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      InbetweenArgs b = *a;
-      b.in = in, b.out = out;
-      if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
-      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
-      run_inbetween(b, each);
-    });
+    run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                InbetweenArgs b = *a;
+                b.in = in, b.out = out;
+                if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+                if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
+                run_inbetween(b, each);
+              });
   });
 }
 
 void register_denoise(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DenoiseArgs>();
   CLI::App* c = app.add_subcommand("denoise", "Noisy 3-D joints (T,22,3) -> clean joints by test-time optimisation with the motion prior");
-  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")->required();
+  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")
+      ->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
@@ -291,13 +300,14 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
     if (!is_batch_input(a->in)) return run_denoise(*a, o);
     if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
-    run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o, [a](const std::string& in, const std::string& out, const CommonOptions& each) {
-      DenoiseArgs b = *a;
-      b.in = in, b.out = out;
-      if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
-      if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
-      run_denoise(b, each);
-    });
+    run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o,
+              [a](const std::string& in, const std::string& out, const CommonOptions& each) {
+                DenoiseArgs b = *a;
+                b.in = in, b.out = out;
+                if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
+                if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
+                run_denoise(b, each);
+              });
   });
 }
 

@@ -41,7 +41,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-
 nlohmann::json errors(const Joints& x, const Joints& gt, int frames) {
   return {{"mpjpe_mm", report::mpjpe_mm(x, gt)}, {"acc_error_m_s2", report::acc_error(x, gt, frames, kCanonicalJoints)}};
 }
@@ -108,7 +107,8 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   const tto::TaskResult den = tto::denoise(model, fields, noisy, T, tto::DenoiseOptions{});
   bvh::write(to_bvh(den.motion), dir + "denoised.bvh");
   const FrameScores den_scores = score_motion(model, fields, den.motion);
-  metrics["denoise"] = {{"noise_m", 0.04}, {"noisy", errors(noisy, gt, T)}, {"denoised", errors(den.joints, gt, T)}, {"seconds", seconds_since(ts)}};
+  metrics["denoise"] = {
+      {"noise_m", 0.04}, {"noisy", errors(noisy, gt, T)}, {"denoised", errors(den.joints, gt, T)}, {"seconds", seconds_since(ts)}};
 
   // 2. In-betweening a 30-frame gap in the middle.
   ts = std::chrono::steady_clock::now();
@@ -119,8 +119,10 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   const Joints js = slerp.joint_positions(), jn = filled.joint_positions();
   const Joints gt_gap(gt.begin() + long(g0) * J, gt.begin() + long(g1) * J);
   const Joints js_gap(js.begin() + long(g0) * J, js.begin() + long(g1) * J), jn_gap(jn.begin() + long(g0) * J, jn.begin() + long(g1) * J);
-  metrics["inbetween"] = {{"gap", {g0, g1}}, {"slerp_gap_mpjpe_mm", report::mpjpe_mm(js_gap, gt_gap)},
-                          {"nrmf_gap_mpjpe_mm", report::mpjpe_mm(jn_gap, gt_gap)}, {"seconds", seconds_since(ts)}};
+  metrics["inbetween"] = {{"gap", {g0, g1}},
+                          {"slerp_gap_mpjpe_mm", report::mpjpe_mm(js_gap, gt_gap)},
+                          {"nrmf_gap_mpjpe_mm", report::mpjpe_mm(jn_gap, gt_gap)},
+                          {"seconds", seconds_since(ts)}};
 
   // 3. Monocular fitting: 2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.
   ts = std::chrono::steady_clock::now();
@@ -142,22 +144,29 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   npy::write(positions_array(init, T), dir + "init.npy");
   const tto::TaskResult fit = tto::fit2d(model, fields, cam, kp, init, T, tto::Fit2dOptions{});
   bvh::write(to_bvh(fit.motion), dir + "fit2d.bvh");
-  metrics["fit2d"] = {{"pixel_noise", 2.0}, {"dropped", 0.15}, {"init", errors(init, gt, T)}, {"fitted", errors(fit.joints, gt, T)},
+  metrics["fit2d"] = {{"pixel_noise", 2.0},
+                      {"dropped", 0.15},
+                      {"init", errors(init, gt, T)},
+                      {"fitted", errors(fit.joints, gt, T)},
                       {"seconds", seconds_since(ts)}};
 
   // Viewer pages and plots.
   const char* kGt = "#8c8c8c";
   const char* kBad = "#e15759";
   const char* kOurs = "#4e79a7";
-  io::write_file_atomic(dir + "view_denoise.html",
-                        report::viewer_html(report::body_scene(canonical_body(), "Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
-                                                  {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, {"denoised", kOurs, den.joints}})));
+  io::write_file_atomic(
+      dir + "view_denoise.html",
+      report::viewer_html(report::body_scene(canonical_body(), "Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
+                                             {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, {"denoised", kOurs, den.joints}})));
   io::write_file_atomic(dir + "view_inbetween.html",
-                        report::viewer_html(report::body_scene(canonical_body(), "In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
-                                                  {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, {"NRMF", kOurs, jn}})));
-  io::write_file_atomic(dir + "view_fit2d.html",
-                        report::viewer_html(report::body_scene(canonical_body(), "Monocular fitting", "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
-                                                  {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, {"fitted", kOurs, fit.joints}})));
+                        report::viewer_html(report::body_scene(
+                            canonical_body(), "In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
+                            {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, {"NRMF", kOurs, jn}})));
+  io::write_file_atomic(
+      dir + "view_fit2d.html",
+      report::viewer_html(report::body_scene(canonical_body(), "Monocular fitting",
+                                             "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
+                                             {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, {"fitted", kOurs, fit.joints}})));
   std::vector<std::string> plots;
   auto plot = [&](const std::string& name, const std::string& svg) {
     io::write_file_atomic(dir + name, svg);
@@ -174,8 +183,8 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   std::vector<double> gap_s(size_t(T), NAN), gap_n(size_t(T), NAN);
   const auto fs = report::frame_errors_mm(js, gt, J), fn = report::frame_errors_mm(jn, gt, J);
   for (int t = g0; t < g1; ++t) gap_s[size_t(t)] = fs[size_t(t)], gap_n[size_t(t)] = fn[size_t(t)];
-  plot("inbetween_error.svg", report::line_plot("In-betweening: joint error in the gap", "frame", "mm",
-                                                {{"SLERP/LERP", kBad, gap_s}, {"NRMF", kOurs, gap_n}}));
+  plot("inbetween_error.svg",
+       report::line_plot("In-betweening: joint error in the gap", "frame", "mm", {{"SLERP/LERP", kBad, gap_s}, {"NRMF", kOurs, gap_n}}));
   plot("fit2d_error.svg", report::line_plot("Monocular fitting: joint error per frame", "frame", "mm",
                                             {{"per-frame guess", kBad, report::frame_errors_mm(init, gt, J)},
                                              {"fitted", kOurs, report::frame_errors_mm(fit.joints, gt, J)}}));
@@ -202,7 +211,8 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
 
 void register_demo(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DemoArgs>();
-  CLI::App* c = app.add_subcommand("demo", "Generate (or --in FILE.bvh) a motion, corrupt it, run denoise, inbetween and fit2d, write a report");
+  CLI::App* c =
+      app.add_subcommand("demo", "Generate (or --in FILE.bvh) a motion, corrupt it, run denoise, inbetween and fit2d, write a report");
   c->add_option("--in", a->in, "Use this motion (BVH) instead of a generated one");
   c->add_option("--out", a->out, "Report folder")->capture_default_str();
   c->add_option("--frames", a->frames, "Frames of the generated motion")->capture_default_str();

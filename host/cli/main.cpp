@@ -48,8 +48,7 @@ std::string shipped_model_path() { return std::string(NRMF_SOURCE_DIR) + "/model
 void require_output_dir(const std::string& path) {
   const auto dir = std::filesystem::path(path).parent_path();
   std::error_code ec;
-  if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
-    throw Error("output directory '" + dir.string() + "' does not exist");
+  if (!dir.empty() && !std::filesystem::is_directory(dir, ec)) throw Error("output directory '" + dir.string() + "' does not exist");
 }
 
 }  // namespace nrmf::cli

@@ -13,8 +13,7 @@ namespace nrmf::cli {
 Model load_model_option(const CommonOptions& o) {
   const std::string path = o.model.empty() ? shipped_model_path() : o.model;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    throw Error("no model at '" + path + "' (train one with: nrmf train --out " + path + ")");
+  if (!std::filesystem::exists(path, ec)) throw Error("no model at '" + path + "' (train one with: nrmf train --out " + path + ")");
   return load_model(path);
 }
 
@@ -53,7 +52,8 @@ std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {
   return y;
 }
 
-std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path, const std::string& vis_path) {
+std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path,
+                                                                                 const std::string& vis_path) {
   const npy::Array in = npy::read(joints_path);
   npy::require_shape(in, {-1, kCanonicalJoints, 3}, joints_path);
   const npy::Array v = npy::read(vis_path);
@@ -62,10 +62,12 @@ std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints
   std::vector<Eigen::Vector3d> y(size_t(in.shape[0]) * kCanonicalJoints);
   std::vector<double> w(v.data.begin(), v.data.end());
   for (size_t i = 0; i < y.size(); ++i) {
-    if (w[i] < 0 || w[i] > 1) throw Error(vis_path + ": visibility must lie in [0, 1], found " + std::to_string(w[i]) + " at " + npy::index_string(v.shape, i));
+    if (w[i] < 0 || w[i] > 1)
+      throw Error(vis_path + ": visibility must lie in [0, 1], found " + std::to_string(w[i]) + " at " + npy::index_string(v.shape, i));
     y[i] = Eigen::Vector3d(in.data[3 * i], in.data[3 * i + 1], in.data[3 * i + 2]);
     if (w[i] > 0 && !y[i].allFinite())
-      throw Error(joints_path + ": non-finite value at " + npy::index_string({in.shape[0], kCanonicalJoints}, i) + " of a seen joint (hidden ones need visibility 0)");
+      throw Error(joints_path + ": non-finite value at " + npy::index_string({in.shape[0], kCanonicalJoints}, i) +
+                  " of a seen joint (hidden ones need visibility 0)");
   }
   return {y, w};
 }

@@ -25,6 +25,7 @@ void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std:
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames);
 // Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly
 // where the weight is 0. Returns the joints (hidden ones as read) and the weights.
-std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path, const std::string& vis_path);
+std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path,
+                                                                                 const std::string& vis_path);
 
 }  // namespace nrmf::cli

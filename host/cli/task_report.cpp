@@ -17,8 +17,8 @@ void write_task_report(const std::string& dir, const std::string& title, const s
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
-  io::write_file_atomic(dir + "/view.html",
-                        report::viewer_html(report::body_scene(canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks)));
+  io::write_file_atomic(dir + "/view.html", report::viewer_html(report::body_scene(
+                                                canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks)));
   io::write_file_atomic(dir + "/change.svg",
                         report::line_plot(title + ": how far each frame moved", "frame", "mm",
                                           {{"mean joint distance, input to result", "#4e79a7",

@@ -27,7 +27,8 @@ std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs, bo
         out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
-  if (out.empty()) throw Error(with_npz ? "no .bvh or .npz files found in the data directories" : "no .bvh files found in the data directories");
+  if (out.empty())
+    throw Error(with_npz ? "no .bvh or .npz files found in the data directories" : "no .bvh files found in the data directories");
   return out;
 }
 

@@ -13,7 +13,7 @@ namespace nrmf {
 struct DatasetOptions {
   std::vector<std::string> data_dirs;
   std::string out;
-  std::string command;  // recorded in the file's provenance
+  std::string command;         // recorded in the file's provenance
   std::string amass_skeleton;  // body of AMASS .npz files (none: they are not read)
 };
 

@@ -32,8 +32,8 @@ class Backend {
   std::unique_ptr<mlp::FieldEvaluator> make(const mlp::FieldNet& net, FieldKind kind) const;
   // The three fields of a model (the model must outlive the set: evaluators read its nets).
   FieldSet fields(const Model& model) const;
-  FieldFactory factory() const;     // valid while this backend lives
-  std::string device() const;       // human-readable device name
+  FieldFactory factory() const;  // valid while this backend lives
+  std::string device() const;    // human-readable device name
 
  private:
   friend Backend open_backend(const BackendOptions& o);

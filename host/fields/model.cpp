@@ -46,7 +46,8 @@ std::vector<int> split_ints(const std::string& s, const std::string& what) {
 
 void write_layer(h5::File& h, const std::string& name, const mlp::FieldNet& n, const mlp::LayerView& v) {
   h.create_group(name);
-  h.write(name + "/W", std::vector<float>(n.params.begin() + long(v.w), n.params.begin() + long(v.w + size_t(v.in) * v.out)), {v.out, v.in});
+  h.write(name + "/W", std::vector<float>(n.params.begin() + long(v.w), n.params.begin() + long(v.w + size_t(v.in) * v.out)),
+          {v.out, v.in});
   h.write(name + "/b", std::vector<float>(n.params.begin() + long(v.b), n.params.begin() + long(v.b + v.out)), {v.out});
 }
 

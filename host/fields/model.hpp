@@ -19,7 +19,7 @@ namespace nrmf {
 struct Model {
   Skeleton skeleton = canonical_body();
   double fps = kInternalFps;
-  std::array<mlp::FieldNet, 3> fields;   // indexed by FieldKind
+  std::array<mlp::FieldNet, 3> fields;  // indexed by FieldKind
   nlohmann::json provenance = nlohmann::json::object();
 
   mlp::FieldNet& field(FieldKind k) { return fields[size_t(k)]; }

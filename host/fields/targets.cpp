@@ -180,9 +180,8 @@ double TargetFinder::target_from(const SampleSet& s, long i, const std::vector<i
   if (with_source) ranked.emplace_back(0.0, s.source[i]);
   double best = 1e300;
   for (const auto& [r, c] : ranked) {
-    const double t = kind_ == FieldKind::Velocity
-                         ? motion_distance21(&s.omega[size_t(i) * J], &d_.omega[size_t(c) * J], fps)
-                         : motion_distance21(&s.acc[size_t(i) * J], &d_.acc[size_t(c) * J], fps * fps);
+    const double t = kind_ == FieldKind::Velocity ? motion_distance21(&s.omega[size_t(i) * J], &d_.omega[size_t(c) * J], fps)
+                                                  : motion_distance21(&s.acc[size_t(i) * J], &d_.acc[size_t(c) * J], fps * fps);
     best = std::min(best, t);
   }
   return best;

@@ -18,22 +18,22 @@ class KnnIndex;
 struct FieldData {
   long n = 0;
   double fps = kInternalFps;
-  std::vector<Quatd> theta;            // n x 21
-  std::vector<Eigen::Vector3d> omega;  // n x 21, rad/s
-  std::vector<Eigen::Vector3d> acc;    // n x 21, rad/s^2
+  std::vector<Quatd> theta;                 // n x 21
+  std::vector<Eigen::Vector3d> omega;       // n x 21, rad/s
+  std::vector<Eigen::Vector3d> acc;         // n x 21, rad/s^2
   double omega_spread = 0, acc_spread = 0;  // mean_j |w_j|/fps and |a_j|/fps^2 over the data
 
   static FieldData from_states(const StateSet& s, double fps);
 };
 
 struct NoiseConfig {
-  std::vector<double> pose_sigmas = {0.05, 0.1, 0.2, 0.4, 0.8};  // sigma of the total angle (rad)
-  std::vector<double> motion_scales = {0.25, 0.5, 1.0, 2.0, 4.0}; // sigma of the budget, x data spread
-  double theta_jitter = 0.05;   // conditioning jitter: NRDF noise with this sigma (rad)
-  double omega_jitter = 0.1;    // acceleration samples: omega jitter, x omega spread
-  int candidates = 64;          // faiss candidates per query
-  int neighbours = 16;          // K nearest conditioning states for the conditional fields
-  bool fixed_budget = false;    // evaluation: the sigma/scale is the exact budget, not |N(0, sigma^2)|
+  std::vector<double> pose_sigmas = {0.05, 0.1, 0.2, 0.4, 0.8};    // sigma of the total angle (rad)
+  std::vector<double> motion_scales = {0.25, 0.5, 1.0, 2.0, 4.0};  // sigma of the budget, x data spread
+  double theta_jitter = 0.05;                                      // conditioning jitter: NRDF noise with this sigma (rad)
+  double omega_jitter = 0.1;                                       // acceleration samples: omega jitter, x omega spread
+  int candidates = 64;                                             // faiss candidates per query
+  int neighbours = 16;                                             // K nearest conditioning states for the conditional fields
+  bool fixed_budget = false;                                       // evaluation: the sigma/scale is the exact budget, not |N(0, sigma^2)|
 };
 
 struct SampleSet {

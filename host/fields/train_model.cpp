@@ -82,8 +82,8 @@ bool read_cache(const std::string& path, FieldKind k, const std::string& key, st
 }
 
 // The cache holds one group per field; rewriting keeps the other fields' entries.
-void write_cache(const std::string& path, FieldKind k, const std::string& key, const std::vector<float>& x,
-                 const std::vector<float>& t, const std::vector<float>& scale) {
+void write_cache(const std::string& path, FieldKind k, const std::string& key, const std::vector<float>& x, const std::vector<float>& t,
+                 const std::vector<float>& scale) {
   struct Entry {
     std::string key;
     std::vector<float> x, t, s;
@@ -98,7 +98,8 @@ void write_cache(const std::string& path, FieldKind k, const std::string& key, c
       const std::string g = std::string("/") + field_name(FieldKind(f));
       if (!h.exists(g)) continue;
       std::vector<long> shape;
-      e[f] = {h.attr_string(g, "key"), h.read_floats(g + "/x", &shape), h.read_floats(g + "/target", &shape), h.read_floats(g + "/scale", &shape)};
+      e[f] = {h.attr_string(g, "key"), h.read_floats(g + "/x", &shape), h.read_floats(g + "/target", &shape),
+              h.read_floats(g + "/scale", &shape)};
     } catch (const Error&) {
     }
   }
@@ -130,7 +131,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   if (train_states.rows == 0) throw Error("the data holds no training states");
   const FieldData data = FieldData::from_states(train_states, kInternalFps);
   nlohmann::json files = nlohmann::json::array();
-  for (const auto& t : trials) files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", t.validation ? "validation" : "train"}});
+  for (const auto& t : trials)
+    files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", t.validation ? "validation" : "train"}});
   const std::string cache = o.cache.empty() ? o.out + ".targets.h5" : o.cache;
   const nlohmann::json noise = {{"pose_sigmas", o.noise.pose_sigmas},   {"motion_scales", o.noise.motion_scales},
                                 {"theta_jitter", o.noise.theta_jitter}, {"omega_jitter", o.noise.omega_jitter},
@@ -140,7 +142,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   for (int k = 0; k < 3; ++k) {
     const FieldKind kind = FieldKind(k);
     FieldTrainReport& rep = (*report)[k];
-    const std::string key = nlohmann::json({{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}}).dump();
+    const std::string key =
+        nlohmann::json({{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}}).dump();
     std::vector<float> x, t, scale;
     const auto ts = std::chrono::steady_clock::now();
     rep.cache_hit = read_cache(cache, kind, key, x, t, scale);
@@ -175,16 +178,13 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
       if (!tty && pct / 10 == last_pct / 10 && step != steps) return;
       last_pct = pct;
       const double eta = el / std::max(1, step - rep.stats.resumed_from) * (steps - step);
-      std::fprintf(stderr, "%snrmf train: %-12s step %5d/%d  L1 %.5f  clean %.5f  ETA %4.0f s%s", tty ? "\r" : "", field_name(kind),
-                   step, steps, l1, cl, eta, tty && step != steps ? "" : "\n");
+      std::fprintf(stderr, "%snrmf train: %-12s step %5d/%d  L1 %.5f  clean %.5f  ETA %4.0f s%s", tty ? "\r" : "", field_name(kind), step,
+                   steps, l1, cl, eta, tty && step != steps ? "" : "\n");
     };
     rep.stats = train_field(net, x, t, clean, cfg, progress);
-    fields[field_name(kind)] = {{"steps", rep.stats.steps},
-                                {"final_l1", rep.stats.l1},
-                                {"final_clean", rep.stats.clean},
-                                {"final_loss", rep.stats.loss},
-                                {"train_seconds", rep.stats.seconds},
-                                {"target_seconds", rep.target_seconds},
+    fields[field_name(kind)] = {{"steps", rep.stats.steps},           {"final_l1", rep.stats.l1},
+                                {"final_clean", rep.stats.clean},     {"final_loss", rep.stats.loss},
+                                {"train_seconds", rep.stats.seconds}, {"target_seconds", rep.target_seconds},
                                 {"samples", long(t.size())}};
   }
   m.provenance = {{"command", o.command},

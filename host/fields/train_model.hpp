@@ -14,9 +14,9 @@ namespace nrmf {
 struct TrainModelOptions {
   std::vector<std::string> data_dirs;
   std::string out;
-  std::string cache;          // target cache (HDF5); empty: OUT.targets.h5
-  long samples = 200000;      // noisy samples per field
-  TrainConfig train;          // shared by the three fields (checkpoint paths are derived)
+  std::string cache;      // target cache (HDF5); empty: OUT.targets.h5
+  long samples = 200000;  // noisy samples per field
+  TrainConfig train;      // shared by the three fields (checkpoint paths are derived)
   NoiseConfig noise;
   uint64_t seed = 0;
   std::string command;

@@ -79,7 +79,8 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   Adam adam{std::vector<float>(net.param_count(), 0.0f), std::vector<float>(net.param_count(), 0.0f)};
   int start = 0;
   std::error_code ec;
-  if (cfg.resume && !cfg.checkpoint.empty() && std::filesystem::exists(cfg.checkpoint, ec)) start = load_checkpoint(cfg.checkpoint, net, adam, cfg.seed);
+  if (cfg.resume && !cfg.checkpoint.empty() && std::filesystem::exists(cfg.checkpoint, ec))
+    start = load_checkpoint(cfg.checkpoint, net, adam, cfg.seed);
   st.resumed_from = start;
   auto eval = mlp::make_fast_evaluator(net);
   const int B = cfg.batch_noisy + cfg.batch_clean;

@@ -20,7 +20,7 @@ struct TrainConfig {
   double weight_decay = 1e-4;
   double l1_weight = 0.5, clean_weight = 0.1;  // NRDF: 0.5 L1(f(noisy), d) + 0.1 mean |f(clean)|
   uint64_t seed = 0;
-  std::string checkpoint;        // empty: no checkpoints
+  std::string checkpoint;  // empty: no checkpoints
   int checkpoint_every = 250;
   bool resume = false;
 };

@@ -100,8 +100,10 @@ Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::str
     throw Error(source + ": '" + key + "' must be one frame rate in 1..1000 fps");
   const double fps = rate.data[0];
   std::vector<double> betas;
-  if (f.count("betas")) betas = member(f, "betas", source).data;
-  else if (body.from_model) throw Error(source + ": has no 'betas' to shape the body model with");
+  if (f.count("betas"))
+    betas = member(f, "betas", source).data;
+  else if (body.from_model)
+    throw Error(source + ": has no 'betas' to shape the body model with");
 
   const std::vector<Vector3d> J = body.joints(betas);
   const Skeleton& canon = canonical_body();

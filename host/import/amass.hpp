@@ -14,7 +14,7 @@ namespace nrmf {
 
 // The rest joints of the body, in the SMPL body frame (Y up), SMPL-22 order.
 struct AmassBody {
-  std::vector<Eigen::Vector3d> rest;        // from a BVH: fixed; from a model: for the file's betas
+  std::vector<Eigen::Vector3d> rest;  // from a BVH: fixed; from a model: for the file's betas
   bool from_model = false;
   std::vector<double> v_template, shapedirs, j_regressor;  // model only, flattened
   long vertices = 0, shape_dims = 0, regressor_rows = 0;

@@ -15,10 +15,10 @@ struct FrameRange {
 };
 
 struct FrameSelection {
-  std::vector<int> keep;               // source frames that carry real motion, increasing
-  std::vector<int> synthetic;          // dropped: synthetic rest-pose first frame
-  std::vector<int> dropout;            // dropped: every channel exactly zero
-  std::vector<FrameRange> frozen;      // kept, but reported: runs of >= kMinFrozenRun identical frames
+  std::vector<int> keep;           // source frames that carry real motion, increasing
+  std::vector<int> synthetic;      // dropped: synthetic rest-pose first frame
+  std::vector<int> dropout;        // dropped: every channel exactly zero
+  std::vector<FrameRange> frozen;  // kept, but reported: runs of >= kMinFrozenRun identical frames
 };
 
 constexpr int kMinFrozenRun = 3;

@@ -90,8 +90,7 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
     const double w = rs.weight[k];
     const int hi = w > 0 ? lo + 1 : lo;
     out.exact.push_back(w == 0);
-    for (int j = 0; j < J; ++j)
-      out.source_positions.push_back((1 - w) * mapped[size_t(lo) * J + j] + w * mapped[size_t(hi) * J + j]);
+    for (int j = 0; j < J; ++j) out.source_positions.push_back((1 - w) * mapped[size_t(lo) * J + j] + w * mapped[size_t(hi) * J + j]);
   }
   for (const FrameRange& r : sel.frozen) {
     FrameRange o{-1, -1};

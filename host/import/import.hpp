@@ -17,12 +17,12 @@ struct ImportReport {
   std::string source, profile;
   double source_fps = 0;
   int source_frames = 0;
-  std::vector<int> synthetic, dropout;       // dropped source frames
-  std::vector<FrameRange> frozen_source;     // source frames of frozen runs
-  std::vector<FrameRange> frozen;            // the same runs in output frames
-  int reference_frame = -1;                  // source frame used as the reference pose, -1 for none
-  std::map<std::string, double> hinge_twist; // limb twist set by the hinge calibration (rad)
-  int frames = 0;                            // output frames
+  std::vector<int> synthetic, dropout;        // dropped source frames
+  std::vector<FrameRange> frozen_source;      // source frames of frozen runs
+  std::vector<FrameRange> frozen;             // the same runs in output frames
+  int reference_frame = -1;                   // source frame used as the reference pose, -1 for none
+  std::map<std::string, double> hinge_twist;  // limb twist set by the hinge calibration (rad)
+  int frames = 0;                             // output frames
   nlohmann::json to_json() const;
 };
 

@@ -7,8 +7,8 @@
 
 namespace nrmf {
 
-Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Vector3d>& root,
-                   const std::vector<Quatd>& local, int J, double fps) {
+Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Vector3d>& root, const std::vector<Quatd>& local, int J,
+                   double fps) {
   Resampled r;
   const int n = int(times.size());
   if (n == 0) return r;

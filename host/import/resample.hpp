@@ -9,15 +9,15 @@
 namespace nrmf {
 
 struct Resampled {
-  std::vector<double> times;            // output times (s), times[0] == input times[0]
-  std::vector<Eigen::Vector3d> root;    // per output frame
-  std::vector<Quatd> local;             // per output frame x joints
-  std::vector<int> lower;               // index of the input sample at or before each output time
-  std::vector<double> weight;           // interpolation weight toward lower + 1
+  std::vector<double> times;          // output times (s), times[0] == input times[0]
+  std::vector<Eigen::Vector3d> root;  // per output frame
+  std::vector<Quatd> local;           // per output frame x joints
+  std::vector<int> lower;             // index of the input sample at or before each output time
+  std::vector<double> weight;         // interpolation weight toward lower + 1
 };
 
 // `times` must increase strictly; samples are at those times.
-Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Vector3d>& root,
-                   const std::vector<Quatd>& local, int joints, double fps);
+Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Vector3d>& root, const std::vector<Quatd>& local, int joints,
+                   double fps);
 
 }  // namespace nrmf

@@ -57,9 +57,7 @@ Matrix3d kabsch(const std::vector<Vector3d>& d, const std::vector<Vector3d>& u, 
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
-double angle_between(const Vector3d& a, const Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
-}
+double angle_between(const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 // Functional hinge axes (knees, elbows): the mean rotation vector of the hinge's local rotation,
 // made perpendicular to the bone, should point along the convention axis: +X for knees (flexion
@@ -69,8 +67,8 @@ double angle_between(const Vector3d& a, const Vector3d& b) {
 // reference pose did.
 struct HingeCalibration {
   int hinge;
-  double twist;   // radians about the bone direction
-  bool applied;   // false when the hinge barely moves and its axis is not defined
+  double twist;  // radians about the bone direction
+  bool applied;  // false when the hinge barely moves and its axis is not defined
 };
 
 std::vector<HingeCalibration> calibrate_hinges(const std::vector<Quatd>& C, int T) {
@@ -252,8 +250,7 @@ Retargeted retarget(const SourceProfile& p, const bvh::File& f, const SourceFk& 
   for (int j = 1; j < J; ++j) {
     Vector3d sum = Vector3d::Zero();
     const int pj = canon.parents[j];
-    for (int t = 0; t < T; ++t)
-      sum += so3::act(C[size_t(t) * J + pj].conjugate(), Vector3d(P[size_t(t) * J + j] - P[size_t(t) * J + pj]));
+    for (int t = 0; t < T; ++t) sum += so3::act(C[size_t(t) * J + pj].conjugate(), Vector3d(P[size_t(t) * J + j] - P[size_t(t) * J + pj]));
     out.skeleton.offsets[j] = T > 0 ? Vector3d(sum / T) : Vector3d::Zero();
   }
   out.root.resize(T);

@@ -14,7 +14,7 @@ namespace nrmf {
 // Source forward kinematics (all BVH joints, end sites included), lengths in metres.
 struct SourceFk {
   int frames = 0, joints = 0;
-  std::vector<Quatd> global;             // frames x joints
+  std::vector<Quatd> global;              // frames x joints
   std::vector<Eigen::Vector3d> position;  // frames x joints
 };
 SourceFk source_fk(const bvh::File& f, const std::vector<int>& frames, double metres_per_unit);
@@ -28,10 +28,10 @@ std::vector<Eigen::Vector3d> mapped_positions(const SourceProfile& p, const bvh:
 int most_neutral_frame(const std::vector<Eigen::Vector3d>& mapped, int frames);
 
 struct Retargeted {
-  Skeleton skeleton;                   // canonical topology, per-sequence offsets
-  std::vector<Eigen::Vector3d> root;   // frames
-  std::vector<Quatd> local;            // frames x 22
-  std::array<Quatd, kCanonicalJoints> alignment;  // A_j: canonical global = source global * A_j
+  Skeleton skeleton;                                   // canonical topology, per-sequence offsets
+  std::vector<Eigen::Vector3d> root;                   // frames
+  std::vector<Quatd> local;                            // frames x 22
+  std::array<Quatd, kCanonicalJoints> alignment;       // A_j: canonical global = source global * A_j
   std::array<double, kCanonicalJoints> hinge_twist{};  // twist the hinge calibration applied (rad)
 };
 

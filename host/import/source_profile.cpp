@@ -12,11 +12,10 @@ SourceProfile cmu() {
   p.name = "cmu";
   p.metres_per_unit = 0.0254 / 0.45;  // CMU ASF length unit (data README)
   p.reference = ReferencePose::ZeroRotation;
-  const char* m[kCanonicalJoints] = {"Hips",        "LeftUpLeg",    "RightUpLeg",    "LowerBack", "LeftLeg",
-                                     "RightLeg",    "Spine",        "LeftFoot",      "RightFoot", "Neck",
-                                     "LeftToeBase", "RightToeBase", "Neck1",         "LeftShoulder",
-                                     "RightShoulder", "Head",       "LeftArm",       "RightArm",  "LeftForeArm",
-                                     "RightForeArm", "LeftHand",    "RightHand"};
+  const char* m[kCanonicalJoints] = {"Hips",        "LeftUpLeg",    "RightUpLeg",    "LowerBack", "LeftLeg",     "RightLeg",
+                                     "Spine",       "LeftFoot",     "RightFoot",     "Neck",      "LeftToeBase", "RightToeBase",
+                                     "Neck1",       "LeftShoulder", "RightShoulder", "Head",      "LeftArm",     "RightArm",
+                                     "LeftForeArm", "RightForeArm", "LeftHand",      "RightHand"};
   for (int j = 0; j < kCanonicalJoints; ++j) p.map[j] = {m[j], ""};
   return p;
 }
@@ -29,9 +28,9 @@ SourceProfile bandai() {
   p.fixed_alignment = {
 #include "host/import/bandai_alignment.inc"
   };
-  const char* m[kCanonicalJoints] = {"Hips",       "UpperLeg_L", "UpperLeg_R", "Spine",      "LowerLeg_L", "LowerLeg_R",
-                                     "Spine",      "Foot_L",     "Foot_R",     "Chest",      "Toes_L",     "Toes_R",
-                                     "Neck",       "Shoulder_L", "Shoulder_R", "Head",       "UpperArm_L", "UpperArm_R",
+  const char* m[kCanonicalJoints] = {"Hips",       "UpperLeg_L", "UpperLeg_R", "Spine", "LowerLeg_L", "LowerLeg_R",
+                                     "Spine",      "Foot_L",     "Foot_R",     "Chest", "Toes_L",     "Toes_R",
+                                     "Neck",       "Shoulder_L", "Shoulder_R", "Head",  "UpperArm_L", "UpperArm_R",
                                      "LowerArm_L", "LowerArm_R", "Hand_L",     "Hand_R"};
   for (int j = 0; j < kCanonicalJoints; ++j) p.map[j] = {m[j], ""};
   p.map[6].midpoint_to = "Chest";  // spine2: midpoint of Spine and Chest (data README)

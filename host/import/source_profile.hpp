@@ -13,19 +13,19 @@ namespace nrmf {
 // A canonical joint is a source joint, or (Bandai spine2) the midpoint of two source joints that
 // rotates with its canonical parent.
 struct JointSource {
-  std::string joint;         // source joint name
-  std::string midpoint_to;   // non-empty: position is the midpoint of `joint` and this joint
+  std::string joint;        // source joint name
+  std::string midpoint_to;  // non-empty: position is the midpoint of `joint` and this joint
 };
 
 enum class ReferencePose {
-  Identity,       // input is already canonical: alignment is the identity
-  ZeroRotation,   // the all-zero-rotation pose is an anatomical T-pose (CMU)
-  NeutralFrame,   // the file's most neutral standing frame (how Bandai's fixed alignment is derived)
-  Fixed,          // one alignment for a skeleton shared by every file (Bandai)
+  Identity,      // input is already canonical: alignment is the identity
+  ZeroRotation,  // the all-zero-rotation pose is an anatomical T-pose (CMU)
+  NeutralFrame,  // the file's most neutral standing frame (how Bandai's fixed alignment is derived)
+  Fixed,         // one alignment for a skeleton shared by every file (Bandai)
 };
 
 struct SourceProfile {
-  std::string name;          // "cmu", "bandai", "canonical"
+  std::string name;  // "cmu", "bandai", "canonical"
   double metres_per_unit = 1.0;
   ReferencePose reference = ReferencePose::Identity;
   std::array<JointSource, kCanonicalJoints> map;

@@ -64,9 +64,7 @@ class Lexer {
  public:
   Lexer(const std::string& text, const std::string& source) : s_(text), src_(source) {}
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw Error(src_ + ":" + std::to_string(line_) + ": " + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw Error(src_ + ":" + std::to_string(line_) + ": " + what); }
   int line() const { return line_; }
   size_t remaining() const { return s_.size() - p_; }
 
@@ -131,8 +129,7 @@ class Lexer {
     const int this_line = line_;
     for (int i = 0; i < count; ++i) {
       while (p_ < s_.size() && (s_[p_] == ' ' || s_[p_] == '\t' || s_[p_] == '\r')) ++p_;
-      if (p_ >= s_.size() || s_[p_] == '\n')
-        fail("frame has " + std::to_string(i) + " values, expected " + std::to_string(count));
+      if (p_ >= s_.size() || s_[p_] == '\n') fail("frame has " + std::to_string(i) + " values, expected " + std::to_string(count));
       const char* b = s_.data() + p_;
       const char* e = s_.data() + s_.size();
       if (*b == '+') ++b;
@@ -246,12 +243,11 @@ File parse(const std::string& text, const std::string& source) {
   // Every value takes at least two characters (a digit and a separator): refuse a large frame count
   // the file cannot hold before allocating for it (small ones fail below, at the short line).
   if (size_t(f.frames) * size_t(nc) > std::max<size_t>(lx.remaining() / 2 + 1, size_t(1) << 16))
-    lx.fail("header announces " + std::to_string(f.frames) + " frames of " + std::to_string(nc) +
-            " values, more than the " + std::to_string(lx.remaining()) + " bytes left can hold (truncated?)");
+    lx.fail("header announces " + std::to_string(f.frames) + " frames of " + std::to_string(nc) + " values, more than the " +
+            std::to_string(lx.remaining()) + " bytes left can hold (truncated?)");
   f.values.resize(size_t(f.frames) * nc);
   for (int t = 0; t < f.frames; ++t) {
-    if (lx.at_end())
-      lx.fail("file ends after " + std::to_string(t) + " of " + std::to_string(f.frames) + " frames (truncated?)");
+    if (lx.at_end()) lx.fail("file ends after " + std::to_string(t) + " of " + std::to_string(f.frames) + " frames (truncated?)");
     lx.frame_values(nc, &f.values[size_t(t) * nc]);
   }
   if (!lx.at_end()) lx.fail("more data than the " + std::to_string(f.frames) + " frames the header announces");

@@ -14,15 +14,15 @@ enum class Channel { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrot
 const char* channel_name(Channel c);
 
 struct Joint {
-  std::string name;            // "End Site" joints get "<parent>_end"
-  int parent = -1;             // index into File::joints, -1 for the root
+  std::string name;  // "End Site" joints get "<parent>_end"
+  int parent = -1;   // index into File::joints, -1 for the root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   std::vector<Channel> channels;
   bool end_site = false;
 };
 
 struct File {
-  std::vector<Joint> joints;   // in file (depth-first) order, end sites included
+  std::vector<Joint> joints;  // in file (depth-first) order, end sites included
   double frame_time = 1.0 / 30.0;
   int frames = 0;
   std::vector<double> values;  // frames x channel_count(), as written (degrees, file units)

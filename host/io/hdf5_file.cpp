@@ -3,7 +3,6 @@
 
 #include <hdf5.h>
 
-
 #include "kernels/error.hpp"
 
 namespace nrmf::h5 {
@@ -26,8 +25,8 @@ struct Handle {
 std::vector<hsize_t> dims(const std::vector<long>& shape) { return {shape.begin(), shape.end()}; }
 
 template <typename T>
-void write_impl(hid_t file, const std::string& path, const std::string& name, const std::vector<T>& data,
-                const std::vector<long>& shape, hid_t type) {
+void write_impl(hid_t file, const std::string& path, const std::string& name, const std::vector<T>& data, const std::vector<long>& shape,
+                hid_t type) {
   long n = 1;
   for (long s : shape) n *= s;
   if (n != long(data.size())) throw Error(path + ": dataset '" + name + "' size does not match its shape");
@@ -84,7 +83,8 @@ long long open_existing(const std::string& path, unsigned flags) {
 
 // set_attr replaces: an attribute of the same name goes first.
 void remove_attr(hid_t file, const std::string& object, const std::string& key) {
-  if (H5Aexists_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT) > 0) H5Adelete_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT);
+  if (H5Aexists_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT) > 0)
+    H5Adelete_by_name(file, object.c_str(), key.c_str(), H5P_DEFAULT);
 }
 
 }  // namespace
@@ -143,7 +143,8 @@ void File::set_attr(const std::string& object, const std::string& key, const std
 void File::set_attr(const std::string& object, const std::string& key, double value) {
   remove_attr(hid_t(id_), object, key);
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle a(H5Acreate_by_name(hid_t(id_), object.c_str(), key.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Handle a(H5Acreate_by_name(hid_t(id_), object.c_str(), key.c_str(), H5T_NATIVE_DOUBLE, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+           H5Aclose);
   if (a.id < 0 || H5Awrite(a.id, H5T_NATIVE_DOUBLE, &value) < 0)
     throw Error(path_ + ": cannot write attribute '" + key + "' of '" + object + "'");
 }
@@ -153,8 +154,7 @@ namespace {
 // An attribute nrmf reads holds one value: anything else would overrun the read buffer.
 void require_scalar(hid_t a, const std::string& path, const std::string& key) {
   Handle space(H5Aget_space(a), H5Sclose);
-  if (space.id < 0 || H5Sget_simple_extent_npoints(space.id) != 1)
-    throw Error(path + ": attribute '" + key + "' is not a single value");
+  if (space.id < 0 || H5Sget_simple_extent_npoints(space.id) != 1) throw Error(path + ": attribute '" + key + "' is not a single value");
 }
 
 }  // namespace

@@ -10,9 +10,9 @@ namespace nrmf::h5 {
 
 class File {
  public:
-  static File create(const std::string& path);  // truncates
-  static File open(const std::string& path);    // read-only
-  static File open_rw(const std::string& path); // read-write, for tools and tests that amend a file
+  static File create(const std::string& path);   // truncates
+  static File open(const std::string& path);     // read-only
+  static File open_rw(const std::string& path);  // read-write, for tools and tests that amend a file
   File(File&&) noexcept;
   File& operator=(File&&) = delete;
   ~File();

@@ -86,9 +86,12 @@ Array parse(const std::string& b, const std::string& source) {
   const std::string fortran = dict_value(header, "fortran_order", source);
   const std::string shape_s = dict_value(header, "shape", source);
   int width = 0;
-  if (descr == "'<f4'" || descr == "\"<f4\"") width = 4;
-  else if (descr == "'<f8'" || descr == "\"<f8\"") width = 8;
-  else bad(source, "dtype " + descr + " (only little-endian float32 '<f4' or float64 '<f8')");
+  if (descr == "'<f4'" || descr == "\"<f4\"")
+    width = 4;
+  else if (descr == "'<f8'" || descr == "\"<f8\"")
+    width = 8;
+  else
+    bad(source, "dtype " + descr + " (only little-endian float32 '<f4' or float64 '<f8')");
   if (fortran != "False") bad(source, "Fortran-ordered arrays are not supported (save with C order)");
   Array a;
   const std::string inner = shape_s.substr(1, shape_s.size() - 2);
@@ -113,8 +116,8 @@ Array parse(const std::string& b, const std::string& source) {
   size_t bytes = 0;
   const bool overflow = __builtin_mul_overflow(n, size_t(width), &bytes);
   if (overflow || b.size() - data_start != bytes)
-    bad(source, "data holds " + std::to_string(b.size() - data_start) + " bytes, shape " + shape_string(a.shape) +
-                    " needs " + (overflow ? std::string("more") : std::to_string(bytes)) + " (truncated?)");
+    bad(source, "data holds " + std::to_string(b.size() - data_start) + " bytes, shape " + shape_string(a.shape) + " needs " +
+                    (overflow ? std::string("more") : std::to_string(bytes)) + " (truncated?)");
   a.data.resize(n);
   const char* p = b.data() + data_start;
   for (size_t i = 0; i < n; ++i) {
@@ -135,7 +138,8 @@ std::string format(const Array& a, bool float64) {
   // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
   require_finite(a, "refusing to write an output");
   std::string shape = "(";
-  for (size_t i = 0; i < a.shape.size(); ++i) shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
+  for (size_t i = 0; i < a.shape.size(); ++i)
+    shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
   shape += ")";
   std::string header = std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }";
   // Pad with spaces so the data starts on a 64-byte boundary, newline last (format 1.0).
@@ -187,7 +191,8 @@ std::string index_string(const std::vector<long>& shape, size_t flat) {
   s += "]";
   // Joint arrays are (T, J, C) or (K, T, J, C): name the frame and joint a user looks for.
   if (idx.size() == 3) s += " (frame " + std::to_string(idx[0]) + ", joint " + std::to_string(idx[1]) + ")";
-  if (idx.size() == 4) s += " (motion " + std::to_string(idx[0]) + ", frame " + std::to_string(idx[1]) + ", joint " + std::to_string(idx[2]) + ")";
+  if (idx.size() == 4)
+    s += " (motion " + std::to_string(idx[0]) + ", frame " + std::to_string(idx[1]) + ", joint " + std::to_string(idx[2]) + ")";
   return s;
 }
 

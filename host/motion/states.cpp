@@ -18,15 +18,13 @@ MotionStates compute_states(const Motion& m) {
   s.omega.resize(size_t(Tw) * J);
   s.acc.resize(size_t(Ta) * J);
   for (int t = 0; t < Tw; ++t)
-    for (int j = 0; j < J; ++j)
-      s.omega[size_t(t) * J + j] = so3::minus(s.theta[size_t(t + 1) * J + j], s.theta[size_t(t) * J + j]) * m.fps;
+    for (int j = 0; j < J; ++j) s.omega[size_t(t) * J + j] = so3::minus(s.theta[size_t(t + 1) * J + j], s.theta[size_t(t) * J + j]) * m.fps;
   for (int t = 0; t < Ta; ++t)
     for (int j = 0; j < J; ++j) s.acc[size_t(t) * J + j] = (s.omega[size_t(t + 1) * J + j] - s.omega[size_t(t) * J + j]) * m.fps;
   return s;
 }
 
-std::vector<Quatd> integrate_states(const Quatd* theta0, const Vector3d* omega0, const Vector3d* acc, int steps, int J,
-                                    double fps) {
+std::vector<Quatd> integrate_states(const Quatd* theta0, const Vector3d* omega0, const Vector3d* acc, int steps, int J, double fps) {
   std::vector<Quatd> theta(size_t(steps + 1) * J);
   std::vector<Vector3d> w(omega0, omega0 + J);
   for (int j = 0; j < J; ++j) theta[j] = theta0[j];

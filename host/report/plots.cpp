@@ -41,7 +41,8 @@ std::string open_svg(int w, int h, const std::string& title) {
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(w) + "\" height=\"" + std::to_string(h) +
          "\" viewBox=\"0 0 " + std::to_string(w) + " " + std::to_string(h) +
          "\" font-family=\"sans-serif\" font-size=\"11\"><rect width=\"100%\" height=\"100%\" fill=\"white\"/>"
-         "<text x=\"" + std::to_string(w / 2) + "\" y=\"16\" text-anchor=\"middle\" font-size=\"13\">" + escape(title) + "</text>";
+         "<text x=\"" +
+         std::to_string(w / 2) + "\" y=\"16\" text-anchor=\"middle\" font-size=\"13\">" + escape(title) + "</text>";
 }
 
 std::string y_axis(const Frame& f, const std::string& label) {
@@ -102,17 +103,22 @@ void range(const std::vector<Series>& series, double& lo, double& hi) {
 std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else if (c == '"') o += "&quot;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
   }
   return o;
 }
 
-std::string line_plot(const std::string& title, const std::string& x_label, const std::string& y_label,
-                      const std::vector<Series>& series, int width, int height) {
+std::string line_plot(const std::string& title, const std::string& x_label, const std::string& y_label, const std::vector<Series>& series,
+                      int width, int height) {
   Frame f{56, 28, double(width) - 12, double(height) - 46, 0, 1};
   range(series, f.lo, f.hi);
   size_t n = 1;
@@ -154,9 +160,9 @@ std::string bar_chart(const std::string& title, const std::string& y_label, cons
       const double v = i < series[k].values.size() ? series[k].values[i] : NAN;
       if (!std::isfinite(v)) continue;
       const double y = f.map_y(std::max(v, f.lo)), y0 = f.map_y(std::max(0.0, f.lo));
-      s += "<rect x=\"" + px(gx + bar * double(k)) + "\" y=\"" + px(std::min(y, y0)) + "\" width=\"" + px(bar * 0.95) +
-           "\" height=\"" + px(std::abs(y0 - y)) + "\" fill=\"" + series[k].color + "\"><title>" + escape(labels[i]) + " " +
-           escape(series[k].name) + ": " + num(v) + "</title></rect>";
+      s += "<rect x=\"" + px(gx + bar * double(k)) + "\" y=\"" + px(std::min(y, y0)) + "\" width=\"" + px(bar * 0.95) + "\" height=\"" +
+           px(std::abs(y0 - y)) + "\" fill=\"" + series[k].color + "\"><title>" + escape(labels[i]) + " " + escape(series[k].name) + ": " +
+           num(v) + "</title></rect>";
     }
     const double cx = gx + group * 0.4;
     s += "<text transform=\"translate(" + px(cx) + "," + px(f.y1 + 6) + ") rotate(60)\" font-size=\"10\">" + escape(labels[i]) + "</text>";

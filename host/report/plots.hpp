@@ -13,8 +13,8 @@ struct Series {
 };
 
 // y over x = 0, 1, 2, ... (frames); non-finite values leave a gap.
-std::string line_plot(const std::string& title, const std::string& x_label, const std::string& y_label,
-                      const std::vector<Series>& series, int width = 640, int height = 260);
+std::string line_plot(const std::string& title, const std::string& x_label, const std::string& y_label, const std::vector<Series>& series,
+                      int width = 640, int height = 260);
 
 // One group of bars per label, one bar per series.
 std::string bar_chart(const std::string& title, const std::string& y_label, const std::vector<std::string>& labels,

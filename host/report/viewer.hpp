@@ -12,16 +12,16 @@
 namespace nrmf::report {
 
 struct Track {
-  std::string name, color;               // CSS colour
-  std::vector<Eigen::Vector3d> joints;   // frames x J, metres, Y up
+  std::string name, color;              // CSS colour
+  std::vector<Eigen::Vector3d> joints;  // frames x J, metres, Y up
 };
 
 struct Scene {
   std::string title, note;
   double fps = 30;
-  std::vector<int> parents;              // per joint, -1 for the root
-  std::vector<int> feet;                 // joints that get foot-contact markers
-  std::vector<Track> tracks;             // all with the same frame count
+  std::vector<int> parents;   // per joint, -1 for the root
+  std::vector<int> feet;      // joints that get foot-contact markers
+  std::vector<Track> tracks;  // all with the same frame count
 };
 
 // A scene on `skeleton`'s hierarchy with foot-contact markers on its ankles and feet.

@@ -8,8 +8,12 @@ namespace nrmf::tto {
 using Eigen::Vector3d;
 
 Adam::Adam(const Variables& v)
-    : m_root_(v.frames, Vector3d::Zero()), v_root_(v.frames, Vector3d::Zero()), m_rot_(v.rot.size(), Vector3d::Zero()),
-      v_rot_(v.rot.size(), Vector3d::Zero()), m_bone_(v.bone.size(), 0.0), v_bone_(v.bone.size(), 0.0) {}
+    : m_root_(v.frames, Vector3d::Zero()),
+      v_root_(v.frames, Vector3d::Zero()),
+      m_rot_(v.rot.size(), Vector3d::Zero()),
+      v_rot_(v.rot.size(), Vector3d::Zero()),
+      m_bone_(v.bone.size(), 0.0),
+      v_bone_(v.bone.size(), 0.0) {}
 
 void Adam::step(Variables& v, const Gradient& g, const AdamRates& r, const std::vector<bool>& frozen, bool freeze_bones) {
   const double b1 = 0.9, b2 = 0.999, eps = 1e-12;

@@ -59,8 +59,8 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   each.lr_bone = 0;
   // The clip's bones, measured as initialise_from_joints measures a window's.
   if (each.bones.empty())
-    each.bones = median_bone_lengths(model.skeleton, masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma), T,
-                                     o.visibility);
+    each.bones = median_bone_lengths(
+        model.skeleton, masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma), T, o.visibility);
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {
     starts.push_back(std::min(s0, T - o.window));
@@ -90,7 +90,8 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
       r.motion.root[t] = (1 - u) * r.motion.root[t] + u * w.motion.root[t - a];
       for (int j = 0; j < J; ++j) {
         Quatd& q = r.motion.local[size_t(t) * J + j];
-        q = u >= 1.0 ? w.motion.local[size_t(t - a) * J + j] : so3::canonical_hemisphere(so3::slerp(q, w.motion.local[size_t(t - a) * J + j], u));
+        q = u >= 1.0 ? w.motion.local[size_t(t - a) * J + j]
+                     : so3::canonical_hemisphere(so3::slerp(q, w.motion.local[size_t(t - a) * J + j], u));
       }
     }
     for (StageReport s : w.stages) {
@@ -113,12 +114,15 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   if (!o.visibility.empty() && o.visibility.size() != y.size()) throw Error("denoise: the visibility mask does not match the joints");
   if (!o.bones.empty() && o.bones.size() != size_t(model.skeleton.size())) throw Error("denoise: fixed bone lengths need one per joint");
   for (size_t i = 0; i < y.size(); ++i)
-    if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0)) throw Error("denoise: the input holds non-finite joint positions");
+    if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0))
+      throw Error("denoise: the input holds non-finite joint positions");
   if (T > o.window) return denoise_windows(model, fields, y, T, o);
   const std::vector<Vector3d> seen = without_hidden(y, o.visibility);
   const auto t0 = std::chrono::steady_clock::now();
-  if (o.warm_rot.size() != o.warm_root.size() * size_t(model.skeleton.size())) throw Error("denoise: the warm start needs 22 rotations per frame");
-  Variables v = initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
+  if (o.warm_rot.size() != o.warm_root.size() * size_t(model.skeleton.size()))
+    throw Error("denoise: the warm start needs 22 rotations per frame");
+  Variables v =
+      initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
   const auto t1 = std::chrono::steady_clock::now();
 
   double floor = 0;

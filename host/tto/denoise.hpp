@@ -30,7 +30,7 @@ struct DenoiseOptions {
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
-  bool use_priors = true;   // false: data term (+ smoothness) only, a baseline
+  bool use_priors = true;     // false: data term (+ smoothness) only, a baseline
   bool stage2 = true;
   double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
   // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all

@@ -15,11 +15,11 @@
 namespace nrmf::tto {
 
 struct Variables {
-  Skeleton base;                       // topology and rest directions; lengths come from `bone`
+  Skeleton base;  // topology and rest directions; lengths come from `bone`
   int frames = 0;
-  std::vector<Eigen::Vector3d> root;   // frames
-  std::vector<Quatd> rot;              // frames x 22
-  std::vector<double> bone;            // 22 bone lengths
+  std::vector<Eigen::Vector3d> root;  // frames
+  std::vector<Quatd> rot;             // frames x 22
+  std::vector<double> bone;           // 22 bone lengths
   Skeleton skeleton() const { return base.with_bone_lengths(bone); }
 };
 
@@ -27,9 +27,9 @@ struct Variables {
 Motion to_motion(const Variables& v, double fps);
 
 struct Gradient {
-  std::vector<Eigen::Vector3d> root;   // frames
-  std::vector<Eigen::Vector3d> rot;    // frames x 22, body-frame tangent
-  std::vector<double> bone;            // 22
+  std::vector<Eigen::Vector3d> root;  // frames
+  std::vector<Eigen::Vector3d> rot;   // frames x 22, body-frame tangent
+  std::vector<double> bone;           // 22
   explicit Gradient(const Variables& v);
   void clear();
   void add(const Gradient& o, double w);  // this += w * o

@@ -11,8 +11,8 @@
 
 namespace nrmf::tto {
 
-TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init,
-                 int T, const Fit2dOptions& o) {
+TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp,
+                 const std::vector<Eigen::Vector3d>& init, int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
   Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15);
@@ -94,7 +94,8 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
   for (int t = 0; t < T; ++t) {
     double best = 0;
     for (const auto& sg : segments)
-      if (seen(t, sg[0]) && seen(t, sg[1])) best = std::max(best, (ray(t, sg[0]) - ray(t, sg[1])).norm() / (rest[sg[0]] - rest[sg[1]]).norm());
+      if (seen(t, sg[0]) && seen(t, sg[1]))
+        best = std::max(best, (ray(t, sg[0]) - ray(t, sg[1])).norm() / (rest[sg[0]] - rest[sg[1]]).norm());
     if (best > 0) depth[t] = 1.0 / best;
   }
   std::vector<double> z(T, 3.0);  // nothing seen anywhere: 3 m in front of the camera

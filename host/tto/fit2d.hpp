@@ -31,8 +31,8 @@ struct Fit2dOptions {
 };
 
 // kp: T x 22 x 3; init: T x 22 joints. Returns the fitted motion and joints.
-TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp, const std::vector<Eigen::Vector3d>& init,
-                 int frames, const Fit2dOptions& o);
+TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp,
+                 const std::vector<Eigen::Vector3d>& init, int frames, const Fit2dOptions& o);
 
 // A start from the 2-D keypoints alone: per frame, the body's depth from the longest focal-
 // normalised limb and torso lengths relative to the rest body (foreshortening only shortens them),

@@ -13,9 +13,9 @@
 namespace nrmf::tto {
 
 struct GenerateOptions {
-  double start_angle = 0.3;       // rad, per-joint angle of the random start rotations
-  double start_speed = 1.0;       // rad/s, per-joint random start velocity
-  bool project = true;            // false: the integrator without projection (a baseline)
+  double start_angle = 0.3;  // rad, per-joint angle of the random start rotations
+  double start_speed = 1.0;  // rad/s, per-joint random start velocity
+  bool project = true;       // false: the integrator without projection (a baseline)
   // The rollout's per-step pose projection moves alpha * f per iteration; the integrator's default
   // (1) snaps each step back hard enough to make joint accelerations 2.6x the data's. Swept on
   // the validation split (results/generate/): 1, 0.3, 0.25, 0.2 gave 11.3, 5.1, 4.5, 3.7 m/s^2

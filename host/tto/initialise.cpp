@@ -12,7 +12,8 @@ namespace nrmf::tto {
 
 using Eigen::Vector3d;
 
-std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames, const std::vector<double>& visibility) {
+std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames,
+                                        const std::vector<double>& visibility) {
   std::vector<double> out = s.bone_lengths();
   for (int j = 1; j < s.size(); ++j) {
     std::vector<double> d;

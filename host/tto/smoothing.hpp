@@ -11,8 +11,8 @@ std::vector<Eigen::Vector3d> gaussian_smooth(const std::vector<Eigen::Vector3d>&
 
 // The same over the seen samples only (visibility: frames x joints, 0 = hidden; empty: all seen), each output the
 // kernel-weighted mean of the seen neighbours; a joint with none in reach keeps its input value.
-std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& visibility, int frames,
-                                                    int joints, double sigma);
+std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vector3d>& x, const std::vector<double>& visibility,
+                                                    int frames, int joints, double sigma);
 
 // Savitzky-Golay: at every frame, the value at that frame of the least-squares polynomial of
 // degree `order` over the frames within `half_window` of it (the window shrinks at the clip ends,

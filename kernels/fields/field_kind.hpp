@@ -19,8 +19,8 @@ inline const char* field_name(FieldKind k) {
 inline int field_in_dim(FieldKind k) { return 4 + 3 * int(k); }
 
 // Writes one sample's input (21 x in_dim floats). omega/acc may be null for the pose field.
-inline void field_features(FieldKind k, const Quatd* theta, const Eigen::Vector3d* omega, const Eigen::Vector3d* acc,
-                           double fps, float* out) {
+inline void field_features(FieldKind k, const Quatd* theta, const Eigen::Vector3d* omega, const Eigen::Vector3d* acc, double fps,
+                           float* out) {
   const int D = field_in_dim(k);
   for (int j = 0; j < kModelledJoints; ++j) {
     float* o = out + j * D;

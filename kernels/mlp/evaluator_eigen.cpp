@@ -22,7 +22,7 @@ struct Work {
   Mat xn, dxn;
   std::vector<Mat> u1, z1s, a1, z2s, h, dh;  // z*s hold sigmoid(beta z), the softplus slope
   Mat hcat;
-  std::vector<Mat> dz_slope, dact;           // decoder: slope and activation per layer
+  std::vector<Mat> dz_slope, dact;  // decoder: slope and activation per layer
 };
 
 class EigenEvaluator final : public FieldEvaluator {
@@ -86,7 +86,8 @@ class EigenEvaluator final : public FieldEvaluator {
     auto back = [&](const LayerView& v, const Mat& in, const Mat& slope, const Mat& g) {
       const Mat dz = g.cwiseProduct(slope);
       if (gp) {
-        Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(gp + v.w, v.out, v.in).noalias() += dz * in.transpose();
+        Eigen::Map<Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(gp + v.w, v.out, v.in).noalias() +=
+            dz * in.transpose();
         Eigen::Map<Eigen::VectorXf>(gp + v.b, v.out) += dz.rowwise().sum();
       }
       return Mat(W(v).transpose() * dz);
@@ -141,7 +142,8 @@ class EigenEvaluator final : public FieldEvaluator {
     }
     if (grad)
       for (int ch = 0; ch < chunks; ++ch)
-        Eigen::Map<Eigen::ArrayXf>(grad, Eigen::Index(P)) += Eigen::Map<const Eigen::ArrayXf>(chunk_grads.data() + size_t(ch) * P, Eigen::Index(P));
+        Eigen::Map<Eigen::ArrayXf>(grad, Eigen::Index(P)) +=
+            Eigen::Map<const Eigen::ArrayXf>(chunk_grads.data() + size_t(ch) * P, Eigen::Index(P));
   }
 
   const FieldNet& n_;

@@ -24,7 +24,7 @@ typedef float V16 __attribute__((vector_size(64)));
 typedef int I16 __attribute__((vector_size(64)));
 constexpr int kLanes = 16;
 constexpr int kMaxVectors = 3;  // samples per chunk = 48
-constexpr int kRows = 8;         // output rows per register tile
+constexpr int kRows = 8;        // output rows per register tile
 constexpr int kFewSamples = 4;
 
 inline V16 load(const float* p) {
@@ -90,8 +90,7 @@ void dense_backward_nv(const float* W, int M, int K, const float* g, int stride,
     tile_backward<kRows, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
   for (; k + 4 <= K; k += 4)
     tile_backward<4, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
-  for (; k < K; ++k)
-    tile_backward<1, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+  for (; k < K; ++k) tile_backward<1, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
 }
 
 // exp(x) for x in [-87, 0]: x = n ln2 + r with |r| <= ln2 / 2, a degree-7 polynomial in r (the
@@ -304,6 +303,6 @@ class TiledEvaluator final : public FieldEvaluator {
 #define NRMF_CAT(a, b) NRMF_CAT2(a, b)
 namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA) {
 
-std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
+  std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
 
-}  // namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA)
+}  // namespace nrmf::mlp::NRMF_CAT(isa_,NRMF_ISA)

@@ -10,8 +10,8 @@
 namespace nrmf::mlp {
 
 bool FieldNetSpec::operator==(const FieldNetSpec& o) const {
-  return joints == o.joints && parents == o.parents && in_dim == o.in_dim && enc_hidden == o.enc_hidden &&
-         enc_out == o.enc_out && dec_hidden == o.dec_hidden && beta == o.beta;
+  return joints == o.joints && parents == o.parents && in_dim == o.in_dim && enc_hidden == o.enc_hidden && enc_out == o.enc_out &&
+         dec_hidden == o.dec_hidden && beta == o.beta;
 }
 
 size_t FieldNetSpec::parameter_count() const {

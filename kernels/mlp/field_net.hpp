@@ -11,13 +11,13 @@
 namespace nrmf::mlp {
 
 struct FieldNetSpec {
-  int joints = 21;                 // modelled joints
-  std::vector<int> parents;        // per modelled joint, index of its parent among them or -1
-  int in_dim = 4;                  // features per joint (4: q; 7: q, w/fps; 10: q, w/fps, a/fps^2)
-  int enc_hidden = 16;             // hidden width of each joint's encoder MLP
-  int enc_out = 8;                 // encoding per joint
+  int joints = 21;           // modelled joints
+  std::vector<int> parents;  // per modelled joint, index of its parent among them or -1
+  int in_dim = 4;            // features per joint (4: q; 7: q, w/fps; 10: q, w/fps, a/fps^2)
+  int enc_hidden = 16;       // hidden width of each joint's encoder MLP
+  int enc_out = 8;           // encoding per joint
   std::vector<int> dec_hidden = {256, 256, 128};
-  float beta = 100.0f;             // Softplus sharpness
+  float beta = 100.0f;  // Softplus sharpness
 
   int input_size() const { return joints * in_dim; }
   // Weights and biases of this architecture (what FieldNet::create allocates).
@@ -40,8 +40,8 @@ struct LayerView {
 
 struct FieldNet {
   FieldNetSpec spec;
-  std::vector<LayerView> enc1, enc2;   // per joint: [in_dim + enc_out] -> enc_hidden -> enc_out
-  std::vector<LayerView> dec;          // joints*enc_out -> dec_hidden... -> 1
+  std::vector<LayerView> enc1, enc2;  // per joint: [in_dim + enc_out] -> enc_hidden -> enc_out
+  std::vector<LayerView> dec;         // joints*enc_out -> dec_hidden... -> 1
   ParamVector params;
   std::vector<float> input_mean, input_scale;  // per input element; the net sees (x - mean) / scale
 

@@ -12,10 +12,10 @@ enum class PoseStepRule {
 
 struct ProjectionOptions {
   PoseStepRule rule = PoseStepRule::Group;
-  double alpha = 1.0;        // pose step: alpha * f per joint (rad of half-angle distance units)
-  double eta = 0.5;          // velocity / acceleration Newton damping
+  double alpha = 1.0;  // pose step: alpha * f per joint (rad of half-angle distance units)
+  double eta = 0.5;    // velocity / acceleration Newton damping
   int max_iterations = 30;
-  double tolerance = 2e-3;   // converged once f <= tolerance
+  double tolerance = 2e-3;     // converged once f <= tolerance
   double min_decrease = 1e-6;  // stop when f stops decreasing by more than this
 };
 

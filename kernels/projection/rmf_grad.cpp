@@ -73,15 +73,16 @@ std::vector<ProjectionResult> project_poses_cpu(mlp::FieldEvaluator& field, Quat
             const double d = gq.dot(q[j]);
             const Quatd t{gq.w - d * q[j].w, gq.x - d * q[j].x, gq.y - d * q[j].y, gq.z - d * q[j].z};
             const double nt = t.norm();
-            if (nt > 1e-12) q[j] = Quatd{q[j].w - step * t.w / nt, q[j].x - step * t.x / nt, q[j].y - step * t.y / nt, q[j].z - step * t.z / nt};
+            if (nt > 1e-12)
+              q[j] = Quatd{q[j].w - step * t.w / nt, q[j].x - step * t.x / nt, q[j].y - step * t.y / nt, q[j].z - step * t.z / nt};
           }
           q[j] = so3::canonical_hemisphere(q[j].normalized());
         }
       });
 }
 
-std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, FieldKind k, const Quatd* theta, const Vector3d* omega, Vector3d* v,
-                                                 int batch, double fps, const ProjectionOptions& o) {
+std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, FieldKind k, const Quatd* theta, const Vector3d* omega,
+                                                 Vector3d* v, int batch, double fps, const ProjectionOptions& o) {
   if (k == FieldKind::Pose) throw Error("project_motion: the pose field moves rotations (project_poses)");
   const bool velocity = k == FieldKind::Velocity;
   const int D = field_in_dim(k);
@@ -111,8 +112,8 @@ std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& pose, Quatd* th
   return pose.project_poses(theta, batch, o);
 }
 
-std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, FieldKind kind, const Quatd* theta, const Vector3d* omega, Vector3d* v,
-                                             int batch, double fps, const ProjectionOptions& o) {
+std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, FieldKind kind, const Quatd* theta, const Vector3d* omega,
+                                             Vector3d* v, int batch, double fps, const ProjectionOptions& o) {
   return field.project_motion(kind, theta, omega, v, batch, fps, o);
 }
 
@@ -124,8 +125,8 @@ std::vector<ProjectionResult> FieldEvaluator::project_poses(Quatd* theta, int ba
   return project_poses_cpu(*this, theta, batch, o);
 }
 
-std::vector<ProjectionResult> FieldEvaluator::project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
-                                                             int batch, double fps, const ProjectionOptions& o) {
+std::vector<ProjectionResult> FieldEvaluator::project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega,
+                                                             Eigen::Vector3d* v, int batch, double fps, const ProjectionOptions& o) {
   return project_motion_cpu(*this, kind, theta, omega, v, batch, fps, o);
 }
 

@@ -19,9 +19,8 @@ std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& pose, Quatd* th
 
 // Velocity (v = omega, cond = theta) or acceleration (v = a, cond = theta, omega) projection; v is
 // batch x 21, moved in place with the conditioning held fixed.
-std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, FieldKind kind, const Quatd* theta,
-                                             const Eigen::Vector3d* omega, Eigen::Vector3d* v, int batch, double fps,
-                                             const ProjectionOptions& o);
+std::vector<ProjectionResult> project_motion(mlp::FieldEvaluator& field, FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega,
+                                             Eigen::Vector3d* v, int batch, double fps, const ProjectionOptions& o);
 
 // The CPU loops behind both (the default of FieldEvaluator): one batched forward_grad per
 // iteration, converged samples leave the batch. shaders/pose_step.comp and motion_step.comp

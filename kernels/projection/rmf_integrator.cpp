@@ -6,9 +6,10 @@ namespace nrmf {
 using Eigen::Vector3d;
 constexpr int J = kModelledJoints;
 
-std::vector<ProjectionResult> pose_step(const FieldSet& fields, const Quatd* theta, const Vector3d* omega, int batch, const ProjectionOptions& o,
-                                        Quatd* theta_next) {
-  for (size_t k = 0; k < size_t(batch) * J; ++k) theta_next[k] = so3::canonical_hemisphere(so3::plus(theta[k], Vector3d(omega[k] / fields.fps)));
+std::vector<ProjectionResult> pose_step(const FieldSet& fields, const Quatd* theta, const Vector3d* omega, int batch,
+                                        const ProjectionOptions& o, Quatd* theta_next) {
+  for (size_t k = 0; k < size_t(batch) * J; ++k)
+    theta_next[k] = so3::canonical_hemisphere(so3::plus(theta[k], Vector3d(omega[k] / fields.fps)));
   return project_poses(fields[FieldKind::Pose], theta_next, batch, o);
 }
 
@@ -38,8 +39,8 @@ Rollout integrate(const FieldSet& fields, const Quatd* theta0, const Vector3d* o
   if (!o.project) po.max_iterations = 0;
   for (int t = 0; t < steps; ++t) {
     if (acc_proposal) std::copy_n(acc_proposal + size_t(t) * J, J, a.begin());
-    const StepResult s = integrator_step(fields, &r.theta[size_t(t) * J], &r.omega[size_t(t) * J], a.data(), 1, po, &r.theta[size_t(t + 1) * J],
-                                         &r.omega[size_t(t + 1) * J])[0];
+    const StepResult s = integrator_step(fields, &r.theta[size_t(t) * J], &r.omega[size_t(t) * J], a.data(), 1, po,
+                                         &r.theta[size_t(t + 1) * J], &r.omega[size_t(t + 1) * J])[0];
     r.acc.insert(r.acc.end(), a.begin(), a.end());
     r.f_pose.push_back(float(s.pose.f_final));
     r.f_velocity.push_back(float(s.velocity.f_final));

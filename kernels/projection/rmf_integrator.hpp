@@ -32,20 +32,20 @@ std::vector<ProjectionResult> pose_step(const FieldSet& fields, const Quatd* the
 
 // One full step for batch states: acc (batch x 21) is projected in place, then the next pose and
 // velocity are written to theta_next and omega_next.
-std::vector<StepResult> integrator_step(const FieldSet& fields, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* acc, int batch,
-                                        const ProjectionOptions& o, Quatd* theta_next, Eigen::Vector3d* omega_next);
+std::vector<StepResult> integrator_step(const FieldSet& fields, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* acc,
+                                        int batch, const ProjectionOptions& o, Quatd* theta_next, Eigen::Vector3d* omega_next);
 
 struct Rollout {
   int steps = 0;
-  std::vector<Quatd> theta;            // (steps + 1) x 21
-  std::vector<Eigen::Vector3d> omega;  // (steps + 1) x 21
-  std::vector<Eigen::Vector3d> acc;    // steps x 21, as used (after projection)
+  std::vector<Quatd> theta;                               // (steps + 1) x 21
+  std::vector<Eigen::Vector3d> omega;                     // (steps + 1) x 21
+  std::vector<Eigen::Vector3d> acc;                       // steps x 21, as used (after projection)
   std::vector<float> f_pose, f_velocity, f_acceleration;  // per step, after projection
 };
 
 // acc_proposal: steps x 21 accelerations to start each step from (data, or a task's guess);
 // null: each step starts from the previous step's projected acceleration (zero at first).
-Rollout integrate(const FieldSet& fields, const Quatd* theta0, const Eigen::Vector3d* omega0, const Eigen::Vector3d* acc_proposal, int steps,
-                  const IntegratorOptions& o);
+Rollout integrate(const FieldSet& fields, const Quatd* theta0, const Eigen::Vector3d* omega0, const Eigen::Vector3d* acc_proposal,
+                  int steps, const IntegratorOptions& o);
 
 }  // namespace nrmf

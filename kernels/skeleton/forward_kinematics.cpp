@@ -5,8 +5,7 @@ namespace nrmf {
 
 using Eigen::Vector3d;
 
-void forward_kinematics(const Skeleton& skel, int frames, const Vector3d* root, const Quatd* local, Vector3d* positions,
-                        Quatd* globals) {
+void forward_kinematics(const Skeleton& skel, int frames, const Vector3d* root, const Quatd* local, Vector3d* positions, Quatd* globals) {
   const int J = skel.size();
 #pragma omp parallel for schedule(static) if (frames > 256)
   for (int t = 0; t < frames; ++t) {
@@ -47,8 +46,8 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Vector3d& root, co
   return Jac;
 }
 
-void add_position_gradient(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r, Vector3d* rot,
-                           Vector3d& root, double* bone) {
+void add_position_gradient(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r, Vector3d* rot, Vector3d& root,
+                           double* bone) {
   const int J = skel.size();
   // S_k = sum of r_i and M_k = sum of p_i x r_i over k's strict descendants (children first, as
   // parents precede children). Perturbing R_k by Exp(d) moves descendant i by -[p_i - p_k]x G_k d,

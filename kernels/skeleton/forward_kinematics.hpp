@@ -14,14 +14,14 @@ using Quatd = so3::Quat<double>;
 
 // local: frames*J local rotations (joint 0 is the root orientation), root: frames translations.
 // positions: frames*J outputs; globals: frames*J outputs or nullptr.
-void forward_kinematics(const Skeleton& skel, int frames, const Eigen::Vector3d* root, const Quatd* local,
-                        Eigen::Vector3d* positions, Quatd* globals = nullptr);
+void forward_kinematics(const Skeleton& skel, int frames, const Eigen::Vector3d* root, const Quatd* local, Eigen::Vector3d* positions,
+                        Quatd* globals = nullptr);
 
 // Column layout of a frame's position Jacobian (rows: 3*J joint positions, x/y/z per joint).
 struct FkJacobianLayout {
   int joints;
-  int rotation(int k) const { return 3 * k; }          // right perturbation of local rotation k (k=0: root)
-  int translation() const { return 3 * joints; }       // root translation
+  int rotation(int k) const { return 3 * k; }                  // right perturbation of local rotation k (k=0: root)
+  int translation() const { return 3 * joints; }               // root translation
   int bone_length(int m) const { return 3 * joints + 3 + m; }  // |offset_m| along its rest direction
   int cols() const { return 3 * joints + 3 + joints; }
   int rows() const { return 3 * joints; }
@@ -33,7 +33,7 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Eigen::Vector3d& r
 // One frame's J^T r without forming J: from the frame's positions P and global rotations G (as
 // forward_kinematics writes them) and r = dE/dp (J vectors), adds dE/dxi_k to rot (J), dE/dt to
 // root and dE/dl_m to bone (J). O(J) by subtree sums instead of the O(J^2) dense product.
-void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const Eigen::Vector3d* r,
-                           Eigen::Vector3d* rot, Eigen::Vector3d& root, double* bone);
+void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const Eigen::Vector3d* r, Eigen::Vector3d* rot,
+                           Eigen::Vector3d& root, double* bone);
 
 }  // namespace nrmf

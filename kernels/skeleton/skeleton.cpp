@@ -51,8 +51,7 @@ void Skeleton::validate() const {
   if (parents[0] != -1) throw Error("skeleton: joint 0 must be the root");
   std::set<std::string> seen;
   for (int j = 0; j < size(); ++j) {
-    if (j > 0 && (parents[j] < 0 || parents[j] >= j))
-      throw Error("skeleton: parent of joint '" + names[j] + "' does not precede it");
+    if (j > 0 && (parents[j] < 0 || parents[j] >= j)) throw Error("skeleton: parent of joint '" + names[j] + "' does not precede it");
     if (!seen.insert(names[j]).second) throw Error("skeleton: joint name '" + names[j] + "' repeats");
     if (!offsets[j].allFinite()) throw Error("skeleton: offset of joint '" + names[j] + "' is not finite");
   }
@@ -62,17 +61,15 @@ namespace {
 
 Skeleton make_canonical() {
   Skeleton s;
-  s.names = {"pelvis",      "left_hip",     "right_hip",     "spine1",     "left_knee",  "right_knee",
-             "spine2",      "left_ankle",   "right_ankle",   "spine3",     "left_foot",  "right_foot",
-             "neck",        "left_collar",  "right_collar",  "head",       "left_shoulder", "right_shoulder",
-             "left_elbow",  "right_elbow",  "left_wrist",    "right_wrist"};
+  s.names = {"pelvis",        "left_hip",       "right_hip",  "spine1",      "left_knee",  "right_knee",  "spine2",       "left_ankle",
+             "right_ankle",   "spine3",         "left_foot",  "right_foot",  "neck",       "left_collar", "right_collar", "head",
+             "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist"};
   s.parents = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19};
   // An adult of about 1.7 m in the T-pose; per-sequence imports replace these lengths.
-  s.offsets = {{0, 0, 0},        {0.06, -0.09, 0},  {-0.06, -0.09, 0}, {0, 0.11, 0},      {0, -0.38, 0},
-               {0, -0.38, 0},    {0, 0.135, 0},     {0, -0.40, 0},     {0, -0.40, 0},     {0, 0.055, 0},
-               {0, -0.05, 0.12}, {0, -0.05, 0.12},  {0, 0.21, 0},      {0.075, 0.115, 0}, {-0.075, 0.115, 0},
-               {0, 0.09, 0.03},  {0.10, 0.03, 0},   {-0.10, 0.03, 0},  {0.26, 0, 0},      {-0.26, 0, 0},
-               {0.25, 0, 0},     {-0.25, 0, 0}};
+  s.offsets = {{0, 0, 0},     {0.06, -0.09, 0},  {-0.06, -0.09, 0},  {0, 0.11, 0},    {0, -0.38, 0},    {0, -0.38, 0},
+               {0, 0.135, 0}, {0, -0.40, 0},     {0, -0.40, 0},      {0, 0.055, 0},   {0, -0.05, 0.12}, {0, -0.05, 0.12},
+               {0, 0.21, 0},  {0.075, 0.115, 0}, {-0.075, 0.115, 0}, {0, 0.09, 0.03}, {0.10, 0.03, 0},  {-0.10, 0.03, 0},
+               {0.26, 0, 0},  {-0.26, 0, 0},     {0.25, 0, 0},       {-0.25, 0, 0}};
   s.validate();
   return s;
 }

@@ -10,8 +10,8 @@ namespace nrmf {
 
 struct Skeleton {
   std::vector<std::string> names;
-  std::vector<int> parents;               // parents[0] == -1, parents[j] < j
-  std::vector<Eigen::Vector3d> offsets;   // rest offset of joint j from its parent
+  std::vector<int> parents;              // parents[0] == -1, parents[j] < j
+  std::vector<Eigen::Vector3d> offsets;  // rest offset of joint j from its parent
 
   int size() const { return int(names.size()); }
   int index_of(const std::string& name) const;  // -1 when absent

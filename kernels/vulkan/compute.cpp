@@ -41,9 +41,9 @@ Buffer::~Buffer() {
   if (memory_) vkFreeMemory(c_.device(), memory_, nullptr);
 }
 
-Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, const std::vector<VkDescriptorType>& bindings, uint32_t push_bytes,
-                   const std::string& name)
-    : c_(c) {
+Pipeline::Pipeline(const Context& c, const uint32_t* spirv, size_t words, const std::vector<VkDescriptorType>& bindings,
+                   uint32_t push_bytes, const std::string& name)
+    : c_(c), push_bytes_(push_bytes) {
   try {
     VkShaderModuleCreateInfo si{};
     si.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;

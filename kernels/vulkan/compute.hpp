@@ -41,6 +41,7 @@ class Pipeline {
   VkPipeline handle() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
   VkDescriptorSetLayout set_layout() const { return set_layout_; }
+  uint32_t push_bytes() const { return push_bytes_; }
 
  private:
   void release();
@@ -49,6 +50,7 @@ class Pipeline {
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
+  uint32_t push_bytes_ = 0;
 };
 
 // The embedded shaders (generated at build time from shaders/*.comp by glslangValidator).

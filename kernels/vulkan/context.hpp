@@ -20,9 +20,9 @@ struct DeviceInfo {
 };
 
 struct ContextOptions {
-  std::string device;        // index or name substring; empty: NRMF_VK_DEVICE, else by preference
-  bool validation = false;   // also enabled by NRMF_VK_VALIDATION=1
-  bool quiet = false;        // no notice line when a CPU device is chosen
+  std::string device;       // index or name substring; empty: NRMF_VK_DEVICE, else by preference
+  bool validation = false;  // also enabled by NRMF_VK_VALIDATION=1
+  bool quiet = false;       // no notice line when a CPU device is chosen
 };
 
 // Lists the physical devices; throws nrmf::Error when Vulkan itself is unavailable.

@@ -8,6 +8,7 @@
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/projection_options.hpp"
 #include "kernels/vulkan/context.hpp"
+#include "kernels/vulkan/device_layout.hpp"
 
 namespace nrmf::vk {
 
@@ -29,12 +30,12 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   // The evaluator interface's projections, run by project() on feature rows; the kind must be
   // this evaluator's.
   std::vector<ProjectionResult> project_poses(Quatd* theta, int batch, const ProjectionOptions& o) override;
-  std::vector<ProjectionResult> project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v, int batch,
-                                               double fps, const ProjectionOptions& o) override;
+  std::vector<ProjectionResult> project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
+                                               int batch, double fps, const ProjectionOptions& o) override;
   // Seconds of device time of the last submission (timestamp queries), or -1 when unsupported.
   double last_device_seconds() const;
 
-  static constexpr int kCapacity = 4096;  // samples per submission
+  static constexpr int kCapacity = int(DeviceLayout::kCapacity);  // samples per submission
 
  private:
   struct Impl;

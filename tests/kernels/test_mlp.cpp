@@ -32,8 +32,8 @@ TEST(Mlp, LayoutAndParameterCount) {
   const size_t enc = 21 * ((12 * 16 + 16) + (16 * 8 + 8));
   const size_t dec = (168 * 256 + 256) + (256 * 256 + 256) + (256 * 128 + 128) + (128 + 1);
   EXPECT_EQ(n.param_count(), enc + dec);
-  EXPECT_EQ(s.parents[0], -1);   // left_hip hangs off the (unmodelled) pelvis
-  EXPECT_EQ(s.parents[3], 0);    // left_knee's parent is left_hip
+  EXPECT_EQ(s.parents[0], -1);  // left_hip hangs off the (unmodelled) pelvis
+  EXPECT_EQ(s.parents[3], 0);   // left_knee's parent is left_hip
 }
 
 // Training's parameter gradients (the Eigen path behind every CPU evaluator) against the
@@ -79,7 +79,8 @@ TEST(Mlp, ReferenceGradientsMatchFiniteDifferences) {
     auto xp = x, xm = x;
     xp[k] += h;
     xm[k] -= h;
-    const double fd = (reference_value(n, p.data(), xp.data(), nullptr, nullptr) - reference_value(n, p.data(), xm.data(), nullptr, nullptr)) / (2 * h);
+    const double fd =
+        (reference_value(n, p.data(), xp.data(), nullptr, nullptr) - reference_value(n, p.data(), xm.data(), nullptr, nullptr)) / (2 * h);
     worst = std::max(worst, std::abs(fd - gx[k]));
   }
   EXPECT_LT(worst, 1e-7);
@@ -92,7 +93,8 @@ TEST(Mlp, ReferenceGradientsMatchFiniteDifferences) {
     auto pp = p, pm = p;
     pp[k] += h;
     pm[k] -= h;
-    const double fd = (reference_value(n, pp.data(), x.data(), nullptr, nullptr) - reference_value(n, pm.data(), x.data(), nullptr, nullptr)) / (2 * h);
+    const double fd =
+        (reference_value(n, pp.data(), x.data(), nullptr, nullptr) - reference_value(n, pm.data(), x.data(), nullptr, nullptr)) / (2 * h);
     worst = std::max(worst, std::abs(fd - gp[k]));
   }
   EXPECT_LT(worst, 1e-7);

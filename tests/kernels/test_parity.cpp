@@ -34,14 +34,17 @@ struct Tolerance {
 Tolerance tolerance(Backend b) {
   switch (b) {
     // Double accumulation; only the float output and the float input normalisation round.
-    case Backend::Reference: return {1e-6, 1e-6};
+    case Backend::Reference:
+      return {1e-6, 1e-6};
     // float32 sums of up to 256 products per layer over five layers: about 1e-6 relative, with a
     // tenfold margin; single gradient elements that nearly cancel get 1e-4 of the norm.
     case Backend::Eigen:
-    case Backend::Tiled: return {1e-5, 1e-4};
+    case Backend::Tiled:
+      return {1e-5, 1e-4};
     // lavapipe neither fuses multiply-adds nor orders sums as the CPU does, and its Softplus goes
     // through its own exp/log: about 1e-5 relative, with a tenfold margin.
-    case Backend::Vulkan: return {1e-4, 1e-3};
+    case Backend::Vulkan:
+      return {1e-4, 1e-3};
   }
   return {0, 0};
 }
@@ -109,9 +112,15 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
   std::unique_ptr<mlp::FieldEvaluator> e;
   vk::Context* ctx = nullptr;
   switch (backend) {
-    case Backend::Reference: e = mlp::make_reference_evaluator(n); break;
-    case Backend::Eigen: e = mlp::make_eigen_evaluator(n); break;
-    case Backend::Tiled: e = mlp::make_fast_evaluator(n); break;
+    case Backend::Reference:
+      e = mlp::make_reference_evaluator(n);
+      break;
+    case Backend::Eigen:
+      e = mlp::make_eigen_evaluator(n);
+      break;
+    case Backend::Tiled:
+      e = mlp::make_fast_evaluator(n);
+      break;
     case Backend::Vulkan: {
       std::string why;
       ctx = vulkan_context(why);
@@ -160,6 +169,6 @@ INSTANTIATE_TEST_SUITE_P(Sweep, Parity,
                          ::testing::Combine(::testing::Values(Backend::Reference, Backend::Eigen, Backend::Tiled, Backend::Vulkan),
                                             ::testing::Values(4, 7, 10), ::testing::Values(1, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
                          [](const ::testing::TestParamInfo<Param>& p) {
-                           return std::string(backend_name(std::get<0>(p.param))) + "_in" + std::to_string(std::get<1>(p.param)) + "_batch" +
-                                  std::to_string(std::get<2>(p.param));
+                           return std::string(backend_name(std::get<0>(p.param))) + "_in" + std::to_string(std::get<1>(p.param)) +
+                                  "_batch" + std::to_string(std::get<2>(p.param));
                          });

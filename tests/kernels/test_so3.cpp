@@ -10,9 +10,13 @@ using namespace nrmf::so3;
 
 namespace {
 
-template <typename T> std::vector<Vec3<T>> test_vectors(std::mt19937& rng) {
-  std::vector<Vec3<T>> v = {Vec3<T>::Zero(), Vec3<T>(T(1e-9), 0, 0), Vec3<T>(T(1e-5), T(-2e-5), T(3e-6)),
-                            Vec3<T>(T(0.3), T(-0.2), T(0.1)), Vec3<T>(T(M_PI) - T(1e-4), 0, 0),
+template <typename T>
+std::vector<Vec3<T>> test_vectors(std::mt19937& rng) {
+  std::vector<Vec3<T>> v = {Vec3<T>::Zero(),
+                            Vec3<T>(T(1e-9), 0, 0),
+                            Vec3<T>(T(1e-5), T(-2e-5), T(3e-6)),
+                            Vec3<T>(T(0.3), T(-0.2), T(0.1)),
+                            Vec3<T>(T(M_PI) - T(1e-4), 0, 0),
                             Vec3<T>(0, T(M_PI) - T(1e-6), 0)};
   std::normal_distribution<double> n(0, 1);
   std::uniform_real_distribution<double> u(0, M_PI);
@@ -23,9 +27,13 @@ template <typename T> std::vector<Vec3<T>> test_vectors(std::mt19937& rng) {
   return v;
 }
 
-template <typename T> T tol() { return sizeof(T) == 4 ? T(2e-5) : T(1e-12); }
+template <typename T>
+T tol() {
+  return sizeof(T) == 4 ? T(2e-5) : T(1e-12);
+}
 
-template <typename T> void check_round_trips() {
+template <typename T>
+void check_round_trips() {
   std::mt19937 rng(1);
   for (const auto& xi : test_vectors<T>(rng)) {
     const Vec3<T> back = log_quat(exp_quat(xi));
@@ -124,8 +132,8 @@ TEST(So3, EulerAllOrdersRoundTrip) {
       const Vec3<double> a(u(rng), h(rng), u(rng));
       const Mat3<double> R = matrix_from_euler(order, a);
       // Composition order pins the BVH convention: channels apply left to right.
-      const Mat3<double> expect = axis_rotation(order.axes[0], a[0]) * axis_rotation(order.axes[1], a[1]) *
-                                  axis_rotation(order.axes[2], a[2]);
+      const Mat3<double> expect =
+          axis_rotation(order.axes[0], a[0]) * axis_rotation(order.axes[1], a[1]) * axis_rotation(order.axes[2], a[2]);
       EXPECT_LT((R - expect).norm(), 1e-14);
       const Vec3<double> back = euler_from_matrix(order, R);
       EXPECT_LT((back - a).norm(), 1e-9) << name;

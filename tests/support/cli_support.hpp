@@ -45,7 +45,8 @@ inline bool have_chromium() { return std::system("command -v chromium >/dev/null
 // PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or
 // null after a test failure saying why there is none.
 inline nlohmann::json viewer_selftest(const fs::path& page) {
-  const Result r = run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
+  const Result r =
+      run_program("timeout 60 chromium --headless --no-sandbox --disable-gpu --dump-dom 'file://" + page.string() + "#selftest'");
   const size_t at = r.out.find("<pre id=\"selftest\">");
   if (r.code != 0 || at == std::string::npos) {
     ADD_FAILURE() << "chromium exit " << r.code << ", no self-test output: " << r.err << r.out.substr(0, 400);

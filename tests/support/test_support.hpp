@@ -32,10 +32,10 @@ inline std::filesystem::path scratch(const std::string& name) {
 
 // Data-dependent tests skip with a message when ../shared/data (or $NRMF_DATA) is missing; in CI
 // (CI set) a missing data directory is a failure.
-#define NRMF_REQUIRE_DATA(path)                                                             \
-  do {                                                                                       \
-    if ((path).empty()) {                                                                    \
-      if (std::getenv("CI")) FAIL() << "data not found under " << nrmf::test::data_dir();   \
-      GTEST_SKIP() << "data not found under " << nrmf::test::data_dir();                    \
-    }                                                                                        \
+#define NRMF_REQUIRE_DATA(path)                                                           \
+  do {                                                                                    \
+    if ((path).empty()) {                                                                 \
+      if (std::getenv("CI")) FAIL() << "data not found under " << nrmf::test::data_dir(); \
+      GTEST_SKIP() << "data not found under " << nrmf::test::data_dir();                  \
+    }                                                                                     \
   } while (0)

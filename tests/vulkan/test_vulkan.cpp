@@ -113,9 +113,10 @@ TEST_F(VulkanTest, NarrowSubgroupsAreAClearError) {
   std::filesystem::remove(out);
   // Only where this lavapipe honours the narrower vector width (its name then says 128 bits).
   ASSERT_EQ(std::system(("LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " info >" + listing.string() + " 2>&1").c_str()), 0);
-  if (io::read_file(listing.string()).find("128 bits") == std::string::npos) GTEST_SKIP() << "this lavapipe ignores LP_NATIVE_VECTOR_WIDTH=128";
-  const std::string cmd = "LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " score --backend vulkan --in " + in + " --out " + out.string() +
-                          " 2>" + err.string();
+  if (io::read_file(listing.string()).find("128 bits") == std::string::npos)
+    GTEST_SKIP() << "this lavapipe ignores LP_NATIVE_VECTOR_WIDTH=128";
+  const std::string cmd = "LP_NATIVE_VECTOR_WIDTH=128 " + std::string(NRMF_BINARY) + " score --backend vulkan --in " + in + " --out " +
+                          out.string() + " 2>" + err.string();
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
@@ -211,8 +212,8 @@ TEST_F(VulkanTest, DeviceMotionProjectionEndsWhereTheCpuDoes) {
       EXPECT_NEAR(rd[i].f_final, rc[i].f_final, 1e-4 * std::max(1.0, rc[i].f_initial));
     }
     // The pose field's evaluator cannot project a velocity, and a velocity evaluator no pose.
-    EXPECT_THROW(project_motion(*dev, kind == FieldKind::Velocity ? FieldKind::Acceleration : FieldKind::Velocity, theta.data(), omega.data(),
-                                vd.data(), batch, fps, o),
+    EXPECT_THROW(project_motion(*dev, kind == FieldKind::Velocity ? FieldKind::Acceleration : FieldKind::Velocity, theta.data(),
+                                omega.data(), vd.data(), batch, fps, o),
                  Error);
     EXPECT_THROW(project_poses(*dev, theta.data(), batch, o), Error);
   }
@@ -236,7 +237,8 @@ TEST_F(VulkanTest, TasksRunOnTheDeviceLikeOnTheCpu) {
   for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
   tto::DenoiseOptions o;
   o.stage1_iterations = o.stage2_iterations = 30;
-  const FieldSet dev = make_field_set(model, [&](const mlp::FieldNet& net, FieldKind k) { return vk::make_vulkan_evaluator(net, *ctx_, k); });
+  const FieldSet dev =
+      make_field_set(model, [&](const mlp::FieldNet& net, FieldKind k) { return vk::make_vulkan_evaluator(net, *ctx_, k); });
   const auto a = tto::denoise(model, cpu_field_set(model), y, m.frames, o);
   const auto b = tto::denoise(model, dev, y, m.frames, o);
   double worst = 0;

@@ -27,7 +27,8 @@ namespace fs = std::filesystem;
 
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
+  for (const char* c :
+       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -67,9 +68,9 @@ TEST(Cli, MalformedInputsExitOneAndLeaveNoOutput) {
   write_text(dir / "nan.npy", nan_file);
 
   expect_input_error("convert --in " + (dir / "truncated.bvh").string() + " --out " + (dir / "o1.bvh").string(), dir / "o1.bvh");
-  expect_input_error("convert --in " + (dir / "channels.bvh").string() + " --out " + (dir / "o2.bvh").string() + " --joints " +
-                         (dir / "o2.npy").string(),
-                     dir / "o2.bvh");
+  expect_input_error(
+      "convert --in " + (dir / "channels.bvh").string() + " --out " + (dir / "o2.bvh").string() + " --joints " + (dir / "o2.npy").string(),
+      dir / "o2.bvh");
   EXPECT_FALSE(fs::exists(dir / "o2.npy"));
   expect_input_error("convert --in " + (dir / "missing.bvh").string() + " --out " + (dir / "o3.bvh").string(), dir / "o3.bvh");
   expect_input_error("check --in " + (dir / "garbage.npy").string() + " --metrics-out " + (dir / "m.json").string(), dir / "m.json");
@@ -108,8 +109,8 @@ TEST(Cli, DemoWritesReport) {
   EXPECT_LT(m["fit2d"]["fitted"]["mpjpe_mm"].get<double>(), 0.6 * m["fit2d"]["init"]["mpjpe_mm"].get<double>());
   EXPECT_LT(m["fit2d"]["fitted"]["acc_error_m_s2"].get<double>(), 0.4 * m["fit2d"]["init"]["acc_error_m_s2"].get<double>());
   // The files it names are the ones a user can feed back to the commands, here with --report.
-  const Result again = run("denoise --backend cpu --in " + (dir / "report" / "noisy.npy").string() + " --out " + (dir / "clean.npy").string() +
-                           " --report " + (dir / "task").string());
+  const Result again = run("denoise --backend cpu --in " + (dir / "report" / "noisy.npy").string() + " --out " +
+                           (dir / "clean.npy").string() + " --report " + (dir / "task").string());
   EXPECT_EQ(again.code, 0) << again.err;
   for (const char* f : {"view.html", "change.svg", "fields.svg"}) EXPECT_TRUE(fs::exists(dir / "task" / f)) << f;
   EXPECT_NE(io::read_file((dir / "report" / "index.html").string()).find("<iframe src=\"view_denoise.html\""), std::string::npos);
@@ -153,7 +154,8 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   EXPECT_NE(csv.find("\n39,"), std::string::npos);
   EXPECT_EQ(csv.substr(csv.size() - 3), ",,\n");
 
-  expect_input_error("score --in " + walk + " --out " + (dir / "s2.csv").string() + " --model " + (dir / "none.h5").string(), dir / "s2.csv");
+  expect_input_error("score --in " + walk + " --out " + (dir / "s2.csv").string() + " --model " + (dir / "none.h5").string(),
+                     dir / "s2.csv");
   expect_input_error("score --in " + walk + " --out " + (dir / "s3.csv").string() + " --model " + walk, dir / "s3.csv");
   fs::remove_all(dir);
 }
@@ -184,7 +186,8 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
   auto mpjpe = [&](const npy::Array& a) {
     double s = 0;
     for (size_t i = 0; i < a.data.size(); i += 3)
-      s += std::sqrt(std::pow(a.data[i] - clean.data[i], 2) + std::pow(a.data[i + 1] - clean.data[i + 1], 2) + std::pow(a.data[i + 2] - clean.data[i + 2], 2));
+      s += std::sqrt(std::pow(a.data[i] - clean.data[i], 2) + std::pow(a.data[i + 1] - clean.data[i + 1], 2) +
+                     std::pow(a.data[i + 2] - clean.data[i + 2], 2));
     return s / double(a.data.size() / 3);
   };
   EXPECT_LT(mpjpe(out), 0.5 * mpjpe(noisy)) << mpjpe(noisy) << " -> " << mpjpe(out);
@@ -217,7 +220,8 @@ TEST(Cli, DenoiseTakesPartialObservations) {
     if (!std::isfinite(v)) v = 12345.0;
   std::string bytes = npy::format(placeholder);
   const char pat[4] = {0x00, char(0xE4), 0x40, 0x46}, nan[4] = {0x00, 0x00, char(0xC0), 0x7F};
-  for (size_t p = bytes.find(std::string(pat, 4)); p != std::string::npos; p = bytes.find(std::string(pat, 4), p + 4)) bytes.replace(p, 4, nan, 4);
+  for (size_t p = bytes.find(std::string(pat, 4)); p != std::string::npos; p = bytes.find(std::string(pat, 4), p + 4))
+    bytes.replace(p, 4, nan, 4);
   io::write_file_atomic(in, bytes);
   ASSERT_EQ(run("denoise --in " + in + " --out " + (dir / "x.npy").string()).code, 1);  // NaN without a mask is refused
   const Result r = run("denoise --in " + in + " --visibility " + (dir / "vis.npy").string() + " --out " + (dir / "clean.npy").string());
@@ -232,10 +236,12 @@ TEST(Cli, DenoiseTakesPartialObservations) {
   }
   EXPECT_LT(seen_out, 0.6 * seen_in);
   npy::write(npy::Array{{40, 21}, std::vector<double>(40 * 21, 1.0)}, (dir / "bad_shape.npy").string());
-  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_shape.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_shape.npy").string() + " --out " + (dir / "o.npy").string(),
+                     dir / "o.npy");
   vis.data[5] = 1.5;
   npy::write(vis, (dir / "bad_range.npy").string());
-  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_range.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  expect_input_error("denoise --in " + in + " --visibility " + (dir / "bad_range.npy").string() + " --out " + (dir / "o.npy").string(),
+                     dir / "o.npy");
   fs::remove_all(dir);
 }
 
@@ -271,7 +277,8 @@ TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
 
 TEST(Cli, GenerateRollsOutPlausibleMovingMotions) {
   const fs::path dir = test::scratch("cli_generate");
-  const Result r = run("generate --frames 40 --count 3 --seed 2 --out " + (dir / "g.npy").string() + " --bvh-prefix " + (dir / "g_").string());
+  const Result r =
+      run("generate --frames 40 --count 3 --seed 2 --out " + (dir / "g.npy").string() + " --bvh-prefix " + (dir / "g_").string());
   ASSERT_EQ(r.code, 0) << r.err;
   const npy::Array g = npy::read((dir / "g.npy").string());
   npy::require_shape(g, {3, 40, 22, 3}, "g.npy");
@@ -280,7 +287,8 @@ TEST(Cli, GenerateRollsOutPlausibleMovingMotions) {
   for (int k = 0; k < 3; ++k) {
     double travel = 0;
     for (int t = 0; t + 1 < 40; ++t)
-      for (int i = 0; i < 22 * 3; ++i) travel += std::abs(g.data[(size_t(k) * 40 + t + 1) * 66 + i] - g.data[(size_t(k) * 40 + t) * 66 + i]);
+      for (int i = 0; i < 22 * 3; ++i)
+        travel += std::abs(g.data[(size_t(k) * 40 + t + 1) * 66 + i] - g.data[(size_t(k) * 40 + t) * 66 + i]);
     EXPECT_GT(travel, 1.0) << "motion " << k;
   }
   EXPECT_NE(g.data[66 * 40 + 40], g.data[40]);
@@ -305,7 +313,8 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
   Camera cam;
   cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
   cam.t = Eigen::Vector3d(0, 1, 6);
-  std::ofstream(dir / "cam.json") << R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,-1,0],[0,0,-1]],"t":[0,1,6]})";
+  std::ofstream(dir / "cam.json")
+      << R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,-1,0],[0,0,-1]],"t":[0,1,6]})";
   std::mt19937 rng(4);
   std::normal_distribution<double> px(0, 2.0), jit(0, 0.03), depth(0, 0.05);
   npy::Array kp{{60, 22, 3}, {}}, init{{60, 22, 3}, {}};
@@ -346,7 +355,8 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
   }
   EXPECT_LT(reproj / double(seen), 8.0);
   EXPECT_LT(depth_err, 0.2);
-  std::fprintf(stderr, "fit2d from 2-D alone: %.1f px, depth error %.3f, MPJPE %.0f mm\n", reproj / double(seen), depth_err, 1000 * mpjpe(alone));
+  std::fprintf(stderr, "fit2d from 2-D alone: %.1f px, depth error %.3f, MPJPE %.0f mm\n", reproj / double(seen), depth_err,
+               1000 * mpjpe(alone));
   std::ofstream(dir / "bad.json") << "{\"fx\": 1}";
   expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "bad.json").string() + " --init " +
                          (dir / "init.npy").string() + " --out " + (dir / "y.npy").string(),
@@ -357,7 +367,8 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
 TEST(Cli, DocsListEveryFlag) {
   // docs/cli.md has a section per command that names every flag its --help prints.
   const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/cli.md");
-  for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
+  for (const char* c :
+       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
     const size_t at = doc.find(std::string("## `nrmf ") + c + "`");
     ASSERT_NE(at, std::string::npos) << c << " has no section";
     const std::string section = doc.substr(at, doc.find("\n## ", at + 1) - at);

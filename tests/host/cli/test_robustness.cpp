@@ -43,9 +43,9 @@ const char* kConvertAmass = "convert --in {IN} --skeleton {BVH} --out {OUT}";
 const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
 
 struct Row {
-  const char* id;        // the row's name in docs/robustness.md
-  const char* command;   // one of the templates above
-  const char* expect;    // a fragment of the one error line
+  const char* id;       // the row's name in docs/robustness.md
+  const char* command;  // one of the templates above
+  const char* expect;   // a fragment of the one error line
   std::function<void(const fs::path& in)> make;
 };
 
@@ -115,10 +115,19 @@ const std::vector<Row>& rows() {
   static const std::vector<Row> r = {
       // BVH
       {"bvh-empty", kConvert, "unexpected end of file", [](auto& in) { write_text(in, ""); }},
-      {"bvh-truncated", kConvert, "", [](auto& in) { const auto g = good_bvh(); write_text(in, g.substr(0, g.size() * 2 / 3)); }},
+      {"bvh-truncated", kConvert, "",
+       [](auto& in) {
+         const auto g = good_bvh();
+         write_text(in, g.substr(0, g.size() * 2 / 3));
+       }},
       {"bvh-short-frame", kConvert, "values, expected",
-       [](auto& in) { auto g = good_bvh(); g.erase(g.rfind(' ')); write_text(in, g + "\n"); }},
-      {"bvh-wrong-channel-count", kConvert, "CHANNELS count", [](auto& in) { write_text(in, replace(good_bvh(), "CHANNELS 3", "CHANNELS 9")); }},
+       [](auto& in) {
+         auto g = good_bvh();
+         g.erase(g.rfind(' '));
+         write_text(in, g + "\n");
+       }},
+      {"bvh-wrong-channel-count", kConvert, "CHANNELS count",
+       [](auto& in) { write_text(in, replace(good_bvh(), "CHANNELS 3", "CHANNELS 9")); }},
       {"bvh-unknown-channel", kConvert, "unknown channel", [](auto& in) { write_text(in, replace(good_bvh(), "Zrotation", "Wrotation")); }},
       {"bvh-billion-frames", kConvert, "header announces",
        [](auto& in) { write_text(in, replace(good_bvh(), "Frames: 12", "Frames: 1000000000")); }},
@@ -129,7 +138,10 @@ const std::vector<Row>& rows() {
          write_text(in, s);
        }},
       {"bvh-two-roots", kConvert, "more than one ROOT",
-       [](auto& in) { const auto g = good_bvh(); write_text(in, g.substr(0, g.find("MOTION")) + g.substr(g.find("ROOT"))); }},
+       [](auto& in) {
+         const auto g = good_bvh();
+         write_text(in, g.substr(0, g.find("MOTION")) + g.substr(g.find("ROOT")));
+       }},
       {"bvh-nan", kConvert, "not finite", [](auto& in) { write_text(in, with_last_value("nan")); }},
       {"bvh-inf", kConvert, "not finite", [](auto& in) { write_text(in, with_last_value("-inf")); }},
       {"bvh-zero-frame-time", kConvert, "must be positive",
@@ -147,18 +159,28 @@ const std::vector<Row>& rows() {
        }},
       {"bvh-unknown-skeleton", kConvert, "unsupported skeleton",
        [](auto& in) {
-         write_text(in, "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n"
-                        "MOTION\nFrames: 1\nFrame Time: 0.0333333\n0 0 0\n");
+         write_text(in,
+                    "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n"
+                    "MOTION\nFrames: 1\nFrame Time: 0.0333333\n0 0 0\n");
        }},
       {"bvh-directory", kConvert, "no .bvh, .npz files match", [](auto& in) { fs::create_directories(in); }},
       {"bvh-missing", kConvert, "cannot read", [](auto&) {}},
       {"bvh-unreadable-path", kConvert, "cannot read", [](auto& in) { write_text(in.parent_path() / "plain", "x"); }},
       // NPY joints (denoise)
       {"npy-empty", kDenoise, "magic", [](auto& in) { write_text(in, ""); }},
-      {"npy-garbage-header", kDenoise, "'descr'", [](auto& in) { write_text(in, std::string("\x93NUMPY\x01\x00\x10\x00{'descr': bogus}", 26)); }},
-      {"npy-truncated", kDenoise, "truncated", [](auto& in) { const auto s = npy::format(joints(10)); write_text(in, s.substr(0, s.size() - 100)); }},
+      {"npy-garbage-header", kDenoise, "'descr'",
+       [](auto& in) { write_text(in, std::string("\x93NUMPY\x01\x00\x10\x00{'descr': bogus}", 26)); }},
+      {"npy-truncated", kDenoise, "truncated",
+       [](auto& in) {
+         const auto s = npy::format(joints(10));
+         write_text(in, s.substr(0, s.size() - 100));
+       }},
       {"npy-wrong-shape", kDenoise, "expected shape (*,22,3)",
-       [](auto& in) { npy::Array a = joints(10); a.shape = {10, 66}; write_text(in, npy::format(a)); }},
+       [](auto& in) {
+         npy::Array a = joints(10);
+         a.shape = {10, 66};
+         write_text(in, npy::format(a));
+       }},
       {"npy-wrong-dtype", kDenoise, "dtype '<i4'",
        [](auto& in) { write_text(in, npy_with_header("{'descr': '<i4', 'fortran_order': False, 'shape': (10, 22, 3), }", 10 * 66 * 4)); }},
       {"npy-big-endian", kDenoise, "dtype '>f4'",
@@ -166,48 +188,98 @@ const std::vector<Row>& rows() {
       {"npy-fortran-order", kDenoise, "Fortran",
        [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': True, 'shape': (10, 22, 3), }", 10 * 66 * 4)); }},
       {"npy-billion-frames", kDenoise, "needs 264000000000",
-       [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (1000000000, 22, 3), }", 66 * 4)); }},
+       [](auto& in) {
+         write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (1000000000, 22, 3), }", 66 * 4));
+       }},
       {"npy-overflowing-shape", kDenoise, "too large",
-       [](auto& in) { write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 22), }", 0)); }},
+       [](auto& in) {
+         write_text(in, npy_with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 22), }", 0));
+       }},
       {"npy-nan", kDenoise, "[3,5,1] (frame 3, joint 5) is NaN",
-       [](auto& in) { npy::Array a = joints(10); a.data[3 * 66 + 5 * 3 + 1] = std::nan(""); write_text(in, raw_npy(a)); }},
+       [](auto& in) {
+         npy::Array a = joints(10);
+         a.data[3 * 66 + 5 * 3 + 1] = std::nan("");
+         write_text(in, raw_npy(a));
+       }},
       {"npy-inf", kDenoise, "is infinite",
-       [](auto& in) { npy::Array a = joints(10); a.data[7] = INFINITY; write_text(in, raw_npy(a)); }},
+       [](auto& in) {
+         npy::Array a = joints(10);
+         a.data[7] = INFINITY;
+         write_text(in, raw_npy(a));
+       }},
       {"npy-directory", kDenoise, "no .npy files match", [](auto& in) { fs::create_directories(in); }},
       {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
       // Visibility masks (denoise --visibility) beside 10 frames of good joints
       {"visibility-wrong-shape", kDenoiseVisibility, "expected shape",
-       [](auto& in) { write_text(in, npy::format(npy::Array{{10, 21}, std::vector<double>(210, 1.0)})); }},
+       [](auto& in) {
+         write_text(in, npy::format(npy::Array{{10, 21}, std::vector<double>(210, 1.0)}));
+       }},
       {"visibility-out-of-range", kDenoiseVisibility, "must lie in [0, 1]",
-       [](auto& in) { npy::Array a{{10, 22}, std::vector<double>(220, 1.0)}; a.data[47] = 2; write_text(in, npy::format(a)); }},
+       [](auto& in) {
+         npy::Array a{{10, 22}, std::vector<double>(220, 1.0)};
+         a.data[47] = 2;
+         write_text(in, npy::format(a));
+       }},
       {"visibility-nan", kDenoiseVisibility, "is NaN",
-       [](auto& in) { npy::Array a{{10, 22}, std::vector<double>(220, 1.0)}; a.data[47] = std::nan(""); write_text(in, raw_npy(a)); }},
+       [](auto& in) {
+         npy::Array a{{10, 22}, std::vector<double>(220, 1.0)};
+         a.data[47] = std::nan("");
+         write_text(in, raw_npy(a));
+       }},
       // 2-D keypoints
       {"keypoints-nan-with-confidence", kFit2dKeypoints, "is NaN",
-       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3] = std::nan(""); write_text(in, raw_npy(a)); }},
+       [](auto& in) {
+         npy::Array a = keypoints(10);
+         a.data[4 * 66 + 2 * 3] = std::nan("");
+         write_text(in, raw_npy(a));
+       }},
       {"keypoints-negative-confidence", kFit2dKeypoints, "is negative",
-       [](auto& in) { npy::Array a = keypoints(10); a.data[4 * 66 + 2 * 3 + 2] = -1; write_text(in, npy::format(a)); }},
+       [](auto& in) {
+         npy::Array a = keypoints(10);
+         a.data[4 * 66 + 2 * 3 + 2] = -1;
+         write_text(in, npy::format(a));
+       }},
       // Camera JSON
       {"camera-invalid-json", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, "{\"fx\": 1000,"); }},
       {"camera-not-an-object", kFit2dCamera, "expected a JSON object", [](auto& in) { write_text(in, "[1, 2, 3]"); }},
-      {"camera-deep-nesting", kFit2dCamera, "not valid JSON",
-       [](auto& in) { write_text(in, std::string(200000, '[')); }},
+      {"camera-deep-nesting", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, std::string(200000, '[')); }},
       {"camera-missing-key", kFit2dCamera, "missing number 'fy'",
-       [](auto& in) { write_text(in, R"({"fx":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+       [](auto& in) {
+         write_text(in, R"({"fx":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})");
+       }},
       {"camera-not-a-rotation", kFit2dCamera, "not a rotation",
-       [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[2,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+       [](auto& in) {
+         write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[2,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})");
+       }},
       {"camera-absurd-size", kFit2dCamera, "'width' and 'height'",
-       [](auto& in) { write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1e300,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})"); }},
+       [](auto& in) {
+         write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1e300,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})");
+       }},
       // AMASS .npz
       {"amass-no-skeleton", kConvert, "name the body with --skeleton", [](auto& in) { write_text(in, npz::format(amass(), false)); }},
       {"amass-no-frame-rate", kConvertAmass, "nrmf does not guess",
-       [](auto& in) { auto f = amass(); f.erase("mocap_framerate"); write_text(in, npz::format(f, true)); }},
+       [](auto& in) {
+         auto f = amass();
+         f.erase("mocap_framerate");
+         write_text(in, npz::format(f, true));
+       }},
       {"amass-wrong-poses-shape", kConvertAmass, "at least 22 joints",
-       [](auto& in) { auto f = amass(); f["poses"] = npy::format(npy::Array{{10, 60}, std::vector<double>(600, 0.0)}, true); write_text(in, npz::format(f, false)); }},
+       [](auto& in) {
+         auto f = amass();
+         f["poses"] = npy::format(npy::Array{{10, 60}, std::vector<double>(600, 0.0)}, true);
+         write_text(in, npz::format(f, false));
+       }},
       {"amass-truncated", kConvertAmass, "end-of-central-directory",
-       [](auto& in) { const auto b = npz::format(amass(), true); write_text(in, b.substr(0, b.size() / 2)); }},
+       [](auto& in) {
+         const auto b = npz::format(amass(), true);
+         write_text(in, b.substr(0, b.size() / 2));
+       }},
       {"amass-corrupted", kConvertAmass, "fails its CRC check",
-       [](auto& in) { auto b = npz::format(amass(), false); b[b.find("mocap_framerate.npy") + 19 + 130] ^= 1; write_text(in, b); }},
+       [](auto& in) {
+         auto b = npz::format(amass(), false);
+         b[b.find("mocap_framerate.npy") + 19 + 130] ^= 1;
+         write_text(in, b);
+       }},
       {"amass-zip-bomb", kConvertAmass, "implausible size",
        [](auto& in) {
          auto b = npz::format(amass(), true);
@@ -219,7 +291,10 @@ const std::vector<Row>& rows() {
       {"model-empty", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, ""); }},
       {"model-not-hdf5", kScoreModel, "not a readable HDF5 file", [](auto& in) { write_text(in, good_bvh()); }},
       {"model-truncated", kScoreModel, "",
-       [](auto& in) { const auto s = io::read_file(NRMF_SOURCE_DIR "/models/nrmf.h5"); write_text(in, s.substr(0, s.size() / 2)); }},
+       [](auto& in) {
+         const auto s = io::read_file(NRMF_SOURCE_DIR "/models/nrmf.h5");
+         write_text(in, s.substr(0, s.size() / 2));
+       }},
       {"model-flipped-weight", kScoreModel, "do not match their checksum",
        [](auto& in) {
          write_model(in, [](Model&) {});
@@ -231,11 +306,17 @@ const std::vector<Row>& rows() {
          bytes[at] ^= 1;  // the lowest mantissa bit of one weight
          write_text(in, bytes);
        }},
-      {"model-old-format", kScoreModel, "format version 1", [](auto& in) { amend_model(in, [](h5::File& h) { h.set_attr("/", "format_version", 1.0); }); }},
+      {"model-old-format", kScoreModel, "format version 1",
+       [](auto& in) { amend_model(in, [](h5::File& h) { h.set_attr("/", "format_version", 1.0); }); }},
       {"model-absurd-architecture", kScoreModel, "more than the file holds",
        [](auto& in) { amend_model(in, [](h5::File& h) { h.set_attr("/fields/pose", "dec_hidden", "65536,65536,65536,65536"); }); }},
       {"model-cyclic-skeleton", kScoreModel, "does not precede",
-       [](auto& in) { write_model(in, [](Model& m) { m.skeleton.parents[4] = 7; m.skeleton.parents[7] = 4; }); }},
+       [](auto& in) {
+         write_model(in, [](Model& m) {
+           m.skeleton.parents[4] = 7;
+           m.skeleton.parents[7] = 4;
+         });
+       }},
       {"model-cyclic-field-parents", kScoreModel, "must precede their children",
        [](auto& in) { write_model(in, [](Model& m) { m.fields[0].spec.parents[2] = 5; }); }},
       {"model-nan-weight", kScoreModel, "not finite", [](auto& in) { write_model(in, [](Model& m) { m.fields[2].params[7] = NAN; }); }},
@@ -264,11 +345,15 @@ TEST_P(Hostile, ExitsOneWithOneLineAndNoOutput) {
   row.make(in);
   write_text(dir / "good.bvh", good_bvh(30));
   npy::write(joints(10), (dir / "init.npy").string());
-  write_text(dir / "cam.json", R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,-1,4]})");
+  write_text(dir / "cam.json",
+             R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,-1,4]})");
   npy::write(keypoints(10), (dir / "kp.npy").string());
   const fs::path out = dir / "out.result";
-  const std::string args = fill(row.command, {{"{IN}", in.string()}, {"{OUT}", out.string()}, {"{BVH}", (dir / "good.bvh").string()},
-                                              {"{NPY}", (dir / "init.npy").string()}, {"{KP}", (dir / "kp.npy").string()},
+  const std::string args = fill(row.command, {{"{IN}", in.string()},
+                                              {"{OUT}", out.string()},
+                                              {"{BVH}", (dir / "good.bvh").string()},
+                                              {"{NPY}", (dir / "init.npy").string()},
+                                              {"{KP}", (dir / "kp.npy").string()},
                                               {"{CAM}", (dir / "cam.json").string()}});
   // Bounded time always; bounded memory where the address space is not the sanitizer's.
 #ifdef NRMF_SANITIZED
@@ -408,8 +493,10 @@ TEST(Interrupt, KilledWritesLeaveTheOldOrTheCompleteFile) {
 TEST(Interrupt, KilledTrainingResumesToTheSameModel) {
   const fs::path dir = scratch("interrupt_train");
   fs::create_directories(dir / "data");
-  for (int i = 0; i < 2; ++i) bvh::write(to_bvh(synthetic_walk(40 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
-  const std::string common = "train --threads 2 --data " + (dir / "data").string() + " --samples 400 --steps 120 --batch 64 --checkpoint-every 10";
+  for (int i = 0; i < 2; ++i)
+    bvh::write(to_bvh(synthetic_walk(40 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  const std::string common =
+      "train --threads 2 --data " + (dir / "data").string() + " --samples 400 --steps 120 --batch 64 --checkpoint-every 10";
   ASSERT_EQ(run(common + " --out " + (dir / "ref.h5").string()).code, 0);
 
   const std::string out = (dir / "m.h5").string();

@@ -106,7 +106,8 @@ TEST(FieldTargets, VelocityTargetUsesTheNearestConditioningStates) {
     for (long r = 0; r < d.n; ++r) by_pose.emplace_back(pose_distance21(&s.theta[size_t(i) * 21], &d.theta[size_t(r) * 21]), r);
     std::sort(by_pose.begin(), by_pose.end());
     double best = 1e9;
-    for (int k = 0; k < 5; ++k) best = std::min(best, motion_distance21(&s.omega[size_t(i) * 21], &d.omega[size_t(by_pose[k].second) * 21], 30.0));
+    for (int k = 0; k < 5; ++k)
+      best = std::min(best, motion_distance21(&s.omega[size_t(i) * 21], &d.omega[size_t(by_pose[k].second) * 21], 30.0));
     EXPECT_NEAR(s.target[i], best, 1e-6);
   }
 }

@@ -24,7 +24,6 @@ namespace {
 
 const Eigen::Matrix3d kC = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();  // Z up -> Y up
 
-
 // The motion in AMASS conventions: SMPL+H poses (52 joints, hands zero), Z-up trans, a frame rate key.
 npz::Members to_amass(const Motion& m, const Vector3d& J0, const std::string& rate_key, double fps) {
   npy::Array poses{{m.frames, 156}, std::vector<double>(size_t(m.frames) * 156, 0.0)};
@@ -95,7 +94,8 @@ TEST(Amass, ModelBodiesFollowBetasAndPlaceThePelvisAtJ0PlusTrans) {
   const Skeleton& s = canonical_body();
   const AmassBody rest = amass_body_of(s);
   const long V = 22, K = 2;
-  npy::Array vt{{V, 3}, {}}, sd{{V, 3, K}, std::vector<double>(size_t(V * 3 * K), 0.0)}, jr{{24, V}, std::vector<double>(size_t(24 * V), 0.0)};
+  npy::Array vt{{V, 3}, {}}, sd{{V, 3, K}, std::vector<double>(size_t(V * 3 * K), 0.0)},
+      jr{{24, V}, std::vector<double>(size_t(24 * V), 0.0)};
   const Vector3d J0(0.01, -0.2, 0.02);
   for (long n = 0; n < V; ++n) {
     const Vector3d p = rest.rest[size_t(n)] + J0;
@@ -104,8 +104,10 @@ TEST(Amass, ModelBodiesFollowBetasAndPlaceThePelvisAtJ0PlusTrans) {
     jr.data[size_t(n * V + n)] = 1.0;
   }
   const std::string model = (test::scratch("amass_model") / "smpl.npz").string();
-  io::write_file_atomic(model, npz::format({{"v_template", npy::format(vt, true)}, {"shapedirs", npy::format(sd, true)},
-                                            {"J_regressor", npy::format(jr, true)}}, true));
+  io::write_file_atomic(
+      model,
+      npz::format({{"v_template", npy::format(vt, true)}, {"shapedirs", npy::format(sd, true)}, {"J_regressor", npy::format(jr, true)}},
+                  true));
   const AmassBody body = read_amass_body(model);
   ASSERT_TRUE(body.from_model);
   Motion m = synthetic_walk(10);

@@ -44,7 +44,9 @@ TEST(Import, CanonicalBvhIsIdentity) {
 }
 
 TEST(Import, UnknownSkeletonIsRefused) {
-  const char* text = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0\n";
+  const char* text =
+      "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: "
+      "1\nFrame Time: 0.1\n0 0 0\n";
   try {
     import_bvh(bvh::parse(text, "a.bvh"), "a.bvh");
     FAIL();
@@ -96,12 +98,8 @@ TEST(Import, DropoutAndFrozenStretchesAreFound) {
     std::vector<int> dropout;
     int frozen_first, frozen_last;
   };
-  const Case cases[] = {{"cmu/09_10.bvh", {1, 2, 3, 4}, -1, -1},
-                        {"cmu/07_12.bvh", {1}, -1, -1},
-                        {"cmu/06_02.bvh", {}, 640, 721},
-                        {"cmu/03_02.bvh", {}, 11, 24},
-                        {"cmu/08_07.bvh", {}, 1, 6},
-                        {"cmu/01_07.bvh", {}, 3342, 3364}};
+  const Case cases[] = {{"cmu/09_10.bvh", {1, 2, 3, 4}, -1, -1}, {"cmu/07_12.bvh", {1}, -1, -1}, {"cmu/06_02.bvh", {}, 640, 721},
+                        {"cmu/03_02.bvh", {}, 11, 24},           {"cmu/08_07.bvh", {}, 1, 6},    {"cmu/01_07.bvh", {}, 3342, 3364}};
   for (const Case& c : cases) {
     const std::string path = test::data_file(c.file);
     NRMF_REQUIRE_DATA(path);

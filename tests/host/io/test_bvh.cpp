@@ -66,9 +66,11 @@ TEST(Bvh, EvaluateComposesChannelsInListedOrder) {
   bvh::evaluate(f, 0, r.data(), t.data());
   const double d = M_PI / 180;
   using so3::Axis;
-  const Eigen::Matrix3d root = so3::axis_rotation(Axis::Z, 10 * d) * so3::axis_rotation(Axis::X, 20 * d) * so3::axis_rotation(Axis::Y, 30 * d);
+  const Eigen::Matrix3d root =
+      so3::axis_rotation(Axis::Z, 10 * d) * so3::axis_rotation(Axis::X, 20 * d) * so3::axis_rotation(Axis::Y, 30 * d);
   EXPECT_LT((so3::matrix_from_quat(r[0]) - root).norm(), 1e-12);
-  const Eigen::Matrix3d arm = so3::axis_rotation(Axis::Y, 10 * d) * so3::axis_rotation(Axis::X, -45 * d) * so3::axis_rotation(Axis::Z, 5 * d);
+  const Eigen::Matrix3d arm =
+      so3::axis_rotation(Axis::Y, 10 * d) * so3::axis_rotation(Axis::X, -45 * d) * so3::axis_rotation(Axis::Z, 5 * d);
   EXPECT_LT((so3::matrix_from_quat(r[1]) - arm).norm(), 1e-12);  // 370 deg == 10 deg
   // Position channels replace the offset component they name, the rest stays.
   EXPECT_LT((t[0] - Vector3d(0.5, 1, -2)).norm(), 1e-15);

@@ -46,7 +46,8 @@ TEST(Plots, LinePlotDrawsEverySeriesAndBreaksAtGaps) {
 }
 
 TEST(Plots, BarChartHasOneBarPerLabelAndSeries) {
-  const std::string svg = report::bar_chart("per joint", "mm", {"hip", "knee", "ankle"}, {{"a", "red", {1, 2, 3}}, {"b", "blue", {3, 2, 1}}});
+  const std::string svg =
+      report::bar_chart("per joint", "mm", {"hip", "knee", "ankle"}, {{"a", "red", {1, 2, 3}}, {"b", "blue", {3, 2, 1}}});
   EXPECT_EQ(count(svg, "<title>"), 6u);
   EXPECT_NE(svg.find("<title>knee b: 2</title>"), std::string::npos);
 }

@@ -72,7 +72,9 @@ void check(const Variables& v0, const std::function<double(const Variables&, Gra
   for (int t = 0; t < v0.frames; ++t) {
     for (int j = 0; j < 22; j += 3)
       for (int a = 0; a < 3; ++a) {
-        const double d = fd([&](Variables& x, double s) { x.rot[size_t(t) * 22 + j] = so3::plus(x.rot[size_t(t) * 22 + j], Vector3d(Vector3d::Unit(a) * s)); });
+        const double d = fd([&](Variables& x, double s) {
+          x.rot[size_t(t) * 22 + j] = so3::plus(x.rot[size_t(t) * 22 + j], Vector3d(Vector3d::Unit(a) * s));
+        });
         worst = std::max(worst, std::abs(d - g.rot[size_t(t) * 22 + j][a]));
       }
     for (int a = 0; a < 3; ++a) {
@@ -96,12 +98,14 @@ TEST(TtoEnergies, JointsDataTermGradient) {
   std::mt19937 rng(2);
   std::normal_distribution<double> n(0, 0.1);
   for (int i = 0; i < 4 * 22; ++i) y.push_back(Vector3d(n(rng), 0.9 + n(rng), n(rng))), mask.push_back(i % 5 == 0 ? 0.0 : 1.0);
-  check(v, [&](const Variables& x, Gradient* g) { return joints_energy(x, y, mask, g); }, 1e-6, 1e-6, "joints");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return joints_energy(x, y, mask, g); }, 1e-6, 1e-6, "joints");
 }
 
 TEST(TtoEnergies, SmoothnessGradient) {
   const Variables v = random_motion(5, 3);
-  check(v, [&](const Variables& x, Gradient* g) { return smoothness(x, 2.0, g); }, 1e-6, 1e-6, "smoothness");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return smoothness(x, 2.0, g); }, 1e-6, 1e-6, "smoothness");
 }
 
 // Several position terms on one kinematics pass, over enough frames that the frames run in
@@ -114,12 +118,15 @@ TEST(TtoEnergies, PositionTermsShareOnePass) {
   const Skeleton s = v.skeleton();
   forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), y.data());
   for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
-  check(v, [&](const Variables& x, Gradient* g) {
-    PositionTerms p(x, g != nullptr);
-    const double e = p.joints(y, {}, 0.7) + p.smoothness(3.0);
-    p.add_gradient(g);
-    return e;
-  }, 1e-6, 1e-6, "joints + smoothness");
+  check(
+      v,
+      [&](const Variables& x, Gradient* g) {
+        PositionTerms p(x, g != nullptr);
+        const double e = p.joints(y, {}, 0.7) + p.smoothness(3.0);
+        p.add_gradient(g);
+        return e;
+      },
+      1e-6, 1e-6, "joints + smoothness");
 }
 
 // Foot terms: contact weights that vary by frame and foot, and a floor between the feet's heights
@@ -138,12 +145,15 @@ TEST(TtoEnergies, FootContactAndPenetrationGradients) {
     for (int j : kFootJoints) heights.push_back(P[size_t(t) * v.base.size() + j].y());
   std::nth_element(heights.begin(), heights.begin() + long(heights.size() / 2), heights.end());
   const double floor = heights[heights.size() / 2];
-  check(v, [&](const Variables& x, Gradient* g) {
-    PositionTerms p(x, g != nullptr);
-    const double e = p.foot_contact(contact, 5.0) + p.floor_penetration(floor, 20.0);
-    p.add_gradient(g);
-    return e;
-  }, 1e-6, 1e-5, "foot contact + penetration");
+  check(
+      v,
+      [&](const Variables& x, Gradient* g) {
+        PositionTerms p(x, g != nullptr);
+        const double e = p.foot_contact(contact, 5.0) + p.floor_penetration(floor, 20.0);
+        p.add_gradient(g);
+        return e;
+      },
+      1e-6, 1e-5, "foot contact + penetration");
   PositionTerms p(v, false);
   EXPECT_GT(p.floor_penetration(floor, 1.0), 0.0);
   EXPECT_GT(p.foot_contact(contact, 1.0), 0.0);
@@ -153,21 +163,24 @@ TEST(TtoEnergies, PosePriorGradient) {
   const Variables v = random_motion(3, 4);
   const mlp::FieldNet net = smooth_net(4);
   auto e = mlp::make_reference_evaluator(net);
-  check(v, [&](const Variables& x, Gradient* g) { return pose_prior(*e, x, 1.5, g); }, 1e-2, 2e-3, "pose prior");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return pose_prior(*e, x, 1.5, g); }, 1e-2, 2e-3, "pose prior");
 }
 
 TEST(TtoEnergies, VelocityPriorGradient) {
   const Variables v = random_motion(4, 5);
   const mlp::FieldNet net = smooth_net(7);
   auto e = mlp::make_reference_evaluator(net);
-  check(v, [&](const Variables& x, Gradient* g) { return velocity_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "velocity prior");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return velocity_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "velocity prior");
 }
 
 TEST(TtoEnergies, AccelerationPriorGradient) {
   const Variables v = random_motion(5, 6);
   const mlp::FieldNet net = smooth_net(10);
   auto e = mlp::make_reference_evaluator(net);
-  check(v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "acceleration prior");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "acceleration prior");
 }
 
 TEST(TtoEnergies, ReprojectionGradient) {
@@ -178,7 +191,8 @@ TEST(TtoEnergies, ReprojectionGradient) {
   std::mt19937 rng(8);
   std::normal_distribution<double> n(0, 20);
   for (int i = 0; i < 3 * 22; ++i) kp.insert(kp.end(), {500 + n(rng), 500 + n(rng), i % 7 == 0 ? 0.0 : 0.8});
-  check(v, [&](const Variables& x, Gradient* g) { return reprojection_energy(x, cam, kp, g); }, 1e-6, 1e-5, "reprojection");
+  check(
+      v, [&](const Variables& x, Gradient* g) { return reprojection_energy(x, cam, kp, g); }, 1e-6, 1e-5, "reprojection");
 }
 
 // Plain Adam's first step is lr * sign(g) for every coordinate, however small its gradient; with a
@@ -198,10 +212,10 @@ TEST(Adam, SharedScaleDampsSmallGradients) {
     return so3::minus(v.rot[k], v0.rot[k]).norm();
   };
   const double lr = 0.01;
-  EXPECT_NEAR(moved(0.0, 22 + 5), lr, 1e-6);             // plain Adam: full step for 1e-4
-  EXPECT_LT(moved(0.3, 22 + 5), 1e-3 * lr);               // shared: a tiny step
+  EXPECT_NEAR(moved(0.0, 22 + 5), lr, 1e-6);                        // plain Adam: full step for 1e-4
+  EXPECT_LT(moved(0.3, 22 + 5), 1e-3 * lr);                         // shared: a tiny step
   EXPECT_NEAR(moved(0.3, 22 + 6), std::sqrt(3.0) * lr, 2e-2 * lr);  // (1, 1, 1) still moves lr per axis
-  EXPECT_LT(moved(0.3, 6), 1e-12);                        // frame 0 is frozen
+  EXPECT_LT(moved(0.3, 6), 1e-12);                                  // frame 0 is frozen
 }
 
 TEST(Camera, ProjectsAndRejectsBadFiles) {
