@@ -51,7 +51,9 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
     Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
     if (w)
       for (int i = 0; i < J; ++i) A.middleRows(3 * i, 3) *= std::sqrt(w[i]);
-    Eigen::MatrixXd H = A.transpose() * A;
+    // The normal matrix's lower triangle only (all LDLT reads): half the products of A^T A.
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(A.cols(), A.cols());
+    H.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
     const Eigen::VectorXd b = A.transpose() * e;
     H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
     const Eigen::VectorXd dx = -H.ldlt().solve(b);
