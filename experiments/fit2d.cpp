@@ -104,9 +104,7 @@ int main(int argc, char** argv) {
       add(rows[0], init, g, 0);
       for (int r = 1; r <= 5; ++r) {
         tto::Fit2dOptions o;
-        o.use_priors = priors[r][0];
-        if (!priors[r][1]) o.w_velocity = 0;
-        if (!priors[r][2]) o.w_acceleration = 0;
+        o.priors = {priors[r][0], priors[r][1], priors[r][2]};
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

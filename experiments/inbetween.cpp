@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
     const int gaps[] = {5, 15, 30, 45};
     const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF"};
     tto::InbetweenOptions no_prior = tuned;
-    no_prior.w_pose = no_prior.w_velocity = no_prior.w_acceleration = 0;
+    no_prior.priors = tto::Priors::none();
     std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
                      std::to_string(clips.size()) +
                      " windows (the first frames of each validation trial with at least 65 frames): 10 context frames, the "

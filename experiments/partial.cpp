@@ -82,8 +82,8 @@ int main(int argc, char** argv) {
         for (const auto& name : kRows) {
           tto::DenoiseOptions o;
           o.visibility = vis;
-          if (name == kRows[0]) o.use_priors = false, o.stage2 = false;
-          if (name == kRows[1]) o.stage2 = false;
+          if (name == kRows[0]) o.priors = tto::Priors::none();
+          if (name == kRows[1]) o.priors = tto::parse_priors("pose");
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

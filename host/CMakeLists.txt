@@ -24,6 +24,7 @@ add_library(nrmf_host STATIC
   tto/fit2d.cpp
   tto/generate.cpp
   tto/smoothing.cpp
+  tto/priors.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp

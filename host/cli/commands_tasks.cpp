@@ -25,6 +25,7 @@ namespace {
 
 struct DenoiseArgs {
   std::string in, out, bvh, report, visibility;
+  std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
 
@@ -36,6 +37,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   std::vector<Eigen::Vector3d> y;
   tto::DenoiseOptions opt;
+  opt.priors = tto::parse_priors(a.priors);
   if (a.visibility.empty())
     y = read_joints(a.in, -1);
   else
@@ -60,6 +62,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
                     {"frames", T},
+                    {"priors", opt.priors.to_string()},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
                     {"stages", stages_json(r.stages)},
@@ -73,6 +76,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, report, method = "nrmf";
+  std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
 
@@ -92,6 +96,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
+  opt.priors = tto::parse_priors(a.priors);
   Progress progress("nrmf inbetween", opt.iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
   std::vector<tto::StageReport> stages;
@@ -164,6 +169,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh, report;
+  std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
 
@@ -186,6 +192,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const int T = int(kp.shape[0]);
   if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames, found " + std::to_string(T));
   tto::Fit2dOptions opt;
+  opt.priors = tto::parse_priors(a.priors);
   std::vector<Eigen::Vector3d> init;
   if (a.init.empty()) {
     init = tto::joints_from_keypoints(model.skeleton, cam, kp_clean.data, T);
@@ -216,6 +223,18 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
                   {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
 }
 
+// --priors is checked while the flags are parsed, so a bad list is a usage error (exit 2).
+const CLI::Validator kPriorsList(
+    [](std::string& v) {
+      try {
+        tto::parse_priors(v);
+        return std::string();
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+    },
+    "LIST");
+
 }  // namespace
 
 void register_fit2d(CLI::App& app, CommonOptions& o) {
@@ -226,6 +245,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
@@ -268,6 +288,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
@@ -293,6 +314,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
+  c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

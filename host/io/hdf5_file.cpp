@@ -66,7 +66,13 @@ std::vector<T> read_impl(hid_t file, const std::string& path, const std::string&
 
 File File::create(const std::string& path) {
   quiet();
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // The 1.8 object format at least: it keeps attributes over 64 KB in dense storage (a target
+  // cache key or a provenance that lists thousands of data files), where the 1.0 format's
+  // compact attributes cannot hold them.
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  if (fapl.id < 0 || H5Pset_libver_bounds(fapl.id, H5F_LIBVER_V18, H5F_LIBVER_LATEST) < 0)
+    throw Error("cannot create HDF5 file '" + path + "': file access properties");
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id);
   if (id < 0) throw Error("cannot create HDF5 file '" + path + "'");
   return File(id, path);
 }

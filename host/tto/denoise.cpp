@@ -66,7 +66,7 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
     starts.push_back(std::min(s0, T - o.window));
     if (starts.back() + o.window >= T) break;
   }
-  const int per_window = o.stage1_iterations + (o.stage2 ? o.stage2_iterations : 0);
+  const int per_window = o.stage1_iterations + (o.stage2 && o.priors.motion() ? o.stage2_iterations : 0);
   TaskResult r;
   r.motion.skeleton = model.skeleton.with_bone_lengths(each.bones);
   r.motion.fps = model.fps;
@@ -138,27 +138,24 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     positions.add_gradient(gr);
-    if (o.use_priors) {
-      e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
-      if (stage2) {
-        e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
-        e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
-      }
-    }
+    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
+    if (stage2 && o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
+    if (stage2 && o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
     return e;
   };
   TaskResult r;
-  r.energy_initial = energy(o.stage2, nullptr);
+  const bool stage2 = o.stage2 && o.priors.motion();
+  r.energy_initial = energy(stage2, nullptr);
   r.stages.push_back({"denoise stage I"});
   for (int it = 0; it < o.stage1_iterations; ++it) {
     g.clear();
     r.stages.back().record(energy(false, &g));
     adam.step(v, g, rates);
-    if (o.progress) o.progress(it + 1, o.stage1_iterations + (o.stage2 ? o.stage2_iterations : 0));
+    if (o.progress) o.progress(it + 1, o.stage1_iterations + (stage2 ? o.stage2_iterations : 0));
   }
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
-  if (o.stage2) {
+  if (stage2) {
     r.stages.push_back({"denoise stage II"});
     for (int it = 0; it < o.stage2_iterations; ++it) {
       g.clear();
@@ -170,7 +167,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     r.stages.back().finish();
   }
   const auto t3 = std::chrono::steady_clock::now();
-  r.energy_final = energy(o.stage2, nullptr);
+  r.energy_final = energy(stage2, nullptr);
   r.motion = to_motion(v, model.fps);
   r.joints = r.motion.joint_positions();
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();

@@ -12,6 +12,7 @@
 #include "host/motion/motion.hpp"
 #include "host/tto/energies.hpp"
 #include "host/tto/initialise.hpp"
+#include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
 
@@ -30,8 +31,8 @@ struct DenoiseOptions {
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
-  bool use_priors = true;     // false: data term (+ smoothness) only, a baseline
-  bool stage2 = true;
+  Priors priors;       // the learned priors in the energy (none: data, smoothness and foot terms only)
+  bool stage2 = true;  // Stage II runs when this is set and a velocity or acceleration prior is on
   double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
   // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all
   // seen. Hidden joints come from the skeleton, the prior and smoothness alone.

@@ -27,11 +27,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     positions.add_gradient(gr);
-    if (o.use_priors) {
-      e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
-      e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
-      e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
-    }
+    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
+    if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
+    if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
     return e;
   };
   TaskResult r;

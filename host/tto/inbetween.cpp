@@ -59,9 +59,10 @@ TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, in
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
-    double e = pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
-    e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
-    e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
+    double e = 0;
+    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
+    if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
+    if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
     if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, &g);
     stage.record(e);
     adam.step(v, g, rates, frozen, true);

@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "host/motion/motion.hpp"
+#include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
 
@@ -18,6 +19,7 @@ struct InbetweenOptions {
   double lr_rotation = 0.005, lr_root = 0.002;
   double shared_scale = 0.3;                          // AdamRates::shared_scale, swept on the validation split
   int context = 10;                                   // known frames on each side that take part in the priors
+  Priors priors;  // the learned priors in the energy (none: smoothness alone)
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 

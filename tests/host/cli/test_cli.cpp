@@ -40,6 +40,9 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(run("convert --out x.bvh").code, 2);
   EXPECT_EQ(run("no-such-command").code, 2);
   EXPECT_EQ(run("info --backend metal").code, 2);
+  const Result bad = run("denoise --in x.npy --out y.npy --priors pose,posture");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown prior 'posture'"), std::string::npos) << bad.err;
 }
 
 TEST(Cli, InfoListsBackends) {

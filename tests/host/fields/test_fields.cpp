@@ -170,6 +170,40 @@ TEST(Trainer, LearnsDeterministicallyAndResumesExactly) {
   std::filesystem::remove_all(dir);
 }
 
+// Issue 14: the target cache key and the model's provenance list every data file (1,045 today);
+// at 5,000 files they are about 600 KB, far beyond the 64 KB an HDF5 compact attribute holds.
+namespace {
+nlohmann::json many_files(int n) {
+  nlohmann::json files = nlohmann::json::array();
+  for (int i = 0; i < n; ++i)
+    files.push_back({{"file", "../shared/data/bandai_namco_2/dataset-2_walk_normal_" + std::to_string(i) + ".bvh"},
+                     {"fnv1a64", "0123456789abcdef"},
+                     {"split", i % 8 ? "train" : "validation"}});
+  return files;
+}
+}  // namespace
+
+TEST(ModelFile, CacheKeysAndProvenanceHoldFiveThousandFiles) {
+  const auto dir = test::scratch("many_files");
+  const std::string key = nlohmann::json({{"files", many_files(5000)}, {"field", 1}}).dump();
+  ASSERT_GT(key.size(), size_t(500000));
+  {
+    h5::File h = h5::File::create((dir / "cache.h5").string());
+    h.create_group("/velocity");
+    h.set_attr("/velocity", "key", key);
+    h.set_attr("/velocity", "key", key + "x");  // replacing a large attribute works too
+  }
+  EXPECT_EQ(h5::File::open((dir / "cache.h5").string()).attr_string("/velocity", "key"), key + "x");
+  Model m;
+  for (int k = 0; k < 3; ++k) m.fields[k] = small_net(FieldKind(k), 40 + k);
+  m.provenance = {{"files", many_files(5000)}};
+  save_model(m, (dir / "m.h5").string());
+  const Model l = load_model((dir / "m.h5").string());
+  EXPECT_EQ(l.provenance["files"].size(), 5000u);
+  EXPECT_EQ(l.provenance, m.provenance);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
   Model m;
   for (int k = 0; k < 3; ++k) {

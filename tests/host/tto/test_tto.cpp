@@ -413,3 +413,38 @@ TEST(Denoise, IntegratorRefinementLowersThePoseField) {
   };
   EXPECT_LT(mean_f(refined.motion), 0.8 * mean_f(plain.motion)) << mean_f(plain.motion) << " vs " << mean_f(refined.motion);
 }
+
+// The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
+// data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
+// and each prior, when on, changes the fit.
+TEST(Priors, ListsParseAndSelectTheTerms) {
+  using nrmf::tto::parse_priors;
+  EXPECT_EQ(parse_priors("pose,velocity,acceleration"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("acceleration,pose").to_string(), "pose,acceleration");
+  EXPECT_EQ(parse_priors("none"), nrmf::tto::Priors::none());
+  EXPECT_EQ(nrmf::tto::Priors::none().to_string(), "none");
+  for (const char* bad : {"", "posee", "pose,pose", "pose,", "none,pose"}) EXPECT_THROW(parse_priors(bad), nrmf::Error) << bad;
+
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  std::vector<Eigen::Vector3d> y = m.joint_positions();
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  nrmf::tto::DenoiseOptions base;
+  base.stage1_iterations = base.stage2_iterations = 15;
+  auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
+  nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base;
+  none.priors = nrmf::tto::Priors::none();
+  zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false;
+  pose.priors = parse_priors("pose");
+  stage1.stage2 = false;
+  vel.priors = parse_priors("pose,velocity");
+  EXPECT_EQ(run(none), run(zero));
+  EXPECT_EQ(run(pose), run(stage1));
+  const auto full = run(base), only_vel = run(vel), p = run(pose), nn = run(none);
+  EXPECT_NE(full, only_vel);
+  EXPECT_NE(only_vel, p);
+  EXPECT_NE(p, nn);
+}

@@ -1,0 +1,23 @@
+// Which of the three learned priors a task uses (issue 14 item 7; DESIGN §4 `--priors`): every
+// ablation row of the experiments is one of these, and so is the CLI's switch.
+#pragma once
+
+#include <string>
+
+namespace nrmf::tto {
+
+struct Priors {
+  bool pose = true, velocity = true, acceleration = true;
+
+  static Priors none() { return {false, false, false}; }
+  bool motion() const { return velocity || acceleration; }  // Stage II has something to add
+  bool operator==(const Priors&) const = default;
+  // "pose,velocity,acceleration", a subset in that order, or "none".
+  std::string to_string() const;
+};
+
+// A comma list of pose, velocity, acceleration (any order, no repeats), or none; throws
+// nrmf::Error naming the item it does not know.
+Priors parse_priors(const std::string& list);
+
+}  // namespace nrmf::tto
