@@ -7,7 +7,7 @@
 // Usage: build/denoise_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
 //   w_smooth, stage1, stage2, lr_rotation, lr_root, init_sigma, w_contact, w_penetration,
-//   refine_every, shared_scale (the weight search is done with these).
+//   refine_every, shared_scale, fibre, fibre_every, fibre_grid (the weight search is done with these).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -32,6 +32,11 @@ constexpr int J = kCanonicalJoints;
 struct Row {
   double mpjpe = 0, acc = 0, skate = 0, seconds = 0;
   int n = 0;
+  // Rotations (rows that produce a motion): global-rotation error over the joints with a child
+  // and over the leaves, per joint, and the output's mean pose-field value.
+  double rot = 0, leaf = 0, f = 0;
+  int nr = 0;
+  std::vector<double> per_joint = std::vector<double>(J, 0.0);
 };
 
 struct Protocol {
@@ -50,12 +55,27 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "pose + acceleration (A-NRDF-like)",
                                          "NRMF without foot contact",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
+                                         "NRMF without the fibre projection",
                                          "NRMF (pose + velocity + acceleration)"};
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int W, int max_windows, const tto::DenoiseOptions& tuned) {
   const FieldSet fields = cpu_field_set(model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
+  const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
+  auto score_rotations = [&](Row& r, const Motion& pred, size_t w) {
+    const std::vector<double> e = experiments::global_rotation_error_deg(pred, gms[w]);
+    double inner = 0, leaves = 0;
+    int ni = 0;
+    for (int j = 0; j < J; ++j) {
+      r.per_joint[size_t(j)] += e[size_t(j)];
+      if (experiments::has_child(model.skeleton, j))
+        inner += e[size_t(j)], ++ni;
+      else
+        leaves += e[size_t(j)];
+    }
+    r.rot += inner / ni, r.leaf += leaves / (J - ni), r.f += experiments::mean_pose_f(model, fields, pred), ++r.nr;
+  };
   std::map<std::string, Row> rows;
   const std::vector<double> sigmas = {1.0, 1.5, 2.0, 3.0, 4.0};
   const std::vector<std::pair<int, int>> sg = {{2, 2}, {3, 2}, {4, 2}, {5, 2}, {7, 2}, {4, 3}, {5, 3}, {7, 3}, {9, 3}};
@@ -71,6 +91,7 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
     auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) { score(rows[name], pred, gts[w], sec); };
     add("ground truth", gts[w], 0);
+    score_rotations(rows["ground truth"], gms[w], w);
     add("noisy input", y, 0);
     for (size_t k = 0; k < sigmas.size(); ++k) score(smooth[k], tto::gaussian_smooth(y, W, J, sigmas[k]), gts[w], 0);
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
@@ -78,6 +99,7 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
       const auto t0 = std::chrono::steady_clock::now();
       const auto r = tto::denoise(model, fields, y, W, o);
       add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      score_rotations(rows[name], r.motion, w);
     };
     tto::DenoiseOptions ik = tuned;
     ik.priors = tto::Priors::none(), ik.stage1_iterations = 0;
@@ -100,6 +122,9 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     tto::DenoiseOptions nc = tuned;
     nc.w_contact = nc.w_penetration = 0;
     run("NRMF without foot contact", nc);
+    tto::DenoiseOptions nf = tuned;
+    nf.fibre_iterations = 0;
+    run("NRMF without the fibre projection", nf);
     tto::DenoiseOptions ir = tuned;
     ir.refine_every = 40;
     run("NRMF + integrator refinement every 40 Stage II iterations", ir);
@@ -119,15 +144,24 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
                 "of sigma = 1, 1.5, 2, 3, 4 frames (sigma = %.1f); Savitzky-Golay: best of half-windows 2-9 and orders 2-3 "
                 "(half-window %d, order %d), both by MPJPE on these windows. Foot skating: mean horizontal displacement (mm "
                 "per frame) of ankles and feet in contact (within 5 cm of the clip's lowest foot).\n\n"
-                "| method | MPJPE (mm) | Acc Err (m/s^2) | foot skating (mm/frame) | runtime per clip (s) |\n|---|---|---|---|---|\n",
+                "Rotations: mean geodesic angle between the output's and the truth's global joint rotations over the 17 joints "
+                "with a child (their rotation moves a child's position) and over the 5 leaves (head, wrists, feet: the prior alone "
+                "sets them), and the output's mean pose-field value.\n\n"
+                "| method | MPJPE (mm) | Acc Err (m/s^2) | foot skating (mm/frame) | rot err, 17 joints (deg) | rot err, leaves (deg) | "
+                "pose f | runtime per clip (s) |\n|---|---|---|---|---|---|---|---|\n",
                 W, gts.size(), W, sigmas[best], sg[best_sg].first, sg[best_sg].second);
   out.md = buf;
   for (const auto& name : kOrder) {
     const Row& r = rows[name];
-    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n,
+    char rot[128] = "| - | - | -", rot_csv[96] = ",,";
+    if (r.nr) {
+      std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", r.rot / r.nr, r.leaf / r.nr, r.f / r.nr);
+      std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f", r.rot / r.nr, r.leaf / r.nr, r.f / r.nr);
+    }
+    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f %s | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, rot,
                   r.seconds / r.n);
     out.md += buf;
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n,
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%s,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, rot_csv,
                   r.seconds / r.n);
     out.csv += buf;
   }
@@ -155,6 +189,27 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
                 best_m.c_str(), rows[best_m].mpjpe / rows[best_m].n, best_a.c_str(), rows[best_a].acc / rows[best_a].n,
                 both ? "met" : "missed");
   out.md += buf;
+  // Issue 14's rotation floors, against the same optimisation with --priors none.
+  const Row &nr = rows["data + smoothness + foot contact (no prior)"], &gt = rows["ground truth"];
+  double worst = 0;
+  int worst_j = 0;
+  std::string per = "| joint | " + std::string("no prior (deg)") + " | NRMF (deg) |\n|---|---|---|\n";
+  for (int j = 0; j < J; ++j) {
+    const double a = nr.per_joint[size_t(j)] / nr.nr, b = full.per_joint[size_t(j)] / full.nr;
+    if (experiments::has_child(model.skeleton, j) && b > worst) worst = b, worst_j = j;
+    std::snprintf(buf, sizeof buf, "| %s%s | %.1f | %.1f |\n", model.skeleton.names[size_t(j)].c_str(),
+                  experiments::has_child(model.skeleton, j) ? "" : " (leaf)", a, b);
+    per += buf;
+  }
+  const double fr = full.rot / full.nr, nrr = nr.rot / nr.nr, ff = full.f / full.nr, gf = gt.f / gt.nr;
+  std::snprintf(buf, sizeof buf,
+                "Rotations, full NRMF: %.1f deg over the 17 joints with a child (floor 15: %s), %.2fx the no-prior optimisation's "
+                "%.1f deg (floor 0.6x: %s), worst joint %s at %.1f deg (floor 25: %s); leaves %.1f deg; mean pose f %.4f against "
+                "%.4f for the clean frames, %.1fx (floor 2x: %s).\n\nPer joint, mean global-rotation error:\n\n",
+                fr, fr <= 15 ? "met" : "missed", fr / nrr, nrr, fr <= 0.6 * nrr ? "met" : "missed",
+                model.skeleton.names[size_t(worst_j)].c_str(), worst, worst <= 25 ? "met" : "missed", full.leaf / full.nr, ff, gf, ff / gf,
+                ff <= 2 * gf ? "met" : "missed");
+  out.md += buf + per + "\n";
   return out;
 }
 
@@ -179,7 +234,10 @@ int main(int argc, char** argv) {
                                      {"w_contact", [&](double x) { o.w_contact = x; }},
                                      {"w_penetration", [&](double x) { o.w_penetration = x; }},
                                      {"refine_every", [&](double x) { o.refine_every = int(x); }},
-                                     {"shared_scale", [&](double x) { o.shared_scale = x; }}}))
+                                     {"shared_scale", [&](double x) { o.shared_scale = x; }},
+                                     {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
+                                     {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
+                                     {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -190,11 +248,13 @@ int main(int argc, char** argv) {
                      std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
                      std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
                      std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
-                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) + ", iterations " +
-                     std::to_string(tuned.stage1_iterations) + " + " + std::to_string(tuned.stage2_iterations) +
+                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) + ", fibre projection " +
+                     std::to_string(tuned.fibre_iterations) + " iterations after a " + std::to_string(tuned.fibre_grid) +
+                     "-angle search, iterations " + std::to_string(tuned.stage1_iterations) + " + " +
+                     std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
                      "floor terms unless it says otherwise.\n\n";
-    std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,seconds\n";
+    std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int W : {90, 60}) {
       const Protocol p = run_protocol(model, trials, W, max_windows, tuned);
       md += p.md;

@@ -47,7 +47,22 @@ double pa_mpjpe(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b) 
 struct Row {
   double mpjpe = 0, pa = 0, acc = 0, trans = 0, seconds = 0;
   int n = 0;
+  double rot = 0, leaf = 0, f = 0;  // rows with a fitted motion: rotations as in the denoise experiment
+  int nr = 0;
 };
+
+void add_rotations(Row& r, const Model& model, const FieldSet& fields, const Motion& pred, const Motion& gt) {
+  const std::vector<double> e = experiments::global_rotation_error_deg(pred, gt);
+  double inner = 0, leaves = 0;
+  int ni = 0;
+  for (int j = 0; j < J; ++j) {
+    if (experiments::has_child(model.skeleton, j))
+      inner += e[size_t(j)], ++ni;
+    else
+      leaves += e[size_t(j)];
+  }
+  r.rot += inner / ni, r.leaf += leaves / (J - ni), r.f += experiments::mean_pose_f(model, fields, pred), ++r.nr;
+}
 
 void add(Row& r, const std::vector<Vector3d>& p, const std::vector<Vector3d>& g, double sec) {
   double tr = 0;
@@ -73,12 +88,21 @@ int main(int argc, char** argv) {
                            "+ velocity prior",
                            "+ acceleration prior (pose + acceleration)",
                            "NRMF (full)",
+                           "velocity prior only",
+                           "acceleration prior only",
                            "2-D alone: start from the keypoints",
                            "2-D alone: NRMF (full)"};
-    constexpr int kRows = 8;
-    // Rows 1..5: which priors are on (pose, velocity, acceleration).
-    const bool priors[6][3] = {
-        {}, {false, false, false}, {true, false, false}, {true, true, false}, {true, false, true}, {true, true, true}};
+    constexpr int kRows = 10;
+    // Rows 1..7: which priors are on (pose, velocity, acceleration).
+    const bool priors[8][3] = {{},
+                               {false, false, false},
+                               {true, false, false},
+                               {true, true, false},
+                               {true, false, true},
+                               {true, true, true},
+                               {false, true, false},
+                               {false, false, true}};
+    const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
       const auto& g = gts[w];
@@ -102,22 +126,24 @@ int main(int argc, char** argv) {
         }
       }
       add(rows[0], init, g, 0);
-      for (int r = 1; r <= 5; ++r) {
+      for (int r = 1; r <= 7; ++r) {
         tto::Fit2dOptions o;
         o.priors = {priors[r][0], priors[r][1], priors[r][2]};
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        add_rotations(rows[r], model, fields, res.motion, gms[w]);
       }
       // No per-frame 3-D estimate: what `nrmf fit2d` does without --init.
       const auto start = tto::joints_from_keypoints(model.skeleton, cam, kp, W);
-      add(rows[6], start, g, 0);
+      add(rows[8], start, g, 0);
       tto::Fit2dOptions alone;
       alone.init_mask = tto::pelvis_only_mask(W);
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);
-      add(rows[7], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      add(rows[9], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      add_rotations(rows[9], model, fields, res.motion, gms[w]);
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
     std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
@@ -127,19 +153,43 @@ int main(int argc, char** argv) {
                      "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
                      "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
                      "lengths, and a pull on the pelvis only.\n\n"
-                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | runtime per clip (s) |\n"
-                     "|---|---|---|---|---|---|\n";
-    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,seconds\n";
+                     "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
+                     "leaves, and the output's mean pose f.\n\n"
+                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | rot err, 17 joints (deg) | "
+                     "rot err, leaves (deg) | pose f | runtime per clip (s) |\n"
+                     "|---|---|---|---|---|---|---|---|---|\n";
+    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
       char line[320];
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
-                    x.trans / x.n, x.seconds / x.n);
+      char rot[128] = "| - | - | -", rot_csv[96] = ",,";
+      if (x.nr) {
+        std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
+        std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
+      }
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
+                    x.trans / x.n, rot, x.seconds / x.n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n,
-                    x.seconds / x.n);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%s,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n,
+                    rot_csv, x.seconds / x.n);
       csv += line;
     }
+    // Issue 14's fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
+    const Row &none = rows[1], &full = rows[5];
+    const int singles[3] = {2, 6, 7};
+    int best_single = 2;
+    for (int r : singles)
+      if (rows[r].acc / rows[r].n < rows[best_single].acc / rows[best_single].n) best_single = r;
+    char line[640];
+    std::snprintf(line, sizeof line,
+                  "\nFull NRMF vs `--priors none`: %.1f %% lower MPJPE (floor 5 %%: %s). Among the single-prior rows the lowest Acc Err "
+                  "is %s's (%.2f m/s^2; the paper finds the velocity prior's: %s). Rotations: %.1f deg with the priors against %.1f "
+                  "without, pose f %.4f against %.4f.\n",
+                  100 * (1 - (full.mpjpe / full.n) / (none.mpjpe / none.n)),
+                  full.mpjpe / full.n <= 0.95 * none.mpjpe / none.n ? "met" : "missed", names[best_single],
+                  rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold", full.rot / full.nr,
+                  none.rot / none.nr, full.f / full.nr, none.f / none.nr);
+    md += line;
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);

@@ -32,6 +32,7 @@ add_library(nrmf_kernels STATIC
   mlp/evaluator_dispatch.cpp
   projection/rmf_grad.cpp
   projection/rmf_integrator.cpp
+  projection/fibre_projection.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
   vulkan/device_layout.cpp

@@ -10,6 +10,7 @@
 #include "host/tto/adam.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
+#include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 
@@ -128,6 +129,14 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
+  FibreProjectionOptions fibre;
+  fibre.max_iterations = o.fibre_iterations;
+  auto fibre_project = [&](int grid) {
+    fibre.grid = grid;
+    if (o.priors.pose && o.fibre_iterations > 0)
+      project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, fibre);
+  };
+  fibre_project(o.fibre_grid);
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
   Gradient g(v);
@@ -151,6 +160,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     g.clear();
     r.stages.back().record(energy(false, &g));
     adam.step(v, g, rates);
+    if (o.fibre_every > 0 && (it + 1) % o.fibre_every == 0) fibre_project(0);
     if (o.progress) o.progress(it + 1, o.stage1_iterations + (stage2 ? o.stage2_iterations : 0));
   }
   r.stages.back().finish();
@@ -161,6 +171,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
       g.clear();
       r.stages.back().record(energy(true, &g));
       adam.step(v, g, rates);
+      if (o.fibre_every > 0 && (it + 1) % o.fibre_every == 0) fibre_project(0);
       if (o.refine_every > 0 && (it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(fields, v);
       if (o.progress) o.progress(o.stage1_iterations + it + 1, o.stage1_iterations + o.stage2_iterations);
     }

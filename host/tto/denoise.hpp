@@ -29,11 +29,20 @@ struct DenoiseOptions {
   // the resulting pose projected onto the fields' sets).
   int refine_every = 0;
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
+  // Rotations positions cannot see (twists about single-child bones, the leaves): projected onto
+  // the pose field within the position-preserving fibre (kernels/projection/fibre_projection.hpp)
+  // after the initialisation, with this many iterations (0: off), and again every fibre_every
+  // iterations of the stages (0: never).
+  // On 24 validation windows (90 frames), 10 iterations after an 8-angle search bring the
+  // global-rotation error from 41 to 30 deg and the output's pose f from 0.31 to 0.16, MPJPE
+  // within 0.02 mm (results/denoise; 20 iterations: no better).
+  int fibre_iterations = 10, fibre_every = 0;
+  int fibre_grid = 8;  // FibreProjectionOptions::grid of the projection after the initialisation
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
-  Priors priors;       // the learned priors in the energy (none: data, smoothness and foot terms only)
-  bool stage2 = true;  // Stage II runs when this is set and a velocity or acceleration prior is on
-  double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
+  Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)
+  bool stage2 = true;         // Stage II runs when this is set and a velocity or acceleration prior is on
+  double init_sigma = 4.0;    // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
   // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all
   // seen. Hidden joints come from the skeleton, the prior and smoothness alone.
   std::vector<double> visibility;

@@ -5,7 +5,10 @@
 
 #include <random>
 
+#include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
+#include "kernels/skeleton/forward_kinematics.hpp"
+#include "random_net.hpp"
 
 using namespace nrmf;
 using Eigen::Vector3d;
@@ -161,4 +164,37 @@ TEST(Projection, VelocitiesTakeNewtonStepsToTheSet) {
   EXPECT_LT(std::sqrt(err2) / 30.0, 1e-4);
   // Geometric decrease by (1 - eta) = 0.5 per iteration: about log2(f0 / tol) iterations.
   EXPECT_LE(res[0].iterations, int(std::ceil(std::log2(res[0].f_initial / o.tolerance))) + 2);
+}
+
+// The position-preserving projection (issue 14 item 6): it lowers the pose field (never raises it)
+// and leaves every joint position where it was (twists about single-child bones with the child
+// turned back, leaves turned freely), while the rotations do change.
+TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
+  const nrmf::Skeleton& body = nrmf::canonical_body();
+  const auto net = nrmf::test::random_net(4, 21);
+  auto pose = nrmf::mlp::make_fast_evaluator(net);
+  const int T = 40, J = body.size();
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 0.6);
+  std::vector<nrmf::Quatd> q(size_t(T) * J);
+  std::vector<Eigen::Vector3d> root(size_t(T), Eigen::Vector3d(0, 1, 0));
+  for (auto& r : q) r = nrmf::so3::canonical_hemisphere(nrmf::so3::exp_quat(Eigen::Vector3d(g(rng), g(rng), g(rng))));
+  std::vector<Eigen::Vector3d> before(q.size()), after(q.size());
+  nrmf::forward_kinematics(body, T, root.data(), q.data(), before.data());
+  const auto q0 = q;
+  const auto res = nrmf::project_poses_in_fibre(*pose, body, q.data(), T, nrmf::FibreProjectionOptions{});
+  nrmf::forward_kinematics(body, T, root.data(), q.data(), after.data());
+  double moved = 0, turned = 0;
+  for (size_t i = 0; i < q.size(); ++i)
+    moved = std::max(moved, (after[i] - before[i]).norm()), turned = std::max(turned, nrmf::so3::geodesic_distance(q[i], q0[i]));
+  EXPECT_LT(moved, 1e-9) << "joint positions must not move";
+  EXPECT_GT(turned, 0.05) << "the projection must turn something";
+  // Backtracking never accepts a step that raises f; on a random network a few frames find no
+  // lowering step within the halvings and stay.
+  int lower = 0;
+  for (const auto& r : res) {
+    EXPECT_LE(r.f_final, r.f_initial);
+    lower += r.f_final < r.f_initial;
+  }
+  EXPECT_GE(lower, 0.9 * T);
 }
