@@ -110,7 +110,13 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
 struct ProjectArgs {
   std::string in, out, rule = "group";
   bool force = false;
-  ProjectionOptions opt;
+  // A gentler step than the library's (alpha 1): on denoised CMU 07_05 the mean pose f went
+  // 0.16 -> 0.23 with alpha 1 (each first step overshoots) and 0.16 -> 0.12 with 0.25.
+  ProjectionOptions opt = [] {
+    ProjectionOptions p;
+    p.alpha = 0.25;
+    return p;
+  }();
 };
 
 void run_project(const ProjectArgs& a, const CommonOptions& o) {
@@ -130,20 +136,33 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   // The evaluator runs the loop where its backend does (on the device for Vulkan).
   const std::vector<ProjectionResult> res =
       project_poses(*backend.make(model.field(FieldKind::Pose), FieldKind::Pose), theta.data(), m.frames, opt);
-  const auto t2 = std::chrono::steady_clock::now();
-  for (int t = 0; t < m.frames; ++t)
+  std::vector<ProjectionResult> out = res;
+  // A frame whose projection ended above where it started keeps its input pose: the command
+  // never returns a less plausible pose than it was given.
+  int kept = 0;
+  for (int t = 0; t < m.frames; ++t) {
+    ProjectionResult& r = out[size_t(t)];
+    if (r.f_final > r.f_initial) {
+      r.f_final = r.f_initial;
+      r.converged = r.f_initial <= opt.tolerance;
+      ++kept;
+      continue;
+    }
     for (int j = 0; j < J; ++j) m.rotation(t, j + 1) = theta[size_t(t) * J + j];
+  }
+  const auto t2 = std::chrono::steady_clock::now();
   bvh::write(to_bvh(m), a.out);
   double f0 = 0, f1 = 0, iters = 0;
   int converged = 0, max_it = 0;
-  for (const auto& r : res) {
+  for (const auto& r : out) {
     f0 += r.f_initial, f1 += r.f_final, iters += r.iterations;
     converged += r.converged;
     max_it = std::max(max_it, r.iterations);
   }
   const double n = std::max(1, m.frames);
-  std::fprintf(stderr, "nrmf project: %d frames, pose field %.4f -> %.4f (mean), %d/%d converged, %.1f iterations on average\n", m.frames,
-               f0 / n, f1 / n, converged, m.frames, iters / n);
+  std::fprintf(stderr,
+               "nrmf project: %d frames, pose field %.4f -> %.4f (mean), %d/%d converged, %.1f iterations on average, %d kept as given\n",
+               m.frames, f0 / n, f1 / n, converged, m.frames, iters / n, kept);
   write_metrics(
       o, {{"command", "project"},
           {"frames", m.frames},
@@ -155,6 +174,7 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
           {"pose_f_mean_before", f0 / n},
           {"pose_f_mean_after", f1 / n},
           {"converged", converged},
+          {"frames_kept_as_given", kept},
           {"iterations_mean", iters / n},
           {"iterations_max", max_it},
           {"timings_s",

@@ -420,3 +420,30 @@ TEST(Cli, BatchRunsSkipFinishedOutputsAndReportBadFiles) {
   EXPECT_TRUE(fs::exists(dir / "scores" / "walk0.csv"));
   fs::remove_all(dir);
 }
+
+// Issue 14: `nrmf project` with its defaults lowers the mean pose field of an implausible motion
+// and never hands back a frame less plausible than it was given, even with the library's
+// overshooting full step (--alpha 1).
+TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
+  const auto dir = nrmf::test::scratch("project");
+  nrmf::Motion m = nrmf::synthetic_walk(60);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0, 1);
+  for (int t = 0; t < m.frames; ++t)
+    for (int j = 1; j < m.joints(); ++j)
+      m.rotation(t, j) = nrmf::so3::canonical_hemisphere(
+          nrmf::so3::plus(m.rotation(t, j), Eigen::Vector3d(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * 0.3)));
+  nrmf::bvh::write(nrmf::to_bvh(m), (dir / "in.bvh").string());
+  for (const std::string extra : {"", " --alpha 1"}) {
+    const Result r = run("project --backend cpu --in " + (dir / "in.bvh").string() + " --out " + (dir / "out.bvh").string() +
+                         " --metrics-out " + (dir / "m.json").string() + extra);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(nrmf::io::read_file((dir / "m.json").string()));
+    EXPECT_LE(j["pose_f_mean_after"].get<double>(), j["pose_f_mean_before"].get<double>()) << extra;
+    if (extra.empty()) {
+      EXPECT_LT(j["pose_f_mean_after"].get<double>(), 0.8 * j["pose_f_mean_before"].get<double>());
+      EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.25);
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
