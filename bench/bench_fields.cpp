@@ -1,6 +1,6 @@
 // Field network throughput: BM_Field_Eval and BM_Field_EvalGrad per backend and batch, on the
-// shipped pose field (21 joints x 4 inputs; the same architecture with seeded weights when the
-// model file is absent), and BM_Peak_FMA, the machine's fp32 FMA rate in the same run. Items are
+// shipped pose field (21 joints x 4 inputs; the tests' random network of the same architecture when
+// the model file is absent), and BM_Peak_FMA, the machine's fp32 FMA rate in the same run. Items are
 // samples; the counter flops_per_item counts 2 per multiply-add of the dense layers.
 // Run: build/bench_fields --benchmark_out=results/bench/fields.json --benchmark_out_format=json
 #include <benchmark/benchmark.h>
@@ -15,6 +15,7 @@
 #include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/vulkan/evaluator_vulkan.hpp"
+#include "random_net.hpp"
 
 using namespace nrmf::mlp;
 
@@ -24,9 +25,7 @@ FieldNet net() {
   try {
     return nrmf::load_model(NRMF_SOURCE_DIR "/models/nrmf.h5").field(nrmf::FieldKind::Pose);
   } catch (const std::exception&) {
-    FieldNetSpec s;
-    s.parents = modelled_parents();
-    return FieldNet::create(s, 1);
+    return nrmf::test::random_net(4, 1);
   }
 }
 

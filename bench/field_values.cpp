@@ -3,6 +3,7 @@
 // Run: build/field_values MODEL FIELD BACKEND IN.npy F.npy DFDX.npy  (BACKEND: reference | cpu)
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include "host/fields/model.hpp"
@@ -19,11 +20,11 @@ int main(int argc, char** argv) {
   try {
     const Model model = load_model(argv[1]);
     const std::string field = argv[2], backend = argv[3];
-    int kind = -1;
-    for (int k = 0; k < 3; ++k)
-      if (field == field_name(FieldKind(k))) kind = k;
-    if (kind < 0) throw Error("unknown field " + field);
-    const mlp::FieldNet& net = model.field(FieldKind(kind));
+    std::optional<FieldKind> kind;
+    for (FieldKind k : {FieldKind::Pose, FieldKind::Velocity, FieldKind::Acceleration})
+      if (field == field_name(k)) kind = k;
+    if (!kind) throw Error("unknown field " + field);
+    const mlp::FieldNet& net = model.field(*kind);
     const npy::Array in = npy::read(argv[4]);
     npy::require_shape(in, {-1, net.spec.joints, net.spec.in_dim}, argv[4]);
     const int n = int(in.shape[0]);
