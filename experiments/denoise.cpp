@@ -167,8 +167,16 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   }
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
   const double best_smooth = std::min(g.mpjpe / g.n, sgb.mpjpe / sgb.n);
-  std::snprintf(buf, sizeof buf, "\nFull NRMF vs the best-tuned smoothing: %.1f %% lower MPJPE (floor: 15 %%).\n",
-                100 * (1 - (full.mpjpe / full.n) / best_smooth));
+  {
+    // Issue 14's floors: against the best smoothing, and against the same optimisation with --priors none.
+    const Row& none = rows["data + smoothness + foot contact (no prior)"];
+    const double gain = 1 - (full.mpjpe / full.n) / (g.mpjpe / g.n), vs_none = none.mpjpe / none.n - full.mpjpe / full.n;
+    std::snprintf(buf, sizeof buf,
+                  "\nFull NRMF vs the best-tuned Gaussian smoothing: %.1f %% lower MPJPE (issue 14 floor 20 %%: %s); %.2f mm lower than "
+                  "`--priors none` (floor 2 mm: %s); Acc Err %.2f against the smoothing's %.2f (floor: no higher: %s).\n",
+                  100 * gain, gain >= 0.20 ? "met" : "missed", vs_none, vs_none >= 2 ? "met" : "missed", full.acc / full.n, g.acc / g.n,
+                  full.acc / full.n <= g.acc / g.n ? "met" : "missed");
+  }
   out.md += buf;
   // Where the gain comes from: the optimisation without priors, then what the priors add.
   const Row& np = rows["data + smoothness + foot contact (no prior)"];

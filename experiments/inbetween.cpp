@@ -165,9 +165,17 @@ int main(int argc, char** argv) {
       if (G >= 30) {
         const bool l2p = mean(3, &Score::l2p) < mean(1, &Score::l2p), np = mean(3, &Score::npss) < mean(1, &Score::npss);
         std::snprintf(line, sizeof line,
-                      "* gap %d, NRMF vs SLERP (issue 5 floor: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
+                      "* gap %d, NRMF vs SLERP (issue 5 floor, and issue 14 for NPSS: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
                       mean(3, &Score::l2p), mean(1, &Score::l2p), l2p ? "met" : "missed", mean(3, &Score::npss), mean(1, &Score::npss),
                       np ? "met" : "missed");
+        floors += line;
+      }
+      if (G == 30) {
+        // Issue 14's floor at gap 30: the priors must carry L2P.
+        const double vs_slerp = 1 - mean(3, &Score::l2p) / mean(1, &Score::l2p), vs_none = 1 - mean(3, &Score::l2p) / mean(2, &Score::l2p);
+        std::snprintf(line, sizeof line,
+                      "* gap 30, issue 14 floor: L2P %.1f %% below SLERP (floor 10 %%: %s) and %.1f %% below `--priors none` (floor 3 %%: %s)\n",
+                      100 * vs_slerp, vs_slerp >= 0.10 ? "met" : "missed", 100 * vs_none, vs_none >= 0.03 ? "met" : "missed");
         floors += line;
       }
       std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
