@@ -134,9 +134,8 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
   // The evaluator runs the loop where its backend does (on the device for Vulkan).
-  const std::vector<ProjectionResult> res =
+  std::vector<ProjectionResult> out =
       project_poses(*backend.make(model.field(FieldKind::Pose), FieldKind::Pose), theta.data(), m.frames, opt);
-  std::vector<ProjectionResult> out = res;
   // A frame whose projection ended above where it started keeps its input pose: the command
   // never returns a less plausible pose than it was given.
   int kept = 0;

@@ -10,7 +10,6 @@
 #include "host/tto/adam.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
-#include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 
@@ -129,12 +128,8 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
-  FibreProjectionOptions fibre;
-  fibre.max_iterations = o.fibre_iterations;
   auto fibre_project = [&](int grid) {
-    fibre.grid = grid;
-    if (o.priors.pose && o.fibre_iterations > 0)
-      project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, fibre);
+    if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, grid);
   };
   fibre_project(o.fibre_grid);
   Adam adam(v);

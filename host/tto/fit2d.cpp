@@ -6,7 +6,6 @@
 #include <cmath>
 
 #include "host/tto/adam.hpp"
-#include "kernels/projection/fibre_projection.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
 
@@ -17,12 +16,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
   Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15);
-  if (o.priors.pose && o.fibre_iterations > 0) {
-    FibreProjectionOptions fibre;
-    fibre.max_iterations = o.fibre_iterations;
-    fibre.grid = o.fibre_grid;
-    project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, fibre);
-  }
+  if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
   const AdamRates rates{0.005, 0.004, 0.0005};

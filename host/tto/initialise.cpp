@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "host/tto/smoothing.hpp"
+#include "kernels/projection/fibre_projection.hpp"
 
 namespace nrmf::tto {
 
@@ -138,6 +139,14 @@ std::vector<double> foot_contacts(const std::vector<Vector3d>& P, int T, double 
       c[size_t(t) * 4 + f] = p.y() - floor < 0.05 && speed < 0.5 ? 1.0 : 0.0;
     }
   return c;
+}
+
+void project_unseen_rotations(const FieldSet& fields, Variables& v, int iterations, int grid) {
+  if (iterations <= 0) return;
+  FibreProjectionOptions o;
+  o.max_iterations = iterations;
+  o.grid = grid;
+  project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, o);
 }
 
 }  // namespace nrmf::tto

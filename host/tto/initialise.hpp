@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "host/tto/energies.hpp"
+#include "kernels/projection/field_set.hpp"
 
 namespace nrmf::tto {
 
@@ -22,5 +23,10 @@ std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, in
 // the frames where both are seen when a mask is given, the base skeleton's length where never.
 std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
                                         const std::vector<double>& visibility = {});
+
+// The rotations positions cannot see, set by the pose field within the position-preserving fibre
+// (kernels/projection/fibre_projection.hpp): `iterations` Newton iterations (0: nothing) after a
+// clip-wide search over `grid` angles (0: none).
+void project_unseen_rotations(const FieldSet& fields, Variables& v, int iterations, int grid);
 
 }  // namespace nrmf::tto

@@ -104,12 +104,14 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
                                                      const FibreProjectionOptions& o) {
   const Fibre fb = fibre_of(s);
   const int J = s.size();
-  std::vector<float> x0(static_cast<size_t>(T) * JM * 4), f0(static_cast<size_t>(T));
+  std::vector<float> f0;
   if (o.grid > 1) {
     // f before the search, so the results report the whole projection.
     std::vector<int> all(static_cast<size_t>(T));
     for (int t = 0; t < T; ++t) all[size_t(t)] = t;
+    std::vector<float> x0;
     features(local, J, all, x0);
+    f0.resize(size_t(T));
     pose.forward(x0.data(), T, f0.data());
     search_offsets(pose, fb, J, local, T, o.grid);
   }
@@ -135,11 +137,7 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
       if (r.converged || it >= o.max_iterations) continue;
       const Quatd* q = local + size_t(t) * J;
       std::vector<Vector3d> b(JM);
-      for (int m = 0; m < JM; ++m) {
-        const float* gm = &g[(size_t(k) * JM + m) * 4];
-        const double sg = q[m + 1].w < 0 ? -1.0 : 1.0;  // the feature is the w >= 0 representative
-        b[size_t(m)] = body_gradient(q[m + 1], Quatd{sg * gm[0], sg * gm[1], sg * gm[2], sg * gm[3]});
-      }
+      for (int m = 0; m < JM; ++m) b[size_t(m)] = body_gradient(q[m + 1], feature_gradient(q[m + 1], &g[(size_t(k) * JM + m) * 4]));
       std::vector<Vector3d>& d = steps[size_t(k)];
       double n2 = 0;
       for (int m = 0; m < JM; ++m) {

@@ -62,9 +62,7 @@ std::vector<ProjectionResult> project_poses_cpu(mlp::FieldEvaluator& field, Quat
         const double step = o.alpha * f;
         for (int j = 0; j < J; ++j) {
           const float* gj = g + j * 4;
-          // The feature is the w >= 0 representative; the gradient follows its sign.
-          const double s = q[j].w < 0 ? -1.0 : 1.0;
-          const Quatd gq{s * gj[0], s * gj[1], s * gj[2], s * gj[3]};
+          const Quatd gq = feature_gradient(q[j], gj);
           if (o.rule == PoseStepRule::Group) {
             const Vector3d b = body_gradient(q[j], gq);
             const double nb = b.norm();

@@ -34,4 +34,11 @@ std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, Fie
 // d/dxi f(q Exp(xi)) at 0 = 1/2 vec(conj(q) * g).
 Eigen::Vector3d body_gradient(const Quatd& q, const Quatd& g);
 
+// The gradient with respect to q from the gradient g (4 floats) with respect to q's pose-field
+// feature, which is the w >= 0 representative: the sign follows q's.
+inline Quatd feature_gradient(const Quatd& q, const float* g) {
+  const double s = q.w < 0 ? -1.0 : 1.0;
+  return {s * g[0], s * g[1], s * g[2], s * g[3]};
+}
+
 }  // namespace nrmf

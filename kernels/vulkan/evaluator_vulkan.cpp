@@ -319,10 +319,7 @@ std::vector<ProjectionResult> VulkanFieldEvaluator::project_poses(Quatd* theta, 
   constexpr int J = kModelledJoints;
   // The pose features are the quaternions themselves (w >= 0 representatives).
   std::vector<float> x(size_t(batch) * J * 4);
-  for (size_t i = 0; i < size_t(batch) * J; ++i) {
-    const Quatd q = so3::canonical_hemisphere(theta[i]);
-    x[4 * i] = float(q.w), x[4 * i + 1] = float(q.x), x[4 * i + 2] = float(q.y), x[4 * i + 3] = float(q.z);
-  }
+  for (int i = 0; i < batch; ++i) field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, &x[size_t(i) * J * 4]);
   std::vector<ProjectionResult> res = project(x.data(), batch, o);
   for (size_t i = 0; i < size_t(batch) * J; ++i) theta[i] = Quatd{x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]}.normalized();
   return res;
