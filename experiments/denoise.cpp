@@ -7,7 +7,8 @@
 // Usage: build/denoise_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
 //   w_smooth, stage1, stage2, lr_rotation, lr_root, init_sigma, w_contact, w_penetration,
-//   refine_every, shared_scale, fibre, fibre_every, fibre_grid (the weight search is done with these).
+//   refine_every, shared_scale, fibre, fibre_every, fibre_grid, squared (the weight search is done with
+//   these); quick=1: the 90-frame windows and the no-prior, full and oracle rows only.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -56,10 +57,13 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF without foot contact",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
                                          "NRMF without the fibre projection",
-                                         "NRMF (pose + velocity + acceleration)"};
+                                         "NRMF (pose + velocity + acceleration)",
+                                         "NRMF, oracle-coverage model (bound)"};
+const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
-Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int W, int max_windows, const tto::DenoiseOptions& tuned) {
+Protocol run_protocol(const Model& model, const Model* oracle, const std::vector<Trial>& trials, int W, int max_windows,
+                      const tto::DenoiseOptions& tuned, bool quick) {
   const FieldSet fields = cpu_field_set(model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
   const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
@@ -84,6 +88,8 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     r.mpjpe += experiments::mpjpe_mm(pred, gt), r.acc += experiments::acc_error(pred, gt, W, J);
     r.skate += report::foot_skating_mm(pred, W, J), r.seconds += sec, ++r.n;
   };
+  double last_full = 0;
+  const std::vector<const Trial*> picked = experiments::validation_trials(trials, W, max_windows);
   for (size_t w = 0; w < gts.size(); ++w) {
     std::mt19937_64 rng(1000 + w);
     std::normal_distribution<double> n(0, 0.04);
@@ -95,20 +101,26 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     add("noisy input", y, 0);
     for (size_t k = 0; k < sigmas.size(); ++k) score(smooth[k], tto::gaussian_smooth(y, W, J, sigmas[k]), gts[w], 0);
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
-    auto run = [&](const std::string& name, tto::DenoiseOptions o) {
+    auto run = [&](const std::string& name, tto::DenoiseOptions o, const Model* with = nullptr) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto r = tto::denoise(model, fields, y, W, o);
+      const auto r = with ? tto::denoise(*with, cpu_field_set(*with), y, W, o) : tto::denoise(model, fields, y, W, o);
       add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      if (name == "NRMF (pose + velocity + acceleration)") last_full = experiments::mpjpe_mm(r.joints, gts[w]);
       score_rotations(rows[name], r.motion, w);
     };
+    tto::DenoiseOptions ds = tuned;
+    ds.priors = tto::Priors::none();
+    run("data + smoothness + foot contact (no prior)", ds);
+    run("NRMF (pose + velocity + acceleration)", tuned);
+    if (oracle) run(kOracleRow, tuned, oracle);
+    std::fprintf(stderr, "%d frames: window %zu/%zu (%s: gaussian sigma 2 %.2f mm, NRMF %.2f mm)\n", W, w + 1, gts.size(),
+                 fs::path(picked[w]->file).filename().c_str(), experiments::mpjpe_mm(tto::gaussian_smooth(y, W, J, 2.0), gts[w]), last_full);
+    if (quick) continue;
     tto::DenoiseOptions ik = tuned;
     ik.priors = tto::Priors::none(), ik.stage1_iterations = 0;
     run("IK to smoothed joints (the initialisation)", ik);
-    tto::DenoiseOptions ds = tuned;
-    ds.priors = tto::Priors::none(), ds.w_contact = ds.w_penetration = 0;
+    ds.w_contact = ds.w_penetration = 0;
     run("data + smoothness (no prior)", ds);
-    ds.w_contact = tuned.w_contact, ds.w_penetration = tuned.w_penetration;
-    run("data + smoothness + foot contact (no prior)", ds);
     tto::DenoiseOptions s1 = tuned;
     s1.priors = tto::parse_priors("pose");
     run("pose prior only (Stage I: NRDF-like)", s1);
@@ -118,7 +130,6 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     tto::DenoiseOptions ta = tuned;
     ta.priors = tto::parse_priors("pose,acceleration");
     run("pose + acceleration (A-NRDF-like)", ta);
-    run("NRMF (pose + velocity + acceleration)", tuned);
     tto::DenoiseOptions nc = tuned;
     nc.w_contact = nc.w_penetration = 0;
     run("NRMF without foot contact", nc);
@@ -128,7 +139,6 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
     tto::DenoiseOptions ir = tuned;
     ir.refine_every = 40;
     run("NRMF + integrator refinement every 40 Stage II iterations", ir);
-    std::fprintf(stderr, "%d frames: window %zu/%zu done\n", W, w + 1, gts.size());
   }
   size_t best = 0, best_sg = 0;
   for (size_t k = 1; k < sigmas.size(); ++k)
@@ -140,7 +150,7 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   Protocol out;
   char buf[2048];
   std::snprintf(buf, sizeof buf,
-                "## %d-frame windows\n\n%zu windows (the first %d frames of each validation trial that long). Gaussian smoothing: best "
+                "## %d-frame windows\n\n%zu windows (the middle %d frames of validation trials that long, dealt round-robin over the source folders: captures begin and end standing still). Gaussian smoothing: best "
                 "of sigma = 1, 1.5, 2, 3, 4 frames (sigma = %.1f); Savitzky-Golay: best of half-windows 2-9 and orders 2-3 "
                 "(half-window %d, order %d), both by MPJPE on these windows. Foot skating: mean horizontal displacement (mm "
                 "per frame) of ankles and feet in contact (within 5 cm of the clip's lowest foot).\n\n"
@@ -153,6 +163,7 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
   out.md = buf;
   for (const auto& name : kOrder) {
     const Row& r = rows[name];
+    if (r.n == 0) continue;
     char rot[128] = "| - | - | -", rot_csv[96] = ",,";
     if (r.nr) {
       std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", r.rot / r.nr, r.leaf / r.nr, r.f / r.nr);
@@ -185,9 +196,13 @@ Protocol run_protocol(const Model& model, const std::vector<Trial>& trials, int 
                 "(%.2f mm) and the priors add %.2f mm: the fields sharpen the fit only a little.\n",
                 best_smooth - full.mpjpe / full.n, best_smooth - np.mpjpe / np.n, np.mpjpe / np.n, np.mpjpe / np.n - full.mpjpe / full.n);
   out.md += buf;
+  if (oracle) {
+    const Row& orc = rows[kOracleRow];
+    out.md += experiments::oracle_verdict("denoise MPJPE", np.mpjpe / np.n, full.mpjpe / full.n, orc.mpjpe / orc.n, 2.0, "mm");
+  }
   std::string best_m = "NRMF (pose + velocity + acceleration)", best_a = best_m;
   for (const auto& name : kOrder) {
-    if (name == "ground truth") continue;
+    if (name == "ground truth" || name == kOracleRow) continue;
     const Row& r = rows[name];
     if (r.mpjpe / r.n < rows[best_m].mpjpe / rows[best_m].n) best_m = name;
     if (r.acc / r.n < rows[best_a].acc / rows[best_a].n) best_a = name;
@@ -229,6 +244,7 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/denoise");
   tto::DenoiseOptions tuned;
   auto& o = tuned;
+  bool quick = false;  // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
   if (!experiments::apply_overrides(argc, argv, 4, "denoise_experiment",
                                     {{"w_pose", [&](double x) { o.w_pose = x; }},
                                      {"w_velocity", [&](double x) { o.w_velocity = x; }},
@@ -245,10 +261,14 @@ int main(int argc, char** argv) {
                                      {"shared_scale", [&](double x) { o.shared_scale = x; }},
                                      {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
-                                     {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }}}))
+                                     {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
+                                     {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
+                                     {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    Model oracle_model;
+    const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const auto trials = import_trials({data});
     std::string md = "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
                      "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
@@ -261,10 +281,15 @@ int main(int argc, char** argv) {
                      "-angle search, iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
-                     "floor terms unless it says otherwise.\n\n";
+                     "floor terms unless it says otherwise." +
+                     (have_oracle ? std::string(" Oracle-coverage row: the same options with the model of `") + experiments::kOracleCommand +
+                                        "`; its pose f is scored by the shipped model."
+                                  : std::string()) +
+                     "\n\n";
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int W : {90, 60}) {
-      const Protocol p = run_protocol(model, trials, W, max_windows, tuned);
+      if (quick && W != 90) continue;
+      const Protocol p = run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick);
       md += p.md;
       csv += p.csv;
     }

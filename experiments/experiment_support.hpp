@@ -22,6 +22,11 @@ inline std::string data_dir_arg(int argc, char** argv, int index) {
   return env && *env ? env : NRMF_DEFAULT_DATA;
 }
 
+inline std::string fs_parent(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash);
+}
+
 inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) { return argc > index ? argv[index] : fallback; }
 
 // key=value arguments from argv[first] on, each applied by the setter of its key; false (after a
@@ -44,29 +49,46 @@ inline bool apply_overrides(int argc, char** argv, int first, const char* progra
 using report::acc_error;
 using report::mpjpe_mm;
 
-// Ground-truth joint positions (frames x 22) of the first `frames` frames of every validation
-// trial that long, at most `max` of them: the windows the task experiments use.
-inline std::vector<std::vector<Eigen::Vector3d>> validation_windows(const std::vector<Trial>& trials, int frames, int max) {
-  std::vector<std::vector<Eigen::Vector3d>> out;
-  for (const auto& t : trials) {
-    if (!t.validation || t.imported.motion.frames < frames || int(out.size()) >= max) continue;
-    const auto P = t.imported.motion.joint_positions();
-    out.emplace_back(P.begin(), P.begin() + long(frames) * t.imported.motion.joints());
+// The validation trials the task experiments use: those at least `frames` long, dealt round-robin
+// over the source folders (cmu/, bandai_namco/, bandai_namco_2/, ...) so that `max` windows sample
+// every source instead of the first folder in file order; at most `max` of them.
+inline std::vector<const Trial*> validation_trials(const std::vector<Trial>& trials, int frames, int max) {
+  std::map<std::string, std::vector<const Trial*>> by_folder;
+  for (const auto& t : trials)
+    if (t.validation && t.imported.motion.frames >= frames) by_folder[fs_parent(t.file)].push_back(&t);
+  std::vector<const Trial*> out;
+  for (size_t k = 0; int(out.size()) < max; ++k) {
+    bool any = false;
+    for (const auto& [folder, list] : by_folder)
+      if (k < list.size() && int(out.size()) < max) out.push_back(list[k]), any = true;
+    if (!any) break;
   }
   return out;
 }
 
-// The same windows as motions (their rotations are the ground truth of the rotation metrics).
+// The window of `frames` frames in the middle of a trial: captures start and end standing, so
+// their first seconds favour heavy smoothing over any prior.
+inline Motion middle_window(const Motion& full, int frames) {
+  const int a = (full.frames - frames) / 2, J = full.joints();
+  Motion m = full;
+  m.frames = frames;
+  m.root.assign(full.root.begin() + a, full.root.begin() + a + frames);
+  m.local.assign(full.local.begin() + long(a) * J, full.local.begin() + long(a + frames) * J);
+  return m;
+}
+
+// The windows the task experiments use, as motions (their rotations are the ground truth of the
+// rotation metrics): the middle `frames` frames of each of those trials.
 inline std::vector<Motion> validation_motions(const std::vector<Trial>& trials, int frames, int max) {
   std::vector<Motion> out;
-  for (const auto& t : trials) {
-    if (!t.validation || t.imported.motion.frames < frames || int(out.size()) >= max) continue;
-    Motion m = t.imported.motion;
-    m.frames = frames;
-    m.root.resize(size_t(frames));
-    m.local.resize(size_t(frames) * m.joints());
-    out.push_back(std::move(m));
-  }
+  for (const Trial* t : validation_trials(trials, frames, max)) out.push_back(middle_window(t->imported.motion, frames));
+  return out;
+}
+
+// The same windows as ground-truth joint positions (frames x 22).
+inline std::vector<std::vector<Eigen::Vector3d>> validation_windows(const std::vector<Trial>& trials, int frames, int max) {
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  for (const Motion& m : validation_motions(trials, frames, max)) out.push_back(m.joint_positions());
   return out;
 }
 
@@ -98,6 +120,43 @@ inline double mean_pose_f(const Model& model, const FieldSet& fields, const Moti
   double f = 0;
   for (float v : s.pose) f += v;
   return s.pose.empty() ? 0.0 : f / double(s.pose.size());
+}
+
+// Issue 14 item 2: the oracle-coverage model (`nrmf train --oracle-coverage`, same networks and
+// training as the shipped model, the validation trials' states inside D) bounds what a prior of
+// perfect coverage gives the unchanged optimisation. Its rows run when the file exists.
+inline std::string oracle_model_path() {
+  const char* env = std::getenv("NRMF_ORACLE_MODEL");
+  return env && *env ? env : std::string(NRMF_SOURCE_DIR) + "/build/oracle/nrmf_oracle.h5";
+}
+inline bool load_oracle_model(Model& m) {
+  std::FILE* f = std::fopen(oracle_model_path().c_str(), "rb");
+  if (!f) {
+    std::fprintf(stderr, "no oracle-coverage model at %s (experiments/oracle_model.sh makes it): its rows are left out\n",
+                 oracle_model_path().c_str());
+    return false;
+  }
+  std::fclose(f);
+  m = load_model(oracle_model_path());
+  return true;
+}
+inline const char* kOracleCommand =
+    "nrmf train --out build/oracle/nrmf_oracle.h5 --samples 300000 --steps 6000 --batch 2048 --seed 0 --oracle-coverage "
+    "(experiments/oracle_model.sh)";
+
+// The one-sentence answer of the oracle rows: how much of the gap between `--priors none` and the
+// floor a perfect-coverage prior closes with this optimiser, and so which of the two is the limit.
+inline std::string oracle_verdict(const std::string& what, double none, double shipped, double oracle, double floor_gain, const char* unit) {
+  char buf[768];
+  const double gain = none - oracle;
+  std::snprintf(buf, sizeof buf,
+                "Oracle coverage (%s): with the evaluation windows' own states inside D the unchanged optimisation reaches %.4g %s "
+                "against %.4g with the shipped model and %.4g with `--priors none`, a gain of %.4g %s over no prior where the floor "
+                "asks %.4g: %s.\n",
+                what.c_str(), oracle, unit, shipped, none, gain, unit, floor_gain,
+                gain >= floor_gain ? "a prior of perfect coverage would meet it, so the fields' coverage is the limit"
+                                   : "even a prior of perfect coverage misses it, so the optimiser (how it uses the fields) is the limit");
+  return buf;
 }
 
 }  // namespace nrmf::experiments

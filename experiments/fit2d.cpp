@@ -91,8 +91,12 @@ int main(int argc, char** argv) {
                            "velocity prior only",
                            "acceleration prior only",
                            "2-D alone: start from the keypoints",
-                           "2-D alone: NRMF (full)"};
-    constexpr int kRows = 10;
+                           "2-D alone: NRMF (full)",
+                           "NRMF (full), oracle-coverage model (bound)"};
+    constexpr int kRows = 11;
+    Model oracle_model;
+    const bool have_oracle = experiments::load_oracle_model(oracle_model);
+    const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     // Rows 1..7: which priors are on (pose, velocity, acceleration).
     const bool priors[8][3] = {{},
                                {false, false, false},
@@ -144,6 +148,12 @@ int main(int argc, char** argv) {
       const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);
       add(rows[9], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       add_rotations(rows[9], model, fields, res.motion, gms[w]);
+      if (have_oracle) {
+        const auto t1 = std::chrono::steady_clock::now();
+        const auto orc = tto::fit2d(oracle_model, oracle_fields, cam, kp, init, W, tto::Fit2dOptions{});
+        add(rows[10], orc.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[10], model, fields, orc.motion, gms[w]);
+      }
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
     std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
@@ -152,7 +162,10 @@ int main(int argc, char** argv) {
                      "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
                      "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
                      "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
-                     "lengths, and a pull on the pelvis only.\n\n"
+                     "lengths, and a pull on the pelvis only." +
+                     (have_oracle ? std::string(" Oracle-coverage row: the full fit with the model of `") + experiments::kOracleCommand + "`."
+                                  : std::string()) +
+                     "\n\n"
                      "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
                      "leaves, and the output's mean pose f.\n\n"
                      "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | rot err, 17 joints (deg) | "
@@ -161,6 +174,7 @@ int main(int argc, char** argv) {
     std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
+      if (x.n == 0) continue;
       char line[320];
       char rot[128] = "| - | - | -", rot_csv[96] = ",,";
       if (x.nr) {
@@ -190,6 +204,9 @@ int main(int argc, char** argv) {
                   rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold", full.rot / full.nr,
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
     md += line;
+    if (have_oracle)
+      md += experiments::oracle_verdict("fit2d MPJPE", none.mpjpe / none.n, full.mpjpe / full.n, rows[10].mpjpe / rows[10].n,
+                                        0.05 * none.mpjpe / none.n, "mm");
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);

@@ -120,38 +120,41 @@ int main(int argc, char** argv) {
     const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     std::vector<const Motion*> clips;
-    for (const auto& t : trials)
-      if (t.validation && t.imported.motion.frames >= 65 && int(clips.size()) < max_windows) clips.push_back(&t.imported.motion);
+    for (const Trial* t : experiments::validation_trials(trials, 65, max_windows)) clips.push_back(&t->imported.motion);
     const int gaps[] = {5, 15, 30, 45};
-    const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF"};
+    const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF", "NRMF, oracle-coverage model (bound)"};
+    Model oracle_model;
+    const bool have_oracle = experiments::load_oracle_model(oracle_model);
+    const int methods = have_oracle ? 5 : 4;
+    const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors = tto::Priors::none();
     std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
                      std::to_string(clips.size()) +
-                     " windows (the first frames of each validation trial with at least 65 frames): 10 context frames, the "
+                     " windows (the middle frames of validation trials with at least 65 frames, dealt round-robin over the source folders): 10 context frames, the "
                      "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
                      "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
                      "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
-                     "`tto::InbetweenOptions`.\n\n"
+                     "`tto::InbetweenOptions`." +
+                     (have_oracle ? std::string(" Oracle-coverage rows: the same options with the model of `") + experiments::kOracleCommand + "`."
+                                  : std::string()) +
+                     "\n\n"
                      "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
-      Score s[4];
+      Score s[5];
       for (const Motion* full : clips) {
-        Motion gt = *full;
-        gt.frames = 10 + G + 1;
-        gt.root.resize(gt.frames);
-        gt.local.resize(size_t(gt.frames) * gt.joints());
+        const Motion gt = experiments::middle_window(*full, 10 + G + 1);
         const int start = 10, end = 10 + G;
-        for (int k = 0; k < 4; ++k) {
+        for (int k = 0; k < methods; ++k) {
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                                       : tto::nrmf_inbetween(fields, gt, start, end, k == 2 ? no_prior : tuned).motion;
+                                       : tto::nrmf_inbetween(k == 4 ? oracle_fields : fields, gt, start, end, k == 2 ? no_prior : tuned).motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
-      for (int k = 0; k < 4; ++k) {
+      for (int k = 0; k < methods; ++k) {
         char line[256];
         std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
                       s[k].npss / s[k].n, s[k].seconds / s[k].n);
@@ -177,6 +180,9 @@ int main(int argc, char** argv) {
                       "* gap 30, issue 14 floor: L2P %.1f %% below SLERP (floor 10 %%: %s) and %.1f %% below `--priors none` (floor 3 %%: %s)\n",
                       100 * vs_slerp, vs_slerp >= 0.10 ? "met" : "missed", 100 * vs_none, vs_none >= 0.03 ? "met" : "missed");
         floors += line;
+        if (have_oracle)
+          floors += "* gap 30, " + experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(3, &Score::l2p),
+                                                              mean(4, &Score::l2p), 0.03 * mean(2, &Score::l2p), "m");
       }
       std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
                     mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),

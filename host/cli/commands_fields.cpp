@@ -25,7 +25,7 @@ struct TrainArgs {
   long samples = 200000;
   int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
-  bool resume = false;
+  bool resume = false, oracle_coverage = false;
 };
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -45,6 +45,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.train.resume = a.resume;
   t.train.checkpoint_every = a.checkpoint_every;
   t.amass_skeleton = a.skeleton;
+  t.oracle_coverage = a.oracle_coverage;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -220,12 +221,15 @@ void register_train(CLI::App& app, CommonOptions& o) {
                 "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   c->add_option("--checkpoint-every", a->checkpoint_every, "Steps between checkpoints (OUT.<field>.ckpt.h5)")->capture_default_str();
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
+  c->add_flag("--oracle-coverage", a->oracle_coverage,
+              "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
   c->callback([a, &o] {
     std::string cmd = "nrmf train";
     for (const auto& d : a->data) cmd += " --data " + d;
     cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) + " --batch " +
            std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
+    if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);
   });
 }

@@ -78,6 +78,15 @@ std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std
   return trials;
 }
 
+void append_states(StateSet& to, const StateSet& more) {
+  to.theta.insert(to.theta.end(), more.theta.begin(), more.theta.end());
+  to.omega.insert(to.omega.end(), more.omega.begin(), more.omega.end());
+  to.acc.insert(to.acc.end(), more.acc.begin(), more.acc.end());
+  to.trial.insert(to.trial.end(), more.trial.begin(), more.trial.end());
+  to.frame.insert(to.frame.end(), more.frame.begin(), more.frame.end());
+  to.rows += more.rows;
+}
+
 StateSet collect_states(const std::vector<Trial>& trials, bool validation) {
   StateSet out;
   for (size_t i = 0; i < trials.size(); ++i) {

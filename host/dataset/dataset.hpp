@@ -38,6 +38,7 @@ struct StateSet {
   std::vector<int64_t> trial, frame;
 };
 StateSet load_states(const std::string& path, const std::string& split);
+void append_states(StateSet& to, const StateSet& more);
 
 // The in-memory form the builder and the trainer share: every trial imported, split assigned.
 struct Trial {

@@ -127,7 +127,8 @@ void write_cache(const std::string& path, FieldKind k, const std::string& key, c
 Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
-  const StateSet train_states = collect_states(trials, false);
+  StateSet train_states = collect_states(trials, false);
+  if (o.oracle_coverage) append_states(train_states, collect_states(trials, true));
   if (train_states.rows == 0) throw Error("the data holds no training states");
   const FieldData data = FieldData::from_states(train_states, kInternalFps);
   nlohmann::json files = nlohmann::json::array();
@@ -142,8 +143,9 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   for (int k = 0; k < 3; ++k) {
     const FieldKind kind = FieldKind(k);
     FieldTrainReport& rep = (*report)[k];
-    const std::string key =
-        nlohmann::json({{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}}).dump();
+    nlohmann::json key_json = {{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}};
+    if (o.oracle_coverage) key_json["oracle_coverage"] = true;  // absent otherwise, so existing caches stay valid
+    const std::string key = key_json.dump();
     std::vector<float> x, t, scale;
     const auto ts = std::chrono::steady_clock::now();
     rep.cache_hit = read_cache(cache, kind, key, x, t, scale);
@@ -190,6 +192,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   m.provenance = {{"command", o.command},
                   {"git_revision", git_revision()},
                   {"seed", o.seed},
+                  {"oracle_coverage", o.oracle_coverage},
                   {"files", files},
                   {"train_states", train_states.rows},
                   {"noise", noise},

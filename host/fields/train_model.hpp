@@ -22,6 +22,9 @@ struct TrainModelOptions {
   std::string command;
   std::string amass_skeleton;  // body of AMASS .npz files in the data directories (none: not read)
   bool quiet = false;
+  // Issue 14 item 2: the validation trials' states join D and the samples too. Such a model bounds
+  // what a prior of perfect coverage gives the tasks on that split; it is never a shipped model.
+  bool oracle_coverage = false;
 };
 
 struct FieldTrainReport {

@@ -142,9 +142,10 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     positions.add_gradient(gr);
-    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
-    if (stage2 && o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
-    if (stage2 && o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
+    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr, o.penalty);
+    if (stage2 && o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr, o.penalty);
+    if (stage2 && o.priors.acceleration)
+      e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr, o.penalty);
     return e;
   };
   TaskResult r;

@@ -202,17 +202,35 @@ double smoothness(const Variables& v, double w, Gradient* g) {
   return e;
 }
 
-double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g) {
+namespace {
+
+// Energy of the field values under the penalty; for the square, each sample's input gradient row
+// (D floats) is scaled by 2 f so that the rows are d(f^2)/dx.
+double penalise(PriorPenalty p, std::vector<float>& f, std::vector<float>& gx, int D, double w) {
+  double e = 0;
+  for (size_t t = 0; t < f.size(); ++t) {
+    if (p == PriorPenalty::Squared) {
+      for (int d = 0; d < D; ++d) gx[t * size_t(D) + size_t(d)] *= 2 * f[t];
+      e += w * double(f[t]) * f[t];
+    } else {
+      e += w * f[t];
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g, PriorPenalty p) {
   const int T = v.frames, J = v.base.size(), D = JM * 4;
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
   for_frames(T, [&](int t) { field_features(FieldKind::Pose, &v.rot[size_t(t) * J + 1], nullptr, nullptr, 1.0, &x[size_t(t) * D]); });
   pose.forward_grad(x.data(), T, f.data(), gx.data());
+  const double e = penalise(p, f, gx, D, w);
   if (g)
     for_frames(T, [&](int t) {
       for (int j = 0; j < JM; ++j) g->rot[size_t(t) * J + j + 1] += w * quat_input_gradient(modelled(v, t, j), &gx[size_t(t) * D + j * 4]);
     });
-  double e = 0;
-  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 
@@ -254,7 +272,7 @@ void gather_window_gradients(const Variables& v, int samples, int K, const std::
 
 }  // namespace
 
-double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g) {
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
   const int T = v.frames - 1, J = v.base.size(), D = JM * 7;
   if (T <= 0) return 0;
   const auto st = steps(v);
@@ -265,6 +283,7 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
     field_features(FieldKind::Velocity, &v.rot[size_t(t) * J + 1], w_t, nullptr, fps, &x[size_t(t) * D]);
   });
   vel.forward_grad(x.data(), T, f.data(), gx.data());
+  const double e = penalise(p, f, gx, D, w);
   if (g) {
     std::vector<Vector3d> c(size_t(T) * 2 * JM);
     for_frames(T, [&](int t) {
@@ -278,12 +297,10 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
     });
     gather_window_gradients(v, T, 2, c, w, g);
   }
-  double e = 0;
-  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 
-double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g) {
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
   const int T = v.frames - 2, J = v.base.size(), D = JM * 10;
   if (T <= 0) return 0;
   const auto st = steps(v);
@@ -298,6 +315,7 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
     field_features(FieldKind::Acceleration, &v.rot[size_t(t) * J + 1], w_t, a_t, fps, &x[size_t(t) * D]);
   });
   acc.forward_grad(x.data(), T, f.data(), gx.data());
+  const double e = penalise(p, f, gx, D, w);
   if (g) {
     std::vector<Vector3d> c(size_t(T) * 3 * JM);
     for_frames(T, [&](int t) {
@@ -314,8 +332,6 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
     });
     gather_window_gradients(v, T, 3, c, w, g);
   }
-  double e = 0;
-  for (int t = 0; t < T; ++t) e += w * f[t];
   return e;
 }
 

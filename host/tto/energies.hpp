@@ -40,12 +40,18 @@ double joints_energy(const Variables& v, const std::vector<Eigen::Vector3d>& y, 
 // E = 1/2 sum_t sum_i c_ti |pi(p_ti) - k_ti|^2: 2-D reprojection with confidences
 // (kp: frames x 22 x (u, v, c); c = 0 means missing). Points behind the camera are skipped.
 double reprojection_energy(const Variables& v, const Camera& cam, const std::vector<double>& kp, Gradient* g);
-// E = w sum_t f_R(theta_t).
-double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g);
+// How a prior turns a field value into energy: w f (a constant pull of size w, however close the
+// state already is) or w f^2 (a pull that fades as the state reaches the field's zero set, so the
+// data decides among states the field cannot tell apart).
+enum class PriorPenalty { Linear, Squared };
+// E = w sum_t f_R(theta_t) (or its square).
+double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g, PriorPenalty p = PriorPenalty::Linear);
 // E = w sum_t f_w(w_t | theta_t), w_t = Log(R_t^T R_{t+1}) fps.
-double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g);
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
+                      PriorPenalty p = PriorPenalty::Linear);
 // E = w sum_t f_a(a_t | theta_t, w_t), a_t = (w_{t+1} - w_t) fps.
-double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g);
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
+                          PriorPenalty p = PriorPenalty::Linear);
 // E = w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
 double smoothness(const Variables& v, double w, Gradient* g);
 

@@ -3,6 +3,7 @@
 // kernels/vulkan/evaluator_vulkan.cpp mirrors it: shaders/projection_status.comp, pose_step.comp, motion_step.comp.
 #include "kernels/projection/rmf_grad.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/error.hpp"
@@ -19,10 +20,12 @@ namespace {
 
 // The loop both projections share: evaluate the active samples (one batched call), record f,
 // apply the stopping test, and step the samples that go on. features(i, x) writes sample i's
-// input row; step(i, f, g) moves sample i given f and df/dx.
-template <typename Features, typename Step>
+// input row; step(i, f, g) moves sample i given f and df/dx; keep(i) saves sample i's state
+// before its step and undo(i) restores it, so a sample whose last step raised f ends where f was
+// lowest (projection never returns a less plausible state than the one it reached).
+template <typename Features, typename Step, typename Keep, typename Undo>
 std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int batch, int D, const ProjectionOptions& o, Features features,
-                                              Step step) {
+                                              Step step, Keep keep, Undo undo) {
   std::vector<ProjectionResult> res(batch);
   std::vector<int> active;
   for (int i = 0; i < batch; ++i) active.push_back(i);
@@ -42,9 +45,13 @@ std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int ba
       r.iterations = it;
       r.converged = f[k] <= o.tolerance;
       const bool stalled = last[i] - f[k] < o.min_decrease;
-      if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) continue;
+      if (r.converged || it >= o.max_iterations || (it > 0 && stalled)) {
+        if (it > 0 && f[k] > last[i]) undo(i), r.f_final = last[i], r.iterations = it - 1;
+        continue;
+      }
       last[i] = f[k];
       next.push_back(i);
+      keep(i);
       step(i, double(f[k]), &g[size_t(k) * D]);
     }
     active.swap(next);
@@ -55,6 +62,7 @@ std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int ba
 }  // namespace
 
 std::vector<ProjectionResult> project_poses_cpu(mlp::FieldEvaluator& field, Quatd* theta, int batch, const ProjectionOptions& o) {
+  std::vector<Quatd> kept(size_t(batch) * J);
   return projection_loop(
       field, batch, J * 4, o, [&](int i, float* x) { field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, x); },
       [&](int i, double f, const float* g) {
@@ -76,7 +84,9 @@ std::vector<ProjectionResult> project_poses_cpu(mlp::FieldEvaluator& field, Quat
           }
           q[j] = so3::canonical_hemisphere(q[j].normalized());
         }
-      });
+      },
+      [&](int i) { std::copy_n(theta + size_t(i) * J, J, kept.begin() + long(i) * J); },
+      [&](int i) { std::copy_n(kept.begin() + long(i) * J, J, theta + size_t(i) * J); });
 }
 
 std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, FieldKind k, const Quatd* theta, const Vector3d* omega,
@@ -86,6 +96,7 @@ std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, Fie
   const int D = field_in_dim(k);
   // The field sees v / fps (velocity) or v / fps^2; its gradient in v's own units carries that factor.
   const double unit = velocity ? fps : fps * fps;
+  std::vector<Vector3d> kept(size_t(batch) * J);
   return projection_loop(
       field, batch, J * D, o,
       [&](int i, float* x) {
@@ -103,7 +114,9 @@ std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, Fie
         }
         if (n2 < 1e-30) return;
         for (int j = 0; j < J; ++j) v[size_t(i) * J + j] -= o.eta * f * gv[j] / n2;
-      });
+      },
+      [&](int i) { std::copy_n(v + size_t(i) * J, J, kept.begin() + long(i) * J); },
+      [&](int i) { std::copy_n(kept.begin() + long(i) * J, J, v + size_t(i) * J); });
 }
 
 std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& pose, Quatd* theta, int batch, const ProjectionOptions& o) {

@@ -45,7 +45,7 @@ DeviceLayout::DeviceLayout(const mlp::FieldNet& n) {
     DA.push_back(take(C * w)), DS.push_back(take(C * w)), GD.push_back(take(C * w));
   }
   GXN = take(C * D), DFDX = take(C * D);
-  DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C);
+  DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C), PREV = take(C * D);
 
   for (int j = 0; j < J; ++j) {
     enc1.push_back(pack(n.enc1[j], I, param_floats));

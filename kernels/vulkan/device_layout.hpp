@@ -33,6 +33,7 @@ struct DeviceLayout {
   // Work-buffer regions (floats, each on a 4-float boundary: the shaders read vec4s).
   uint32_t mean = 0, scale = 0, zeros = 0, ones = 0, zero_rows = 0, X = 0, XN = 0, HC = 0, S2 = 0, GHC = 0, GXN = 0, DFDX = 0;
   uint32_t DONE = 0, LAST = 0, FINAL = 0, ITERS = 0, INIT = 0;  // projection state, one float per sample
+  uint32_t PREV = 0;                                            // each sample's input row before its last step
   std::vector<uint32_t> A1, S1, GA1;                            // per joint: encoder hidden layer
   std::vector<uint32_t> DA, DS, GD;                             // per decoder layer: activation, slope, gradient
   size_t work_floats = 0;

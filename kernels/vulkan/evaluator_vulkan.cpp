@@ -255,6 +255,9 @@ struct VulkanFieldEvaluator::Impl {
                                              .off_last = l.LAST,
                                              .off_final = l.FINAL,
                                              .off_iters = l.ITERS,
+                                             .off_x = l.X,
+                                             .off_prev = l.PREV,
+                                             .dim = uint32_t(l.D),
                                              .tolerance = float(o.tolerance),
                                              .min_decrease = float(o.min_decrease)};
           rec->dispatch(*status, st, groups(n), 1);

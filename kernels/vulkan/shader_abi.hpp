@@ -19,7 +19,8 @@ namespace nrmf::vk::abi {
   Ux(batch) Ux(joints) Ux(table) Ux(I) Ux(F) Ux(H) Ux(cols1) Ux(cols2) Ux(ghc) Ux(s2) Ux(gxn) Ux(la)
 #define NRMF_PUSH_AFFINE(Ux, Fx) Ux(batch) Ux(dim) Ux(off_in) Ux(in_s) Ux(in_k) Ux(off_out) Ux(out_s) Ux(out_k) Ux(off_shift) Ux(off_scale)
 #define NRMF_PUSH_PROJECTION_STATUS(Ux, Fx) \
-  Ux(batch) Ux(iteration) Ux(max_iterations) Ux(off_f) Ux(off_done) Ux(off_last) Ux(off_final) Ux(off_iters) Fx(tolerance) Fx(min_decrease)
+  Ux(batch) Ux(iteration) Ux(max_iterations) Ux(off_f) Ux(off_done) Ux(off_last) Ux(off_final) Ux(off_iters) Ux(off_x) Ux(off_prev) \
+      Ux(dim) Fx(tolerance) Fx(min_decrease)
 #define NRMF_PUSH_POSE_STEP(Ux, Fx) Ux(batch) Ux(joints) Ux(off_x) Ux(off_g) Ux(off_f) Ux(off_done) Ux(rule) Fx(alpha)
 #define NRMF_PUSH_MOTION_STEP(Ux, Fx) Ux(batch) Ux(joints) Ux(dim) Ux(first) Ux(off_x) Ux(off_g) Ux(off_f) Ux(off_done) Fx(eta)
 
@@ -50,7 +51,7 @@ NRMF_DEFINE_PUSH(MotionStepPush, "motion_step", NRMF_PUSH_MOTION_STEP);
 // The float members sit where the shaders read them (the last words of their blocks).
 static_assert(offsetof(DenseForwardPush, beta) == 36);
 static_assert(offsetof(EncoderForwardPush, beta) == 56);
-static_assert(offsetof(ProjectionStatusPush, tolerance) == 32 && offsetof(ProjectionStatusPush, min_decrease) == 36);
+static_assert(offsetof(ProjectionStatusPush, tolerance) == 44 && offsetof(ProjectionStatusPush, min_decrease) == 48);
 static_assert(offsetof(PoseStepPush, alpha) == 28);
 static_assert(offsetof(MotionStepPush, eta) == 32);
 

@@ -145,6 +145,43 @@ TEST(Projection, ReportsNonConvergenceAsAValue) {
   EXPECT_EQ(res[0].iterations, 1);
 }
 
+// A step of size alpha f along the gradient overshoots an exact distance field when alpha is
+// large. A sample whose last step raised f must end at the state before that step, so the f a
+// projection returns never grows with its iteration budget, and it is the returned pose's f.
+TEST(Projection, AStepThatRaisesTheFieldIsUndone) {
+  std::mt19937 rng(4);
+  const std::vector<Quatd> target = random_pose(rng, 0.6);
+  PoseDistance field(target);
+  const int batch = 16;
+  std::vector<Quatd> start;
+  for (int i = 0; i < batch; ++i) {
+    auto q = target;
+    for (auto& r : q) r = so3::canonical_hemisphere(so3::plus(r, Vector3d(Vector3d::Random() * 0.3)));
+    start.insert(start.end(), q.begin(), q.end());
+  }
+  ProjectionOptions o;
+  o.alpha = 5.0;  // each joint turns 5 f (2.5 f of half-angle): past its target when its own distance is below 1.25 f
+  o.tolerance = 1e-9;
+  std::vector<double> before(batch, 1e300);
+  int raised = 0;
+  for (int m = 0; m <= 12; ++m) {
+    o.max_iterations = m;
+    std::vector<Quatd> theta = start;
+    const auto res = project_poses(field, theta.data(), batch, o);
+    for (int i = 0; i < batch; ++i) {
+      std::vector<float> x(size_t(J) * 4);
+      float at = 0;
+      field_features(FieldKind::Pose, &theta[size_t(i) * J], nullptr, nullptr, 1.0, x.data());
+      field.forward(x.data(), 1, &at);
+      EXPECT_NEAR(res[i].f_final, at, 1e-7) << "sample " << i << ": the reported f is not the returned pose's";
+      EXPECT_LE(res[i].f_final, before[i] + 1e-7) << "sample " << i << ", " << m << " iterations: a larger budget ended higher";
+      raised += res[i].f_final > before[i] + 1e-7;
+      before[i] = res[i].f_final;
+    }
+  }
+  EXPECT_EQ(raised, 0);
+}
+
 TEST(Projection, VelocitiesTakeNewtonStepsToTheSet) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0, 2.0);

@@ -65,7 +65,7 @@ TEST(DeviceLayout, WorkRegionsAreAlignedAndDisjoint) {
         {l.mean, l.D},    {l.scale, l.D},    {l.zeros, l.D},        {l.ones, 1},           {l.zero_rows, C * l.F},
         {l.X, C * l.D},   {l.XN, C * l.D},   {l.HC, C * l.J * l.F}, {l.S2, C * l.J * l.F}, {l.GHC, C * l.J * l.F},
         {l.GXN, C * l.D}, {l.DFDX, C * l.D}, {l.DONE, C},           {l.LAST, C},           {l.FINAL, C},
-        {l.ITERS, C},     {l.INIT, C}};
+        {l.ITERS, C},     {l.INIT, C},       {l.PREV, C * l.D}};
     for (int j = 0; j < l.J; ++j) r.insert(r.end(), {{l.A1[j], C * l.H}, {l.S1[j], C * l.H}, {l.GA1[j], C * l.H}});
     for (int k = 0; k < l.L; ++k) {
       const size_t w = size_t(n.dec[k].out);

@@ -149,33 +149,42 @@ TEST_F(VulkanTest, LargeBatchGuardsTheLoopLimit) {
   expect_parity(fs, fr, gs, gr, D, 1e-4, 1e-3, "batch 65600 sample vs reference");
 }
 
+// alpha 400 (steps near 1 rad at this network's f of about 0.003) overshoots, so samples stop on a step that raised f and both loops must undo it.
 TEST_F(VulkanTest, DeviceProjectionEndsWhereTheCpuDoes) {
   const mlp::FieldNet n = random_net(4, 21);
-  const int batch = 100, D = n.spec.input_size();
-  auto x = quaternion_inputs(n, batch, 5);
-  std::vector<Quatd> theta(size_t(batch) * J);
-  for (size_t i = 0; i < theta.size(); ++i) theta[i] = {x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]};
-  ProjectionOptions o;
-  o.max_iterations = 10;
-  o.tolerance = 1e-4;
-  auto cpu = mlp::make_fast_evaluator(n);
-  const auto rc = project_poses(*cpu, theta.data(), batch, o);
-  vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
-  const auto rv = vke.project(x.data(), batch, o);
-  double worst = 0;
-  for (int i = 0; i < batch; ++i) {
-    std::vector<Quatd> q(J);
-    for (int j = 0; j < J; ++j) {
-      const float* p = &x[(size_t(i) * J + j) * 4];
-      q[j] = {p[0], p[1], p[2], p[3]};
+  const int batch = 100;
+  for (double alpha : {1.0, 400.0}) {
+    auto x = quaternion_inputs(n, batch, 5);
+    std::vector<Quatd> theta(size_t(batch) * J);
+    for (size_t i = 0; i < theta.size(); ++i) theta[i] = {x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]};
+    ProjectionOptions o;
+    o.max_iterations = 10;
+    o.tolerance = 1e-4;
+    o.alpha = alpha;
+    auto cpu = mlp::make_fast_evaluator(n);
+    const auto rc = project_poses(*cpu, theta.data(), batch, o);
+    vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
+    const auto rv = vke.project(x.data(), batch, o);
+    double worst = 0;
+    int stopped_early = 0;
+    for (int i = 0; i < batch; ++i) {
+      std::vector<Quatd> q(J);
+      for (int j = 0; j < J; ++j) {
+        const float* p = &x[(size_t(i) * J + j) * 4];
+        q[j] = {p[0], p[1], p[2], p[3]};
+      }
+      worst = std::max(worst, so3::pose_distance(q.data(), &theta[size_t(i) * J], J));
+      EXPECT_EQ(rv[i].iterations, rc[i].iterations) << "alpha " << alpha << " sample " << i;
+      EXPECT_NEAR(rv[i].f_initial, rc[i].f_initial, 1e-4 * std::max(1.0, rc[i].f_initial));
+      EXPECT_NEAR(rv[i].f_final, rc[i].f_final, 1e-3);
+      EXPECT_LE(rv[i].f_final, rv[i].f_initial) << "alpha " << alpha << " sample " << i;
+      stopped_early += rc[i].iterations < o.max_iterations && !rc[i].converged;
     }
-    worst = std::max(worst, so3::pose_distance(q.data(), &theta[size_t(i) * J], J));
-    EXPECT_EQ(rv[i].iterations, rc[i].iterations) << "sample " << i;
-    EXPECT_NEAR(rv[i].f_initial, rc[i].f_initial, 1e-4 * std::max(1.0, rc[i].f_initial));
-    EXPECT_NEAR(rv[i].f_final, rc[i].f_final, 1e-3);
+    EXPECT_LT(worst, 1e-3) << "alpha " << alpha;
+    if (alpha > 1) {
+      EXPECT_GT(stopped_early, 0) << "no sample stopped on a raising step: the undo is not exercised";
+    }
   }
-  EXPECT_LT(worst, 1e-3);
-  (void)D;
 }
 
 // motion_step.comp: velocity and acceleration projection on the device, through the evaluator
