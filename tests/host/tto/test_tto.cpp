@@ -183,6 +183,37 @@ TEST(TtoEnergies, AccelerationPriorGradient) {
       v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g); }, 1e-2, 2e-3, "acceleration prior");
 }
 
+// The squared penalty: w f^2 with gradient 2 w f grad f, for all three priors; and it is the square
+// of the linear energy's per-sample values (one sample: E_sq = E_lin^2 / w).
+TEST(TtoEnergies, SquaredPriorsGradientAndValue) {
+  const PriorPenalty sq = PriorPenalty::Squared;
+  {
+    const Variables v = random_motion(3, 4);
+    const mlp::FieldNet net = smooth_net(4);
+    auto e = mlp::make_reference_evaluator(net);
+    check(
+        v, [&](const Variables& x, Gradient* g) { return pose_prior(*e, x, 1.5, g, sq); }, 1e-2, 2e-3, "squared pose prior");
+    const Variables one = random_motion(1, 9);
+    const double lin = pose_prior(*e, one, 2.0, nullptr), squared = pose_prior(*e, one, 2.0, nullptr, sq);
+    EXPECT_NEAR(squared, lin * lin / 2.0, 1e-6 * std::max(1.0, lin * lin));
+  }
+  {
+    const Variables v = random_motion(4, 5);
+    const mlp::FieldNet net = smooth_net(7);
+    auto e = mlp::make_reference_evaluator(net);
+    check(
+        v, [&](const Variables& x, Gradient* g) { return velocity_prior(*e, x, 1.0, 30.0, g, sq); }, 1e-2, 2e-3, "squared velocity prior");
+  }
+  {
+    const Variables v = random_motion(5, 6);
+    const mlp::FieldNet net = smooth_net(10);
+    auto e = mlp::make_reference_evaluator(net);
+    check(
+        v, [&](const Variables& x, Gradient* g) { return acceleration_prior(*e, x, 1.0, 30.0, g, sq); }, 1e-2, 2e-3,
+        "squared acceleration prior");
+  }
+}
+
 TEST(TtoEnergies, ReprojectionGradient) {
   const Variables v = random_motion(3, 7);
   Camera cam;
