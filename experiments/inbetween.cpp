@@ -122,10 +122,18 @@ int main(int argc, char** argv) {
     std::vector<const Motion*> clips;
     for (const Trial* t : experiments::validation_trials(trials, 65, max_windows)) clips.push_back(&t->imported.motion);
     const int gaps[] = {5, 15, 30, 45};
-    const char* names[] = {"zero-velocity", "SLERP / LERP", "smoothness only (no prior)", "NRMF", "NRMF, oracle-coverage model (bound)"};
+    const char* names[] = {"zero-velocity",
+                           "SLERP / LERP",
+                           "smoothness only (no prior)",
+                           "NRMF",
+                           "integrator rollout blended into SLERP (no optimisation)",
+                           "NRMF from the integrator rollout",
+                           "NRMF, oracle-coverage model (bound)"};
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
-    const int methods = have_oracle ? 5 : 4;
+    const int methods = have_oracle ? 7 : 6;
+    tto::InbetweenOptions from_rollout = tuned;
+    from_rollout.rollout_start = true;
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors = tto::Priors::none();
@@ -142,7 +150,7 @@ int main(int argc, char** argv) {
                      "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
-      Score s[5];
+      Score s[7];
       for (const Motion* full : clips) {
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
         const int start = 10, end = 10 + G;
@@ -150,7 +158,10 @@ int main(int argc, char** argv) {
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                                       : tto::nrmf_inbetween(k == 4 ? oracle_fields : fields, gt, start, end, k == 2 ? no_prior : tuned).motion;
+                              : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
+                                       : tto::nrmf_inbetween(k == 6 ? oracle_fields : fields, gt, start, end,
+                                                             k == 2 ? no_prior : k == 5 ? from_rollout : tuned)
+                                             .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
@@ -182,8 +193,13 @@ int main(int argc, char** argv) {
         floors += line;
         if (have_oracle)
           floors += "* gap 30, " + experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(3, &Score::l2p),
-                                                              mean(4, &Score::l2p), 0.03 * mean(2, &Score::l2p), "m");
+                                                              mean(6, &Score::l2p), 0.03 * mean(2, &Score::l2p), "m");
       }
+      std::snprintf(line, sizeof line,
+                    "* gap %d, starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
+                    mean(5, &Score::l2p) - mean(3, &Score::l2p), mean(5, &Score::l2q) - mean(3, &Score::l2q),
+                    mean(5, &Score::npss) - mean(3, &Score::npss));
+      floors += line;
       std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
                     mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
                     mean(3, &Score::npss) - mean(2, &Score::npss));

@@ -8,6 +8,7 @@
 #include "host/tto/energies.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/rmf_integrator.hpp"
 
 namespace nrmf::tto {
 
@@ -39,9 +40,29 @@ Motion hold_inbetween(const Motion& m, int start, int end) {
   return out;
 }
 
+Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int end) {
+  Motion out = slerp_inbetween(m, start, end);
+  if (start < 2) return out;
+  constexpr int JM = kModelledJoints;
+  std::vector<Quatd> theta0(JM);
+  std::vector<Eigen::Vector3d> omega0(JM);
+  for (int j = 0; j < JM; ++j) {
+    theta0[j] = m.rotation(start - 1, j + 1);
+    omega0[j] = so3::minus(m.rotation(start - 1, j + 1), m.rotation(start - 2, j + 1)) * fields.fps;
+  }
+  const Rollout r = integrate(fields, theta0.data(), omega0.data(), nullptr, end - start, IntegratorOptions{});
+  const int a = start - 1, b = end;
+  for (int t = start; t < end; ++t) {
+    const double x = double(t - a) / double(b - a), u = x * x * (3 - 2 * x);
+    for (int j = 0; j < JM; ++j)
+      out.rotation(t, j + 1) = so3::canonical_hemisphere(so3::slerp(r.theta[size_t(t - a) * JM + j].normalized(), out.rotation(t, j + 1), u));
+  }
+  return out;
+}
+
 TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  Motion out = slerp_inbetween(m, start, end);
+  Motion out = o.rollout_start ? rollout_inbetween(fields, m, start, end) : slerp_inbetween(m, start, end);
   // Optimise a window: the gap plus some known context on each side, which stays fixed.
   const int w0 = std::max(0, start - o.context), w1 = std::min(m.frames, end + o.context);
   const int J = m.joints();

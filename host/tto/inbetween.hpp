@@ -20,6 +20,10 @@ struct InbetweenOptions {
   double shared_scale = 0.3;                          // AdamRates::shared_scale, swept on the validation split
   int context = 10;                                   // known frames on each side that take part in the priors
   Priors priors;  // the learned priors in the energy (none: smoothness alone)
+  // Issue 14 item 5: start from a projected RMF-Integrator rollout out of the last known state
+  // (its pose and velocity), blended into the SLERP towards the target by a smoothstep over the
+  // gap, instead of from the SLERP alone (the root stays LERP/SLERP: the fields model joints).
+  bool rollout_start = false;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
@@ -28,6 +32,8 @@ void check_gap(const Motion& m, int start, int end);
 Motion slerp_inbetween(const Motion& m, int start, int end);
 // Holds the last known frame through the gap (the zero-velocity baseline).
 Motion hold_inbetween(const Motion& m, int start, int end);
+// The rollout start of InbetweenOptions::rollout_start (needs two known frames before the gap).
+Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int end);
 // The filled motion with the optimisation's energies and convergence (one stage).
 TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o);
 
