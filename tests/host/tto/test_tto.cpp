@@ -16,6 +16,7 @@
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
 #include "host/tto/energies.hpp"
+#include "host/tto/inbetween.hpp"
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
@@ -443,6 +444,34 @@ TEST(Denoise, IntegratorRefinementLowersThePoseField) {
     return s / x.frames;
   };
   EXPECT_LT(mean_f(refined.motion), 0.8 * mean_f(plain.motion)) << mean_f(plain.motion) << " vs " << mean_f(refined.motion);
+}
+
+// The rollout start of in-betweening (issue 14 item 5): known frames untouched, the first gap
+// frame continues the last known velocity (one projected integrator step), the last gap frame has
+// blended into the SLERP towards the target.
+TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(40);
+  const int start = 15, end = 30, JM = nrmf::kModelledJoints;
+  const nrmf::Motion r = nrmf::tto::rollout_inbetween(fields, m, start, end), s = nrmf::tto::slerp_inbetween(m, start, end);
+  for (int t = 0; t < m.frames; ++t) {
+    if (t >= start && t < end) continue;
+    EXPECT_EQ(r.root[t], m.root[t]);
+    for (int j = 0; j < m.joints(); ++j) EXPECT_EQ(r.rotation(t, j).dot(m.rotation(t, j)), m.rotation(t, j).dot(m.rotation(t, j))) << t;
+  }
+  double to_continuation = 0, slerp_to_continuation = 0, end_gap = 0, start_gap = 0;
+  for (int j = 1; j <= JM; ++j) {
+    const Quatd c = so3::plus(m.rotation(start - 1, j), so3::minus(m.rotation(start - 1, j), m.rotation(start - 2, j)));
+    to_continuation += so3::geodesic_distance(r.rotation(start, j), c) / JM;
+    slerp_to_continuation += so3::geodesic_distance(s.rotation(start, j), c) / JM;
+    start_gap += so3::geodesic_distance(r.rotation(start, j), s.rotation(start, j)) / JM;
+    end_gap += so3::geodesic_distance(r.rotation(end - 1, j), s.rotation(end - 1, j)) / JM;
+  }
+  EXPECT_LT(to_continuation, slerp_to_continuation);
+  EXPECT_LT(to_continuation, 0.05);
+  EXPECT_LT(end_gap, 0.01);  // 1 - smoothstep(15/16) = 1.1 % of the rollout's drift is left there
+  EXPECT_GT(start_gap, 0.0);
 }
 
 // The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
