@@ -70,6 +70,63 @@ std::vector<double> evaluate(const mlp::FieldNet& net, const std::vector<float>&
   return {f.begin(), f.end()};
 }
 
+// Issue 14 items 3 and 6: does the pose field see twists that joint positions cannot? Each joint
+// with one child twists by tau about its bone, the child turning back (every joint stays where
+// it was); mean f over validation frames against the exact distance that twist adds.
+std::string twist_table(const Model& model, const FieldData& val) {
+  const Skeleton& s = model.skeleton;
+  const auto children = s.children();
+  const std::vector<double> taus = {15, 45, 90, 180};
+  const long n = std::min<long>(val.n, 1000);
+  const int JM = kModelledJoints, D = JM * 4;
+  std::string md =
+      "\n## Twists that positions cannot see\n\nEach joint with one child twisted by tau about its bone, the child turned back (no "
+      "joint moves), on " +
+      std::to_string(n) +
+      " validation frames: mean pose f, and in brackets the exact distance d_R the twist adds (the field should track it). "
+      "Clean frames: f ";
+  auto mean_f = [&](const std::vector<Quatd>& theta) {
+    std::vector<float> x(size_t(n) * D);
+    for (long i = 0; i < n; ++i) field_features(FieldKind::Pose, &theta[size_t(i) * JM], nullptr, nullptr, 1.0, &x[size_t(i) * D]);
+    const auto f = evaluate(model.field(FieldKind::Pose), x);
+    return std::accumulate(f.begin(), f.end(), 0.0) / double(n);
+  };
+  const std::vector<Quatd> clean(val.theta.begin(), val.theta.begin() + n * JM);
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%.4f.\n\n| joint |", mean_f(clean));
+  md += buf;
+  for (double t : taus) {
+    std::snprintf(buf, sizeof buf, " %d deg |", int(t));
+    md += buf;
+  }
+  md += "\n|---|";
+  for (size_t k = 0; k < taus.size(); ++k) md += "---|";
+  md += "\n";
+  for (int j = 1; j < s.size(); ++j) {
+    if (children[size_t(j)].size() != 1) continue;
+    const int c = children[size_t(j)][0];
+    const Eigen::Vector3d u = s.offsets[size_t(c)].normalized();
+    md += "| ";
+    md += s.names[size_t(j)];
+    md += " |";
+    for (double t : taus) {
+      std::vector<Quatd> theta = clean;
+      const Quatd r = so3::exp_quat(Eigen::Vector3d(u * t * M_PI / 180));
+      double added = 0;
+      for (long i = 0; i < n; ++i) {
+        Quatd& qj = theta[size_t(i) * JM + size_t(j - 1)];
+        Quatd& qc = theta[size_t(i) * JM + size_t(c - 1)];
+        qj = so3::canonical_hemisphere(qj * r), qc = so3::canonical_hemisphere(r.conjugate() * qc);
+        added += pose_distance21(&theta[size_t(i) * JM], &clean[size_t(i) * JM]) / double(n);
+      }
+      std::snprintf(buf, sizeof buf, " %.4f (%.4f) |", mean_f(theta), added);
+      md += buf;
+    }
+    md += "\n";
+  }
+  return md;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -196,6 +253,7 @@ int main(int argc, char** argv) {
     md +=
         "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
         "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
+    md += twist_table(model, val);
     md +=
         std::string("\nFloors (Spearman >= 0.9 over all scales against the target, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
     fs::create_directories(out_dir);

@@ -163,6 +163,28 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   fs::remove_all(dir);
 }
 
+// --oracle-coverage (issue 14 item 2): the validation trial's states join the data, and the
+// model says so; without it they stay out. Trial 3 of a folder is validation (k % 8 == 3).
+TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
+  const fs::path dir = test::scratch("cli_oracle");
+  fs::create_directories(dir / "data");
+  for (int i = 0; i < 4; ++i) bvh::write(to_bvh(synthetic_walk(30 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  long states[2] = {0, 0};
+  for (int oracle = 0; oracle < 2; ++oracle) {
+    const std::string json = (dir / ("train" + std::to_string(oracle) + ".json")).string();
+    const Result r = run("train --data " + (dir / "data").string() + " --out " + (dir / "m.h5").string() +
+                         " --samples 200 --steps 5 --batch 64 --metrics-out " + json + (oracle ? " --oracle-coverage" : ""));
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(io::read_file(json));
+    states[oracle] = j["provenance"]["train_states"].get<long>();
+    EXPECT_EQ(j["provenance"]["oracle_coverage"].get<bool>(), oracle == 1);
+    EXPECT_EQ(j["provenance"]["command"].get<std::string>().find("--oracle-coverage") != std::string::npos, oracle == 1);
+  }
+  // walk3 (60 frames) is the validation trial: its 58 states (t + 2 < 60) join.
+  EXPECT_EQ(states[1] - states[0], 58);
+  fs::remove_all(dir);
+}
+
 namespace {
 
 // Joints with N(0, 4 cm) on every coordinate.
