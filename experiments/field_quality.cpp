@@ -2,7 +2,8 @@
 // MAE and Spearman of f against the nearest-training-data distance target; f on clean validation
 // frames vs noisy; ROC AUC of clean frames vs the same frames with fixed-budget noise. Also the
 // target audit: candidate search vs brute force (misses, mean excess).
-// Usage: build/field_quality [MODEL] [DATA_DIR] [RESULTS_DIR]   (defaults: models/nrmf.h5, $NRMF_DATA, results/fields)
+// Usage: build/field_quality [MODEL] [DATA_DIR] [RESULTS_DIR] [BASELINE_MODEL]
+//   (defaults: models/nrmf.h5, $NRMF_DATA, results/fields; with a baseline, a table of the change)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -55,6 +56,12 @@ double auc(const std::vector<double>& clean, const std::vector<double>& noisy) {
   for (size_t i = clean.size(); i < all.size(); ++i) rn += r[i];
   const double n1 = double(noisy.size()), n0 = double(clean.size());
   return (rn - n1 * (n1 + 1) / 2) / (n1 * n0);
+}
+
+double mean_abs_error(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.size(); ++i) s += std::abs(a[i] - b[i]);
+  return a.empty() ? 0 : s / double(a.size());
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -133,8 +140,16 @@ int main(int argc, char** argv) {
   const std::string model_path = argc > 1 ? argv[1] : std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/fields");
+  const std::string baseline_path = experiments::arg_or(argc, argv, 4, "");
   try {
     const Model model = load_model(model_path);
+    Model baseline;
+    if (!baseline_path.empty()) baseline = load_model(baseline_path);
+    std::string change =
+        "\n## Change against the baseline model\n\nBaseline: `" + baseline_path +
+        "`, the same samples and targets. MAE (strict): mean |f - strict target|, the error against the distance to the "
+        "nearest training state.\n\n| field | noise scale | MAE (strict), baseline | MAE (strict), this model | Spearman (strict), "
+        "baseline | Spearman (strict), this model |\n|---|---|---|---|---|---|\n";
     const auto trials = import_trials({data});
     const FieldData train = FieldData::from_states(collect_states(trials, false), kInternalFps);
     FieldData val = FieldData::from_states(collect_states(trials, true), kInternalFps);
@@ -142,7 +157,8 @@ int main(int argc, char** argv) {
     val.omega_spread = train.omega_spread;
     val.acc_spread = train.acc_spread;
     const long per_scale = 2000;
-    std::string md = "# Field quality (validation split)\n\nCommand: `build/field_quality " + model_path + "`  \nModel: `" + model_path +
+    std::string md = "# Field quality (validation split)\n\nCommand: `build/field_quality " + model_path +
+                     (baseline_path.empty() ? std::string() : " $DATA results/fields " + baseline_path) + "`  \nModel: `" + model_path +
                      "` (git " + model.provenance.value("git_revision", "?") + "). Training states: " + std::to_string(train.n) +
                      ", validation states: " + std::to_string(val.n) +
                      ". Targets: distance (DESIGN §2) to the nearest training sample by the definition of "
@@ -156,8 +172,8 @@ int main(int argc, char** argv) {
           " per scale. *Target*: the training definition (docs/field-targets.md), whose candidate set always "
           "holds the sample's source, here the clean validation frame. *Strict*: distance to training states only "
           "(the validation frame itself is not data), which also measures how far validation lies from training.\n\n"
-          "| field | noise scale | MAE | Spearman | mean f | mean target | Spearman (strict) | mean strict target |\n"
-          "|---|---|---|---|---|---|---|---|\n";
+          "| field | noise scale | MAE | Spearman | mean f | mean target | Spearman (strict) | mean strict target | MAE (strict) |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
     std::string dist =
         "\n## f on clean validation frames vs noisy (fixed budget)\n\n| field | budget | clean mean | clean p95 | noisy mean | noisy p5 | "
         "AUC |\n|---|---|---|---|---|---|---|\n";
@@ -190,11 +206,17 @@ int main(int argc, char** argv) {
         double mae = 0, mf = 0, mt = 0, ms = 0;
         for (size_t i = 0; i < f.size(); ++i) mae += std::abs(f[i] - t[i]), mf += f[i], mt += t[i], ms += strict[i];
         mae /= double(f.size()), mf /= double(f.size()), mt /= double(f.size()), ms /= double(f.size());
-        const double rho = spearman(f, t), rho_strict = spearman(f, strict);
+        const double rho = spearman(f, t), rho_strict = spearman(f, strict), mae_strict = mean_abs_error(f, strict);
         char line[320];
-        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f |\n", field_name(kind), scales[si], mae, rho,
-                      mf, mt, rho_strict, ms);
+        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f | %.5f |\n", field_name(kind), scales[si], mae,
+                      rho, mf, mt, rho_strict, ms, mae_strict);
         md += line;
+        if (!baseline_path.empty()) {
+          const auto fb = evaluate(baseline.field(kind), sample_features(s, kInternalFps));
+          std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.5f | %.3f | %.3f |\n", field_name(kind), scales[si],
+                        mean_abs_error(fb, strict), mae_strict, spearman(fb, strict), rho_strict);
+          change += line;
+        }
         std::snprintf(line, sizeof line, "%s,%g,%zu,%.6f,%.4f,%.6f,%.6f,%.4f,%.6f\n", field_name(kind), scales[si], f.size(), mae, rho, mf,
                       mt, rho_strict, ms);
         csv += line;
@@ -254,6 +276,7 @@ int main(int argc, char** argv) {
         "\nPose AUC: every joint rotated about a random axis, per-joint angles summing to a mean of 0.3 rad. Velocity/"
         "acceleration AUC: the *implausible* scale, a per-joint perturbation whose mean magnitude is 2x the data spread.\n";
     md += twist_table(model, val);
+    if (!baseline_path.empty()) md += change;
     md +=
         std::string("\nFloors (Spearman >= 0.9 over all scales against the target, AUC >= 0.95): ") + (floors ? "met" : "NOT met") + ".\n";
     fs::create_directories(out_dir);

@@ -129,9 +129,19 @@ int main(int argc, char** argv) {
     std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | |\n", mean_acceleration(val_windows, T));
     md += line;
     std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
-    const char* names[] = {"NRMF (projected integrator)", "NRMF, the integrator's default pose step (alpha 1)",
-                           "integrator without projection", "random walk"};
-    for (int method = 0; method < 4; ++method) {
+    const char* names[] = {"NRMF (projected integrator)",
+                           "NRMF, the integrator's default pose step (alpha 1)",
+                           "integrator without projection",
+                           "random walk",
+                           "NRMF from a training state (`generate --from`)",
+                           "integrator without projection, from the same training states"};
+    // Seeded rows: motion k continues a frame of a training trial (never validation), the same
+    // frame for the projected and the unprojected rollout.
+    std::vector<const Motion*> train_motions;
+    for (const auto& t : trials)
+      if (!t.validation && t.imported.motion.frames >= 3) train_motions.push_back(&t.imported.motion);
+    double fids[6] = {};
+    for (int method = 0; method < 6; ++method) {
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
@@ -139,8 +149,13 @@ int main(int argc, char** argv) {
       for (int k = 0; k < count; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
         tto::GenerateOptions go;
-        go.project = method <= 1;
+        go.project = method <= 1 || method == 4;
         if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
+        if (method >= 4) {
+          std::mt19937_64 pick(9000 + k);
+          const Motion& from = *train_motions[pick() % train_motions.size()];
+          tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
+        }
         const Motion m = method == 3 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, fields, T, 1000 + k, go);
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const auto s = score_motion(model, fields, m);
@@ -148,12 +163,21 @@ int main(int argc, char** argv) {
         motions.push_back(features(m));
         all.insert(all.end(), motions.back().begin(), motions.back().end());
       }
+      fids[method] = fid(all, val);
       std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.3f |\n", name, mean_acceleration(all, T), apd(motions, T),
-                    fid(all, val), f_sum / count, seconds / count);
+                    fids[method], f_sum / count, seconds / count);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fid(all, val),
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fids[method],
                     f_sum / count, seconds / count);
       csv += line;
+    }
+    {
+      // Issue 14's generation floor, on both starts: FID of the projected rollout below the unprojected one's.
+      std::snprintf(line, sizeof line,
+                    "\nIssue 14 floor (FID below the unprojected rollout's): random starts %.3f vs %.3f (%s); training-state starts "
+                    "%.3f vs %.3f (%s).\n",
+                    fids[0], fids[2], fids[0] < fids[2] ? "met" : "missed", fids[4], fids[5], fids[4] < fids[5] ? "met" : "missed");
+      md += line;
     }
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);

@@ -135,7 +135,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 
 struct GenerateArgs {
   int frames = 120, count = 1;
-  std::string out, bvh_prefix;
+  std::string out, bvh_prefix, from;
 };
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
@@ -144,6 +144,11 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
   const auto t0 = std::chrono::steady_clock::now();
+  Motion from;
+  if (!a.from.empty()) {
+    from = import_file(a.from).motion;
+    if (from.frames < 2) throw Error(a.from + ": a start motion needs at least 2 frames");
+  }
   const Model model = load_model_option(o);
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
@@ -151,6 +156,8 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   std::vector<Motion> motions(size_t(a.count));
   Progress progress("nrmf generate", a.count, "motions");
   for (int k = 0; k < a.count; ++k) {
+    // With --from, motion k continues frame k (F - 2) / K of that motion: spread over the clip.
+    if (!a.from.empty()) tto::start_from_frame(from, int(long(k) * (from.frames - 2) / a.count), opt);
     motions[size_t(k)] = tto::generate_motion(model, fields, a.frames, o.seed * 1000003 + uint64_t(k), opt);
     progress.update(k + 1);
   }
@@ -274,6 +281,9 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   c->add_option("--count", a->count, "Number of motions")->capture_default_str();
   c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
+  c->add_option("--from", a->from,
+                "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "
+                "k (F-2)/K, root held there");
   add_common_options(c, o);
   c->callback([a, &o] { run_generate(*a, o); });
 }

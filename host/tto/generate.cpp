@@ -17,14 +17,20 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0, 1);
   auto dir = [&] { return Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized()); };
-  std::vector<Quatd> theta(J);
-  std::vector<Vector3d> omega(J);
-  for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(dir() * o.start_angle)));
-  for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
-  ProjectionOptions start;
-  start.max_iterations = 60;
-  project_poses(fields[FieldKind::Pose], theta.data(), 1, start);
-  project_motion(fields[FieldKind::Velocity], FieldKind::Velocity, theta.data(), nullptr, omega.data(), 1, fields.fps, start);
+  const bool given = !o.start_theta.empty() || !o.start_omega.empty();
+  if (given && (o.start_theta.size() != size_t(J) || o.start_omega.size() != size_t(J)))
+    throw Error("generate: a start state needs 21 rotations and 21 velocities");
+  std::vector<Quatd> theta = o.start_theta;
+  std::vector<Vector3d> omega = o.start_omega;
+  if (!given) {
+    theta.resize(J), omega.resize(J);
+    for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(dir() * o.start_angle)));
+    for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
+    ProjectionOptions start;
+    start.max_iterations = 60;
+    project_poses(fields[FieldKind::Pose], theta.data(), 1, start);
+    project_motion(fields[FieldKind::Velocity], FieldKind::Velocity, theta.data(), nullptr, omega.data(), 1, fields.fps, start);
+  }
   IntegratorOptions io = o.integrator;
   io.project = o.project;
   const Rollout r = integrate(fields, theta.data(), omega.data(), nullptr, frames - 1, io);
@@ -32,13 +38,26 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   m.skeleton = model.skeleton;
   m.fps = model.fps;
   m.frames = frames;
-  m.root.assign(frames, Vector3d(0, 0.95, 0));
+  m.root.assign(frames, o.start_root);
   m.local.resize(size_t(frames) * (J + 1));
   for (int t = 0; t < frames; ++t) {
-    m.rotation(t, 0) = Quatd::identity();
+    m.rotation(t, 0) = o.start_root_rotation;
     for (int j = 0; j < J; ++j) m.rotation(t, j + 1) = so3::canonical_hemisphere(r.theta[size_t(t) * J + j].normalized());
   }
   return m;
+}
+
+void start_from_frame(const Motion& m, int t, GenerateOptions& o) {
+  constexpr int J = kModelledJoints;
+  if (m.joints() != J + 1) throw Error("generate: the start motion is not on the canonical 22-joint skeleton");
+  if (t < 0 || t + 1 >= m.frames) throw Error("generate: the start frame needs a next frame for its velocity");
+  o.start_theta.resize(J), o.start_omega.resize(J);
+  for (int j = 0; j < J; ++j) {
+    o.start_theta[size_t(j)] = m.rotation(t, j + 1);
+    o.start_omega[size_t(j)] = so3::minus(m.rotation(t + 1, j + 1), m.rotation(t, j + 1)) * m.fps;
+  }
+  o.start_root_rotation = m.rotation(t, 0);
+  o.start_root = m.root[size_t(t)];
 }
 
 }  // namespace nrmf::tto

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <sys/wait.h>
 
+#include "host/import/import.hpp"
 #include "host/io/bvh.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
@@ -182,6 +183,32 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   }
   // walk3 (60 frames) is the validation trial: its 58 states (t + 2 < 60) join.
   EXPECT_EQ(states[1] - states[0], 58);
+  fs::remove_all(dir);
+}
+
+// generate --from: each motion continues a frame of a real motion (its first frame is that frame's
+// pose, its root held there), and motions spread over the clip; a one-frame start is an input error.
+TEST(Cli, GenerateContinuesARealMotion) {
+  const fs::path dir = test::scratch("cli_generate_from");
+  const Motion walk = synthetic_walk(40);
+  bvh::write(to_bvh(walk), (dir / "walk.bvh").string());
+  const Result r = run("generate --from " + (dir / "walk.bvh").string() + " --count 2 --frames 20 --out " + (dir / "g.npy").string() +
+                       " --bvh-prefix " + (dir / "g").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Motion in = import_file((dir / "walk.bvh").string()).motion;
+  for (int k = 0; k < 2; ++k) {
+    const Motion g = import_file((dir / ("g" + std::to_string(k) + ".bvh")).string()).motion;
+    const int t = k * (in.frames - 2) / 2;
+    double worst = 0;
+    for (int j = 0; j < in.joints(); ++j) worst = std::max(worst, so3::geodesic_distance(g.rotation(0, j), in.rotation(t, j)));
+    EXPECT_LT(worst, 1e-3) << "motion " << k << " does not start at frame " << t;
+    EXPECT_LT((g.root[0] - in.root[size_t(t)]).norm(), 1e-3);
+    EXPECT_EQ(g.root[19], g.root[0]) << "the root is held";
+  }
+  Motion one = walk;
+  one.frames = 1, one.root.resize(1), one.local.resize(size_t(one.joints()));
+  bvh::write(to_bvh(one), (dir / "one.bvh").string());
+  expect_input_error("generate --from " + (dir / "one.bvh").string() + " --out " + (dir / "g2.npy").string(), dir / "g2.npy");
   fs::remove_all(dir);
 }
 
