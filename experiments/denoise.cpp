@@ -63,7 +63,7 @@ const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const Model* oracle, const std::vector<Trial>& trials, int W, int max_windows,
-                      const tto::DenoiseOptions& tuned, bool quick) {
+                      const tto::DenoiseOptions& tuned, bool quick, double noise_m) {
   const FieldSet fields = cpu_field_set(model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
   const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
@@ -92,7 +92,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   const std::vector<const Trial*> picked = experiments::validation_trials(trials, W, max_windows);
   for (size_t w = 0; w < gts.size(); ++w) {
     std::mt19937_64 rng(1000 + w);
-    std::normal_distribution<double> n(0, 0.04);
+    std::normal_distribution<double> n(0, noise_m > 0 ? noise_m : 1e-300);
     std::vector<Vector3d> y = gts[w];
     for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
     auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) { score(rows[name], pred, gts[w], sec); };
@@ -244,7 +244,8 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/denoise");
   tto::DenoiseOptions tuned;
   auto& o = tuned;
-  bool quick = false;  // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
+  double noise_m = 0.04;  // noise_m=0: the clean joints, what the skeleton itself can represent
+  bool quick = false;    // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
   if (!experiments::apply_overrides(argc, argv, 4, "denoise_experiment",
                                     {{"w_pose", [&](double x) { o.w_pose = x; }},
                                      {"w_velocity", [&](double x) { o.w_velocity = x; }},
@@ -263,6 +264,8 @@ int main(int argc, char** argv) {
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
                                      {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
                                      {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
+                                     {"noise_m", [&](double x) { noise_m = x; }},
+                                     {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
                                      {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
@@ -289,7 +292,7 @@ int main(int argc, char** argv) {
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int W : {90, 60}) {
       if (quick && W != 90) continue;
-      const Protocol p = run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick);
+      const Protocol p = run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick, noise_m);
       md += p.md;
       csv += p.csv;
     }
@@ -298,7 +301,7 @@ int main(int argc, char** argv) {
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(
         out_dir + "/config.json",
-        nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", 0.04}, {"data", data}}).dump(2) + "\n");
+        nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", noise_m}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

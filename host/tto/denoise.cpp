@@ -58,9 +58,9 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   each.window = std::numeric_limits<int>::max();
   each.lr_bone = 0;
   // The clip's bones, measured as initialise_from_joints measures a window's.
-  if (each.bones.empty())
-    each.bones = median_bone_lengths(
-        model.skeleton, masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma), T, o.visibility);
+  const std::vector<Vector3d> smoothed = masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma);
+  if (each.bones.empty()) each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility);
+  if (each.rest_offsets.empty() && o.fit_rest) each.rest_offsets = fit_rest_directions(model.skeleton, smoothed, T, o.visibility).offsets;
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {
     starts.push_back(std::min(s0, T - o.window));
@@ -68,7 +68,9 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   }
   const int per_window = o.stage1_iterations + (o.stage2 && o.priors.motion() ? o.stage2_iterations : 0);
   TaskResult r;
-  r.motion.skeleton = model.skeleton.with_bone_lengths(each.bones);
+  Skeleton rest = model.skeleton;
+  if (!each.rest_offsets.empty()) rest.offsets = each.rest_offsets;
+  r.motion.skeleton = rest.with_bone_lengths(each.bones);
   r.motion.fps = model.fps;
   r.motion.frames = T;
   r.motion.root.assign(T, Vector3d::Zero());
@@ -121,8 +123,12 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   const auto t0 = std::chrono::steady_clock::now();
   if (o.warm_rot.size() != o.warm_root.size() * size_t(model.skeleton.size()))
     throw Error("denoise: the warm start needs 22 rotations per frame");
-  Variables v =
-      initialise_from_joints(model.skeleton, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot);
+  if (!o.rest_offsets.empty() && o.rest_offsets.size() != size_t(model.skeleton.size()))
+    throw Error("denoise: fixed rest offsets need one per joint");
+  Skeleton base = model.skeleton;
+  if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
+  Variables v = initialise_from_joints(base, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
+                                       o.fit_rest && o.rest_offsets.empty());
   const auto t1 = std::chrono::steady_clock::now();
 
   double floor = 0;

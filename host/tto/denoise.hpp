@@ -52,6 +52,10 @@ struct DenoiseOptions {
   // and held, so the optimisation's memory is bounded by the window (about 40 KB a frame).
   int window = 4500, overlap = 60;
   std::vector<double> bones;  // fixed bone lengths (22); empty: measured from the clip and optimised
+  // The rest directions of the children of the pelvis and spine3 fitted to the clip
+  // (fit_rest_directions) instead of the canonical ones; rest_offsets: fixed offsets (22) instead.
+  bool fit_rest = true;
+  std::vector<Eigen::Vector3d> rest_offsets;
   // Warm start: the first frames' root and rotations (22 per frame) are taken as given instead of
   // by IK, and IK continues from them (how a window continues the previous one's solution).
   std::vector<Eigen::Vector3d> warm_root;

@@ -15,7 +15,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
                  const std::vector<Eigen::Vector3d>& init, int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
-  Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15);
+  Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15, {}, {}, {}, {}, o.fit_rest && o.fit_bones);
   if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);

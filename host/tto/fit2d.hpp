@@ -29,6 +29,9 @@ struct Fit2dOptions {
   // Bone lengths are free when a 3-D start fixes the scale; from 2-D alone a body scaled about the
   // camera projects the same, so the model's body is kept.
   bool fit_bones = true;
+  // The rest directions of the pelvis's and spine3's children fitted to the initial estimate
+  // (fit_rest_directions), with the bones; off with fit_bones.
+  bool fit_rest = true;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 

@@ -3,6 +3,7 @@
 #include "host/tto/initialise.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 
@@ -27,6 +28,61 @@ std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vec
     out[j] = d[d.size() / 2];
   }
   out[0] = 0;
+  return out;
+}
+
+namespace {
+
+// The rotation R minimising sum_i w_i |R a_i - b_i|^2 (Kabsch, reflections excluded).
+Eigen::Matrix3d best_rotation(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b, const std::vector<double>& w) {
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < a.size(); ++i) H += w[i] * b[i] * a[i].transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
+  return svd.matrixU() * S * svd.matrixV().transpose();
+}
+
+}  // namespace
+
+Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
+  Skeleton out = base;
+  const int J = base.size();
+  const auto children = base.children();
+  auto seen = [&](int t, int j) { return visibility.empty() || visibility[size_t(t) * J + j] > 0; };
+  for (int p = 0; p < J; ++p) {
+    const std::vector<int>& c = children[size_t(p)];
+    if (c.size() < 2) continue;
+    const size_t k = c.size();
+    std::vector<Vector3d> canonical(k), u(k), a(k), b(k);
+    std::vector<double> len(k, 0.0), w(k, 1.0);
+    std::vector<int> frames;
+    for (int t = 0; t < T; ++t) {
+      bool all = seen(t, p);
+      for (int ci : c) all = all && seen(t, ci);
+      if (all) frames.push_back(t);
+    }
+    if (frames.size() < 3) continue;
+    for (size_t i = 0; i < k; ++i) {
+      canonical[i] = base.offsets[size_t(c[i])].norm() > 0 ? Vector3d(base.offsets[size_t(c[i])].normalized()) : Vector3d::Zero();
+      for (int t : frames) len[i] += (y[size_t(t) * J + c[i]] - y[size_t(t) * J + p]).norm() / double(frames.size());
+      u[i] = canonical[i] * len[i];
+    }
+    for (int round = 0; round < 4; ++round) {
+      std::vector<Vector3d> sum(k, Vector3d::Zero());
+      for (int t : frames) {
+        for (size_t i = 0; i < k; ++i) b[i] = y[size_t(t) * J + c[i]] - y[size_t(t) * J + p];
+        const Eigen::Matrix3d R = best_rotation(u, b, w);
+        for (size_t i = 0; i < k; ++i) sum[i] += R.transpose() * b[i] / double(frames.size());
+      }
+      u = sum;
+    }
+    // The gauge: the fitted configuration turned as a whole onto the canonical directions.
+    for (size_t i = 0; i < k; ++i) a[i] = u[i], b[i] = canonical[i] * u[i].norm();
+    const Eigen::Matrix3d Q = best_rotation(a, b, w);
+    for (size_t i = 0; i < k; ++i)
+      if (u[i].norm() >= 0.01 && canonical[i].norm() > 0) out.offsets[size_t(c[i])] = (Q * u[i]).normalized() * base.offsets[size_t(c[i])].norm();
+  }
   return out;
 }
 
@@ -77,14 +133,14 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
 
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
                                  const std::vector<double>& visibility, const std::vector<double>& bones,
-                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot) {
+                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot, bool fit_rest) {
   const int J = base.size();
   Variables v;
-  v.base = base;
   v.frames = T;
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
   // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
   const std::vector<Vector3d> target = masked_gaussian_smooth(y, visibility, T, J, sigma);
+  v.base = fit_rest && bones.empty() ? fit_rest_directions(base, target, T, visibility) : base;
   v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility) : bones;
   const Skeleton s = v.skeleton();
   v.root.resize(T);

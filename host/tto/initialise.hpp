@@ -10,11 +10,14 @@
 
 namespace nrmf::tto {
 
-// The shared initialisation: bones from the smoothed joints, then per-frame IK to them. With a
-// visibility mask (T x 22, may be empty) only seen joints are smoothed, measured and fitted.
+// The shared initialisation: bones (and, with fit_rest, the rest directions of fit_rest_directions)
+// from the smoothed joints, then per-frame IK to them. With a visibility mask (T x 22, may be
+// empty) only seen joints are smoothed, measured and fitted. Given bones are held with the base's
+// directions as they are.
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
                                  const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
-                                 const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {});
+                                 const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {},
+                                 bool fit_rest = false);
 
 // Contact weights (frames x 4, kFootJoints) and the floor height of a motion's joints (Y up).
 std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, int frames, double fps, double& floor);
@@ -23,6 +26,17 @@ std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, in
 // the frames where both are seen when a mask is given, the base skeleton's length where never.
 std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
                                         const std::vector<double>& visibility = {});
+
+// The rest directions a clip's joints imply (issue 14): a joint with several children (pelvis,
+// spine3) holds them in a rigid configuration that differs between capture skeletons (Bandai's
+// hips sit 37 deg higher than the canonical rest's), and no rotation can make the canonical
+// configuration reach such joints: fitting clean Bandai joints left 11 mm of MPJPE. Per such
+// joint: per frame the rotation that best carries the current configuration onto the measured
+// child vectors (Kabsch), the measured vectors brought back through it and averaged, repeated;
+// the result turned as a whole to the canonical directions (so rotations keep the canonical
+// convention). Other joints keep the base's directions; children shorter than 1 cm too.
+Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames,
+                             const std::vector<double>& visibility = {});
 
 // The rotations positions cannot see, set by the pose field within the position-preserving fibre
 // (kernels/projection/fibre_projection.hpp): `iterations` Newton iterations (0: nothing) after a

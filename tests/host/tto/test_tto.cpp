@@ -17,6 +17,7 @@
 #include "test_support.hpp"
 #include "host/tto/energies.hpp"
 #include "host/tto/inbetween.hpp"
+#include "host/tto/initialise.hpp"
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
@@ -444,6 +445,38 @@ TEST(Denoise, IntegratorRefinementLowersThePoseField) {
     return s / x.frames;
   };
   EXPECT_LT(mean_f(refined.motion), 0.8 * mean_f(plain.motion)) << mean_f(plain.motion) << " vs " << mean_f(refined.motion);
+}
+
+// fit_rest_directions: joints from a body whose hips and collars sit at other angles than the
+// canonical rest's (as Bandai's do) are out of reach of the canonical configuration, whatever the
+// rotations; with the fitted directions the IK reaches them, and the fitted configuration keeps
+// the true angles between siblings.
+TEST(Initialise, FittedRestDirectionsReachJointsTheCanonicalRestCannot) {
+  const Skeleton& canon = canonical_body();
+  Skeleton other = canon;
+  const int lh = canon.index_of("left_hip"), rh = canon.index_of("right_hip"), lc = canon.index_of("left_collar"),
+            rc = canon.index_of("right_collar");
+  // Hips raised by 35 deg (about the forward axis, mirrored), collars turned 12 deg back.
+  other.offsets[size_t(lh)] = Eigen::AngleAxisd(0.61, Eigen::Vector3d::UnitZ()) * canon.offsets[size_t(lh)];
+  other.offsets[size_t(rh)] = Eigen::AngleAxisd(-0.61, Eigen::Vector3d::UnitZ()) * canon.offsets[size_t(rh)];
+  other.offsets[size_t(lc)] = Eigen::AngleAxisd(0.21, Eigen::Vector3d::UnitY()) * canon.offsets[size_t(lc)];
+  other.offsets[size_t(rc)] = Eigen::AngleAxisd(-0.21, Eigen::Vector3d::UnitY()) * canon.offsets[size_t(rc)];
+  Motion m = synthetic_walk(30);
+  m.skeleton = other;
+  const auto y = m.joint_positions();
+  const int T = m.frames;
+  const Skeleton fitted = tto::fit_rest_directions(canon, y, T);
+  auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)); };
+  for (const auto& [a, b] : std::vector<std::pair<int, int>>{{lh, rh}, {lh, canon.index_of("spine1")}, {lc, rc}, {lc, canon.index_of("neck")}})
+    EXPECT_NEAR(angle(fitted.offsets[size_t(a)], fitted.offsets[size_t(b)]), angle(other.offsets[size_t(a)], other.offsets[size_t(b)]), 2e-3)
+        << canon.names[size_t(a)] << " / " << canon.names[size_t(b)];
+  auto ik_error_mm = [&](bool fit) {
+    const Variables v = tto::initialise_from_joints(canon, y, T, 0.0, 30, {}, {}, {}, {}, fit);
+    return report::mpjpe_mm(to_motion(v, 30.0).joint_positions(), y);
+  };
+  const double canonical_mm = ik_error_mm(false), fitted_mm = ik_error_mm(true);
+  EXPECT_GT(canonical_mm, 5.0) << "the canonical rest reached the other body: the test shows nothing";
+  EXPECT_LT(fitted_mm, 0.5) << "canonical " << canonical_mm;
 }
 
 // The rollout start of in-betweening (issue 14 item 5): known frames untouched, the first gap
