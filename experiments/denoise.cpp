@@ -57,6 +57,7 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF without foot contact",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
                                          "NRMF without the fibre projection",
+                                         "NRMF with the canonical rest directions (not fitted to the clip)",
                                          "NRMF (pose + velocity + acceleration)",
                                          "NRMF, oracle-coverage model (bound)"};
 const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
@@ -136,6 +137,9 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     tto::DenoiseOptions nf = tuned;
     nf.fibre_iterations = 0;
     run("NRMF without the fibre projection", nf);
+    tto::DenoiseOptions cr = tuned;
+    cr.fit_rest = false;
+    run("NRMF with the canonical rest directions (not fitted to the clip)", cr);
     tto::DenoiseOptions ir = tuned;
     ir.refine_every = 40;
     run("NRMF + integrator refinement every 40 Stage II iterations", ir);
@@ -281,7 +285,7 @@ int main(int argc, char** argv) {
                      std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
                      std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) + ", fibre projection " +
                      std::to_string(tuned.fibre_iterations) + " iterations after a " + std::to_string(tuned.fibre_grid) +
-                     "-angle search, iterations " + std::to_string(tuned.stage1_iterations) + " + " +
+                     "-angle search, rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
                      "floor terms unless it says otherwise." +

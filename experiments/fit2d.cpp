@@ -92,8 +92,9 @@ int main(int argc, char** argv) {
                            "acceleration prior only",
                            "2-D alone: start from the keypoints",
                            "2-D alone: NRMF (full)",
+                           "NRMF (full) with the canonical rest directions (not fitted)",
                            "NRMF (full), oracle-coverage model (bound)"};
-    constexpr int kRows = 11;
+    constexpr int kRows = 12;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -148,11 +149,19 @@ int main(int argc, char** argv) {
       const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);
       add(rows[9], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       add_rotations(rows[9], model, fields, res.motion, gms[w]);
+      {
+        tto::Fit2dOptions canonical;
+        canonical.fit_rest = false;
+        const auto t1 = std::chrono::steady_clock::now();
+        const auto cr = tto::fit2d(model, fields, cam, kp, init, W, canonical);
+        add(rows[10], cr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[10], model, fields, cr.motion, gms[w]);
+      }
       if (have_oracle) {
         const auto t1 = std::chrono::steady_clock::now();
         const auto orc = tto::fit2d(oracle_model, oracle_fields, cam, kp, init, W, tto::Fit2dOptions{});
-        add(rows[10], orc.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
-        add_rotations(rows[10], model, fields, orc.motion, gms[w]);
+        add(rows[11], orc.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[11], model, fields, orc.motion, gms[w]);
       }
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
@@ -205,7 +214,7 @@ int main(int argc, char** argv) {
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
     md += line;
     if (have_oracle)
-      md += experiments::oracle_verdict("fit2d MPJPE", none.mpjpe / none.n, full.mpjpe / full.n, rows[10].mpjpe / rows[10].n,
+      md += experiments::oracle_verdict("fit2d MPJPE", none.mpjpe / none.n, full.mpjpe / full.n, rows[11].mpjpe / rows[11].n,
                                         0.05 * none.mpjpe / none.n, "mm");
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
