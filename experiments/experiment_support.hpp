@@ -1,6 +1,7 @@
 // What every experiment program shares: where the data is and where its results go.
 #pragma once
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -147,7 +148,7 @@ inline const char* kOracleCommand =
 // The one-sentence answer of the oracle rows: how much of the gap between `--priors none` and the
 // floor a perfect-coverage prior closes with this optimiser, and so which of the two is the limit.
 inline std::string oracle_verdict(const std::string& what, double none, double shipped, double oracle, double floor_gain, const char* unit) {
-  char buf[768];
+  char buf[1024];
   const double gain = none - oracle;
   std::snprintf(buf, sizeof buf,
                 "Oracle coverage (%s): with the evaluation windows' own states inside D the unchanged optimisation reaches %.4g %s "
@@ -155,7 +156,10 @@ inline std::string oracle_verdict(const std::string& what, double none, double s
                 "asks %.4g: %s.\n",
                 what.c_str(), oracle, unit, shipped, none, gain, unit, floor_gain,
                 gain >= floor_gain ? "a prior of perfect coverage would meet it, so the fields' coverage is the limit"
-                                   : "even a prior of perfect coverage misses it, so the optimiser (how it uses the fields) is the limit");
+                : oracle >= shipped - 0.02 * std::abs(shipped)
+                    ? "even a prior of perfect coverage misses it and gains nothing over the shipped model, so coverage is not the limit: "
+                      "the optimiser and the fields' resolution near the data (how the optimisation can use them) are"
+                    : "even a prior of perfect coverage misses it, so the optimiser (how it uses the fields) is the limit");
   return buf;
 }
 
