@@ -65,7 +65,7 @@ const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const Model* oracle, const std::vector<Trial>& trials, int W, int max_windows,
                       const tto::DenoiseOptions& tuned, bool quick, double noise_m) {
-  const FieldSet fields = cpu_field_set(model);
+  const FieldSet fields = cpu_field_set(model), oracle_fields = cpu_field_set(oracle ? *oracle : model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
   const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
   auto score_rotations = [&](Row& r, const Motion& pred, size_t w) {
@@ -104,7 +104,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
     auto run = [&](const std::string& name, tto::DenoiseOptions o, const Model* with = nullptr) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto r = with ? tto::denoise(*with, cpu_field_set(*with), y, W, o) : tto::denoise(model, fields, y, W, o);
+      const auto r = with ? tto::denoise(*with, oracle_fields, y, W, o) : tto::denoise(model, fields, y, W, o);
       add(name, r.joints, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (name == "NRMF (pose + velocity + acceleration)") last_full = experiments::mpjpe_mm(r.joints, gts[w]);
       score_rotations(rows[name], r.motion, w);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
@@ -21,11 +22,6 @@ inline std::string data_dir_arg(int argc, char** argv, int index) {
   if (argc > index) return argv[index];
   const char* env = std::getenv("NRMF_DATA");
   return env && *env ? env : NRMF_DEFAULT_DATA;
-}
-
-inline std::string fs_parent(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  return slash == std::string::npos ? std::string() : path.substr(0, slash);
 }
 
 inline std::string arg_or(int argc, char** argv, int index, const std::string& fallback) { return argc > index ? argv[index] : fallback; }
@@ -56,7 +52,7 @@ using report::mpjpe_mm;
 inline std::vector<const Trial*> validation_trials(const std::vector<Trial>& trials, int frames, int max) {
   std::map<std::string, std::vector<const Trial*>> by_folder;
   for (const auto& t : trials)
-    if (t.validation && t.imported.motion.frames >= frames) by_folder[fs_parent(t.file)].push_back(&t);
+    if (t.validation && t.imported.motion.frames >= frames) by_folder[std::filesystem::path(t.file).parent_path().string()].push_back(&t);
   std::vector<const Trial*> out;
   for (size_t k = 0; int(out.size()) < max; ++k) {
     bool any = false;
@@ -131,14 +127,12 @@ inline std::string oracle_model_path() {
   return env && *env ? env : std::string(NRMF_SOURCE_DIR) + "/build/oracle/nrmf_oracle.h5";
 }
 inline bool load_oracle_model(Model& m) {
-  std::FILE* f = std::fopen(oracle_model_path().c_str(), "rb");
-  if (!f) {
-    std::fprintf(stderr, "no oracle-coverage model at %s (experiments/oracle_model.sh makes it): its rows are left out\n",
-                 oracle_model_path().c_str());
+  const std::string path = oracle_model_path();
+  if (!std::filesystem::exists(path)) {
+    std::fprintf(stderr, "no oracle-coverage model at %s (experiments/oracle_model.sh makes it): its rows are left out\n", path.c_str());
     return false;
   }
-  std::fclose(f);
-  m = load_model(oracle_model_path());
+  m = load_model(path);
   return true;
 }
 inline const char* kOracleCommand =

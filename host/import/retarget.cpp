@@ -47,16 +47,6 @@ Matrix3d min_rotation(const Vector3d& a, const Vector3d& b) {
   return so3::exp<double>(axis / s * std::atan2(s, c));
 }
 
-// Rotation Q minimising sum_k w_k |Q d_k - u_k|^2 (Kabsch); needs two non-parallel pairs.
-Matrix3d kabsch(const std::vector<Vector3d>& d, const std::vector<Vector3d>& u, const std::vector<double>& w) {
-  Matrix3d M = Matrix3d::Zero();
-  for (size_t k = 0; k < d.size(); ++k) M += w[k] * u[k] * d[k].transpose();
-  Eigen::JacobiSVD<Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Matrix3d D = Matrix3d::Identity();
-  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  return svd.matrixU() * D * svd.matrixV().transpose();
-}
-
 double angle_between(const Vector3d& a, const Vector3d& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 // Functional hinge axes (knees, elbows): the mean rotation vector of the hinge's local rotation,
@@ -100,6 +90,15 @@ std::vector<HingeCalibration> calibrate_hinges(const std::vector<Quatd>& C, int 
 }
 
 }  // namespace
+
+Matrix3d kabsch(const std::vector<Vector3d>& d, const std::vector<Vector3d>& u, const std::vector<double>& w) {
+  Matrix3d M = Matrix3d::Zero();
+  for (size_t k = 0; k < d.size(); ++k) M += w[k] * u[k] * d[k].transpose();
+  Eigen::JacobiSVD<Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Matrix3d D = Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
+}
 
 SourceFk source_fk(const bvh::File& f, const std::vector<int>& frames, double scale) {
   SourceFk out;

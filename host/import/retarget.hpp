@@ -35,6 +35,10 @@ struct Retargeted {
   std::array<double, kCanonicalJoints> hinge_twist{};  // twist the hinge calibration applied (rad)
 };
 
+// Rotation Q minimising sum_k w_k |Q d_k - u_k|^2 (Kabsch, reflections excluded); needs two
+// non-parallel pairs.
+Eigen::Matrix3d kabsch(const std::vector<Eigen::Vector3d>& d, const std::vector<Eigen::Vector3d>& u, const std::vector<double>& w);
+
 // `reference` holds one frame: the source in its reference pose (see ReferencePose).
 Retargeted retarget(const SourceProfile& p, const bvh::File& f, const SourceFk& motion, const SourceFk& reference);
 

@@ -206,7 +206,7 @@ namespace {
 
 // Energy of the field values under the penalty; for the square, each sample's input gradient row
 // (D floats) is scaled by 2 f so that the rows are d(f^2)/dx.
-double penalise(PriorPenalty p, std::vector<float>& f, std::vector<float>& gx, int D, double w) {
+double penalise(PriorPenalty p, const std::vector<float>& f, std::vector<float>& gx, int D, double w) {
   double e = 0;
   for (size_t t = 0; t < f.size(); ++t) {
     if (p == PriorPenalty::Squared) {

@@ -3,10 +3,10 @@
 #include "host/tto/initialise.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 
+#include "host/import/retarget.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 
@@ -31,20 +31,6 @@ std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vec
   return out;
 }
 
-namespace {
-
-// The rotation R minimising sum_i w_i |R a_i - b_i|^2 (Kabsch, reflections excluded).
-Eigen::Matrix3d best_rotation(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b, const std::vector<double>& w) {
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < a.size(); ++i) H += w[i] * b[i] * a[i].transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
-  return svd.matrixU() * S * svd.matrixV().transpose();
-}
-
-}  // namespace
-
 Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
   Skeleton out = base;
   const int J = base.size();
@@ -54,7 +40,7 @@ Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& 
     const std::vector<int>& c = children[size_t(p)];
     if (c.size() < 2) continue;
     const size_t k = c.size();
-    std::vector<Vector3d> canonical(k), u(k), a(k), b(k);
+    std::vector<Vector3d> canonical(k), u(k), b(k);
     std::vector<double> len(k, 0.0), w(k, 1.0);
     std::vector<int> frames;
     for (int t = 0; t < T; ++t) {
@@ -72,14 +58,14 @@ Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& 
       std::vector<Vector3d> sum(k, Vector3d::Zero());
       for (int t : frames) {
         for (size_t i = 0; i < k; ++i) b[i] = y[size_t(t) * J + c[i]] - y[size_t(t) * J + p];
-        const Eigen::Matrix3d R = best_rotation(u, b, w);
+        const Eigen::Matrix3d R = kabsch(u, b, w);
         for (size_t i = 0; i < k; ++i) sum[i] += R.transpose() * b[i] / double(frames.size());
       }
       u = sum;
     }
     // The gauge: the fitted configuration turned as a whole onto the canonical directions.
-    for (size_t i = 0; i < k; ++i) a[i] = u[i], b[i] = canonical[i] * u[i].norm();
-    const Eigen::Matrix3d Q = best_rotation(a, b, w);
+    for (size_t i = 0; i < k; ++i) b[i] = canonical[i] * u[i].norm();
+    const Eigen::Matrix3d Q = kabsch(u, b, w);
     for (size_t i = 0; i < k; ++i)
       if (u[i].norm() >= 0.01 && canonical[i].norm() > 0) out.offsets[size_t(c[i])] = (Q * u[i]).normalized() * base.offsets[size_t(c[i])].norm();
   }
