@@ -33,6 +33,7 @@ add_library(nrmf_kernels STATIC
   projection/rmf_grad.cpp
   projection/rmf_integrator.cpp
   projection/fibre_projection.cpp
+  parallel/thread_budget.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
   vulkan/device_layout.cpp

@@ -20,6 +20,7 @@ add_executable(test_kernels
   kernels/test_parity.cpp
   kernels/test_vulkan_abi.cpp
   kernels/test_projection.cpp
+  kernels/test_parallel.cpp
 )
 target_include_directories(test_kernels PRIVATE support)
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)

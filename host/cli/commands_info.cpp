@@ -2,6 +2,7 @@
 #include <omp.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "host/cli/cli.hpp"
@@ -21,7 +22,9 @@ void register_info(CLI::App& app, CommonOptions& o) {
     const std::string data = default_data_dir();
     std::error_code ec;
     std::printf("nrmf %s\n", NRMF_VERSION);
-    std::printf("backends:\n  cpu     available (OpenMP, %d threads; field kernel: %s)\n", omp_get_max_threads(), mlp::tiled_kernel_isa());
+    std::printf("backends:\n  cpu     available (OpenMP, %d threads%s; field kernel: %s)\n", omp_get_max_threads(),
+                o.threads > 0 || std::getenv("OMP_NUM_THREADS") ? "" : ", fewer while other processes keep cores busy",
+                mlp::tiled_kernel_isa());
     nlohmann::json devices = nlohmann::json::array();
     try {
       const auto devs = vk::list_devices();

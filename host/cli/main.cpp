@@ -9,6 +9,7 @@
 #include "host/cli/cli.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf::cli {
 
@@ -22,7 +23,8 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
 }
 
 void apply_common_options(const CommonOptions& o) {
-  if (o.threads > 0) omp_set_num_threads(o.threads);
+  parallel::request_threads(o.threads);
+  parallel::adapt_threads();
   if (!o.metrics_out.empty()) require_output_dir(o.metrics_out);
 }
 
@@ -35,6 +37,7 @@ void write_metrics(const CommonOptions& o, nlohmann::json metrics) {
   metrics["version"] = NRMF_VERSION;
   metrics["seed"] = o.seed;
   metrics["threads"] = omp_get_max_threads();
+  if (const double busy = parallel::busy_elsewhere(); busy >= 0) metrics["cpu_busy_elsewhere_cores"] = busy;
   io::write_file_atomic(o.metrics_out, metrics.dump(2) + "\n");
 }
 

@@ -7,6 +7,7 @@
 
 #include "host/fields/knn.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {
 
@@ -193,6 +194,7 @@ void TargetFinder::compute(SampleSet& s) const {
   std::vector<int64_t> labels;
   std::vector<float> queries;
   for (long b0 = 0; b0 < s.n; b0 += block) {
+    parallel::adapt_threads();
     const long nb = std::min(block, s.n - b0);
     queries.resize(size_t(nb) * dim_);
     for (long i = 0; i < nb; ++i) {

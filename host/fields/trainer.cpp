@@ -11,6 +11,7 @@
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {
 
@@ -89,6 +90,7 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   double l1_sum = 0, clean_sum = 0;
   int window = 0;
   for (int step = start; step < cfg.steps; ++step) {
+    parallel::adapt_threads();
     // The batch depends only on (seed, step), so a resumed run draws what the original would have.
     std::mt19937_64 rng(cfg.seed * 0x100000001B3ull + uint64_t(step));
     std::uniform_int_distribution<long> pn(0, nn - 1), pc(0, nc - 1);

@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "kernels/parallel/thread_budget.hpp"
+
 namespace nrmf::tto {
 
 using Eigen::Vector3d;
@@ -16,6 +18,7 @@ Adam::Adam(const Variables& v)
       v_bone_(v.bone.size(), 0.0) {}
 
 void Adam::step(Variables& v, const Gradient& g, const AdamRates& r, const std::vector<bool>& frozen, bool freeze_bones) {
+  parallel::adapt_threads();
   const double b1 = 0.9, b2 = 0.999, eps = 1e-12;
   ++t_;
   const double c1 = 1 - std::pow(b1, t_), c2 = 1 - std::pow(b2, t_);

@@ -8,6 +8,7 @@
 
 #include "host/import/retarget.hpp"
 #include "host/tto/smoothing.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 
 namespace nrmf::tto {
@@ -155,6 +156,7 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   }
   for (int t0 = warm; t0 < T; t0 += kSegment) solve(t0, t0 == warm ? warm - 1 : t0 - kSegment, 4 * ik_iterations);
   const int segments = (T - warm + kSegment - 1) / kSegment;
+  parallel::adapt_threads();
 #pragma omp parallel for schedule(dynamic)
   for (int k = 0; k < segments; ++k)
     for (int t = warm + k * kSegment + 1; t < std::min(T, warm + (k + 1) * kSegment); ++t) solve(t, t - 1, ik_iterations);

@@ -8,6 +8,7 @@
 
 #include "kernels/error.hpp"
 #include "kernels/fields/field_kind.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {
 
@@ -32,6 +33,7 @@ std::vector<ProjectionResult> projection_loop(mlp::FieldEvaluator& field, int ba
   std::vector<double> last(batch, 1e300);
   std::vector<float> x, f, g;
   for (int it = 0; !active.empty(); ++it) {
+    parallel::adapt_threads();
     const int n = int(active.size());
     x.resize(size_t(n) * D), f.resize(n), g.resize(size_t(n) * D);
     for (int k = 0; k < n; ++k) features(active[k], &x[size_t(k) * D]);

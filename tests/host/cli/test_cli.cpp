@@ -109,6 +109,9 @@ TEST(Cli, DemoWritesReport) {
     EXPECT_TRUE(fs::exists(dir / "report" / f)) << f;
   // The numbers of the report: every task improves on its corrupted input.
   const auto m = nlohmann::json::parse(io::read_file((dir / "report" / "metrics.json").string()));
+  // By default the demo's motion is the real walk shipped in examples/motion: 380 frames at 120 fps.
+  EXPECT_NE(m["motion"]["source"].get<std::string>().find("07_07"), std::string::npos);
+  EXPECT_EQ(m["motion"]["frames"], 95);
   EXPECT_LT(m["denoise"]["denoised"]["mpjpe_mm"].get<double>(), 0.6 * m["denoise"]["noisy"]["mpjpe_mm"].get<double>());
   EXPECT_LT(m["fit2d"]["fitted"]["mpjpe_mm"].get<double>(), 0.6 * m["fit2d"]["init"]["mpjpe_mm"].get<double>());
   EXPECT_LT(m["fit2d"]["fitted"]["acc_error_m_s2"].get<double>(), 0.4 * m["fit2d"]["init"]["acc_error_m_s2"].get<double>());
@@ -129,6 +132,19 @@ TEST(Cli, DemoWritesReport) {
     ADD_FAILURE() << "chromium is not installed";
   }
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DemoGeneratesItsMotionWhenAsked) {
+  const fs::path dir = test::scratch("cli_demo_generate");
+  const Result r = run("demo --backend cpu --generate --frames 60 --out " + (dir / "report").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto m = nlohmann::json::parse(io::read_file((dir / "report" / "metrics.json").string()));
+  EXPECT_NE(m["motion"]["source"].get<std::string>().find("generated"), std::string::npos);
+  EXPECT_EQ(m["motion"]["frames"], 60);
+  EXPECT_EQ(run("demo --frames 60 --out " + (dir / "x").string()).code, 2) << "--frames belongs to --generate";
+  EXPECT_EQ(run("demo --generate --in a.bvh --out " + (dir / "x").string()).code, 2);
+  EXPECT_FALSE(fs::exists(dir / "x"));
   fs::remove_all(dir);
 }
 
