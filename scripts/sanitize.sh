@@ -13,5 +13,5 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # The long end-to-end task runs (minutes under ASan) stay in the normal suite; every reader, the
 # hostile-input table, SO(3), FK, MLP, projection, TTO energies and interruption stay here.
 ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -L cpu \
-  -E '^(Cli\.(Fit2d|Denoise|Inbetween|Demo|Generate|Trains)|Trainer\.|Interrupt\.KilledTraining|Determinism\.|Viewer\.Draws)'
+  -E '^(Cli\.(Fit2d|Denoise|Inbetween|Demo|Generate|Trains)|Trainer\.|Interrupt\.KilledTraining|Determinism\.|Viewer\.Draws|Readme\.)'
 

@@ -67,3 +67,7 @@ set(slow_vulkan VulkanTest.LargeBatchGuardsTheLoopLimit VulkanTest.TasksRunOnThe
 set(slow_file ${CMAKE_CURRENT_BINARY_DIR}/slow_labels.cmake)
 file(WRITE ${slow_file} "set_tests_properties(${slow_cpu} PROPERTIES LABELS \"cpu;slow\")\nset_tests_properties(${slow_vulkan} PROPERTIES LABELS \"vulkan;slow\")\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${slow_file})
+
+# The README's example outputs are what the program prints (scripts/readme_examples.py --write).
+add_test(NAME Readme.ExamplesMatchTheProgram COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/readme_examples.py --check)
+set_tests_properties(Readme.ExamplesMatchTheProgram PROPERTIES LABELS "cpu;slow" SKIP_RETURN_CODE 77)

@@ -34,6 +34,9 @@ std::string shipped_model_path();
 Model load_model_option(const CommonOptions& o);
 // The directory part of `path` must exist, so a bad output path fails before any work is done.
 void require_output_dir(const std::string& path);
+// require_output_dir, and a usage error (exit 2) when the name's extension is another format
+// nrmf knows than the `ext` the command writes there (--out x.npy on a command that writes BVH).
+void require_output(const std::string& flag, const std::string& path, const std::string& ext);
 
 void register_info(CLI::App& app, CommonOptions& o);
 void register_convert(CLI::App& app, CommonOptions& o);

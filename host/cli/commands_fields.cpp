@@ -30,7 +30,7 @@ struct TrainArgs {
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
   apply_common_options(o);
-  require_output_dir(a.out);
+  require_output("--out", a.out, ".h5");
   if (a.samples < 1 || a.steps < 1 || a.batch < 2 || a.checkpoint_every < 1)
     throw Error("--samples, --steps, --batch and --checkpoint-every must be positive");
   TrainModelOptions t;
@@ -70,7 +70,7 @@ struct ScoreArgs {
 
 void run_score(const ScoreArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
+  require_output("--out", a.out, ".csv");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Imported im = import_file(a.in);
@@ -122,7 +122,7 @@ struct ProjectArgs {
 
 void run_project(const ProjectArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
+  require_output("--out", a.out, ".bvh");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   Motion m = import_file(a.in).motion;
@@ -213,9 +213,9 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
   c->add_option("--out", a->out, "Model file to write (.h5)")->required();
   c->add_option("--cache", a->cache, "Target cache (default: OUT.targets.h5)");
-  c->add_option("--samples", a->samples, "Noisy samples per field")->capture_default_str();
-  c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str();
-  c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str();
+  c->add_option("--samples", a->samples, "Noisy samples per field")->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--steps", a->steps, "Optimiser steps per field")->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
   c->add_option("--skeleton", a->skeleton,
                 "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");

@@ -13,6 +13,28 @@
 
 namespace nrmf::cli {
 
+namespace {
+
+// "N motion files", "empty: ..." or "not found": a folder that exists but holds nothing to train on
+// is not "present" to a user.
+std::string data_dir_state(const std::string& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) return "not found";
+  long bvh = 0, npz = 0;
+  for (auto it = std::filesystem::recursive_directory_iterator(dir, std::filesystem::directory_options::skip_permission_denied, ec);
+       !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
+    const std::string e = it->path().extension().string();
+    bvh += e == ".bvh" || e == ".BVH";
+    npz += e == ".npz";
+  }
+  if (bvh + npz == 0) return "empty: no .bvh or .npz files";
+  std::string s = std::to_string(bvh) + " BVH file" + (bvh == 1 ? "" : "s");
+  if (npz > 0) s += ", " + std::to_string(npz) + " npz file" + (npz == 1 ? "" : "s");
+  return s;
+}
+
+}  // namespace
+
 void register_info(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("info", "Show backends, devices, the model and the data directory");
   add_common_options(c, o);
@@ -58,7 +80,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
     } else {
       std::printf("model: %s (not found; train one with nrmf train --out %s)\n", model.c_str(), model.c_str());
     }
-    std::printf("data:  %s (%s)\n", data.c_str(), std::filesystem::is_directory(data, ec) ? "present" : "not found");
+    std::printf("data:  %s (%s)\n", data.c_str(), data_dir_state(data).c_str());
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
     write_metrics(
         o,

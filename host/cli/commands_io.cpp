@@ -23,8 +23,8 @@ struct ConvertArgs {
 
 void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
-  if (!a.joints.empty()) require_output_dir(a.joints);
+  require_output("--out", a.out, ".bvh");
+  if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   const auto t0 = std::chrono::steady_clock::now();
   const Imported im = import_file(a.in, false, a.skeleton);
   const auto t1 = std::chrono::steady_clock::now();
@@ -55,7 +55,7 @@ struct DatasetArgs {
 
 void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string& cmdline) {
   apply_common_options(o);
-  require_output_dir(a.out);
+  require_output("--out", a.out, ".h5");
   DatasetOptions d;
   d.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
   d.out = a.out;

@@ -31,8 +31,8 @@ struct DenoiseArgs {
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
-  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  require_output("--out", a.out, ".npy");
+  if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   std::vector<Eigen::Vector3d> y;
@@ -82,8 +82,8 @@ struct InbetweenArgs {
 
 void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
-  if (!a.joints.empty()) require_output_dir(a.joints);
+  require_output("--out", a.out, ".bvh");
+  if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   int start = 0, end = 0;
   char extra = 0;
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
@@ -140,7 +140,7 @@ struct GenerateArgs {
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
+  require_output("--out", a.out, ".npy");
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
   const auto t0 = std::chrono::steady_clock::now();
@@ -182,8 +182,8 @@ struct Fit2dArgs {
 
 void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output_dir(a.out);
-  if (!a.bvh.empty()) require_output_dir(a.bvh);
+  require_output("--out", a.out, ".npy");
+  if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
@@ -277,8 +277,8 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
 void register_generate(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<GenerateArgs>();
   CLI::App* c = app.add_subcommand("generate", "Roll out K motions of N frames from random plausible states (RMF-Integrator)");
-  c->add_option("--frames", a->frames, "Frames per motion (30 fps)")->capture_default_str();
-  c->add_option("--count", a->count, "Number of motions")->capture_default_str();
+  c->add_option("--frames", a->frames, "Frames per motion (30 fps)")->capture_default_str()->check(CLI::Range(2, 10000000));
+  c->add_option("--count", a->count, "Number of motions")->capture_default_str()->check(CLI::Range(1, 10000000));
   c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
   c->add_option("--from", a->from,

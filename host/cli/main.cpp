@@ -3,6 +3,8 @@
 #include <malloc.h>
 #include <omp.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 
@@ -25,7 +27,7 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
 void apply_common_options(const CommonOptions& o) {
   parallel::request_threads(o.threads);
   parallel::adapt_threads();
-  if (!o.metrics_out.empty()) require_output_dir(o.metrics_out);
+  if (!o.metrics_out.empty()) require_output("--metrics-out", o.metrics_out, ".json");
 }
 
 void write_metrics(const CommonOptions& o, nlohmann::json metrics) {
@@ -47,6 +49,16 @@ std::string default_data_dir() {
 }
 
 std::string shipped_model_path() { return std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5"; }
+
+void require_output(const std::string& flag, const std::string& path, const std::string& ext) {
+  require_output_dir(path);
+  std::string e = std::filesystem::path(path).extension().string();
+  for (char& ch : e) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+  static const char* const kKnown[] = {".bvh", ".npy", ".npz", ".h5", ".hdf5", ".csv", ".json", ".html", ".svg"};
+  const bool known = std::find(std::begin(kKnown), std::end(kKnown), e) != std::end(kKnown);
+  if (known && e != ext && !(ext == ".h5" && e == ".hdf5"))
+    throw CLI::ValidationError(flag, path + " names a " + e.substr(1) + " file, but this command writes " + ext.substr(1) + " there");
+}
 
 void require_output_dir(const std::string& path) {
   const auto dir = std::filesystem::path(path).parent_path();
@@ -88,6 +100,19 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::RequiredError& e) {
+    // CLI11 names the first missing option only; a user fixing a command line wants them all.
+    std::string missing;
+    for (const CLI::App* sub : app.get_subcommands())
+      for (const CLI::Option* opt : sub->get_options())
+        if (opt->get_required() && opt->count() == 0) missing += (missing.empty() ? "" : ", ") + opt->get_name();
+    if (missing.empty()) {
+      app.exit(e);
+    } else {
+      std::fprintf(stderr, "%s %s: missing %s\nRun with --help for more information.\n", "nrmf",
+                   app.get_subcommands().front()->get_name().c_str(), missing.c_str());
+    }
+    return 2;
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;

@@ -56,8 +56,10 @@ std::string demo_page(const nlohmann::json& m) {
        "<a href=\"fit2d.bvh\">fit2d.bvh</a> · " +
        f1(f["seconds"]) + " s</p><table>" + kHead + row("per-frame guess", f["init"]) + row("fitted", f["fitted"]) +
        "</table><p><img src=\"fit2d_error.svg\" alt=\"fit error per frame\"></p>";
-  s += "<h2>Files</h2><p><a href=\"metrics.json\">metrics.json</a> holds every number above. Reproduce a task by hand, e.g. "
-       "<code>build/nrmf denoise --in noisy.npy --out clean.npy</code>.</p></body></html>\n";
+  s += "<h2>Files</h2><p><a href=\"metrics.json\">metrics.json</a> holds every number above. Each task again by hand, from the "
+       "folder <code>nrmf demo</code> ran in (the paths are relative to it):</p><pre>";
+  for (const auto& c : m["reproduce"]) s += escape(c.get<std::string>()) + "\n";
+  s += "</pre></body></html>\n";
   return s;
 }
 

@@ -44,6 +44,32 @@ TEST(Cli, UsageErrorsExitTwo) {
   const Result bad = run("denoise --in x.npy --out y.npy --priors pose,posture");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("unknown prior 'posture'"), std::string::npos) << bad.err;
+  // Every missing required flag is named, not only the first.
+  const Result missing = run("fit2d");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("missing --keypoints, --camera, --out"), std::string::npos) << missing.err;
+  EXPECT_EQ(run("generate --count -3 --out g.npy").code, 2);
+  EXPECT_EQ(run("generate --frames 1 --out g.npy").code, 2);
+  EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
+  // An output name of another format than the command writes there is refused before any work.
+  const fs::path dir = test::scratch("cli_usage");
+  const std::string walk = (dir / "walk.bvh").string();
+  bvh::write(to_bvh(synthetic_walk(40)), walk);
+  for (const std::string& cmd : {"inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.npy").string(),
+                                 "inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.bvh").string() + " --joints " + (dir / "j.bvh").string(),
+                                 "convert --in " + walk + " --out " + (dir / "x.npy").string(),
+                                 "score --in " + walk + " --out " + (dir / "x.bvh").string(),
+                                 "project --in " + walk + " --out " + (dir / "x.npy").string(),
+                                 "denoise --in x.npy --out " + (dir / "x.bvh").string(),
+                                 "convert --in " + walk + " --out " + (dir / "x.bvh").string() + " --metrics-out " + (dir / "m.csv").string()}) {
+    const Result r = run(cmd);
+    EXPECT_EQ(r.code, 2) << cmd;
+    EXPECT_NE(r.err.find("but this command writes"), std::string::npos) << cmd << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "x.bvh"));
+  EXPECT_FALSE(fs::exists(dir / "x.npy"));
+  EXPECT_EQ(run("convert --in " + walk + " --out " + (dir / "X.BVH").string()).code, 0) << "the extension's case does not matter";
+  fs::remove_all(dir);
 }
 
 TEST(Cli, InfoListsBackends) {
@@ -51,6 +77,13 @@ TEST(Cli, InfoListsBackends) {
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("cpu"), std::string::npos);
   EXPECT_NE(r.out.find("model:"), std::string::npos);
+  // A data folder that exists but holds no motion is not "present".
+  const fs::path dir = test::scratch("cli_info_data");
+  fs::create_directories(dir / "empty" / "sub");
+  EXPECT_NE(run("info", "NRMF_DATA=" + (dir / "empty").string() + " ").out.find("(empty: no .bvh or .npz files)"), std::string::npos);
+  bvh::write(to_bvh(synthetic_walk(10)), (dir / "empty" / "sub" / "w.bvh").string());
+  EXPECT_NE(run("info", "NRMF_DATA=" + (dir / "empty").string() + " ").out.find("(1 BVH file)"), std::string::npos);
+  fs::remove_all(dir);
 }
 
 TEST(Cli, MalformedInputsExitOneAndLeaveNoOutput) {
@@ -132,6 +165,16 @@ TEST(Cli, DemoWritesReport) {
     ADD_FAILURE() << "chromium is not installed";
   }
   EXPECT_NE(r.out.find("index.html"), std::string::npos);
+  // The report's commands run as printed from the folder the demo ran in (here the test's).
+  ASSERT_EQ(m["reproduce"].size(), 3u);
+  for (const auto& c : m["reproduce"]) {
+    std::string cmd = c.get<std::string>();
+    const size_t out = cmd.rfind(" --out ");
+    ASSERT_NE(out, std::string::npos) << cmd;
+    cmd = cmd.substr(0, out) + " --backend cpu --out " + (dir / fs::path(cmd.substr(out + 7)).filename()).string();
+    EXPECT_EQ(run_program(cmd).code, 0) << cmd;
+  }
+  EXPECT_TRUE(fs::exists(dir / "clean.npy") && fs::exists(dir / "filled.bvh") && fs::exists(dir / "fit.npy"));
   fs::remove_all(dir);
 }
 

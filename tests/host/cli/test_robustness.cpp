@@ -240,7 +240,8 @@ const std::vector<Row>& rows() {
          write_text(in, npy::format(a));
        }},
       // Camera JSON
-      {"camera-invalid-json", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, "{\"fx\": 1000,"); }},
+      {"camera-invalid-json", kFit2dCamera, "not valid JSON (it ends too soon)", [](auto& in) { write_text(in, "{\"fx\": 1000,"); }},
+      {"camera-bad-value", kFit2dCamera, "not valid JSON (stops at line 2, column 9)", [](auto& in) { write_text(in, "{\"fx\": 1000,\n  \"fy\": x}"); }},
       {"camera-not-an-object", kFit2dCamera, "expected a JSON object", [](auto& in) { write_text(in, "[1, 2, 3]"); }},
       {"camera-deep-nesting", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, std::string(200000, '[')); }},
       {"camera-missing-key", kFit2dCamera, "missing number 'fy'",
