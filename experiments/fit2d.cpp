@@ -93,8 +93,10 @@ int main(int argc, char** argv) {
                            "2-D alone: start from the keypoints",
                            "2-D alone: NRMF (full)",
                            "NRMF (full) with the canonical rest directions (not fitted)",
-                           "NRMF (full), oracle-coverage model (bound)"};
-    constexpr int kRows = 12;
+                           "NRMF (full), oracle-coverage model (bound)",
+                           "2-D alone, known height (--height): NRMF (full)",
+                           "2-D alone, known bones (--bones): NRMF (full)"};
+    constexpr int kRows = 14;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -157,6 +159,18 @@ int main(int argc, char** argv) {
         add(rows[10], cr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         add_rotations(rows[10], model, fields, cr.motion, gms[w]);
       }
+      // 2-D alone with the scale given: the ground truth's rest height, or its bones.
+      for (int k = 0; k < 2; ++k) {
+        const Skeleton& truth = gms[w].skeleton;
+        const Skeleton body = k == 0 ? tto::body_with_height(model.skeleton, truth.rest_height())
+                                     : model.skeleton.with_bone_lengths(truth.bone_lengths());
+        tto::Fit2dOptions known = alone;
+        known.bones = body.bone_lengths();
+        const auto t1 = std::chrono::steady_clock::now();
+        const auto kr = tto::fit2d(model, fields, cam, kp, tto::joints_from_keypoints(body, cam, kp, W), W, known);
+        add(rows[12 + k], kr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[12 + k], model, fields, kr.motion, gms[w]);
+      }
       if (have_oracle) {
         const auto t1 = std::chrono::steady_clock::now();
         const auto orc = tto::fit2d(oracle_model, oracle_fields, cam, kp, init, W, tto::Fit2dOptions{});
@@ -171,7 +185,8 @@ int main(int argc, char** argv) {
                      "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
                      "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
                      "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
-                     "lengths, and a pull on the pelvis only." +
+                     "lengths (or, in the known-height and known-bones rows, the ground truth's rest height or bone lengths, as "
+                     "`--height` and `--bones` give them), and a pull on the pelvis only." +
                      (have_oracle ? std::string(" Oracle-coverage row: the full fit with the model of `") + experiments::kOracleCommand + "`."
                                   : std::string()) +
                      "\n\n"

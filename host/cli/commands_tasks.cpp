@@ -175,7 +175,8 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, report;
+  std::string keypoints, camera, init, out, bvh, report, bones;
+  double height = 0;
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
@@ -200,9 +201,19 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames, found " + std::to_string(T));
   tto::Fit2dOptions opt;
   opt.priors = tto::parse_priors(a.priors);
+  // The body's scale, which 2-D keypoints cannot give: a height, or the bones of another body.
+  Skeleton body = model.skeleton;
+  if (a.height > 0) {
+    body = tto::body_with_height(body, a.height);
+  } else if (!a.bones.empty()) {
+    const Skeleton other = std::filesystem::path(a.bones).extension() == ".h5" ? load_model(a.bones).skeleton : import_file(a.bones).motion.skeleton;
+    if (!other.same_topology(body)) throw Error(a.bones + ": not a canonical 22-joint body");
+    body = body.with_bone_lengths(other.bone_lengths());
+  }
+  if (a.height > 0 || !a.bones.empty()) opt.bones = body.bone_lengths();
   std::vector<Eigen::Vector3d> init;
   if (a.init.empty()) {
-    init = tto::joints_from_keypoints(model.skeleton, cam, kp_clean.data, T);
+    init = tto::joints_from_keypoints(body, cam, kp_clean.data, T);
     opt.init_mask = tto::pelvis_only_mask(T);
     opt.fit_bones = false;
   } else {
@@ -250,6 +261,8 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
   c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
+  CLI::Option* height = c->add_option("--height", a->height, "Body height in metres, head joint to foot joints in the rest pose (fixes the scale 2-D keypoints cannot give; else the model's body)")->check(CLI::Range(0.3, 3.0));
+  c->add_option("--bones", a->bones, "Take the bone lengths from this body: a BVH nrmf reads, or a model .h5 (fixes the body's scale)")->excludes(height);
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();

@@ -15,7 +15,8 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
                  const std::vector<Eigen::Vector3d>& init, int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
-  Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15, {}, {}, {}, {}, o.fit_rest && o.fit_bones);
+  const bool free_bones = o.fit_bones && o.bones.empty();
+  Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15, {}, o.bones, {}, {}, o.fit_rest && free_bones);
   if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
@@ -39,7 +40,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   for (int it = 0; it < o.iterations; ++it) {
     g.clear();
     r.stages.back().record(energy(&g));
-    adam.step(v, g, rates, {}, !o.fit_bones);
+    adam.step(v, g, rates, {}, !free_bones);
     if (o.progress) o.progress(it + 1, o.iterations);
   }
   r.stages.back().finish();
@@ -68,6 +69,13 @@ Eigen::Matrix3d frame_of(const Vector3d& up, const Vector3d& side) {
 }
 
 }  // namespace
+
+Skeleton body_with_height(const Skeleton& body, double height) {
+  std::vector<double> l = body.bone_lengths();
+  const double scale = height / body.rest_height();
+  for (double& x : l) x *= scale;
+  return body.with_bone_lengths(l);
+}
 
 std::vector<double> pelvis_only_mask(int T) {
   std::vector<double> m(size_t(T) * kCanonicalJoints, 0.0);

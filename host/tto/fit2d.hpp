@@ -32,6 +32,9 @@ struct Fit2dOptions {
   // The rest directions of the pelvis's and spine3's children fitted to the initial estimate
   // (fit_rest_directions), with the bones; off with fit_bones.
   bool fit_rest = true;
+  // Fixed bone lengths (22; --height or --bones): the scale a start from the keypoints alone cannot
+  // see. Set, they are held and replace the ones measured from the start.
+  std::vector<double> bones;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
@@ -44,6 +47,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
 // median-filtered over time, the pelvis back-projected at that depth, and the rest body turned so
 // its up (pelvis to neck) and left-right (hips) directions match the image's. T x 22 joints.
 std::vector<Eigen::Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int frames);
+
+// The body scaled uniformly to a rest height (Skeleton::rest_height): what fit2d --height uses.
+Skeleton body_with_height(const Skeleton& body, double height);
 
 // The mask for a start from joints_from_keypoints: pull the pelvis only (its depth), not the pose.
 std::vector<double> pelvis_only_mask(int frames);

@@ -1,6 +1,7 @@
 // Skeleton queries and the canonical SMPL-22 body (DESIGN §3).
 #include "kernels/skeleton/skeleton.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -30,6 +31,17 @@ std::vector<double> Skeleton::bone_lengths() const {
   std::vector<double> l(size());
   for (int j = 0; j < size(); ++j) l[j] = offsets[j].norm();
   return l;
+}
+
+double Skeleton::rest_height() const {
+  std::vector<Eigen::Vector3d> p(size_t(size()), Eigen::Vector3d::Zero());
+  double lo = 0, hi = 0;
+  for (int j = 1; j < size(); ++j) {
+    p[size_t(j)] = p[size_t(parents[j])] + offsets[j];
+    lo = std::min(lo, p[size_t(j)].y());
+    hi = std::max(hi, p[size_t(j)].y());
+  }
+  return hi - lo;
 }
 
 Skeleton Skeleton::with_bone_lengths(const std::vector<double>& lengths) const {

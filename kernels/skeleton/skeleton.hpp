@@ -18,6 +18,9 @@ struct Skeleton {
   std::vector<std::vector<int>> children() const;
   bool is_ancestor(int ancestor, int joint) const;  // strict ancestor
   std::vector<double> bone_lengths() const;
+  // The rest pose's vertical span (max minus min Y over its joints): head joint to the lowest foot
+  // joint for the canonical T-pose, which is what fit2d --height sets.
+  double rest_height() const;
   // Same topology and rest directions, bones rescaled to the given lengths.
   Skeleton with_bone_lengths(const std::vector<double>& lengths) const;
   bool same_topology(const Skeleton& other) const;

@@ -19,6 +19,8 @@
 #include "host/motion/motion.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/motion/synthetic.hpp"
+#include "host/fields/model.hpp"
+#include "host/tto/fit2d.hpp"
 #include "cli_support.hpp"
 #include "test_support.hpp"
 
@@ -472,6 +474,47 @@ TEST(Cli, Fit2dImprovesAJitteryInitialisation) {
   expect_input_error("fit2d --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "bad.json").string() + " --init " +
                          (dir / "init.npy").string() + " --out " + (dir / "y.npy").string(),
                      dir / "y.npy");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, Fit2dTakesTheBodysScaleFromHeightOrBones) {
+  // A person 15 % taller than the model's body, seen by keypoints alone: the scale is invisible in
+  // 2-D, so without --height the fit keeps the model's body; with it (or --bones) the body matches.
+  const fs::path dir = test::scratch("cli_fit2d_scale");
+  Motion m = synthetic_walk(60);
+  const double tall = 1.15 * load_model(NRMF_SOURCE_DIR "/models/nrmf.h5").skeleton.rest_height();
+  m.skeleton = tto::body_with_height(m.skeleton, tall);
+  bvh::write(to_bvh(m), (dir / "tall.bvh").string());
+  const auto P = m.joint_positions();
+  std::ofstream(dir / "cam.json")
+      << R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1000,"height":1000,"R":[[1,0,0],[0,-1,0],[0,0,-1]],"t":[0,1,6]})";
+  const Camera cam = read_camera((dir / "cam.json").string());
+  npy::Array kp{{60, 22, 3}, {}};
+  for (const auto& X : P) {
+    const Eigen::Vector2d uv = cam.project(X);
+    kp.data.insert(kp.data.end(), {uv.x(), uv.y(), 1.0});
+  }
+  npy::write(kp, (dir / "kp.npy").string());
+  const std::string base = "fit2d --backend cpu --keypoints " + (dir / "kp.npy").string() + " --camera " + (dir / "cam.json").string();
+  auto fit = [&](const std::string& extra, const std::string& name) {
+    const Result r = run(base + extra + " --out " + (dir / (name + ".npy")).string() + " --bvh " + (dir / (name + ".bvh")).string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    const npy::Array a = npy::read((dir / (name + ".npy")).string());
+    double s = 0;
+    for (size_t k = 0; k < P.size(); ++k) s += (Eigen::Vector3d(a.data[3 * k], a.data[3 * k + 1], a.data[3 * k + 2]) - P[k]).norm();
+    return std::make_pair(s / double(P.size()), import_file((dir / (name + ".bvh")).string()).motion.skeleton.rest_height());
+  };
+  const auto [plain_err, plain_h] = fit("", "plain");
+  const auto [height_err, height_h] = fit(" --height " + std::to_string(tall), "height");
+  const auto [bones_err, bones_h] = fit(" --bones " + (dir / "tall.bvh").string(), "bones");
+  EXPECT_NEAR(height_h, tall, 1e-3 * tall);
+  EXPECT_NEAR(bones_h, tall, 1e-3 * tall);
+  EXPECT_LT(plain_h, 0.9 * tall) << "without a scale the model's body stays";
+  EXPECT_LT(height_err, 0.7 * plain_err) << plain_err << " -> " << height_err;
+  EXPECT_LT(bones_err, 0.7 * plain_err) << plain_err << " -> " << bones_err;
+  EXPECT_EQ(run(base + " --height 1.5 --bones " + (dir / "tall.bvh").string() + " --out " + (dir / "z.npy").string()).code, 2);
+  EXPECT_EQ(run(base + " --height 9 --out " + (dir / "z.npy").string()).code, 2);
+  expect_input_error(base + " --bones " + (dir / "missing.bvh").string() + " --out " + (dir / "z.npy").string(), dir / "z.npy");
   fs::remove_all(dir);
 }
 
