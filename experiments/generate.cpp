@@ -8,6 +8,8 @@
 // value. Foot skating is not measured: the generator holds the root in place.
 // Usage: build/generate_experiment [COUNT] [DATA_DIR] [RESULTS_DIR]
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -51,6 +53,30 @@ double mean_acceleration(const std::vector<Eigen::VectorXd>& f, int T) {
     }
   return n ? s / n : 0;
 }
+
+// Issue 19's "looks human" measures on world joints: frames with a foot joint within 5 cm of the
+// floor y = 0, frames with the torso (pelvis to neck) within 30 degrees of upright, and the mean
+// horizontal root speed.
+struct Human {
+  double foot = 0, upright = 0, speed = 0;
+  long frames = 0, motions = 0;
+  void add(const Motion& m) {
+    const auto P = m.joint_positions();
+    for (int t = 0; t < m.frames; ++t) {
+      const Vector3d* p = &P[size_t(t) * J];
+      foot += std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}) <= 0.05;
+      const Vector3d torso = p[12] - p[0];
+      upright += torso.normalized().y() >= std::cos(30 * M_PI / 180);
+      const Vector3d step = t > 0 ? Vector3d(p[0] - P[size_t(t - 1) * J]) : Vector3d::Zero();
+      speed += Eigen::Vector2d(step.x(), step.z()).norm() * m.fps / std::max(1, m.frames - 1);
+    }
+    frames += m.frames;
+    ++motions;
+  }
+  double foot_share() const { return frames ? foot / frames : 0; }
+  double upright_share() const { return frames ? upright / frames : 0; }
+  double mean_speed() const { return motions ? speed / motions : 0; }
+};
 
 Eigen::MatrixXd sqrtm_psd(const Eigen::MatrixXd& A) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
@@ -113,20 +139,32 @@ int main(int argc, char** argv) {
     const auto trials = import_trials({data});
     std::vector<Eigen::VectorXd> val;
     std::vector<Eigen::VectorXd> val_windows;
+    Human data_human;
     for (const auto& t : trials) {
       if (!t.validation) continue;
       const auto f = features(t.imported.motion);
       val.insert(val.end(), f.begin(), f.end());
-      if (t.imported.motion.frames >= T) val_windows.insert(val_windows.end(), f.begin(), f.begin() + T);
+      if (t.imported.motion.frames >= T) {
+        val_windows.insert(val_windows.end(), f.begin(), f.begin() + T);
+        Motion first = t.imported.motion;
+        first.frames = T;
+        first.root.resize(T);
+        first.local.resize(size_t(T) * J);
+        data_human.add(first);
+      }
     }
     std::string md =
         "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(count) + " motions of " +
         std::to_string(T) +
         " frames per method; validation reference: every validation frame (FID) and the first 120 frames of "
-        "each validation trial (acceleration). Features: root-relative joint positions in the root frame.\n\n"
-        "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | seconds per motion |\n|---|---|---|---|---|---|\n";
-    char line[256];
-    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | |\n", mean_acceleration(val_windows, T));
+        "each validation trial (acceleration, floor, upright, root speed). Features: root-relative joint positions in the root "
+        "frame. On the floor: a foot joint (ankle or toe) within 5 cm of y = 0; upright: pelvis to neck within 30 degrees of +Y; "
+        "root speed: the mean horizontal speed of the pelvis.\n\n"
+        "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | on the floor (% frames) | upright (% frames) | "
+        "root speed (m/s) | seconds per motion |\n|---|---|---|---|---|---|---|---|---|\n";
+    char line[512];
+    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | %.1f | %.1f | %.2f | |\n", mean_acceleration(val_windows, T),
+                  100 * data_human.foot_share(), 100 * data_human.upright_share(), data_human.mean_speed());
     md += line;
     std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
     const char* names[] = {"NRMF (projected integrator)",
@@ -134,14 +172,17 @@ int main(int argc, char** argv) {
                            "integrator without projection",
                            "random walk",
                            "NRMF from a training state (`generate --from`)",
-                           "integrator without projection, from the same training states"};
+                           "integrator without projection, from the same training states",
+                           "NRMF without the standing constraints (root held, no upright torso, no supporting leg)"};
+    constexpr int kMethods = 7;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions;
     for (const auto& t : trials)
       if (!t.validation && t.imported.motion.frames >= 3) train_motions.push_back(&t.imported.motion);
-    double fids[6] = {};
-    for (int method = 0; method < 6; ++method) {
+    double fids[kMethods] = {}, accels[kMethods] = {};
+    Human humans[kMethods];
+    for (int method = 0; method < kMethods; ++method) {
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
@@ -149,7 +190,8 @@ int main(int argc, char** argv) {
       for (int k = 0; k < count; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
         tto::GenerateOptions go;
-        go.project = method <= 1 || method == 4;
+        go.project = method <= 1 || method == 4 || method == 6;
+        if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
         if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
         if (method >= 4) {
           std::mt19937_64 pick(9000 + k);
@@ -160,12 +202,15 @@ int main(int argc, char** argv) {
         seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const auto s = score_motion(model, fields, m);
         for (float v : s.pose) f_sum += v / s.pose.size();
+        humans[method].add(m);
         motions.push_back(features(m));
         all.insert(all.end(), motions.back().begin(), motions.back().end());
       }
       fids[method] = fid(all, val);
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.3f |\n", name, mean_acceleration(all, T), apd(motions, T),
-                    fids[method], f_sum / count, seconds / count);
+      accels[method] = mean_acceleration(all, T);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name, accels[method],
+                    apd(motions, T), fids[method], f_sum / count, 100 * humans[method].foot_share(), 100 * humans[method].upright_share(),
+                    humans[method].mean_speed(), seconds / count);
       md += line;
       std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fids[method],
                     f_sum / count, seconds / count);
@@ -177,6 +222,17 @@ int main(int argc, char** argv) {
                     "\nIssue 14 floor (FID below the unprojected rollout's): random starts %.3f vs %.3f (%s); training-state starts "
                     "%.3f vs %.3f (%s).\n",
                     fids[0], fids[2], fids[0] < fids[2] ? "met" : "missed", fids[4], fids[5], fids[4] < fids[5] ? "met" : "missed");
+      md += line;
+      // Issue 19's floors for what `nrmf generate` writes (random starts).
+      const Human& h = humans[0];
+      const double data_acc = mean_acceleration(val_windows, T), ratio = accels[0] / data_acc;
+      std::snprintf(line, sizeof line,
+                    "\nIssue 19 floors (NRMF, random starts): a foot on the floor in %.1f %% of frames (floor 90 %%: %s); upright in "
+                    "%.1f %% (floor 95 %%: %s); root speed %.2f m/s (moving, floor 0.1 m/s: %s); mean joint acceleration %.2f m/s^2, "
+                    "%.0f %% of the data's %.2f (floor within 25 %%: %s).\n",
+                    100 * h.foot_share(), h.foot_share() >= 0.9 ? "met" : "missed", 100 * h.upright_share(),
+                    h.upright_share() >= 0.95 ? "met" : "missed", h.mean_speed(), h.mean_speed() >= 0.1 ? "met" : "missed", accels[0],
+                    100 * ratio, data_acc, std::abs(ratio - 1) <= 0.25 ? "met" : "missed");
       md += line;
     }
     fs::create_directories(out_dir);

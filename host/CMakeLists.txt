@@ -23,6 +23,7 @@ add_library(nrmf_host STATIC
   tto/inbetween.cpp
   tto/fit2d.cpp
   tto/generate.cpp
+  tto/grounding.cpp
   tto/smoothing.cpp
   tto/priors.cpp
   dataset/dataset.cpp

@@ -25,6 +25,10 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   if (!given) {
     theta.resize(J), omega.resize(J);
     for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(dir() * o.start_angle)));
+    // Around a standing pose with the arms down (the rest is a T-pose): the shoulders turned
+    // 70 degrees about the forward axis.
+    theta[16 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, -1.2)) * theta[16 - 1]);
+    theta[17 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, 1.2)) * theta[17 - 1]);
     for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
     ProjectionOptions start;
     start.max_iterations = 60;
@@ -33,6 +37,11 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   }
   IntegratorOptions io = o.integrator;
   io.project = o.project;
+  if (o.max_tilt > 0) keep_upright(model.skeleton, o.start_root_rotation, theta.data(), o.max_tilt);
+  io.after_step = [&](int, Quatd* next, Vector3d*) {
+    if (o.max_tilt > 0) keep_upright(model.skeleton, o.start_root_rotation, next, o.max_tilt);
+    if (o.min_leg > 0) keep_standing(model.skeleton, o.start_root_rotation, next, o.min_leg, o.stand_rate);
+  };
   const Rollout r = integrate(fields, theta.data(), omega.data(), nullptr, frames - 1, io);
   Motion m;
   m.skeleton = model.skeleton;
@@ -44,6 +53,7 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
     m.rotation(t, 0) = o.start_root_rotation;
     for (int j = 0; j < J; ++j) m.rotation(t, j + 1) = so3::canonical_hemisphere(r.theta[size_t(t) * J + j].normalized());
   }
+  if (o.ground) ground_on_floor(m, o.ground_options);
   return m;
 }
 

@@ -1,12 +1,14 @@
 // Generation (issue 5, DESIGN §1 tasks): motions rolled out by the RMF-Integrator from random
 // states. A start pose is random rotations projected onto the pose field's zero-level set, its
-// velocity a random small velocity projected onto the velocity field's; the root stays where it
-// starts (the fields model the 21 non-root joints only).
+// velocity a random small velocity projected onto the velocity field's. The fields model the 21
+// non-root joints only, so the rest comes from host/tto/grounding: the torso is kept near upright
+// during the rollout and the root follows the planted feet over a floor.
 #pragma once
 
 #include <cstdint>
 
 #include "host/fields/model.hpp"
+#include "host/tto/grounding.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 #include "host/motion/motion.hpp"
 
@@ -23,13 +25,20 @@ struct GenerateOptions {
   std::vector<Eigen::Vector3d> start_omega;
   Quatd start_root_rotation = Quatd::identity();
   Eigen::Vector3d start_root = Eigen::Vector3d(0, 0.95, 0);
+  // The fields model the 21 non-root joints only; what keeps a rollout standing (grounding.hpp).
+  double max_tilt = 0.35;   // rad (20 deg), the torso's largest lean from upright; <= 0: no limit
+  double min_leg = 0.85;    // the supporting leg reaches this share of its length below the pelvis; <= 0: no limit
+  double stand_rate = 0.2;  // per step, how far a folded supporting leg turns towards straight
+  bool ground = true;       // false: the root held at start_root, as the fields alone would leave it
+  GroundOptions ground_options;
   // The rollout's per-step pose projection moves alpha * f per iteration; the integrator's default
-  // (1) snaps each step back hard enough to make joint accelerations 2.6x the data's. Swept on
-  // the validation split (results/generate/): 1, 0.3, 0.25, 0.2 gave 11.3, 5.1, 4.5, 3.7 m/s^2
-  // against the data's 4.3, with FID 2.37, 2.28, 2.26, 2.25.
+  // (1) snaps each step back hard enough to make joint accelerations 3x the data's. Swept on the
+  // validation split (generate_experiment 32, with the standing constraints and the arms-down
+  // start): 0.25 and 0.15 gave 4.65 and 3.60 m/s^2 against the data's 3.87, FID 1.21 and 1.14.
+  // Damping the velocities (1 % or 2 % a step) instead froze the motion (1.9 and 1.1 m/s^2).
   IntegratorOptions integrator = [] {
     IntegratorOptions io;
-    io.projection.alpha = 0.25;
+    io.projection.alpha = 0.15;
     return io;
   }();
 };

@@ -41,6 +41,7 @@ Rollout integrate(const FieldSet& fields, const Quatd* theta0, const Vector3d* o
     if (acc_proposal) std::copy_n(acc_proposal + size_t(t) * J, J, a.begin());
     const StepResult s = integrator_step(fields, &r.theta[size_t(t) * J], &r.omega[size_t(t) * J], a.data(), 1, po,
                                          &r.theta[size_t(t + 1) * J], &r.omega[size_t(t + 1) * J])[0];
+    if (o.after_step) o.after_step(t, &r.theta[size_t(t + 1) * J], &r.omega[size_t(t + 1) * J]);
     r.acc.insert(r.acc.end(), a.begin(), a.end());
     r.f_pose.push_back(float(s.pose.f_final));
     r.f_velocity.push_back(float(s.velocity.f_final));

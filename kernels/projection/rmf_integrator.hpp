@@ -5,6 +5,7 @@
 // re-integration of DESIGN §2.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "kernels/projection/field_set.hpp"
@@ -19,6 +20,9 @@ struct IntegratorOptions {
     p.max_iterations = 3;  // a few iterations per step keep the rollout on the set
     return p;
   }();
+  // Called after each step of a rollout with the next state (21 rotations, 21 velocities), which
+  // it may change: a constraint the fields do not model (generation keeps the torso upright).
+  std::function<void(int step, Quatd* theta_next, Eigen::Vector3d* omega_next)> after_step;
 };
 
 // Per state of a batched step: the three projections it made.

@@ -16,6 +16,8 @@
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
 #include "host/tto/energies.hpp"
+#include "host/tto/generate.hpp"
+#include "host/tto/grounding.hpp"
 #include "host/tto/inbetween.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/smoothing.hpp"
@@ -541,4 +543,72 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   EXPECT_NE(full, only_vel);
   EXPECT_NE(only_vel, p);
   EXPECT_NE(p, nn);
+}
+
+namespace {
+
+double tilt_deg(const Skeleton& s, const std::vector<Quatd>& theta) {
+  const Vector3d d = torso_direction(s, Quatd::identity(), theta.data()).normalized();
+  return std::acos(std::clamp(d.y(), -1.0, 1.0)) * 180 / M_PI;
+}
+
+}  // namespace
+
+TEST(Grounding, KeepUprightBringsABentSpineBackWithinTheLimit) {
+  const Skeleton& s = canonical_body();
+  std::vector<Quatd> theta(kModelledJoints, Quatd::identity());
+  EXPECT_LT(tilt_deg(s, theta), 1.0) << "the rest torso is upright";
+  // Bent forward 35 degrees at each of spine1, spine2, spine3 (about the side axis).
+  for (int j : {3, 6, 9}) theta[size_t(j - 1)] = so3::exp_quat(Vector3d(35 * M_PI / 180, 0, 0));
+  const double before = tilt_deg(s, theta);
+  EXPECT_GT(before, 50.0);
+  EXPECT_NEAR(keep_upright(s, Quatd::identity(), theta.data(), 20 * M_PI / 180) * 180 / M_PI, before, 1e-6);
+  const double after = tilt_deg(s, theta);
+  EXPECT_LT(after, before - 0.5 * (before - 20)) << "one call removes most of the excess";
+  for (int k = 0; k < 10; ++k) keep_upright(s, Quatd::identity(), theta.data(), 20 * M_PI / 180);
+  EXPECT_LT(tilt_deg(s, theta), 20.5);
+  EXPECT_GT(tilt_deg(s, theta), 19.0) << "a lean under the limit is kept, not straightened";
+  for (int j = 0; j < kModelledJoints; ++j) {
+    if (j != 2 && j != 5 && j != 8) {
+      EXPECT_TRUE(theta[size_t(j)].dot(Quatd::identity()) > 1 - 1e-12) << "only the spine turns";
+    }
+  }
+}
+
+TEST(Grounding, KeepStandingStraightensTheLongerLegOnly) {
+  const Skeleton& s = canonical_body();
+  std::vector<Quatd> theta(kModelledJoints, Quatd::identity());
+  // Both legs folded: hips flexed 80 degrees, knees 100 (left) and 120 (right).
+  theta[0] = theta[1] = so3::exp_quat(Vector3d(-80 * M_PI / 180, 0, 0));
+  theta[3] = so3::exp_quat(Vector3d(100 * M_PI / 180, 0, 0));
+  theta[4] = so3::exp_quat(Vector3d(120 * M_PI / 180, 0, 0));
+  const Quatd right_hip = theta[1], right_knee = theta[4];
+  const double first = keep_standing(s, Quatd::identity(), theta.data(), 0.85, 0.2);
+  EXPECT_LT(first, 0.85);
+  double ratio = first;
+  for (int k = 0; k < 40 && ratio < 0.85; ++k) ratio = keep_standing(s, Quatd::identity(), theta.data(), 0.85, 0.2);
+  EXPECT_GE(ratio, 0.85);
+  EXPECT_GT(keep_standing(s, Quatd::identity(), theta.data(), 0.85, 0.2), 0.85);
+  EXPECT_TRUE(theta[1].dot(right_hip) > 1 - 1e-12 && theta[4].dot(right_knee) > 1 - 1e-12) << "the more folded leg is left free";
+}
+
+TEST(Grounding, TheRootFollowsThePlantedFeet) {
+  // A real walk (the demo's CMU clip) whose root was held in place gets back a path like its own,
+  // and its lowest foot joint rests at the foot height.
+  const Motion walk = import_file(NRMF_SOURCE_DIR "/examples/motion/cmu_07_07.bvh").motion;
+  Motion held = walk;
+  held.root.assign(size_t(held.frames), Vector3d(0.5, 0.9, -1.0));
+  GroundOptions o;
+  o.smooth_sigma = 0;
+  ground_on_floor(held, o);
+  EXPECT_NEAR(held.root[0].x(), 0.5, 1e-12);
+  EXPECT_NEAR(held.root[0].z(), -1.0, 1e-12);
+  const Vector3d moved = held.root.back() - held.root.front(), truth = walk.root.back() - walk.root.front();
+  EXPECT_GT(truth.norm(), 0.5) << "the synthetic walk walks";
+  EXPECT_LT((moved - truth).norm(), 0.3 * truth.norm()) << moved.transpose() << " vs " << truth.transpose();
+  const auto P = held.joint_positions();
+  for (int t = 0; t < held.frames; ++t) {
+    const Vector3d* p = &P[size_t(t) * kCanonicalJoints];
+    EXPECT_NEAR(std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}), o.foot_height, 1e-9) << t;
+  }
 }
