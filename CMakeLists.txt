@@ -22,6 +22,10 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(faiss REQUIRED)
 find_package(ZLIB REQUIRED)
+# libzip through pkg-config: Debian 12's libzip-config.cmake names /usr/bin/zipcmp, which
+# libzip-dev does not install, so find_package(libzip) fails on a machine without the zip tools.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 
 # Every program lands in build/ (build/nrmf, build/test_*, build/bench_*, build/<experiment>).

@@ -12,6 +12,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(ZLIB REQUIRED)
+# libzip through pkg-config: Debian 12's libzip-config.cmake names /usr/bin/zipcmp, which
+# libzip-dev does not install, so find_package(libzip) fails on a machine without the zip tools.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 
 set(src ${CMAKE_SOURCE_DIR}/..)
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
@@ -24,7 +28,7 @@ add_library(nrmf_readers STATIC
   ${src}/kernels/skeleton/skeleton.cpp ${src}/kernels/skeleton/forward_kinematics.cpp ${src}/kernels/mlp/field_net.cpp)
 target_include_directories(nrmf_readers PUBLIC ${src})
 target_compile_options(nrmf_readers PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link -g -O1)
-target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP)
 target_link_options(nrmf_readers PUBLIC ${sanitizers})
 
 foreach(t bvh npy camera model amass)

@@ -39,7 +39,7 @@ add_library(nrmf_host STATIC
   report/demo_page.cpp
 )
 target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss ZLIB::ZLIB)
+target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss ZLIB::ZLIB PkgConfig::LIBZIP)
 target_compile_definitions(nrmf_host PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_executable(nrmf

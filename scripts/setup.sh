@@ -11,6 +11,7 @@ PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-tools vulkan-validationlayers
   glslang-tools spirv-tools
   libfaiss-dev libopenblas-dev
+  libzip-dev
 )
 if [ "${1:-}" != "--no-install" ]; then
   SUDO=""

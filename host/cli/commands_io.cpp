@@ -9,6 +9,7 @@
 #include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
 #include "host/dataset/dataset.hpp"
+#include "host/cli/task_io.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 
@@ -17,7 +18,7 @@ namespace nrmf::cli {
 namespace {
 
 struct ConvertArgs {
-  std::string in, out, joints, skeleton;
+  std::string in, out, joints, npz, skeleton;
   bool force = false;
 };
 
@@ -25,14 +26,17 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output("--out", a.out, ".bvh");
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
+  if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
   const Imported im = import_file(a.in, false, a.skeleton);
   const auto t1 = std::chrono::steady_clock::now();
   // Both outputs are formatted before either is written, so an error leaves neither behind.
   const std::string bvh_bytes = bvh::format(to_bvh(im.motion));
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(im.motion));
+  const std::string npz_bytes = a.npz.empty() ? "" : amass_npz_bytes(im.motion);
   io::write_file_atomic(a.out, bvh_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  if (!a.npz.empty()) io::write_file_atomic(a.npz, npz_bytes);
   const auto t2 = std::chrono::steady_clock::now();
 
   const ImportReport& r = im.report;
@@ -86,16 +90,19 @@ void register_convert(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy (a folder in batch runs)");
+  c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_convert(*a, o);
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
+    if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("convert", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
                 ConvertArgs b = *a;
                 b.in = in, b.out = out;
                 if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+                if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
                 run_convert(b, each);
               });
   });

@@ -24,7 +24,7 @@ namespace nrmf::cli {
 namespace {
 
 struct DenoiseArgs {
-  std::string in, out, bvh, report, visibility;
+  std::string in, out, bvh, npz, report, visibility;
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
@@ -33,6 +33,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output("--out", a.out, ".npy");
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
+  if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   std::vector<Eigen::Vector3d> y;
@@ -51,7 +52,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
-  write_fit(r, a.out, a.bvh);
+  write_fit(r, a.out, a.bvh, a.npz);
   if (!a.report.empty()) {
     std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
     for (size_t i = 0; i < shown.size(); ++i)
@@ -75,7 +76,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 }
 
 struct InbetweenArgs {
-  std::string in, gap, out, joints, report, method = "nrmf";
+  std::string in, gap, out, joints, npz, report, method = "nrmf";
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
@@ -84,6 +85,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output("--out", a.out, ".bvh");
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
+  if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   int start = 0, end = 0;
   char extra = 0;
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
@@ -114,8 +116,10 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const auto t2 = std::chrono::steady_clock::now();
   const std::string bvh_bytes = bvh::format(to_bvh(out));
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
+  const std::string npz_bytes = a.npz.empty() ? "" : amass_npz_bytes(out);
   io::write_file_atomic(a.out, bvh_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
+  if (!a.npz.empty()) io::write_file_atomic(a.npz, npz_bytes);
   if (!a.report.empty())
     write_task_report(a.report, "inbetween",
                       {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
@@ -135,13 +139,14 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 
 struct GenerateArgs {
   int frames = 120, count = 1;
-  std::string out, bvh_prefix, from;
+  std::string out, bvh_prefix, npz, from;
 };
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output("--out", a.out, ".npy");
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
+  if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
   const auto t0 = std::chrono::steady_clock::now();
   Motion from;
@@ -169,13 +174,19 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   io::write_file_atomic(a.out, npy::format(out));
   if (!a.bvh_prefix.empty())
     for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
+  // One archive per motion: OUT.npz for one, OUT0.npz, OUT1.npz, ... for several.
+  if (!a.npz.empty())
+    for (int k = 0; k < a.count; ++k) {
+      const std::string stem = a.npz.substr(0, a.npz.size() - 4);
+      io::write_file_atomic(a.count == 1 ? a.npz : stem + std::to_string(k) + ".npz", amass_npz_bytes(motions[size_t(k)]));
+    }
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
   write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, report, bones;
+  std::string keypoints, camera, init, out, bvh, npz, report, bones;
   double height = 0;
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
@@ -185,6 +196,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   apply_common_options(o);
   require_output("--out", a.out, ".npy");
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
+  if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
@@ -226,7 +238,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean.data, init, T, opt);
   progress.finish();
-  write_fit(r, a.out, a.bvh);
+  write_fit(r, a.out, a.bvh, a.npz);
   if (!a.report.empty())
     write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
@@ -265,6 +277,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--bones", a->bones, "Take the bone lengths from this body: a BVH nrmf reads, or a model .h5 (fixes the body's scale)")->excludes(height);
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
@@ -272,6 +285,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     if (!is_batch_input(a->keypoints)) return run_fit2d(*a, o);
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     // Per keypoint file X.npy: --init and --camera may be folders holding X.npy and X.json.
     run_batch("fit2d", a->keypoints, a->out, {".npy"}, ".npy", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
@@ -281,6 +295,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
                 if (std::filesystem::is_directory(a->init)) b.init = a->init + "/" + s + ".npy";
                 if (std::filesystem::is_directory(a->camera)) b.camera = a->camera + "/" + s + ".json";
                 if (!a->bvh.empty()) b.bvh = a->bvh + "/" + s + ".bvh";
+                if (!a->npz.empty()) b.npz = a->npz + "/" + s + ".npz";
                 if (!a->report.empty()) b.report = a->report + "/" + s;
                 run_fit2d(b, each);
               });
@@ -294,6 +309,7 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   c->add_option("--count", a->count, "Number of motions")->capture_default_str()->check(CLI::Range(1, 10000000));
   c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
+  c->add_option("--npz", a->npz, "Also write AMASS-style .npz (SMPL axis-angles): OUT.npz, or OUT0.npz, OUT1.npz, ... for several");
   c->add_option("--from", a->from,
                 "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "
                 "k (F-2)/K, root held there");
@@ -308,6 +324,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--gap", a->gap, "START:END, the unknown frames (30 fps frame indices)")->required();
   c->add_option("--out", a->out, "Canonical BVH with the gap filled")->required();
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
+  c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
@@ -318,11 +335,13 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_inbetween(*a, o);
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
+    if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
                 InbetweenArgs b = *a;
                 b.in = in, b.out = out;
                 if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
+                if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
                 if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
                 run_inbetween(b, each);
               });
@@ -336,6 +355,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
       ->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
+  c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
   c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
@@ -345,11 +365,13 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
     if (!is_batch_input(a->in)) return run_denoise(*a, o);
     if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
+    if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
                 DenoiseArgs b = *a;
                 b.in = in, b.out = out;
                 if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
+                if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
                 if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
                 run_denoise(b, each);
               });

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "host/import/amass.hpp"
+#include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "kernels/error.hpp"
@@ -36,11 +38,15 @@ bool all_converged(const std::vector<tto::StageReport>& stages) {
   return std::all_of(stages.begin(), stages.end(), [](const auto& s) { return s.converged; });
 }
 
-void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std::string& bvh_path) {
+std::string amass_npz_bytes(const Motion& m) { return npz::format(amass_members(m), true); }
+
+void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std::string& bvh_path, const std::string& npz_path) {
   const std::string npy_bytes = npy::format(positions_array(r.joints, r.motion.frames));
   const std::string bvh_bytes = bvh_path.empty() ? "" : bvh::format(to_bvh(r.motion));
+  const std::string npz_bytes = npz_path.empty() ? "" : amass_npz_bytes(r.motion);
   io::write_file_atomic(npy_path, npy_bytes);
   if (!bvh_path.empty()) io::write_file_atomic(bvh_path, bvh_bytes);
+  if (!npz_path.empty()) io::write_file_atomic(npz_path, npz_bytes);
 }
 
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) {

@@ -86,6 +86,36 @@ AmassBody read_amass_body(const std::string& path) {
   return amass_body_of(import_file(path).motion.skeleton);
 }
 
+npz::Members amass_members(const Motion& m, const std::string& gender, const std::vector<double>& betas) {
+  if (m.joints() != kCanonicalJoints) throw Error("AMASS export needs a motion on the canonical 22-joint body");
+  const Eigen::Matrix3d& C = z_up_to_y_up();
+  const Quatd Cq_inv = so3::quat_from_matrix(Eigen::Matrix3d(C.transpose()));
+  // SMPL places the pelvis at J_0 + trans; J_0 is the pelvis rest joint amass_body_of gives this
+  // body, and the pelvis is where forward kinematics puts joint 0.
+  const Vector3d J0 = m.skeleton.offsets[0];
+  const std::vector<Vector3d> P = m.joint_positions();
+  const long T = m.frames;
+  npy::Array poses{{T, 3 * kCanonicalJoints}, {}}, root_orient{{T, 3}, {}}, pose_body{{T, 3 * kModelledJoints}, {}}, trans{{T, 3}, {}};
+  for (int t = 0; t < m.frames; ++t) {
+    for (int j = 0; j < kCanonicalJoints; ++j) {
+      const Vector3d a = so3::log_quat(j == 0 ? Quatd(Cq_inv * m.rotation(t, 0)) : m.rotation(t, j));
+      std::vector<double>& split = j == 0 ? root_orient.data : pose_body.data;
+      poses.data.insert(poses.data.end(), {a.x(), a.y(), a.z()});
+      split.insert(split.end(), {a.x(), a.y(), a.z()});
+    }
+    const Vector3d tr = C.transpose() * P[size_t(t) * kCanonicalJoints] - J0;
+    trans.data.insert(trans.data.end(), {tr.x(), tr.y(), tr.z()});
+  }
+  npz::Members f = {{"poses", npy::format(poses, true)},
+                    {"root_orient", npy::format(root_orient, true)},
+                    {"pose_body", npy::format(pose_body, true)},
+                    {"trans", npy::format(trans, true)},
+                    {"mocap_frame_rate", npy::format(npy::Array{{}, {m.fps}}, true)},
+                    {"gender", npy::format_text(gender)}};
+  if (!betas.empty()) f["betas"] = npy::format(npy::Array{{long(betas.size())}, betas}, true);
+  return f;
+}
+
 Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::string& source, AmassSource* info) {
   const npy::Array poses = member(f, "poses", source), trans = member(f, "trans", source);
   if (poses.shape.size() != 2 || poses.shape[1] < 3 * kCanonicalJoints || poses.shape[1] % 3)

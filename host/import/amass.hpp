@@ -37,6 +37,12 @@ struct AmassSource {
   int frames = 0;
 };
 
+// The inverse of amass_motion on the canonical body: an AMASS-style archive (float64 members
+// root_orient (T,3) and pose_body (T,63) as axis-angles in SMPL order, poses (T,66) = both, trans
+// (T,3) in AMASS's Z-up world, mocap_frame_rate, gender; betas when given) that SMPL pipelines
+// read and `nrmf convert --skeleton` reads back to the same motion.
+npz::Members amass_members(const Motion& m, const std::string& gender = "neutral", const std::vector<double>& betas = {});
+
 Motion amass_motion(const npz::Members& file, const AmassBody& body, const std::string& source, AmassSource* info = nullptr);
 Motion import_amass(const std::string& path, const AmassBody& body);
 

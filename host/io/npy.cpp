@@ -1,6 +1,7 @@
 // NPY reader and writer: a strict header parser, so a garbage header fails with a clear reason.
 #include "host/io/npy.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -134,14 +135,10 @@ Array parse(const std::string& b, const std::string& source) {
 
 Array read(const std::string& path) { return parse(io::read_file(path), path); }
 
-std::string format(const Array& a, bool float64) {
-  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
-  require_finite(a, "refusing to write an output");
-  std::string shape = "(";
-  for (size_t i = 0; i < a.shape.size(); ++i)
-    shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
-  shape += ")";
-  std::string header = std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }";
+namespace {
+
+std::string npy_header(const std::string& dict) {
+  std::string header = dict;
   // Pad with spaces so the data starts on a 64-byte boundary, newline last (format 1.0).
   const size_t total = 10 + header.size() + 1;
   header += std::string((64 - total % 64) % 64, ' ') + "\n";
@@ -151,7 +148,26 @@ std::string format(const Array& a, bool float64) {
   out += char(0);
   out += char(header.size() & 0xff);
   out += char(header.size() >> 8);
-  out += header;
+  return out + header;
+}
+
+}  // namespace
+
+std::string format_text(const std::string& ascii) {
+  std::string out = npy_header("{'descr': '<U" + std::to_string(std::max<size_t>(1, ascii.size())) + "', 'fortran_order': False, 'shape': (), }");
+  for (char c : ascii) out += std::string{c, '\0', '\0', '\0'};  // UTF-32LE of ASCII
+  if (ascii.empty()) out += std::string(4, '\0');
+  return out;
+}
+
+std::string format(const Array& a, bool float64) {
+  // A NaN that reached an output is a bug or a diverged optimisation: say where, write nothing.
+  require_finite(a, "refusing to write an output");
+  std::string shape = "(";
+  for (size_t i = 0; i < a.shape.size(); ++i)
+    shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
+  shape += ")";
+  std::string out = npy_header(std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }");
   const size_t n = a.data.size();
   const size_t w = float64 ? 8 : 4;
   const size_t off = out.size();

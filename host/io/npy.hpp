@@ -16,6 +16,8 @@ struct Array {
 Array read(const std::string& path);
 Array parse(const std::string& bytes, const std::string& source);
 std::string format(const Array& a, bool float64 = false);
+// A 0-d unicode string array (dtype '<Un'), as AMASS stores `gender`.
+std::string format_text(const std::string& ascii);
 void write(const Array& a, const std::string& path, bool float64 = false);  // atomic
 
 // Shape check helper: throws "SOURCE: expected shape (a,b,c), found (...)"; -1 matches any size.

@@ -1,12 +1,11 @@
-// .npz reader and writer over the ZIP format (PKWARE APPNOTE 6.3: local headers, central directory,
-// end-of-central-directory record); inflation and CRC-32 by zlib.
+// .npz reader and writer over libzip (issue 19): sizes, member count and compression methods are
+// checked from the central directory before anything is inflated; libzip verifies each CRC.
 #include "host/io/npz.hpp"
 
-#include <zlib.h>
+#include <zip.h>
 
 #include <cstdint>
-#include <cstring>
-#include <vector>
+#include <memory>
 
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -17,83 +16,96 @@ namespace {
 
 [[noreturn]] void bad(const std::string& source, const std::string& why) { throw Error(source + ": not a readable .npz archive: " + why); }
 
-uint32_t u16(const std::string& b, size_t at) { return uint32_t(uint8_t(b[at])) | uint32_t(uint8_t(b[at + 1])) << 8; }
-uint32_t u32(const std::string& b, size_t at) { return u16(b, at) | u16(b, at + 2) << 16; }
+constexpr zip_int64_t kMaxMembers = 4096;
+constexpr zip_uint64_t kMaxBytes = zip_uint64_t(1) << 30;  // per archive, inflated
 
-void put16(std::string& b, uint32_t v) {
-  b += char(v & 0xff);
-  b += char((v >> 8) & 0xff);
+struct ArchiveCloser {
+  void operator()(zip_t* z) const { zip_discard(z); }
+};
+struct FileCloser {
+  void operator()(zip_file_t* f) const { zip_fclose(f); }
+};
+using Archive = std::unique_ptr<zip_t, ArchiveCloser>;
+
+std::string error_text(int code) {
+  zip_error_t e;
+  zip_error_init_with_code(&e, code);
+  std::string s = zip_error_strerror(&e);
+  zip_error_fini(&e);
+  return s;
 }
-void put32(std::string& b, uint32_t v) {
-  put16(b, v & 0xffff);
-  put16(b, v >> 16);
-}
 
-constexpr uint32_t kLocal = 0x04034b50, kCentral = 0x02014b50, kEnd = 0x06054b50;
-constexpr size_t kMaxMembers = 4096;
-constexpr size_t kMaxBytes = size_t(1) << 30;  // per archive, inflated
-
-std::string inflate_raw(const char* data, size_t n, size_t expected, const std::string& source, const std::string& name) {
-  std::string out(expected, '\0');
-  z_stream z{};
-  if (inflateInit2(&z, -MAX_WBITS) != Z_OK) bad(source, "zlib cannot start");
-  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data));
-  z.avail_in = uInt(n);
-  z.next_out = reinterpret_cast<Bytef*>(out.data());
-  z.avail_out = uInt(expected);
-  const int rc = inflate(&z, Z_FINISH);
-  const size_t produced = z.total_out;
-  inflateEnd(&z);
-  if (rc != Z_STREAM_END || produced != expected) bad(source, "member '" + name + "' does not inflate to its declared size");
-  return out;
+// What a libzip error on opening means to a user; "end-of-central-directory" names what a
+// truncated download lacks.
+std::string open_error(int code) {
+  switch (code) {
+    case ZIP_ER_NOZIP:
+      return "no end-of-central-directory record (not a ZIP file, or truncated)";
+    case ZIP_ER_INCONS:
+      return "damaged central directory";
+    default:
+      return "libzip: " + error_text(code);
+  }
 }
 
 }  // namespace
 
-Members parse(const std::string& b, const std::string& source) {
-  if (b.size() < 22) bad(source, "too short for a ZIP file");
-  // The end record is the last 22 bytes plus an archive comment of at most 64 KiB.
-  size_t end = std::string::npos;
-  for (size_t p = b.size() - 22 + 1; p-- > 0 && b.size() - p <= 22 + 65535;)
-    if (u32(b, p) == kEnd) {
-      end = p;
-      break;
-    }
-  if (end == std::string::npos) bad(source, "no end-of-central-directory record");
-  const size_t count = u16(b, end + 10), cd_size = u32(b, end + 12), cd_offset = u32(b, end + 16);
-  if (count == 0xffff || cd_offset == 0xffffffff) bad(source, "ZIP64 archives are not supported");
+Members parse(const std::string& bytes, const std::string& source) {
+  zip_error_t err;
+  zip_error_init(&err);
+  // The buffer source reads `bytes` in place (freep 0); the archive does not outlive this call.
+  zip_source_t* src = zip_source_buffer_create(bytes.data(), bytes.size(), 0, &err);
+  if (!src) bad(source, "libzip: " + std::string(zip_error_strerror(&err)));
+  Archive z(zip_open_from_source(src, ZIP_RDONLY, &err));
+  if (!z) {
+    const int code = zip_error_code_zip(&err);
+    zip_source_free(src);
+    zip_error_fini(&err);
+    bad(source, open_error(code));
+  }
+  zip_error_fini(&err);
+  const zip_int64_t count = zip_get_num_entries(z.get(), 0);
   if (count > kMaxMembers) bad(source, "more than 4096 members");
-  if (cd_offset > end || cd_size > end - cd_offset) bad(source, "central directory lies outside the file");
   Members out;
-  size_t p = cd_offset, total = 0;
-  for (size_t i = 0; i < count; ++i) {
-    if (p + 46 > end || u32(b, p) != kCentral) bad(source, "damaged central directory");
-    const uint32_t method = u16(b, p + 10), crc = u32(b, p + 16);
-    const size_t csize = u32(b, p + 20), usize = u32(b, p + 24);
-    const size_t nlen = u16(b, p + 28), xlen = u16(b, p + 30), clen = u16(b, p + 32);
-    const size_t local = u32(b, p + 42);
-    if (p + 46 + nlen > end) bad(source, "damaged central directory");
-    std::string name = b.substr(p + 46, nlen);
-    p += 46 + nlen + xlen + clen;
-    if (csize == 0xffffffff || usize == 0xffffffff || local == 0xffffffff) bad(source, "ZIP64 members are not supported");
-    if (local + 30 > b.size() || u32(b, local) != kLocal) bad(source, "member '" + name + "' has no local header");
-    const size_t data = local + 30 + u16(b, local + 26) + u16(b, local + 28);
-    if (data > b.size() || csize > b.size() - data) bad(source, "member '" + name + "' is truncated");
+  zip_uint64_t total = 0;
+  for (zip_int64_t i = 0; i < count; ++i) {
+    zip_stat_t st;
+    zip_stat_init(&st);
+    if (zip_stat_index(z.get(), zip_uint64_t(i), 0, &st) != 0 || !(st.valid & ZIP_STAT_NAME) || !(st.valid & ZIP_STAT_SIZE) ||
+        !(st.valid & ZIP_STAT_COMP_SIZE) || !(st.valid & ZIP_STAT_COMP_METHOD))
+      bad(source, "damaged central directory");
+    std::string name = st.name;
+    if (st.comp_method != ZIP_CM_STORE && st.comp_method != ZIP_CM_DEFLATE)
+      bad(source, "member '" + name + "' uses compression method " + std::to_string(st.comp_method) + " (only stored or deflate)");
     // Deflate expands at most about 1032:1: a larger claim is a bomb, refused before allocating.
-    total += usize;
-    if (total > kMaxBytes || (method == 8 && usize > csize * 1100 + 1024) || (method == 0 && usize != csize))
+    total += st.size;
+    if (total > kMaxBytes || (st.comp_method == ZIP_CM_DEFLATE && st.size > st.comp_size * 1100 + 1024) ||
+        (st.comp_method == ZIP_CM_STORE && st.size != st.comp_size))
       bad(source, "member '" + name + "' declares an implausible size");
-    std::string bytes;
-    if (method == 0)
-      bytes = b.substr(data, csize);
-    else if (method == 8)
-      bytes = inflate_raw(b.data() + data, csize, usize, source, name);
-    else
-      bad(source, "member '" + name + "' uses compression method " + std::to_string(method) + " (only stored or deflate)");
-    if (uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), uInt(bytes.size()))) != crc)
-      bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
+    std::unique_ptr<zip_file_t, FileCloser> f(zip_fopen_index(z.get(), zip_uint64_t(i), 0));
+    if (!f) bad(source, "member '" + name + "' cannot be opened (libzip: " + std::string(zip_strerror(z.get())) + ")");
+    std::string data(size_t(st.size), '\0');
+    zip_uint64_t got = 0;
+    while (got < st.size) {
+      const zip_int64_t n = zip_fread(f.get(), data.data() + got, st.size - got);
+      if (n <= 0) {
+        if (n < 0 && zip_error_code_zip(zip_file_get_error(f.get())) == ZIP_ER_CRC)
+          bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
+        bad(source, "member '" + name + "' does not inflate to its declared size");
+      }
+      got += zip_uint64_t(n);
+    }
+    // libzip checks the CRC when the member's end is read: one more read reaches it.
+    char extra;
+    const zip_int64_t tail = zip_fread(f.get(), &extra, 1);
+    if (tail < 0) {
+      if (zip_error_code_zip(zip_file_get_error(f.get())) == ZIP_ER_CRC)
+        bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
+      bad(source, "member '" + name + "' does not inflate to its declared size");
+    }
+    if (tail > 0) bad(source, "member '" + name + "' does not inflate to its declared size");
     if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0) name.resize(name.size() - 4);
-    out[name] = std::move(bytes);
+    out[name] = std::move(data);
   }
   return out;
 }
@@ -101,60 +113,47 @@ Members parse(const std::string& b, const std::string& source) {
 Members read(const std::string& path) { return parse(io::read_file(path), path); }
 
 std::string format(const Members& members, bool compress) {
-  std::string out, central;
-  for (const auto& [key, bytes] : members) {
-    const std::string name = key + ".npy";
-    const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), uInt(bytes.size())));
-    std::string data = bytes;
-    if (compress) {
-      std::vector<Bytef> buf(compressBound(uLong(bytes.size())) + 64);
-      z_stream z{};
-      deflateInit2(&z, Z_BEST_SPEED, Z_DEFLATED, -MAX_WBITS, 8, Z_DEFAULT_STRATEGY);
-      z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
-      z.avail_in = uInt(bytes.size());
-      z.next_out = buf.data();
-      z.avail_out = uInt(buf.size());
-      deflate(&z, Z_FINISH);
-      data.assign(reinterpret_cast<const char*>(buf.data()), z.total_out);
-      deflateEnd(&z);
-    }
-    const uint32_t offset = uint32_t(out.size()), usize = uint32_t(bytes.size()), csize = uint32_t(data.size());
-    auto header = [&](std::string& h, bool is_central) {
-      put32(h, is_central ? kCentral : kLocal);
-      if (is_central) put16(h, 20);
-      put16(h, 20);
-      put16(h, 0);
-      put16(h, compress ? 8 : 0);
-      put16(h, 0);
-      put16(h, 0x21);
-      put32(h, crc);
-      put32(h, csize);
-      put32(h, usize);
-      put16(h, uint32_t(name.size()));
-      put16(h, 0);
-      if (is_central) {
-        put16(h, 0);
-        put16(h, 0);
-        put16(h, 0);
-        put32(h, 0);
-        put32(h, offset);
-      }
-      h += name;
-    };
-    header(out, false);
-    out += data;
-    header(central, true);
+  zip_error_t err;
+  zip_error_init(&err);
+  zip_source_t* buffer = zip_source_buffer_create(nullptr, 0, 0, &err);
+  if (!buffer) throw Error("npz: libzip: " + std::string(zip_error_strerror(&err)));
+  // The archive writes into `buffer`; keep it past zip_close to read the bytes back.
+  zip_source_keep(buffer);
+  zip_t* z = zip_open_from_source(buffer, ZIP_TRUNCATE, &err);
+  if (!z) {
+    zip_source_free(buffer);
+    throw Error("npz: libzip: " + std::string(zip_error_strerror(&err)));
   }
-  const uint32_t cd_offset = uint32_t(out.size());
-  out += central;
-  put32(out, kEnd);
-  put16(out, 0);
-  put16(out, 0);
-  put16(out, uint32_t(members.size()));
-  put16(out, uint32_t(members.size()));
-  put32(out, uint32_t(central.size()));
-  put32(out, cd_offset);
-  put16(out, 0);
+  zip_error_fini(&err);
+  auto fail = [&](const std::string& what) {
+    const std::string why = zip_strerror(z);
+    zip_discard(z);
+    zip_source_free(buffer);
+    throw Error("npz: " + what + " (libzip: " + why + ")");
+  };
+  for (const auto& [key, bytes] : members) {
+    zip_source_t* s = zip_source_buffer(z, bytes.data(), bytes.size(), 0);
+    if (!s) fail("cannot add '" + key + "'");
+    const zip_int64_t at = zip_file_add(z, (key + ".npy").c_str(), s, ZIP_FL_OVERWRITE | ZIP_FL_ENC_UTF_8);
+    if (at < 0) {
+      zip_source_free(s);
+      fail("cannot add '" + key + "'");
+    }
+    if (zip_set_file_compression(z, zip_uint64_t(at), compress ? ZIP_CM_DEFLATE : ZIP_CM_STORE, compress ? 1 : 0) != 0)
+      fail("cannot set the compression of '" + key + "'");
+  }
+  if (zip_close(z) != 0) fail("cannot write the archive");
+  std::string out;
+  zip_stat_t st;
+  zip_stat_init(&st);
+  if (zip_source_stat(buffer, &st) == 0 && zip_source_open(buffer) == 0) {
+    out.resize(size_t(st.size));
+    const zip_int64_t n = zip_source_read(buffer, out.data(), st.size);
+    zip_source_close(buffer);
+    if (n != zip_int64_t(st.size)) out.clear();
+  }
+  zip_source_free(buffer);
+  if (out.empty() && !members.empty()) throw Error("npz: libzip wrote no archive");
   return out;
 }
 

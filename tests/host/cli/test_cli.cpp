@@ -15,6 +15,7 @@
 #include "host/io/bvh.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
+#include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/motion_formats.hpp"
@@ -515,6 +516,26 @@ TEST(Cli, Fit2dTakesTheBodysScaleFromHeightOrBones) {
   EXPECT_EQ(run(base + " --height 1.5 --bones " + (dir / "tall.bvh").string() + " --out " + (dir / "z.npy").string()).code, 2);
   EXPECT_EQ(run(base + " --height 9 --out " + (dir / "z.npy").string()).code, 2);
   expect_input_error(base + " --bones " + (dir / "missing.bvh").string() + " --out " + (dir / "z.npy").string(), dir / "z.npy");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
+  const fs::path dir = test::scratch("cli_npz");
+  const Motion m = synthetic_walk(40);
+  npy::write(positions_array(m), (dir / "walk.npy").string());
+  bvh::write(to_bvh(m), (dir / "walk.bvh").string());
+  const std::string d = dir.string() + "/";
+  ASSERT_EQ(run("denoise --backend cpu --in " + d + "walk.npy --out " + d + "den.npy --bvh " + d + "den.bvh --npz " + d + "den.npz").code, 0);
+  ASSERT_EQ(run("convert --in " + d + "den.npz --skeleton " + d + "den.bvh --out " + d + "back.bvh --joints " + d + "back.npy").code, 0);
+  EXPECT_EQ(npy::read(d + "den.npy").data, npy::read(d + "back.npy").data) << "the archive holds the same motion";
+  const npz::Members f = npz::read(d + "den.npz");
+  for (const char* k : {"root_orient", "pose_body", "trans", "mocap_frame_rate", "gender", "poses"}) EXPECT_EQ(f.count(k), 1u) << k;
+  // inbetween, convert and generate write it too; generate one archive per motion.
+  EXPECT_EQ(run("inbetween --backend cpu --in " + d + "walk.bvh --gap 10:20 --out " + d + "ib.bvh --npz " + d + "ib.npz").code, 0);
+  EXPECT_EQ(run("convert --in " + d + "walk.bvh --out " + d + "c.bvh --npz " + d + "c.npz").code, 0);
+  EXPECT_EQ(run("generate --backend cpu --frames 20 --count 2 --out " + d + "g.npy --npz " + d + "g.npz").code, 0);
+  for (const char* out : {"ib.npz", "c.npz", "g0.npz", "g1.npz"}) EXPECT_TRUE(fs::exists(dir / out)) << out;
+  EXPECT_EQ(run("convert --in " + d + "walk.bvh --out " + d + "x.bvh --npz " + d + "x.npy").code, 2) << "--npz names an .npz";
   fs::remove_all(dir);
 }
 

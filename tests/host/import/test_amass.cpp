@@ -89,6 +89,37 @@ TEST(Amass, ExportedMotionImportsBackExactlyAtAnyRateKey) {
     }
 }
 
+TEST(Amass, WrittenArchivesHoldSmplMembersAndReadBackToTheMotion) {
+  // nrmf's own AMASS-style output (amass_members, through libzip) against the reference export
+  // above and against the importer.
+  Motion m = synthetic_walk(40);
+  m.skeleton.offsets[0] = Vector3d(0.01, 0.02, -0.03);  // a pelvis rest joint off the origin moves trans
+  const npz::Members f = npz::parse(npz::format(amass_members(m, "female", {0.5, -1.0}), true), "out.npz");
+  const npy::Array poses = npy::parse(f.at("poses"), "poses"), root = npy::parse(f.at("root_orient"), "root_orient"),
+                   body = npy::parse(f.at("pose_body"), "pose_body"), trans = npy::parse(f.at("trans"), "trans"),
+                   rate = npy::parse(f.at("mocap_frame_rate"), "rate"), betas = npy::parse(f.at("betas"), "betas");
+  EXPECT_EQ(poses.shape, (std::vector<long>{40, 66}));
+  EXPECT_EQ(root.shape, (std::vector<long>{40, 3}));
+  EXPECT_EQ(body.shape, (std::vector<long>{40, 63}));
+  EXPECT_EQ(trans.shape, (std::vector<long>{40, 3}));
+  EXPECT_EQ(rate.data, std::vector<double>{30.0});
+  EXPECT_EQ(betas.data, (std::vector<double>{0.5, -1.0}));
+  EXPECT_NE(f.at("gender").find("<U6"), std::string::npos);
+  EXPECT_NE(f.at("gender").find(std::string("f\0\0\0e\0\0\0m", 9)), std::string::npos) << "UTF-32 text";
+  const npy::Array ref = npy::parse(to_amass(m, m.skeleton.offsets[0], "mocap_frame_rate", 30.0).at("poses"), "ref");
+  for (int t = 0; t < 40; ++t)
+    for (int k = 0; k < 66; ++k) {
+      const double v = poses.data[size_t(t) * 66 + k];
+      EXPECT_NEAR(v, ref.data[size_t(t) * 156 + k], 1e-12);
+      EXPECT_EQ(v, k < 3 ? root.data[size_t(t) * 3 + k] : body.data[size_t(t) * 63 + k - 3]);
+    }
+  const Motion back = amass_motion(f, amass_body_of(m.skeleton), "out.npz");
+  const auto a = m.joint_positions(), b = back.joint_positions();
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a[i] - b[i]).norm());
+  EXPECT_LT(worst, 1e-9);
+}
+
 TEST(Amass, ModelBodiesFollowBetasAndPlaceThePelvisAtJ0PlusTrans) {
   // A fake SMPL model: one vertex per joint, J_regressor picking them (plus two spare rows).
   const Skeleton& s = canonical_body();
