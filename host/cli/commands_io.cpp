@@ -18,7 +18,7 @@ namespace nrmf::cli {
 namespace {
 
 struct ConvertArgs {
-  std::string in, out, joints, npz, skeleton;
+  std::string in, out, joints, npz, skeleton, map;
   bool force = false;
 };
 
@@ -28,7 +28,7 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
-  const Imported im = import_file(a.in, false, a.skeleton);
+  const Imported im = import_file(a.in, false, a.skeleton, a.map);
   const auto t1 = std::chrono::steady_clock::now();
   // Both outputs are formatted before either is written, so an error leaves neither behind.
   const std::string bvh_bytes = bvh::format(to_bvh(im.motion));
@@ -89,6 +89,7 @@ void register_convert(CLI::App& app, CommonOptions& o) {
   c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
+  c->add_option("--map", a->map, "Joint map for a BVH of another skeleton: canonical joint -> source joint, units, reference pose (maps/*.json, docs/import.md)");
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");

@@ -41,8 +41,9 @@ double snapped_frame_time(double frame_time) {
   return whole >= 1 && std::abs(fps - whole) < 1e-3 * whole ? 1.0 / whole : frame_time;
 }
 
-Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_alignment) {
-  const SourceProfile p = detect_profile(f, source, derive_alignment);
+Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_alignment, const SourceProfile* map) {
+  if (map) require_mapped_joints(f, *map, source);
+  const SourceProfile p = map ? *map : detect_profile(f, source, derive_alignment);
   const int pelvis = f.index_of(p.map[0].joint);
   FrameSelection sel = select_frames(f, pelvis);
   if (sel.keep.size() < 1) throw Error(source + ": no motion frames left after dropping synthetic and dropout frames");
@@ -106,7 +107,7 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
   return out;
 }
 
-Imported import_file(const std::string& path, bool derive_alignment, const std::string& amass_skeleton) {
+Imported import_file(const std::string& path, bool derive_alignment, const std::string& amass_skeleton, const std::string& joint_map) {
   if (path.size() > 4 && path.compare(path.size() - 4, 4, ".npz") == 0) {
     if (amass_skeleton.empty())
       throw Error(path + ": AMASS files carry no bone lengths; name the body with --skeleton BODY.bvh or SMPL_MODEL.npz");
@@ -119,6 +120,10 @@ Imported import_file(const std::string& path, bool derive_alignment, const std::
     im.report.source_frames = src.frames;
     im.report.frames = im.motion.frames;
     return im;
+  }
+  if (!joint_map.empty()) {
+    const SourceProfile map = read_joint_map(joint_map);
+    return import_bvh(bvh::read(path), path, derive_alignment, &map);
   }
   return import_bvh(bvh::read(path), path, derive_alignment);
 }

@@ -12,6 +12,10 @@
 #include "host/motion/motion.hpp"
 
 namespace nrmf {
+struct SourceProfile;
+}
+
+namespace nrmf {
 
 struct ImportReport {
   std::string source, profile;
@@ -40,8 +44,11 @@ struct Imported {
 double snapped_frame_time(double frame_time);
 
 // derive_alignment: see detect_profile.
-Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_alignment = false);
-// A .bvh, or an AMASS .npz when `amass_skeleton` names its body (a BVH or an SMPL model .npz).
-Imported import_file(const std::string& path, bool derive_alignment = false, const std::string& amass_skeleton = "");
+// map: a user's joint map (read_joint_map) instead of the detected profile.
+Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_alignment = false, const SourceProfile* map = nullptr);
+// A .bvh, or an AMASS .npz when `amass_skeleton` names its body (a BVH or an SMPL model .npz);
+// joint_map: a MAP.json for a BVH of another skeleton.
+Imported import_file(const std::string& path, bool derive_alignment = false, const std::string& amass_skeleton = "",
+                     const std::string& joint_map = "");
 
 }  // namespace nrmf

@@ -1,6 +1,9 @@
 // Source skeleton profiles: the SMPL-22 mapping tables of the data README, units and reference poses.
 #include "host/import/source_profile.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf {
@@ -46,24 +49,81 @@ SourceProfile canonical() {
   return p;
 }
 
-bool has_all(const bvh::File& f, const SourceProfile& p) {
-  for (const auto& s : p.map)
-    if (f.index_of(s.joint) < 0 || (!s.midpoint_to.empty() && f.index_of(s.midpoint_to) < 0)) return false;
-  return true;
+std::vector<std::string> missing_joints(const bvh::File& f, const SourceProfile& p) {
+  std::vector<std::string> out;
+  for (const auto& s : p.map) {
+    if (f.index_of(s.joint) < 0) out.push_back(s.joint);
+    if (!s.midpoint_to.empty() && f.index_of(s.midpoint_to) < 0) out.push_back(s.midpoint_to);
+  }
+  return out;
+}
+
+std::string joined(const std::vector<std::string>& names, size_t most) {
+  std::string s;
+  for (size_t i = 0; i < names.size() && i < most; ++i) s += (i ? ", " : "") + names[i];
+  if (names.size() > most) s += ", ... (" + std::to_string(names.size()) + " in all)";
+  return s;
 }
 
 }  // namespace
 
 SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool derive_alignment) {
-  for (SourceProfile p : {canonical(), cmu(), bandai()})
-    if (has_all(f, p)) {
+  SourceProfile closest;
+  std::vector<std::string> closest_missing;
+  for (SourceProfile p : {canonical(), cmu(), bandai()}) {
+    const std::vector<std::string> missing = missing_joints(f, p);
+    if (missing.empty()) {
       if (derive_alignment && p.reference == ReferencePose::Fixed) p.reference = ReferencePose::NeutralFrame;
       return p;
     }
+    if (closest.name.empty() || missing.size() < closest_missing.size()) closest = p, closest_missing = missing;
+  }
   int joints = 0;
   for (const auto& j : f.joints) joints += j.end_site ? 0 : 1;
-  throw Error(source + ": unsupported skeleton (root '" + f.joints[0].name + "', " + std::to_string(joints) +
-              " joints); supported: canonical SMPL-22, CMU-31, Bandai-22");
+  throw Error(source + ": unsupported skeleton (root '" + f.joints[0].name + "', " + std::to_string(joints) + " joints; closest " +
+              closest.name + ", which lacks " + joined(closest_missing, 6) +
+              "); supported: canonical SMPL-22, CMU-31, Bandai-22, or any skeleton with a joint map (--map MAP.json, docs/import.md)");
+}
+
+SourceProfile read_joint_map(const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(io::read_file(path));
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path + ": not valid JSON");
+  }
+  if (!j.is_object() || !j.contains("joints") || !j["joints"].is_object()) throw Error(path + ": a joint map needs a \"joints\" object");
+  SourceProfile p;
+  if (j.contains("name") && !j["name"].is_string()) throw Error(path + ": \"name\" must be a string");
+  p.name = j.value("name", std::string("map"));
+  const nlohmann::json unit = j.value("metres_per_unit", nlohmann::json(1.0));
+  if (!unit.is_number() || !(unit.get<double>() > 0 && unit.get<double>() < 1e3)) throw Error(path + ": \"metres_per_unit\" must be a positive number");
+  p.metres_per_unit = unit.get<double>();
+  if (j.contains("reference") && !j["reference"].is_string()) throw Error(path + ": \"reference\" must be a string");
+  const std::string ref = j.value("reference", std::string("t-pose"));
+  if (ref == "t-pose")
+    p.reference = ReferencePose::ZeroRotation;
+  else if (ref == "neutral-frame")
+    p.reference = ReferencePose::NeutralFrame;
+  else
+    throw Error(path + ": \"reference\" must be \"t-pose\" (the all-zero rotations are a T-pose) or \"neutral-frame\"");
+  std::vector<std::string> absent;
+  for (int k = 0; k < kCanonicalJoints; ++k) {
+    const std::string& name = canonical_body().names[size_t(k)];
+    if (!j["joints"].contains(name) || !j["joints"][name].is_string() || j["joints"][name].get<std::string>().empty())
+      absent.push_back(name);
+    else
+      p.map[size_t(k)] = {j["joints"][name].get<std::string>(), ""};
+  }
+  if (!absent.empty()) throw Error(path + ": the map names no source joint for " + joined(absent, 6));
+  for (const auto& [key, _] : j["joints"].items())
+    if (canonical_body().index_of(key) < 0) throw Error(path + ": '" + key + "' is not a canonical joint (docs/import.md lists them)");
+  return p;
+}
+
+void require_mapped_joints(const bvh::File& f, const SourceProfile& p, const std::string& source) {
+  const std::vector<std::string> missing = missing_joints(f, p);
+  if (!missing.empty()) throw Error(source + ": the joint map's " + joined(missing, 6) + " not in the file");
 }
 
 }  // namespace nrmf

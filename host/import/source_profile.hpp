@@ -36,4 +36,10 @@ struct SourceProfile {
 // With derive_alignment, a Fixed profile falls back to NeutralFrame (experiments/derive_alignment).
 SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool derive_alignment = false);
 
+// A user's joint map (--map MAP.json, docs/import.md): {"name": ..., "metres_per_unit": ...,
+// "reference": "t-pose" | "neutral-frame", "joints": {canonical name: source joint, all 22}}.
+SourceProfile read_joint_map(const std::string& path);
+// The map's joints must all be in the file; throws naming the ones that are not.
+void require_mapped_joints(const bvh::File& f, const SourceProfile& p, const std::string& source);
+
 }  // namespace nrmf

@@ -22,6 +22,7 @@
 #include "host/motion/synthetic.hpp"
 #include "host/fields/model.hpp"
 #include "host/tto/fit2d.hpp"
+#include "host/tto/grounding.hpp"
 #include "cli_support.hpp"
 #include "test_support.hpp"
 
@@ -249,7 +250,8 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
 }
 
 // generate --from: each motion continues a frame of a real motion (its first frame is that frame's
-// pose, its root held there), and motions spread over the clip; a one-frame start is an input error.
+// pose, its root starts above that frame's root and then follows the feet on the floor), and motions
+// spread over the clip; a one-frame start is an input error.
 TEST(Cli, GenerateContinuesARealMotion) {
   const fs::path dir = test::scratch("cli_generate_from");
   const Motion walk = synthetic_walk(40);
@@ -264,8 +266,12 @@ TEST(Cli, GenerateContinuesARealMotion) {
     double worst = 0;
     for (int j = 0; j < in.joints(); ++j) worst = std::max(worst, so3::geodesic_distance(g.rotation(0, j), in.rotation(t, j)));
     EXPECT_LT(worst, 1e-3) << "motion " << k << " does not start at frame " << t;
-    EXPECT_LT((g.root[0] - in.root[size_t(t)]).norm(), 1e-3);
-    EXPECT_EQ(g.root[19], g.root[0]) << "the root is held";
+    EXPECT_LT(std::hypot(g.root[0].x() - in.root[size_t(t)].x(), g.root[0].z() - in.root[size_t(t)].z()), 1e-3);
+    const auto P = g.joint_positions();
+    for (int f = 0; f < g.frames; ++f) {
+      const Eigen::Vector3d* p = &P[size_t(f) * 22];
+      EXPECT_NEAR(std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}), tto::GroundOptions{}.foot_height, 0.03) << "frame " << f << " on the floor";
+    }
   }
   Motion one = walk;
   one.frames = 1, one.root.resize(1), one.local.resize(size_t(one.joints()));

@@ -110,9 +110,9 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
   EXPECT_LT(mean(first_second), 0.05);
 }
 
-// Generation's gentle pose step (GenerateOptions: alpha 0.25) against the integrator's default
-// (alpha 1): both keep poses far more plausible than no projection, and the gentle one roughly
-// halves the joint accelerations (measured on 64 motions: 4.5 vs 11.3 m/s^2, data 4.3).
+// Generation's gentle pose step (GenerateOptions: alpha 0.15) against the integrator's default
+// (alpha 1): both keep poses far more plausible than no projection, and the gentle one cuts the
+// joint accelerations (measured on 64 motions: 3.79 vs 9.21 m/s^2, data 3.87; results/generate).
 TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
   const std::string model_path = shipped_model();
   NRMF_REQUIRE_DATA(model_path);
@@ -127,7 +127,11 @@ TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
       const int Jp = m.joints();
       for (int t = 1; t + 1 < m.frames; ++t)
         for (int j = 0; j < Jp; ++j, ++n)
-          acc += ((p[size_t(t + 1) * Jp + j] - 2 * p[size_t(t) * Jp + j] + p[size_t(t - 1) * Jp + j]) * m.fps * m.fps).norm();
+          // Root-relative, as generate_experiment measures it: the root follows the feet, not the step.
+          acc += ((p[size_t(t + 1) * Jp + j] - p[size_t(t + 1) * Jp] - 2 * (p[size_t(t) * Jp + j] - p[size_t(t) * Jp]) +
+                   p[size_t(t - 1) * Jp + j] - p[size_t(t - 1) * Jp]) *
+                  m.fps * m.fps)
+                     .norm();
       const auto s = score_motion(model, fields, m);
       for (float v : s.pose) f += v / double(s.pose.size()) / 4;
     }

@@ -2,9 +2,13 @@
 // exact positions, twist preservation, resampling times and the T-pose rest of the output.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "host/motion/motion_formats.hpp"
 #include "host/import/import.hpp"
 #include "host/import/resample.hpp"
+#include "host/import/source_profile.hpp"
+#include "host/io/bvh.hpp"
 #include "host/motion/synthetic.hpp"
 #include "kernels/error.hpp"
 #include "test_support.hpp"
@@ -52,6 +56,75 @@ TEST(Import, UnknownSkeletonIsRefused) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("unsupported skeleton"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("--map"), std::string::npos) << "says how to bring another skeleton in";
+  }
+}
+
+namespace {
+
+// The canonical BVH of a motion with its joints renamed by a shipped map, in that map's units.
+bvh::File renamed_by_map(const Motion& m, const SourceProfile& map) {
+  bvh::File f = to_bvh(m);
+  const double unit = 1.0 / map.metres_per_unit;
+  for (auto& j : f.joints) {
+    j.offset *= unit;
+    const int k = canonical_body().index_of(j.name);
+    if (k >= 0) j.name = map.map[size_t(k)].joint;
+  }
+  const std::vector<int> first = f.first_channel();
+  for (int t = 0; t < f.frames; ++t)
+    for (size_t c = 0; c < f.joints[0].channels.size(); ++c)
+      if (f.joints[0].channels[c] <= bvh::Channel::Zposition) f.values[size_t(t) * f.channel_count() + first[0] + c] *= unit;
+  return bvh::parse(bvh::format(f), "renamed.bvh");
+}
+
+}  // namespace
+
+TEST(Import, ShippedJointMapsBringOtherSkeletonsIn) {
+  // A walk written as a Mixamo rig (centimetres) or as amc2bvh's CMU bone names (ASF units) reads
+  // back, through the map, as the same canonical motion.
+  const Motion m = synthetic_walk(40);
+  const auto want = m.joint_positions();
+  for (const char* name : {"mixamo", "cmu_amc2bvh"}) {
+    const SourceProfile map = read_joint_map(std::string(NRMF_SOURCE_DIR) + "/maps/" + name + ".json");
+    const bvh::File f = renamed_by_map(m, map);
+    EXPECT_THROW(import_bvh(f, "renamed.bvh"), Error) << name << ": not a skeleton nrmf knows without the map";
+    const Imported im = import_bvh(f, "renamed.bvh", false, &map);
+    EXPECT_EQ(im.report.profile, map.name);
+    const auto got = im.motion.joint_positions();
+    ASSERT_EQ(got.size(), want.size());
+    double worst = 0;
+    for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - want[i]).norm());
+    EXPECT_LT(worst, 1e-5) << name;
+  }
+}
+
+TEST(Import, BadJointMapsAreRefusedWithAReason) {
+  const auto dir = test::scratch("import_maps");
+  auto refused = [&](const std::string& text, const std::string& fragment) {
+    std::ofstream(dir / "m.json") << text;
+    try {
+      read_joint_map((dir / "m.json").string());
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  refused("{", "not valid JSON");
+  refused("{\"joints\": 3}", "needs a \"joints\" object");
+  refused("{\"joints\": {\"pelvis\": \"Hips\"}}", "no source joint for left_hip");
+  refused("{\"metres_per_unit\": -1, \"joints\": {}}", "positive number");
+  refused("{\"reference\": \"a-pose\", \"joints\": {}}", "\"t-pose\"");
+  const SourceProfile mixamo = read_joint_map(std::string(NRMF_SOURCE_DIR) + "/maps/mixamo.json");
+  // A file that lacks some of the map's joints names them.
+  bvh::File f = renamed_by_map(synthetic_walk(10), mixamo);
+  for (auto& j : f.joints)
+    if (j.name == "mixamorig:LeftToeBase") j.name = "mixamorig:LeftToe_End";
+  try {
+    import_bvh(f, "x.bvh", false, &mixamo);
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mixamorig:LeftToeBase"), std::string::npos) << e.what();
   }
 }
 
