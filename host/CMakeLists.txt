@@ -49,6 +49,7 @@ add_executable(nrmf
   cli/commands_check.cpp
   cli/commands_fields.cpp
   cli/commands_tasks.cpp
+  cli/commands_view.cpp
   cli/task_io.cpp
   cli/demo.cpp
   cli/batch.cpp

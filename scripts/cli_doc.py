@@ -27,8 +27,11 @@ COMMANDS = [
      "build/nrmf inbetween --in walk.bvh --gap 60:90 --out filled.bvh"),
     ("fit2d", "2-D keypoints and a pinhole camera → 3-D joints, starting from a per-frame 3-D estimate.",
      "build/nrmf fit2d --keypoints nrmf-demo/keypoints.npy --camera nrmf-demo/camera.json --init nrmf-demo/init.npy --out fit.npy"),
-    ("generate", "K motions of N frames rolled out by the RMF-Integrator from random states projected onto the fields "
-     "(root held in place).", "build/nrmf generate --frames 120 --count 4 --out gen.npy --bvh-prefix gen"),
+    ("generate", "K motions of N frames rolled out by the RMF-Integrator from random standing states projected onto the "
+     "fields, kept upright on a supporting leg, the root following the planted feet.",
+     "build/nrmf generate --frames 120 --count 4 --out gen.npy --bvh-prefix gen --report gen-report"),
+    ("view", "An offline viewer page for any motions (BVH or joints .npy): side by side or overlaid, following the subject.",
+     "build/nrmf view walk.bvh clean.npy --out view.html"),
     ("demo", "The main job (the README's first command): a report folder with every task on one motion.",
      "build/nrmf demo\nbuild/nrmf demo --in walk.bvh --out my-report"),
 ]

@@ -50,5 +50,6 @@ void register_denoise(CLI::App& app, CommonOptions& o);
 void register_inbetween(CLI::App& app, CommonOptions& o);
 void register_generate(CLI::App& app, CommonOptions& o);
 void register_fit2d(CLI::App& app, CommonOptions& o);
+void register_view(CLI::App& app, CommonOptions& o);
 
 }  // namespace nrmf::cli

@@ -123,7 +123,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   if (!a.report.empty())
     write_task_report(a.report, "inbetween",
                       {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
-                      model, out);
+                      model, out, ReportExtras{{{start, end}}, nullptr, {}});
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
   write_metrics(
@@ -139,7 +139,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 
 struct GenerateArgs {
   int frames = 120, count = 1;
-  std::string out, bvh_prefix, npz, from;
+  std::string out, bvh_prefix, npz, from, report;
 };
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
@@ -174,6 +174,20 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   io::write_file_atomic(a.out, npy::format(out));
   if (!a.bvh_prefix.empty())
     for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
+  if (!a.report.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(a.report, ec);
+    if (ec) throw Error("cannot create report folder '" + a.report + "': " + ec.message());
+    const char* palette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
+    std::vector<report::Track> tracks;
+    for (int k = 0; k < a.count; ++k) tracks.push_back({"motion " + std::to_string(k), palette[k % 8], motions[size_t(k)].joint_positions()});
+    report::Scene scene = report::body_scene(model.skeleton, "nrmf generate",
+                                             std::to_string(a.count) + " motions of " + std::to_string(a.frames) +
+                                                 " frames rolled out by the RMF-Integrator (seed " + std::to_string(o.seed) + ").",
+                                             std::move(tracks));
+    scene.side_by_side = a.count > 1;
+    io::write_file_atomic(a.report + "/view.html", report::viewer_html(scene));
+  }
   // One archive per motion: OUT.npz for one, OUT0.npz, OUT1.npz, ... for several.
   if (!a.npz.empty())
     for (int k = 0; k < a.count; ++k) {
@@ -240,7 +254,8 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   progress.finish();
   write_fit(r, a.out, a.bvh, a.npz);
   if (!a.report.empty())
-    write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion);
+    write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion,
+                      ReportExtras{{}, &cam, kp_clean.data});
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o,
                 {{"command", "fit2d"},
@@ -310,6 +325,7 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
   c->add_option("--npz", a->npz, "Also write AMASS-style .npz (SMPL axis-angles): OUT.npz, or OUT0.npz, OUT1.npz, ... for several");
+  c->add_option("--report", a->report, "Also write a report folder with view.html, every motion side by side");
   c->add_option("--from", a->from,
                 "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "
                 "k (F-2)/K, root held there");

@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
   register_inbetween(app, common);
   register_generate(app, common);
   register_fit2d(app, common);
+  register_view(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

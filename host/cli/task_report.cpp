@@ -13,12 +13,14 @@
 namespace nrmf::cli {
 
 void write_task_report(const std::string& dir, const std::string& title, const std::vector<report::Track>& tracks, const Model& model,
-                       const Motion& result) {
+                       const Motion& result, const ReportExtras& extras) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
-  io::write_file_atomic(dir + "/view.html", report::viewer_html(report::body_scene(
-                                                canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks)));
+  report::Scene scene = report::body_scene(canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks);
+  scene.marks = extras.marks;
+  if (extras.camera) scene.has_camera = true, scene.camera = report::camera_view(*extras.camera, extras.keypoints);
+  io::write_file_atomic(dir + "/view.html", report::viewer_html(scene));
   io::write_file_atomic(dir + "/change.svg",
                         report::line_plot(title + ": how far each frame moved", "frame", "mm",
                                           {{"mean joint distance, input to result", "#4e79a7",

@@ -10,9 +10,16 @@
 
 namespace nrmf::cli {
 
+// What a task's viewer page shows beyond the skeletons: an in-between gap, fit2d's camera.
+struct ReportExtras {
+  std::vector<std::pair<int, int>> marks;
+  const Camera* camera = nullptr;
+  std::vector<double> keypoints;  // with camera: frames x 22 x 3
+};
+
 // DIR/view.html (tracks[0] = the input, tracks.back() = the result), DIR/change.svg (per-frame
 // mean joint distance input → result, mm) and DIR/fields.svg (the three fields over the result).
 void write_task_report(const std::string& dir, const std::string& title, const std::vector<report::Track>& tracks, const Model& model,
-                       const Motion& result);
+                       const Motion& result, const ReportExtras& extras = {});
 
 }  // namespace nrmf::cli

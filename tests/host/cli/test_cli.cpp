@@ -33,7 +33,7 @@ namespace fs = std::filesystem;
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
   for (const char* c :
-       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
+       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d", "view"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -165,6 +165,14 @@ TEST(Cli, DemoWritesReport) {
     EXPECT_EQ(st["tracks"], 3);
     EXPECT_GT(st["drawn_center_pixels"].get<int>(), 500);
     EXPECT_GT(st["changed_pixels"].get<int>(), 200);
+    EXPECT_EQ(st["inside_follow"], st["frames"]) << "the walk leaves the canvas";
+    const auto gap = viewer_selftest(dir / "report" / "view_inbetween.html");
+    ASSERT_FALSE(gap.is_null());
+    EXPECT_EQ(gap["timeline_bands"], 1);
+    EXPECT_GT(gap["mark_pixels"].get<int>(), 100) << "the gap is not marked";
+    const auto fit = viewer_selftest(dir / "report" / "view_fit2d.html");
+    ASSERT_FALSE(fit.is_null());
+    EXPECT_GT(fit["camera_pixels"].get<int>(), 50) << "no keypoints in the camera inset";
   } else if (std::getenv("CI")) {
     ADD_FAILURE() << "chromium is not installed";
   }
@@ -545,11 +553,31 @@ TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
   fs::remove_all(dir);
 }
 
+TEST(Cli, ViewWritesAPageForAnyMotions) {
+  const fs::path dir = test::scratch("cli_view");
+  const std::string d = dir.string() + "/";
+  bvh::write(to_bvh(synthetic_walk(40)), d + "walk.bvh");
+  npy::write(positions_array(synthetic_walk(30)), d + "short.npy");
+  const Result r = run("view " + d + "walk.bvh " + d + "short.npy --out " + d + "v.html");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string html = io::read_file(d + "v.html");
+  EXPECT_NE(html.find("walk cut to 30 frames"), std::string::npos) << "the longer one is cut to the shorter";
+  EXPECT_NE(html.find("\"side\":true"), std::string::npos) << "several motions open side by side";
+  EXPECT_EQ(run("view " + d + "walk.bvh " + d + "short.npy --overlay --out " + d + "o.html").code, 0);
+  EXPECT_NE(io::read_file(d + "o.html").find("\"side\":false"), std::string::npos);
+  EXPECT_EQ(run("view " + d + "walk.bvh --out " + d + "v.npy").code, 2) << "--out names a page";
+  expect_input_error("view " + d + "missing.bvh --out " + d + "m.html", dir / "m.html");
+  // generate --report: every motion side by side.
+  ASSERT_EQ(run("generate --backend cpu --count 2 --frames 20 --out " + d + "g.npy --report " + d + "gen").code, 0);
+  EXPECT_NE(io::read_file(d + "gen/view.html").find("motion 1"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST(Cli, DocsListEveryFlag) {
   // docs/cli.md has a section per command that names every flag its --help prints.
   const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/cli.md");
   for (const char* c :
-       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d"}) {
+       {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate", "fit2d", "view"}) {
     const size_t at = doc.find(std::string("## `nrmf ") + c + "`");
     ASSERT_NE(at, std::string::npos) << c << " has no section";
     const std::string section = doc.substr(at, doc.find("\n## ", at + 1) - at);

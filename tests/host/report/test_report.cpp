@@ -91,3 +91,49 @@ TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
   EXPECT_GT(st2["drawn_center_pixels"].get<int>(), 500);
   fs::remove_all(dir);
 }
+
+TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
+  if (!have_chromium()) {
+    if (std::getenv("CI")) FAIL() << "chromium is not installed";
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
+  }
+  const fs::path dir = scratch("viewer_follow");
+  const fs::path page = dir / "view.html";
+  // A walk that covers 15 m: a camera fixed on the scene's centre would see it start huge and end
+  // tiny (or cropped); the page follows it and keeps the floor grid under it.
+  report::Scene s = walk_scene(150);
+  for (auto& t : s.tracks)
+    for (size_t i = 0; i < t.joints.size(); ++i) t.joints[i].z() += 0.1 * double(i / 22);
+  s.marks = {{50, 80}};
+  Camera cam;
+  cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  cam.t = Eigen::Vector3d(0, 1, 20);
+  std::vector<double> kp;
+  for (const auto& p : s.tracks[0].joints) {
+    const Eigen::Vector2d uv = cam.project(p);
+    kp.insert(kp.end(), {uv.x(), uv.y(), 1.0});
+  }
+  s.has_camera = true;
+  s.camera = report::camera_view(cam, kp);
+  write_text(page, report::viewer_html(s));
+  const auto st = viewer_selftest(page);
+  ASSERT_FALSE(st.is_null());
+  EXPECT_EQ(st["inside_follow"], 150) << "the subject left the canvas while followed";
+  EXPECT_EQ(st["inside_whole"], 150) << "the whole-path view does not frame the whole path";
+  EXPECT_GT(st["size_ratio_follow"].get<double>(), 0.6) << "followed, the walker keeps its size: " << st.dump();
+  EXPECT_LT(st["size_ratio_whole"].get<double>(), 0.8 * st["size_ratio_follow"].get<double>()) << "the two modes are not different views: " << st.dump();
+  EXPECT_GT(st["grid_pixels"].get<int>(), 100) << "no floor grid";
+  EXPECT_EQ(st["timeline_bands"], 1);
+  EXPECT_GT(st["mark_pixels"].get<int>(), 100) << "a gap frame is not marked in the picture";
+  EXPECT_GT(st["camera_pixels"].get<int>(), 50) << "the camera inset shows no keypoints";
+  // Without marks or a camera, neither shows.
+  s.marks.clear();
+  s.has_camera = false;
+  write_text(page, report::viewer_html(s));
+  const auto plain = viewer_selftest(page);
+  ASSERT_FALSE(plain.is_null());
+  EXPECT_EQ(plain["mark_pixels"], 0);
+  EXPECT_EQ(plain["camera_pixels"], 0);
+  EXPECT_EQ(plain["timeline_bands"], 0);
+  fs::remove_all(dir);
+}

@@ -1,0 +1,74 @@
+// `nrmf view FILE... --out VIEW.html` (issue 19): any motions (BVH nrmf reads, or joints .npy
+// (T,22,3)) in one offline viewer page, side by side or overlaid.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include "host/cli/cli.hpp"
+#include "host/cli/task_io.hpp"
+#include "host/import/import.hpp"
+#include "host/io/npy.hpp"
+#include "host/io/text_file.hpp"
+#include "host/report/viewer.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+namespace {
+
+struct ViewArgs {
+  std::vector<std::string> in;
+  std::string out, title = "nrmf view", map;
+  bool overlay = false;
+};
+
+const char* kPalette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
+
+std::vector<Eigen::Vector3d> joints_of(const std::string& path, const std::string& map) {
+  if (std::filesystem::path(path).extension() == ".npy") {
+    const npy::Array a = npy::read(path);
+    npy::require_shape(a, {-1, kCanonicalJoints, 3}, path);
+    return read_joints(path, a.shape[0]);
+  }
+  return import_file(path, false, "", map).motion.joint_positions();
+}
+
+void run_view(const ViewArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  require_output("--out", a.out, ".html");
+  std::vector<report::Track> tracks;
+  size_t frames = SIZE_MAX;
+  for (size_t k = 0; k < a.in.size(); ++k) {
+    std::vector<Eigen::Vector3d> j = joints_of(a.in[k], a.map);
+    if (j.empty()) throw Error(a.in[k] + ": no frames to show");
+    frames = std::min(frames, j.size() / kCanonicalJoints);
+    tracks.push_back({std::filesystem::path(a.in[k]).stem().string(), kPalette[k % 8], std::move(j)});
+  }
+  std::string note = std::to_string(tracks.size()) + (tracks.size() == 1 ? " motion" : " motions");
+  for (auto& t : tracks)
+    if (t.joints.size() / kCanonicalJoints > frames) {
+      note += "; " + t.name + " cut to " + std::to_string(frames) + " frames, the shortest input's";
+      t.joints.resize(frames * kCanonicalJoints);
+    }
+  report::Scene scene = report::body_scene(canonical_body(), a.title, note + ".", std::move(tracks));
+  scene.side_by_side = !a.overlay && scene.tracks.size() > 1;
+  io::write_file_atomic(a.out, report::viewer_html(scene));
+  std::fprintf(stderr, "nrmf view: %zu motion%s, %zu frames -> %s\n", scene.tracks.size(), scene.tracks.size() == 1 ? "" : "s", frames,
+               a.out.c_str());
+}
+
+}  // namespace
+
+void register_view(CLI::App& app, CommonOptions& o) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* c = app.add_subcommand("view", "Write an offline viewer page for motions (BVH or joints .npy), side by side or overlaid");
+  c->add_option("files", a->in, "Motions: BVH (canonical, CMU, Bandai, or --map) or joints .npy (T,22,3)")->required();
+  c->add_option("--out", a->out, "Viewer page to write (.html)")->required();
+  c->add_option("--title", a->title, "Page title")->capture_default_str();
+  c->add_flag("--overlay", a->overlay, "Draw the motions on top of each other (default: side by side)");
+  c->add_option("--map", a->map, "Joint map for BVH files of another skeleton (docs/import.md)");
+  add_common_options(c, o);
+  c->callback([a, &o] { run_view(*a, o); });
+}
+
+}  // namespace nrmf::cli
