@@ -6,6 +6,7 @@
 
 #include "host/cli/cli.hpp"
 #include "host/cli/task_io.hpp"
+#include "host/cli/task_report.hpp"
 #include "host/import/import.hpp"
 #include "host/io/npy.hpp"
 #include "host/io/text_file.hpp"
@@ -24,13 +25,15 @@ struct ViewArgs {
 
 const char* kPalette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
 
-std::vector<Eigen::Vector3d> joints_of(const std::string& path, const std::string& map) {
+// Joints .npy carry positions only; a BVH also gives the rotations for the bone axes.
+report::Track track_of(const std::string& path, const std::string& map, const char* color) {
+  const std::string name = std::filesystem::path(path).stem().string();
   if (std::filesystem::path(path).extension() == ".npy") {
     const npy::Array a = npy::read(path);
     npy::require_shape(a, {-1, kCanonicalJoints, 3}, path);
-    return read_joints(path, a.shape[0]);
+    return {name, color, read_joints(path, a.shape[0]), {}};
   }
-  return import_file(path, false, "", map).motion.joint_positions();
+  return motion_track(name, color, import_file(path, false, "", map).motion);
 }
 
 void run_view(const ViewArgs& a, const CommonOptions& o) {
@@ -39,16 +42,17 @@ void run_view(const ViewArgs& a, const CommonOptions& o) {
   std::vector<report::Track> tracks;
   size_t frames = SIZE_MAX;
   for (size_t k = 0; k < a.in.size(); ++k) {
-    std::vector<Eigen::Vector3d> j = joints_of(a.in[k], a.map);
-    if (j.empty()) throw Error(a.in[k] + ": no frames to show");
-    frames = std::min(frames, j.size() / kCanonicalJoints);
-    tracks.push_back({std::filesystem::path(a.in[k]).stem().string(), kPalette[k % 8], std::move(j)});
+    report::Track t = track_of(a.in[k], a.map, kPalette[k % 8]);
+    if (t.joints.empty()) throw Error(a.in[k] + ": no frames to show");
+    frames = std::min(frames, t.joints.size() / kCanonicalJoints);
+    tracks.push_back(std::move(t));
   }
   std::string note = std::to_string(tracks.size()) + (tracks.size() == 1 ? " motion" : " motions");
   for (auto& t : tracks)
     if (t.joints.size() / kCanonicalJoints > frames) {
       note += "; " + t.name + " cut to " + std::to_string(frames) + " frames, the shortest input's";
       t.joints.resize(frames * kCanonicalJoints);
+      if (!t.rotations.empty()) t.rotations.resize(frames * kCanonicalJoints);
     }
   report::Scene scene = report::body_scene(canonical_body(), a.title, note + ".", std::move(tracks));
   scene.side_by_side = !a.overlay && scene.tracks.size() > 1;

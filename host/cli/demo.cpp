@@ -9,6 +9,7 @@
 
 #include "host/motion/motion_formats.hpp"
 #include "host/cli/cli.hpp"
+#include "host/cli/task_report.hpp"
 #include "host/fields/backend.hpp"
 #include "host/fields/scoring.hpp"
 #include "host/import/import.hpp"
@@ -174,15 +175,15 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   io::write_file_atomic(
       dir + "view_denoise.html",
       report::viewer_html(report::body_scene(canonical_body(), "Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
-                                             {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, {"denoised", kOurs, den.joints}})));
+                                             {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, motion_track("denoised", kOurs, den.motion)})));
   report::Scene gap_scene = report::body_scene(canonical_body(), "In-betweening",
                                                "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
-                                               {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, {"NRMF", kOurs, jn}});
+                                               {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, motion_track("NRMF", kOurs, filled)});
   gap_scene.marks = {{g0, g1}};
   io::write_file_atomic(dir + "view_inbetween.html", report::viewer_html(gap_scene));
   report::Scene fit_scene = report::body_scene(canonical_body(), "Monocular fitting",
                                                "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
-                                               {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, {"fitted", kOurs, fit.joints}});
+                                               {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, motion_track("fitted", kOurs, fit.motion)});
   fit_scene.has_camera = true;
   fit_scene.camera = report::camera_view(cam, kp);
   io::write_file_atomic(dir + "view_fit2d.html", report::viewer_html(fit_scene));

@@ -9,8 +9,15 @@
 #include "host/report/motion_metrics.hpp"
 #include "host/report/plots.hpp"
 #include "kernels/error.hpp"
+#include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf::cli {
+
+report::Track motion_track(const std::string& name, const std::string& color, const Motion& m) {
+  report::Track t{name, color, std::vector<Eigen::Vector3d>(m.local.size()), std::vector<Quatd>(m.local.size())};
+  forward_kinematics(m.skeleton, m.frames, m.root.data(), m.local.data(), t.joints.data(), t.rotations.data());
+  return t;
+}
 
 void write_task_report(const std::string& dir, const std::string& title, const std::vector<report::Track>& tracks, const Model& model,
                        const Motion& result, const ReportExtras& extras) {
@@ -18,6 +25,8 @@ void write_task_report(const std::string& dir, const std::string& title, const s
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
   report::Scene scene = report::body_scene(canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks);
+  if (result.frames * result.joints() == int(scene.tracks.back().joints.size()))
+    scene.tracks.back().rotations = motion_track("", "", result).rotations;
   scene.marks = extras.marks;
   if (extras.camera) scene.has_camera = true, scene.camera = report::camera_view(*extras.camera, extras.keypoints);
   io::write_file_atomic(dir + "/view.html", report::viewer_html(scene));

@@ -10,6 +10,9 @@
 
 namespace nrmf::cli {
 
+// A viewer track of a motion: its joints and, for the bone axes, its global rotations.
+report::Track motion_track(const std::string& name, const std::string& color, const Motion& m);
+
 // What a task's viewer page shows beyond the skeletons: an in-between gap, fit2d's camera.
 struct ReportExtras {
   std::vector<std::pair<int, int>> marks;

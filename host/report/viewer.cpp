@@ -35,7 +35,17 @@ std::string scene_json(const Scene& s) {
       std::snprintf(b, sizeof b, "%s%.3f,%.3f,%.3f", i ? "," : "", t.joints[i].x(), t.joints[i].y(), t.joints[i].z());
       o += b;
     }
-    o += "]}";
+    o += "]";
+    if (!t.rotations.empty()) {
+      o += ",\"q\":[";
+      for (size_t i = 0; i < t.rotations.size(); ++i) {
+        const Quatd& q = t.rotations[i];
+        std::snprintf(b, sizeof b, "%s%.3f,%.3f,%.3f,%.3f", i ? "," : "", q.w, q.x, q.y, q.z);
+        o += b;
+      }
+      o += "]";
+    }
+    o += "}";
   }
   o += "],\"camera\":";
   if (!s.has_camera) return o + "null}";
@@ -64,7 +74,9 @@ const cv = document.getElementById('view'), g = cv.getContext('2d');
 const slider = document.getElementById('frame'), label = document.getElementById('label');
 const play = document.getElementById('play'), layout = document.getElementById('layout'), follow = document.getElementById('follow');
 slider.max = T - 1;
-const S = {frame: 0, playing: true, yaw: 0.6, pitch: 0.35, zoom: 1, side: D.side, follow: true, last: 0, acc: 0};
+const S = {frame: 0, playing: true, yaw: 0.6, pitch: 0.35, zoom: 1, side: D.side, follow: true, axes: false, last: 0, acc: 0};
+const axes = document.getElementById('axes');
+if (!D.tracks.some(tr => tr.q)) axes.style.display = 'none';
 const BG = [248, 248, 248];
 
 function at(k, t, j) { const p = D.tracks[k].p, i = 3 * (t * J + j); return [p[i], p[i + 1], p[i + 2]]; }
@@ -195,6 +207,15 @@ function draw() {
       const s = project(at(k, t, j), k);
       if (s[2] > 0.05) { g.beginPath(); g.arc(s[0], s[1], 2.5, 0, 2 * Math.PI); g.fill(); }
     }
+    // Bone axes from the global rotations: x red, y green, z blue, 7 cm; twist shows as their turn.
+    if (S.axes && tr.q) for (let j = 0; j < J; j++) {
+      const i = 4 * (t * J + j), w = tr.q[i], x = tr.q[i + 1], y = tr.q[i + 2], z = tr.q[i + 3], p = at(k, t, j), s = project(p, k);
+      const cols = [[1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)],
+                    [2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)],
+                    [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)]];
+      ['#d62728', '#2ca02c', '#1f77b4'].forEach((c, a) =>
+        line(s, project([p[0] + 0.07 * cols[a][0], p[1] + 0.07 * cols[a][1], p[2] + 0.07 * cols[a][2]], k), c, 1.5));
+    }
     for (const j of D.feet) if (contact(k, t, j)) {
       const p = at(k, t, j), s = project([p[0], floor, p[2]], k);
       g.fillStyle = '#f28e2b'; g.beginPath(); g.arc(s[0], s[1], 5, 0, 2 * Math.PI); g.fill();
@@ -236,6 +257,7 @@ function set_layout_text() { layout.textContent = S.side ? 'overlay' : 'side by 
 set_layout_text();
 play.onclick = () => { S.playing = !S.playing; play.textContent = S.playing ? 'pause' : 'play'; };
 layout.onclick = () => { S.side = !S.side; set_layout_text(); draw(); };
+axes.onclick = () => { S.axes = !S.axes; axes.textContent = S.axes ? 'no axes' : 'bone axes'; draw(); };
 follow.onclick = () => { S.follow = !S.follow; follow.textContent = S.follow ? 'whole path' : 'follow'; draw(); };
 slider.addEventListener('input', () => { S.frame = +slider.value; draw(); });
 let drag = null;
@@ -302,6 +324,11 @@ if (location.hash.indexOf('selftest') >= 0) {
     const c = g.getImageData(0, 0, w, 40).data;
     for (let i = 0; i < c.length; i += 4) if (c[i] === 225 && c[i + 1] === 87 && c[i + 2] === 89) mark_pixels++;
   }
+  let axes_pixels = 0;
+  S.axes = true; S.frame = 0; draw();
+  const ax = g.getImageData(0, 0, w, h).data;
+  for (let i = 0; i < ax.length; i += 4) if (ax[i] === 214 && ax[i + 1] === 39 && ax[i + 2] === 40) axes_pixels++;
+  S.axes = false;
   let camera_pixels = 0;
   if (gi) {
     S.frame = 0; draw();
@@ -312,7 +339,7 @@ if (location.hash.indexOf('selftest') >= 0) {
     frames: T, tracks: D.tracks.length, drawn_center_pixels: drawn, changed_pixels: changed, frame_after: frame_after,
     inside_follow: inside_follow, inside_whole: inside_whole, size_ratio_follow: size_follow, size_ratio_whole: size_whole,
     grid_pixels: grid_pixels, marks: D.marks.length,
-    timeline_bands: bands.children.length, mark_pixels: mark_pixels, camera_pixels: camera_pixels});
+    timeline_bands: bands.children.length, mark_pixels: mark_pixels, camera_pixels: camera_pixels, axes_pixels: axes_pixels});
 } else {
   draw();
   requestAnimationFrame(tick);
@@ -342,7 +369,8 @@ Scene body_scene(const Skeleton& skeleton, std::string title, std::string note, 
 std::string viewer_html(const Scene& s) {
   if (s.tracks.empty() || s.parents.empty()) throw Error("viewer: nothing to show");
   for (const Track& t : s.tracks)
-    if (t.joints.size() != s.tracks[0].joints.size() || t.joints.size() % s.parents.size())
+    if (t.joints.size() != s.tracks[0].joints.size() || t.joints.size() % s.parents.size() ||
+        (!t.rotations.empty() && t.rotations.size() != t.joints.size()))
       throw Error("viewer: tracks must hold the same whole number of frames");
   const size_t frames = s.tracks[0].joints.size() / s.parents.size();
   if (s.has_camera && s.camera.keypoints.size() != frames * s.parents.size() * 3)
@@ -363,7 +391,7 @@ std::string viewer_html(const Scene& s) {
          escape(s.title) + "</h2><p>" + escape(s.note) +
          "</p><div id=\"legend\"></div><div id=\"stage\"><canvas id=\"view\" width=\"800\" height=\"520\"></canvas>" + inset +
          "</div><div id=\"controls\"><button id=\"play\">pause</button><button id=\"layout\">side by side</button>"
-         "<button id=\"follow\">whole path</button><span id=\"timeline\"><input id=\"frame\" type=\"range\" min=\"0\" "
+         "<button id=\"follow\">whole path</button><button id=\"axes\">bone axes</button><span id=\"timeline\"><input id=\"frame\" type=\"range\" min=\"0\" "
          "value=\"0\" style=\"width:100%\"><div id=\"marks\"></div></span> <span id=\"label\"></span></div>"
          "<p style=\"color:#666\">Drag to orbit, wheel to zoom; the view follows the subject (<i>whole path</i> frames all of it). "
          "Orange discs: foot contacts (within 5 cm of the floor, slower than 0.3 m/s)." + legend_note +

@@ -1,8 +1,9 @@
 // The offline motion viewer (issues 7, 19): one self-contained HTML file per result, its data inline
 // and a few hundred lines of plain JavaScript on a canvas (no network): skeletons side by side or
 // overlaid, a camera that follows the subject (or frames the whole path), a floor grid, foot
-// contacts, marked frame ranges (an in-between gap) on the timeline and in the picture, and for
-// monocular fitting the camera in the scene and an inset of its image with the 2-D keypoints.
+// contacts, optional bone axes (twist), marked frame ranges (an in-between gap) on the timeline and
+// in the picture, and for monocular fitting the camera in the scene and an inset of its image with
+// the 2-D keypoints.
 #pragma once
 
 #include <Eigen/Core>
@@ -11,12 +12,14 @@
 
 #include "host/io/camera.hpp"
 #include "kernels/skeleton/skeleton.hpp"
+#include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf::report {
 
 struct Track {
   std::string name, color;              // CSS colour
   std::vector<Eigen::Vector3d> joints;  // frames x J, metres, Y up
+  std::vector<Quatd> rotations = {};    // optional, frames x J global rotations: drawn as bone axes (twist)
 };
 
 // A pinhole camera (x_c = R X + t, OpenCV axes) and what it saw: frames x J x (u, v, confidence).

@@ -115,6 +115,7 @@ TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
   }
   s.has_camera = true;
   s.camera = report::camera_view(cam, kp);
+  s.tracks[0].rotations.assign(s.tracks[0].joints.size(), Quatd::identity());  // bone axes to draw
   write_text(page, report::viewer_html(s));
   const auto st = viewer_selftest(page);
   ASSERT_FALSE(st.is_null());
@@ -126,14 +127,17 @@ TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
   EXPECT_EQ(st["timeline_bands"], 1);
   EXPECT_GT(st["mark_pixels"].get<int>(), 100) << "a gap frame is not marked in the picture";
   EXPECT_GT(st["camera_pixels"].get<int>(), 50) << "the camera inset shows no keypoints";
-  // Without marks or a camera, neither shows.
+  EXPECT_GT(st["axes_pixels"].get<int>(), 20) << "no bone axes drawn";
+  // Without marks, a camera or rotations, none shows.
   s.marks.clear();
   s.has_camera = false;
+  s.tracks[0].rotations.clear();
   write_text(page, report::viewer_html(s));
   const auto plain = viewer_selftest(page);
   ASSERT_FALSE(plain.is_null());
   EXPECT_EQ(plain["mark_pixels"], 0);
   EXPECT_EQ(plain["camera_pixels"], 0);
   EXPECT_EQ(plain["timeline_bands"], 0);
+  EXPECT_EQ(plain["axes_pixels"], 0);
   fs::remove_all(dir);
 }
