@@ -48,7 +48,8 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
   FrameSelection sel = select_frames(f, pelvis);
   if (sel.keep.size() < 1) throw Error(source + ": no motion frames left after dropping synthetic and dropout frames");
 
-  const SourceFk fk = source_fk(f, sel.keep, p.metres_per_unit);
+  SourceFk fk = source_fk(f, sel.keep, p.metres_per_unit);
+  rotate_world(fk, p.axes);
   Imported out;
   out.report.source = source;
   out.report.profile = p.name;
@@ -68,6 +69,7 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
   } else {
     ref = source_rest_fk(f, p.metres_per_unit);
   }
+  rotate_world(ref, p.axes);
   const Retargeted rt = retarget(p, f, fk, ref);
 
   std::vector<double> times(sel.keep.size());

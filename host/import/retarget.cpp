@@ -132,6 +132,13 @@ SourceFk source_rest_fk(const bvh::File& f, double scale) {
   return out;
 }
 
+void rotate_world(SourceFk& fk, const Eigen::Matrix3d& axes) {
+  if (axes.isIdentity()) return;
+  const Quatd a = so3::quat_from_matrix(axes);
+  for (auto& g : fk.global) g = a * g;
+  for (auto& p : fk.position) p = axes * p;
+}
+
 std::vector<Vector3d> mapped_positions(const SourceProfile& p, const bvh::File& f, const SourceFk& fk) {
   std::array<int, kCanonicalJoints> a{}, b{};
   for (int j = 0; j < kCanonicalJoints; ++j) {

@@ -21,6 +21,9 @@ SourceFk source_fk(const bvh::File& f, const std::vector<int>& frames, double me
 // The all-zero-rotation pose with every translation at its rest offset.
 SourceFk source_rest_fk(const bvh::File& f, double metres_per_unit);
 
+// Turns a source's world to nrmf's (SourceProfile::axes): every global rotation and position.
+void rotate_world(SourceFk& fk, const Eigen::Matrix3d& axes);
+
 // Positions of the 22 canonical joints taken from the source (midpoints for virtual joints).
 std::vector<Eigen::Vector3d> mapped_positions(const SourceProfile& p, const bvh::File& f, const SourceFk& fk);
 

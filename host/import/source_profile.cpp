@@ -1,6 +1,7 @@
 // Source skeleton profiles: the SMPL-22 mapping tables of the data README, units and reference poses.
 #include "host/import/source_profile.hpp"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "host/io/text_file.hpp"
@@ -107,6 +108,21 @@ SourceProfile read_joint_map(const std::string& path) {
     p.reference = ReferencePose::NeutralFrame;
   else
     throw Error(path + ": \"reference\" must be \"t-pose\" (the all-zero rotations are a T-pose) or \"neutral-frame\"");
+  // "up" and "forward" are source axes; the rows of `axes` are where X, Y, Z come from.
+  auto axis = [&](const char* key, const char* fallback) {
+    if (j.contains(key) && !j[key].is_string()) throw Error(path + ": \"" + key + "\" must be an axis such as \"+z\"");
+    const std::string a = j.value(key, std::string(fallback));
+    const bool neg = !a.empty() && a[0] == '-';
+    const std::string n = !a.empty() && (a[0] == '-' || a[0] == '+') ? a.substr(1) : a;
+    if (n != "x" && n != "y" && n != "z") throw Error(path + ": \"" + key + "\" must be one of +x, -x, +y, -y, +z, -z");
+    Eigen::Vector3d v = Eigen::Vector3d::Unit(n == "x" ? 0 : n == "y" ? 1 : 2);
+    return Eigen::Vector3d(neg ? -v : v);
+  };
+  const Eigen::Vector3d up = axis("up", "+y"), forward = axis("forward", "+z");
+  if (std::abs(up.dot(forward)) > 0.5) throw Error(path + ": \"up\" and \"forward\" must be different axes");
+  p.axes.row(0) = up.cross(forward);
+  p.axes.row(1) = up;
+  p.axes.row(2) = forward;
   std::vector<std::string> absent;
   for (int k = 0; k < kCanonicalJoints; ++k) {
     const std::string& name = canonical_body().names[size_t(k)];

@@ -30,6 +30,8 @@ struct SourceProfile {
   ReferencePose reference = ReferencePose::Identity;
   std::array<JointSource, kCanonicalJoints> map;
   std::array<Quatd, kCanonicalJoints> fixed_alignment;  // used when reference == Fixed
+  // Source world axes to nrmf's (Y up, the T-pose facing +Z): from a joint map's "up"/"forward".
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
 };
 
 // Picks the profile from the file's joint names; throws a one-line reason for unknown skeletons.
@@ -37,7 +39,8 @@ struct SourceProfile {
 SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool derive_alignment = false);
 
 // A user's joint map (--map MAP.json, docs/import.md): {"name": ..., "metres_per_unit": ...,
-// "reference": "t-pose" | "neutral-frame", "joints": {canonical name: source joint, all 22}}.
+// "reference": "t-pose" | "neutral-frame", "up": "+y", "forward": "+z" (source axes, signed),
+// "joints": {canonical name: source joint, all 22}}.
 SourceProfile read_joint_map(const std::string& path);
 // The map's joints must all be in the file; throws naming the ones that are not.
 void require_mapped_joints(const bvh::File& f, const SourceProfile& p, const std::string& source);

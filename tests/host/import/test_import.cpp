@@ -9,6 +9,7 @@
 #include "host/import/resample.hpp"
 #include "host/import/source_profile.hpp"
 #include "host/io/bvh.hpp"
+#include "host/io/text_file.hpp"
 #include "host/motion/synthetic.hpp"
 #include "kernels/error.hpp"
 #include "test_support.hpp"
@@ -97,6 +98,32 @@ TEST(Import, ShippedJointMapsBringOtherSkeletonsIn) {
     for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - want[i]).norm());
     EXPECT_LT(worst, 1e-5) << name;
   }
+}
+
+TEST(Import, JointMapsTurnOtherAxesUpright) {
+  // The same walk captured in a Z-up world facing -Y (rest offsets, rotations and root all turned
+  // by Rx(+90 deg)), brought back by a map that says so.
+  const Motion m = synthetic_walk(30);
+  const Eigen::Matrix3d A = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  const Quatd a = so3::quat_from_matrix(A);
+  Motion z = m;
+  for (auto& o : z.skeleton.offsets) o = A * o;
+  for (auto& r : z.root) r = A * r;
+  for (auto& q : z.local) q = so3::canonical_hemisphere(a * q * so3::inverse(a));
+  const auto dir = test::scratch("import_axes");
+  SourceProfile map = read_joint_map(std::string(NRMF_SOURCE_DIR) + "/maps/mixamo.json");
+  const bvh::File f = renamed_by_map(z, map);
+  std::string text = io::read_file(std::string(NRMF_SOURCE_DIR) + "/maps/mixamo.json");
+  text.insert(text.find('{') + 1, "\"up\": \"+z\", \"forward\": \"-y\",");
+  std::ofstream(dir / "z.json") << text;
+  const SourceProfile zmap = read_joint_map((dir / "z.json").string());
+  EXPECT_TRUE(zmap.axes.isApprox(A.transpose(), 1e-12));
+  const auto want = m.joint_positions(), got = import_bvh(f, "z.bvh", false, &zmap).motion.joint_positions();
+  double worst = 0;
+  for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - want[i]).norm());
+  EXPECT_LT(worst, 1e-5);
+  std::ofstream(dir / "bad.json") << "{\"up\": \"+z\", \"forward\": \"-z\", \"joints\": {}}";
+  EXPECT_THROW(read_joint_map((dir / "bad.json").string()), Error);
 }
 
 TEST(Import, BadJointMapsAreRefusedWithAReason) {
