@@ -159,11 +159,11 @@ int main(int argc, char** argv) {
         add(rows[10], cr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         add_rotations(rows[10], model, fields, cr.motion, gms[w]);
       }
-      // 2-D alone with the scale given: the ground truth's rest height, or its bones.
+      // 2-D alone with the scale given: the ground truth's height in the canonical rest (its bones
+      // on the model's rest directions, as --height means it), or its bones.
       for (int k = 0; k < 2; ++k) {
-        const Skeleton& truth = gms[w].skeleton;
-        const Skeleton body = k == 0 ? tto::body_with_height(model.skeleton, truth.rest_height())
-                                     : model.skeleton.with_bone_lengths(truth.bone_lengths());
+        const Skeleton truth_body = model.skeleton.with_bone_lengths(gms[w].skeleton.bone_lengths());
+        const Skeleton body = k == 0 ? tto::body_with_height(model.skeleton, truth_body.rest_height()) : truth_body;
         tto::Fit2dOptions known = alone;
         known.bones = body.bone_lengths();
         const auto t1 = std::chrono::steady_clock::now();

@@ -95,8 +95,13 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
     const double* k = &kp[(size_t(t) * J + j) * 3];
     return Vector3d((k[0] - cam.cx) / cam.fx, (k[1] - cam.cy) / cam.fy, 1.0);
   };
-  // Segments whose rest length sets the scale: torso, upper and lower legs, upper arms.
-  const int segments[][2] = {{0, 12}, {1, 4}, {2, 5}, {4, 7}, {5, 8}, {16, 18}, {17, 19}, {1, 2}, {16, 17}, {3, 12}, {9, 12}};
+  // Segments whose rest length sets the scale: the upper and lower legs and the upper arms. Each is
+  // one bone, so its length does not depend on the rest directions and its image length is at
+  // most that length over the depth. The torso and the hip and shoulder widths span several bones
+  // whose directions differ between skeletons: with a body's own bone lengths (fit2d --bones or
+  // --height) on the model's directions they came out shorter than the person's, and the depth
+  // too near (validation windows, keypoints alone: 1304 mm MPJPE against 397 without the scale).
+  const int segments[][2] = {{1, 4}, {2, 5}, {4, 7}, {5, 8}, {16, 18}, {17, 19}};
   std::vector<double> depth(T, std::nan(""));
   for (int t = 0; t < T; ++t) {
     double best = 0;
