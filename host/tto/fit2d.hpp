@@ -43,9 +43,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
                  const std::vector<Eigen::Vector3d>& init, int frames, const Fit2dOptions& o);
 
 // A start from the 2-D keypoints alone: per frame, the body's depth from the longest focal-
-// normalised limb and torso lengths relative to the rest body (foreshortening only shortens them),
-// median-filtered over time, the pelvis back-projected at that depth, and the rest body turned so
-// its up (pelvis to neck) and left-right (hips) directions match the image's. T x 22 joints.
+// normalised limb bone (thighs, shins, upper arms) relative to the rest body (foreshortening only
+// shortens it), median-filtered over time, the pelvis back-projected at that depth, and the rest
+// body turned so its up (pelvis to neck) and left-right (hips) directions match the image's.
 std::vector<Eigen::Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int frames);
 
 // The body scaled uniformly to a rest height (Skeleton::rest_height): what fit2d --height uses.
