@@ -4,8 +4,8 @@ default; ctest Readme.ExamplesMatchTheProgram) the output printed under each `$ 
 
 The commands run in a scratch folder that looks like the repository root (build/ and ../shared
 linked), so they write nothing into the checkout. The check ignores timings (a number before
-" s"), allows numbers 2 % or 0.15 apart (another CPU's rounding), and a `...` line in the README
-stands for any lines. Exit 1 with the first difference; 77 when ../shared/data is missing outside CI.
+" s", and the progress lines a slow run prints), allows numbers 2 % or 0.15 apart (another
+CPU's rounding), and a `...` line in the README stands for any lines. Exit 1 with the first difference; 77 when ../shared/data is missing outside CI.
 """
 import os
 import re
@@ -18,6 +18,9 @@ README = os.path.join(ROOT, "README.md")
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
 # A time and the breakdown in parentheses right after it ("0.30 s (init 0.05, stage I 0.09)").
 TIMING = re.compile(r"-?\d+(?:\.\d+)? s\b(?: \([^)]*\))?")
+# Progress lines (host/cli/progress.cpp) appear only when a run takes over 2 s, i.e. on a busy
+# machine: they are timing, not output, and are left out of both the README and the check.
+PROGRESS = re.compile(r"^nrmf \w+: \d+/\d+ \w+(?:, \d+ s, ETA \d+ s| in \d+(?:\.\d+)? s)$")
 MAX_LINES = 6
 
 
@@ -48,7 +51,8 @@ def run_all(items, work):
         p = subprocess.run(["bash", "-c", cmd], cwd=work, capture_output=True, text=True, timeout=600)
         if p.returncode != 0:
             sys.exit(f"readme_examples: `{cmd}` exited {p.returncode}: {p.stderr.strip()}")
-        lines = [l for l in (p.stdout + p.stderr).splitlines() if l.strip() and not l.startswith("nrmf: notice:")]
+        lines = [l for l in (p.stdout + p.stderr).splitlines()
+                 if l.strip() and not l.startswith("nrmf: notice:") and not PROGRESS.match(l)]
         outs.append(lines)
     return outs
 
