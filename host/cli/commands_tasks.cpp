@@ -175,12 +175,10 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   if (!a.bvh_prefix.empty())
     for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
   if (!a.report.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(a.report, ec);
-    if (ec) throw Error("cannot create report folder '" + a.report + "': " + ec.message());
-    const char* palette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
+    create_report_dir(a.report);
     std::vector<report::Track> tracks;
-    for (int k = 0; k < a.count; ++k) tracks.push_back({"motion " + std::to_string(k), palette[k % 8], motions[size_t(k)].joint_positions()});
+    for (int k = 0; k < a.count; ++k)
+      tracks.push_back({"motion " + std::to_string(k), report::track_color(size_t(k)), motions[size_t(k)].joint_positions()});
     report::Scene scene = report::body_scene(model.skeleton, "nrmf generate",
                                              std::to_string(a.count) + " motions of " + std::to_string(a.frames) +
                                                  " frames rolled out by the RMF-Integrator (seed " + std::to_string(o.seed) + ").",
@@ -189,11 +187,10 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
     io::write_file_atomic(a.report + "/view.html", report::viewer_html(scene));
   }
   // One archive per motion: OUT.npz for one, OUT0.npz, OUT1.npz, ... for several.
+  const std::string npz_stem = a.npz.substr(0, a.npz.size() - 4);
   if (!a.npz.empty())
-    for (int k = 0; k < a.count; ++k) {
-      const std::string stem = a.npz.substr(0, a.npz.size() - 4);
-      io::write_file_atomic(a.count == 1 ? a.npz : stem + std::to_string(k) + ".npz", amass_npz_bytes(motions[size_t(k)]));
-    }
+    for (int k = 0; k < a.count; ++k)
+      io::write_file_atomic(a.count == 1 ? a.npz : npz_stem + std::to_string(k) + ".npz", amass_npz_bytes(motions[size_t(k)]));
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
   write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});

@@ -23,16 +23,10 @@ struct ViewArgs {
   bool overlay = false;
 };
 
-const char* kPalette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
-
 // Joints .npy carry positions only; a BVH also gives the rotations for the bone axes.
 report::Track track_of(const std::string& path, const std::string& map, const char* color) {
   const std::string name = std::filesystem::path(path).stem().string();
-  if (std::filesystem::path(path).extension() == ".npy") {
-    const npy::Array a = npy::read(path);
-    npy::require_shape(a, {-1, kCanonicalJoints, 3}, path);
-    return {name, color, read_joints(path, a.shape[0]), {}};
-  }
+  if (std::filesystem::path(path).extension() == ".npy") return {name, color, read_joints(path, -1), {}};
   return motion_track(name, color, import_file(path, false, "", map).motion);
 }
 
@@ -42,7 +36,7 @@ void run_view(const ViewArgs& a, const CommonOptions& o) {
   std::vector<report::Track> tracks;
   size_t frames = SIZE_MAX;
   for (size_t k = 0; k < a.in.size(); ++k) {
-    report::Track t = track_of(a.in[k], a.map, kPalette[k % 8]);
+    report::Track t = track_of(a.in[k], a.map, report::track_color(k));
     if (t.joints.empty()) throw Error(a.in[k] + ": no frames to show");
     frames = std::min(frames, t.joints.size() / kCanonicalJoints);
     tracks.push_back(std::move(t));

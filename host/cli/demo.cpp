@@ -98,9 +98,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
     if (m.frames < 60) throw Error(in + ": the demo needs at least 60 frames, found " + std::to_string(m.frames));
     source = a.in.empty() ? "CMU 07_07, a walk (examples/motion/cmu_07_07.bvh)" : a.in;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) throw Error("cannot create report folder '" + a.out + "': " + ec.message());
+  create_report_dir(a.out);
   const std::string dir = a.out + "/";
   const int T = m.frames, J = kCanonicalJoints;
   const Joints gt = m.joint_positions();

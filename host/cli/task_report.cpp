@@ -13,6 +13,12 @@
 
 namespace nrmf::cli {
 
+void create_report_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
+}
+
 report::Track motion_track(const std::string& name, const std::string& color, const Motion& m) {
   report::Track t{name, color, std::vector<Eigen::Vector3d>(m.local.size()), std::vector<Quatd>(m.local.size())};
   forward_kinematics(m.skeleton, m.frames, m.root.data(), m.local.data(), t.joints.data(), t.rotations.data());
@@ -21,9 +27,7 @@ report::Track motion_track(const std::string& name, const std::string& color, co
 
 void write_task_report(const std::string& dir, const std::string& title, const std::vector<report::Track>& tracks, const Model& model,
                        const Motion& result, const ReportExtras& extras) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
+  create_report_dir(dir);
   report::Scene scene = report::body_scene(canonical_body(), title, "nrmf " + title + ": the input and the result.", tracks);
   if (result.frames * result.joints() == int(scene.tracks.back().joints.size()))
     scene.tracks.back().rotations = motion_track("", "", result).rotations;

@@ -84,26 +84,23 @@ Members parse(const std::string& bytes, const std::string& source) {
       bad(source, "member '" + name + "' declares an implausible size");
     std::unique_ptr<zip_file_t, FileCloser> f(zip_fopen_index(z.get(), zip_uint64_t(i), 0));
     if (!f) bad(source, "member '" + name + "' cannot be opened (libzip: " + std::string(zip_strerror(z.get())) + ")");
+    // A read error is a CRC mismatch or data that ends early; either refuses the archive.
+    auto read_failed = [&](zip_int64_t n) {
+      if (n < 0 && zip_error_code_zip(zip_file_get_error(f.get())) == ZIP_ER_CRC)
+        bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
+      bad(source, "member '" + name + "' does not inflate to its declared size");
+    };
     std::string data(size_t(st.size), '\0');
     zip_uint64_t got = 0;
     while (got < st.size) {
       const zip_int64_t n = zip_fread(f.get(), data.data() + got, st.size - got);
-      if (n <= 0) {
-        if (n < 0 && zip_error_code_zip(zip_file_get_error(f.get())) == ZIP_ER_CRC)
-          bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
-        bad(source, "member '" + name + "' does not inflate to its declared size");
-      }
+      if (n <= 0) read_failed(n);
       got += zip_uint64_t(n);
     }
     // libzip checks the CRC when the member's end is read: one more read reaches it.
     char extra;
     const zip_int64_t tail = zip_fread(f.get(), &extra, 1);
-    if (tail < 0) {
-      if (zip_error_code_zip(zip_file_get_error(f.get())) == ZIP_ER_CRC)
-        bad(source, "member '" + name + "' fails its CRC check (the file is corrupted)");
-      bad(source, "member '" + name + "' does not inflate to its declared size");
-    }
-    if (tail > 0) bad(source, "member '" + name + "' does not inflate to its declared size");
+    if (tail != 0) read_failed(tail);
     if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0) name.resize(name.size() - 4);
     out[name] = std::move(data);
   }

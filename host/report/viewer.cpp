@@ -348,6 +348,11 @@ if (location.hash.indexOf('selftest') >= 0) {
 
 }  // namespace
 
+const char* track_color(size_t k) {
+  static const char* const kPalette[] = {"#4e79a7", "#e15759", "#59a14f", "#f28e2b", "#b07aa1", "#76b7b2", "#edc948", "#9c755f"};
+  return kPalette[k % 8];
+}
+
 CameraView camera_view(const Camera& c, std::vector<double> keypoints) {
   CameraView v;
   v.fx = c.fx, v.fy = c.fy, v.cx = c.cx, v.cy = c.cy, v.width = c.width, v.height = c.height, v.R = c.R, v.t = c.t;

@@ -47,6 +47,9 @@ struct Scene {
 // The viewer's copy of a camera and the keypoints it saw (frames x J x 3).
 CameraView camera_view(const Camera& camera, std::vector<double> keypoints);
 
+// The k-th of the viewer's track colours (CSS), repeating after eight.
+const char* track_color(size_t k);
+
 // A scene on `skeleton`'s hierarchy with foot-contact markers on its ankles and feet.
 Scene body_scene(const Skeleton& skeleton, std::string title, std::string note, std::vector<Track> tracks);
 

@@ -42,6 +42,16 @@ inline Result run_program(const std::string& cmd) {
 
 inline bool have_chromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
 
+// Headless Chromium (Debian `chromium`): a test needing it fails in CI when it is missing and
+// skips visibly elsewhere.
+#define NRMF_REQUIRE_CHROMIUM()                                                 \
+  do {                                                                          \
+    if (!::nrmf::test::have_chromium()) {                                       \
+      if (std::getenv("CI")) FAIL() << "chromium is not installed";             \
+      GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";   \
+    }                                                                           \
+  } while (0)
+
 // PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or
 // null after a test failure saying why there is none.
 inline nlohmann::json viewer_selftest(const fs::path& page) {

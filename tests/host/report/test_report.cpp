@@ -66,10 +66,7 @@ TEST(Viewer, PageCarriesItsDataAndNeedsNoNetwork) {
 
 // Headless Chromium (Debian `chromium`): fails in CI when it is missing, skips visibly elsewhere.
 TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
-  if (!have_chromium()) {
-    if (std::getenv("CI")) FAIL() << "chromium is not installed";
-    GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
-  }
+  NRMF_REQUIRE_CHROMIUM();
   const fs::path dir = scratch("viewer");
   const fs::path page = dir / "view.html";
   write_text(page, report::viewer_html(walk_scene(60)));
@@ -93,10 +90,7 @@ TEST(Viewer, DrawsASkeletonAndTheSliderChangesThePicture) {
 }
 
 TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
-  if (!have_chromium()) {
-    if (std::getenv("CI")) FAIL() << "chromium is not installed";
-    GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
-  }
+  NRMF_REQUIRE_CHROMIUM();
   const fs::path dir = scratch("viewer_follow");
   const fs::path page = dir / "view.html";
   // A walk that covers 15 m: a camera fixed on the scene's centre would see it start huge and end
