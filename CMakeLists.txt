@@ -13,6 +13,7 @@ option(NRMF_NATIVE "Build for the build machine's CPU only (-march=native); defa
 option(NRMF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NRMF_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(NRMF_BUILD_EXPERIMENTS "Build the experiment programs" ON)
+option(NRMF_BUILD_PYTHON "Build the Python module nrmf (pybind11; build/python/nrmf)" ON)
 option(NRMF_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/sanitize.sh)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -27,6 +28,9 @@ find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
+
+# The Python module links the static libraries into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 # Every program lands in build/ (build/nrmf, build/test_*, build/bench_*, build/<experiment>).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -64,6 +68,10 @@ if(NRMF_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+# After enable_testing: the module's pytest suites are ctest entries.
+if(NRMF_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(NRMF_BUILD_BENCH)
   find_package(benchmark REQUIRED)

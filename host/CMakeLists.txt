@@ -26,6 +26,7 @@ add_library(nrmf_host STATIC
   tto/grounding.cpp
   tto/smoothing.cpp
   tto/priors.cpp
+  tto/stage_report.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp

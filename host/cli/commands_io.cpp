@@ -10,6 +10,7 @@
 #include "host/cli/cli.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/cli/task_io.hpp"
+#include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/io/text_file.hpp"
 

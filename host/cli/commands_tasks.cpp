@@ -9,6 +9,7 @@
 #include "host/cli/progress.hpp"
 #include "host/cli/task_io.hpp"
 #include "host/cli/task_report.hpp"
+#include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/text_file.hpp"
@@ -66,8 +67,8 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
                     {"priors", opt.priors.to_string()},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
-                    {"stages", stages_json(r.stages)},
-                    {"converged", all_converged(r.stages)},
+                    {"stages", tto::stages_json(r.stages)},
+                    {"converged", tto::all_converged(r.stages)},
                     {"timings_s",
                      {{"load", std::chrono::duration<double>(t1 - t0).count()},
                       {"init", r.seconds_init},
@@ -131,8 +132,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
           {"frames", m.frames},
           {"gap", {start, end}},
           {"method", a.method},
-          {"stages", stages_json(stages)},
-          {"converged", all_converged(stages)},
+          {"stages", tto::stages_json(stages)},
+          {"converged", tto::all_converged(stages)},
           {"timings_s",
            {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
@@ -212,53 +213,34 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
   const npy::Array kp = npy::read(a.keypoints);
-  npy::require_shape(kp, {-1, kCanonicalJoints, 3}, a.keypoints);
-  npy::Array kp_clean = kp;
-  // A missing keypoint (confidence 0) may carry NaN coordinates, as detectors often write them.
-  for (size_t i = 0; i + 2 < kp_clean.data.size(); i += 3)
-    if (kp_clean.data[i + 2] == 0) kp_clean.data[i] = kp_clean.data[i + 1] = 0;
-  npy::require_finite(kp_clean, a.keypoints);
-  for (size_t i = 2; i < kp_clean.data.size(); i += 3)
-    if (kp_clean.data[i] < 0) throw Error(a.keypoints + ": confidence at " + npy::index_string(kp.shape, i) + " is negative");
+  const std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints);
   const int T = int(kp.shape[0]);
-  if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames, found " + std::to_string(T));
   tto::Fit2dOptions opt;
   opt.priors = tto::parse_priors(a.priors);
   // The body's scale, which 2-D keypoints cannot give: a height, or the bones of another body.
-  Skeleton body = model.skeleton;
-  if (a.height > 0) {
-    body = tto::body_with_height(body, a.height);
-  } else if (!a.bones.empty()) {
-    const Skeleton other = std::filesystem::path(a.bones).extension() == ".h5" ? load_model(a.bones).skeleton : import_file(a.bones).motion.skeleton;
-    if (!other.same_topology(body)) throw Error(a.bones + ": not a canonical 22-joint body");
-    body = body.with_bone_lengths(other.bone_lengths());
-  }
-  if (a.height > 0 || !a.bones.empty()) opt.bones = body.bone_lengths();
-  std::vector<Eigen::Vector3d> init;
-  if (a.init.empty()) {
-    init = tto::joints_from_keypoints(body, cam, kp_clean.data, T);
-    opt.init_mask = tto::pelvis_only_mask(T);
-    opt.fit_bones = false;
-  } else {
-    init = read_joints(a.init, kp.shape[0]);
-  }
+  Skeleton other;
+  if (!a.bones.empty())
+    other = std::filesystem::path(a.bones).extension() == ".h5" ? load_model(a.bones).skeleton : import_file(a.bones).motion.skeleton;
+  const std::vector<Eigen::Vector3d> init =
+      tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
+                       a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0]), opt);
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
   Progress progress("nrmf fit2d", opt.iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
-  const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean.data, init, T, opt);
+  const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean, init, T, opt);
   progress.finish();
   write_fit(r, a.out, a.bvh, a.npz);
   if (!a.report.empty())
     write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion,
-                      ReportExtras{{}, &cam, kp_clean.data});
+                      ReportExtras{{}, &cam, kp_clean});
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o,
                 {{"command", "fit2d"},
                  {"frames", T},
-                 {"stages", stages_json(r.stages)},
-                 {"converged", all_converged(r.stages)},
+                 {"stages", tto::stages_json(r.stages)},
+                 {"converged", tto::all_converged(r.stages)},
                  {"energy_initial", r.energy_initial},
                  {"energy_final", r.energy_final},
                  {"timings_s",

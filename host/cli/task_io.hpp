@@ -1,6 +1,5 @@
 // What the task commands share (DESIGN §4): the model option, the backend of the common options,
-// reading joints and partial observations with their checks, writing a fit atomically, and the
-// stage reports as metrics.
+// reading joints and partial observations with their checks, writing a fit atomically.
 #pragma once
 
 #include <string>
@@ -16,15 +15,9 @@ namespace nrmf::cli {
 
 // --backend and --vk-device of the common options.
 Backend open_backend(const CommonOptions& o);
-nlohmann::json stages_json(const std::vector<tto::StageReport>& stages);
-bool all_converged(const std::vector<tto::StageReport>& stages);
-// The joints (T,22,3) as .npy and, when asked, the motion as a BVH; both are formatted before
-// either is written.
 // Joints .npy, and when their paths are set a canonical BVH and an AMASS-style .npz (SMPL
 // pipelines), all formatted before any is written.
 void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std::string& bvh_path, const std::string& npz_path = "");
-// The AMASS-style archive of a motion (import/amass: amass_members), deflated.
-std::string amass_npz_bytes(const Motion& m);
 // Reads a (T,22,3) joints array, checking shape and finiteness (frames: -1 = any).
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames);
 // Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly

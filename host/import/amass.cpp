@@ -86,6 +86,8 @@ AmassBody read_amass_body(const std::string& path) {
   return amass_body_of(import_file(path).motion.skeleton);
 }
 
+std::string amass_npz_bytes(const Motion& m) { return npz::format(amass_members(m), true); }
+
 npz::Members amass_members(const Motion& m, const std::string& gender, const std::vector<double>& betas) {
   if (m.joints() != kCanonicalJoints) throw Error("AMASS export needs a motion on the canonical 22-joint body");
   const Eigen::Matrix3d& C = z_up_to_y_up();

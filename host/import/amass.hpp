@@ -42,6 +42,8 @@ struct AmassSource {
 // (T,3) in AMASS's Z-up world, mocap_frame_rate, gender; betas when given) that SMPL pipelines
 // read and `nrmf convert --skeleton` reads back to the same motion.
 npz::Members amass_members(const Motion& m, const std::string& gender = "neutral", const std::vector<double>& betas = {});
+// amass_members as the bytes of a deflated .npz (what --npz writes).
+std::string amass_npz_bytes(const Motion& m);
 
 Motion amass_motion(const npz::Members& file, const AmassBody& body, const std::string& source, AmassSource* info = nullptr);
 Motion import_amass(const std::string& path, const AmassBody& body);

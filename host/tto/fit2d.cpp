@@ -146,4 +146,33 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
   return out;
 }
 
+std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& source) {
+  npy::require_shape(kp, {-1, kCanonicalJoints, 3}, source);
+  npy::Array clean = kp;
+  for (size_t i = 0; i + 2 < clean.data.size(); i += 3)
+    if (clean.data[i + 2] == 0) clean.data[i] = clean.data[i + 1] = 0;
+  npy::require_finite(clean, source);
+  for (size_t i = 2; i < clean.data.size(); i += 3)
+    if (clean.data[i] < 0) throw Error(source + ": confidence at " + npy::index_string(kp.shape, i) + " is negative");
+  if (kp.shape[0] < 3) throw Error(source + ": fitting needs at least 3 frames, found " + std::to_string(kp.shape[0]));
+  return std::move(clean.data);
+}
+
+std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double height, const Skeleton* other, const std::string& other_source,
+                                         const Camera& cam, const std::vector<double>& kp, int frames,
+                                         std::vector<Eigen::Vector3d> init, Fit2dOptions& opt) {
+  Skeleton body = model_body;
+  if (height > 0) {
+    body = body_with_height(body, height);
+  } else if (other) {
+    if (!other->same_topology(body)) throw Error(other_source + ": not a canonical 22-joint body");
+    body = body.with_bone_lengths(other->bone_lengths());
+  }
+  if (height > 0 || other) opt.bones = body.bone_lengths();
+  if (!init.empty()) return init;
+  opt.init_mask = pelvis_only_mask(frames);
+  opt.fit_bones = false;
+  return joints_from_keypoints(body, cam, kp, frames);
+}
+
 }  // namespace nrmf::tto

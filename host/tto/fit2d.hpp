@@ -10,6 +10,7 @@
 
 #include "host/fields/model.hpp"
 #include "host/io/camera.hpp"
+#include "host/io/npy.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
@@ -53,5 +54,16 @@ Skeleton body_with_height(const Skeleton& body, double height);
 
 // The mask for a start from joints_from_keypoints: pull the pelvis only (its depth), not the pose.
 std::vector<double> pelvis_only_mask(int frames);
+
+// What the CLI and the Python module share before a fit. A keypoint array (T, 22, 3) checked
+// (shape, at least 3 frames, finite, no negative confidence) with the coordinates of missing
+// keypoints (confidence 0, which detectors often write as NaN) set to 0; errors name `source`.
+std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& source);
+// The body to fit: the model's, scaled to a height (> 0) or given the bones of `other` (a
+// canonical 22-joint body named `other_source`), which then are held (opt.bones). Then the start:
+// `init` when given, else joints_from_keypoints with the pull on the pelvis only and the bones held.
+std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double height, const Skeleton* other, const std::string& other_source,
+                                         const Camera& cam, const std::vector<double>& kp, int frames,
+                                         std::vector<Eigen::Vector3d> init, Fit2dOptions& opt);
 
 }  // namespace nrmf::tto

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -38,5 +39,10 @@ struct StageReport {
     converged = std::abs(last_relative_change) <= tolerance;
   }
 };
+
+// The stages as the metrics' "stages" array (name, iterations, energies, convergence), which the
+// CLI's --metrics-out and the Python module's metrics dict share.
+nlohmann::json stages_json(const std::vector<StageReport>& stages);
+bool all_converged(const std::vector<StageReport>& stages);
 
 }  // namespace nrmf::tto

@@ -102,14 +102,20 @@ void request_threads(int threads) {
 void adapt_threads() {
   State& s = state();
   std::lock_guard<std::mutex> lock(s.mu);
-  if (s.requested > 0 || s.env_fixed) return;
+  if (s.env_fixed) return;
+  // omp_set_num_threads sets the calling thread's count only, so each caller (a Python thread of
+  // the module too) is given the count here, not just the first.
+  const auto apply = [](int n) {
+    if (omp_get_max_threads() != n) omp_set_num_threads(n);
+  };
+  if (s.requested > 0) return apply(s.requested);
   const double now = wall_s();
   if (s.cores == 0) {
     s.cores = omp_get_num_procs();
     s.cpus = affinity();
     s.applied = s.cores;
   } else if (now - s.last_wall_s < (s.busy_elsewhere < 0 ? kFirstIntervalS : kIntervalS)) {
-    return;
+    return apply(s.applied);
   }
   const CpuTicks ticks = read_ticks(s.cpus);
   const double own = own_cpu_s();
@@ -119,12 +125,9 @@ void adapt_threads() {
     const double own_cores = (own - s.last_own_s) / (now - s.last_wall_s);
     const double sample = std::max(0.0, busy_cores - own_cores);
     s.busy_elsewhere = s.busy_elsewhere < 0 ? sample : 0.5 * (s.busy_elsewhere + sample);
-    const int want = threads_for(s.cores, s.busy_elsewhere);
-    if (want != s.applied) {
-      omp_set_num_threads(want);
-      s.applied = want;
-    }
+    s.applied = threads_for(s.cores, s.busy_elsewhere);
   }
+  apply(s.applied);
   s.last = ticks;
   s.last_own_s = own;
   s.last_wall_s = now;

@@ -1,0 +1,200 @@
+// The test-time optimisation tasks in Python (issue 16 item 2): nrmf.denoise, inbetween, fit2d and
+// generate with the CLI's options as keyword arguments and its checks, set-up and metrics, so a
+// task through Python gives what the same command gives.
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "host/import/import.hpp"
+#include "host/io/camera.hpp"
+#include "host/motion/motion_formats.hpp"
+#include "host/tto/denoise.hpp"
+#include "host/tto/fit2d.hpp"
+#include "host/tto/generate.hpp"
+#include "host/tto/inbetween.hpp"
+#include "kernels/error.hpp"
+#include "kernels/parallel/thread_budget.hpp"
+#include "python/src/arrays.hpp"
+#include "python/src/bindings.hpp"
+#include "python/src/model_handle.hpp"
+#include "python/src/motion_convert.hpp"
+
+namespace nrmf::python {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// What every task returns: the joints, the motion and the metrics (the CLI's --metrics-out keys).
+pyb::dict task_dict(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, nlohmann::json metrics) {
+  pyb::dict d;
+  d["joints"] = vec3_out(joints, {motion.frames, kCanonicalJoints, 3});
+  d["motion"] = motion;
+  d["metrics"] = json_to_python(metrics);
+  return d;
+}
+
+nlohmann::json stage_metrics(const tto::TaskResult& r) {
+  return {{"stages", tto::stages_json(r.stages)},
+          {"converged", tto::all_converged(r.stages)},
+          {"energy_initial", r.energy_initial},
+          {"energy_final", r.energy_final}};
+}
+
+pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors, pyb::handle visibility) {
+  tto::DenoiseOptions opt;
+  opt.priors = tto::parse_priors(priors);
+  const npy::Array in = to_npy(array_in(joints, "joints"));
+  std::vector<Eigen::Vector3d> y;
+  if (visibility.is_none()) {
+    y = joints_from_array(in, -1, "joints");
+  } else {
+    npy::require_shape(in, {-1, kCanonicalJoints, 3}, "joints");
+    std::tie(y, opt.visibility) = partial_joints_from_arrays(in, "joints", to_npy(array_in(visibility, "visibility")), "visibility");
+  }
+  const int T = int(y.size() / kCanonicalJoints);
+  if (T < 3) throw Error("joints: denoising needs at least 3 frames, found " + std::to_string(T));
+  tto::TaskResult r;
+  {
+    pyb::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(h.lock());
+    parallel::adapt_threads();
+    r = tto::denoise(h.model(), h.fields(), y, T, opt);
+  }
+  nlohmann::json metrics = stage_metrics(r);
+  metrics.update({{"command", "denoise"},
+                  {"frames", T},
+                  {"priors", opt.priors.to_string()},
+                  {"timings_s", {{"init", r.seconds_init}, {"stage1", r.seconds_stage1}, {"stage2", r.seconds_stage2}}}});
+  return task_dict(r.motion, r.joints, metrics);
+}
+
+pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, const std::string& method, const std::string& priors) {
+  const auto [start, end] = gap;
+  m.validate("motion");
+  tto::check_gap(m, start, end);
+  if (method != "nrmf" && method != "slerp" && method != "hold")
+    throw pyb::value_error("method must be nrmf, slerp or hold, found '" + method + "'");
+  tto::InbetweenOptions opt;
+  opt.priors = tto::parse_priors(priors);
+  const auto t0 = std::chrono::steady_clock::now();
+  Motion out;
+  std::vector<tto::StageReport> stages;
+  {
+    pyb::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(h.lock());
+    parallel::adapt_threads();
+    if (method == "slerp") {
+      out = tto::slerp_inbetween(m, start, end);
+    } else if (method == "hold") {
+      out = tto::hold_inbetween(m, start, end);
+    } else {
+      tto::TaskResult r = tto::nrmf_inbetween(h.fields(), m, start, end, opt);
+      out = std::move(r.motion);
+      stages = r.stages;
+    }
+  }
+  const nlohmann::json metrics = {{"command", "inbetween"},
+                                  {"frames", m.frames},
+                                  {"gap", {start, end}},
+                                  {"method", method},
+                                  {"stages", tto::stages_json(stages)},
+                                  {"converged", tto::all_converged(stages)},
+                                  {"timings_s", {{"inbetween", seconds_since(t0)}}}};
+  return task_dict(out, out.joint_positions(), metrics);
+}
+
+// camera: a CAM.json path or its JSON text (the package turns a dict into that text).
+Camera camera_of(const std::string& camera) {
+  const size_t first = camera.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && camera[first] == '{') return parse_camera(camera, "camera");
+  return read_camera(camera);
+}
+
+pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera, pyb::handle init, double height, pyb::handle bones,
+                const std::string& priors) {
+  const Camera cam = camera_of(camera);
+  const npy::Array kp = to_npy(array_in(keypoints, "keypoints"));
+  const std::vector<double> kp_clean = tto::checked_keypoints(kp, "keypoints");
+  const int T = int(kp.shape[0]);
+  if (height != 0 && !(height >= 0.3 && height <= 3.0)) throw pyb::value_error("height must lie in [0.3, 3] metres");
+  tto::Fit2dOptions opt;
+  opt.priors = tto::parse_priors(priors);
+  // The body's scale: a height, or the bones of another body (a Motion, or a BVH / model path).
+  Skeleton other;
+  std::string other_source = "bones";
+  if (!bones.is_none()) {
+    if (height > 0) throw pyb::value_error("give height or bones, not both");
+    if (pyb::isinstance<Motion>(bones)) {
+      other = bones.cast<const Motion&>().skeleton;
+    } else {
+      other_source = bones.cast<std::string>();
+      other = std::filesystem::path(other_source).extension() == ".h5" ? load_model(other_source).skeleton
+                                                                       : import_file(other_source).motion.skeleton;
+    }
+  }
+  const std::vector<Eigen::Vector3d> start =
+      tto::fit2d_start(h.model().skeleton, height, bones.is_none() ? nullptr : &other, other_source, cam, kp_clean, T,
+                       init.is_none() ? std::vector<Eigen::Vector3d>{} : joints_from_array(to_npy(array_in(init, "init")), T, "init"), opt);
+  tto::TaskResult r;
+  {
+    pyb::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(h.lock());
+    parallel::adapt_threads();
+    r = tto::fit2d(h.model(), h.fields(), cam, kp_clean, start, T, opt);
+  }
+  nlohmann::json metrics = stage_metrics(r);
+  metrics.update({{"command", "fit2d"}, {"frames", T}, {"timings_s", {{"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
+  pyb::dict d = task_dict(r.motion, r.joints, metrics);
+  d["start"] = vec3_out(start, {T, kCanonicalJoints, 3});
+  return d;
+}
+
+pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::handle start) {
+  if (frames < 2 || count < 1) throw pyb::value_error("frames must be at least 2 and count at least 1");
+  const Motion* from = nullptr;
+  if (!start.is_none()) {
+    from = &start.cast<const Motion&>();
+    if (from->frames < 2) throw Error("start: a start motion needs at least 2 frames");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Motion> motions(static_cast<size_t>(count));
+  {
+    pyb::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> lock(h.lock());
+    tto::GenerateOptions opt;
+    for (int k = 0; k < count; ++k) {
+      parallel::adapt_threads();
+      // As the CLI: motion k continues frame k (F - 2) / K of the start motion, seeds seed * 1000003 + k.
+      if (from) tto::start_from_frame(*from, int(long(k) * (from->frames - 2) / count), opt);
+      motions[size_t(k)] = tto::generate_motion(h.model(), h.fields(), frames, seed * 1000003 + uint64_t(k), opt);
+    }
+  }
+  auto joints = array_out<double>({count, frames, kCanonicalJoints, 3});
+  double* p = joints.mutable_data();
+  for (const Motion& m : motions)
+    for (const auto& x : m.joint_positions()) *p++ = x.x(), *p++ = x.y(), *p++ = x.z();
+  pyb::dict d;
+  d["joints"] = joints;
+  d["motions"] = motions;
+  d["metrics"] = json_to_python({{"command", "generate"}, {"count", count}, {"frames", frames}, {"timings_s", {{"total", seconds_since(t0)}}}});
+  return d;
+}
+
+}  // namespace
+
+void bind_tasks(pyb::module_& m) {
+  using namespace pybind11::literals;
+  const char* all = "pose,velocity,acceleration";
+  m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none());
+  m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = all);
+  m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
+        "bones"_a = pyb::none(), "priors"_a = all);
+  m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());
+}
+
+}  // namespace nrmf::python
