@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The include order of DESIGN §5 (docs/design.md): kernels/ includes nothing of host/, and a host/
 # folder includes only folders at or below its own rank: io, report < motion < import < dataset
-# < fields < tto < cli. Prints every include that breaks it; exits 1 when there is one.
+# < fields < tto < cli, and python/ (the module) beside cli. Prints every include that breaks it; exits 1 when there is one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 declare -A rank=([io]=0 [report]=0 [motion]=1 [import]=2 [dataset]=3 [fields]=4 [tto]=5 [cli]=6)
@@ -21,5 +21,10 @@ for dir in host/*/; do
     fi
   done < <(grep -rn '#include "host/' "$dir" || true)
 done
+# The Python module is a front end beside the CLI: it may use any host/ folder but the CLI's.
+if grep -rn '#include "host/cli/' python/; then
+  echo "check_layers: python/ must not include host/cli/" >&2
+  bad=1
+fi
 [ "$bad" = 0 ] && echo "check_layers: the include order holds"
 exit "$bad"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages nrmf needs (DESIGN §7) and builds build/nrmf in Release.
+# Installs the Debian packages nrmf needs (DESIGN §7) and builds build/nrmf and the Python module
+# (build/python/nrmf) in Release.
 # Usage: scripts/setup.sh [--no-install]   (run as root or with sudo available)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,6 +13,7 @@ PACKAGES=(
   glslang-tools spirv-tools
   libfaiss-dev libopenblas-dev
   libzip-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py python3-matplotlib python3-torch
 )
 if [ "${1:-}" != "--no-install" ]; then
   SUDO=""

@@ -146,7 +146,7 @@ def convert(path, *, skeleton=None, map=None):
     """Any motion nrmf imports (canonical, CMU or Bandai BVH; an AMASS .npz with `skeleton`, its
     body as a BVH or SMPL model .npz; another skeleton with a joint `map` JSON) -> (Motion on the
     canonical body at 30 fps, import report dict), as `nrmf convert`."""
-    return _nrmf.convert(str(path), skeleton or "", map or "")
+    return _nrmf.convert(str(path), str(skeleton or ""), str(map or ""))
 
 
 def read_bvh(path, *, map=None):

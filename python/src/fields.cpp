@@ -2,6 +2,7 @@
 // (DESIGN §1) batched over any leading shape, RMF-Grad (nrmf.project) and the RMF-Integrator.
 #include <omp.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "host/fields/model.hpp"
@@ -54,16 +55,13 @@ StateArrays state_arrays(FieldKind kind, pyb::handle theta, pyb::handle omega, p
   StateArrays s;
   s.theta = array_in(theta, "theta");
   s.lead = require_trailing(s.theta, {J, 4});
-  require_finite(s.theta);
   if (kind != FieldKind::Pose) {
     s.omega = array_in(omega, "omega");
     require_shape(s.omega, concat(s.lead, {J, 3}));
-    require_finite(s.omega);
   }
   if (kind == FieldKind::Acceleration) {
     s.acc = array_in(acc, "acc");
     require_shape(s.acc, concat(s.lead, {J, 3}));
-    require_finite(s.acc);
   }
   for (const ArrayIn* a : {&s.omega, &s.acc})
     if (!a->name.empty() && a->f64 != s.theta.f64)
@@ -72,35 +70,41 @@ StateArrays state_arrays(FieldKind kind, pyb::handle theta, pyb::handle omega, p
   return s;
 }
 
+// The finiteness checks, with the first bad value named (evaluate folds them into its input pass).
+void require_finite(const StateArrays& s) {
+  for (const ArrayIn* a : {&s.theta, &s.omega, &s.acc})
+    if (!a->name.empty()) require_finite(*a);
+}
+
 Quatd quat_at(const ArrayIn& a, size_t i) { return {a.at(4 * i), a.at(4 * i + 1), a.at(4 * i + 2), a.at(4 * i + 3)}; }
 Eigen::Vector3d vec_at(const ArrayIn& a, size_t i) { return {a.at(3 * i), a.at(3 * i + 1), a.at(3 * i + 2)}; }
 
 // Samples [n0, n1) as field inputs from x on, in field_features' layout (the one training used):
-// each quaternion as its w >= 0 representative, omega / fps, acc / fps^2, computed in double and
-// stored as Out (float: the same values as field_features; double: the exact path's input).
+// each quaternion as its w >= 0 representative, omega / fps, acc / fps^2 (computed in double),
+// stored as Out (float: the values field_features gives; double: the exact path's input).
+// Returns false when an input is not finite (then x is garbage).
 template <typename In, typename Out>
-void features(FieldKind kind, const StateArrays& s, long n0, long n1, double fps, Out* x) {
+bool features(FieldKind kind, const StateArrays& s, long n0, long n1, double fps, Out* x) {
   const int dim = field_in_dim(kind);
   const In* th = static_cast<const In*>(s.theta.array.data());
   const In* om = kind != FieldKind::Pose ? static_cast<const In*>(s.omega.array.data()) : nullptr;
   const In* ac = kind == FieldKind::Acceleration ? static_cast<const In*>(s.acc.array.data()) : nullptr;
+  bool ok = true;
   for (long n = n0; n < n1; ++n)
     for (int j = 0; j < J; ++j) {
       const size_t i = size_t(n) * J + j;
       Out* o = x + (size_t(n - n0) * J + j) * dim;
-      const double sg = th[4 * i] < 0 ? -1.0 : 1.0;
-      for (int c = 0; c < 4; ++c) o[c] = Out(sg * double(th[4 * i + c]));
-      for (int c = 0; om && c < 3; ++c) o[4 + c] = Out(double(om[3 * i + c]) / fps);
-      for (int c = 0; ac && c < 3; ++c) o[7 + c] = Out(double(ac[3 * i + c]) / (fps * fps));
+      const Out sg = th[4 * i] < 0 ? Out(-1) : Out(1);
+      for (int c = 0; c < 4; ++c) o[c] = sg * Out(th[4 * i + c]), ok &= std::isfinite(o[c]);
+      for (int c = 0; om && c < 3; ++c) o[4 + c] = Out(double(om[3 * i + c]) / fps), ok &= std::isfinite(o[4 + c]);
+      for (int c = 0; ac && c < 3; ++c) o[7 + c] = Out(double(ac[3 * i + c]) / (fps * fps)), ok &= std::isfinite(o[7 + c]);
     }
+  return ok;
 }
 
 template <typename Out>
-void features_any(FieldKind kind, const StateArrays& s, long n0, long n1, double fps, Out* x) {
-  if (s.theta.f64)
-    features<double>(kind, s, n0, n1, fps, x);
-  else
-    features<float>(kind, s, n0, n1, fps, x);
+bool features_any(FieldKind kind, const StateArrays& s, long n0, long n1, double fps, Out* x) {
+  return s.theta.f64 ? features<double>(kind, s, n0, n1, fps, x) : features<float>(kind, s, n0, n1, fps, x);
 }
 
 // Where a call's results go: numpy buffers allocated before the GIL is released.
@@ -156,6 +160,7 @@ pyb::object evaluate_as(ModelHandle& h, FieldKind kind, const StateArrays& s, bo
     out.g[part] = g.mutable_data();
     arrays.append(g);
   }
+  bool finite = true;
   {
     pyb::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(h.lock());
@@ -163,28 +168,46 @@ pyb::object evaluate_as(ModelHandle& h, FieldKind kind, const StateArrays& s, bo
     if constexpr (std::is_same_v<T, double>) {
       const mlp::FieldNet& net = h.model().field(kind);
       const double* params = h.params_double(kind).data();
-#pragma omp parallel for schedule(static) if (N > 64)
+#pragma omp parallel for schedule(static) if (N > 64) reduction(&& : finite)
       for (long n = 0; n < N; ++n) {
         double x[J * 10], gx[J * 10];
-        features_any(kind, s, n, n + 1, fps, x);
+        finite = features_any(kind, s, n, n + 1, fps, x) && finite;
         out.f[n] = T(mlp::reference_value(net, params, x, grad ? gx : nullptr, nullptr));
         if (grad) write_gradients(kind, s, n, gx, fps, out);
       }
     } else {
-      std::vector<float>& x = h.scratch(0, size_t(N) * D);
       std::vector<float>& gx = h.scratch(1, grad ? size_t(N) * D : 0);
       constexpr long kBlock = 256;
-#pragma omp parallel for schedule(static) if (N > kBlock)
-      for (long b = 0; b < N; b += kBlock) features_any(kind, s, b, std::min(N, b + kBlock), fps, &x[size_t(b) * D]);
-      if (N > 0 && !grad) {
-        h.fields()[kind].forward(x.data(), int(N), out.f);
-      } else if (N > 0) {
-        h.fields()[kind].forward_grad(x.data(), int(N), out.f, gx.data());
+      // float32 poses in the w >= 0 hemisphere are their own field input: no copy.
+      const float* input = kind == FieldKind::Pose && !s.theta.f64 ? static_cast<const float*>(s.theta.array.data()) : nullptr;
+      if (input) {
+        bool own = true;
+        const size_t n4 = size_t(N) * D;
+#pragma omp parallel for schedule(static) if (N > kBlock) reduction(&& : own)
+        for (size_t i = 0; i < n4; i += 4)
+          own = own && input[i] >= 0 && std::isfinite(input[i]) && std::isfinite(input[i + 1]) && std::isfinite(input[i + 2]) &&
+                std::isfinite(input[i + 3]);
+        if (!own) input = nullptr;
+      }
+      if (!input) {
+        std::vector<float>& x = h.scratch(0, size_t(N) * D);
+#pragma omp parallel for schedule(static) if (N > kBlock) reduction(&& : finite)
+        for (long b = 0; b < N; b += kBlock) finite = features_any(kind, s, b, std::min(N, b + kBlock), fps, &x[size_t(b) * D]) && finite;
+        input = x.data();
+      }
+      if (finite && N > 0 && !grad) {
+        h.fields()[kind].forward(input, int(N), out.f);
+      } else if (finite && N > 0 && input == s.theta.array.data() && !tangent) {
+        // The input was the poses themselves (all w >= 0): d f / d q is the input gradient as it is.
+        h.fields()[kind].forward_grad(input, int(N), out.f, out.g[0]);
+      } else if (finite && N > 0) {
+        h.fields()[kind].forward_grad(input, int(N), out.f, gx.data());
 #pragma omp parallel for schedule(static) if (N > kBlock)
         for (long n = 0; n < N; ++n) write_gradients(kind, s, n, &gx[size_t(n) * D], fps, out);
       }
     }
   }
+  if (!finite) require_finite(s);
   if (!grad) return arrays[0];
   return pyb::tuple(arrays);
 }
@@ -248,6 +271,7 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
                    double tolerance, const std::string& rule) {
   const FieldKind kind = !acc.is_none() ? FieldKind::Acceleration : !omega.is_none() ? FieldKind::Velocity : FieldKind::Pose;
   const StateArrays s = state_arrays(kind, theta, omega, acc);
+  require_finite(s);
   const ProjectionOptions o = projection_options(alpha, eta, max_iterations, tolerance, rule);
   std::vector<Quatd> q = unit_quats(s.theta);
   std::vector<Eigen::Vector3d> w = kind != FieldKind::Pose ? vectors(s.omega) : std::vector<Eigen::Vector3d>{};

@@ -40,9 +40,11 @@ Motion motion_from_arrays(pyb::handle root_obj, pyb::handle rotations_obj, pyb::
   for (long t = 0; t < T; ++t) m.root[size_t(t)] = {root.at(3 * t), root.at(3 * t + 1), root.at(3 * t + 2)};
   for (size_t i = 0; i < m.local.size(); ++i) {
     Quatd q{rot.at(4 * i), rot.at(4 * i + 1), rot.at(4 * i + 2), rot.at(4 * i + 3)};
-    // float32 rotations are unit to about 1e-7; anything further off is an error, not rounding.
-    if (std::abs(q.norm() - 1.0) <= 1e-3) q = so3::canonical_hemisphere(q.normalized());
-    m.local[i] = q;
+    // float32 rotations are unit to about 1e-7 and are renormalised; further off is an error,
+    // not rounding; unit ones are kept bit for bit.
+    const double off = std::abs(q.norm() - 1.0);
+    if (off > 1e-12 && off <= 1e-3) q = q.normalized();
+    m.local[i] = so3::canonical_hemisphere(q);
   }
   m.validate("rotations");
   return m;

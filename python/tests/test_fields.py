@@ -244,3 +244,19 @@ def test_vulkan_backend_matches_the_cpu(model, walk):
     f_cpu, g_cpu, _, _ = model.acceleration(theta[:-2], omega[:-1], acc, grad=True)
     np.testing.assert_allclose(f_vk, f_cpu, rtol=1e-4, atol=1e-6)
     np.testing.assert_allclose(g_vk, g_cpu, rtol=1e-3, atol=1e-4 * np.abs(g_cpu).max())
+
+
+def test_fast_path_sees_both_hemispheres_as_one_rotation(model):
+    """float32 poses with w >= 0 are the field's input as they are; any w < 0 takes the converted
+    path: both give the same values, and d f / d q flips with q."""
+    theta = random_quats(rng, (64, 21), angle=1.0).astype(np.float32)
+    flipped = theta.copy()
+    flipped[::3, 4] *= -1
+    f, g = model.pose(theta, grad=True, tangent=False)
+    f2, g2 = model.pose(flipped, grad=True, tangent=False)
+    np.testing.assert_array_equal(f, f2)
+    sign = np.where(flipped[..., :1] < 0, -1, 1)
+    np.testing.assert_array_equal(g2, sign * g)
+    _, b = model.pose(theta, grad=True)
+    _, b2 = model.pose(flipped, grad=True)
+    np.testing.assert_allclose(b2, b, rtol=1e-6, atol=1e-6 * np.abs(b).max())
