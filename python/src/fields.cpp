@@ -358,18 +358,21 @@ void bind_fields(pyb::module_& m) {
           "pose", [](ModelHandle& h, pyb::handle theta, bool grad, bool tangent, bool exact) {
             return evaluate(h, FieldKind::Pose, theta, pyb::none(), pyb::none(), grad, tangent, exact);
           },
-          "theta"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false)
+          "theta"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,
+          "Pose field f_R(theta), theta (..., 21, 4); grad=True: (f, df/dtheta).")
       .def(
           "velocity", [](ModelHandle& h, pyb::handle theta, pyb::handle omega, bool grad, bool tangent, bool exact) {
             return evaluate(h, FieldKind::Velocity, theta, omega, pyb::none(), grad, tangent, exact);
           },
-          "theta"_a, "omega"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false)
+          "theta"_a, "omega"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,
+          "Velocity field f_w(omega | theta), omega (..., 21, 3) rad/s; grad=True: (f, df/dtheta, df/domega).")
       .def(
           "acceleration",
           [](ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::handle acc, bool grad, bool tangent, bool exact) {
             return evaluate(h, FieldKind::Acceleration, theta, omega, acc, grad, tangent, exact);
           },
-          "theta"_a, "omega"_a, "acc"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false);
+          "theta"_a, "omega"_a, "acc"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,
+          "Acceleration field f_a(acc | theta, omega), acc (..., 21, 3) rad/s^2; grad=True: (f, df/dtheta, df/domega, df/dacc).");
   m.def("project", &project, "model"_a, "theta"_a, "omega"_a = pyb::none(), "acc"_a = pyb::none(), pyb::kw_only(), "alpha"_a = 0.25,
         "eta"_a = 0.5, "max_iterations"_a = 30, "tolerance"_a = 2e-3, "rule"_a = "group");
   m.def("integrate", &integrate, "model"_a, "theta0"_a, "omega0"_a, "steps"_a, "acc"_a = pyb::none(), pyb::kw_only(), "project"_a = true,
