@@ -6,6 +6,7 @@ add_library(nrmf_host STATIC
   io/hdf5_file.cpp
   io/camera.cpp
   io/npz.cpp
+  io/scene_sdf.cpp
   import/amass.cpp
   import/source_profile.cpp
   import/retarget.cpp
@@ -27,6 +28,7 @@ add_library(nrmf_host STATIC
   tto/smoothing.cpp
   tto/priors.cpp
   tto/stage_report.cpp
+  tto/scene.cpp
   dataset/dataset.cpp
   fields/knn.cpp
   fields/targets.cpp

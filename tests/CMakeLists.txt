@@ -30,6 +30,7 @@ nrmf_discover(test_kernels cpu "*Vulkan*")
 add_executable(test_host
   host/io/test_bvh.cpp
   host/io/test_npy.cpp
+  host/io/test_scene_sdf.cpp
   host/import/test_import.cpp
   host/import/test_amass.cpp
   host/motion/test_states.cpp

@@ -12,6 +12,7 @@
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/io/camera.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/tto/denoise.hpp"
@@ -25,7 +26,7 @@ namespace nrmf::cli {
 namespace {
 
 struct DenoiseArgs {
-  std::string in, out, bvh, npz, report, visibility;
+  std::string in, out, bvh, npz, report, visibility, scene;
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
 };
@@ -46,6 +47,8 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
     std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility);
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
+  SceneSdf scene;
+  if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
@@ -58,12 +61,14 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
     std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
     for (size_t i = 0; i < shown.size(); ++i)
       if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
-    write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion);
+    write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion,
+                      ReportExtras{{}, nullptr, {}, opt.scene.scene});
   }
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   write_metrics(o, {{"command", "denoise"},
                     {"frames", T},
+                    {"scene", a.scene},
                     {"priors", opt.priors.to_string()},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
@@ -198,7 +203,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, npz, report, bones;
+  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene;
   double height = 0;
   std::string priors = "pose,velocity,acceleration";
   bool force = false;
@@ -224,6 +229,8 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const std::vector<Eigen::Vector3d> init =
       tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
                        a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0]), opt);
+  SceneSdf scene;
+  if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
@@ -234,11 +241,12 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   write_fit(r, a.out, a.bvh, a.npz);
   if (!a.report.empty())
     write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion,
-                      ReportExtras{{}, &cam, kp_clean});
+                      ReportExtras{{}, &cam, kp_clean, opt.scene.scene});
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   write_metrics(o,
                 {{"command", "fit2d"},
                  {"frames", T},
+                 {"scene", a.scene},
                  {"stages", tto::stages_json(r.stages)},
                  {"converged", tto::all_converged(r.stages)},
                  {"energy_initial", r.energy_initial},
@@ -274,6 +282,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
+  c->add_option("--scene", a->scene, "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -353,6 +362,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
   c->add_option("--priors", a->priors, "Learned priors in the energy: a comma list of pose, velocity, acceleration, or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--scene", a->scene, "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

@@ -1,5 +1,5 @@
 // `nrmf view FILE... --out VIEW.html` (issue 19): any motions (BVH nrmf reads, or joints .npy
-// (T,22,3)) in one offline viewer page, side by side or overlaid.
+// (T,22,3)) in one offline viewer page, side by side or overlaid, optionally in a scene.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include "host/cli/task_report.hpp"
 #include "host/import/import.hpp"
 #include "host/io/npy.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/io/text_file.hpp"
 #include "host/report/viewer.hpp"
 #include "kernels/error.hpp"
@@ -19,7 +20,7 @@ namespace {
 
 struct ViewArgs {
   std::vector<std::string> in;
-  std::string out, title = "nrmf view", map;
+  std::string out, title = "nrmf view", map, scene;
   bool overlay = false;
 };
 
@@ -50,6 +51,7 @@ void run_view(const ViewArgs& a, const CommonOptions& o) {
     }
   report::Scene scene = report::body_scene(canonical_body(), a.title, note + ".", std::move(tracks));
   scene.side_by_side = !a.overlay && scene.tracks.size() > 1;
+  if (!a.scene.empty()) scene.surface = scene_surface_points(read_scene(a.scene));
   io::write_file_atomic(a.out, report::viewer_html(scene));
   std::fprintf(stderr, "nrmf view: %zu motion%s, %zu frames -> %s\n", scene.tracks.size(), scene.tracks.size() == 1 ? "" : "s", frames,
                a.out.c_str());
@@ -65,6 +67,7 @@ void register_view(CLI::App& app, CommonOptions& o) {
   c->add_option("--title", a->title, "Page title")->capture_default_str();
   c->add_flag("--overlay", a->overlay, "Draw the motions on top of each other (default: side by side)");
   c->add_option("--map", a->map, "Joint map for BVH files of another skeleton (docs/import.md)");
+  c->add_option("--scene", a->scene, "Also draw a scene's surface (PROX format: SCENE.json beside SCENE_sdf.npy)");
   add_common_options(c, o);
   c->callback([a, &o] { run_view(*a, o); });
 }

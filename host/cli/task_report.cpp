@@ -33,6 +33,7 @@ void write_task_report(const std::string& dir, const std::string& title, const s
     scene.tracks.back().rotations = motion_track("", "", result).rotations;
   scene.marks = extras.marks;
   if (extras.camera) scene.has_camera = true, scene.camera = report::camera_view(*extras.camera, extras.keypoints);
+  if (extras.scene) scene.surface = scene_surface_points(*extras.scene);
   io::write_file_atomic(dir + "/view.html", report::viewer_html(scene));
   io::write_file_atomic(dir + "/change.svg",
                         report::line_plot(title + ": how far each frame moved", "frame", "mm",

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "host/fields/model.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/report/viewer.hpp"
 
 namespace nrmf::cli {
@@ -16,11 +17,12 @@ void create_report_dir(const std::string& dir);
 // A viewer track of a motion: its joints and, for the bone axes, its global rotations.
 report::Track motion_track(const std::string& name, const std::string& color, const Motion& m);
 
-// What a task's viewer page shows beyond the skeletons: an in-between gap, fit2d's camera.
+// What a task's viewer page shows beyond the skeletons: an in-between gap, fit2d's camera, a scene.
 struct ReportExtras {
   std::vector<std::pair<int, int>> marks;
   const Camera* camera = nullptr;
   std::vector<double> keypoints;  // with camera: frames x 22 x 3
+  const SceneSdf* scene = nullptr;  // --scene: its surface is drawn
 };
 
 // DIR/view.html (tracks[0] = the input, tracks.back() = the result), DIR/change.svg (per-frame

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <charconv>
 
 #include "host/io/text_file.hpp"
@@ -65,7 +66,17 @@ std::string dict_value(const std::string& header, const std::string& key, const 
 
 }  // namespace
 
-Array parse(const std::string& b, const std::string& source) {
+namespace {
+
+// What the header says and where the data starts, checked against the bytes there.
+struct Layout {
+  std::vector<long> shape;
+  int width = 0;
+  size_t n = 0, data_start = 0;
+};
+
+// b holds at least the header; the file is file_size bytes long.
+Layout layout(const std::string& b, size_t file_size, const std::string& source) {
   if (b.size() < 10 || std::memcmp(b.data(), "\x93NUMPY", 6) != 0) bad(source, "missing the \\x93NUMPY magic");
   const int major = static_cast<unsigned char>(b[6]);
   size_t header_len = 0, start = 0;
@@ -94,7 +105,8 @@ Array parse(const std::string& b, const std::string& source) {
   else
     bad(source, "dtype " + descr + " (only little-endian float32 '<f4' or float64 '<f8')");
   if (fortran != "False") bad(source, "Fortran-ordered arrays are not supported (save with C order)");
-  Array a;
+  Layout a;
+  a.width = width;
   const std::string inner = shape_s.substr(1, shape_s.size() - 2);
   // The tuple is digits, commas and spaces only; each size is bounded and so is their product,
   // so a header claiming an absurd shape is refused before anything is allocated.
@@ -116,21 +128,80 @@ Array parse(const std::string& b, const std::string& source) {
   const size_t data_start = start + header_len;
   size_t bytes = 0;
   const bool overflow = __builtin_mul_overflow(n, size_t(width), &bytes);
-  if (overflow || b.size() - data_start != bytes)
-    bad(source, "data holds " + std::to_string(b.size() - data_start) + " bytes, shape " + shape_string(a.shape) + " needs " +
+  if (overflow || file_size - data_start != bytes)
+    bad(source, "data holds " + std::to_string(file_size - data_start) + " bytes, shape " + shape_string(a.shape) + " needs " +
                     (overflow ? std::string("more") : std::to_string(bytes)) + " (truncated?)");
-  a.data.resize(n);
-  const char* p = b.data() + data_start;
-  for (size_t i = 0; i < n; ++i) {
-    if (width == 4) {
+  a.n = n;
+  a.data_start = data_start;
+  return a;
+}
+
+template <typename T>
+std::vector<T> values(const std::string& b, const Layout& l) {
+  std::vector<T> out(l.n);
+  const char* p = b.data() + l.data_start;
+  if (l.width == sizeof(T)) {
+    std::memcpy(out.data(), p, l.n * sizeof(T));
+  } else if (l.width == 4) {
+    for (size_t i = 0; i < l.n; ++i) {
       float f;
       std::memcpy(&f, p + 4 * i, 4);
-      a.data[i] = f;
-    } else {
-      std::memcpy(&a.data[i], p + 8 * i, 8);
+      out[i] = T(f);
+    }
+  } else {
+    for (size_t i = 0; i < l.n; ++i) {
+      double d;
+      std::memcpy(&d, p + 8 * i, 8);
+      out[i] = T(d);
     }
   }
-  return a;
+  return out;
+}
+
+}  // namespace
+
+Array parse(const std::string& b, const std::string& source) {
+  const Layout l = layout(b, b.size(), source);
+  return {l.shape, values<double>(b, l)};
+}
+
+Header read_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read '" + path + "': " + std::strerror(errno));
+  in.seekg(0, std::ios::end);
+  const size_t size = size_t(in.tellg());
+  in.seekg(0, std::ios::beg);
+  // The header's length is in its first 12 bytes; it is at most 1 MiB (layout refuses more).
+  std::string head(std::min<size_t>(size, 12), '\0');
+  in.read(head.data(), long(head.size()));
+  size_t len = 0;
+  if (head.size() >= 10 && head[6] == 1) len = size_t(static_cast<unsigned char>(head[8])) | size_t(static_cast<unsigned char>(head[9])) << 8;
+  if (head.size() >= 12 && head[6] == 2)
+    for (int i = 0; i < 4; ++i) len |= size_t(static_cast<unsigned char>(head[8 + i])) << (8 * i);
+  const size_t want = std::min(size, 12 + std::min<size_t>(len, 1u << 20));
+  head.resize(want);
+  in.seekg(0, std::ios::beg);
+  in.read(head.data(), long(want));
+  const Layout l = layout(head, size, path);
+  return {l.shape, l.width == 8, l.data_start, l.n};
+}
+
+void read_values(const std::string& path, const Header& h, float* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read '" + path + "': " + std::strerror(errno));
+  in.seekg(long(h.data_start));
+  if (!h.float64) {
+    in.read(reinterpret_cast<char*>(out), long(h.count * 4));
+  } else {
+    std::vector<double> chunk(1 << 16);
+    for (size_t done = 0; done < h.count && in;) {
+      const size_t n = std::min(chunk.size(), h.count - done);
+      in.read(reinterpret_cast<char*>(chunk.data()), long(n * 8));
+      for (size_t i = 0; i < n; ++i) out[done + i] = float(chunk[i]);
+      done += n;
+    }
+  }
+  if (!in) throw Error("cannot read '" + path + "': the file ended early");
 }
 
 Array read(const std::string& path) { return parse(io::read_file(path), path); }

@@ -12,6 +12,16 @@ struct Array {
   long size() const;
 };
 
+// Large arrays (a 256^3 scene SDF) read straight into their destination: the header alone, with
+// every check read() makes (dtype, order, shape against the file's size), then the values as float.
+struct Header {
+  std::vector<long> shape;
+  bool float64 = false;
+  size_t data_start = 0, count = 0;
+};
+Header read_header(const std::string& path);
+void read_values(const std::string& path, const Header& h, float* out);
+
 // Anything but '<f4'/'<f8' C-order arrays is refused with a one-line reason naming the file.
 Array read(const std::string& path);
 Array parse(const std::string& bytes, const std::string& source);

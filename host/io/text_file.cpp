@@ -70,6 +70,19 @@ std::string read_file(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) throw Error("cannot read '" + path + "': it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read '" + path + "': " + std::strerror(errno));
+  // One read into a string of the file's size (a stream copy took seconds for a 256^3 grid).
+  std::string bytes;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size > 0) {
+    in.seekg(0, std::ios::beg);
+    bytes.resize(size_t(size));
+    in.read(bytes.data(), size);
+    if (in.gcount() != size) throw Error("cannot read '" + path + "': " + std::strerror(errno));
+    return bytes;
+  }
+  // Not seekable (a pipe): read what comes.
+  in.clear();
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -26,8 +26,13 @@ std::string scene_json(const Scene& s) {
   o += "],\"marks\":[";
   for (size_t k = 0; k < s.marks.size(); ++k)
     o += std::string(k ? "," : "") + "[" + std::to_string(s.marks[k].first) + "," + std::to_string(s.marks[k].second) + "]";
-  o += "],\"mark_label\":\"" + escape(s.mark_label) + "\",\"tracks\":[";
   char b[160];
+  o += "],\"surface\":[";
+  for (size_t i = 0; i < s.surface.size(); ++i) {
+    std::snprintf(b, sizeof b, "%s%.3f,%.3f,%.3f", i ? "," : "", s.surface[i].x(), s.surface[i].y(), s.surface[i].z());
+    o += b;
+  }
+  o += "],\"mark_label\":\"" + escape(s.mark_label) + "\",\"tracks\":[";
   for (size_t k = 0; k < s.tracks.size(); ++k) {
     const Track& t = s.tracks[k];
     o += std::string(k ? "," : "") + "{\"name\":\"" + escape(t.name) + "\",\"color\":\"" + escape(t.color) + "\",\"p\":[";
@@ -142,6 +147,15 @@ function grid() {
   }
 }
 
+// A scene's surface: brown dots, nearer ones larger.
+function draw_surface() {
+  g.fillStyle = '#a0785a';
+  for (let i = 0; i < D.surface.length; i += 3) {
+    const s = project([D.surface[i], D.surface[i + 1], D.surface[i + 2]], -1);
+    if (s[2] > 0.05) g.fillRect(s[0] - 1, s[1] - 1, 2, 2);
+  }
+}
+
 // A foot is in contact when it is within 5 cm of the floor and moves slower than 0.3 m/s.
 function contact(k, t, j) {
   const p = at(k, t, j), q = at(k, Math.min(T - 1, t + 1), j);
@@ -199,6 +213,7 @@ function draw() {
   g.fillStyle = 'rgb(' + BG.join(',') + ')';
   g.fillRect(0, 0, cv.width, cv.height);
   grid();
+  draw_surface();
   if (D.camera) draw_camera();
   D.tracks.forEach((tr, k) => {
     for (let j = 1; j < J; j++) line(project(at(k, t, D.parents[j]), k), project(at(k, t, j), k), tr.color, 3);
@@ -329,6 +344,8 @@ if (location.hash.indexOf('selftest') >= 0) {
   const ax = g.getImageData(0, 0, w, h).data;
   for (let i = 0; i < ax.length; i += 4) if (ax[i] === 214 && ax[i + 1] === 39 && ax[i + 2] === 40) axes_pixels++;
   S.axes = false;
+  let surface_pixels = 0;
+  for (let i = 0; i < a.length; i += 4) if (a[i] === 160 && a[i + 1] === 120 && a[i + 2] === 90) surface_pixels++;
   let camera_pixels = 0;
   if (gi) {
     S.frame = 0; draw();
@@ -339,7 +356,8 @@ if (location.hash.indexOf('selftest') >= 0) {
     frames: T, tracks: D.tracks.length, drawn_center_pixels: drawn, changed_pixels: changed, frame_after: frame_after,
     inside_follow: inside_follow, inside_whole: inside_whole, size_ratio_follow: size_follow, size_ratio_whole: size_whole,
     grid_pixels: grid_pixels, marks: D.marks.length,
-    timeline_bands: bands.children.length, mark_pixels: mark_pixels, camera_pixels: camera_pixels, axes_pixels: axes_pixels});
+    timeline_bands: bands.children.length, mark_pixels: mark_pixels, camera_pixels: camera_pixels, axes_pixels: axes_pixels,
+    surface_points: D.surface.length / 3, surface_pixels: surface_pixels});
 } else {
   draw();
   requestAnimationFrame(tick);
@@ -387,6 +405,7 @@ std::string viewer_html(const Scene& s) {
     legend_note = " Inset: the camera's image, its 2-D keypoints (dark dots) and each skeleton projected; the camera's frustum is drawn in the scene.";
   }
   if (!s.marks.empty()) legend_note += " Red: " + escape(s.mark_label) + " frames, on the timeline and around the picture.";
+  if (!s.surface.empty()) legend_note += " Brown dots: the scene's surface.";
   return "<!doctype html><html><head><meta charset=\"utf-8\"><title>" + escape(s.title) +
          "</title><style>body{font-family:sans-serif;margin:1em;background:#fff}canvas{border:1px solid #ccc;cursor:grab}"
          "#controls{margin:.5em 0}#frame{width:560px;vertical-align:middle}button{margin-right:.5em}"

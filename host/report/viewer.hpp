@@ -3,7 +3,7 @@
 // overlaid, a camera that follows the subject (or frames the whole path), a floor grid, foot
 // contacts, optional bone axes (twist), marked frame ranges (an in-between gap) on the timeline and
 // in the picture, and for monocular fitting the camera in the scene and an inset of its image with
-// the 2-D keypoints.
+// the 2-D keypoints, and a scene's surface as points (issue 20).
 #pragma once
 
 #include <Eigen/Core>
@@ -42,6 +42,8 @@ struct Scene {
   bool side_by_side = false;               // the layout it opens in
   bool has_camera = false;
   CameraView camera;
+  // Points on a scene's surface (scene_surface_points: the zero level of its SDF), drawn as dots.
+  std::vector<Eigen::Vector3d> surface = {};
 };
 
 // The viewer's copy of a camera and the keypoints it saw (frames x J x 3).

@@ -134,6 +134,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
+  const SceneTerms scene(o.scene, o.scene.scene ? to_motion(v, model.fps).joint_positions() : std::vector<Vector3d>{}, T, model.fps);
   auto fibre_project = [&](int grid) {
     if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, grid);
   };
@@ -147,6 +148,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
+    e += scene.add(positions);
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr, o.penalty);
     if (stage2 && o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr, o.penalty);

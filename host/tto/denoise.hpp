@@ -13,6 +13,7 @@
 #include "host/tto/energies.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/priors.hpp"
+#include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
 
@@ -26,6 +27,7 @@ struct DenoiseOptions {
   // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
   // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
   double w_contact = 100, w_penetration = 100;
+  SceneOptions scene;  // a scene the body must stay out of and stand on (issue 20; denoise --scene)
   // Integrator refinement (DESIGN §8): every this many Stage II iterations (0: never) each frame
   // after the first is re-made by one RMF-Integrator step from the frame before (its velocity and
   // the resulting pose projected onto the fields' sets).

@@ -168,6 +168,42 @@ double PositionTerms::floor_penetration(double floor, double w) {
   return sum(e);
 }
 
+double PositionTerms::scene_penetration(const SceneSdf& scene, const std::vector<ScenePoint>& points, double w) {
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> e(T, 0.0);
+  for_frames(T, [&](int t) {
+    const Vector3d* P = &P_[size_t(t) * J];
+    for (const ScenePoint& q : points) {
+      Vector3d n;
+      const double c = sphere_clearance(scene, q, P, grad_ ? &n : nullptr);
+      if (c >= 0) continue;
+      e[t] += 0.5 * w * c * c;
+      if (!grad_) continue;
+      // The sphere's centre interpolates its bone's ends.
+      dEdp_[size_t(t) * J + q.parent] += (1 - q.s) * w * c * n;
+      dEdp_[size_t(t) * J + q.child] += q.s * w * c * n;
+    }
+  });
+  return sum(e);
+}
+
+double PositionTerms::scene_contact(const SceneSdf& scene, const std::vector<double>& contact, double w) {
+  const int J = s_.size(), T = v_.frames;
+  std::vector<double> e(T, 0.0);
+  for_frames(T, [&](int t) {
+    for (int f = 0; f < 4; ++f) {
+      const double cw = contact[size_t(t) * 4 + f];
+      if (cw <= 0) continue;
+      const int j = kFootJoints[f];
+      Vector3d n;
+      const double c = scene.distance(P_[size_t(t) * J + j], grad_ ? &n : nullptr) - bone_radius(j);
+      e[t] += 0.5 * w * cw * c * c;
+      if (grad_) dEdp_[size_t(t) * J + j] += w * cw * c * n;
+    }
+  });
+  return sum(e);
+}
+
 // J^T dEdp for every frame, bone gradients summed in frame order.
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;

@@ -9,6 +9,7 @@
 
 #include "host/io/camera.hpp"
 #include "host/motion/motion.hpp"
+#include "host/tto/scene.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
@@ -70,6 +71,12 @@ class PositionTerms {
   // and w_pen/2 sum max(0, floor - y)^2 for every foot point below the floor.
   double foot_contact(const std::vector<double>& contact, double w);
   double floor_penetration(double floor, double w);
+  // Scene terms (issue 20): w/2 sum clearance^2 over the spheres that penetrate the scene, and
+  // w/2 sum c_tf clearance^2 over the foot joints in contact (contact: frames x 4, kFootJoints),
+  // which pulls them onto the surface from either side. With a plane's SDF and spheres of radius 0
+  // on the foot joints, scene_penetration is floor_penetration.
+  double scene_penetration(const SceneSdf& scene, const std::vector<ScenePoint>& points, double w);
+  double scene_contact(const SceneSdf& scene, const std::vector<double>& contact, double w);
   void add_gradient(Gradient* g) const;
 
  private:
@@ -80,6 +87,19 @@ class PositionTerms {
   std::vector<Eigen::Vector3d> P_, dEdp_;
   std::vector<Quatd> G_;
   bool grad_;
+};
+
+// A task's scene terms with what stays fixed during its optimisation: the body's spheres and the
+// foot contacts of its start (joints: frames x 22). Without a scene they add nothing.
+class SceneTerms {
+ public:
+  SceneTerms(const SceneOptions& o, const std::vector<Eigen::Vector3d>& start_joints, int frames, double fps);
+  double add(PositionTerms& p) const;
+
+ private:
+  SceneOptions o_;
+  std::vector<ScenePoint> points_;
+  std::vector<double> contact_;
 };
 
 }  // namespace nrmf::tto

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "host/tto/adam.hpp"
+#include "host/tto/energies.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
 
@@ -22,12 +23,14 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   Adam adam(v);
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);
+  const SceneTerms scene(o.scene, o.scene.scene ? to_motion(v, model.fps).joint_positions() : std::vector<Eigen::Vector3d>{}, T, model.fps);
   auto energy = [&](Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
     PositionTerms positions(v, gr != nullptr);
     double e = positions.reprojection(cam, kp, o.w_reprojection);
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+    e += scene.add(positions);
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
     if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);

@@ -13,6 +13,7 @@
 #include "host/io/npy.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/priors.hpp"
+#include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
 
@@ -36,6 +37,7 @@ struct Fit2dOptions {
   // Fixed bone lengths (22; --height or --bones): the scale a start from the keypoints alone cannot
   // see. Set, they are held and replace the ones measured from the start.
   std::vector<double> bones;
+  SceneOptions scene;  // a scene the body must stay out of and stand on (issue 20; fit2d --scene)
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 

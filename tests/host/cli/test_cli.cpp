@@ -15,6 +15,8 @@
 #include "host/io/bvh.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
+#include "host/tto/scene.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
@@ -324,6 +326,44 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
   // A wrong shape is an input error and leaves nothing behind.
   npy::write(npy::Array{{10, 21, 3}, std::vector<double>(630, 0.0)}, (dir / "bad.npy").string());
   expect_input_error("denoise --in " + (dir / "bad.npy").string() + " --out " + (dir / "o.npy").string(), dir / "o.npy");
+  fs::remove_all(dir);
+}
+
+// --scene (issue 20): a box placed where the noisy clip's arms pass keeps the denoised body out of
+// it; without the scene the same run goes inside. A scene file that is not PROX's format is an
+// input error that leaves nothing behind.
+TEST(Cli, DenoiseStaysOutOfAScene) {
+  const fs::path dir = test::scratch("cli_denoise_scene");
+  const Motion walk = synthetic_walk(40);
+  const npy::Array clean = positions_array(walk);
+  npy::write(noisy_joints(clean, 5), (dir / "noisy.npy").string());
+  // A slab just under the lowest foot sphere of the clean walk, raised by 3 cm: the clean feet
+  // would dip into it, so the scene pushes the body up.
+  double lowest = 1e9;
+  for (size_t i = 0; i < clean.data.size(); i += 3) lowest = std::min(lowest, clean.data[i + 1] - 0.1);
+  const double top = lowest + 0.13;
+  const SceneSdf slab = sample_sdf([&](const Eigen::Vector3d& p) { return p.y() - top; }, Eigen::Vector3d(-3, top - 1, -3),
+                                   Eigen::Vector3d(3, top + 2, 3), 16);
+  write_scene(slab, (dir / "room.json").string());
+  auto deepest = [&](const fs::path& out) {
+    const npy::Array a = npy::read(out.string());
+    double worst = 0;
+    for (size_t t = 0; t < 40; ++t)
+      for (const tto::ScenePoint& q : tto::body_scene_points()) {
+        std::vector<Eigen::Vector3d> P(22);
+        for (int j = 0; j < 22; ++j) P[size_t(j)] = {a.data[(t * 22 + j) * 3], a.data[(t * 22 + j) * 3 + 1], a.data[(t * 22 + j) * 3 + 2]};
+        worst = std::min(worst, tto::sphere_clearance(slab, q, P.data()));
+      }
+    return -worst;
+  };
+  const std::string base = "denoise --in " + (dir / "noisy.npy").string() + " --threads 1 --out ";
+  ASSERT_EQ(run(base + (dir / "plain.npy").string()).code, 0);
+  const Result r = run(base + (dir / "scene.npy").string() + " --scene " + (dir / "room.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(deepest(dir / "plain.npy"), 0.02);
+  EXPECT_LT(deepest(dir / "scene.npy"), 0.005);
+  io::write_file_atomic((dir / "bad.json").string(), "{\"min\": [0, 0, 0], \"max\": [1, 1, 1]}");
+  expect_input_error(base + (dir / "o.npy").string() + " --scene " + (dir / "bad.json").string(), dir / "o.npy");
   fs::remove_all(dir);
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/motion/synthetic.hpp"
 #include "host/report/plots.hpp"
 #include "host/report/viewer.hpp"
@@ -133,5 +134,30 @@ TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
   EXPECT_EQ(plain["camera_pixels"], 0);
   EXPECT_EQ(plain["timeline_bands"], 0);
   EXPECT_EQ(plain["axes_pixels"], 0);
+  fs::remove_all(dir);
+}
+
+TEST(Viewer, DrawsASceneSurface) {
+  NRMF_REQUIRE_CHROMIUM();
+  const fs::path dir = scratch("viewer_scene");
+  const fs::path page = dir / "view.html";
+  report::Scene s = walk_scene(40);
+  // A bench-sized box beside the walk, as a PROX grid's zero level.
+  const SceneSdf box = sample_sdf(
+      [](const Eigen::Vector3d& p) {
+        const Eigen::Vector3d q = (p - Eigen::Vector3d(0.8, 0.2, 0.5)).cwiseAbs() - Eigen::Vector3d(0.3, 0.2, 0.6);
+        return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+      },
+      Eigen::Vector3d(-1, -0.5, -1), Eigen::Vector3d(2, 1.5, 2), 40);
+  s.surface = scene_surface_points(box, 2000);
+  ASSERT_GT(s.surface.size(), 500u);
+  write_text(page, report::viewer_html(s));
+  const auto st = viewer_selftest(page);
+  ASSERT_FALSE(st.is_null());
+  EXPECT_EQ(st["surface_points"], int(s.surface.size()));
+  EXPECT_GT(st["surface_pixels"].get<int>(), 100) << "the scene's surface is not drawn";
+  s.surface.clear();
+  write_text(page, report::viewer_html(s));
+  EXPECT_EQ(viewer_selftest(page)["surface_pixels"], 0);
   fs::remove_all(dir);
 }

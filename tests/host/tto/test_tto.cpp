@@ -163,6 +163,53 @@ TEST(TtoEnergies, FootContactAndPenetrationGradients) {
   EXPECT_GT(p.foot_contact(contact, 1.0), 0.0);
 }
 
+// Scene terms (issue 20): a box the random body reaches into, contact weights that vary, and the
+// analytic gradient through the grid's trilinear interpolant.
+TEST(TtoEnergies, ScenePenetrationAndContactGradients) {
+  const Variables v = random_motion(12, 21);
+  const Vector3d centre(0.5, 0.6, 0.3), half(0.4, 0.35, 0.5);
+  auto box = [&](const Vector3d& p) {
+    const Vector3d q = (p - centre).cwiseAbs() - half;
+    return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+  };
+  const SceneSdf scene = sample_sdf(box, Vector3d(-1.5, -0.5, -1.5), Vector3d(2.5, 2.5, 2.5), 97);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<double> contact(size_t(v.frames) * 4);
+  for (auto& c : contact) c = u(rng) < 0.3 ? 0.0 : u(rng);
+  const std::vector<ScenePoint> points = body_scene_points();
+  EXPECT_EQ(points.size(), 1u + 3 * 21);
+  PositionTerms p(v, false);
+  ASSERT_GT(p.scene_penetration(scene, points, 1.0), 0.0);
+  check(
+      v,
+      [&](const Variables& x, Gradient* g) {
+        PositionTerms q(x, g != nullptr);
+        const double e = q.scene_penetration(scene, points, 300.0) + q.scene_contact(scene, contact, 20.0);
+        q.add_gradient(g);
+        return e;
+      },
+      1e-6, 1e-4, "scene penetration + contact");
+}
+
+// The floor terms are the scene terms of a plane: spheres of radius 0 on the foot joints.
+TEST(TtoEnergies, APlaneSceneIsTheFloorTerm) {
+  const Variables v = random_motion(20, 14);
+  const double floor = 0.55;
+  const SceneSdf plane = sample_sdf([&](const Vector3d& p) { return p.y() - floor; }, Vector3d(-3, -1, -3), Vector3d(5, 3, 5), 9);
+  std::vector<ScenePoint> feet;
+  for (int j : kFootJoints) feet.push_back({j, j, 1.0, 0.0});
+  Gradient a(v), b(v);
+  PositionTerms p(v, true), q(v, true);
+  const double e_floor = p.floor_penetration(floor, 40.0), e_scene = q.scene_penetration(plane, feet, 40.0);
+  ASSERT_GT(e_floor, 0.0);
+  EXPECT_NEAR(e_scene, e_floor, 1e-6 * e_floor);
+  p.add_gradient(&a);
+  q.add_gradient(&b);
+  for (size_t i = 0; i < a.rot.size(); ++i) EXPECT_LT((a.rot[i] - b.rot[i]).norm(), 1e-5) << i;
+  for (size_t t = 0; t < a.root.size(); ++t) EXPECT_LT((a.root[t] - b.root[t]).norm(), 1e-5) << t;
+}
+
 TEST(TtoEnergies, PosePriorGradient) {
   const Variables v = random_motion(3, 4);
   const mlp::FieldNet net = smooth_net(4);
