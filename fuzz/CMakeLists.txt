@@ -20,7 +20,7 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 set(src ${CMAKE_SOURCE_DIR}/..)
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 add_library(nrmf_readers STATIC
-  ${src}/host/io/text_file.cpp ${src}/host/io/bvh.cpp ${src}/host/io/npy.cpp ${src}/host/io/camera.cpp
+  ${src}/host/io/text_file.cpp ${src}/host/io/bvh.cpp ${src}/host/io/npy.cpp ${src}/host/io/json_text.cpp ${src}/host/io/camera.cpp
   ${src}/host/io/hdf5_file.cpp ${src}/host/io/npz.cpp ${src}/host/fields/model.cpp ${src}/host/import/amass.cpp
   ${src}/host/import/source_profile.cpp ${src}/host/import/retarget.cpp ${src}/host/import/clean.cpp
   ${src}/host/import/resample.cpp ${src}/host/import/import.cpp

@@ -6,6 +6,7 @@ add_library(nrmf_host STATIC
   io/hdf5_file.cpp
   io/camera.cpp
   io/npz.cpp
+  io/json_text.cpp
   io/scene_sdf.cpp
   import/amass.cpp
   import/source_profile.cpp

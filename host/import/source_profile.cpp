@@ -4,6 +4,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "host/io/json_text.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 
@@ -87,13 +88,8 @@ SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool
 }
 
 SourceProfile read_joint_map(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(io::read_file(path));
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": not valid JSON");
-  }
-  if (!j.is_object() || !j.contains("joints") || !j["joints"].is_object()) throw Error(path + ": a joint map needs a \"joints\" object");
+  const nlohmann::json j = io::parse_json_object(io::read_file(path), path);
+  if (!j.contains("joints") || !j["joints"].is_object()) throw Error(path + ": a joint map needs a \"joints\" object");
   SourceProfile p;
   if (j.contains("name") && !j["name"].is_string()) throw Error(path + ": \"name\" must be a string");
   p.name = j.value("name", std::string("map"));

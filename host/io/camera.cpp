@@ -6,6 +6,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "host/io/json_text.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 
@@ -27,21 +28,7 @@ Eigen::Matrix<double, 2, 3> Camera::project_jacobian(const Eigen::Vector3d& X) c
 Camera read_camera(const std::string& path) { return parse_camera(io::read_file(path), path); }
 
 Camera parse_camera(const std::string& text, const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // The parser's own text ("[json.exception.parse_error.101] ... last read: ...") means nothing
-    // to a user; where it stopped does.
-    const size_t at = std::min(text.size(), e.byte > 0 ? e.byte - 1 : 0);
-    const size_t line = 1 + size_t(std::count(text.begin(), text.begin() + long(at), '\n'));
-    const size_t nl = text.rfind('\n', at == 0 ? 0 : at - 1);
-    const size_t column = at - (nl == std::string::npos || at == 0 ? 0 : nl + 1) + 1;
-    throw Error(path + ": not valid JSON (" + (at >= text.size() ? std::string("it ends too soon") : "stops at line " + std::to_string(line) + ", column " + std::to_string(column)) + ")");
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": not valid JSON (nested too deeply)");
-  }
-  if (!j.is_object()) throw Error(path + ": expected a JSON object");
+  const nlohmann::json j = io::parse_json_object(text, path);
   auto number = [&](const char* key) {
     if (!j.contains(key) || !j[key].is_number()) throw Error(path + ": missing number '" + key + "'");
     const double v = j[key].get<double>();

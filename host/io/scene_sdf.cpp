@@ -8,6 +8,7 @@
 #include <sys/mman.h>
 
 #include "host/io/npy.hpp"
+#include "host/io/json_text.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 
@@ -117,21 +118,32 @@ std::vector<Eigen::Vector3d> scene_surface_points(const SceneSdf& s, size_t max_
   return out;
 }
 
+namespace {
+
+// "[i,j,k]" (or "[n]" for a flat grid): npy::index_string would name frames and joints.
+std::string grid_index(const std::vector<long>& shape, size_t flat) {
+  std::vector<size_t> at(shape.size());
+  for (size_t d = shape.size(); d-- > 0;) at[d] = flat % size_t(shape[d]), flat /= size_t(shape[d]);
+  std::string out = "[";
+  for (size_t d = 0; d < at.size(); ++d) {
+    if (d) out += ',';
+    out += std::to_string(at[d]);
+  }
+  return out + "]";
+}
+
+}  // namespace
+
 std::string scene_sdf_path(const std::string& json_path) {
   const std::filesystem::path p(json_path);
   return (p.parent_path() / (p.stem().string() + "_sdf.npy")).string();
 }
 
 SceneSdf read_scene(const std::string& json_path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(io::read_file(json_path));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(json_path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const nlohmann::json j = io::parse_json_object(io::read_file(json_path), json_path);
   SceneSdf s;
   auto corner = [&](const char* key) {
-    if (!j.is_object() || !j.contains(key) || !j[key].is_array() || j[key].size() != 3)
+    if (!j.contains(key) || !j[key].is_array() || j[key].size() != 3)
       throw Error(json_path + ": '" + key + "' must be an array of 3 numbers");
     Eigen::Vector3d v;
     for (int a = 0; a < 3; ++a) {
@@ -158,7 +170,7 @@ SceneSdf read_scene(const std::string& json_path) {
   npy::read_values(npy_path, h, s.values.data());
   for (size_t i = 0; i < s.values.size(); ++i)
     if (!std::isfinite(s.values[i]))
-      throw Error(npy_path + ": value at " + npy::index_string(h.shape, i) + " is " + (std::isnan(s.values[i]) ? "NaN" : "infinite"));
+      throw Error(npy_path + ": value at " + grid_index(h.shape, i) + " is " + (std::isnan(s.values[i]) ? "NaN" : "infinite"));
   s.validate(json_path);
   return s;
 }

@@ -104,12 +104,13 @@ def integrate(theta0, omega0, steps, acc=None, *, model=None, project=True, alph
                       max_iterations=max_iterations)
 
 
-def denoise(joints, *, model=None, priors=PRIORS, visibility=None):
+def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     """Noisy joints (T, 22, 3) in metres at 30 fps (SMPL-22 order) -> a dict with the clean joints
     (T, 22, 3), the fitted `motion` and `metrics` (the keys of `nrmf denoise --metrics-out`).
     priors: a comma list of pose, velocity, acceleration, or "none". visibility (T, 22) in [0, 1]:
-    0 = hidden (those joints may be NaN)."""
-    return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility)
+    0 = hidden (those joints may be NaN). scene: a PROX-format SCENE.json (beside SCENE_sdf.npy) the
+    body stays out of, as `--scene`."""
+    return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))
 
 
 def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS):
@@ -125,14 +126,15 @@ def _camera_text(camera):
     return str(camera)
 
 
-def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, priors=PRIORS):
+def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, priors=PRIORS, scene=None):
     """2-D keypoints (T, 22, 3: u, v, confidence; confidence 0 = missing, may be NaN) and a pinhole
     camera (a CAM.json path or a dict with fx, fy, cx, cy, width, height, R, t) -> 3-D joints.
     init (T, 22, 3): a per-frame 3-D estimate to start from (else a start from the keypoints
-    alone); height (metres) or bones (a Motion, or a BVH / model path) fix the body's scale.
-    Returns a dict with joints, motion, metrics and the start joints."""
+    alone); height (metres) or bones (a Motion, or a BVH / model path) fix the body's scale; scene:
+    a PROX-format SCENE.json, as `--scene`. Returns a dict with joints, motion, metrics and the
+    start joints."""
     return _nrmf.fit2d(_model(model), keypoints, _camera_text(camera), init=init, height=float(height), bones=bones,
-                       priors=priors)
+                       priors=priors, scene=str(scene or ""))
 
 
 def generate(frames=120, count=1, *, seed=0, model=None, start=None):

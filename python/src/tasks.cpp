@@ -9,6 +9,7 @@
 
 #include "host/import/import.hpp"
 #include "host/io/camera.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/tto/fit2d.hpp"
@@ -45,7 +46,7 @@ nlohmann::json stage_metrics(const tto::TaskResult& r) {
           {"energy_final", r.energy_final}};
 }
 
-pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors, pyb::handle visibility) {
+pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors, pyb::handle visibility, const std::string& scene_path) {
   tto::DenoiseOptions opt;
   opt.priors = tto::parse_priors(priors);
   const npy::Array in = to_npy(array_in(joints, "joints"));
@@ -58,6 +59,8 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   }
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error("joints: denoising needs at least 3 frames, found " + std::to_string(T));
+  SceneSdf scene;
+  if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
   {
     pyb::gil_scoped_release nogil;
@@ -116,7 +119,7 @@ Camera camera_of(const std::string& camera) {
 }
 
 pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera, pyb::handle init, double height, pyb::handle bones,
-                const std::string& priors) {
+                const std::string& priors, const std::string& scene_path) {
   const Camera cam = camera_of(camera);
   const npy::Array kp = to_npy(array_in(keypoints, "keypoints"));
   const std::vector<double> kp_clean = tto::checked_keypoints(kp, "keypoints");
@@ -140,6 +143,8 @@ pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera
   const std::vector<Eigen::Vector3d> start =
       tto::fit2d_start(h.model().skeleton, height, bones.is_none() ? nullptr : &other, other_source, cam, kp_clean, T,
                        init.is_none() ? std::vector<Eigen::Vector3d>{} : joints_from_array(to_npy(array_in(init, "init")), T, "init"), opt);
+  SceneSdf scene;
+  if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
   {
     pyb::gil_scoped_release nogil;
@@ -190,10 +195,10 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
 void bind_tasks(pyb::module_& m) {
   using namespace pybind11::literals;
   const char* all = "pose,velocity,acceleration";
-  m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none());
+  m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = all);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
-        "bones"_a = pyb::none(), "priors"_a = all);
+        "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");
   m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());
 }
 

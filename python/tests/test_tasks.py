@@ -136,3 +136,23 @@ def test_generate_from_a_start_motion(model, walk, tmp_path):
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "g.npy"))
     with pytest.raises(ValueError, match="frames must be at least 2"):
         nrmf.generate(1, model=model)
+
+
+def test_denoise_in_a_scene_equals_nrmf_denoise_scene(model, walk, tmp_path):
+    """A PROX-format scene (a floor 3 cm above the clip's lowest joint) through both."""
+    y = noisy_joints(walk, frames=40).astype(np.float32)
+    np.save(tmp_path / "in.npy", y)
+    top = float(walk.joints()[:40, :, 1].min()) + 0.03
+    ys = np.linspace(top - 1, top + 2, 8)
+    grid = np.broadcast_to((ys - top)[None, :, None], (8, 8, 8)).astype(np.float32)
+    np.save(tmp_path / "room_sdf.npy", np.ascontiguousarray(grid))
+    (tmp_path / "room.json").write_text(json.dumps({"min": [-4, top - 1, -4], "max": [4, top + 2, 4], "dim": 8}))
+    run_cli("denoise", "--in", tmp_path / "in.npy", "--out", tmp_path / "out.npy", "--scene", tmp_path / "room.json",
+            "--threads", 1, "--backend", "cpu")
+    r = nrmf.denoise(y, model=model, scene=tmp_path / "room.json")
+    np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "out.npy"))
+    plain = nrmf.denoise(y, model=model)
+    assert r["joints"][..., 1].min() > plain["joints"][..., 1].min()
+    with pytest.raises(nrmf.Error, match="room_sdf.npy"):
+        (tmp_path / "room_sdf.npy").unlink()
+        nrmf.denoise(y, model=model, scene=tmp_path / "room.json")

@@ -20,6 +20,7 @@
 #include "host/io/bvh.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/npy.hpp"
+#include "host/io/scene_sdf.hpp"
 #include "host/io/npz.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/motion_formats.hpp"
@@ -40,6 +41,7 @@ const char* kFit2dCamera = "fit2d --backend cpu --keypoints {KP} --camera {IN} -
 const char* kFit2dKeypoints = "fit2d --backend cpu --keypoints {IN} --camera {CAM} --init {NPY} --out {OUT}";
 const char* kDenoiseVisibility = "denoise --backend cpu --in {NPY} --visibility {IN} --out {OUT}";
 const char* kConvertAmass = "convert --in {IN} --skeleton {BVH} --out {OUT}";
+const char* kDenoiseScene = "denoise --backend cpu --in {NPY} --scene {IN} --out {OUT}";
 const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
 
 struct Row {
@@ -256,6 +258,30 @@ const std::vector<Row>& rows() {
        [](auto& in) {
          write_text(in, R"({"fx":1000,"fy":1000,"cx":500,"cy":500,"width":1e300,"height":1000,"R":[[1,0,0],[0,1,0],[0,0,1]],"t":[0,0,4]})");
        }},
+      // Scene (PROX format): IN is SCENE.json, its grid IN's stem + _sdf.npy beside it
+      {"scene-invalid-json", kDenoiseScene, "not valid JSON (it ends too soon)", [](auto& in) { write_text(in, "{\"min\": [0, 0,"); }},
+      {"scene-missing-grid", kDenoiseScene, "scene-missing-grid_sdf.npy",
+       [](auto& in) { write_text(in, R"({"min": [-2, -1, -2], "max": [2, 2, 2], "dim": 4})"); }},
+      {"scene-wrong-grid-shape", kDenoiseScene, "expected shape (64,) or (4,4,4), found (4,4,5)",
+       [](auto& in) {
+         write_text(in, R"({"min": [-2, -1, -2], "max": [2, 2, 2], "dim": 4})");
+         npy::write(npy::Array{{4, 4, 5}, std::vector<double>(80, 1.0)}, scene_sdf_path(in.string()));
+       }},
+      {"scene-nan", kDenoiseScene, "value at [0,1,3] is NaN",
+       [](auto& in) {
+         write_text(in, R"({"min": [-2, -1, -2], "max": [2, 2, 2], "dim": 4})");
+         std::string b = npy::format(npy::Array{{4, 4, 4}, std::vector<double>(64, 1.0)});
+         const float nan = NAN;
+         std::memcpy(&b[b.size() - (64 - 7) * 4], &nan, 4);
+         write_text(scene_sdf_path(in.string()), b);
+       }},
+      {"scene-empty-box", kDenoiseScene, "max must exceed min",
+       [](auto& in) {
+         write_text(in, R"({"min": [-2, -1, -2], "max": [2, -1, 2], "dim": 4})");
+         npy::write(npy::Array{{64}, std::vector<double>(64, 1.0)}, scene_sdf_path(in.string()));
+       }},
+      {"scene-absurd-dim", kDenoiseScene, "'dim' must lie in [2, 2048]",
+       [](auto& in) { write_text(in, R"({"min": [-2, -1, -2], "max": [2, 2, 2], "dim": 100000})"); }},
       // AMASS .npz
       {"amass-no-skeleton", kConvert, "name the body with --skeleton", [](auto& in) { write_text(in, npz::format(amass(), false)); }},
       {"amass-no-frame-rate", kConvertAmass, "nrmf does not guess",
