@@ -34,6 +34,7 @@ add_library(nrmf_kernels STATIC
   projection/rmf_integrator.cpp
   projection/fibre_projection.cpp
   parallel/thread_budget.cpp
+  parallel/cluster.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
   vulkan/device_layout.cpp
@@ -43,6 +44,10 @@ add_library(nrmf_kernels STATIC
 )
 target_include_directories(nrmf_kernels PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrmf_kernels PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX Vulkan::Vulkan)
+if(MPI_CXX_FOUND)
+  target_link_libraries(nrmf_kernels PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(nrmf_kernels PRIVATE NRMF_HAVE_MPI)
+endif()
 
 # The register-tiled kernel once per instruction set, chosen at run time (mlp/evaluator_dispatch.cpp).
 # Its own code has internal linkage; the std:: inline functions it instantiates are shared COMDAT

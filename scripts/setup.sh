@@ -13,6 +13,7 @@ PACKAGES=(
   glslang-tools spirv-tools
   libfaiss-dev libopenblas-dev
   libzip-dev
+  libopenmpi-dev openmpi-bin
   pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py python3-matplotlib python3-torch
 )
 if [ "${1:-}" != "--no-install" ]; then

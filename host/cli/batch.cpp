@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "host/cli/progress.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
 
 namespace nrmf::cli {
 
@@ -55,42 +57,70 @@ void run_batch(const std::string& command, const std::string& in, const std::str
   fs::create_directories(out_dir, ec);
   if (ec || !fs::is_directory(out_dir, ec))
     throw Error("with a folder or glob as --in, --out must be a folder; cannot create '" + out_dir + "'");
-  nlohmann::json items = nlohmann::json::array();
+  // Under mpirun the ranks take the inputs one at a time from a counter on rank 0, so a long clip
+  // holds back only its own rank; each writes its outputs, rank 0 the aggregate.
+  const int rank = parallel::cluster_rank(), ranks = parallel::cluster_size();
+  nlohmann::json mine = nlohmann::json::array();
   int written = 0, skipped = 0, failed = 0;
-  std::vector<std::string> failures;
-  Progress progress("nrmf " + command, int(inputs.size()), "files");
-  for (size_t i = 0; i < inputs.size(); ++i) {
-    const std::string out = out_dir + "/" + stem_of(inputs[i]) + out_ext;
-    nlohmann::json item = {{"in", inputs[i]}, {"out", out}};
-    if (!force && fs::exists(out, ec)) {
-      item["status"] = "skipped (exists; --force redoes it)";
-      ++skipped;
-    } else {
-      CommonOptions each = o;
-      nlohmann::json metrics;
-      each.metrics_out.clear();
-      each.capture = &metrics;
-      try {
-        one(inputs[i], out, each);
-        item["status"] = "written";
-        item["metrics"] = metrics;
-        ++written;
-      } catch (const std::exception& e) {
-        item["status"] = "failed";
-        item["error"] = e.what();
-        failures.push_back(inputs[i] + ": " + e.what());
-        ++failed;
+  std::optional<Progress> progress;
+  if (ranks == 1) progress.emplace("nrmf " + command, int(inputs.size()), "files");
+  {
+    parallel::SharedCounter counter;
+    int done = 0;
+    for (long i; (i = counter.next()) < long(inputs.size());) {
+      const std::string& input = inputs[size_t(i)];
+      const std::string out = out_dir + "/" + stem_of(input) + out_ext;
+      nlohmann::json item = {{"index", i}, {"in", input}, {"out", out}, {"rank", rank}};
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!force && fs::exists(out, ec)) {
+        item["status"] = "skipped (exists; --force redoes it)";
+        ++skipped;
+      } else {
+        CommonOptions each = o;
+        nlohmann::json metrics;
+        each.metrics_out.clear();
+        each.capture = &metrics;
+        try {
+          one(input, out, each);
+          item["status"] = "written";
+          item["metrics"] = metrics;
+          ++written;
+        } catch (const std::exception& e) {
+          item["status"] = "failed";
+          item["error"] = e.what();
+          ++failed;
+        }
       }
+      item["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      mine.push_back(item);
+      if (progress) progress->update(++done);
     }
-    items.push_back(item);
-    progress.update(int(i + 1));
   }
-  progress.finish();
-  const nlohmann::json aggregate = {{"command", command}, {"inputs", items},  {"written", written},
-                                    {"skipped", skipped}, {"failed", failed}, {"version", NRMF_VERSION}};
+  if (progress) progress->finish();
+  const std::vector<std::string> from_ranks = parallel::gather_to_root(mine.dump());
+  const long failed_anywhere = parallel::sum_over_ranks(failed);
+  if (rank != 0) {
+    if (failed_anywhere) throw FailedElsewhere();
+    return;
+  }
+  std::vector<nlohmann::json> items(inputs.size());
+  written = skipped = failed = 0;
+  std::vector<std::string> failures;
+  for (const std::string& text : from_ranks)
+    for (nlohmann::json& item : nlohmann::json::parse(text)) {
+      const size_t i = item["index"].get<size_t>();
+      item.erase("index");
+      const std::string status = item["status"];
+      written += status == "written", skipped += status.rfind("skipped", 0) == 0, failed += status == "failed";
+      if (status == "failed") failures.push_back(item["in"].get<std::string>() + ": " + item["error"].get<std::string>());
+      items[i] = std::move(item);
+    }
+  const nlohmann::json aggregate = {{"command", command}, {"inputs", items},  {"written", written}, {"skipped", skipped},
+                                    {"failed", failed},   {"ranks", ranks},  {"version", NRMF_VERSION}};
   io::write_file_atomic(o.metrics_out.empty() ? out_dir + "/metrics.json" : o.metrics_out, aggregate.dump(2) + "\n");
-  std::fprintf(stderr, "nrmf %s: %zu inputs: %d written, %d skipped, %d failed\n", command.c_str(), inputs.size(), written, skipped,
-               failed);
+  const std::string on = ranks > 1 ? " (" + std::to_string(ranks) + " ranks)" : "";
+  std::fprintf(stderr, "nrmf %s: %zu inputs: %d written, %d skipped, %d failed%s\n", command.c_str(), inputs.size(), written, skipped,
+               failed, on.c_str());
   for (const auto& f : failures) std::fprintf(stderr, "  failed: %s\n", f.c_str());
   if (failed) throw Error(std::to_string(failed) + " of " + std::to_string(inputs.size()) + " inputs failed (listed above)");
 }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -19,6 +20,12 @@ struct CommonOptions {
   std::string metrics_out;
   std::string vk_device;              // --vk-device INDEX|NAME (else NRMF_VK_DEVICE)
   nlohmann::json* capture = nullptr;  // batch runs collect each file's metrics here instead
+};
+
+// A rank of an MPI batch run whose failures rank 0 reports: the process exits 1 without a line of
+// its own.
+struct FailedElsewhere : std::exception {
+  const char* what() const noexcept override { return "failed (reported by rank 0)"; }
 };
 
 // Adds --model, --backend, --threads, --seed, --metrics-out to a subcommand.

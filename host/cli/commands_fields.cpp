@@ -13,6 +13,7 @@
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
 namespace nrmf::cli {
@@ -30,6 +31,9 @@ struct TrainArgs {
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
   apply_common_options(o);
+  // Every rank would train the same model into the same files (docs/scale.md).
+  if (parallel::cluster_size() > 1)
+    throw Error("training under mpirun is not supported yet: run nrmf train as one process (docs/scale.md)");
   require_output("--out", a.out, ".h5");
   if (a.samples < 1 || a.steps < 1 || a.batch < 2 || a.checkpoint_every < 1)
     throw Error("--samples, --steps, --batch and --checkpoint-every must be positive");

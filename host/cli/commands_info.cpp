@@ -10,6 +10,7 @@
 #include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/vulkan/context.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
 
 namespace nrmf::cli {
 
@@ -59,6 +60,11 @@ void register_info(CLI::App& app, CommonOptions& o) {
     } catch (const Error& e) {
       std::printf("  vulkan  unavailable (%s)\n", e.what());
     }
+    if (parallel::mpi_built())
+      std::printf("mpi:   built in (%s); this run: %d rank%s%s\n", parallel::mpi_library().c_str(), parallel::cluster_size(),
+                  parallel::cluster_size() == 1 ? "" : "s", parallel::cluster_size() == 1 ? " (start with mpirun -n N for more)" : "");
+    else
+      std::printf("mpi:   not built in (install libopenmpi-dev and rebuild for mpirun batch runs)\n");
     nlohmann::json model_info = {{"path", model}};
     if (std::filesystem::exists(model, ec)) {
       // A broken model is reported, not fatal: info is what a user runs to find out what is wrong.
@@ -84,7 +90,8 @@ void register_info(CLI::App& app, CommonOptions& o) {
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
     write_metrics(
         o,
-        {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices}});
+        {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices},
+         {"mpi", {{"built", parallel::mpi_built()}, {"ranks", parallel::cluster_size()}}}});
   });
 }
 

@@ -11,6 +11,7 @@
 #include "host/cli/cli.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf::cli {
@@ -71,6 +72,11 @@ void require_output_dir(const std::string& path) {
 int main(int argc, char** argv) {
   using namespace nrmf::cli;
   nrmf::io::remove_temporaries_on_signals();
+  // Under mpirun or srun the ranks share batch runs (batch.cpp); otherwise this does nothing.
+  nrmf::parallel::start_cluster(&argc, &argv);
+  struct StopCluster {
+    ~StopCluster() { nrmf::parallel::stop_cluster(); }
+  } stop_cluster;
   // The tasks allocate and free megabytes of per-iteration buffers on long clips; glibc would hand
   // them back to the kernel each time (mmap above its threshold, heap trimming) and fault them in
   // again zeroed, which made denoise on 3000 frames 1.8x slower than linear. Freed memory stays.
@@ -117,6 +123,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return 2;
+  } catch (const FailedElsewhere&) {
+    return 1;
   } catch (const nrmf::Error& e) {
     std::fprintf(stderr, "nrmf: error: %s\n", e.what());
     return 1;

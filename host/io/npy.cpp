@@ -140,6 +140,7 @@ template <typename T>
 std::vector<T> values(const std::string& b, const Layout& l) {
   std::vector<T> out(l.n);
   const char* p = b.data() + l.data_start;
+  if (l.n == 0) return out;  // out.data() may be null, which memcpy must not be given
   if (l.width == sizeof(T)) {
     std::memcpy(out.data(), p, l.n * sizeof(T));
   } else if (l.width == 4) {
@@ -190,6 +191,7 @@ void read_values(const std::string& path, const Header& h, float* out) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read '" + path + "': " + std::strerror(errno));
   in.seekg(long(h.data_start));
+  if (h.count == 0) return;
   if (!h.float64) {
     in.read(reinterpret_cast<char*>(out), long(h.count * 4));
   } else {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <random>
 #include <sstream>
 #include <sys/wait.h>
@@ -16,6 +17,7 @@
 #include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
 #include "host/tto/scene.hpp"
+#include "kernels/parallel/cluster.hpp"
 #include "host/io/scene_sdf.hpp"
 #include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
@@ -692,4 +694,52 @@ TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
     }
   }
   std::filesystem::remove_all(dir);
+}
+
+// Issue 15: `mpirun -n 2 nrmf denoise --in DIR` deals the clips out over two ranks; the outputs are
+// byte for byte what one process writes, metrics.json names both ranks and each input's time, and
+// a bad clip fails alone (exit 1, reported once by rank 0). Fails in CI without MPI, skips
+// visibly elsewhere.
+TEST(Mpi, BatchDenoiseOnTwoRanksEqualsOneProcess) {
+  if (!parallel::mpi_built() || std::system("command -v mpirun >/dev/null 2>&1") != 0) {
+    if (std::getenv("CI")) FAIL() << "nrmf was built without MPI or mpirun is missing";
+    GTEST_SKIP() << "nrmf was built without MPI or mpirun is missing";
+  }
+  const fs::path dir = test::scratch("mpi_batch");
+  fs::create_directories(dir / "in");
+  const int lengths[] = {30, 45, 24, 36, 28, 40};
+  for (int k = 0; k < 6; ++k)
+    npy::write(noisy_joints(positions_array(synthetic_walk(lengths[k])), 10 + unsigned(k)), (dir / "in" / ("clip" + std::to_string(k) + ".npy")).string());
+  const std::string mpirun = "OMPI_MCA_btl=self,vader mpirun --allow-run-as-root --oversubscribe -n 2 ";
+  const std::string args = "denoise --backend cpu --threads 1 --in " + (dir / "in").string() + " --out ";
+  ASSERT_EQ(run(args + (dir / "one").string()).code, 0);
+  const Result r = run(args + (dir / "two").string(), mpirun);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("6 inputs: 6 written, 0 skipped, 0 failed (2 ranks)"), std::string::npos) << r.err;
+  for (int k = 0; k < 6; ++k) {
+    const std::string name = "clip" + std::to_string(k) + ".npy";
+    EXPECT_EQ(io::read_file((dir / "one" / name).string()), io::read_file((dir / "two" / name).string())) << name;
+  }
+  const auto m = nlohmann::json::parse(io::read_file((dir / "two" / "metrics.json").string()));
+  EXPECT_EQ(m["ranks"], 2);
+  std::set<int> ranks;
+  for (const auto& item : m["inputs"]) {
+    ranks.insert(item["rank"].get<int>());
+    EXPECT_GT(item["seconds"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(ranks, (std::set<int>{0, 1})) << m.dump(1);
+  // A broken clip fails alone: the rest are written, both ranks exit 1, one report.
+  write_text(dir / "in" / "broken.npy", "not an npy file");
+  const Result bad = run(args + (dir / "three").string(), mpirun);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("1 of 7 inputs failed"), std::string::npos) << bad.err;
+  auto lines_with = [&](const std::string& what) {
+    size_t n = 0;
+    for (size_t p = 0; (p = bad.err.find(what, p)) != std::string::npos; p += what.size()) ++n;
+    return n;
+  };
+  EXPECT_EQ(lines_with("nrmf: error: "), 1u) << "one report, by rank 0: " << bad.err;
+  EXPECT_EQ(lines_with("  failed: "), 1u) << bad.err;
+  EXPECT_TRUE(fs::exists(dir / "three" / "clip5.npy"));
+  fs::remove_all(dir);
 }
