@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "host/dataset/dataset.hpp"
 #include "host/fields/scoring.hpp"
+#include "host/io/camera.hpp"
 #include "host/report/motion_metrics.hpp"
 #include "kernels/so3/so3.hpp"
 
@@ -155,6 +157,38 @@ inline std::string oracle_verdict(const std::string& what, double none, double s
                       "the optimiser and the fields' resolution near the data (how the optimisation can use them) are"
                     : "even a prior of perfect coverage misses it, so the optimiser (how it uses the fields) is the limit");
   return buf;
+}
+
+// The fit2d experiment's corruption of a window of `frames` x 22 ground-truth joints: a frontal
+// camera (f = 1000 px) 6 m along +Z from the window's centre looking back along -Z, keypoints with
+// 2 px noise and 10 % dropped, and a per-frame 3-D estimate with 5 cm per-joint jitter and a 10 cm
+// per-frame depth error, drawn from rng (experiments/fit2d.cpp, experiments/scene.cpp).
+struct Fit2dCorruption {
+  Camera cam;
+  std::vector<double> keypoints;       // frames x 22 x (u, v, confidence)
+  std::vector<Eigen::Vector3d> init;  // frames x 22
+};
+
+inline Fit2dCorruption corrupt_for_fit2d(const std::vector<Eigen::Vector3d>& g, int frames, std::mt19937_64& rng) {
+  constexpr int J = kCanonicalJoints;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (int t = 0; t < frames; ++t) centre += g[size_t(t) * J] / frames;
+  Fit2dCorruption c;
+  c.cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  c.cam.t = -c.cam.R * Eigen::Vector3d(centre.x(), 1.0, centre.z() + 6.0);
+  std::normal_distribution<double> px(0, 2.0), jit(0, 0.05), depth(0, 0.10);
+  std::uniform_real_distribution<double> u(0, 1);
+  c.init.resize(g.size());
+  for (int t = 0; t < frames; ++t) {
+    const double dz = depth(rng);
+    for (int j = 0; j < J; ++j) {
+      const size_t k = size_t(t) * J + j;
+      const Eigen::Vector2d uv = c.cam.project(g[k]);
+      c.keypoints.insert(c.keypoints.end(), {uv.x() + px(rng), uv.y() + px(rng), u(rng) < 0.1 ? 0.0 : 1.0});
+      c.init[k] = g[k] + Eigen::Vector3d(jit(rng), jit(rng), jit(rng) + dz);
+    }
+  }
+  return c;
 }
 
 }  // namespace nrmf::experiments

@@ -113,25 +113,11 @@ int main(int argc, char** argv) {
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
       const auto& g = gts[w];
-      Vector3d centre = Vector3d::Zero();
-      for (int t = 0; t < W; ++t) centre += g[size_t(t) * J] / W;
-      Camera cam;  // frontal: camera 6 m along +Z from the window's centre, looking back along -Z
-      cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-      cam.t = -cam.R * Vector3d(centre.x(), 1.0, centre.z() + 6.0);
       std::mt19937_64 rng(500 + w);
-      std::normal_distribution<double> px(0, 2.0), jit(0, 0.05), depth(0, 0.10);
-      std::uniform_real_distribution<double> u(0, 1);
-      std::vector<double> kp;
-      std::vector<Vector3d> init(g.size());
-      for (int t = 0; t < W; ++t) {
-        const double dz = depth(rng);
-        for (int j = 0; j < J; ++j) {
-          const size_t k = size_t(t) * J + j;
-          const Eigen::Vector2d uv = cam.project(g[k]);
-          kp.insert(kp.end(), {uv.x() + px(rng), uv.y() + px(rng), u(rng) < 0.1 ? 0.0 : 1.0});
-          init[k] = g[k] + Vector3d(jit(rng), jit(rng), jit(rng) + dz);
-        }
-      }
+      const experiments::Fit2dCorruption corrupted = experiments::corrupt_for_fit2d(g, W, rng);
+      const Camera& cam = corrupted.cam;
+      const std::vector<double>& kp = corrupted.keypoints;
+      const std::vector<Vector3d>& init = corrupted.init;
       add(rows[0], init, g, 0);
       for (int r = 1; r <= 7; ++r) {
         tto::Fit2dOptions o;

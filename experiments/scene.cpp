@@ -174,27 +174,14 @@ int main(int argc, char** argv) {
       read_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
       add(rows[0], g, g, scene, points, 0);
 
-      // fit2d's corruption (experiments/fit2d.cpp): a frontal camera 6 m away, 2 px noise, 10 %
-      // dropped; a 3-D estimate with 5 cm jitter and a 10 cm per-frame depth error.
-      Vector3d centre = Vector3d::Zero();
-      for (int t = 0; t < W; ++t) centre += g[size_t(t) * J] / W;
-      Camera cam;
-      cam.R << 1, 0, 0, 0, -1, 0, 0, 0, -1;
-      cam.t = -cam.R * Vector3d(centre.x(), 1.0, centre.z() + 6.0);
+      // fit2d's corruption (experiments::corrupt_for_fit2d), then denoise's 4 cm joint noise.
       std::mt19937_64 rng(500 + w);
-      std::normal_distribution<double> px(0, 2.0), jit(0, 0.05), depth(0, 0.10), noise(0, 0.04);
-      std::uniform_real_distribution<double> u(0, 1);
-      std::vector<double> kp;
-      std::vector<Vector3d> init(g.size()), noisy(g.size());
-      for (int t = 0; t < W; ++t) {
-        const double dz = depth(rng);
-        for (int j = 0; j < J; ++j) {
-          const size_t k = size_t(t) * J + j;
-          const Eigen::Vector2d uv = cam.project(g[k]);
-          kp.insert(kp.end(), {uv.x() + px(rng), uv.y() + px(rng), u(rng) < 0.1 ? 0.0 : 1.0});
-          init[k] = g[k] + Vector3d(jit(rng), jit(rng), jit(rng) + dz);
-        }
-      }
+      const experiments::Fit2dCorruption corrupted = experiments::corrupt_for_fit2d(g, W, rng);
+      const Camera& cam = corrupted.cam;
+      const std::vector<double>& kp = corrupted.keypoints;
+      const std::vector<Vector3d>& init = corrupted.init;
+      std::normal_distribution<double> noise(0, 0.04);
+      std::vector<Vector3d> noisy(g.size());
       for (size_t k = 0; k < g.size(); ++k) noisy[k] = g[k] + Vector3d(noise(rng), noise(rng), noise(rng));
       add(rows[1], init, g, scene, points, 0);
       for (int r = 2; r <= 5; ++r) {

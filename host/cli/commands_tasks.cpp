@@ -163,15 +163,9 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
-  tto::GenerateOptions opt;
-  std::vector<Motion> motions(size_t(a.count));
   Progress progress("nrmf generate", a.count, "motions");
-  for (int k = 0; k < a.count; ++k) {
-    // With --from, motion k continues frame k (F - 2) / K of that motion: spread over the clip.
-    if (!a.from.empty()) tto::start_from_frame(from, int(long(k) * (from.frames - 2) / a.count), opt);
-    motions[size_t(k)] = tto::generate_motion(model, fields, a.frames, o.seed * 1000003 + uint64_t(k), opt);
-    progress.update(k + 1);
-  }
+  const std::vector<Motion> motions = tto::generate_motions(model, fields, a.frames, a.count, o.seed, a.from.empty() ? nullptr : &from,
+                                                            [&](int done) { progress.update(done); });
   progress.finish();
   npy::Array out;
   out.shape = {a.count, a.frames, kCanonicalJoints, 3};

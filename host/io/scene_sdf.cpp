@@ -68,14 +68,14 @@ double SceneSdf::distance(const Eigen::Vector3d& p, Eigen::Vector3d* grad) const
   return v;
 }
 
-void SceneSdf::validate(const std::string& source) const {
+void SceneSdf::validate(const std::string& source, bool check_values) const {
   if (dim < 2) throw Error(source + ": dim must be at least 2, found " + std::to_string(dim));
   if (values.size() != size_t(dim) * dim * dim)
     throw Error(source + ": the grid holds " + std::to_string(values.size()) + " values, dim " + std::to_string(dim) + " needs " +
                 std::to_string(size_t(dim) * dim * dim));
   if (!min.allFinite() || !max.allFinite() || !((max - min).array() > 0).all())
     throw Error(source + ": max must exceed min along every axis");
-  for (size_t i = 0; i < values.size(); ++i)
+  for (size_t i = 0; check_values && i < values.size(); ++i)
     if (!std::isfinite(values[i])) throw Error(source + ": value " + std::to_string(i) + " of the grid is not finite");
 }
 
@@ -171,7 +171,7 @@ SceneSdf read_scene(const std::string& json_path) {
   for (size_t i = 0; i < s.values.size(); ++i)
     if (!std::isfinite(s.values[i]))
       throw Error(npy_path + ": value at " + grid_index(h.shape, i) + " is " + (std::isnan(s.values[i]) ? "NaN" : "infinite"));
-  s.validate(json_path);
+  s.validate(json_path, false);  // the values were checked as they were read, naming the grid's file
   return s;
 }
 

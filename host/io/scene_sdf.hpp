@@ -45,8 +45,9 @@ struct SceneSdf {
   // The trilinear value at p, and when grad is set its gradient (zero along an axis where p lies
   // outside the grid, as the border padding is constant there).
   double distance(const Eigen::Vector3d& p, Eigen::Vector3d* grad = nullptr) const;
-  // Throws nrmf::Error naming `source` when sizes disagree, the box is empty or a value is not finite.
-  void validate(const std::string& source) const;
+  // Throws nrmf::Error naming `source` when sizes disagree, the box is empty or (with values) a
+  // value is not finite.
+  void validate(const std::string& source, bool values = true) const;
 };
 
 // A grid of an analytic signed distance over [min, max] (synthetic scenes, tests).

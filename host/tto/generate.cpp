@@ -4,6 +4,7 @@
 #include <random>
 
 #include "kernels/error.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
@@ -55,6 +56,19 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   }
   if (o.ground) ground_on_floor(m, o.ground_options);
   return m;
+}
+
+std::vector<Motion> generate_motions(const Model& model, const FieldSet& fields, int frames, int count, uint64_t seed, const Motion* from,
+                                     const std::function<void(int done)>& progress) {
+  GenerateOptions opt;
+  std::vector<Motion> motions(static_cast<size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    parallel::adapt_threads();
+    if (from) start_from_frame(*from, int(long(k) * (from->frames - 2) / count), opt);
+    motions[size_t(k)] = generate_motion(model, fields, frames, seed * 1000003 + uint64_t(k), opt);
+    if (progress) progress(k + 1);
+  }
+  return motions;
 }
 
 void start_from_frame(const Motion& m, int t, GenerateOptions& o) {

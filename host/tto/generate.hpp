@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <vector>
 
 #include "host/fields/model.hpp"
 #include "host/tto/grounding.hpp"
@@ -46,6 +48,11 @@ struct GenerateOptions {
 // The model gives the skeleton; the fields are its fields on some backend. Throws nrmf::Error when
 // a given start state does not hold 21 rotations and 21 velocities.
 Motion generate_motion(const Model& model, const FieldSet& fields, int frames, uint64_t seed, const GenerateOptions& o);
+// `nrmf generate`'s K motions (the CLI's and the Python module's): motion k has the seed
+// seed * 1000003 + k and, with a start motion, continues its frame k (F - 2) / K. progress(k + 1)
+// follows each motion when set.
+std::vector<Motion> generate_motions(const Model& model, const FieldSet& fields, int frames, int count, uint64_t seed, const Motion* from,
+                                     const std::function<void(int done)>& progress = {});
 // The start state of frame t (0 <= t < frames - 1) of a motion, as GenerateOptions takes it.
 void start_from_frame(const Motion& m, int t, GenerateOptions& o);
 

@@ -161,10 +161,7 @@ pyb::object evaluate_as(ModelHandle& h, FieldKind kind, const StateArrays& s, bo
     arrays.append(g);
   }
   bool finite = true;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     if constexpr (std::is_same_v<T, double>) {
       const mlp::FieldNet& net = h.model().field(kind);
       const double* params = h.params_double(kind).data();
@@ -206,7 +203,7 @@ pyb::object evaluate_as(ModelHandle& h, FieldKind kind, const StateArrays& s, bo
         for (long n = 0; n < N; ++n) write_gradients(kind, s, n, &gx[size_t(n) * D], fps, out);
       }
     }
-  }
+  });
   if (!finite) require_finite(s);
   if (!grad) return arrays[0];
   return pyb::tuple(arrays);
@@ -277,10 +274,7 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
   std::vector<Eigen::Vector3d> w = kind != FieldKind::Pose ? vectors(s.omega) : std::vector<Eigen::Vector3d>{};
   std::vector<Eigen::Vector3d> a = kind == FieldKind::Acceleration ? vectors(s.acc) : std::vector<Eigen::Vector3d>{};
   std::vector<ProjectionResult> r;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     const int N = int(s.batch);
     if (kind == FieldKind::Pose)
       r = project_poses(h.fields()[kind], q.data(), N, o);
@@ -288,7 +282,7 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
       r = project_motion(h.fields()[kind], kind, q.data(), nullptr, w.data(), N, h.fields().fps, o);
     else
       r = project_motion(h.fields()[kind], kind, q.data(), w.data(), a.data(), N, h.fields().fps, o);
-  }
+  });
   pyb::array projected = kind == FieldKind::Pose         ? pyb::array(quats_out(q, concat(s.lead, {J, 4})))
                          : kind == FieldKind::Velocity ? pyb::array(vec3_out(w, concat(s.lead, {J, 3})))
                                                        : pyb::array(vec3_out(a, concat(s.lead, {J, 3})));
@@ -317,12 +311,9 @@ pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int 
   o.projection.alpha = alpha;
   o.projection.max_iterations = max_iterations;
   Rollout r;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     r = nrmf::integrate(h.fields(), q.data(), w.data(), a.empty() ? nullptr : a.data(), steps, o);
-  }
+  });
   auto floats = [](const std::vector<float>& v) {
     auto out = array_out<double>({long(v.size())});
     for (size_t i = 0; i < v.size(); ++i) out.mutable_data()[i] = v[i];

@@ -3,6 +3,8 @@
 // threads may share a model while every heavy call runs without the GIL.
 #pragma once
 
+#include <pybind11/pybind11.h>
+
 #include <memory>
 #include <mutex>
 #include <string>
@@ -10,6 +12,7 @@
 
 #include "host/fields/backend.hpp"
 #include "host/fields/model.hpp"
+#include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf::python {
 
@@ -23,7 +26,15 @@ class ModelHandle {
   const std::string& path() const { return path_; }
   std::string backend_name() const { return backend_.name(); }
   std::string device() const { return backend_.device(); }
-  std::mutex& lock() { return lock_; }
+  // Runs a heavy call's work the one way every binding does: without the GIL, holding this
+  // model's lock, with the calling thread's OpenMP count set (parallel::adapt_threads).
+  template <typename F>
+  auto run(F&& work) {
+    pybind11::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> hold(lock_);
+    parallel::adapt_threads();
+    return work();
+  }
   // The field's parameters in double, for the exact (reference) evaluation; made once.
   const std::vector<double>& params_double(FieldKind k);
   // Reused buffers for field inputs and gradients (held under lock()): a fresh 2.7 MB input at

@@ -62,12 +62,9 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   SceneSdf scene;
   if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     r = tto::denoise(h.model(), h.fields(), y, T, opt);
-  }
+  });
   nlohmann::json metrics = stage_metrics(r);
   metrics.update({{"command", "denoise"},
                   {"frames", T},
@@ -87,10 +84,7 @@ pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, co
   const auto t0 = std::chrono::steady_clock::now();
   Motion out;
   std::vector<tto::StageReport> stages;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     if (method == "slerp") {
       out = tto::slerp_inbetween(m, start, end);
     } else if (method == "hold") {
@@ -100,7 +94,7 @@ pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, co
       out = std::move(r.motion);
       stages = r.stages;
     }
-  }
+  });
   const nlohmann::json metrics = {{"command", "inbetween"},
                                   {"frames", m.frames},
                                   {"gap", {start, end}},
@@ -146,12 +140,9 @@ pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera
   SceneSdf scene;
   if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    parallel::adapt_threads();
+  h.run([&] {
     r = tto::fit2d(h.model(), h.fields(), cam, kp_clean, start, T, opt);
-  }
+  });
   nlohmann::json metrics = stage_metrics(r);
   metrics.update({{"command", "fit2d"}, {"frames", T}, {"timings_s", {{"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
   pyb::dict d = task_dict(r.motion, r.joints, metrics);
@@ -167,18 +158,7 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
     if (from->frames < 2) throw Error("start: a start motion needs at least 2 frames");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Motion> motions(static_cast<size_t>(count));
-  {
-    pyb::gil_scoped_release nogil;
-    std::lock_guard<std::mutex> lock(h.lock());
-    tto::GenerateOptions opt;
-    for (int k = 0; k < count; ++k) {
-      parallel::adapt_threads();
-      // As the CLI: motion k continues frame k (F - 2) / K of the start motion, seeds seed * 1000003 + k.
-      if (from) tto::start_from_frame(*from, int(long(k) * (from->frames - 2) / count), opt);
-      motions[size_t(k)] = tto::generate_motion(h.model(), h.fields(), frames, seed * 1000003 + uint64_t(k), opt);
-    }
-  }
+  const std::vector<Motion> motions = h.run([&] { return tto::generate_motions(h.model(), h.fields(), frames, count, seed, from); });
   auto joints = array_out<double>({count, frames, kCanonicalJoints, 3});
   double* p = joints.mutable_data();
   for (const Motion& m : motions)
