@@ -35,6 +35,7 @@ add_library(nrmf_kernels STATIC
   projection/fibre_projection.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
+  parallel/ordered_sum.cpp
   vulkan/context.cpp
   vulkan/compute.cpp
   vulkan/device_layout.cpp

@@ -26,14 +26,11 @@ struct TrainArgs {
   long samples = 200000;
   int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
-  bool resume = false, oracle_coverage = false;
+  bool resume = false, oracle_coverage = false, shard_index = false;
 };
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
   apply_common_options(o);
-  // Every rank would train the same model into the same files (docs/scale.md).
-  if (parallel::cluster_size() > 1)
-    throw Error("training under mpirun is not supported yet: run nrmf train as one process (docs/scale.md)");
   require_output("--out", a.out, ".h5");
   if (a.samples < 1 || a.steps < 1 || a.batch < 2 || a.checkpoint_every < 1)
     throw Error("--samples, --steps, --batch and --checkpoint-every must be positive");
@@ -50,11 +47,14 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.train.checkpoint_every = a.checkpoint_every;
   t.amass_skeleton = a.skeleton;
   t.oracle_coverage = a.oracle_coverage;
+  t.shard_index = a.shard_index;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
   const Model m = train_model(t, &rep);
-  nlohmann::json metrics = {{"command", "train"}, {"model", a.out}, {"provenance", m.provenance}};
+  // Rank 0 alone writes the model, the checkpoints and the metrics (docs/scale.md).
+  if (parallel::cluster_rank() != 0) return;
+  nlohmann::json metrics = {{"command", "train"}, {"model", a.out}, {"ranks", parallel::cluster_size()}, {"provenance", m.provenance}};
   for (int k = 0; k < 3; ++k)
     metrics["fields"][field_name(FieldKind(k))] = {{"target_seconds", rep[k].target_seconds},
                                                    {"target_queries_per_second", rep[k].queries_per_second},
@@ -225,6 +225,8 @@ void register_train(CLI::App& app, CommonOptions& o) {
                 "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
   c->add_option("--checkpoint-every", a->checkpoint_every, "Steps between checkpoints (OUT.<field>.ckpt.h5)")->capture_default_str();
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
+  c->add_flag("--shard-index", a->shard_index,
+              "Under mpirun: split the target search index over the ranks instead of one copy each (same targets)");
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);

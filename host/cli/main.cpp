@@ -74,6 +74,15 @@ int main(int argc, char** argv) {
   nrmf::io::remove_temporaries_on_signals();
   // Under mpirun or srun the ranks share batch runs (batch.cpp); otherwise this does nothing.
   nrmf::parallel::start_cluster(&argc, &argv);
+  // mpirun stops the other ranks with SIGTERM when one dies; each survivor says so once.
+  if (nrmf::parallel::cluster_size() > 1) {
+    std::string line = "nrmf: error: rank ";
+    line += std::to_string(nrmf::parallel::cluster_rank());
+    line += " of ";
+    line += std::to_string(nrmf::parallel::cluster_size());
+    line += " stopped: another rank of this job failed or the job was cancelled (nothing half-written is left)\n";
+    nrmf::io::set_signal_line(line);
+  }
   struct StopCluster {
     ~StopCluster() { nrmf::parallel::stop_cluster(); }
   } stop_cluster;

@@ -13,8 +13,9 @@ class KnnIndex {
   ~KnnIndex();
   KnnIndex(const KnnIndex&) = delete;
   KnnIndex& operator=(const KnnIndex&) = delete;
-  // labels: nq x k row indices into the data, nearest first (-1 when fewer than k exist).
-  void search(const float* queries, long nq, int k, int64_t* labels) const;
+  // labels: nq x k row indices into the data, nearest first (-1 when fewer than k exist);
+  // distances (optional): their squared L2 distances (+inf for -1).
+  void search(const float* queries, long nq, int k, int64_t* labels, float* distances = nullptr) const;
   long size() const;
 
  private:

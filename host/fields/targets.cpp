@@ -7,6 +7,8 @@
 
 #include "host/fields/knn.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
+#include "kernels/parallel/ordered_sum.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {
@@ -126,18 +128,25 @@ SampleSet make_noisy_samples(const FieldData& d, FieldKind kind, long n, const N
   return s;
 }
 
-TargetFinder::TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg) : d_(d), kind_(kind), cfg_(cfg) {
+TargetFinder::TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg, bool shard_index)
+    : d_(d), kind_(kind), cfg_(cfg) {
   dim_ = kind == FieldKind::Acceleration ? J * 7 : J * 4;
-  std::vector<float> keys(size_t(d.n) * dim_);
-  for (long i = 0; i < d.n; ++i)
+  const int N = parallel::cluster_size(), me = parallel::cluster_rank();
+  sharded_ = shard_index && N > 1;
+  first_row_ = sharded_ ? d.n * me / N : 0;
+  const long rows = sharded_ ? d.n * (me + 1) / N - first_row_ : d.n;
+  std::vector<float> keys(size_t(rows) * dim_);
+  for (long r = 0; r < rows; ++r) {
+    const long i = first_row_ + r;
     for (int j = 0; j < J; ++j) {
-      float* k = &keys[size_t(i) * dim_ + j * 4];
+      float* k = &keys[size_t(r) * dim_ + j * 4];
       const Quatd& q = d.theta[size_t(i) * J + j];
       k[0] = float(q.w), k[1] = float(q.x), k[2] = float(q.y), k[3] = float(q.z);
       if (kind == FieldKind::Acceleration)
-        for (int a = 0; a < 3; ++a) keys[size_t(i) * dim_ + J * 4 + j * 3 + a] = float(d.omega[size_t(i) * J + j][a] / d.fps);
+        for (int a = 0; a < 3; ++a) keys[size_t(r) * dim_ + J * 4 + j * 3 + a] = float(d.omega[size_t(i) * J + j][a] / d.fps);
     }
-  index_ = std::make_unique<KnnIndex>(dim_, keys.data(), d.n);
+  }
+  index_ = std::make_unique<KnnIndex>(dim_, keys.data(), rows);
 }
 
 TargetFinder::~TargetFinder() = default;
@@ -188,14 +197,18 @@ double TargetFinder::target_from(const SampleSet& s, long i, const std::vector<i
   return best;
 }
 
-void TargetFinder::compute(SampleSet& s) const {
-  const long block = 8192;
+namespace {
+constexpr long kQueryBlock = 8192;
+}
+
+void TargetFinder::compute(SampleSet& s, long begin, long end) const {
+  if (sharded_) throw Error("a sharded target index answers only through compute_on_ranks");
   const int k = cfg_.candidates;
   std::vector<int64_t> labels;
   std::vector<float> queries;
-  for (long b0 = 0; b0 < s.n; b0 += block) {
+  for (long b0 = begin; b0 < end; b0 += kQueryBlock) {
     parallel::adapt_threads();
-    const long nb = std::min(block, s.n - b0);
+    const long nb = std::min(kQueryBlock, end - b0);
     queries.resize(size_t(nb) * dim_);
     for (long i = 0; i < nb; ++i) {
       const auto kq = key(s, b0 + i);
@@ -208,6 +221,64 @@ void TargetFinder::compute(SampleSet& s) const {
       const std::vector<int64_t> cand(&labels[size_t(i) * k], &labels[size_t(i) * k] + k);
       s.target[b0 + i] = float(target_from(s, b0 + i, cand));
     }
+  }
+}
+
+void TargetFinder::compute_on_ranks(SampleSet& s) const {
+  const int N = parallel::cluster_size(), me = parallel::cluster_rank();
+  if (sharded_) return compute_sharded(s);
+  if (N == 1) return compute(s);
+  const long lo = s.n * me / N, hi = s.n * (me + 1) / N;
+  compute(s, lo, hi);
+  const std::vector<float> all = parallel::allgather_concat(std::vector<float>(s.target.begin() + lo, s.target.begin() + hi));
+  std::copy(all.begin(), all.end(), s.target.begin());
+}
+
+// Per block of queries: every rank searches its shard for all of them, the candidates of query
+// slice r go to rank r, which keeps the k nearest over all shards (ties by row, as one index
+// would) and re-ranks them exactly; the targets are then shared.
+void TargetFinder::compute_sharded(SampleSet& s) const {
+  const int N = parallel::cluster_size(), me = parallel::cluster_rank();
+  const int k = cfg_.candidates;
+  std::vector<int64_t> labels;
+  std::vector<float> queries, dist;
+  for (long b0 = 0; b0 < s.n; b0 += kQueryBlock) {
+    parallel::adapt_threads();
+    const long nb = std::min(kQueryBlock, s.n - b0);
+    queries.resize(size_t(nb) * dim_);
+    for (long i = 0; i < nb; ++i) {
+      const auto kq = key(s, b0 + i);
+      std::copy(kq.begin(), kq.end(), &queries[size_t(i) * dim_]);
+    }
+    labels.resize(size_t(nb) * k);
+    dist.resize(size_t(nb) * k);
+    index_->search(queries.data(), nb, k, labels.data(), dist.data());
+    std::vector<long> rows(labels.size()), counts(static_cast<size_t>(N)), got;
+    for (size_t i = 0; i < labels.size(); ++i) rows[i] = labels[i] < 0 ? -1 : long(labels[i] + first_row_);
+    for (int r = 0; r < N; ++r) counts[size_t(r)] = (nb * (r + 1) / N - nb * r / N) * k;
+    const std::vector<float> d_in = parallel::exchange(dist, counts, &got);
+    const std::vector<long> r_in = parallel::exchange(rows, counts, &got);
+    const long q0 = nb * me / N, nq = nb * (me + 1) / N - q0;
+    std::vector<float> mine(static_cast<size_t>(nq));
+#pragma omp parallel for schedule(static)
+    for (long q = 0; q < nq; ++q) {
+      std::vector<std::pair<float, long>> all;
+      long at = 0;
+      for (int r = 0; r < N; ++r) {
+        for (int c = 0; c < k; ++c) {
+          const size_t p = size_t(at + q * k + c);
+          if (r_in[p] >= 0) all.emplace_back(d_in[p], r_in[p]);
+        }
+        at += got[size_t(r)];
+      }
+      const size_t keep = std::min(all.size(), size_t(k));
+      std::partial_sort(all.begin(), all.begin() + long(keep), all.end());
+      std::vector<int64_t> cand;
+      for (size_t c = 0; c < keep; ++c) cand.push_back(all[c].second);
+      mine[size_t(q)] = float(target_from(s, b0 + q0 + q, cand));
+    }
+    const std::vector<float> block = parallel::allgather_concat(mine);
+    std::copy(block.begin(), block.end(), s.target.begin() + b0);
   }
 }
 

@@ -56,20 +56,30 @@ double motion_distance21(const Eigen::Vector3d* a, const Eigen::Vector3d* b, dou
 
 class TargetFinder {
  public:
-  TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg);
+  // shard_index: this rank's index holds only its share of the data rows (--shard-index).
+  TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg, bool shard_index = false);
   ~TargetFinder();
-  // Fills s.target by candidate search + exact re-ranking (+ the source sample).
-  void compute(SampleSet& s) const;
+  // Fills s.target[begin, end) by candidate search + exact re-ranking (+ the source sample).
+  void compute(SampleSet& s, long begin, long end) const;
+  void compute(SampleSet& s) const { compute(s, 0, s.n); }
+  // Under mpirun (issue 15): each rank finds the targets of its share of the samples, and every
+  // rank ends up with all of them, equal to what compute(s) gives in one process. With a sharded
+  // index every rank searches its rows for all queries and each query's owner merges the
+  // candidates by distance.
+  void compute_on_ranks(SampleSet& s) const;
   // The same definition by brute force over all data (the audit oracle).
   double exact(const SampleSet& s, long i) const;
 
  private:
   std::vector<float> key(const SampleSet& s, long i) const;
+  void compute_sharded(SampleSet& s) const;
   double target_from(const SampleSet& s, long i, const std::vector<int64_t>& cand) const;
   const FieldData& d_;
   FieldKind kind_;
   NoiseConfig cfg_;
   int dim_ = 0;
+  bool sharded_ = false;
+  long first_row_ = 0;  // the index's row 0 is data row first_row_
   std::unique_ptr<KnnIndex> index_;
 };
 

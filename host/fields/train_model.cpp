@@ -9,6 +9,7 @@
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
+#include "kernels/parallel/cluster.hpp"
 
 namespace nrmf {
 
@@ -135,11 +136,13 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   for (const auto& t : trials)
     files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", t.validation ? "validation" : "train"}});
   const std::string cache = o.cache.empty() ? o.out + ".targets.h5" : o.cache;
+  const bool quiet = o.quiet || parallel::cluster_rank() != 0;
   const nlohmann::json noise = {{"pose_sigmas", o.noise.pose_sigmas},   {"motion_scales", o.noise.motion_scales},
                                 {"theta_jitter", o.noise.theta_jitter}, {"omega_jitter", o.noise.omega_jitter},
                                 {"candidates", o.noise.candidates},     {"neighbours", o.noise.neighbours}};
   Model m;
   nlohmann::json fields = nlohmann::json::object();
+  const bool root = parallel::cluster_rank() == 0;
   for (int k = 0; k < 3; ++k) {
     const FieldKind kind = FieldKind(k);
     FieldTrainReport& rep = (*report)[k];
@@ -148,18 +151,24 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
     const std::string key = key_json.dump();
     std::vector<float> x, t, scale;
     const auto ts = std::chrono::steady_clock::now();
-    rep.cache_hit = read_cache(cache, kind, key, x, t, scale);
-    if (!rep.cache_hit) {
+    // Rank 0 reads the cache and hands it on; on a miss every rank finds its share of the targets
+    // (issue 15) and rank 0 writes the file one process would.
+    rep.cache_hit = parallel::broadcast_flag(root && read_cache(cache, kind, key, x, t, scale));
+    if (rep.cache_hit) {
+      parallel::broadcast_floats(x);
+      parallel::broadcast_floats(t);
+      parallel::broadcast_floats(scale);
+    } else {
       SampleSet s = make_noisy_samples(data, kind, o.samples, o.noise, o.seed * 7 + uint64_t(k));
-      TargetFinder(data, kind, o.noise).compute(s);
+      TargetFinder(data, kind, o.noise, o.shard_index).compute_on_ranks(s);
       x = sample_features(s, data.fps);
       t = s.target;
       scale = s.scale;
-      write_cache(cache, kind, key, x, t, scale);
+      if (root) write_cache(cache, kind, key, x, t, scale);
     }
     rep.target_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
     rep.queries_per_second = rep.cache_hit ? 0 : double(o.samples) / rep.target_seconds;
-    if (!o.quiet)
+    if (!quiet)
       std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s in %.1f s\n", field_name(kind), long(t.size()),
                    rep.cache_hit ? "from cache" : "computed", rep.target_seconds);
 
@@ -174,7 +183,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
     const auto tt = std::chrono::steady_clock::now();
     int last_pct = -1;
     auto progress = [&](int step, int steps, double l1, double cl) {
-      if (o.quiet) return;
+      if (quiet) return;
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - tt).count();
       const int pct = int(100.0 * step / steps);
       if (!tty && pct / 10 == last_pct / 10 && step != steps) return;
@@ -209,6 +218,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                     {"clean_weight", o.train.clean_weight}}},
                   {"fields", fields},
                   {"total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+  if (!root) return m;
   save_model(m, o.out);
   for (int k = 0; k < 3; ++k) std::remove((o.out + "." + field_name(FieldKind(k)) + ".ckpt.h5").c_str());
   return m;

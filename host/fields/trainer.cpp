@@ -1,4 +1,5 @@
-// The trainer: AdamW over the flat parameter vector, fast evaluator for forward/backward.
+// The trainer: AdamW over the flat parameter vector, fast evaluator for forward/backward; under
+// mpirun data-parallel, the gradient summed by a fixed tree (issue 15).
 #include "host/fields/trainer.hpp"
 
 #include <chrono>
@@ -11,6 +12,8 @@
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/parallel/cluster.hpp"
+#include "kernels/parallel/ordered_sum.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {
@@ -34,6 +37,9 @@ void set_normalisation(mlp::FieldNet& net, const std::vector<float>& x, long n) 
 }
 
 namespace {
+
+// Rows per gradient leaf: two of the Eigen path's 128-row chunks, so two threads share a leaf.
+constexpr int kLeafRows = 256;
 
 struct Adam {
   std::vector<float> m, v;
@@ -76,43 +82,74 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   const long nn = long(noisy_t.size()), nc = long(clean_x.size() / size_t(D));
   if (nn == 0 || nc == 0) throw Error("training needs noisy and clean samples");
   const auto t0 = std::chrono::steady_clock::now();
+  const int ranks = parallel::cluster_size(), me = parallel::cluster_rank();
   TrainStats st;
   Adam adam{std::vector<float>(net.param_count(), 0.0f), std::vector<float>(net.param_count(), 0.0f)};
   int start = 0;
   std::error_code ec;
-  if (cfg.resume && !cfg.checkpoint.empty() && std::filesystem::exists(cfg.checkpoint, ec))
-    start = load_checkpoint(cfg.checkpoint, net, adam, cfg.seed);
+  // Rank 0 reads the checkpoint and hands it on, so the ranks need not share a file system.
+  if (parallel::broadcast_flag(me == 0 && cfg.resume && !cfg.checkpoint.empty() && std::filesystem::exists(cfg.checkpoint, ec))) {
+    if (me == 0) start = load_checkpoint(cfg.checkpoint, net, adam, cfg.seed);
+    std::vector<float> p(net.params.begin(), net.params.end());
+    parallel::broadcast_floats(p);
+    std::copy(p.begin(), p.end(), net.params.begin());
+    parallel::broadcast_floats(adam.m);
+    parallel::broadcast_floats(adam.v);
+    start = int(parallel::sum_over_ranks(me == 0 ? start : 0));
+  }
   st.resumed_from = start;
   auto eval = mlp::make_fast_evaluator(net);
+  // The global batch is cut into fixed leaves; this rank owns a contiguous run of them, and the
+  // gradient is their fixed-tree sum (ordered_sum.hpp): the same weights for any rank count.
   const int B = cfg.batch_noisy + cfg.batch_clean;
-  std::vector<float> x(size_t(B) * D), f(B), seed(B), target(cfg.batch_noisy), grad(net.param_count());
+  const int leaves = (B + kLeafRows - 1) / kLeafRows;
+  const int leaf0 = parallel::leaf_begin(leaves, ranks, me), leaf1 = parallel::leaf_begin(leaves, ranks, me + 1);
+  const int row0 = leaf0 * kLeafRows, row1 = std::min(B, leaf1 * kLeafRows), rows = row1 - row0;
+  std::vector<float> x(size_t(std::max(rows, 1)) * D), f(std::max(rows, 1)), fb(std::max(rows, 1)), seed(std::max(rows, 1)),
+      target(std::max(rows, 1)), grad(net.param_count());
+  std::vector<double> leaf_loss(size_t(2 * (leaf1 - leaf0)));
   const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
   double l1_sum = 0, clean_sum = 0;
   int window = 0;
   for (int step = start; step < cfg.steps; ++step) {
     parallel::adapt_threads();
-    // The batch depends only on (seed, step), so a resumed run draws what the original would have.
+    // The batch depends only on (seed, step), so a resumed run draws what the original would have;
+    // every rank draws the whole batch and keeps its rows.
     std::mt19937_64 rng(cfg.seed * 0x100000001B3ull + uint64_t(step));
     std::uniform_int_distribution<long> pn(0, nn - 1), pc(0, nc - 1);
     for (int i = 0; i < cfg.batch_noisy; ++i) {
       const long r = pn(rng);
-      std::copy_n(&noisy_x[size_t(r) * D], D, &x[size_t(i) * D]);
-      target[i] = noisy_t[r];
-    }
-    for (int i = 0; i < cfg.batch_clean; ++i) std::copy_n(&clean_x[size_t(pc(rng)) * D], D, &x[size_t(cfg.batch_noisy + i) * D]);
-    eval->forward(x.data(), B, f.data());
-    double l1 = 0, cl = 0;
-    for (int i = 0; i < cfg.batch_noisy; ++i) {
-      const double e = f[i] - target[i];
-      l1 += std::abs(e);
-      seed[i] = float(cfg.l1_weight * (e > 0 ? 1.0 : e < 0 ? -1.0 : 0.0) / cfg.batch_noisy);
+      if (i < row0 || i >= row1) continue;
+      std::copy_n(&noisy_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
+      target[i - row0] = noisy_t[r];
     }
     for (int i = cfg.batch_noisy; i < B; ++i) {
-      cl += f[i];
-      seed[i] = float(cfg.clean_weight / cfg.batch_clean);
+      const long r = pc(rng);
+      if (i >= row0 && i < row1) std::copy_n(&clean_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
     }
-    std::fill(grad.begin(), grad.end(), 0.0f);
-    eval->backward_params(x.data(), B, seed.data(), f.data(), grad.data());
+    if (rows > 0) eval->forward(x.data(), rows, f.data());
+    std::fill(leaf_loss.begin(), leaf_loss.end(), 0.0);
+    for (int i = 0; i < rows; ++i) {
+      const int g = row0 + i;
+      double* ll = &leaf_loss[size_t(2 * (g / kLeafRows - leaf0))];
+      if (g < cfg.batch_noisy) {
+        const double e = f[i] - target[i];
+        ll[0] += std::abs(e);
+        seed[i] = float(cfg.l1_weight * (e > 0 ? 1.0 : e < 0 ? -1.0 : 0.0) / cfg.batch_noisy);
+      } else {
+        ll[1] += f[i];
+        seed[i] = float(cfg.clean_weight / cfg.batch_clean);
+      }
+    }
+    parallel::ordered_allreduce(leaves, long(grad.size()), [&](int leaf, float* out) {
+      std::fill(out, out + grad.size(), 0.0f);
+      const int a = leaf * kLeafRows - row0, c = std::min(B, (leaf + 1) * kLeafRows) - row0 - a;
+      eval->backward_params(&x[size_t(a) * D], c, &seed[size_t(a)], &fb[size_t(a)], out);
+    }, grad.data());
+    // The loss in leaf order too, so every rank reports the same numbers.
+    const std::vector<double> losses = parallel::allgather_concat(leaf_loss);
+    double l1 = 0, cl = 0;
+    for (size_t i = 0; i + 1 < losses.size(); i += 2) l1 += losses[i], cl += losses[i + 1];
     const double progress_frac = double(step) / std::max(1, cfg.steps - 1);
     double lr = cfg.lr_min + 0.5 * (cfg.lr_max - cfg.lr_min) * (1 + std::cos(M_PI * progress_frac));
     if (step < cfg.warmup) lr *= double(step + 1) / cfg.warmup;
@@ -132,7 +169,7 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
     }
     if (step % 50 == 0) st.curve.push_back({double(step), l1, cl});
     if (progress) progress(step + 1, cfg.steps, l1, cl);
-    if (!cfg.checkpoint.empty() && ((step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps))
+    if (me == 0 && !cfg.checkpoint.empty() && ((step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps))
       save_checkpoint(cfg.checkpoint, net, adam, step + 1, cfg.seed);
   }
   for (float v : net.params)

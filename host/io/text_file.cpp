@@ -43,7 +43,14 @@ void release_temp(int slot) {
   if (slot >= 0) g_used[slot].store(false);
 }
 
+char g_signal_line[256];
+size_t g_signal_line_len = 0;
+
 extern "C" void remove_temps_and_exit(int sig) {
+  if (g_signal_line_len) {
+    const ssize_t w = ::write(2, g_signal_line, g_signal_line_len);
+    (void)w;
+  }
   for (int i = 0; i < kSlots; ++i)
     if (g_used[i].load()) ::unlink(g_temp[i]);
   std::signal(sig, SIG_DFL);
@@ -59,6 +66,11 @@ void fsync_path(const std::string& path) {
 }
 
 }  // namespace
+
+void set_signal_line(const std::string& line) {
+  g_signal_line_len = std::min(line.size(), sizeof g_signal_line);
+  std::memcpy(g_signal_line, line.data(), g_signal_line_len);
+}
 
 void remove_temporaries_on_signals() {
   std::signal(SIGINT, remove_temps_and_exit);

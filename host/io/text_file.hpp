@@ -14,6 +14,8 @@ void write_file_atomic(const std::string& path, const std::string& bytes);
 // Installs SIGINT/SIGTERM handlers that delete the temporary files of writes in flight, then die
 // of the signal as before (the `nrmf` command calls it first).
 void remove_temporaries_on_signals();
+// A line the handlers write to stderr first (a rank of an mpirun job says why it stopped).
+void set_signal_line(const std::string& line);
 
 // For writers that need a file name of their own (HDF5): write to temp_path(), then commit().
 // Destroying it uncommitted removes the temporary file.

@@ -1,6 +1,7 @@
 // MPI behind the cluster interface (cluster.hpp); without NRMF_HAVE_MPI a cluster of one.
 #include "kernels/parallel/cluster.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 
 #ifdef NRMF_HAVE_MPI
@@ -84,6 +85,52 @@ long sum_over_ranks(long mine) {
   return total;
 }
 
+bool broadcast_flag(bool root_value) {
+  if (!g_started) return root_value;
+  int v = root_value ? 1 : 0;
+  MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  return v != 0;
+}
+
+void broadcast_floats(std::vector<float>& v) {
+  if (!g_started) return;
+  long n = long(v.size());
+  MPI_Bcast(&n, 1, MPI_LONG, 0, MPI_COMM_WORLD);
+  v.resize(size_t(n));
+  // In pieces: MPI counts are int.
+  const long piece = 1L << 28;
+  for (long at = 0; at < n; at += piece)
+    MPI_Bcast(v.data() + at, int(std::min(piece, n - at)), MPI_FLOAT, 0, MPI_COMM_WORLD);
+}
+
+namespace {
+template <class T>
+std::vector<T> exchange_typed(const std::vector<T>& send, const std::vector<long>& counts, std::vector<long>* recv_counts,
+                              MPI_Datatype type) {
+  const int N = cluster_size();
+  std::vector<int> sc(static_cast<size_t>(N)), sd(static_cast<size_t>(N)), rc(static_cast<size_t>(N)), rd(static_cast<size_t>(N));
+  int at = 0;
+  for (int r = 0; r < N; ++r) sc[size_t(r)] = int(counts[size_t(r)]), sd[size_t(r)] = at, at += sc[size_t(r)];
+  MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  int total = 0;
+  for (int r = 0; r < N; ++r) rd[size_t(r)] = total, total += rc[size_t(r)];
+  std::vector<T> recv(static_cast<size_t>(total));
+  MPI_Alltoallv(send.data(), sc.data(), sd.data(), type, recv.data(), rc.data(), rd.data(), type, MPI_COMM_WORLD);
+  recv_counts->assign(rc.begin(), rc.end());
+  return recv;
+}
+}  // namespace
+
+std::vector<float> exchange(const std::vector<float>& send, const std::vector<long>& counts, std::vector<long>* recv_counts) {
+  if (!g_started) return *recv_counts = counts, send;
+  return exchange_typed(send, counts, recv_counts, MPI_FLOAT);
+}
+
+std::vector<long> exchange(const std::vector<long>& send, const std::vector<long>& counts, std::vector<long>* recv_counts) {
+  if (!g_started) return *recv_counts = counts, send;
+  return exchange_typed(send, counts, recv_counts, MPI_LONG);
+}
+
 struct SharedCounter::Impl {
   MPI_Win win;
   long* value = nullptr;
@@ -130,6 +177,16 @@ int cluster_size() { return 1; }
 void cluster_barrier() {}
 std::vector<std::string> gather_to_root(const std::string& mine) { return {mine}; }
 long sum_over_ranks(long mine) { return mine; }
+bool broadcast_flag(bool root_value) { return root_value; }
+void broadcast_floats(std::vector<float>&) {}
+std::vector<float> exchange(const std::vector<float>& send, const std::vector<long>& counts, std::vector<long>* recv_counts) {
+  *recv_counts = counts;
+  return send;
+}
+std::vector<long> exchange(const std::vector<long>& send, const std::vector<long>& counts, std::vector<long>* recv_counts) {
+  *recv_counts = counts;
+  return send;
+}
 struct SharedCounter::Impl {};
 SharedCounter::SharedCounter() {}
 SharedCounter::~SharedCounter() {}

@@ -21,6 +21,13 @@ void cluster_barrier();
 std::vector<std::string> gather_to_root(const std::string& mine);
 // The integer sum over ranks, on every rank.
 long sum_over_ranks(long mine);
+// Rank 0's value on every rank (sizes included).
+bool broadcast_flag(bool root_value);
+void broadcast_floats(std::vector<float>& v);
+// send holds counts[s] values for rank s, in rank order; returns what every rank sent this one, in
+// rank order, with recv_counts[r] from rank r (MPI_Alltoallv).
+std::vector<float> exchange(const std::vector<float>& send, const std::vector<long>& counts, std::vector<long>* recv_counts);
+std::vector<long> exchange(const std::vector<long>& send, const std::vector<long>& counts, std::vector<long>* recv_counts);
 
 // 0, 1, 2, ... handed out across all ranks, each value once (rank 0 holds the counter; one-sided
 // fetch-and-add): inputs dealt dynamically so one long file does not hold back the rest.

@@ -1,5 +1,6 @@
 // The adaptive thread count (kernels/parallel/thread_budget): /proc/stat parsing on a known text,
-// the rule from busy cores to threads, and a live check with a busy child process beside it.
+// the rule from busy cores to threads, and a live check with a busy child process beside it; the
+// fixed-tree sum that makes data-parallel training independent of the rank count (ordered_sum).
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <signal.h>
@@ -8,8 +9,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <thread>
 
+#include "kernels/parallel/ordered_sum.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf::parallel {
@@ -81,6 +85,71 @@ TEST(ThreadBudget, SeesABusyProcessAndGivesWayUnlessThreadsAreFixed) {
   if (omp_get_num_procs() == 2) {
     EXPECT_EQ(omp_get_max_threads(), 1);
   }
+}
+
+
+// Leaves whose sum depends on the order of the additions (magnitudes from 1e-4 to 1e4), so a wrong
+// combination order shows up as different bits.
+std::vector<std::vector<float>> order_sensitive_leaves(int leaves, long n) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::uniform_int_distribution<int> e(-4, 4);
+  std::vector<std::vector<float>> v(static_cast<size_t>(leaves), std::vector<float>(static_cast<size_t>(n)));
+  for (auto& leaf : v)
+    for (auto& x : leaf) x = u(rng) * std::pow(10.0f, float(e(rng)));
+  return v;
+}
+
+TEST(OrderedSum, OwnedSubtreesPartitionTheLeavesByOwner) {
+  for (int leaves = 1; leaves <= 40; ++leaves)
+    for (int ranks = 1; ranks <= 9; ++ranks) {
+      const auto nodes = owned_subtrees(leaves, ranks);
+      int next = 0;
+      for (const TreeNode& t : nodes) {
+        EXPECT_EQ(t.lo, next) << leaves << " leaves, " << ranks << " ranks";
+        next = t.hi;
+        EXPECT_GE(t.lo, leaf_begin(leaves, ranks, t.owner));
+        EXPECT_LE(t.hi, leaf_begin(leaves, ranks, t.owner + 1));
+      }
+      EXPECT_EQ(next, leaves);
+      // A rank count that splits the tree at its own nodes gives one subtree per rank.
+      if (ranks == 2 && leaves % 2 == 0) {
+        EXPECT_EQ(nodes.size(), 2u);
+      }
+    }
+}
+
+TEST(OrderedSum, AnySplitOverRanksGivesTheOneProcessBits) {
+  const long n = 257;
+  bool order_matters = false;
+  for (int leaves : {1, 2, 3, 5, 8, 13, 16}) {
+    const auto v = order_sensitive_leaves(leaves, n);
+    auto leaf = [&](int i, float* out) { std::memcpy(out, v[size_t(i)].data(), sizeof(float) * size_t(n)); };
+    std::vector<float> one(static_cast<size_t>(n)), fold(static_cast<size_t>(n), 0.0f);
+    tree_sum(0, leaves, n, leaf, one.data());
+    for (const auto& l : v)
+      for (long k = 0; k < n; ++k) fold[size_t(k)] += l[size_t(k)];
+    order_matters |= std::memcmp(one.data(), fold.data(), sizeof(float) * size_t(n)) != 0;
+    for (int ranks = 1; ranks <= 6; ++ranks) {
+      // What each simulated rank sends: the sums of the subtrees it owns.
+      const auto nodes = owned_subtrees(leaves, ranks);
+      std::vector<std::vector<float>> sums;
+      std::vector<const float*> ptrs;
+      for (const TreeNode& t : nodes) {
+        sums.emplace_back(static_cast<size_t>(n));
+        tree_sum(t.lo, t.hi, n, leaf, sums.back().data());
+      }
+      for (const auto& s : sums) ptrs.push_back(s.data());
+      std::vector<float> got(static_cast<size_t>(n));
+      combine_subtrees(leaves, ranks, ptrs, n, got.data());
+      EXPECT_EQ(std::memcmp(got.data(), one.data(), sizeof(float) * size_t(n)), 0) << leaves << " leaves over " << ranks << " ranks";
+    }
+    // Without MPI the allreduce is the one-process tree.
+    std::vector<float> all(static_cast<size_t>(n));
+    ordered_allreduce(leaves, n, leaf, all.data());
+    EXPECT_EQ(std::memcmp(all.data(), one.data(), sizeof(float) * size_t(n)), 0);
+  }
+  EXPECT_TRUE(order_matters) << "the leaves do not test the order: a plain fold gives the same bits";
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "host/io/text_file.hpp"
+#include "kernels/parallel/cluster.hpp"
 #include "test_support.hpp"
 
 namespace nrmf::test {
@@ -39,6 +40,18 @@ inline Result run_program(const std::string& cmd) {
   const int status = std::system((cmd + " >" + out + " 2>" + err).c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, io::read_file(out), io::read_file(err)};
 }
+
+// mpirun for two ranks on one machine, as root in CI (shared memory, no network).
+inline const char* kMpirun2 = "OMPI_MCA_btl=self,vader mpirun --allow-run-as-root --oversubscribe -n 2 ";
+
+// MPI tests fail in CI without MPI or mpirun and skip visibly elsewhere.
+#define NRMF_REQUIRE_MPIRUN()                                                                       \
+  do {                                                                                              \
+    if (!::nrmf::parallel::mpi_built() || std::system("command -v mpirun >/dev/null 2>&1") != 0) {  \
+      if (std::getenv("CI")) FAIL() << "nrmf was built without MPI or mpirun is missing";           \
+      GTEST_SKIP() << "nrmf was built without MPI or mpirun is missing";                            \
+    }                                                                                               \
+  } while (0)
 
 inline bool have_chromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
 

@@ -701,16 +701,13 @@ TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
 // a bad clip fails alone (exit 1, reported once by rank 0). Fails in CI without MPI, skips
 // visibly elsewhere.
 TEST(Mpi, BatchDenoiseOnTwoRanksEqualsOneProcess) {
-  if (!parallel::mpi_built() || std::system("command -v mpirun >/dev/null 2>&1") != 0) {
-    if (std::getenv("CI")) FAIL() << "nrmf was built without MPI or mpirun is missing";
-    GTEST_SKIP() << "nrmf was built without MPI or mpirun is missing";
-  }
+  NRMF_REQUIRE_MPIRUN();
   const fs::path dir = test::scratch("mpi_batch");
   fs::create_directories(dir / "in");
   const int lengths[] = {30, 45, 24, 36, 28, 40};
   for (int k = 0; k < 6; ++k)
     npy::write(noisy_joints(positions_array(synthetic_walk(lengths[k])), 10 + unsigned(k)), (dir / "in" / ("clip" + std::to_string(k) + ".npy")).string());
-  const std::string mpirun = "OMPI_MCA_btl=self,vader mpirun --allow-run-as-root --oversubscribe -n 2 ";
+  const std::string mpirun = test::kMpirun2;
   const std::string args = "denoise --backend cpu --threads 1 --in " + (dir / "in").string() + " --out ";
   ASSERT_EQ(run(args + (dir / "one").string()).code, 0);
   const Result r = run(args + (dir / "two").string(), mpirun);

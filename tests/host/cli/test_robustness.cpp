@@ -545,6 +545,77 @@ TEST(Interrupt, KilledTrainingResumesToTheSameModel) {
   fs::remove_all(dir);
 }
 
+// Issue 15: `mpirun -n 2 nrmf train` gives one process's model bit for bit after 200 steps a field
+// (fixed-tree gradient sum), and the targets cache one process writes, with the replicated or the
+// sharded index. A rank killed mid-training stops the job with one line from the survivor and no
+// model; --resume under mpirun then ends at the same model. Fails in CI without MPI.
+TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
+  NRMF_REQUIRE_MPIRUN();
+  const fs::path dir = scratch("mpi_train");
+  fs::create_directories(dir / "data");
+  for (int i = 0; i < 3; ++i)
+    bvh::write(to_bvh(synthetic_walk(60 + 20 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  const std::string common = "train --data " + (dir / "data").string() + " --samples 1500 --steps 200 --batch 512 --checkpoint-every 50";
+  ASSERT_EQ(run(common + " --threads 2 --out " + (dir / "one.h5").string()).code, 0);
+  const Result two = run(common + " --threads 1 --shard-index --out " + (dir / "two.h5").string() + " --metrics-out " +
+                             (dir / "two.json").string(),
+                         kMpirun2);
+  ASSERT_EQ(two.code, 0) << two.err;
+  EXPECT_EQ(nlohmann::json::parse(io::read_file((dir / "two.json").string()))["ranks"], 2);
+  auto expect_same_model = [&](const std::string& name) {
+    const Model a = load_model((dir / "one.h5").string()), b = load_model((dir / name).string());
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(a.fields[k].params.size(), b.fields[k].params.size());
+      EXPECT_EQ(std::memcmp(a.fields[k].params.data(), b.fields[k].params.data(), a.fields[k].params.size() * sizeof(float)), 0)
+          << name << ": field " << k << " differs from one process's";
+    }
+  };
+  expect_same_model("two.h5");
+  const h5::File c1 = h5::File::open((dir / "one.h5.targets.h5").string()), c2 = h5::File::open((dir / "two.h5.targets.h5").string());
+  for (const char* g : {"/pose", "/velocity", "/acceleration"}) {
+    std::vector<long> shape;
+    EXPECT_EQ(c1.read_floats(std::string(g) + "/target", &shape), c2.read_floats(std::string(g) + "/target", &shape)) << g;
+    EXPECT_EQ(c1.read_floats(std::string(g) + "/x", &shape), c2.read_floats(std::string(g) + "/x", &shape)) << g;
+  }
+
+  // Kill rank 1 once the velocity field has checkpointed.
+  const std::string out = (dir / "three.h5").string(), err = (dir / "three.err").string();
+  const std::string cmd = std::string("exec env ") + kMpirun2 + NRMF_BINARY + " " + common + " --threads 1 --out " + out + " >/dev/null 2>" + err;
+  const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
+  pid_t pid = -1;
+  ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(out + ".velocity.ckpt.h5"); })) << "training ended before it could be killed";
+  int killed = 0;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string cmdline, environ_text;
+    try {
+      cmdline = io::read_file((e.path() / "cmdline").string());
+      environ_text = io::read_file((e.path() / "environ").string());
+    } catch (const Error&) {
+      continue;
+    }
+    if (cmdline.find(out) != std::string::npos && cmdline.rfind("mpirun", 0) == std::string::npos &&
+        environ_text.find(std::string("OMPI_COMM_WORLD_RANK=1") + '\0') != std::string::npos)
+      killed += kill(pid_t(std::stol(name)), SIGKILL) == 0;
+  }
+  EXPECT_EQ(killed, 1);
+  const int status = wait_for(pid);
+  EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const std::string text = io::read_file(err);
+  size_t lines = 0;
+  for (size_t p = 0; (p = text.find("nrmf: error: rank 0 of 2 stopped", p)) != std::string::npos; ++p) ++lines;
+  EXPECT_EQ(lines, 1u) << text;
+  EXPECT_EQ(text.find("nrmf: error: rank 1"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(has_temp(dir)) << "a temporary file was left";
+  const Result resumed = run(common + " --threads 1 --resume --out " + out, kMpirun2);
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  expect_same_model("three.h5");
+  fs::remove_all(dir);
+}
+
 // ---- Determinism (docs/robustness.md) ----
 
 TEST(Determinism, SameThreadsAreBitIdenticalAndThreadCountsAgree) {
