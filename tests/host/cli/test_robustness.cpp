@@ -546,9 +546,9 @@ TEST(Interrupt, KilledTrainingResumesToTheSameModel) {
 }
 
 // Issue 15: `mpirun -n 2 nrmf train` gives one process's model bit for bit after 200 steps a field
-// (fixed-tree gradient sum), and the targets cache one process writes, with the replicated or the
-// sharded index. A rank killed mid-training stops the job with one line from the survivor and no
-// model; --resume under mpirun then ends at the same model. Fails in CI without MPI.
+// (fixed-tree gradient sum) and the targets cache one process writes, with a sharded or a replicated index.
+// A rank killed mid-training stops the job with one line from the survivor and no model; --resume
+// under mpirun then ends at that same model. Fails in CI without MPI.
 TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
   NRMF_REQUIRE_MPIRUN();
   const fs::path dir = scratch("mpi_train");
@@ -557,11 +557,6 @@ TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
     bvh::write(to_bvh(synthetic_walk(60 + 20 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
   const std::string common = "train --data " + (dir / "data").string() + " --samples 1500 --steps 200 --batch 512 --checkpoint-every 50";
   ASSERT_EQ(run(common + " --threads 2 --out " + (dir / "one.h5").string()).code, 0);
-  const Result two = run(common + " --threads 1 --shard-index --out " + (dir / "two.h5").string() + " --metrics-out " +
-                             (dir / "two.json").string(),
-                         kMpirun2);
-  ASSERT_EQ(two.code, 0) << two.err;
-  EXPECT_EQ(nlohmann::json::parse(io::read_file((dir / "two.json").string()))["ranks"], 2);
   auto expect_same_model = [&](const std::string& name) {
     const Model a = load_model((dir / "one.h5").string()), b = load_model((dir / name).string());
     for (int k = 0; k < 3; ++k) {
@@ -570,17 +565,12 @@ TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
           << name << ": field " << k << " differs from one process's";
     }
   };
-  expect_same_model("two.h5");
-  const h5::File c1 = h5::File::open((dir / "one.h5.targets.h5").string()), c2 = h5::File::open((dir / "two.h5.targets.h5").string());
-  for (const char* g : {"/pose", "/velocity", "/acceleration"}) {
-    std::vector<long> shape;
-    EXPECT_EQ(c1.read_floats(std::string(g) + "/target", &shape), c2.read_floats(std::string(g) + "/target", &shape)) << g;
-    EXPECT_EQ(c1.read_floats(std::string(g) + "/x", &shape), c2.read_floats(std::string(g) + "/x", &shape)) << g;
-  }
 
-  // Kill rank 1 once the velocity field has checkpointed.
+  // Two ranks with a sharded index; rank 1 is killed once the velocity field has checkpointed (the
+  // pose field done on two ranks), and --resume (a replicated index) finishes on two ranks.
   const std::string out = (dir / "three.h5").string(), err = (dir / "three.err").string();
-  const std::string cmd = std::string("exec env ") + kMpirun2 + NRMF_BINARY + " " + common + " --threads 1 --out " + out + " >/dev/null 2>" + err;
+  const std::string cmd =
+      std::string("exec env ") + kMpirun2 + NRMF_BINARY + " " + common + " --threads 1 --shard-index --out " + out + " >/dev/null 2>" + err;
   const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
   pid_t pid = -1;
   ASSERT_EQ(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char**>(argv), environ), 0);
@@ -610,9 +600,19 @@ TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
   EXPECT_EQ(text.find("nrmf: error: rank 1"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(has_temp(dir)) << "a temporary file was left";
-  const Result resumed = run(common + " --threads 1 --resume --out " + out, kMpirun2);
+  const Result resumed = run(common + " --threads 1 --resume --out " + out + " --metrics-out " + (dir / "three.json").string(),
+                             kMpirun2);
   ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(nlohmann::json::parse(io::read_file((dir / "three.json").string()))["ranks"], 2);
   expect_same_model("three.h5");
+  // The targets cache is the file one process writes: pose and velocity from the killed run's
+  // sharded index, acceleration from the resumed run's replicated one.
+  const h5::File c1 = h5::File::open((dir / "one.h5.targets.h5").string()), c2 = h5::File::open(out + ".targets.h5");
+  for (const char* g : {"/pose", "/velocity", "/acceleration"}) {
+    std::vector<long> shape;
+    EXPECT_EQ(c1.read_floats(std::string(g) + "/target", &shape), c2.read_floats(std::string(g) + "/target", &shape)) << g;
+    EXPECT_EQ(c1.read_floats(std::string(g) + "/x", &shape), c2.read_floats(std::string(g) + "/x", &shape)) << g;
+  }
   fs::remove_all(dir);
 }
 
