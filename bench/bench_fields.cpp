@@ -1,4 +1,4 @@
-// Field network throughput: BM_Field_Eval and BM_Field_EvalGrad per backend and batch, on the
+// Field network throughput: BM_Field_Eval, BM_Field_EvalGrad and BM_Field_ParamGrad (training) per backend and batch, on the
 // shipped pose field (21 joints x 4 inputs; the tests' random network of the same architecture when
 // the model file is absent), and BM_Peak_FMA, the machine's fp32 FMA rate in the same run. Items are
 // samples; the counter flops_per_item counts 2 per multiply-add of the dense layers.
@@ -126,30 +126,36 @@ void BM_Project_reference(benchmark::State& s) { project(s, 0); }
 void BM_Project_cpu(benchmark::State& s) { project(s, 1); }
 void BM_Project_vulkan(benchmark::State& s) { project(s, 2); }
 
-// 16 independent chains of 16-float FMAs per thread on every core: the fp32 peak the field
-// kernels are measured against (2 flops per lane per FMA). AVX-512 code in a portable build, so
-// only this function is compiled for it and it runs only where the CPU has it.
-typedef float Lanes __attribute__((vector_size(64)));
-__attribute__((target("avx512f,fma"))) float fma_chains(long steps) {
-  constexpr int kChains = 16;
-  Lanes a[kChains], b = Lanes{} + 0.999f, c = Lanes{} + 1e-4f;
-  for (int i = 0; i < kChains; ++i) a[i] = Lanes{} + float(i) * 1e-3f;
-  for (long it = 0; it < steps; ++it) {
-#pragma GCC unroll 16
-    for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c;
-    asm volatile("" : "+v"(b));
+// 12 independent chains of vector FMAs per thread on every core: the fp32 peak the field kernels
+// are measured against (2 flops per lane per FMA), with the widest FMA the CPU has (AVX-512, else
+// AVX2). Only these functions are compiled for those sets, and each runs only where the CPU has it.
+typedef float Lanes16 __attribute__((vector_size(64)));
+typedef float Lanes8 __attribute__((vector_size(32)));
+// A macro, not a template: a target attribute does not reach an inlined template body.
+#define NRMF_FMA_CHAINS(NAME, TARGET, L)                                 \
+  __attribute__((target(TARGET))) float NAME(long steps) {               \
+    constexpr int kChains = 12;                                         \
+    L a[kChains], b = L{} + 0.999f, c = L{} + 1e-4f;                    \
+    for (int i = 0; i < kChains; ++i) a[i] = L{} + float(i) * 1e-3f;    \
+    for (long it = 0; it < steps; ++it) {                               \
+      _Pragma("GCC unroll 12") for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c; \
+      asm volatile("" : "+v"(b));                                       \
+    }                                                                   \
+    float sum = 0;                                                      \
+    for (int i = 0; i < kChains; ++i) sum += a[i][0];                   \
+    return sum;                                                         \
   }
-  float sum = 0;
-  for (int i = 0; i < kChains; ++i) sum += a[i][0];
-  return sum;
-}
+NRMF_FMA_CHAINS(fma_chains_avx512, "avx512f,fma", Lanes16)
+NRMF_FMA_CHAINS(fma_chains_avx2, "avx2,fma", Lanes8)
 
 void BM_Peak_FMA(benchmark::State& state) {
-  if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("fma")) {
-    state.SkipWithError("the peak is measured with AVX-512 FMAs; this CPU has none");
+  const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
+  if (!wide && !(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))) {
+    state.SkipWithError("the peak is measured with AVX-512 or AVX2 FMAs; this CPU has neither");
     return;
   }
-  constexpr int kChains = 16;
+  constexpr int kChains = 12;
+  const int lanes = wide ? 16 : 8;
   const long steps = 2000000;
   int threads = 1;
   for (auto _ : state) {
@@ -157,14 +163,36 @@ void BM_Peak_FMA(benchmark::State& state) {
     {
 #pragma omp single
       threads = omp_get_num_threads();
-      benchmark::DoNotOptimize(fma_chains(steps));
+      benchmark::DoNotOptimize(wide ? fma_chains_avx512(steps) : fma_chains_avx2(steps));
     }
   }
-  const double flops = double(steps) * kChains * 16 * 2 * threads;
+  const double flops = double(steps) * kChains * lanes * 2 * threads;
   state.counters["flops"] = benchmark::Counter(flops * double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["threads"] = threads;
+  state.counters["lanes"] = lanes;
 }
 
+// Training's pass: values, then parameter gradients for per-sample seeds; items are samples and
+// flops_per_item counts the forward, the backward to the activations and the weight products.
+void param_grads(benchmark::State& state, std::unique_ptr<FieldEvaluator> (*make)(const FieldNet&)) {
+  const FieldNet& n = bench_net();
+  auto e = make(n);
+  const int batch = int(state.range(0));
+  std::mt19937 rng(1);
+  std::normal_distribution<float> g(0, 0.5f);
+  std::vector<float> x(size_t(batch) * n.spec.input_size()), f(batch), seed(batch), grad(n.param_count());
+  for (auto& v : x) v = g(rng);
+  for (int i = 0; i < batch; ++i) seed[i] = (i % 2 ? 1.0f : -1.0f) / float(batch);
+  for (auto _ : state) {
+    e->backward_params(x.data(), batch, seed.data(), f.data(), grad.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.SetItemsProcessed(state.iterations() * batch);
+  state.counters["flops_per_item"] = forward_flops(n) * 3;
+}
+
+void BM_Field_ParamGrad_cpu(benchmark::State& s) { param_grads(s, &make_fast_evaluator); }
+void BM_Field_ParamGrad_eigen(benchmark::State& s) { param_grads(s, &make_eigen_evaluator); }
 void BM_Field_Eval_reference(benchmark::State& s) { run<false>(s, &make_reference_evaluator); }
 void BM_Field_Eval_cpu(benchmark::State& s) { run<false>(s, &make_fast_evaluator); }
 void BM_Field_EvalGrad_reference(benchmark::State& s) { run<true>(s, &make_reference_evaluator); }
@@ -190,6 +218,8 @@ BENCHMARK(BM_Field_EvalGrad_eigen)->Name("BM_Field_EvalGrad/cpu-eigen")->Arg(1)-
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(1)->Arg(64)->Arg(1024)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(8192)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Field_EvalGrad_vulkan)->Name("BM_Field_EvalGrad/vulkan")->Arg(65536)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Field_ParamGrad_cpu)->Name("BM_Field_ParamGrad/cpu")->Arg(256)->Arg(2048)->UseRealTime();
+BENCHMARK(BM_Field_ParamGrad_eigen)->Name("BM_Field_ParamGrad/cpu-eigen")->Arg(256)->Arg(2048)->UseRealTime();
 BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1)->Arg(64)->Iterations(3)->UseRealTime();
 BENCHMARK(BM_Project_reference)->Name("BM_Project/reference")->Arg(1024)->Arg(8192)->Arg(65536)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Project_cpu)->Name("BM_Project/cpu")->Arg(1)->Arg(64)->Arg(1024)->Arg(8192);

@@ -1,6 +1,7 @@
-// The fast CPU path for field values and input gradients (issue 6): activations feature-major in
-// chunks of up to 48 samples, every dense layer one register-tiled loop (8 outputs x 3 vectors of
-// 16 samples, weights broadcast from their row-major storage) with bias and Softplus fused.
+// The fast CPU path for field values, input gradients (issue 6) and training's parameter gradients
+// (issue 14 item 4): activations feature-major in chunks of up to 48 samples, every dense layer one
+// register-tiled loop (8 outputs x 3 vectors of 16 samples with AVX-512, weights broadcast from their row-major
+// storage) with bias and Softplus fused; weight gradients tiled 8 rows x 32 columns over samples.
 // Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
 // Compiled once per instruction set (NRMF_ISA: avx512, avx2, generic or native; kernels/CMakeLists.txt)
 // and chosen at run time by evaluator_dispatch.cpp; everything here has internal linkage but the
@@ -11,6 +12,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "kernels/mlp/evaluator.hpp"
@@ -19,35 +21,47 @@ namespace nrmf::mlp {
 
 namespace {
 
-// 16 floats: AVX-512 with -march=native, split by the compiler into narrower vectors elsewhere.
-typedef float V16 __attribute__((vector_size(64)));
-typedef int I16 __attribute__((vector_size(64)));
-constexpr int kLanes = 16;
-constexpr int kMaxVectors = 3;  // samples per chunk = 48
-constexpr int kRows = 8;        // output rows per register tile
+// One native vector of samples and register tiles sized to the register file: 32 zmm hold 8 rows
+// x 3 vectors; 16 ymm 4 x 3, 16 xmm 3 x 3. GCC lowers a vector wider than the hardware's through
+// the stack, and a tile that does not fit spills: AVX2 with 16-float vectors ran at 0.7x Eigen.
+#if defined(__AVX512F__)
+constexpr int kLanes = 16, kRows = 8, kWgradRows = 8;
+#elif defined(__AVX2__)
+constexpr int kLanes = 8, kRows = 4, kWgradRows = 6;
+#else
+constexpr int kLanes = 4, kRows = 3, kWgradRows = 6;
+#endif
+constexpr int kWgradVectors = 2;  // columns per weight-gradient tile: 2 vectors
+typedef float V __attribute__((vector_size(4 * kLanes)));
+typedef int VI __attribute__((vector_size(4 * kLanes)));
+constexpr int kMaxVectors = 3;  // samples per chunk: 48 with AVX-512, 24 with AVX2
 constexpr int kFewSamples = 4;
 
-inline V16 load(const float* p) {
-  V16 v;
+inline V load(const float* p) {
+  V v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(float* p, V16 v) { std::memcpy(p, &v, sizeof v); }
-// A broadcast the compiler can fold into the FMA (V16{} + x would add a zero first).
-inline V16 splat(float x) { return V16{x, x, x, x, x, x, x, x, x, x, x, x, x, x, x, x}; }
+inline void store(float* p, V v) { std::memcpy(p, &v, sizeof v); }
+// A broadcast the compiler can fold into the FMA (V{} + x would add a zero first).
+template <size_t... L>
+inline V splat_lanes(float x, std::index_sequence<L...>) {
+  return V{((void)L, x)...};
+}
+inline V splat(float x) { return splat_lanes(x, std::make_index_sequence<kLanes>{}); }
 
 // out[r][n] = sum_k W[(row0 + r) * ld + k] * in[k][n] for R rows, NV vectors of samples; rows of
 // `in` and `out` are `stride` floats apart. Bias is added when given.
 template <int R, int NV>
 inline void tile_forward(const float* W, int ld, int K, const float* bias, const float* in, int stride, float* out) {
-  V16 acc[R][NV];
+  V acc[R][NV];
   for (int r = 0; r < R; ++r)
     for (int v = 0; v < NV; ++v) acc[r][v] = splat(bias ? bias[r] : 0.0f);
   for (int k = 0; k < K; ++k) {
-    V16 x[NV];
+    V x[NV];
     for (int v = 0; v < NV; ++v) x[v] = load(in + size_t(k) * stride + v * kLanes);
     for (int r = 0; r < R; ++r) {
-      const V16 w = splat(W[size_t(r) * ld + k]);
+      const V w = splat(W[size_t(r) * ld + k]);
       for (int v = 0; v < NV; ++v) acc[r][v] += w * x[v];
     }
   }
@@ -59,13 +73,13 @@ inline void tile_forward(const float* W, int ld, int K, const float* bias, const
 // transposed product of the backward pass, reading the same row-major weights.
 template <int R, int NV>
 inline void tile_backward(const float* W, int ld, int M, const float* g, int stride, const float* slope, float* out) {
-  V16 acc[R][NV] = {};
+  V acc[R][NV] = {};
   for (int o = 0; o < M; ++o) {
-    V16 x[NV];
+    V x[NV];
     for (int v = 0; v < NV; ++v) x[v] = load(g + size_t(o) * stride + v * kLanes);
     const float* wr = W + size_t(o) * ld;
     for (int r = 0; r < R; ++r) {
-      const V16 w = splat(wr[r]);
+      const V w = splat(wr[r]);
       for (int v = 0; v < NV; ++v) acc[r][v] += w * x[v];
     }
   }
@@ -78,43 +92,109 @@ inline void tile_backward(const float* W, int ld, int M, const float* g, int str
 
 template <int NV>
 void dense_forward_nv(const float* W, const float* b, int M, int K, const float* in, int stride, float* out) {
+  auto rows = [&]<int R>(int o) { tile_forward<R, NV>(W + size_t(o) * K, K, K, b + o, in, stride, out + size_t(o) * stride); };
   int o = 0;
-  for (; o + kRows <= M; o += kRows) tile_forward<kRows, NV>(W + size_t(o) * K, K, K, b + o, in, stride, out + size_t(o) * stride);
-  for (; o < M; ++o) tile_forward<1, NV>(W + size_t(o) * K, K, K, b + o, in, stride, out + size_t(o) * stride);
+  for (; o + kRows <= M; o += kRows) rows.template operator()<kRows>(o);
+  for (; o + 2 <= M; o += 2) rows.template operator()<2>(o);
+  for (; o < M; ++o) rows.template operator()<1>(o);
 }
 
 template <int NV>
 void dense_backward_nv(const float* W, int M, int K, const float* g, int stride, const float* slope, float* out) {
+  auto cols = [&]<int R>(int k) {
+    tile_backward<R, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+  };
   int k = 0;
-  for (; k + kRows <= K; k += kRows)
-    tile_backward<kRows, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
-  for (; k + 4 <= K; k += 4)
-    tile_backward<4, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
-  for (; k < K; ++k) tile_backward<1, NV>(W + k, K, M, g, stride, slope ? slope + size_t(k) * stride : nullptr, out + size_t(k) * stride);
+  for (; k + kRows <= K; k += kRows) cols.template operator()<kRows>(k);
+  for (; k + 2 <= K; k += 2) cols.template operator()<2>(k);
+  for (; k < K; ++k) cols.template operator()<1>(k);
+}
+
+inline V load_n(const float* p, int n) {
+  V v = {};
+  std::memcpy(&v, p, sizeof(float) * size_t(n));
+  return v;
+}
+inline void store_n(float* p, V v, int n) { std::memcpy(p, &v, sizeof(float) * size_t(n)); }
+
+// dW[r][c] += sum_s dz[r][s] * inT[s][c] for R rows (ld apart) and the first `width` <= 16 NK
+// columns: samples run down the k loop, so the tile is broadcast x vector like tile_forward and
+// needs no horizontal sums. inT rows are Kp floats apart and zero-padded to whole vectors.
+template <int R, int NK>
+inline void tile_wgrad(float* dW, int ld, int width, const float* dz, int S, const float* inT, int Kp) {
+  V acc[R][NK];
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NK; ++v) {
+      const int n = std::min(kLanes, width - v * kLanes);
+      acc[r][v] = n == kLanes ? load(dW + size_t(r) * ld + v * kLanes) : load_n(dW + size_t(r) * ld + v * kLanes, n);
+    }
+  for (int s = 0; s < S; ++s) {
+    V x[NK];
+    for (int v = 0; v < NK; ++v) x[v] = load(inT + size_t(s) * Kp + v * kLanes);
+    for (int r = 0; r < R; ++r) {
+      const V w = splat(dz[size_t(r) * S + s]);
+      for (int v = 0; v < NK; ++v) acc[r][v] += w * x[v];
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int v = 0; v < NK; ++v) {
+      const int n = std::min(kLanes, width - v * kLanes);
+      if (n == kLanes)
+        store(dW + size_t(r) * ld + v * kLanes, acc[r][v]);
+      else
+        store_n(dW + size_t(r) * ld + v * kLanes, acc[r][v], n);
+    }
+}
+
+// A layer's parameter gradients over one chunk: dW (M x K, row-major) += dz in^T, db += dz 1, with
+// dz (M x S) and in (K x S) feature-major. The padding lanes of dz are zero (their seeds are).
+void layer_wgrad(const float* dz, int M, const float* in, int K, int S, float* dW, float* db, std::vector<float>& t) {
+  const int Kp = (K + kLanes - 1) / kLanes * kLanes;
+  t.assign(size_t(S) * Kp, 0.0f);
+  for (int k = 0; k < K; ++k)
+    for (int s = 0; s < S; ++s) t[size_t(s) * Kp + k] = in[size_t(k) * S + s];
+  auto rows = [&]<int R>(int o) {
+    for (int k0 = 0; k0 < K; k0 += kWgradVectors * kLanes) {
+      const int width = std::min(kWgradVectors * kLanes, K - k0);
+      if (width > kLanes)
+        tile_wgrad<R, kWgradVectors>(dW + size_t(o) * K + k0, K, width, dz + size_t(o) * S, S, t.data() + k0, Kp);
+      else
+        tile_wgrad<R, 1>(dW + size_t(o) * K + k0, K, width, dz + size_t(o) * S, S, t.data() + k0, Kp);
+    }
+  };
+  int o = 0;
+  for (; o + kWgradRows <= M; o += kWgradRows) rows.template operator()<kWgradRows>(o);
+  for (; o + 4 <= M; o += 4) rows.template operator()<4>(o);
+  for (; o < M; ++o) rows.template operator()<1>(o);
+  for (int r = 0; r < M; ++r) {
+    float sum = 0;
+    for (int s = 0; s < S; ++s) sum += dz[size_t(r) * S + s];
+    db[r] += sum;
+  }
 }
 
 // exp(x) for x in [-87, 0]: x = n ln2 + r with |r| <= ln2 / 2, a degree-7 polynomial in r (the
 // Cephes expf coefficients), 2^n from the exponent bits.
-inline V16 exp_nonpositive(V16 x) {
-  const V16 n = (x * 1.44269504f + 12582912.0f) - 12582912.0f;  // round to nearest
-  const V16 r = (x - n * 0.693359375f) - n * -2.12194440e-4f;
-  V16 p = V16{} + 1.9875691500e-4f;
+inline V exp_nonpositive(V x) {
+  const V n = (x * 1.44269504f + 12582912.0f) - 12582912.0f;  // round to nearest
+  const V r = (x - n * 0.693359375f) - n * -2.12194440e-4f;
+  V p = V{} + 1.9875691500e-4f;
   p = p * r + 1.3981999507e-3f;
   p = p * r + 8.3334519073e-3f;
   p = p * r + 4.1665795894e-2f;
   p = p * r + 1.6666665459e-1f;
   p = p * r + 5.0000001201e-1f;
   p = p * r * r + r + 1.0f;
-  const I16 bits = (__builtin_convertvector(n, I16) + 127) << 23;
-  return p * (V16)bits;
+  const VI bits = (__builtin_convertvector(n, VI) + 127) << 23;
+  return p * (V)bits;
 }
 
 // 1 / x for x in [1, 6]: the 14-bit hardware estimate and one Newton step where AVX-512 exists.
-inline V16 reciprocal(V16 x) {
+inline V reciprocal(V x) {
 #ifdef __AVX512F__
   // The zero-masked form: the plain one starts from _mm512_undefined_ps, which GCC 12 reports as
   // maybe-uninitialized (GCC bug 105593); every lane is computed either way.
-  const V16 r = (V16)_mm512_maskz_rcp14_ps(0xFFFF, (__m512)x);  // vector casts keep the bits
+  const V r = (V)_mm512_maskz_rcp14_ps(0xFFFF, (__m512)x);  // vector casts keep the bits
   return r * (2.0f - x * r);
 #else
   return 1.0f / x;
@@ -127,16 +207,16 @@ inline V16 reciprocal(V16 x) {
 void activate(float* z, float* slope, size_t count, float beta) {
   const float inv_beta = 1.0f / beta;
   for (size_t i = 0; i < count; i += kLanes) {
-    const V16 t = load(z + i) * beta;
-    V16 m = t < 0 ? t : -t;
-    m = m < -87.0f ? V16{} - 87.0f : m;  // keeps e a normal float
-    const V16 e = exp_nonpositive(m);
-    const V16 d = reciprocal((1.0f + e) * (2.0f + e));
-    const V16 inv = (2.0f + e) * d, u = e * (1.0f + e) * d, u2 = u * u;
+    const V t = load(z + i) * beta;
+    V m = t < 0 ? t : -t;
+    m = m < -87.0f ? V{} - 87.0f : m;  // keeps e a normal float
+    const V e = exp_nonpositive(m);
+    const V d = reciprocal((1.0f + e) * (2.0f + e));
+    const V inv = (2.0f + e) * d, u = e * (1.0f + e) * d, u2 = u * u;
     store(slope + i, t >= 0 ? inv : e * inv);
-    V16 series = V16{} + 1.0f / 13;
+    V series = V{} + 1.0f / 13;
     for (float c : {1.0f / 11, 1.0f / 9, 1.0f / 7, 1.0f / 5, 1.0f / 3, 1.0f}) series = series * u2 + c;
-    store(z + i, ((t > 0 ? t : V16{}) + 2.0f * u * series) * inv_beta);
+    store(z + i, ((t > 0 ? t : V{}) + 2.0f * u * series) * inv_beta);
   }
 }
 
@@ -153,8 +233,12 @@ class FlushDenormals {
 
 // One chunk's buffers, feature-major with `stride` = 16 * vectors floats per row.
 struct Work {
-  std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du;
+  std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du, t;
 };
+
+// Rows per parameter-gradient block: each block is summed in a fixed order and the blocks in
+// block order, so the gradient does not depend on the thread count (training relies on it).
+constexpr int kParamBlock = 128;
 
 class TiledEvaluator final : public FieldEvaluator {
  public:
@@ -167,16 +251,44 @@ class TiledEvaluator final : public FieldEvaluator {
 
   void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
   void forward_grad(const float* x, int batch, float* f, float* dfdx) override { run(x, batch, f, dfdx); }
-  // Training keeps the Eigen path, which also sums the parameter gradients.
+  // Training: the register-tiled passes with the weight gradients tiled too (issue 14 item 4).
   void backward_params(const float* x, int batch, const float* dl_df, float* f, float* grad) override {
-    eigen_->backward_params(x, batch, dl_df, f, grad);
+    if (batch <= kFewSamples) {
+      eigen_->backward_params(x, batch, dl_df, f, grad);
+      return;
+    }
+    const size_t P = n_.param_count();
+    const int blocks = (batch + kParamBlock - 1) / kParamBlock;
+    const int threads = std::max(1, std::min(omp_get_max_threads(), blocks));
+    if (int(work_.size()) < threads) work_.resize(size_t(threads));
+    // Kept between calls: fresh megabytes each training step would cost page faults.
+    block_grads_.assign(size_t(blocks) * P, 0.0f);
+    auto block = [&](Work& w, int b) {
+      const int i0 = b * kParamBlock, i1 = std::min(batch, i0 + kParamBlock);
+      range(w, x, i0, i1, f, nullptr, dl_df, &block_grads_[size_t(b) * P]);
+    };
+    if (threads == 1) {
+      for (int b = 0; b < blocks; ++b) block(work_[0], b);
+    } else {
+#pragma omp parallel num_threads(threads)
+      {
+        Work& w = work_[size_t(omp_get_thread_num())];
+#pragma omp for schedule(static)
+        for (int b = 0; b < blocks; ++b) block(w, b);
+      }
+    }
+    for (int b = 0; b < blocks; ++b) {
+      const float* src = &block_grads_[size_t(b) * P];
+      for (size_t k = 0; k < P; ++k) grad[k] += src[k];
+    }
   }
 
  private:
   const float* P(size_t off) const { return n_.params.data() + off; }
 
+  // With pg: training mode, seeds dl/df per sample and the parameter gradients added into pg.
   template <int NV>
-  void chunk(Work& w, const float* x, int count, float* f, float* dfdx) const {
+  void chunk(Work& w, const float* x, int count, float* f, float* dfdx, const float* seed, float* pg) const {
     constexpr int S = NV * kLanes;
     const FieldNetSpec& s = n_.spec;
     const int J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size();
@@ -213,19 +325,23 @@ class TiledEvaluator final : public FieldEvaluator {
       in = out;
     }
     for (int i = 0; i < count; ++i) f[i] = in[i];
-    if (!dfdx) return;
+    if (!dfdx && !pg) return;
 
     // Backward: g holds dL/dz of the layer above (slope applied), din that of its input.
     w.g0.assign(size_t(widest_) * S, 0.0f), w.g1.resize(size_t(widest_) * S);
-    for (int i = 0; i < S; ++i) w.g0[i] = w.decs[(L - 1) * widest_ * S + i];  // seed 1 times the output slope
+    // The seed times the output slope: 1 for input gradients, dl/df in training, where the
+    // padding lanes get 0 so they add nothing to the parameter gradients.
+    for (int i = 0; i < S; ++i) w.g0[i] = (pg ? (i < count ? seed[i] : 0.0f) : 1.0f) * w.decs[(L - 1) * widest_ * S + i];
     float *g = w.g0.data(), *din = w.g1.data();
     for (size_t l = L; l-- > 1;) {
       const LayerView& v = n_.dec[l];
+      if (pg) layer_wgrad(g, v.out, &w.dec[(l - 1) * widest_ * S], v.in, S, pg + v.w, pg + v.b, w.t);
       dense_backward_nv<NV>(P(v.w), v.out, v.in, g, S, &w.decs[(l - 1) * widest_ * S], din);
       std::swap(g, din);
     }
     // dL/dh (encoder outputs, before their slope); children add into their parents below.
     float* dh = din;
+    if (pg) layer_wgrad(g, n_.dec[0].out, w.hcat.data(), n_.dec[0].in, S, pg + n_.dec[0].w, pg + n_.dec[0].b, w.t);
     dense_backward_nv<NV>(P(n_.dec[0].w), n_.dec[0].out, n_.dec[0].in, g, S, nullptr, dh);
     w.du.resize(size_t(I + F) * S + size_t(H) * S);
     float* dz1 = &w.du[size_t(I + F) * S];
@@ -235,10 +351,14 @@ class TiledEvaluator final : public FieldEvaluator {
       const float* sl = &w.hslope[size_t(j) * F * S];
       for (int k = 0; k < F * S; ++k) dz2[k] *= sl[k];
       const LayerView &l1 = n_.enc1[j], &l2 = n_.enc2[j];
+      if (pg) layer_wgrad(dz2, l2.out, &w.e1[size_t(j) * H * S], l2.in, S, pg + l2.w, pg + l2.b, w.t);
       dense_backward_nv<NV>(P(l2.w), l2.out, l2.in, dz2, S, &w.e1s[size_t(j) * H * S], dz1);
+      if (pg) layer_wgrad(dz1, l1.out, &w.u[size_t(j) * (I + F) * S], l1.in, S, pg + l1.w, pg + l1.b, w.t);
+      if (!dfdx && s.parents[j] < 0) continue;  // training needs no input gradient at a root
       dense_backward_nv<NV>(P(l1.w), l1.out, l1.in, dz1, S, nullptr, du);
-      for (int k = 0; k < I; ++k)
-        for (int i = 0; i < count; ++i) dfdx[size_t(i) * D + j * I + k] = du[size_t(k) * S + i] / n_.input_scale[j * I + k];
+      if (dfdx)
+        for (int k = 0; k < I; ++k)
+          for (int i = 0; i < count; ++i) dfdx[size_t(i) * D + j * I + k] = du[size_t(k) * S + i] / n_.input_scale[j * I + k];
       if (s.parents[j] >= 0) {
         float* dp = dh + size_t(s.parents[j]) * F * S;
         for (int k = 0; k < F * S; ++k) dp[k] += du[size_t(I) * S + k];
@@ -247,19 +367,20 @@ class TiledEvaluator final : public FieldEvaluator {
   }
 
   // Samples [i0, i1) in chunks of 48, the last one narrower.
-  void range(Work& w, const float* x, int i0, int i1, float* f, float* dfdx) const {
+  void range(Work& w, const float* x, int i0, int i1, float* f, float* dfdx, const float* seed = nullptr, float* pg = nullptr) const {
     const FlushDenormals ftz;
     const int D = n_.spec.input_size();
     for (int i = i0; i < i1; i += kMaxVectors * kLanes) {
       const int c = std::min(kMaxVectors * kLanes, i1 - i), nv = (c + kLanes - 1) / kLanes;
       const float* xi = x + size_t(i) * D;
       float* di = dfdx ? dfdx + size_t(i) * D : nullptr;
+      const float* si = seed ? seed + i : nullptr;
       if (nv == 3)
-        chunk<3>(w, xi, c, f + i, di);
+        chunk<3>(w, xi, c, f + i, di, si, pg);
       else if (nv == 2)
-        chunk<2>(w, xi, c, f + i, di);
+        chunk<2>(w, xi, c, f + i, di, si, pg);
       else
-        chunk<1>(w, xi, c, f + i, di);
+        chunk<1>(w, xi, c, f + i, di, si, pg);
     }
   }
 
@@ -293,6 +414,7 @@ class TiledEvaluator final : public FieldEvaluator {
   std::unique_ptr<FieldEvaluator> eigen_;
   int widest_ = 1;
   mutable std::vector<Work> work_;  // per OpenMP thread; an evaluator is used by one caller at a time
+  mutable std::vector<float> block_grads_;
 };
 
 }  // namespace

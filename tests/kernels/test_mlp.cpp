@@ -1,6 +1,7 @@
 // Field network kernels: layout, parameter gradients of the CPU paths against the reference, and the
 // reference's input and parameter gradients against central finite differences in double.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <random>
 
@@ -36,14 +37,15 @@ TEST(Mlp, LayoutAndParameterCount) {
   EXPECT_EQ(s.parents[3], 0);   // left_knee's parent is left_hip
 }
 
-// Training's parameter gradients (the Eigen path behind every CPU evaluator) against the
-// reference; values and input gradients of every backend are in test_parity.cpp.
+// Training's parameter gradients (the tiled path of the fast evaluator, and the Eigen path it uses
+// for a few samples) against the reference, at batches that leave partial vectors, chunks and
+// blocks; values and input gradients of every backend are in test_parity.cpp.
 TEST(Mlp, ParameterGradientsMatchReference) {
   for (int in_dim : {4, 7, 10}) {
     const FieldNet n = test_net(in_dim, 7 + in_dim);
     auto ref = make_reference_evaluator(n);
     auto fast = make_fast_evaluator(n);
-    for (int batch : {1, 7, 97, 1000}) {
+    for (int batch : {1, 7, 17, 97, 129, 1000}) {
       const auto x = inputs(n, batch, 100 + batch);
       std::vector<float> fr(batch), ff(batch);
       std::vector<float> seed(batch);
@@ -58,8 +60,31 @@ TEST(Mlp, ParameterGradientsMatchReference) {
       }
       // float32 sums over the batch and 256-wide layers: about 1e-6 relative, tenfold margin.
       EXPECT_LT(std::sqrt(d2 / r2), 1e-5) << "param grads, in_dim " << in_dim << " batch " << batch;
+      // The values it returns are the forward pass's.
+      for (int i = 0; i < batch; ++i) EXPECT_NEAR(ff[i], fr[i], 1e-4 * (1 + std::abs(fr[i]))) << i;
     }
   }
+}
+
+// The parameter gradients are summed in fixed 128-row blocks, so the thread count does not change
+// a bit of them (data-parallel training compares 1 x 2 threads with 2 x 1).
+TEST(Mlp, ParameterGradientsDoNotDependOnTheThreadCount) {
+  const FieldNet n = test_net(7, 3);
+  const int batch = 600;
+  const auto x = inputs(n, batch, 9);
+  std::vector<float> seed(batch);
+  for (int i = 0; i < batch; ++i) seed[i] = (i % 5 == 0 ? -1.0f : 0.5f) / batch;
+  std::vector<std::vector<float>> grads;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    auto fast = make_fast_evaluator(n);
+    std::vector<float> f(batch), g(n.param_count(), 0.0f);
+    fast->backward_params(x.data(), batch, seed.data(), f.data(), g.data());
+    grads.push_back(g);
+  }
+  omp_set_num_threads(omp_get_num_procs());
+  EXPECT_EQ(grads[0], grads[1]);
+  EXPECT_EQ(grads[0], grads[2]);
 }
 
 TEST(Mlp, ReferenceGradientsMatchFiniteDifferences) {
