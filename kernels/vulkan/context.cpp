@@ -1,6 +1,8 @@
 // Vulkan instance/device setup with clear errors; nothing here crashes when no device exists.
 #include "kernels/vulkan/context.hpp"
 
+#include <dlfcn.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -82,6 +84,12 @@ VkInstance make_instance(bool validation, std::string* layer) {
   VkInstance inst = VK_NULL_HANDLE;
   const VkResult r = vkCreateInstance(&ci, nullptr, &inst);
   if (r != VK_SUCCESS) throw Error("vulkan: no Vulkan driver could be loaded (vkCreateInstance returned " + std::to_string(int(r)) + ")");
+#ifdef NRMF_SANITIZED
+  // lavapipe keeps a heap block in a static; once the loader unloads the driver (vkDestroyInstance)
+  // LeakSanitizer no longer sees the pointer and reports a leak from an unknown module. Keeping the
+  // driver mapped keeps the block reachable (seen on AVX2 machines).
+  dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
   return inst;
 }
 
