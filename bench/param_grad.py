@@ -14,6 +14,8 @@ import platform
 import subprocess
 import sys
 
+from bench_report import write_report
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 FILTER = "Peak|ParamGrad|EvalGrad/(cpu|cpu-eigen)/8192|Eval/cpu/8192"
@@ -65,10 +67,7 @@ def main():
                   f"{tiled['items_per_second'] / eigen['items_per_second']:.2f}x the Eigen path, "
                   f"{100 * tiled['items_per_second'] * tiled['flops_per_item'] / peak:.0f} % of the FMA peak."]
     lines.append("")
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        f.write("\n".join(lines))
-    print("\n".join(lines))
+    write_report(args.out, "\n".join(lines))
     return 0
 
 

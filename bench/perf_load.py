@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from bench_report import write_report
+
 
 def hog():
     """A CPU-bound process (one core, no memory traffic) until killed."""
@@ -119,9 +121,7 @@ def main():
         a, b = [v for (n, _), v in idle_of.items() if n == name]
         lines.append(f"* {name}, idle: adaptive {a:.3f} s, fixed {b:.3f} s ({(a / b - 1) * 100:+.1f} %; the issue's floor: no worse).")
     lines.append("")
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        f.write("\n".join(lines))
+    write_report(args.out, "\n".join(lines), echo=False)
     return 0
 
 

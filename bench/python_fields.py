@@ -23,6 +23,8 @@ import torch
 import nrmf
 import nrmf.torch
 
+from bench_report import write_report
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -155,10 +157,7 @@ def main():
         "",
     ]
     text = "\n".join(lines)
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        f.write(text)
-    print(text)
+    write_report(args.out, text)
 
 
 if __name__ == "__main__":

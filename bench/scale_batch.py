@@ -18,6 +18,8 @@ import time
 
 import numpy as np
 
+from bench_report import MPI_ENV, MPIRUN, write_report
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
@@ -30,8 +32,7 @@ def main():
     p.add_argument("--frames", type=int, default=300)
     p.add_argument("--out", required=True)
     args = p.parse_args()
-    mpirun = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none"]
-    env = dict(os.environ, OMPI_MCA_btl="self,vader")
+    mpirun, env = MPIRUN, MPI_ENV
     with tempfile.TemporaryDirectory() as d:
         rng = np.random.default_rng(0)
         os.makedirs(f"{d}/in")
@@ -74,10 +75,7 @@ def main():
     ratio = base / best["2 ranks x 1 thread"][0]
     lines += ["", f"2 ranks x 1 thread reach {ratio:.3f}x the throughput of 1 rank x 2 threads (floor 0.9x: "
               f"{'met' if ratio >= 0.9 else 'missed'}); their outputs are {'byte for byte the same' if same else 'DIFFERENT'}.", ""]
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        f.write("\n".join(lines))
-    print("\n".join(lines))
+    write_report(args.out, "\n".join(lines))
     return 0 if same else 1
 
 

@@ -18,6 +18,8 @@ import tempfile
 import h5py
 import numpy as np
 
+from bench_report import MPI_ENV, MPIRUN, write_report
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 LEAF_ROWS = 256  # host/fields/trainer.cpp: rows per gradient leaf
@@ -49,8 +51,7 @@ def main():
     p.add_argument("--batch", type=int, default=2048)
     p.add_argument("--out", required=True)
     args = p.parse_args()
-    mpirun = ["mpirun", "--allow-run-as-root", "--oversubscribe", "--bind-to", "none", "-n", "2"]
-    env = dict(os.environ, OMPI_MCA_btl="self,vader")
+    mpirun, env = MPIRUN + ["-n", "2"], MPI_ENV
     runs = {"1 rank x 2 threads": ([], 2), "2 ranks x 1 thread": (mpirun, 1), "1 rank x 1 thread": ([], 1)}
     res = {}
     with tempfile.TemporaryDirectory() as d:
@@ -112,10 +113,12 @@ def main():
               "| network | N = 2 | N = 4 | N = 8 | where efficiency falls below 50 % |", "|---|---|---|---|---|"]
     max_ranks = (args.batch + LEAF_ROWS - 1) // LEAF_ROWS
     for net, bw, lat in NETWORKS:
+        def step(n):  # the model's t(N)
+            return t / n + 2 * (n - 1) / n * 4 * P / bw + 2 * (n - 1) * lat
+
         def eff(n):
-            comm = 2 * (n - 1) / n * 4 * P / bw + 2 * (n - 1) * lat
-            return (t / n) / (t / n + comm)
-        cells = [f"{100 * eff(n):.0f} % ({t / (t / n + 2 * (n - 1) / n * 4 * P / bw + 2 * (n - 1) * lat):.2f}x)" for n in (2, 4, 8)]
+            return (t / n) / step(n)
+        cells = [f"{100 * eff(n):.0f} % ({t / step(n):.2f}x)" for n in (2, 4, 8)]
         stop = next((n for n in range(2, 1025) if eff(n) < 0.5), None)
         where = f"N = {stop}" if stop is not None else "beyond N = 1024"
         if stop is None or stop > max_ranks:
@@ -125,10 +128,7 @@ def main():
               "fall with N while the compute does. The target search needs no exchange with a replicated index (each rank "
               "takes a share of the queries, one allgather of the targets at the end); with --shard-index each query's k "
               "candidates (12 bytes each) travel from every shard to the query's owner.", ""]
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        f.write("\n".join(lines))
-    print("\n".join(lines))
+    write_report(args.out, "\n".join(lines))
     return 0 if same else 1
 
 

@@ -201,6 +201,14 @@ namespace {
 constexpr long kQueryBlock = 8192;
 }
 
+void TargetFinder::queries_for(const SampleSet& s, long b0, long nb, std::vector<float>& queries) const {
+  queries.resize(size_t(nb) * dim_);
+  for (long i = 0; i < nb; ++i) {
+    const auto kq = key(s, b0 + i);
+    std::copy(kq.begin(), kq.end(), &queries[size_t(i) * dim_]);
+  }
+}
+
 void TargetFinder::compute(SampleSet& s, long begin, long end) const {
   if (sharded_) throw Error("a sharded target index answers only through compute_on_ranks");
   const int k = cfg_.candidates;
@@ -209,11 +217,7 @@ void TargetFinder::compute(SampleSet& s, long begin, long end) const {
   for (long b0 = begin; b0 < end; b0 += kQueryBlock) {
     parallel::adapt_threads();
     const long nb = std::min(kQueryBlock, end - b0);
-    queries.resize(size_t(nb) * dim_);
-    for (long i = 0; i < nb; ++i) {
-      const auto kq = key(s, b0 + i);
-      std::copy(kq.begin(), kq.end(), &queries[size_t(i) * dim_]);
-    }
+    queries_for(s, b0, nb, queries);
     labels.resize(size_t(nb) * k);
     index_->search(queries.data(), nb, k, labels.data());
 #pragma omp parallel for schedule(static)
@@ -245,11 +249,7 @@ void TargetFinder::compute_sharded(SampleSet& s) const {
   for (long b0 = 0; b0 < s.n; b0 += kQueryBlock) {
     parallel::adapt_threads();
     const long nb = std::min(kQueryBlock, s.n - b0);
-    queries.resize(size_t(nb) * dim_);
-    for (long i = 0; i < nb; ++i) {
-      const auto kq = key(s, b0 + i);
-      std::copy(kq.begin(), kq.end(), &queries[size_t(i) * dim_]);
-    }
+    queries_for(s, b0, nb, queries);
     labels.resize(size_t(nb) * k);
     dist.resize(size_t(nb) * k);
     index_->search(queries.data(), nb, k, labels.data(), dist.data());

@@ -72,6 +72,8 @@ class TargetFinder {
 
  private:
   std::vector<float> key(const SampleSet& s, long i) const;
+  // The keys of samples [b0, b0 + nb), one row each.
+  void queries_for(const SampleSet& s, long b0, long nb, std::vector<float>& queries) const;
   void compute_sharded(SampleSet& s) const;
   double target_from(const SampleSet& s, long i, const std::vector<int64_t>& cand) const;
   const FieldData& d_;

@@ -38,7 +38,8 @@ void set_normalisation(mlp::FieldNet& net, const std::vector<float>& x, long n) 
 
 namespace {
 
-// Rows per gradient leaf: two of the Eigen path's 128-row chunks, so two threads share a leaf.
+// Rows per gradient leaf: two of the fast evaluator's 128-row gradient blocks, so two threads
+// share a leaf.
 constexpr int kLeafRows = 256;
 
 struct Adam {

@@ -1,7 +1,7 @@
 // The fast CPU path for field values, input gradients (issue 6) and training's parameter gradients
-// (issue 14 item 4): activations feature-major in chunks of up to 48 samples, every dense layer one
-// register-tiled loop (8 outputs x 3 vectors of 16 samples with AVX-512, weights broadcast from their row-major
-// storage) with bias and Softplus fused; weight gradients tiled 8 rows x 32 columns over samples.
+// (issue 14 item 4): activations feature-major in chunks of 3 native vectors of samples, every
+// dense layer one register-tiled loop (rows x 3 vectors, weights broadcast from their row-major
+// storage) with bias and Softplus fused; weight gradients tiled rows x 2 vectors over samples.
 // Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
 // Compiled once per instruction set (NRMF_ISA: avx512, avx2, generic or native; kernels/CMakeLists.txt)
 // and chosen at run time by evaluator_dispatch.cpp; everything here has internal linkage but the
@@ -117,7 +117,7 @@ inline V load_n(const float* p, int n) {
 }
 inline void store_n(float* p, V v, int n) { std::memcpy(p, &v, sizeof(float) * size_t(n)); }
 
-// dW[r][c] += sum_s dz[r][s] * inT[s][c] for R rows (ld apart) and the first `width` <= 16 NK
+// dW[r][c] += sum_s dz[r][s] * inT[s][c] for R rows (ld apart) and the first `width` <= kLanes NK
 // columns: samples run down the k loop, so the tile is broadcast x vector like tile_forward and
 // needs no horizontal sums. inT rows are Kp floats apart and zero-padded to whole vectors.
 template <int R, int NK>
@@ -231,7 +231,7 @@ class FlushDenormals {
   unsigned saved_;
 };
 
-// One chunk's buffers, feature-major with `stride` = 16 * vectors floats per row.
+// One chunk's buffers, feature-major with `stride` = kLanes * vectors floats per row.
 struct Work {
   std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du, t;
 };
@@ -366,7 +366,7 @@ class TiledEvaluator final : public FieldEvaluator {
     }
   }
 
-  // Samples [i0, i1) in chunks of 48, the last one narrower.
+  // Samples [i0, i1) in chunks of kMaxVectors vectors, the last one narrower.
   void range(Work& w, const float* x, int i0, int i1, float* f, float* dfdx, const float* seed = nullptr, float* pg = nullptr) const {
     const FlushDenormals ftz;
     const int D = n_.spec.input_size();
@@ -385,7 +385,7 @@ class TiledEvaluator final : public FieldEvaluator {
   }
 
   void run(const float* x, int batch, float* f, float* dfdx) const {
-    // A few samples would fill one 16-lane vector mostly with padding; the Eigen path's
+    // A few samples would fill one vector mostly with padding; the Eigen path's
     // matrix-vector products are faster there (bench_fields: batch 1, 22 vs 70 us).
     if (batch <= kFewSamples) {
       if (dfdx)
@@ -394,7 +394,7 @@ class TiledEvaluator final : public FieldEvaluator {
         eigen_->forward(x, batch, f);
       return;
     }
-    // Each thread takes an equal share of 16-sample vectors, so batch 64 splits 32 + 32.
+    // Each thread takes an equal share of sample vectors, so batch 64 splits 32 + 32.
     const int vectors = (batch + kLanes - 1) / kLanes;
     const int threads = std::max(1, std::min(omp_get_max_threads(), vectors));
     if (int(work_.size()) < threads) work_.resize(size_t(threads));

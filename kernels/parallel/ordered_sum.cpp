@@ -25,10 +25,14 @@ int owner_of(int leaf, int leaves, int ranks) {
   return r;
 }
 
+// The node [lo, hi) lies within one rank's leaves (a leaf always does).
+bool owned_whole(int lo, int hi, int leaves, int ranks) {
+  return hi - lo == 1 || owner_of(lo, leaves, ranks) == owner_of(hi - 1, leaves, ranks);
+}
+
 void collect(int lo, int hi, int leaves, int ranks, std::vector<TreeNode>& out) {
-  const int o = owner_of(lo, leaves, ranks);
-  if (hi - lo == 1 || o == owner_of(hi - 1, leaves, ranks)) {
-    out.push_back({lo, hi, o});
+  if (owned_whole(lo, hi, leaves, ranks)) {
+    out.push_back({lo, hi, owner_of(lo, leaves, ranks)});
     return;
   }
   const int mid = (lo + hi) / 2;
@@ -49,29 +53,19 @@ void add_into(float* out, const float* b, long n) {
   for (long k = 0; k < n; ++k) out[k] = out[k] + b[k];
 }
 
-void tree_sum_at(int lo, int hi, long n, const std::function<void(int, float*)>& leaf, float* out, int depth) {
-  if (hi - lo == 1) {
-    leaf(lo, out);
+// The fixed tree over [lo, hi): a node for which is_unit holds is written by unit(lo, hi, out),
+// any other is split at (lo + hi) / 2 and its halves added, left + right. tree_sum and
+// combine_subtrees differ only in their units (leaves, owned subtrees), so they add alike.
+void reduce_at(int lo, int hi, long n, const std::function<bool(int, int)>& is_unit,
+               const std::function<void(int, int, float*)>& unit, float* out, int depth) {
+  if (is_unit(lo, hi)) {
+    unit(lo, hi, out);
     return;
   }
   const int mid = (lo + hi) / 2;
-  tree_sum_at(lo, mid, n, leaf, out, depth + 1);
+  reduce_at(lo, mid, n, is_unit, unit, out, depth + 1);
   float* right = scratch(depth, n).data();
-  tree_sum_at(mid, hi, n, leaf, right, depth + 1);
-  add_into(out, right, n);
-}
-
-void combine_at(int lo, int hi, int leaves, int ranks, const std::vector<const float*>& sums, size_t& next, long n, float* out,
-                int depth) {
-  const int o = owner_of(lo, leaves, ranks);
-  if (hi - lo == 1 || o == owner_of(hi - 1, leaves, ranks)) {
-    std::memcpy(out, sums[next++], sizeof(float) * size_t(n));
-    return;
-  }
-  const int mid = (lo + hi) / 2;
-  combine_at(lo, mid, leaves, ranks, sums, next, n, out, depth + 1);
-  float* right = scratch(depth, n).data();
-  combine_at(mid, hi, leaves, ranks, sums, next, n, right, depth + 1);
+  reduce_at(mid, hi, n, is_unit, unit, right, depth + 1);
   add_into(out, right, n);
 }
 
@@ -89,7 +83,9 @@ void combine_subtrees(int leaves, int ranks, const std::vector<const float*>& su
     return;
   }
   size_t next = 0;
-  combine_at(0, leaves, leaves, ranks, subtree_sums, next, n, out, 0);
+  reduce_at(
+      0, leaves, n, [&](int lo, int hi) { return owned_whole(lo, hi, leaves, ranks); },
+      [&](int, int, float* o) { std::memcpy(o, subtree_sums[next++], sizeof(float) * size_t(n)); }, out, 0);
 }
 
 void tree_sum(int lo, int hi, long n, const std::function<void(int, float*)>& leaf, float* out) {
@@ -97,7 +93,8 @@ void tree_sum(int lo, int hi, long n, const std::function<void(int, float*)>& le
     std::fill(out, out + n, 0.0f);
     return;
   }
-  tree_sum_at(lo, hi, n, leaf, out, 0);
+  reduce_at(
+      lo, hi, n, [](int a, int b) { return b - a == 1; }, [&](int a, int, float* o) { leaf(a, o); }, out, 0);
 }
 
 #ifdef NRMF_HAVE_MPI
