@@ -7,6 +7,7 @@ endfunction()
 
 nrmf_experiment(import_accuracy import_accuracy.cpp)
 nrmf_experiment(derive_alignment derive_alignment.cpp)
+nrmf_experiment(add_rotation_prior add_rotation_prior.cpp)
 nrmf_experiment(field_quality field_quality.cpp)
 nrmf_experiment(denoise_experiment denoise.cpp)
 nrmf_experiment(inbetween_experiment inbetween.cpp)

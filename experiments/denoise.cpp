@@ -56,7 +56,8 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "pose + acceleration (A-NRDF-like)",
                                          "NRMF without foot contact",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
-                                         "NRMF without the fibre projection",
+                                         "NRMF without the rotation prior (the field's fibre projection instead)",
+                                         "NRMF with the field's fibre projection after the rotation prior",
                                          "NRMF with the canonical rest directions (not fitted to the clip)",
                                          "NRMF (pose + velocity + acceleration)",
                                          "NRMF, oracle-coverage model (bound)"};
@@ -135,8 +136,10 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     nc.w_contact = nc.w_penetration = 0;
     run("NRMF without foot contact", nc);
     tto::DenoiseOptions nf = tuned;
-    nf.fibre_iterations = 0;
-    run("NRMF without the fibre projection", nf);
+    nf.rotation_prior_iterations = 0, nf.fibre_iterations = 10;
+    run("NRMF without the rotation prior (the field's fibre projection instead)", nf);
+    nf.rotation_prior_iterations = tuned.rotation_prior_iterations;
+    run("NRMF with the field's fibre projection after the rotation prior", nf);
     tto::DenoiseOptions cr = tuned;
     cr.fit_rest = false;
     run("NRMF with the canonical rest directions (not fitted to the clip)", cr);
@@ -267,6 +270,7 @@ int main(int argc, char** argv) {
                                      {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
                                      {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
+                                     {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
                                      {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
                                      {"noise_m", [&](double x) { noise_m = x; }},
                                      {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
@@ -283,9 +287,10 @@ int main(int argc, char** argv) {
                      std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
                      std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
                      std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
-                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) + ", fibre projection " +
-                     std::to_string(tuned.fibre_iterations) + " iterations after a " + std::to_string(tuned.fibre_grid) +
-                     "-angle search, rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
+                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
+                     ", the model's rotation prior fitted in the fibre after the initialisation (" + std::to_string(tuned.rotation_prior_iterations) +
+                     " Gauss-Newton iterations per frame; the rows that use the field's fibre projection give it 10 iterations after a " +
+                     std::to_string(tuned.fibre_grid) + "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
                      "floor terms unless it says otherwise." +

@@ -35,6 +35,7 @@ add_library(nrmf_host STATIC
   fields/targets.cpp
   fields/trainer.cpp
   fields/model.cpp
+  fields/rotation_prior.cpp
   fields/train_model.cpp
   fields/scoring.cpp
   fields/backend.cpp
@@ -65,3 +66,8 @@ target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
 target_precompile_headers(nrmf PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Core>)
 target_compile_definitions(nrmf PRIVATE NRMF_VERSION="${PROJECT_VERSION}" NRMF_DEFAULT_DATA="${NRMF_DEFAULT_DATA}" NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(nrmf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+if(NRMF_SANITIZE)
+  # The command layer is option parsing and JSON around the library calls the sanitizers are
+  # after; unoptimised, its template-heavy files compile much faster and still run instrumented.
+  target_compile_options(nrmf PRIVATE -O0)
+endif()

@@ -73,3 +73,10 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${slow_file})
 # The README's example outputs are what the program prints (scripts/readme_examples.py --write).
 add_test(NAME Readme.ExamplesMatchTheProgram COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/readme_examples.py --check)
 set_tests_properties(Readme.ExamplesMatchTheProgram PROPERTIES LABELS "cpu;slow" SKIP_RETURN_CODE 77)
+
+if(NRMF_SANITIZE)
+  # As for the command layer (host/CMakeLists.txt): the tests' own code is assertions around the
+  # library, which keeps its -O1; gtest's macros compile much faster unoptimised.
+  target_compile_options(test_kernels PRIVATE -O0)
+  target_compile_options(test_host PRIVATE -O0)
+endif()

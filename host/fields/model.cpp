@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "host/fields/rotation_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -172,6 +173,7 @@ void save_model(const Model& m, const std::string& path) {
     h.write("/skeleton/offsets", off, {m.skeleton.size(), 3});
     h.create_group("/fields");
     for (int k = 0; k < 3; ++k) NetIo::write(h, std::string("/fields/") + field_name(FieldKind(k)), m.fields[k]);
+    if (!m.rotation_prior.empty()) write_rotation_prior(h, m.rotation_prior);
   }
   out.commit();
 }
@@ -218,6 +220,7 @@ Model load_model(const std::string& path) {
     if (m.fields[k].spec.in_dim != field_in_dim(FieldKind(k)) || m.fields[k].spec.joints != kModelledJoints)
       throw Error(path + ": field '" + field_name(FieldKind(k)) + "' has the wrong input size");
   }
+  if (h.exists("/rotation_prior")) m.rotation_prior = read_rotation_prior(h, path);
   return m;
 }
 

@@ -13,6 +13,7 @@
 #include "host/motion/motion.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/mlp/field_net.hpp"
+#include "kernels/projection/fibre_projection.hpp"
 
 namespace nrmf {
 
@@ -21,6 +22,7 @@ struct Model {
   double fps = kInternalFps;
   std::array<mlp::FieldNet, 3> fields;  // indexed by FieldKind
   nlohmann::json provenance = nlohmann::json::object();
+  RotationPrior rotation_prior;  // optional group /rotation_prior (host/fields/rotation_prior)
 
   mlp::FieldNet& field(FieldKind k) { return fields[size_t(k)]; }
   const mlp::FieldNet& field(FieldKind k) const { return fields[size_t(k)]; }

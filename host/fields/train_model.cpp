@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <unistd.h>
 
+#include "host/fields/rotation_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -141,6 +142,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                                 {"theta_jitter", o.noise.theta_jitter}, {"omega_jitter", o.noise.omega_jitter},
                                 {"candidates", o.noise.candidates},     {"neighbours", o.noise.neighbours}};
   Model m;
+  m.rotation_prior = estimate_rotation_prior(train_states);
   nlohmann::json fields = nlohmann::json::object();
   const bool root = parallel::cluster_rank() == 0;
   for (int k = 0; k < 3; ++k) {

@@ -37,11 +37,16 @@ struct DenoiseOptions {
   // the pose field within the position-preserving fibre (kernels/projection/fibre_projection.hpp)
   // after the initialisation, with this many iterations (0: off), and again every fibre_every
   // iterations of the stages (0: never).
-  // On 24 validation windows (90 frames), 10 iterations after an 8-angle search bring the
+  // On 24 validation windows (90 frames), 10 iterations after an 8-angle search brought the
   // global-rotation error from 41 to 30 deg and the output's pose f from 0.31 to 0.16, MPJPE
-  // within 0.02 mm (results/denoise; 20 iterations: no better).
-  int fibre_iterations = 10, fibre_every = 0;
+  // within 0.02 mm; the rotation prior below does better (27 -> 24 deg, leaves 38 -> 30), and this
+  // projection after it lowers f but turns the leaves away (30 -> 54 deg), so it is off.
+  int fibre_iterations = 0, fibre_every = 0;
   int fibre_grid = 8;  // FibreProjectionOptions::grid of the projection after the initialisation
+  // The model's rotation prior (Model::rotation_prior) fitted within the fibre after the
+  // initialisation, Gauss-Newton iterations per frame (0: off); part of the pose prior. As an
+  // energy in the stages instead it cost MPJPE for no rotation gain (w 1e-4: +0.08 mm, -0.5 deg).
+  int rotation_prior_iterations = 10;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
   Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)

@@ -1,6 +1,7 @@
 // The position-preserving pose projection of fibre_projection.hpp.
 #include "kernels/projection/fibre_projection.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 
@@ -15,22 +16,37 @@ namespace {
 
 constexpr int JM = kModelledJoints;
 
-// The fibre's coordinates: per modelled joint, none (several children), a twist about the bone
-// to its only child (1), or a free rotation (a leaf, 3).
+// The fibre's coordinates, per modelled joint: a turn about one axis when every child that sits
+// away from the joint (a bone longer than kMinBone) lies along it, a free rotation when none does
+// (a leaf, or children all at the joint: CMU's collars sit on spine3), else none. The children
+// turn back by the same rotation, so no joint moves.
+enum class FibreKind { Fixed, Twist, Free };
+constexpr double kMinBone = 0.02;  // m: shorter bones say too little about the joint's rotation
+
 struct Fibre {
-  std::vector<int> child;      // canonical index of the only child, -1 for a leaf, -2 for several
-  std::vector<Vector3d> axis;  // unit bone direction to the only child, in the joint's frame
+  std::vector<FibreKind> kind;
+  std::vector<std::vector<int>> children;  // canonical indices, all of them (each turns back)
+  std::vector<Vector3d> axis;              // unit twist axis in the joint's frame (Twist only)
 };
 
 Fibre fibre_of(const Skeleton& s) {
   if (s.size() != JM + 1) throw Error("fibre projection: the skeleton must have the modelled joints plus the root");
   Fibre fb;
   for (int j = 1; j < s.size(); ++j) {
-    int n = 0, c = -1;
-    for (int k = 1; k < s.size(); ++k)
-      if (s.parents[k] == j) ++n, c = k;
-    fb.child.push_back(n == 0 ? -1 : n == 1 ? c : -2);
-    fb.axis.push_back(n == 1 && s.offsets[c].norm() > 1e-9 ? Vector3d(s.offsets[c].normalized()) : Vector3d::Zero());
+    std::vector<int> ch;
+    Vector3d axis = Vector3d::Zero();
+    bool colinear = true;
+    for (int k = 1; k < s.size(); ++k) {
+      if (s.parents[k] != j) continue;
+      ch.push_back(k);
+      if (s.offsets[k].norm() < kMinBone) continue;
+      const Vector3d u = s.offsets[k].normalized();
+      if (axis.isZero()) axis = u;
+      else colinear = colinear && u.dot(axis) > 0.999;
+    }
+    fb.kind.push_back(!colinear ? FibreKind::Fixed : axis.isZero() ? FibreKind::Free : FibreKind::Twist);
+    fb.children.push_back(ch);
+    fb.axis.push_back(colinear ? axis : Vector3d::Zero());
   }
   return fb;
 }
@@ -41,18 +57,20 @@ void features(const Quatd* local, int J, const std::vector<int>& frames, std::ve
     field_features(FieldKind::Pose, local + size_t(frames[k]) * J + 1, nullptr, nullptr, 1.0, &x[k * JM * 4]);
 }
 
+// Turns joint m + 1 by the body-frame rotation xi (along its fibre), its children turned back.
+void turn(const Fibre& fb, int m, const Vector3d& xi, Quatd* q /* the frame's J rotations */) {
+  const int j = m + 1;
+  q[j] = so3::canonical_hemisphere(so3::plus(q[j], xi));
+  const Quatd back = so3::exp_quat(Vector3d(-xi));
+  for (int c : fb.children[size_t(m)]) q[c] = so3::canonical_hemisphere((back * q[c]).normalized());
+}
+
 // Moves one frame's rotations by the fibre step z (per modelled joint: twist angle in z[m].x() for
-// a one-child joint, a rotation vector for a leaf), scaled by `scale`.
-void apply(const Fibre& fb, const std::vector<Vector3d>& z, double scale, Quatd* q /* the frame's J rotations */) {
+// a Twist joint, a rotation vector for a Free one), scaled by `scale`.
+void apply(const Fibre& fb, const std::vector<Vector3d>& z, double scale, Quatd* q) {
   for (int m = 0; m < JM; ++m) {
-    const int j = m + 1, c = fb.child[size_t(m)];
-    if (c == -1) {
-      q[j] = so3::canonical_hemisphere(so3::plus(q[j], Vector3d(scale * z[size_t(m)])));
-    } else if (c >= 0) {
-      const Vector3d turn = scale * z[size_t(m)].x() * fb.axis[size_t(m)];
-      q[j] = so3::canonical_hemisphere(so3::plus(q[j], turn));
-      q[c] = so3::canonical_hemisphere((so3::exp_quat(Vector3d(-turn)) * q[c]).normalized());
-    }
+    if (fb.kind[size_t(m)] == FibreKind::Free) turn(fb, m, scale * z[size_t(m)], q);
+    if (fb.kind[size_t(m)] == FibreKind::Twist) turn(fb, m, scale * z[size_t(m)].x() * fb.axis[size_t(m)], q);
   }
 }
 
@@ -62,13 +80,13 @@ void apply(const Fibre& fb, const std::vector<Vector3d>& z, double scale, Quatd*
 void search_offsets(mlp::FieldEvaluator& pose, const Fibre& fb, int J, Quatd* local, int T, int grid) {
   std::vector<float> x, f;
   for (int m = 0; m < JM; ++m) {
-    const int c = fb.child[size_t(m)];
-    if (c == -2) continue;
+    const FibreKind kind = fb.kind[size_t(m)];
+    if (kind == FibreKind::Fixed) continue;
     std::vector<std::vector<Vector3d>> cand;  // per candidate: the step of apply()
-    for (int axis = 0; axis < (c == -1 ? 3 : 1); ++axis)
+    for (int axis = 0; axis < (kind == FibreKind::Free ? 3 : 1); ++axis)
       for (int i = 1; i < grid; ++i) {
         std::vector<Vector3d> z(JM, Vector3d::Zero());
-        z[size_t(m)][c == -1 ? axis : 0] = 2 * M_PI * i / grid;
+        z[size_t(m)][axis] = 2 * M_PI * i / grid;
         cand.push_back(z);
       }
     const int K = int(cand.size()) + 1;  // the current rotations are candidate 0
@@ -141,11 +159,12 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
       std::vector<Vector3d>& d = steps[size_t(k)];
       double n2 = 0;
       for (int m = 0; m < JM; ++m) {
-        const int c = fb.child[size_t(m)];
-        if (c == -1) d[size_t(m)] = b[size_t(m)];
-        // Twist of joint m about its bone, its child turned back: the child's body frame sees -R_c^T u.
-        if (c >= 0)
-          d[size_t(m)].x() = b[size_t(m)].dot(fb.axis[size_t(m)]) - b[size_t(c - 1)].dot(so3::act(q[c].conjugate(), fb.axis[size_t(m)]));
+        if (fb.kind[size_t(m)] == FibreKind::Fixed) continue;
+        // A turn xi of joint m turns each child c back, which its body frame sees as -R_c^T xi.
+        Vector3d dm = b[size_t(m)];
+        for (int c : fb.children[size_t(m)]) dm -= so3::act(q[c], b[size_t(c - 1)]);
+        if (fb.kind[size_t(m)] == FibreKind::Free) d[size_t(m)] = dm;
+        else d[size_t(m)].x() = dm.dot(fb.axis[size_t(m)]);
         n2 += d[size_t(m)].squaredNorm();
       }
       if (n2 < 1e-20) continue;
@@ -188,6 +207,81 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
     active.swap(next);
   }
   return res;
+}
+
+bool RotationPrior::update_whitening() {
+  std::array<Eigen::Matrix3d, kCanonicalJoints> w{};
+  for (int j = 1; j < kCanonicalJoints; ++j) {
+    Eigen::LLT<Eigen::Matrix3d> c(covariance[size_t(j)]);
+    if (c.info() != Eigen::Success || !covariance[size_t(j)].allFinite()) return false;
+    // C = L L^T, so C^-1 = L^-T L^-1 and W = L^-1.
+    w[size_t(j)] = c.matrixL().solve(Eigen::Matrix3d::Identity());
+  }
+  whiten = w;
+  return true;
+}
+
+namespace {
+
+// The fibre's coordinates of one frame as a flat vector: one angle per Twist joint, three per Free one.
+std::vector<std::pair<int, int>> fibre_slots(const Fibre& fb) {
+  std::vector<std::pair<int, int>> slots;  // (modelled joint, dimension)
+  for (int m = 0; m < JM; ++m) {
+    const int dims = fb.kind[size_t(m)] == FibreKind::Twist ? 1 : fb.kind[size_t(m)] == FibreKind::Free ? 3 : 0;
+    for (int d = 0; d < dims; ++d) slots.emplace_back(m, d);
+  }
+  return slots;
+}
+
+void prior_residual(const RotationPrior& p, const Quatd* q, Eigen::VectorXd& r) {
+  r.resize(3 * JM);
+  for (int m = 0; m < JM; ++m) r.segment<3>(3 * m) = p.whiten[size_t(m + 1)] * so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+}
+
+void move(const Fibre& fb, const std::vector<std::pair<int, int>>& slots, const Eigen::VectorXd& dz, Quatd* q) {
+  std::vector<Vector3d> z(JM, Vector3d::Zero());
+  for (size_t i = 0; i < slots.size(); ++i) z[size_t(slots[i].first)][slots[i].second] = dz[long(i)];
+  apply(fb, z, 1.0, q);
+}
+
+}  // namespace
+
+void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPrior& prior, int iterations) {
+  const Fibre fb = fibre_of(s);
+  const auto slots = fibre_slots(fb);
+  const int J = s.size(), n = int(slots.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (int t = 0; t < T; ++t) {
+    Quatd* q = local + size_t(t) * J;
+    std::vector<Quatd> trial(q, q + J);
+    Eigen::VectorXd r, r2;
+    Eigen::MatrixXd Jac(3 * JM, n);
+    prior_residual(prior, q, r);
+    double cost = r.squaredNorm(), lambda = 1e-4;
+    for (int it = 0; it < iterations; ++it) {
+      constexpr double h = 1e-6;
+      for (int i = 0; i < n; ++i) {
+        std::copy_n(q, J, trial.begin());
+        Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
+        e[i] = h;
+        move(fb, slots, e, trial.data());
+        prior_residual(prior, trial.data(), r2);
+        Jac.col(i) = (r2 - r) / h;
+      }
+      Eigen::MatrixXd H = Jac.transpose() * Jac;
+      H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
+      const Eigen::VectorXd dz = -H.ldlt().solve(Jac.transpose() * r);
+      std::copy_n(q, J, trial.begin());
+      move(fb, slots, dz, trial.data());
+      prior_residual(prior, trial.data(), r2);
+      if (r2.squaredNorm() < cost) {
+        std::copy(trial.begin(), trial.end(), q);
+        r = r2, cost = r2.squaredNorm(), lambda = std::max(1e-8, lambda * 0.3);
+      } else {
+        lambda *= 10;
+      }
+    }
+  }
 }
 
 }  // namespace nrmf

@@ -250,6 +250,15 @@ T pose_distance(const Quat<T>* a, const Quat<T>* b, int joints) {
   return s / T(joints);
 }
 
+// Swing-twist split q = s * t, t a turn about the unit axis u (q's body frame) and s a swing about
+// an axis normal to u: the angle of t, in (-pi, pi]. vec(q) . u = cos(s/2) sin(t/2) and
+// w = cos(s/2) cos(t/2), so the swing cancels (a negated q gives the same angle modulo 2 pi).
+template <typename T>
+T twist_angle(const Quat<T>& q, const Vec3<T>& u) {
+  const T a = T(2) * std::atan2(q.vec().dot(u), q.w);
+  return a > T(M_PI) ? a - T(2 * M_PI) : a <= T(-M_PI) ? a + T(2 * M_PI) : a;
+}
+
 // Spherical linear interpolation along the shorter arc.
 template <typename T>
 Quat<T> slerp(const Quat<T>& a, const Quat<T>& b_in, T t) {

@@ -235,3 +235,91 @@ TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
   }
   EXPECT_GE(lower, 0.9 * T);
 }
+
+namespace {
+
+// A rotation prior with every mean at the identity and every covariance sigma^2 I.
+RotationPrior loose_prior(double sigma) {
+  RotationPrior p;
+  for (int j = 0; j < kCanonicalJoints; ++j) p.covariance[size_t(j)] = sigma * sigma * Eigen::Matrix3d::Identity();
+  EXPECT_TRUE(p.update_whitening());
+  return p;
+}
+
+double max_joint_move(const Skeleton& s, const std::vector<Quatd>& a, const std::vector<Quatd>& b, int T) {
+  std::vector<Vector3d> root(size_t(T), Vector3d(0, 1, 0)), pa(a.size()), pb(b.size());
+  forward_kinematics(s, T, root.data(), a.data(), pa.data());
+  forward_kinematics(s, T, root.data(), b.data(), pb.data());
+  double m = 0;
+  for (size_t i = 0; i < pa.size(); ++i) m = std::max(m, (pa[i] - pb[i]).norm());
+  return m;
+}
+
+}  // namespace
+
+// A knee the prior holds to a hinge about x sets the twist of the thigh above it: the thigh
+// twisted by 0.7 rad (the knee turned back, no joint moved) returns to the twist that makes the
+// knee a pure hinge again, although the thigh's own mean pulls 0.3 rad the other way; a leaf
+// the positions cannot see goes to its mean. No joint moves.
+TEST(FibreProjection, RotationPriorSetsTheTwistAboveAHinge) {
+  const Skeleton& body = canonical_body();
+  const int J = body.size(), hip = body.index_of("left_hip"), knee = body.index_of("left_knee"), wrist = body.index_of("left_wrist");
+  RotationPrior p = loose_prior(1.0);
+  const Vector3d u = body.offsets[size_t(knee)].normalized();
+  p.mean[size_t(hip)] = so3::exp_quat(Vector3d(0.3 * u));
+  p.covariance[size_t(hip)] = 0.09 * Eigen::Matrix3d::Identity();
+  p.covariance[size_t(knee)] = Eigen::Vector3d(1.0, 3e-4, 3e-4).asDiagonal();
+  p.mean[size_t(wrist)] = so3::exp_quat(Vector3d(0.2, 0.1, -0.3));
+  p.covariance[size_t(wrist)] = 0.01 * Eigen::Matrix3d::Identity();
+  ASSERT_TRUE(p.update_whitening());
+  const int T = 3;
+  std::vector<Quatd> q(size_t(T) * J, Quatd::identity());
+  for (int t = 0; t < T; ++t) {
+    Quatd* f = &q[size_t(t) * J];
+    f[knee] = so3::exp_quat(Vector3d(0.6 + 0.3 * t, 0, 0));
+    f[hip] = so3::exp_quat(Vector3d(0.7 * u));
+    f[knee] = so3::exp_quat(Vector3d(-0.7 * u)) * f[knee];
+  }
+  const auto q0 = q;
+  fit_fibre_to_prior(body, q.data(), T, p, 20);
+  EXPECT_LT(max_joint_move(body, q0, q, T), 1e-9);
+  for (int t = 0; t < T; ++t) {
+    const Quatd* f = &q[size_t(t) * J];
+    EXPECT_NEAR(so3::twist_angle(f[hip], u), 0.0, 0.02) << "frame " << t;
+    EXPECT_LT(so3::geodesic_distance(f[knee], so3::exp_quat(Vector3d(0.6 + 0.3 * t, 0, 0))), 0.01);
+    EXPECT_LT(so3::geodesic_distance(f[wrist], p.mean[size_t(wrist)]), 1e-6);
+  }
+}
+
+// Children that sit on the joint (CMU's collars on spine3) do not pin its rotation: with them
+// at zero length spine3's global rotation twists about the neck to its prior's mean, no joint
+// moving; with the canonical collars it cannot turn at all (only its local rotation can, through
+// the twists below it). spine1 and spine2 are held at the identity so that spine3's own twist
+// has to do it.
+TEST(FibreProjection, ChildrenAtTheJointLeaveItsTwistFree) {
+  Skeleton cmu_like = canonical_body();
+  const int J = cmu_like.size(), spine1 = cmu_like.index_of("spine1"), spine2 = cmu_like.index_of("spine2"),
+            spine3 = cmu_like.index_of("spine3"), neck = cmu_like.index_of("neck");
+  for (const char* c : {"left_collar", "right_collar"}) cmu_like.offsets[size_t(cmu_like.index_of(c))].setZero();
+  RotationPrior p = loose_prior(1.0);
+  const Vector3d u = cmu_like.offsets[size_t(neck)].normalized();
+  p.mean[size_t(spine3)] = so3::exp_quat(Vector3d(0.4 * u));
+  for (int j : {spine1, spine2, spine3}) p.covariance[size_t(j)] = 1e-4 * Eigen::Matrix3d::Identity();
+  ASSERT_TRUE(p.update_whitening());
+  auto global_spine3 = [&](const Skeleton& s, const std::vector<Quatd>& q) {
+    const Vector3d root(0, 1, 0);
+    std::vector<Vector3d> P(static_cast<size_t>(J));
+    std::vector<Quatd> G(static_cast<size_t>(J));
+    forward_kinematics(s, 1, &root, q.data(), P.data(), G.data());
+    return G[size_t(spine3)];
+  };
+  const std::vector<Quatd> rest(size_t(J), Quatd::identity());
+  std::vector<Quatd> q = rest;
+  fit_fibre_to_prior(cmu_like, q.data(), 1, p, 20);
+  EXPECT_LT(max_joint_move(cmu_like, rest, q, 1), 1e-9);
+  EXPECT_NEAR(so3::twist_angle(global_spine3(cmu_like, q), u), 0.4, 0.01);
+  std::vector<Quatd> c = rest;
+  fit_fibre_to_prior(canonical_body(), c.data(), 1, p, 20);
+  EXPECT_LT(max_joint_move(canonical_body(), rest, c, 1), 1e-9);
+  EXPECT_LT(so3::geodesic_distance(global_spine3(canonical_body(), c), Quatd::identity()), 1e-9);
+}

@@ -74,6 +74,20 @@ TEST(So3, ExpIsRotationAboutAxis) {
   EXPECT_NEAR(v.y(), std::sin(t), 1e-15);
 }
 
+// q = s * t with s a swing normal to u and t a turn by tau about u: twist_angle returns tau, for
+// either sign of q and across the +-pi seam.
+TEST(So3, TwistAngleSplitsOffTheSwing) {
+  const Vec3<double> u = Vec3<double>(0.3, -0.5, 0.8).normalized();
+  const Vec3<double> normal = u.cross(Vec3<double>::UnitX()).normalized();
+  for (double tau : {-3.0, -1.2, 0.0, 0.4, 2.9}) {
+    const Quat<double> q = exp_quat(Vec3<double>(1.1 * normal)) * exp_quat(Vec3<double>(tau * u));
+    EXPECT_NEAR(twist_angle(q, u), tau, 1e-12) << tau;
+    EXPECT_NEAR(std::cos(twist_angle(q.negated(), u) - tau), 1.0, 1e-12) << tau;
+  }
+  // A rotation about an axis normal to u has no twist about u.
+  EXPECT_NEAR(twist_angle(exp_quat(Vec3<double>(0.9 * normal)), u), 0.0, 1e-12);
+}
+
 TEST(So3, HemisphereAndDistance) {
   const Quat<double> q = exp_quat(Vec3<double>(0.2, 0.5, -0.1));
   const Quat<double> n = q.negated();

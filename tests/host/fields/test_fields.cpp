@@ -5,6 +5,7 @@
 #include <random>
 
 #include "host/fields/model.hpp"
+#include "host/fields/rotation_prior.hpp"
 #include "host/fields/train_model.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/states.hpp"
@@ -204,6 +205,28 @@ TEST(ModelFile, CacheKeysAndProvenanceHoldFiveThousandFiles) {
   std::filesystem::remove_all(dir);
 }
 
+// Rotations about x by -0.2, 0, 0.2, 0.4 rad: the chordal mean turns by 0.1 about x, the
+// covariance holds their variance 0.05 on x and only the floor on y and z.
+TEST(RotationPrior, EstimatesMeanAndCovarianceOfTheStates) {
+  StateSet s;
+  const double angles[] = {-0.2, 0.0, 0.2, 0.4};
+  s.rows = 4;
+  for (double a : angles)
+    for (int m = 0; m < kModelledJoints; ++m) {
+      const Quatd q = m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : Quatd::identity();
+      s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
+    }
+  const double floor = 0.05;
+  const RotationPrior p = estimate_rotation_prior(s, floor);
+  EXPECT_LT(so3::geodesic_distance(p.mean[4], so3::exp_quat(Vector3d(0.1, 0, 0))), 1e-12);
+  EXPECT_NEAR(p.covariance[4](0, 0), 0.05 + floor * floor, 1e-12);
+  EXPECT_NEAR(p.covariance[4](1, 1), floor * floor, 1e-12);
+  EXPECT_NEAR(p.covariance[4](0, 1), 0.0, 1e-12);
+  EXPECT_LT(so3::geodesic_distance(p.mean[7], Quatd::identity()), 1e-12);
+  EXPECT_NEAR(p.covariance[7](0, 0), floor * floor, 1e-12);
+  EXPECT_THROW(estimate_rotation_prior(StateSet{}), Error);
+}
+
 TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
   Model m;
   for (int k = 0; k < 3; ++k) {
@@ -221,6 +244,25 @@ TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
     EXPECT_EQ(l.fields[k].input_mean, m.fields[k].input_mean);
   }
   EXPECT_EQ(l.provenance["seed"], 5);
+  EXPECT_TRUE(l.rotation_prior.empty()) << "a model without /rotation_prior loads without one";
+  // The rotation prior round-trips; a covariance that is not positive definite is refused.
+  {
+    Model with = m;
+    for (int j = 1; j < kCanonicalJoints; ++j) {
+      with.rotation_prior.mean[size_t(j)] = so3::exp_quat(Eigen::Vector3d(0.01 * j, -0.2, 0.1));
+      with.rotation_prior.covariance[size_t(j)] = Eigen::Vector3d(0.01, 0.02, 0.3 + 0.001 * j).asDiagonal();
+    }
+    ASSERT_TRUE(with.rotation_prior.update_whitening());
+    save_model(with, (dir / "prior.h5").string());
+    const Model lp = load_model((dir / "prior.h5").string());
+    for (int j = 1; j < kCanonicalJoints; ++j) {
+      EXPECT_LT(so3::geodesic_distance(lp.rotation_prior.mean[size_t(j)], with.rotation_prior.mean[size_t(j)]), 1e-12);
+      EXPECT_LT((lp.rotation_prior.whiten[size_t(j)] - with.rotation_prior.whiten[size_t(j)]).norm(), 1e-9);
+    }
+    with.rotation_prior.covariance[5](2, 2) = -1;
+    save_model(with, (dir / "indefinite.h5").string());
+    EXPECT_THROW(load_model((dir / "indefinite.h5").string()), Error);
+  }
   // Wrong-sized layer, a NaN weight, and files that are not models.
   {
     Model bad = m;

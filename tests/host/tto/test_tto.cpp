@@ -579,8 +579,10 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
   nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base;
   none.priors = nrmf::tto::Priors::none();
-  // The weights-zero run keeps the pose field out of the fibre projection too (part of the pose prior).
+  // The weights-zero run keeps the pose field and the rotation prior out of the fibre too (both
+  // part of the pose prior).
   zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
+  zero.rotation_prior_iterations = 0;
   pose.priors = parse_priors("pose");
   stage1.stage2 = false;
   vel.priors = parse_priors("pose,velocity");

@@ -1,0 +1,82 @@
+// Estimation and file I/O of the rotation prior (host/fields/rotation_prior.hpp): the chordal mean
+// (the top eigenvector of sum q q^T, sign-free) and the tangent covariance about it.
+#include "host/fields/rotation_prior.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "kernels/error.hpp"
+
+namespace nrmf {
+
+namespace {
+
+constexpr int JM = kModelledJoints;
+
+Quatd state_rotation(const StateSet& s, long row, int m) {
+  const double* q = &s.theta[(size_t(row) * JM + size_t(m)) * 4];
+  return Quatd{q[0], q[1], q[2], q[3]};
+}
+
+}  // namespace
+
+RotationPrior estimate_rotation_prior(const StateSet& s, double floor_rad) {
+  if (s.rows == 0) throw Error("rotation prior: the data holds no training states");
+  RotationPrior p;
+  for (int m = 0; m < JM; ++m) {
+    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+    for (long r = 0; r < s.rows; ++r) {
+      const Quatd q = state_rotation(s, r, m);
+      const Eigen::Vector4d v(q.w, q.x, q.y, q.z);
+      M += v * v.transpose();
+    }
+    const Eigen::Vector4d top = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(M).eigenvectors().col(3);
+    const Quatd mean = so3::canonical_hemisphere(Quatd{top[0], top[1], top[2], top[3]}.normalized());
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (long r = 0; r < s.rows; ++r) {
+      const Eigen::Vector3d d = so3::minus(state_rotation(s, r, m), mean);
+      C += d * d.transpose();
+    }
+    p.mean[size_t(m + 1)] = mean;
+    p.covariance[size_t(m + 1)] = C / double(s.rows) + floor_rad * floor_rad * Eigen::Matrix3d::Identity();
+  }
+  if (!p.update_whitening()) throw Error("rotation prior: a covariance is not positive definite");
+  return p;
+}
+
+void write_rotation_prior(h5::File& h, const RotationPrior& p) {
+  std::vector<double> mean, cov;
+  for (int j = 1; j < kCanonicalJoints; ++j) {
+    const Quatd& q = p.mean[size_t(j)];
+    mean.insert(mean.end(), {q.w, q.x, q.y, q.z});
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) cov.push_back(p.covariance[size_t(j)](a, b));
+  }
+  h.create_group("/rotation_prior");
+  h.write("/rotation_prior/mean", mean, {JM, 4});
+  h.write("/rotation_prior/covariance", cov, {JM, 3, 3});
+}
+
+RotationPrior read_rotation_prior(const h5::File& h, const std::string& what) {
+  std::vector<long> shape;
+  const auto mean = h.read_doubles("/rotation_prior/mean", &shape);
+  if (shape != std::vector<long>{JM, 4}) throw Error(what + ": /rotation_prior/mean must be 21 x 4");
+  const auto cov = h.read_doubles("/rotation_prior/covariance", &shape);
+  if (shape != std::vector<long>{JM, 3, 3}) throw Error(what + ": /rotation_prior/covariance must be 21 x 3 x 3");
+  RotationPrior p;
+  for (int m = 0; m < JM; ++m) {
+    const double* q = &mean[size_t(m) * 4];
+    const Quatd mq{q[0], q[1], q[2], q[3]};
+    const double n = std::sqrt(mq.dot(mq));
+    if (!std::isfinite(n) || std::abs(n - 1) > 1e-6) throw Error(what + ": /rotation_prior/mean holds a quaternion that is not unit");
+    p.mean[size_t(m + 1)] = mq;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) p.covariance[size_t(m + 1)](a, b) = cov[size_t(m) * 9 + size_t(a) * 3 + size_t(b)];
+    if (!p.covariance[size_t(m + 1)].isApprox(p.covariance[size_t(m + 1)].transpose()))
+      throw Error(what + ": /rotation_prior/covariance is not symmetric");
+  }
+  if (!p.update_whitening()) throw Error(what + ": /rotation_prior/covariance is not positive definite");
+  return p;
+}
+
+}  // namespace nrmf

@@ -1,0 +1,23 @@
+// The rotation prior of the unseen rotations (kernels/projection/fibre_projection.hpp): per joint,
+// the mean local rotation of the training states and the covariance of Log(mean^-1 q) about it,
+// with its HDF5 group /rotation_prior in the model file (docs/model-format.md).
+#pragma once
+
+#include <string>
+
+#include "host/dataset/dataset.hpp"
+#include "host/io/hdf5_file.hpp"
+#include "kernels/projection/fibre_projection.hpp"
+
+namespace nrmf {
+
+// floor_rad: added to every covariance's diagonal (squared), so that a joint the data never
+// turns about some axis (a knee's twist) still has a finite weight.
+constexpr double kRotationPriorFloor = 4.5 * 3.14159265358979323846 / 180.0;
+RotationPrior estimate_rotation_prior(const StateSet& states, double floor_rad = kRotationPriorFloor);
+
+void write_rotation_prior(h5::File& h, const RotationPrior& p);
+// Validates shapes, finiteness and positive definiteness; errors name `what` (the file).
+RotationPrior read_rotation_prior(const h5::File& h, const std::string& what);
+
+}  // namespace nrmf
