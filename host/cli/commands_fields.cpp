@@ -115,11 +115,14 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
 struct ProjectArgs {
   std::string in, out, rule = "group";
   bool force = false;
-  // A gentler step than the library's (alpha 1): on denoised CMU 07_05 the mean pose f went
-  // 0.16 -> 0.23 with alpha 1 (each first step overshoots) and 0.16 -> 0.12 with 0.25.
+  // A gentler step than the library's (alpha 1), and time to arrive: on denoised CMU 07_05 the
+  // mean pose f went 0.16 -> 0.23 with alpha 1 (each first step overshoots) and 0.16 -> 0.12 with
+  // 0.25; on the 9 denoised validation clips of results/project, alpha 0.25 / 0.1 / 0.07 / 0.05
+  // with 30 / 300 / 400 / 600 iterations converged 39 / 88 / 90 / 91 % of the frames (converged
+  // frames stop, so most take about 100 steps).
   ProjectionOptions opt = [] {
     ProjectionOptions p;
-    p.alpha = 0.25;
+    p.alpha = 0.05, p.max_iterations = 600;
     return p;
   }();
 };

@@ -79,12 +79,12 @@ def threads():
     return _nrmf.threads()
 
 
-def project(theta, omega=None, acc=None, *, model=None, alpha=0.25, eta=0.5, max_iterations=30, tolerance=2e-3, rule="group"):
+def project(theta, omega=None, acc=None, *, model=None, alpha=0.05, eta=0.5, max_iterations=600, tolerance=2e-3, rule="group"):
     """RMF-Grad: the projection onto a field's zero-level set (DESIGN §1).
 
     theta alone (..., 21, 4): poses move on SO(3)^21 by the exp map (rule "group") or NRDF's
-    renormalised step ("nrdf"), alpha * f along each joint's unit gradient (alpha 0.25 as
-    `nrmf project`; unlike the command, a state whose f ends higher is returned as projected). With omega (..., 21, 3)
+    renormalised step ("nrdf"), alpha * f along each joint's unit gradient (alpha 0.05 and 600
+    iterations as `nrmf project`; unlike the command, a state whose f ends higher is returned as projected). With omega (..., 21, 3)
     the velocities are projected given theta; with acc too, the accelerations given both (Newton
     steps damped by eta). Returns (projected, info): info holds per-state arrays iterations,
     f_initial, f_final and converged (a projection that did not converge says so; it does not

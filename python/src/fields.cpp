@@ -364,8 +364,8 @@ void bind_fields(pyb::module_& m) {
           },
           "theta"_a, "omega"_a, "acc"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,
           "Acceleration field f_a(acc | theta, omega), acc (..., 21, 3) rad/s^2; grad=True: (f, df/dtheta, df/domega, df/dacc).");
-  m.def("project", &project, "model"_a, "theta"_a, "omega"_a = pyb::none(), "acc"_a = pyb::none(), pyb::kw_only(), "alpha"_a = 0.25,
-        "eta"_a = 0.5, "max_iterations"_a = 30, "tolerance"_a = 2e-3, "rule"_a = "group");
+  m.def("project", &project, "model"_a, "theta"_a, "omega"_a = pyb::none(), "acc"_a = pyb::none(), pyb::kw_only(), "alpha"_a = 0.05,
+        "eta"_a = 0.5, "max_iterations"_a = 600, "tolerance"_a = 2e-3, "rule"_a = "group");
   m.def("integrate", &integrate, "model"_a, "theta0"_a, "omega0"_a, "steps"_a, "acc"_a = pyb::none(), pyb::kw_only(), "project"_a = true,
         "alpha"_a = 1.0, "max_iterations"_a = 3);
   m.def("shipped_model_path", &shipped_model_path);

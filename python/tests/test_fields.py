@@ -175,7 +175,7 @@ def test_heavy_calls_release_the_gil(model):
 def test_project_poses_reaches_the_zero_level_set(model):
     theta = random_quats(rng, (16, 21), angle=1.2)
     f0 = model.pose(theta)
-    proj, info = nrmf.project(theta, model=model, max_iterations=30)
+    proj, info = nrmf.project(theta, model=model, alpha=0.25, max_iterations=30)
     assert proj.shape == (16, 21, 4) and info["converged"].dtype == bool
     np.testing.assert_allclose(np.linalg.norm(proj, axis=-1), 1.0, atol=1e-12)
     f1 = model.pose(proj)

@@ -690,7 +690,7 @@ TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
     EXPECT_LE(j["pose_f_mean_after"].get<double>(), j["pose_f_mean_before"].get<double>()) << extra;
     if (extra.empty()) {
       EXPECT_LT(j["pose_f_mean_after"].get<double>(), 0.8 * j["pose_f_mean_before"].get<double>());
-      EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.25);
+      EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.05);  // the default, gentler than the library's 1
     }
   }
   std::filesystem::remove_all(dir);
