@@ -271,6 +271,7 @@ int main(int argc, char** argv) {
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
                                      {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
                                      {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
+                                     {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
                                      {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
                                      {"noise_m", [&](double x) { noise_m = x; }},
                                      {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},

@@ -33,6 +33,7 @@ add_library(nrmf_kernels STATIC
   projection/rmf_grad.cpp
   projection/rmf_integrator.cpp
   projection/fibre_projection.cpp
+  projection/rotation_prior.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

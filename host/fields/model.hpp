@@ -13,7 +13,7 @@
 #include "host/motion/motion.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/mlp/field_net.hpp"
-#include "kernels/projection/fibre_projection.hpp"
+#include "kernels/projection/rotation_prior.hpp"
 
 namespace nrmf {
 

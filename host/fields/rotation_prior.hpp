@@ -1,4 +1,4 @@
-// The rotation prior of the unseen rotations (kernels/projection/fibre_projection.hpp): per joint,
+// The rotation prior of the unseen rotations (kernels/projection/rotation_prior.hpp): per joint,
 // the mean local rotation of the training states and the covariance of Log(mean^-1 q) about it,
 // with its HDF5 group /rotation_prior in the model file (docs/model-format.md).
 #pragma once
@@ -7,7 +7,7 @@
 
 #include "host/dataset/dataset.hpp"
 #include "host/io/hdf5_file.hpp"
-#include "kernels/projection/fibre_projection.hpp"
+#include "kernels/projection/rotation_prior.hpp"
 
 namespace nrmf {
 

@@ -59,7 +59,8 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   each.lr_bone = 0;
   // The clip's bones, measured as initialise_from_joints measures a window's.
   const std::vector<Vector3d> smoothed = masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma);
-  if (each.bones.empty()) each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility);
+  const double noise = o.debias_bones ? 3 * bone_noise_variance(model.skeleton, y, T, o.visibility) * smoothing_noise_gain(o.init_sigma) : 0.0;
+  if (each.bones.empty()) each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility, noise);
   if (each.rest_offsets.empty() && o.fit_rest) each.rest_offsets = fit_rest_directions(model.skeleton, smoothed, T, o.visibility).offsets;
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {
@@ -128,7 +129,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Skeleton base = model.skeleton;
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
   Variables v = initialise_from_joints(base, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
-                                       o.fit_rest && o.rest_offsets.empty());
+                                       o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
   const auto t1 = std::chrono::steady_clock::now();
 
   double floor = 0;

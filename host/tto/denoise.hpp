@@ -64,6 +64,9 @@ struct DenoiseOptions {
   // The rest directions of the children of the pelvis and spine3 fitted to the clip
   // (fit_rest_directions) instead of the canonical ones; rest_offsets: fixed offsets (22) instead.
   bool fit_rest = true;
+  // Bone lengths with the smoothed noise taken off (initialise_from_joints). On 12 validation
+  // windows (90 frames, 4 cm): MPJPE 17.30 -> 16.24 mm, rotation error 23.4 -> 16.9 deg.
+  bool debias_bones = true;
   std::vector<Eigen::Vector3d> rest_offsets;
   // Warm start: the first frames' root and rotations (22 per frame) are taken as given instead of
   // by IK, and IK continues from them (how a window continues the previous one's solution).

@@ -35,6 +35,7 @@ struct Fit2dOptions {
   // The rest directions of the pelvis's and spine3's children fitted to the initial estimate
   // (fit_rest_directions), with the bones; off with fit_bones.
   bool fit_rest = true;
+  bool debias_bones = true;  // the estimate's noise taken off its bone lengths (DenoiseOptions)
   // Fixed bone lengths (22; --height or --bones): the scale a start from the keypoints alone cannot
   // see. Set, they are held and replace the ones measured from the start.
   std::vector<double> bones;

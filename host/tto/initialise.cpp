@@ -16,20 +16,51 @@ namespace nrmf::tto {
 using Eigen::Vector3d;
 
 std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Vector3d>& y, int frames,
-                                        const std::vector<double>& visibility) {
+                                        const std::vector<double>& visibility, double noise) {
   std::vector<double> out = s.bone_lengths();
   for (int j = 1; j < s.size(); ++j) {
     std::vector<double> d;
     for (int t = 0; t < frames; ++t) {
       const size_t a = size_t(t) * s.size() + j, b = size_t(t) * s.size() + s.parents[j];
-      if (visibility.empty() || (visibility[a] > 0 && visibility[b] > 0)) d.push_back((y[a] - y[b]).norm());
+      if (visibility.empty() || (visibility[a] > 0 && visibility[b] > 0)) d.push_back((y[a] - y[b]).squaredNorm());
     }
     if (d.empty()) continue;
     std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
-    out[j] = d[d.size() / 2];
+    out[j] = std::sqrt(std::max(0.0, d[d.size() / 2] - noise));
   }
   out[0] = 0;
   return out;
+}
+
+double bone_noise_variance(const Skeleton& sk, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
+  const int J = sk.size();
+  std::vector<double> s;
+  auto seen = [&](int t, int j) { return visibility.empty() || visibility[size_t(t) * J + j] > 0; };
+  auto bone = [&](int t, int j) { return Vector3d(y[size_t(t) * J + j] - y[size_t(t) * J + sk.parents[j]]); };
+  for (int t = 1; t + 1 < T; ++t)
+    for (int j = 1; j < J; ++j) {
+      bool all = true;
+      for (int u = t - 1; u <= t + 1; ++u) all = all && seen(u, j) && seen(u, sk.parents[j]);
+      if (!all) continue;
+      const Vector3d a = bone(t + 1, j) - 2 * bone(t, j) + bone(t - 1, j);
+      for (int c = 0; c < 3; ++c) s.push_back(a[c] * a[c]);
+    }
+  if (s.empty()) return 0;
+  std::nth_element(s.begin(), s.begin() + long(s.size() / 2), s.end());
+  // White noise n: Var(n_{t+1} - 2 n_t + n_{t-1}) = 6 Var(n); the median of a chi-square with one
+  // degree of freedom is 0.4549 times its mean.
+  return s[s.size() / 2] / (6 * 0.4549);
+}
+
+double smoothing_noise_gain(double sigma) {
+  if (sigma <= 0) return 1;
+  const int r = int(std::ceil(3 * sigma));
+  double sum = 0, sum2 = 0;
+  for (int k = -r; k <= r; ++k) {
+    const double w = std::exp(-0.5 * k * k / (sigma * sigma));
+    sum += w, sum2 += w * w;
+  }
+  return sum2 / (sum * sum);
 }
 
 Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
@@ -120,15 +151,19 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
 
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
                                  const std::vector<double>& visibility, const std::vector<double>& bones,
-                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot, bool fit_rest) {
+                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot, bool fit_rest,
+                                 bool debias_bones) {
   const int J = base.size();
   Variables v;
   v.frames = T;
   // Bones from the smoothed joints: a length measured between two noisy points is biased upward
-  // (by about 3 cm for a 10 cm bone at 4 cm noise), smoothing shrinks that bias.
+  // (by about 3 cm for a 10 cm bone at 4 cm noise); smoothing shrinks that bias and debias_bones
+  // takes off what is left.
   const std::vector<Vector3d> target = masked_gaussian_smooth(y, visibility, T, J, sigma);
   v.base = fit_rest && bones.empty() ? fit_rest_directions(base, target, T, visibility) : base;
-  v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility) : bones;
+  // The squared bone vector gains the smoothed noise's variance in each of its 3 coordinates.
+  const double noise = debias_bones ? 3 * bone_noise_variance(base, y, T, visibility) * smoothing_noise_gain(sigma) : 0.0;
+  v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility, noise) : bones;
   const Skeleton s = v.skeleton();
   v.root.resize(T);
   v.rot.assign(size_t(T) * J, Quatd::identity());

@@ -12,21 +12,34 @@
 namespace nrmf::tto {
 
 // The shared initialisation: bones (and, with fit_rest, the rest directions of fit_rest_directions)
-// from the smoothed joints, then per-frame IK to them. With a visibility mask (T x 22, may be
+// from the smoothed joints, then per-frame IK to them. debias_bones: the noise the smoothing
+// leaves (bone_noise_variance times smoothing_noise_gain) is taken off the squared bone lengths. With a visibility mask (T x 22, may be
 // empty) only seen joints are smoothed, measured and fitted. Given bones are held with the base's
 // directions as they are.
 Variables initialise_from_joints(const Skeleton& base, const std::vector<Eigen::Vector3d>& y, int frames, double sigma, int ik_iterations,
                                  const std::vector<double>& visibility = {}, const std::vector<double>& bones = {},
                                  const std::vector<Eigen::Vector3d>& warm_root = {}, const std::vector<Quatd>& warm_rot = {},
-                                 bool fit_rest = false);
+                                 bool fit_rest = false, bool debias_bones = false);
 
 // Contact weights (frames x 4, kFootJoints) and the floor height of a motion's joints (Y up).
 std::vector<double> foot_contacts(const std::vector<Eigen::Vector3d>& joints, int frames, double fps, double& floor);
 
 // Bone lengths as medians over frames of the distances between each joint and its parent; over
 // the frames where both are seen when a mask is given, the base skeleton's length where never.
+// noise: the variance E|n|^2 the joints' noise adds to each squared bone vector, taken off the
+// median square (a bone measured between noisy points is long: CMU's collars, which sit on
+// spine3, measure 3-4 cm at 4 cm noise after smoothing).
 std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
-                                        const std::vector<double>& visibility = {});
+                                        const std::vector<double>& visibility = {}, double noise = 0);
+
+// The variance per coordinate of the white noise in the raw joints' bone vectors (joint minus
+// parent: noise common to a frame's joints, a depth error, cancels), from their second
+// differences over time, robustly by the median over bones, frames and coordinates; a motion's
+// own accelerations add millimetres at 30 fps against centimetres of noise. Seen pairs only.
+double bone_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames, const std::vector<double>& visibility = {});
+// Sum of the squared weights of masked_gaussian_smooth's kernel (normalised): the share of a white
+// noise's variance that survives the smoothing.
+double smoothing_noise_gain(double sigma);
 
 // The rest directions a clip's joints imply (issue 14): a joint with several children (pelvis,
 // spine3) holds them in a rigid configuration that differs between capture skeletons (Bandai's

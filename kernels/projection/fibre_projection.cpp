@@ -1,7 +1,6 @@
 // The position-preserving pose projection of fibre_projection.hpp.
 #include "kernels/projection/fibre_projection.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 
@@ -207,18 +206,6 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
     active.swap(next);
   }
   return res;
-}
-
-bool RotationPrior::update_whitening() {
-  std::array<Eigen::Matrix3d, kCanonicalJoints> w{};
-  for (int j = 1; j < kCanonicalJoints; ++j) {
-    Eigen::LLT<Eigen::Matrix3d> c(covariance[size_t(j)]);
-    if (c.info() != Eigen::Success || !covariance[size_t(j)].allFinite()) return false;
-    // C = L L^T, so C^-1 = L^-T L^-1 and W = L^-1.
-    w[size_t(j)] = c.matrixL().solve(Eigen::Matrix3d::Identity());
-  }
-  whiten = w;
-  return true;
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/rotation_prior.hpp"
 #include "kernels/skeleton/skeleton.hpp"
 
 namespace nrmf {
@@ -26,19 +27,6 @@ struct FibreProjectionOptions {
   int grid = 0;
 };
 
-// The rotation prior of the unseen rotations: a Gaussian over each joint's local rotation,
-// r_j = Log(mean_j^-1 q_j) with covariance C_j, estimated from the training data
-// (host/fields/rotation_prior). The data's twists lie within about 10 deg of the mean (shoulders
-// 25) and the knees' and CMU elbows' within a fraction of a degree: hinges, which is what lets
-// the prior set the twist of the bone above them.
-struct RotationPrior {
-  std::array<Quatd, kCanonicalJoints> mean{};
-  std::array<Eigen::Matrix3d, kCanonicalJoints> covariance{};
-  std::array<Eigen::Matrix3d, kCanonicalJoints> whiten{};  // W_j^T W_j = C_j^-1 (update_whitening)
-  bool empty() const { return whiten[1].isZero(); }
-  // False when a covariance is not positive definite (then the prior stays empty).
-  bool update_whitening();
-};
 // Moves the fibre coordinates of every frame to the minimum of sum_j |W_j r_j|^2 (Gauss-Newton),
 // no joint moving: the hinge of a knee or elbow sets the twist of the bone above it.
 void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int frames, const RotationPrior& prior, int iterations);

@@ -500,6 +500,34 @@ TEST(Denoise, IntegratorRefinementLowersThePoseField) {
 // canonical rest's (as Bandai's do) are out of reach of the canonical configuration, whatever the
 // rotations; with the fitted directions the IK reaches them, and the fitted configuration keeps
 // the true angles between siblings.
+// 4 cm of white noise on a walk whose collars sit on spine3 (as CMU's do): the bone vectors' noise
+// is 2 sigma^2 per coordinate, and taking the smoothed share of it off the squared lengths leaves
+// the zero-length collars under half of the centimetres the smoothed joints alone measure; the
+// gain of a wide Gaussian kernel is 1 / (2 sigma sqrt(pi)).
+TEST(Initialise, DebiasedBonesTakeTheNoiseOffTheirLengths) {
+  Motion m = synthetic_walk(150);
+  const int T = m.frames, J = m.joints();
+  const int collars[] = {m.skeleton.index_of("left_collar"), m.skeleton.index_of("right_collar")};
+  for (int c : collars) m.skeleton.offsets[size_t(c)].setZero();
+  const std::vector<Vector3d> clean = m.joint_positions();
+  std::vector<Vector3d> y = clean;
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
+  EXPECT_NEAR(bone_noise_variance(m.skeleton, y, T), 2 * 0.04 * 0.04, 0.15 * 2 * 0.04 * 0.04);
+  EXPECT_LT(bone_noise_variance(m.skeleton, clean, T), 1e-5) << "a clean walk has next to no noise";
+  EXPECT_NEAR(smoothing_noise_gain(4.0), 1 / (2 * 4.0 * std::sqrt(M_PI)), 2e-3);
+  EXPECT_EQ(smoothing_noise_gain(0.0), 1.0);
+  const std::vector<Vector3d> smoothed = masked_gaussian_smooth(y, {}, T, J, 4.0);
+  const double noise = 3 * bone_noise_variance(m.skeleton, y, T) * smoothing_noise_gain(4.0);
+  const std::vector<double> raw = median_bone_lengths(m.skeleton, smoothed, T),
+                            fixed = median_bone_lengths(m.skeleton, smoothed, T, {}, noise);
+  for (int c : collars) {
+    EXPECT_GT(raw[size_t(c)], 0.02);
+    EXPECT_LT(fixed[size_t(c)], 0.5 * raw[size_t(c)]);
+  }
+}
+
 TEST(Initialise, FittedRestDirectionsReachJointsTheCanonicalRestCannot) {
   const Skeleton& canon = canonical_body();
   Skeleton other = canon;
