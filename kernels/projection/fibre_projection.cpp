@@ -225,10 +225,11 @@ void prior_residual(const RotationPrior& p, const Quatd* q, Eigen::VectorXd& r) 
   for (int m = 0; m < JM; ++m) r.segment<3>(3 * m) = p.whiten[size_t(m + 1)] * so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
 }
 
-void move(const Fibre& fb, const std::vector<std::pair<int, int>>& slots, const Eigen::VectorXd& dz, Quatd* q) {
-  std::vector<Vector3d> z(JM, Vector3d::Zero());
+// z: scratch of JM vectors, kept zero between calls.
+void move(const Fibre& fb, const std::vector<std::pair<int, int>>& slots, const Eigen::VectorXd& dz, std::vector<Vector3d>& z, Quatd* q) {
   for (size_t i = 0; i < slots.size(); ++i) z[size_t(slots[i].first)][slots[i].second] = dz[long(i)];
   apply(fb, z, 1.0, q);
+  for (const auto& [m, d] : slots) z[size_t(m)][d] = 0;
 }
 
 }  // namespace
@@ -241,7 +242,8 @@ void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPr
   for (int t = 0; t < T; ++t) {
     Quatd* q = local + size_t(t) * J;
     std::vector<Quatd> trial(q, q + J);
-    Eigen::VectorXd r, r2;
+    std::vector<Vector3d> z(JM, Vector3d::Zero());
+    Eigen::VectorXd r, r2, e = Eigen::VectorXd::Zero(n);
     Eigen::MatrixXd Jac(3 * JM, n);
     prior_residual(prior, q, r);
     double cost = r.squaredNorm(), lambda = 1e-4;
@@ -249,9 +251,9 @@ void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPr
       constexpr double h = 1e-6;
       for (int i = 0; i < n; ++i) {
         std::copy_n(q, J, trial.begin());
-        Eigen::VectorXd e = Eigen::VectorXd::Zero(n);
         e[i] = h;
-        move(fb, slots, e, trial.data());
+        move(fb, slots, e, z, trial.data());
+        e[i] = 0;
         prior_residual(prior, trial.data(), r2);
         Jac.col(i) = (r2 - r) / h;
       }
@@ -259,7 +261,7 @@ void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPr
       H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
       const Eigen::VectorXd dz = -H.ldlt().solve(Jac.transpose() * r);
       std::copy_n(q, J, trial.begin());
-      move(fb, slots, dz, trial.data());
+      move(fb, slots, dz, z, trial.data());
       prior_residual(prior, trial.data(), r2);
       if (r2.squaredNorm() < cost) {
         std::copy(trial.begin(), trial.end(), q);
