@@ -58,6 +58,7 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF + integrator refinement every 40 Stage II iterations",
                                          "NRMF without the rotation prior (the field's fibre projection instead)",
                                          "NRMF with the field's fibre projection after the rotation prior",
+                                         "NRMF without the bone-length noise correction",
                                          "NRMF with the canonical rest directions (not fitted to the clip)",
                                          "NRMF (pose + velocity + acceleration)",
                                          "NRMF, oracle-coverage model (bound)"};
@@ -140,6 +141,9 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     run("NRMF without the rotation prior (the field's fibre projection instead)", nf);
     nf.rotation_prior_iterations = tuned.rotation_prior_iterations;
     run("NRMF with the field's fibre projection after the rotation prior", nf);
+    tto::DenoiseOptions nb = tuned;
+    nb.debias_bones = false;
+    run("NRMF without the bone-length noise correction", nb);
     tto::DenoiseOptions cr = tuned;
     cr.fit_rest = false;
     run("NRMF with the canonical rest directions (not fitted to the clip)", cr);

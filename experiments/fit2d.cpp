@@ -95,8 +95,10 @@ int main(int argc, char** argv) {
                            "NRMF (full) with the canonical rest directions (not fitted)",
                            "NRMF (full), oracle-coverage model (bound)",
                            "2-D alone, known height (--height): NRMF (full)",
-                           "2-D alone, known bones (--bones): NRMF (full)"};
-    constexpr int kRows = 14;
+                           "2-D alone, known bones (--bones): NRMF (full)",
+                           "NRMF (full) without the bone-length noise correction",
+                           "NRMF (full) without the rotation prior (the field's fibre projection instead)"};
+    constexpr int kRows = 16;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -156,6 +158,15 @@ int main(int argc, char** argv) {
         const auto kr = tto::fit2d(model, fields, cam, kp, tto::joints_from_keypoints(body, cam, kp, W), W, known);
         add(rows[12 + k], kr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         add_rotations(rows[12 + k], model, fields, kr.motion, gms[w]);
+      }
+      for (int k = 0; k < 2; ++k) {
+        tto::Fit2dOptions ab;
+        if (k == 0) ab.debias_bones = false;
+        else ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
+        const auto t1 = std::chrono::steady_clock::now();
+        const auto ar = tto::fit2d(model, fields, cam, kp, init, W, ab);
+        add(rows[14 + k], ar.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[14 + k], model, fields, ar.motion, gms[w]);
       }
       if (have_oracle) {
         const auto t1 = std::chrono::steady_clock::now();
