@@ -59,8 +59,9 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   each.lr_bone = 0;
   // The clip's bones, measured as initialise_from_joints measures a window's.
   const std::vector<Vector3d> smoothed = masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma);
-  const double noise = o.debias_bones ? 3 * bone_noise_variance(model.skeleton, y, T, o.visibility) * smoothing_noise_gain(o.init_sigma) : 0.0;
-  if (each.bones.empty()) each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility, noise);
+  if (each.bones.empty())
+    each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility,
+                                     o.debias_bones ? smoothed_bone_noise(model.skeleton, y, T, o.visibility, o.init_sigma) : 0.0);
   if (each.rest_offsets.empty() && o.fit_rest) each.rest_offsets = fit_rest_directions(model.skeleton, smoothed, T, o.visibility).offsets;
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {

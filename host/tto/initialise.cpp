@@ -63,6 +63,10 @@ double smoothing_noise_gain(double sigma) {
   return sum2 / (sum * sum);
 }
 
+double smoothed_bone_noise(const Skeleton& s, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility, double sigma) {
+  return 3 * bone_noise_variance(s, y, T, visibility) * smoothing_noise_gain(sigma);
+}
+
 Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
   Skeleton out = base;
   const int J = base.size();
@@ -161,9 +165,10 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
   // takes off what is left.
   const std::vector<Vector3d> target = masked_gaussian_smooth(y, visibility, T, J, sigma);
   v.base = fit_rest && bones.empty() ? fit_rest_directions(base, target, T, visibility) : base;
-  // The squared bone vector gains the smoothed noise's variance in each of its 3 coordinates.
-  const double noise = debias_bones ? 3 * bone_noise_variance(base, y, T, visibility) * smoothing_noise_gain(sigma) : 0.0;
-  v.bone = bones.empty() ? median_bone_lengths(v.base, target, T, visibility, noise) : bones;
+  if (bones.empty())
+    v.bone = median_bone_lengths(v.base, target, T, visibility, debias_bones ? smoothed_bone_noise(base, y, T, visibility, sigma) : 0.0);
+  else
+    v.bone = bones;
   const Skeleton s = v.skeleton();
   v.root.resize(T);
   v.rot.assign(size_t(T) * J, Quatd::identity());

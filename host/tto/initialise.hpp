@@ -40,6 +40,10 @@ double bone_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>
 // Sum of the squared weights of masked_gaussian_smooth's kernel (normalised): the share of a white
 // noise's variance that survives the smoothing.
 double smoothing_noise_gain(double sigma);
+// What the noise adds to a squared bone vector after masked_gaussian_smooth by sigma (the `noise`
+// of median_bone_lengths): bone_noise_variance times smoothing_noise_gain, in 3 coordinates.
+double smoothed_bone_noise(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames, const std::vector<double>& visibility,
+                           double sigma);
 
 // The rest directions a clip's joints imply (issue 14): a joint with several children (pelvis,
 // spine3) holds them in a rigid configuration that differs between capture skeletons (Bandai's

@@ -5,7 +5,6 @@
 // set, by damped Newton steps on f along the fibre with backtracking. Results are values.
 #pragma once
 
-#include <array>
 #include <vector>
 
 #include "kernels/mlp/evaluator.hpp"
@@ -30,7 +29,6 @@ struct FibreProjectionOptions {
 // Moves the fibre coordinates of every frame to the minimum of sum_j |W_j r_j|^2 (Gauss-Newton),
 // no joint moving: the hinge of a knee or elbow sets the twist of the bone above it.
 void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int frames, const RotationPrior& prior, int iterations);
-
 
 // local: frames x s.size() local rotations (joint 0: the root, not modelled), moved in place;
 // pose: the pose field's evaluator; the skeleton's joints 1..21 are the modelled ones.

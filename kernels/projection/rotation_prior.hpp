@@ -11,9 +11,9 @@
 namespace nrmf {
 
 // A Gaussian over each joint's local rotation, r_j = Log(mean_j^-1 q_j) with covariance C_j,
-// estimated from the training data (host/fields/rotation_prior). The data's twists lie within about 10 deg of the mean (shoulders
-// 25) and the knees' and CMU elbows' within a fraction of a degree: hinges, which is what lets
-// the prior set the twist of the bone above them.
+// estimated from the training data (host/fields/rotation_prior). The data's twists lie within
+// about 10 deg of the mean (shoulders 25) and the knees' and CMU elbows' within a fraction of a
+// degree: hinges, which is what lets the prior set the twist of the bone above them.
 struct RotationPrior {
   std::array<Quatd, kCanonicalJoints> mean{};
   std::array<Eigen::Matrix3d, kCanonicalJoints> covariance{};

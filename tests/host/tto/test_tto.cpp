@@ -519,7 +519,7 @@ TEST(Initialise, DebiasedBonesTakeTheNoiseOffTheirLengths) {
   EXPECT_NEAR(smoothing_noise_gain(4.0), 1 / (2 * 4.0 * std::sqrt(M_PI)), 2e-3);
   EXPECT_EQ(smoothing_noise_gain(0.0), 1.0);
   const std::vector<Vector3d> smoothed = masked_gaussian_smooth(y, {}, T, J, 4.0);
-  const double noise = 3 * bone_noise_variance(m.skeleton, y, T) * smoothing_noise_gain(4.0);
+  const double noise = smoothed_bone_noise(m.skeleton, y, T, {}, 4.0);
   const std::vector<double> raw = median_bone_lengths(m.skeleton, smoothed, T),
                             fixed = median_bone_lengths(m.skeleton, smoothed, T, {}, noise);
   for (int c : collars) {
