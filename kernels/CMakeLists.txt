@@ -32,7 +32,9 @@ add_library(nrmf_kernels STATIC
   mlp/evaluator_dispatch.cpp
   projection/rmf_grad.cpp
   projection/rmf_integrator.cpp
+  projection/fibre.cpp
   projection/fibre_projection.cpp
+  projection/fibre_prior_fit.cpp
   projection/rotation_prior.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp

@@ -43,10 +43,14 @@ struct DenoiseOptions {
   // projection after it lowers f but turns the leaves away (30 -> 54 deg), so it is off.
   int fibre_iterations = 0, fibre_every = 0;
   int fibre_grid = 8;  // FibreProjectionOptions::grid of the projection after the initialisation
-  // The model's rotation prior (Model::rotation_prior) fitted within the fibre after the
-  // initialisation, Gauss-Newton iterations per frame (0: off); part of the pose prior. As an
-  // energy in the stages instead it cost MPJPE for no rotation gain (w 1e-4: +0.08 mm, -0.5 deg).
-  int rotation_prior_iterations = 10;
+  // The model's rotation prior (Model::rotation_prior) fitted within the fibre over the clip after
+  // the initialisation, Levenberg-Marquardt steps (0: off); part of the pose prior. As an energy in
+  // the stages instead it cost MPJPE for no rotation gain (w 1e-4: +0.08 mm, -0.5 deg). Most clips
+  // converge in a few steps, those that start with twists far off in 20-40.
+  int rotation_prior_iterations = 40;
+  // rad/s: FibrePriorFitOptions::smoothing times the fps. On the 24 validation windows (40 steps)
+  // 0, 1, 2, 4 gave 16.1, 14.6, 14.6, 14.5 deg over the joints with a child.
+  double rotation_smoothing = 4;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
   Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)

@@ -25,7 +25,8 @@ struct Fit2dOptions {
   double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05;
   Priors priors;                              // the learned priors in the energy
   int fibre_iterations = 0, fibre_grid = 8;  // the position-preserving projection after the start (DenoiseOptions)
-  int rotation_prior_iterations = 10;         // the rotation prior before it (DenoiseOptions)
+  int rotation_prior_iterations = 40;         // the rotation prior before it (DenoiseOptions)
+  double rotation_smoothing = 4;              // rad/s (DenoiseOptions)
   int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
   double init_sigma = 2.0;
   std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1

@@ -233,8 +233,9 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
   project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, o);
 }
 
-void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations) {
-  if (iterations > 0 && !prior.empty()) fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, iterations);
+void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing) {
+  if (iterations > 0 && !prior.empty())
+    fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing});
 }
 
 }  // namespace nrmf::tto

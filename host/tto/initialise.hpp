@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "host/tto/energies.hpp"
+#include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/field_set.hpp"
 
@@ -60,8 +61,8 @@ Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Eigen::Vect
 // (kernels/projection/fibre_projection.hpp): `iterations` Newton iterations (0: nothing) after a
 // clip-wide search over `grid` angles (0: none).
 void project_unseen_rotations(const FieldSet& fields, Variables& v, int iterations, int grid);
-// The same rotations fitted to the model's rotation prior (fit_fibre_to_prior); nothing when the
-// model carries none or iterations is 0.
-void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations);
+// The same rotations fitted to the model's rotation prior over the clip (fit_fibre_to_prior,
+// smoothing in rad per frame); nothing when the model carries none or iterations is 0.
+void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing);
 
 }  // namespace nrmf::tto

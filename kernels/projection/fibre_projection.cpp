@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "kernels/error.hpp"
+#include "kernels/projection/fibre.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
 namespace nrmf {
@@ -15,62 +15,10 @@ namespace {
 
 constexpr int JM = kModelledJoints;
 
-// The fibre's coordinates, per modelled joint: a turn about one axis when every child that sits
-// away from the joint (a bone longer than kMinBone) lies along it, a free rotation when none does
-// (a leaf, or children all at the joint: CMU's collars sit on spine3), else none. The children
-// turn back by the same rotation, so no joint moves.
-enum class FibreKind { Fixed, Twist, Free };
-constexpr double kMinBone = 0.02;  // m: shorter bones say too little about the joint's rotation
-
-struct Fibre {
-  std::vector<FibreKind> kind;
-  std::vector<std::vector<int>> children;  // canonical indices, all of them (each turns back)
-  std::vector<Vector3d> axis;              // unit twist axis in the joint's frame (Twist only)
-};
-
-Fibre fibre_of(const Skeleton& s) {
-  if (s.size() != JM + 1) throw Error("fibre projection: the skeleton must have the modelled joints plus the root");
-  Fibre fb;
-  for (int j = 1; j < s.size(); ++j) {
-    std::vector<int> ch;
-    Vector3d axis = Vector3d::Zero();
-    bool colinear = true;
-    for (int k = 1; k < s.size(); ++k) {
-      if (s.parents[k] != j) continue;
-      ch.push_back(k);
-      if (s.offsets[k].norm() < kMinBone) continue;
-      const Vector3d u = s.offsets[k].normalized();
-      if (axis.isZero()) axis = u;
-      else colinear = colinear && u.dot(axis) > 0.999;
-    }
-    fb.kind.push_back(!colinear ? FibreKind::Fixed : axis.isZero() ? FibreKind::Free : FibreKind::Twist);
-    fb.children.push_back(ch);
-    fb.axis.push_back(colinear ? axis : Vector3d::Zero());
-  }
-  return fb;
-}
-
 void features(const Quatd* local, int J, const std::vector<int>& frames, std::vector<float>& x) {
   x.resize(frames.size() * JM * 4);
   for (size_t k = 0; k < frames.size(); ++k)
     field_features(FieldKind::Pose, local + size_t(frames[k]) * J + 1, nullptr, nullptr, 1.0, &x[k * JM * 4]);
-}
-
-// Turns joint m + 1 by the body-frame rotation xi (along its fibre), its children turned back.
-void turn(const Fibre& fb, int m, const Vector3d& xi, Quatd* q /* the frame's J rotations */) {
-  const int j = m + 1;
-  q[j] = so3::canonical_hemisphere(so3::plus(q[j], xi));
-  const Quatd back = so3::exp_quat(Vector3d(-xi));
-  for (int c : fb.children[size_t(m)]) q[c] = so3::canonical_hemisphere((back * q[c]).normalized());
-}
-
-// Moves one frame's rotations by the fibre step z (per modelled joint: twist angle in z[m].x() for
-// a Twist joint, a rotation vector for a Free one), scaled by `scale`.
-void apply(const Fibre& fb, const std::vector<Vector3d>& z, double scale, Quatd* q) {
-  for (int m = 0; m < JM; ++m) {
-    if (fb.kind[size_t(m)] == FibreKind::Free) turn(fb, m, scale * z[size_t(m)], q);
-    if (fb.kind[size_t(m)] == FibreKind::Twist) turn(fb, m, scale * z[size_t(m)].x() * fb.axis[size_t(m)], q);
-  }
 }
 
 // One offset per joint for the whole clip (FibreProjectionOptions::grid): candidates for joint m
@@ -96,7 +44,7 @@ void search_offsets(mlp::FieldEvaluator& pose, const Fibre& fb, int J, Quatd* lo
       for (int i = 0; i < S; ++i) {
         Quatd* q = &trial[(size_t(k) * S + i) * J];
         std::copy_n(local + size_t(i) * stride * J, J, q);
-        if (k > 0) apply(fb, cand[size_t(k - 1)], 1.0, q);
+        if (k > 0) move_in_fibre(fb, cand[size_t(k - 1)], 1.0, q);
       }
     std::vector<int> all(size_t(K) * S);
     for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
@@ -111,7 +59,7 @@ void search_offsets(mlp::FieldEvaluator& pose, const Fibre& fb, int J, Quatd* lo
       if (k == 0 || sum < best_sum) best = k, best_sum = sum;
     }
     if (best > 0)
-      for (int t = 0; t < T; ++t) apply(fb, cand[size_t(best - 1)], 1.0, local + size_t(t) * J);
+      for (int t = 0; t < T; ++t) move_in_fibre(fb, cand[size_t(best - 1)], 1.0, local + size_t(t) * J);
   }
 }
 
@@ -184,7 +132,7 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
       for (size_t i = 0; i < pending.size(); ++i) {
         const int t = active[size_t(pending[i])];
         std::copy_n(local + size_t(t) * J, J, &saved[i * J]);
-        apply(fb, steps[size_t(pending[i])], scale, local + size_t(t) * J);
+        move_in_fibre(fb, steps[size_t(pending[i])], scale, local + size_t(t) * J);
         frames.push_back(t);
       }
       features(local, J, frames, x);
@@ -206,71 +154,6 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
     active.swap(next);
   }
   return res;
-}
-
-namespace {
-
-// The fibre's coordinates of one frame as a flat vector: one angle per Twist joint, three per Free one.
-std::vector<std::pair<int, int>> fibre_slots(const Fibre& fb) {
-  std::vector<std::pair<int, int>> slots;  // (modelled joint, dimension)
-  for (int m = 0; m < JM; ++m) {
-    const int dims = fb.kind[size_t(m)] == FibreKind::Twist ? 1 : fb.kind[size_t(m)] == FibreKind::Free ? 3 : 0;
-    for (int d = 0; d < dims; ++d) slots.emplace_back(m, d);
-  }
-  return slots;
-}
-
-void prior_residual(const RotationPrior& p, const Quatd* q, Eigen::VectorXd& r) {
-  r.resize(3 * JM);
-  for (int m = 0; m < JM; ++m) r.segment<3>(3 * m) = p.whiten[size_t(m + 1)] * so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
-}
-
-// z: scratch of JM vectors, kept zero between calls.
-void move(const Fibre& fb, const std::vector<std::pair<int, int>>& slots, const Eigen::VectorXd& dz, std::vector<Vector3d>& z, Quatd* q) {
-  for (size_t i = 0; i < slots.size(); ++i) z[size_t(slots[i].first)][slots[i].second] = dz[long(i)];
-  apply(fb, z, 1.0, q);
-  for (const auto& [m, d] : slots) z[size_t(m)][d] = 0;
-}
-
-}  // namespace
-
-void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPrior& prior, int iterations) {
-  const Fibre fb = fibre_of(s);
-  const auto slots = fibre_slots(fb);
-  const int J = s.size(), n = int(slots.size());
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int t = 0; t < T; ++t) {
-    Quatd* q = local + size_t(t) * J;
-    std::vector<Quatd> trial(q, q + J);
-    std::vector<Vector3d> z(JM, Vector3d::Zero());
-    Eigen::VectorXd r, r2, e = Eigen::VectorXd::Zero(n);
-    Eigen::MatrixXd Jac(3 * JM, n);
-    prior_residual(prior, q, r);
-    double cost = r.squaredNorm(), lambda = 1e-4;
-    for (int it = 0; it < iterations; ++it) {
-      constexpr double h = 1e-6;
-      for (int i = 0; i < n; ++i) {
-        std::copy_n(q, J, trial.begin());
-        e[i] = h;
-        move(fb, slots, e, z, trial.data());
-        e[i] = 0;
-        prior_residual(prior, trial.data(), r2);
-        Jac.col(i) = (r2 - r) / h;
-      }
-      Eigen::MatrixXd H = Jac.transpose() * Jac;
-      H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
-      const Eigen::VectorXd dz = -H.ldlt().solve(Jac.transpose() * r);
-      std::copy_n(q, J, trial.begin());
-      move(fb, slots, dz, z, trial.data());
-      prior_residual(prior, trial.data(), r2);
-      if (r2.squaredNorm() < cost) {
-        std::copy(trial.begin(), trial.end(), q);
-        r = r2, cost = r2.squaredNorm(), lambda = std::max(1e-8, lambda * 0.3);
-      } else {
-        lambda *= 10;
-      }
-    }
-  }
 }
 
 }  // namespace nrmf

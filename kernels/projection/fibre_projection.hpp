@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "kernels/mlp/evaluator.hpp"
-#include "kernels/projection/rotation_prior.hpp"
 #include "kernels/skeleton/skeleton.hpp"
 
 namespace nrmf {
@@ -25,10 +24,6 @@ struct FibreProjectionOptions {
   // often far off (a whole quarter turn), beyond where the field's gradient leads back. 0: off.
   int grid = 0;
 };
-
-// Moves the fibre coordinates of every frame to the minimum of sum_j |W_j r_j|^2 (Gauss-Newton),
-// no joint moving: the hinge of a knee or elbow sets the twist of the bone above it.
-void fit_fibre_to_prior(const Skeleton& s, Quatd* local, int frames, const RotationPrior& prior, int iterations);
 
 // local: frames x s.size() local rotations (joint 0: the root, not modelled), moved in place;
 // pose: the pose field's evaluator; the skeleton's joints 1..21 are the modelled ones.

@@ -1,6 +1,6 @@
 // The rotation prior of the rotations positions cannot see (a Gaussian per joint's local
-// rotation, issue 14 item 6): its parameters and whitening. The fibre projection fits it
-// (fibre_projection.hpp); host/fields/rotation_prior estimates it and keeps it in the model file.
+// rotation, issue 14 item 6): its parameters and whitening. The fibre prior fit uses it
+// (fibre_prior_fit.hpp); host/fields/rotation_prior estimates it and keeps it in the model file.
 #pragma once
 
 #include <Eigen/Core>

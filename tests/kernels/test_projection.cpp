@@ -5,6 +5,9 @@
 
 #include <random>
 
+#include "kernels/error.hpp"
+#include "kernels/projection/fibre.hpp"
+#include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
@@ -281,7 +284,7 @@ TEST(FibreProjection, RotationPriorSetsTheTwistAboveAHinge) {
     f[knee] = so3::exp_quat(Vector3d(-0.7 * u)) * f[knee];
   }
   const auto q0 = q;
-  fit_fibre_to_prior(body, q.data(), T, p, 20);
+  fit_fibre_to_prior(body, q.data(), T, p, FibrePriorFitOptions{20, 0.0});
   EXPECT_LT(max_joint_move(body, q0, q, T), 1e-9);
   for (int t = 0; t < T; ++t) {
     const Quatd* f = &q[size_t(t) * J];
@@ -315,11 +318,89 @@ TEST(FibreProjection, ChildrenAtTheJointLeaveItsTwistFree) {
   };
   const std::vector<Quatd> rest(size_t(J), Quatd::identity());
   std::vector<Quatd> q = rest;
-  fit_fibre_to_prior(cmu_like, q.data(), 1, p, 20);
+  fit_fibre_to_prior(cmu_like, q.data(), 1, p, FibrePriorFitOptions{20, 0.0});
   EXPECT_LT(max_joint_move(cmu_like, rest, q, 1), 1e-9);
   EXPECT_NEAR(so3::twist_angle(global_spine3(cmu_like, q), u), 0.4, 0.01);
   std::vector<Quatd> c = rest;
-  fit_fibre_to_prior(canonical_body(), c.data(), 1, p, 20);
+  fit_fibre_to_prior(canonical_body(), c.data(), 1, p, FibrePriorFitOptions{20, 0.0});
   EXPECT_LT(max_joint_move(canonical_body(), rest, c, 1), 1e-9);
   EXPECT_LT(so3::geodesic_distance(global_spine3(canonical_body(), c), Quatd::identity()), 1e-9);
+}
+
+// The prior fit's Jacobian in the fibre's coordinates, against central differences of the
+// residual along move_in_fibre, at random poses and a random prior (so every joint's term, every
+// child's counter-turn and both frames of each smoothness term matter), on a CMU-like skeleton
+// (free spine3) and the canonical one.
+TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  auto random_rotation = [&](double s) { return so3::exp_quat(Vector3d(s * n01(rng), s * n01(rng), s * n01(rng))); };
+  Skeleton cmu_like = canonical_body();
+  for (const char* c : {"left_collar", "right_collar"}) cmu_like.offsets[size_t(cmu_like.index_of(c))].setZero();
+  for (const Skeleton& s : {canonical_body(), cmu_like}) {
+    RotationPrior p;
+    for (int j = 0; j < kCanonicalJoints; ++j) {
+      p.mean[size_t(j)] = random_rotation(0.5);
+      Eigen::Matrix3d L = Eigen::Matrix3d::Random();
+      p.covariance[size_t(j)] = 0.05 * (L * L.transpose() + 0.1 * Eigen::Matrix3d::Identity());
+    }
+    ASSERT_TRUE(p.update_whitening());
+    const int J = s.size(), T = 3;
+    std::vector<Quatd> q(size_t(T) * J);
+    for (auto& x : q) x = random_rotation(0.8);
+    const Fibre fb = fibre_of(s);
+    const long n = long(fb.slots.size());
+    const FibrePriorModel m = fibre_prior_model(s, q.data(), T, p, 0.1);
+    ASSERT_GT(n, 0);
+    ASSERT_EQ(m.J_r_z.cols(), n * T);
+    ASSERT_EQ(m.r.size(), 3 * kModelledJoints * (2 * T - 1));
+    ASSERT_EQ(m.J_r_z.rows(), m.r.size());
+    constexpr double h = 1e-6;
+    for (long i = 0; i < m.J_r_z.cols(); ++i) {
+      Eigen::VectorXd dz = Eigen::VectorXd::Zero(n);
+      dz[i % n] = h;
+      std::vector<Quatd> a = q, b = q;
+      move_in_fibre(fb, dz, &a[size_t(i / n) * J]);
+      move_in_fibre(fb, Eigen::VectorXd(-dz), &b[size_t(i / n) * J]);
+      const Eigen::VectorXd fd = (fibre_prior_model(s, a.data(), T, p, 0.1).r - fibre_prior_model(s, b.data(), T, p, 0.1).r) / (2 * h);
+      EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i;
+    }
+    EXPECT_THROW(move_in_fibre(fb, Eigen::VectorXd::Zero(n + 1), q.data()), Error);
+  }
+}
+
+// Where the arm is straight the elbow's hinge no longer says how the upper arm is twisted: fitted
+// alone, that frame's shoulder twist falls to its prior's mean, while with the smoothness term the
+// bent frames beside it carry theirs (the truth's 0.7 rad) across. The fit ends at a stationary
+// point of its model (J^T r = 0) and moves no joint.
+TEST(FibreProjection, SmoothedPriorFitCarriesTwistsAcrossFrames) {
+  const Skeleton body = canonical_body();
+  const int J = body.size(), T = 5, shoulder = body.index_of("left_shoulder"), elbow = body.index_of("left_elbow");
+  const Vector3d u = body.offsets[size_t(elbow)].normalized();
+  const Vector3d h = u.cross(Vector3d(0, 0, 1)).normalized();  // the elbow's hinge, normal to the arm
+  ASSERT_NEAR(u.dot(body.offsets[size_t(body.index_of("left_wrist"))].normalized()), 1.0, 1e-9);
+  RotationPrior p = loose_prior(0.3);
+  p.covariance[size_t(shoulder)] = 4 * Eigen::Matrix3d::Identity();
+  p.covariance[size_t(elbow)] = h * h.transpose() + 1e-5 * (Eigen::Matrix3d::Identity() - h * h.transpose());
+  ASSERT_TRUE(p.update_whitening());
+  // The truth twists the shoulder by 0.7 and bends the elbow (frame 2: straight); the start moves
+  // the twist into the elbow, which the positions cannot tell apart.
+  std::vector<Quatd> q(size_t(T) * J, Quatd::identity());
+  for (int t = 0; t < T; ++t)
+    q[size_t(t) * J + elbow] = so3::exp_quat(Vector3d(0.7 * u)) * so3::exp_quat(Vector3d((t == 2 ? 0.0 : 0.8) * h));
+  auto shoulder_twist = [&](const std::vector<Quatd>& x, int t) { return so3::twist_angle(x[size_t(t) * J + shoulder], u); };
+  std::vector<Quatd> alone = q, smooth = q;
+  const auto r0 = fit_fibre_to_prior(body, alone.data(), T, p, FibrePriorFitOptions{30, 0.0});
+  const auto r1 = fit_fibre_to_prior(body, smooth.data(), T, p, FibrePriorFitOptions{30, 0.05});
+  EXPECT_LT(r0.final_cost, r0.initial_cost);
+  EXPECT_LT(r1.final_cost, r1.initial_cost);
+  for (int t : {0, 1, 3, 4}) {
+    EXPECT_NEAR(shoulder_twist(alone, t), 0.7, 0.03) << "frame " << t;
+    EXPECT_NEAR(shoulder_twist(smooth, t), 0.7, 0.05) << "frame " << t;
+  }
+  EXPECT_NEAR(shoulder_twist(alone, 2), 0.0, 0.03);
+  EXPECT_NEAR(shoulder_twist(smooth, 2), 0.7, 0.1);
+  EXPECT_LT(max_joint_move(body, q, smooth, T), 1e-9);
+  const FibrePriorModel m = fibre_prior_model(body, smooth.data(), T, p, 0.05);
+  EXPECT_LT((m.J_r_z.transpose() * m.r).norm(), 1e-6 * (1 + m.r.norm()));
 }

@@ -1,0 +1,202 @@
+// The clip-wide prior fit of fibre_prior_fit.hpp: Levenberg-Marquardt with the closed-form
+// Jacobian, its normal equations block-tridiagonal in time and solved by block elimination.
+#include "kernels/projection/fibre_prior_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <vector>
+
+#include "kernels/projection/fibre.hpp"
+
+namespace nrmf {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+namespace {
+
+constexpr int JM = kModelledJoints;
+
+// J_delta_z (3 JM x slots): the right turn delta_j of every modelled joint per unit of each fibre
+// coordinate. Joint m turns by v, each child c by Exp(-v) on the left, which is q_c Exp(-R_c^T v).
+MatrixXd turns_per_coordinate(const Fibre& fb, const Quatd* q) {
+  MatrixXd D = MatrixXd::Zero(3 * JM, long(fb.slots.size()));
+  for (size_t i = 0; i < fb.slots.size(); ++i) {
+    const int m = fb.slots[i].first;
+    const Vector3d v = fb.direction(i);
+    D.col(long(i)).segment<3>(3 * m) = v;
+    for (int c : fb.children[size_t(m)]) D.col(long(i)).segment<3>(3 * (c - 1)) = -so3::act(q[c].conjugate(), v);
+  }
+  return D;
+}
+
+// r_j = W_j Log(mean_j^-1 q_j); q_j Exp(d) moves it by W_j Jr^-1(Log(mean_j^-1 q_j)) d.
+void prior_term(const RotationPrior& p, const Quatd* q, VectorXd& r, MatrixXd* J_r_delta) {
+  r.resize(3 * JM);
+  if (J_r_delta) J_r_delta->setZero(3 * JM, 3 * JM);
+  for (int m = 0; m < JM; ++m) {
+    const Vector3d e = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+    r.segment<3>(3 * m) = p.whiten[size_t(m + 1)] * e;
+    if (J_r_delta) J_r_delta->block<3, 3>(3 * m, 3 * m) = p.whiten[size_t(m + 1)] * so3::right_jacobian_inverse(e);
+  }
+}
+
+// s_j = Log(q_aj^-1 q_bj) / sigma for consecutive frames a, b. Turning q_b by d on the right moves
+// it by Jr^-1(e) d / sigma; turning q_a moves it by -Jl^-1(e) d / sigma = -Jr^-1(-e) d / sigma.
+void smoothness_term(const Quatd* qa, const Quatd* qb, double sigma, VectorXd& s, MatrixXd* J_s_da, MatrixXd* J_s_db) {
+  s.resize(3 * JM);
+  if (J_s_da) J_s_da->setZero(3 * JM, 3 * JM), J_s_db->setZero(3 * JM, 3 * JM);
+  for (int m = 0; m < JM; ++m) {
+    const Vector3d e = so3::minus(qb[m + 1], qa[m + 1]);
+    s.segment<3>(3 * m) = e / sigma;
+    if (!J_s_da) continue;
+    J_s_da->block<3, 3>(3 * m, 3 * m) = -so3::right_jacobian_inverse(Vector3d(-e)) / sigma;
+    J_s_db->block<3, 3>(3 * m, 3 * m) = so3::right_jacobian_inverse(e) / sigma;
+  }
+}
+
+double cost_of(const RotationPrior& p, const Quatd* local, int J, int T, double sigma) {
+  double c = 0;
+  VectorXd r;
+#pragma omp parallel for reduction(+ : c) private(r) schedule(static)
+  for (int t = 0; t < T; ++t) {
+    prior_term(p, local + size_t(t) * J, r, nullptr);
+    c += r.squaredNorm();
+    if (sigma > 0 && t + 1 < T) {
+      smoothness_term(local + size_t(t) * J, local + size_t(t + 1) * J, sigma, r, nullptr, nullptr);
+      c += r.squaredNorm();
+    }
+  }
+  return c;
+}
+
+// The Gauss-Newton system H x = g: diagonal blocks per frame, upper blocks between frames.
+struct NormalEquations {
+  std::vector<MatrixXd> diag, upper;
+  std::vector<VectorXd> g;
+};
+
+NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const Quatd* local, int J, int T, double sigma) {
+  const long n = long(fb.slots.size());
+  NormalEquations ne;
+  ne.diag.assign(size_t(T), MatrixXd::Zero(n, n));
+  ne.upper.assign(size_t(std::max(T - 1, 0)), MatrixXd::Zero(n, n));
+  ne.g.assign(size_t(T), VectorXd::Zero(n));
+  std::vector<MatrixXd> D(static_cast<size_t>(T));
+#pragma omp parallel for schedule(static)
+  for (int t = 0; t < T; ++t) {
+    D[size_t(t)] = turns_per_coordinate(fb, local + size_t(t) * J);
+    VectorXd r;
+    MatrixXd J_r_delta;
+    prior_term(p, local + size_t(t) * J, r, &J_r_delta);
+    const MatrixXd Jt = J_r_delta * D[size_t(t)];
+    ne.diag[size_t(t)].noalias() += Jt.transpose() * Jt;
+    ne.g[size_t(t)].noalias() += Jt.transpose() * r;
+  }
+  if (sigma <= 0) return ne;
+  // Edges (t, t + 1) of one parity touch disjoint frames, so each pass is race-free.
+  for (int parity = 0; parity < 2; ++parity) {
+#pragma omp parallel for schedule(static)
+    for (int t = parity; t < T - 1; t += 2) {
+      VectorXd s;
+      MatrixXd J_s_da, J_s_db;
+      smoothness_term(local + size_t(t) * J, local + size_t(t + 1) * J, sigma, s, &J_s_da, &J_s_db);
+      const MatrixXd Ja = J_s_da * D[size_t(t)], Jb = J_s_db * D[size_t(t + 1)];
+      ne.diag[size_t(t)].noalias() += Ja.transpose() * Ja;
+      ne.diag[size_t(t + 1)].noalias() += Jb.transpose() * Jb;
+      ne.upper[size_t(t)].noalias() += Ja.transpose() * Jb;
+      ne.g[size_t(t)].noalias() += Ja.transpose() * s;
+      ne.g[size_t(t + 1)].noalias() += Jb.transpose() * s;
+    }
+  }
+  return ne;
+}
+
+// Solves (H + lambda diag(1 + H_ii)) x = g by block elimination forward in time and substitution
+// back; false when a block is not positive definite.
+bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd>& x) {
+  const size_t T = ne.diag.size();
+  std::vector<Eigen::LDLT<MatrixXd>> S(T);
+  std::vector<VectorXd> y(T);
+  for (size_t t = 0; t < T; ++t) {
+    MatrixXd St = ne.diag[t];
+    St.diagonal().array() += lambda * (1.0 + ne.diag[t].diagonal().array());
+    y[t] = ne.g[t];
+    if (t > 0) {
+      const MatrixXd& U = ne.upper[t - 1];
+      St.noalias() -= U.transpose() * S[t - 1].solve(U);
+      y[t].noalias() -= U.transpose() * S[t - 1].solve(y[t - 1]);
+    }
+    S[t].compute(St);
+    if (S[t].info() != Eigen::Success || !S[t].isPositive()) return false;
+  }
+  x.assign(T, VectorXd());
+  for (size_t k = T; k-- > 0;) x[k] = S[k].solve(k + 1 < T ? VectorXd(y[k] - ne.upper[k] * x[k + 1]) : y[k]);
+  return true;
+}
+
+}  // namespace
+
+FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPrior& prior,
+                                       const FibrePriorFitOptions& o) {
+  FibrePriorFitResult res;
+  const Fibre fb = fibre_of(s);
+  const int J = s.size();
+  res.initial_cost = res.final_cost = cost_of(prior, local, J, T, o.smoothing);
+  if (fb.slots.empty() || T <= 0) return res;
+  std::vector<Quatd> trial(local, local + size_t(T) * J);
+  std::vector<VectorXd> x;
+  double lambda = 1e-4;
+  bool fresh = false;  // ne is at the current rotations (a rejected step keeps it)
+  NormalEquations ne;
+  for (int it = 0; it < o.iterations && lambda < 1e12; ++it) {
+    if (!fresh) ne = normal_equations(fb, prior, local, J, T, o.smoothing), fresh = true;
+    if (!solve_damped(ne, lambda, x)) {
+      lambda *= 10;
+      continue;
+    }
+#pragma omp parallel for schedule(static)
+    for (int t = 0; t < T; ++t) {
+      std::copy_n(local + size_t(t) * J, J, &trial[size_t(t) * J]);
+      move_in_fibre(fb, VectorXd(-x[size_t(t)]), &trial[size_t(t) * J]);
+    }
+    const double c = cost_of(prior, trial.data(), J, T, o.smoothing);
+    if (c < res.final_cost) {
+      std::copy(trial.begin(), trial.end(), local);
+      const bool converged = res.final_cost - c < 1e-8 * res.final_cost;
+      res.final_cost = c, lambda = std::max(1e-8, lambda * 0.3), fresh = false, ++res.accepted_steps;
+      if (converged) break;
+    } else {
+      lambda *= 10;
+    }
+  }
+  return res;
+}
+
+FibrePriorModel fibre_prior_model(const Skeleton& s, const Quatd* local, int T, const RotationPrior& prior, double smoothing) {
+  const Fibre fb = fibre_of(s);
+  const int J = s.size();
+  const long n = long(fb.slots.size()), R = 3 * JM;
+  const int edges = smoothing > 0 ? std::max(T - 1, 0) : 0;
+  FibrePriorModel m;
+  m.r.resize(R * (T + edges));
+  m.J_r_z = MatrixXd::Zero(m.r.size(), n * T);
+  VectorXd r;
+  MatrixXd Ja, Jb;
+  for (int t = 0; t < T; ++t) {
+    prior_term(prior, local + size_t(t) * J, r, &Ja);
+    m.r.segment(R * t, R) = r;
+    m.J_r_z.block(R * t, n * t, R, n) = Ja * turns_per_coordinate(fb, local + size_t(t) * J);
+  }
+  for (int t = 0; t < edges; ++t) {
+    smoothness_term(local + size_t(t) * J, local + size_t(t + 1) * J, smoothing, r, &Ja, &Jb);
+    m.r.segment(R * (T + t), R) = r;
+    m.J_r_z.block(R * (T + t), n * t, R, n) = Ja * turns_per_coordinate(fb, local + size_t(t) * J);
+    m.J_r_z.block(R * (T + t), n * (t + 1), R, n) = Jb * turns_per_coordinate(fb, local + size_t(t + 1) * J);
+  }
+  return m;
+}
+
+}  // namespace nrmf

@@ -1,0 +1,41 @@
+// The rotations positions cannot see, set by the model's rotation prior (issue 14 item 6): the
+// fibre coordinates of a whole clip (fibre.hpp) move to the minimum of the prior's whitened
+// residuals plus a smoothness term on each joint's local rotation between frames, no joint moving.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "kernels/projection/rotation_prior.hpp"
+#include "kernels/skeleton/skeleton.hpp"
+
+namespace nrmf {
+
+struct FibrePriorFitOptions {
+  int iterations = 10;  // Levenberg-Marquardt steps over the clip
+  // rad per frame: the spread of a local rotation's change from one frame to the next. Where
+  // positions leave a twist ambiguous (a straight arm), the frames beside it set it. 0: every
+  // frame is fitted alone.
+  double smoothing = 0;
+};
+
+// Ceres-style summary: the cost sum |r|^2 before and after, and the steps that lowered it.
+struct FibrePriorFitResult {
+  double initial_cost = 0, final_cost = 0;
+  int accepted_steps = 0;
+};
+
+// local: frames x s.size() local rotations (joint 0: the root, not modelled), moved in place.
+FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int frames, const RotationPrior& prior,
+                                       const FibrePriorFitOptions& o);
+
+// The least-squares model that the fit solves, dense (for tests and small clips): the residual r
+// (per frame the prior's 3 per modelled joint, then per pair of frames the smoothness term's) and
+// J_r_z, its Jacobian in the frames' fibre coordinates (Fibre::slots, frame after frame).
+struct FibrePriorModel {
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J_r_z;
+};
+FibrePriorModel fibre_prior_model(const Skeleton& s, const Quatd* local, int frames, const RotationPrior& prior,
+                                  double smoothing);
+
+}  // namespace nrmf
