@@ -1,7 +1,10 @@
 // Writes the rotation prior (host/fields/rotation_prior.hpp) of the data's training split into a
-// model file trained before `nrmf train` made one, its networks unchanged; provenance records it.
-// Usage: build/add_rotation_prior MODEL.h5 [DATA]   (the shipped model: models/nrmf.h5)
+// model file trained before `nrmf train` made one, or made its prior the older way, its networks
+// unchanged; provenance records it. --oracle-coverage: the validation states too, as
+// `nrmf train --oracle-coverage` (experiments/oracle_model.sh).
+// Usage: build/add_rotation_prior MODEL.h5 [DATA] [--oracle-coverage]   (the shipped model: models/nrmf.h5)
 #include <cstdio>
+#include <string>
 
 #include "experiments/experiment_support.hpp"
 #include "host/fields/model.hpp"
@@ -10,18 +13,23 @@
 using namespace nrmf;
 
 int main(int argc, char** argv) {
+  const bool oracle = argc > 1 && std::string(argv[argc - 1]) == "--oracle-coverage";
+  if (oracle) --argc;
   if (argc < 2) {
-    std::fprintf(stderr, "usage: add_rotation_prior MODEL.h5 [DATA]\n");
+    std::fprintf(stderr, "usage: add_rotation_prior MODEL.h5 [DATA] [--oracle-coverage]\n");
     return 2;
   }
   try {
     const std::string data = experiments::data_dir_arg(argc, argv, 2);
     Model m = load_model(argv[1]);
-    const StateSet states = collect_states(import_trials({data}), false);
+    const auto trials = import_trials({data});
+    StateSet states = collect_states(trials, false);
+    if (oracle) append_states(states, collect_states(trials, true));
     m.rotation_prior = estimate_rotation_prior(states);
-    m.provenance["rotation_prior"] = {{"command", std::string("build/add_rotation_prior ") + argv[1]},
+    m.provenance["rotation_prior"] = {{"command", std::string("build/add_rotation_prior ") + argv[1] + (oracle ? " --oracle-coverage" : "")},
                                       {"training_states", states.rows},
-                                      {"floor_deg", kRotationPriorFloor * 180 / M_PI}};
+                                      {"floor_deg", kRotationPriorFloor * 180 / M_PI},
+                                      {"correlation", kRotationPriorCorrelation}};
     save_model(m, argv[1]);
     std::printf("%s: rotation prior from %ld training states\n", argv[1], states.rows);
     return 0;

@@ -20,7 +20,7 @@ Quatd state_rotation(const StateSet& s, long row, int m) {
 
 }  // namespace
 
-RotationPrior estimate_rotation_prior(const StateSet& s, double floor_rad) {
+RotationPrior estimate_rotation_prior(const StateSet& s, double correlation, double floor_rad) {
   if (s.rows == 0) throw Error("rotation prior: the data holds no training states");
   RotationPrior p;
   for (int m = 0; m < JM; ++m) {
@@ -40,6 +40,20 @@ RotationPrior estimate_rotation_prior(const StateSet& s, double floor_rad) {
     p.mean[size_t(m + 1)] = mean;
     p.covariance[size_t(m + 1)] = C / double(s.rows) + floor_rad * floor_rad * Eigen::Matrix3d::Identity();
   }
+  if (correlation > 0) {
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * JM, 3 * JM);
+    Eigen::VectorXd e(3 * JM);
+    for (long r = 0; r < s.rows; ++r) {
+      for (int m = 0; m < JM; ++m) e.segment<3>(3 * m) = so3::minus(state_rotation(s, r, m), p.mean[size_t(m + 1)]);
+      C.selfadjointView<Eigen::Lower>().rankUpdate(e);
+    }
+    C = C.selfadjointView<Eigen::Lower>();
+    C /= double(s.rows);
+    for (int a = 0; a < JM; ++a)
+      for (int b = 0; b < JM; ++b)
+        if (a != b) C.block<3, 3>(3 * a, 3 * b) *= correlation;
+    p.joint_covariance = C + floor_rad * floor_rad * Eigen::MatrixXd::Identity(3 * JM, 3 * JM);
+  }
   if (!p.update_whitening()) throw Error("rotation prior: a covariance is not positive definite");
   return p;
 }
@@ -55,6 +69,10 @@ void write_rotation_prior(h5::File& h, const RotationPrior& p) {
   h.create_group("/rotation_prior");
   h.write("/rotation_prior/mean", mean, {JM, 4});
   h.write("/rotation_prior/covariance", cov, {JM, 3, 3});
+  if (p.joint_covariance.size() > 0) {
+    const Eigen::MatrixXd& C = p.joint_covariance;
+    h.write("/rotation_prior/joint_covariance", std::vector<double>(C.data(), C.data() + C.size()), {3 * JM, 3 * JM});
+  }
 }
 
 RotationPrior read_rotation_prior(const h5::File& h, const std::string& what) {
@@ -74,6 +92,13 @@ RotationPrior read_rotation_prior(const h5::File& h, const std::string& what) {
       for (int b = 0; b < 3; ++b) p.covariance[size_t(m + 1)](a, b) = cov[size_t(m) * 9 + size_t(a) * 3 + size_t(b)];
     if (!p.covariance[size_t(m + 1)].isApprox(p.covariance[size_t(m + 1)].transpose()))
       throw Error(what + ": /rotation_prior/covariance is not symmetric");
+  }
+  if (h.exists("/rotation_prior/joint_covariance")) {
+    const auto jc = h.read_doubles("/rotation_prior/joint_covariance", &shape);
+    if (shape != std::vector<long>{3 * JM, 3 * JM}) throw Error(what + ": /rotation_prior/joint_covariance must be 63 x 63");
+    p.joint_covariance = Eigen::Map<const Eigen::MatrixXd>(jc.data(), 3 * JM, 3 * JM);
+    if (!p.joint_covariance.isApprox(p.joint_covariance.transpose()))
+      throw Error(what + ": /rotation_prior/joint_covariance is not symmetric");
   }
   if (!p.update_whitening()) throw Error(what + ": /rotation_prior/covariance is not positive definite");
   return p;

@@ -32,15 +32,21 @@ MatrixXd turns_per_coordinate(const Fibre& fb, const Quatd* q) {
   return D;
 }
 
-// r_j = W_j Log(mean_j^-1 q_j); q_j Exp(d) moves it by W_j Jr^-1(Log(mean_j^-1 q_j)) d.
+// r_j = W_j e_j, e_j = Log(mean_j^-1 q_j); q_j Exp(d) moves e_j by Jr^-1(e_j) d. With a joint
+// covariance r = W e over the stacked e instead.
 void prior_term(const RotationPrior& p, const Quatd* q, VectorXd& r, MatrixXd* J_r_delta) {
+  VectorXd e(3 * JM);
   r.resize(3 * JM);
   if (J_r_delta) J_r_delta->setZero(3 * JM, 3 * JM);
   for (int m = 0; m < JM; ++m) {
-    const Vector3d e = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
-    r.segment<3>(3 * m) = p.whiten[size_t(m + 1)] * e;
-    if (J_r_delta) J_r_delta->block<3, 3>(3 * m, 3 * m) = p.whiten[size_t(m + 1)] * so3::right_jacobian_inverse(e);
+    e.segment<3>(3 * m) = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+    const Matrix3d W = p.joint() ? Matrix3d::Identity() : p.whiten[size_t(m + 1)];
+    r.segment<3>(3 * m) = W * e.segment<3>(3 * m);
+    if (J_r_delta) J_r_delta->block<3, 3>(3 * m, 3 * m) = W * so3::right_jacobian_inverse(Vector3d(e.segment<3>(3 * m)));
   }
+  if (!p.joint()) return;
+  r = p.joint_whiten.triangularView<Eigen::Lower>() * e;
+  if (J_r_delta) *J_r_delta = p.joint_whiten.triangularView<Eigen::Lower>() * *J_r_delta;
 }
 
 // s_j = Log(q_aj^-1 q_bj) / sigma for consecutive frames a, b. Turning q_b by d on the right moves

@@ -1,4 +1,5 @@
-// RotationPrior's whitening (rotation_prior.hpp): W_j = L_j^-1 for C_j = L_j L_j^T.
+// RotationPrior's whitening (rotation_prior.hpp): W_j = L_j^-1 for C_j = L_j L_j^T, and the same
+// for the joint covariance.
 #include "kernels/projection/rotation_prior.hpp"
 
 #include <Eigen/Cholesky>
@@ -13,7 +14,16 @@ bool RotationPrior::update_whitening() {
     // C = L L^T, so C^-1 = L^-T L^-1 and W = L^-1.
     w[size_t(j)] = c.matrixL().solve(Eigen::Matrix3d::Identity());
   }
+  Eigen::MatrixXd wj;
+  if (joint_covariance.size() > 0) {
+    const long n = 3 * (kCanonicalJoints - 1);
+    if (joint_covariance.rows() != n || joint_covariance.cols() != n || !joint_covariance.allFinite()) return false;
+    Eigen::LLT<Eigen::MatrixXd> c(joint_covariance);
+    if (c.info() != Eigen::Success) return false;
+    wj = c.matrixL().solve(Eigen::MatrixXd::Identity(n, n));
+  }
   whiten = w;
+  joint_whiten = wj;
   return true;
 }
 

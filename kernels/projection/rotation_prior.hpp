@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 
+
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf {
@@ -18,7 +19,13 @@ struct RotationPrior {
   std::array<Quatd, kCanonicalJoints> mean{};
   std::array<Eigen::Matrix3d, kCanonicalJoints> covariance{};
   std::array<Eigen::Matrix3d, kCanonicalJoints> whiten{};  // W_j^T W_j = C_j^-1 (update_whitening)
+  // Optional: the covariance of all 21 joints' r_j stacked (63 x 63, its 3 x 3 diagonal blocks the
+  // per-joint ones), so that the rotations positions see inform those they do not (how an arm's
+  // twist goes with its swing). Empty: the joints are independent.
+  Eigen::MatrixXd joint_covariance;
+  Eigen::MatrixXd joint_whiten;  // W^T W = joint_covariance^-1, lower triangular
   bool empty() const { return whiten[1].isZero(); }
+  bool joint() const { return joint_whiten.size() > 0; }
   // False when a covariance is not positive definite (then the prior stays empty).
   bool update_whitening();
 };

@@ -337,12 +337,17 @@ TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
   auto random_rotation = [&](double s) { return so3::exp_quat(Vector3d(s * n01(rng), s * n01(rng), s * n01(rng))); };
   Skeleton cmu_like = canonical_body();
   for (const char* c : {"left_collar", "right_collar"}) cmu_like.offsets[size_t(cmu_like.index_of(c))].setZero();
+  for (const bool joint : {false, true})
   for (const Skeleton& s : {canonical_body(), cmu_like}) {
     RotationPrior p;
     for (int j = 0; j < kCanonicalJoints; ++j) {
       p.mean[size_t(j)] = random_rotation(0.5);
       Eigen::Matrix3d L = Eigen::Matrix3d::Random();
       p.covariance[size_t(j)] = 0.05 * (L * L.transpose() + 0.1 * Eigen::Matrix3d::Identity());
+    }
+    if (joint) {
+      const Eigen::MatrixXd L = Eigen::MatrixXd::Random(3 * kModelledJoints, 3 * kModelledJoints);
+      p.joint_covariance = 0.01 * (L * L.transpose()) + 0.05 * Eigen::MatrixXd::Identity(L.rows(), L.cols());
     }
     ASSERT_TRUE(p.update_whitening());
     const int J = s.size(), T = 3;
@@ -363,7 +368,7 @@ TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
       move_in_fibre(fb, dz, &a[size_t(i / n) * J]);
       move_in_fibre(fb, Eigen::VectorXd(-dz), &b[size_t(i / n) * J]);
       const Eigen::VectorXd fd = (fibre_prior_model(s, a.data(), T, p, 0.1).r - fibre_prior_model(s, b.data(), T, p, 0.1).r) / (2 * h);
-      EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i;
+      EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i << (joint ? ", joint covariance" : "");
     }
     EXPECT_THROW(move_in_fibre(fb, Eigen::VectorXd::Zero(n + 1), q.data()), Error);
   }
@@ -403,4 +408,32 @@ TEST(FibreProjection, SmoothedPriorFitCarriesTwistsAcrossFrames) {
   EXPECT_LT(max_joint_move(body, q, smooth, T), 1e-9);
   const FibrePriorModel m = fibre_prior_model(body, smooth.data(), T, p, 0.05);
   EXPECT_LT((m.J_r_z.transpose() * m.r).norm(), 1e-6 * (1 + m.r.norm()));
+}
+
+// With a joint covariance the rotations positions fix inform those they do not: spine1's swing
+// (outside the fibre) is correlated 0.9 with the left shoulder's twist, so the fit sets that twist
+// to its conditional mean 0.9 x 0.3 rad; with independent joints it stays at its own mean, 0.
+TEST(FibreProjection, JointRotationPriorSetsAnUnseenTwistFromASeenRotation) {
+  const Skeleton body = canonical_body();
+  const int J = body.size(), spine1 = body.index_of("spine1"), shoulder = body.index_of("left_shoulder");
+  const Vector3d u = body.offsets[size_t(body.index_of("left_elbow"))].normalized();
+  const Vector3d x = body.offsets[size_t(body.index_of("spine2"))].normalized().unitOrthogonal();
+  RotationPrior p = loose_prior(0.1);
+  const long n = 3 * kModelledJoints;
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(n), b = Eigen::VectorXd::Zero(n);
+  a.segment<3>(3 * (spine1 - 1)) = x;
+  b.segment<3>(3 * (shoulder - 1)) = u;
+  p.joint_covariance = 0.01 * Eigen::MatrixXd::Identity(n, n) + 0.009 * (a * b.transpose() + b * a.transpose());
+  ASSERT_TRUE(p.update_whitening());
+  std::vector<Quatd> q(static_cast<size_t>(J), Quatd::identity());
+  q[size_t(spine1)] = so3::exp_quat(Vector3d(0.3 * x));
+  std::vector<Quatd> independent = q;
+  fit_fibre_to_prior(body, q.data(), 1, p, FibrePriorFitOptions{30, 0.0});
+  EXPECT_NEAR(so3::twist_angle(q[size_t(shoulder)], u), 0.27, 0.01);
+  EXPECT_LT(so3::geodesic_distance(q[size_t(spine1)], so3::exp_quat(Vector3d(0.3 * x))), 1e-6) << "spine1's swing is not in the fibre";
+  RotationPrior separate = p;
+  separate.joint_covariance.resize(0, 0);
+  ASSERT_TRUE(separate.update_whitening());
+  fit_fibre_to_prior(body, independent.data(), 1, separate, FibrePriorFitOptions{30, 0.0});
+  EXPECT_NEAR(so3::twist_angle(independent[size_t(shoulder)], u), 0.0, 0.01);
 }

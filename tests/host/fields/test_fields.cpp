@@ -217,14 +217,42 @@ TEST(RotationPrior, EstimatesMeanAndCovarianceOfTheStates) {
       s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
     }
   const double floor = 0.05;
-  const RotationPrior p = estimate_rotation_prior(s, floor);
+  const RotationPrior p = estimate_rotation_prior(s, 0.0, floor);
   EXPECT_LT(so3::geodesic_distance(p.mean[4], so3::exp_quat(Vector3d(0.1, 0, 0))), 1e-12);
   EXPECT_NEAR(p.covariance[4](0, 0), 0.05 + floor * floor, 1e-12);
   EXPECT_NEAR(p.covariance[4](1, 1), floor * floor, 1e-12);
   EXPECT_NEAR(p.covariance[4](0, 1), 0.0, 1e-12);
   EXPECT_LT(so3::geodesic_distance(p.mean[7], Quatd::identity()), 1e-12);
   EXPECT_NEAR(p.covariance[7](0, 0), floor * floor, 1e-12);
+  EXPECT_FALSE(p.joint()) << "correlation 0: independent joints";
   EXPECT_THROW(estimate_rotation_prior(StateSet{}), Error);
+}
+
+// Modelled joint 3 turns about x by a while joint 6 turns about y by -a: the joint covariance's
+// block between them holds -var(a) on (x, y), scaled by the correlation, its diagonal blocks are
+// the per-joint covariances, and the whitening inverts it.
+TEST(RotationPrior, JointCovarianceHoldsTheCorrelationsBetweenJoints) {
+  StateSet s;
+  const double angles[] = {-0.2, 0.0, 0.2, 0.4};
+  s.rows = 4;
+  for (double a : angles)
+    for (int m = 0; m < kModelledJoints; ++m) {
+      const Quatd q = m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : m == 6 ? so3::exp_quat(Vector3d(0, -a, 0)) : Quatd::identity();
+      s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
+    }
+  const double floor = 0.05, rho = 0.5;
+  const RotationPrior p = estimate_rotation_prior(s, rho, floor);
+  ASSERT_TRUE(p.joint());
+  const Eigen::MatrixXd& C = p.joint_covariance;
+  ASSERT_EQ(C.rows(), 3 * kModelledJoints);
+  // Joint 3's residuals about the mean (a turn of 0.1) are -0.3, -0.1, 0.1, 0.3 about x (variance
+  // 0.05), joint 6's the same with the sign flipped about y.
+  EXPECT_NEAR(C(9, 18 + 1), -rho * 0.05, 1e-9);
+  EXPECT_NEAR(C(18 + 1, 9), -rho * 0.05, 1e-9);
+  for (int m : {3, 6, 0}) EXPECT_LT((C.block<3, 3>(3 * m, 3 * m) - p.covariance[size_t(m + 1)]).norm(), 1e-9) << m;
+  EXPECT_NEAR(C(0, 3), 0.0, 1e-12);
+  const Eigen::MatrixXd W = p.joint_whiten;
+  EXPECT_LT((W.transpose() * W * C - Eigen::MatrixXd::Identity(C.rows(), C.cols())).norm(), 1e-8);
 }
 
 TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
@@ -259,6 +287,25 @@ TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
       EXPECT_LT(so3::geodesic_distance(lp.rotation_prior.mean[size_t(j)], with.rotation_prior.mean[size_t(j)]), 1e-12);
       EXPECT_LT((lp.rotation_prior.whiten[size_t(j)] - with.rotation_prior.whiten[size_t(j)]).norm(), 1e-9);
     }
+    // The joint covariance round-trips too; an indefinite or asymmetric one is refused.
+    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * kModelledJoints, 3 * kModelledJoints);
+    for (int m = 0; m < kModelledJoints; ++m) C.block<3, 3>(3 * m, 3 * m) = with.rotation_prior.covariance[size_t(m + 1)];
+    C(2, 7) = C(7, 2) = 0.004;
+    with.rotation_prior.joint_covariance = C;
+    ASSERT_TRUE(with.rotation_prior.update_whitening());
+    ASSERT_TRUE(with.rotation_prior.joint());
+    save_model(with, (dir / "joint.h5").string());
+    const Model lj = load_model((dir / "joint.h5").string());
+    ASSERT_TRUE(lj.rotation_prior.joint());
+    EXPECT_LT((lj.rotation_prior.joint_whiten - with.rotation_prior.joint_whiten).norm(), 1e-9);
+    for (const double c27 : {1.0, 0.0}) {  // 1: indefinite; 0 on one side only: asymmetric
+      Model bad = with;
+      bad.rotation_prior.joint_covariance(2, 7) = c27;
+      if (c27 > 0) bad.rotation_prior.joint_covariance(7, 2) = c27;
+      save_model(bad, (dir / "bad_joint.h5").string());
+      EXPECT_THROW(load_model((dir / "bad_joint.h5").string()), Error) << c27;
+    }
+    with.rotation_prior.joint_covariance.resize(0, 0);
     with.rotation_prior.covariance[5](2, 2) = -1;
     save_model(with, (dir / "indefinite.h5").string());
     EXPECT_THROW(load_model((dir / "indefinite.h5").string()), Error);
