@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <array>
 #include <vector>
 
 #include "kernels/projection/fibre.hpp"
@@ -78,11 +79,75 @@ double cost_of(const RotationPrior& p, const Quatd* local, int J, int T, double 
   return c;
 }
 
+// The same turns sparse, per modelled joint: (coordinate, the joint's turn per unit of it). A
+// joint moves with its own coordinates and its parent's, so each list is short, and the terms
+// that are block-diagonal over joints (smoothness, independent priors) cost O(J) per frame.
+using Turns = std::array<std::vector<std::pair<int, Vector3d>>, JM>;
+
+Turns turns_by_joint(const Fibre& fb, const Quatd* q) {
+  Turns t;
+  for (size_t i = 0; i < fb.slots.size(); ++i) {
+    const int m = fb.slots[i].first;
+    const Vector3d v = fb.direction(i);
+    t[size_t(m)].emplace_back(int(i), v);
+    for (int c : fb.children[size_t(m)]) t[size_t(c - 1)].emplace_back(int(i), -so3::act(q[c].conjugate(), v));
+  }
+  return t;
+}
+
+// H += sum_j a_j^T M_j b_j and g += sum_j a_j^T v_j, with a_j, b_j the turns of joint j.
+void add_quadratic(const Turns& a, const Turns& b, const std::array<Matrix3d, JM>& M, MatrixXd& H) {
+  for (int j = 0; j < JM; ++j)
+    for (const auto& [k, w] : b[size_t(j)]) {
+      const Vector3d Mw = M[size_t(j)] * w;
+      for (const auto& [i, u] : a[size_t(j)]) H(i, k) += u.dot(Mw);
+    }
+}
+void add_linear(const Turns& a, const std::array<Vector3d, JM>& v, VectorXd& g) {
+  for (int j = 0; j < JM; ++j)
+    for (const auto& [i, u] : a[size_t(j)]) g[i] += u.dot(v[size_t(j)]);
+}
+
 // The Gauss-Newton system H x = g: diagonal blocks per frame, upper blocks between frames.
 struct NormalEquations {
   std::vector<MatrixXd> diag, upper;
   std::vector<VectorXd> g;
 };
+
+// One frame's prior term: r = W e, so H += G^T W^T W G and g += G^T W^T W e with G = J_e_z.
+// With independent joints that is block-diagonal; with the joint covariance W^T W = C^-1 (P).
+void add_prior(const RotationPrior& p, const Quatd* q, const Turns& turns, long n, MatrixXd& H, VectorXd& g) {
+  std::array<Vector3d, JM> e;
+  std::array<Matrix3d, JM> Jinv;
+  for (int m = 0; m < JM; ++m) {
+    e[size_t(m)] = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+    Jinv[size_t(m)] = so3::right_jacobian_inverse(e[size_t(m)]);
+  }
+  if (!p.joint()) {
+    std::array<Matrix3d, JM> M;
+    std::array<Vector3d, JM> v;
+    for (int m = 0; m < JM; ++m) {
+      const Matrix3d P = p.whiten[size_t(m + 1)].transpose() * p.whiten[size_t(m + 1)];
+      M[size_t(m)] = Jinv[size_t(m)].transpose() * P * Jinv[size_t(m)];
+      v[size_t(m)] = Jinv[size_t(m)].transpose() * (P * e[size_t(m)]);
+    }
+    add_quadratic(turns, turns, M, H);
+    add_linear(turns, v, g);
+    return;
+  }
+  MatrixXd PG = MatrixXd::Zero(3 * JM, n);  // C^-1 G, built from G's few entries per column
+  VectorXd E(3 * JM);
+  for (int m = 0; m < JM; ++m) E.segment<3>(3 * m) = e[size_t(m)];
+  const VectorXd Pe = p.joint_precision * E;
+  for (int m = 0; m < JM; ++m)
+    for (const auto& [i, u] : turns[size_t(m)]) PG.col(i).noalias() += p.joint_precision.middleCols<3>(3 * m) * (Jinv[size_t(m)] * u);
+  for (int m = 0; m < JM; ++m)
+    for (const auto& [i, u] : turns[size_t(m)]) {
+      const Vector3d Gu = Jinv[size_t(m)] * u;
+      H.row(i).noalias() += Gu.transpose() * PG.middleRows<3>(3 * m);
+      g[i] += Gu.dot(Pe.segment<3>(3 * m));
+    }
+}
 
 NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const Quatd* local, int J, int T, double sigma) {
   const long n = long(fb.slots.size());
@@ -90,31 +155,35 @@ NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const 
   ne.diag.assign(size_t(T), MatrixXd::Zero(n, n));
   ne.upper.assign(size_t(std::max(T - 1, 0)), MatrixXd::Zero(n, n));
   ne.g.assign(size_t(T), VectorXd::Zero(n));
-  std::vector<MatrixXd> D(static_cast<size_t>(T));
+  std::vector<Turns> turns(static_cast<size_t>(T));
 #pragma omp parallel for schedule(static)
   for (int t = 0; t < T; ++t) {
-    D[size_t(t)] = turns_per_coordinate(fb, local + size_t(t) * J);
-    VectorXd r;
-    MatrixXd J_r_delta;
-    prior_term(p, local + size_t(t) * J, r, &J_r_delta);
-    const MatrixXd Jt = J_r_delta * D[size_t(t)];
-    ne.diag[size_t(t)].noalias() += Jt.transpose() * Jt;
-    ne.g[size_t(t)].noalias() += Jt.transpose() * r;
+    turns[size_t(t)] = turns_by_joint(fb, local + size_t(t) * J);
+    add_prior(p, local + size_t(t) * J, turns[size_t(t)], n, ne.diag[size_t(t)], ne.g[size_t(t)]);
   }
   if (sigma <= 0) return ne;
-  // Edges (t, t + 1) of one parity touch disjoint frames, so each pass is race-free.
+  // s_j = e_j / sigma, e_j = Log(q_t,j^-1 q_t+1,j): d/d(delta_t) = -Jr^-1(-e) / sigma, d/d(delta_t+1)
+  // = Jr^-1(e) / sigma (smoothness_term). Edges of one parity touch disjoint frames: race-free.
   for (int parity = 0; parity < 2; ++parity) {
 #pragma omp parallel for schedule(static)
     for (int t = parity; t < T - 1; t += 2) {
-      VectorXd s;
-      MatrixXd J_s_da, J_s_db;
-      smoothness_term(local + size_t(t) * J, local + size_t(t + 1) * J, sigma, s, &J_s_da, &J_s_db);
-      const MatrixXd Ja = J_s_da * D[size_t(t)], Jb = J_s_db * D[size_t(t + 1)];
-      ne.diag[size_t(t)].noalias() += Ja.transpose() * Ja;
-      ne.diag[size_t(t + 1)].noalias() += Jb.transpose() * Jb;
-      ne.upper[size_t(t)].noalias() += Ja.transpose() * Jb;
-      ne.g[size_t(t)].noalias() += Ja.transpose() * s;
-      ne.g[size_t(t + 1)].noalias() += Jb.transpose() * s;
+      const Quatd* qa = local + size_t(t) * J;
+      const Quatd* qb = local + size_t(t + 1) * J;
+      std::array<Matrix3d, JM> AA, BB, AB;
+      std::array<Vector3d, JM> As, Bs;
+      for (int m = 0; m < JM; ++m) {
+        const Vector3d e = so3::minus(qb[m + 1], qa[m + 1]);
+        const Matrix3d A = -so3::right_jacobian_inverse(Vector3d(-e)) / sigma, B = so3::right_jacobian_inverse(e) / sigma;
+        AA[size_t(m)] = A.transpose() * A, BB[size_t(m)] = B.transpose() * B, AB[size_t(m)] = A.transpose() * B;
+        As[size_t(m)] = A.transpose() * e / sigma, Bs[size_t(m)] = B.transpose() * e / sigma;
+      }
+      const Turns& ta = turns[size_t(t)];
+      const Turns& tb = turns[size_t(t + 1)];
+      add_quadratic(ta, ta, AA, ne.diag[size_t(t)]);
+      add_quadratic(tb, tb, BB, ne.diag[size_t(t + 1)]);
+      add_quadratic(ta, tb, AB, ne.upper[size_t(t)]);
+      add_linear(ta, As, ne.g[size_t(t)]);
+      add_linear(tb, Bs, ne.g[size_t(t + 1)]);
     }
   }
   return ne;
@@ -124,7 +193,7 @@ NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const 
 // back; false when a block is not positive definite.
 bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd>& x) {
   const size_t T = ne.diag.size();
-  std::vector<Eigen::LDLT<MatrixXd>> S(T);
+  std::vector<Eigen::LLT<MatrixXd>> S(T);
   std::vector<VectorXd> y(T);
   for (size_t t = 0; t < T; ++t) {
     MatrixXd St = ne.diag[t];
@@ -136,7 +205,7 @@ bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd
       y[t].noalias() -= U.transpose() * S[t - 1].solve(y[t - 1]);
     }
     S[t].compute(St);
-    if (S[t].info() != Eigen::Success || !S[t].isPositive()) return false;
+    if (S[t].info() != Eigen::Success) return false;
   }
   x.assign(T, VectorXd());
   for (size_t k = T; k-- > 0;) x[k] = S[k].solve(k + 1 < T ? VectorXd(y[k] - ne.upper[k] * x[k + 1]) : y[k]);

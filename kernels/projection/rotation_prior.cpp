@@ -24,6 +24,7 @@ bool RotationPrior::update_whitening() {
   }
   whiten = w;
   joint_whiten = wj;
+  joint_precision = wj.transpose() * wj;
   return true;
 }
 

@@ -23,7 +23,8 @@ struct RotationPrior {
   // per-joint ones), so that the rotations positions see inform those they do not (how an arm's
   // twist goes with its swing). Empty: the joints are independent.
   Eigen::MatrixXd joint_covariance;
-  Eigen::MatrixXd joint_whiten;  // W^T W = joint_covariance^-1, lower triangular
+  Eigen::MatrixXd joint_whiten;     // W^T W = joint_covariance^-1, lower triangular
+  Eigen::MatrixXd joint_precision;  // joint_covariance^-1
   bool empty() const { return whiten[1].isZero(); }
   bool joint() const { return joint_whiten.size() > 0; }
   // False when a covariance is not positive definite (then the prior stays empty).

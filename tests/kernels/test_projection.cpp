@@ -371,6 +371,19 @@ TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
       EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i << (joint ? ", joint covariance" : "");
     }
     EXPECT_THROW(move_in_fibre(fb, Eigen::VectorXd::Zero(n + 1), q.data()), Error);
+    // The fit's own normal equations (sparse, per joint) lead to a stationary point of this model,
+    // from poses near the prior's mean (where Gauss-Newton converges fast).
+    for (int t = 0; t < T; ++t)
+      for (int j = 0; j < J; ++j) q[size_t(t) * J + j] = p.mean[size_t(j)] * random_rotation(0.2);
+    const std::vector<Quatd> q0 = q;
+    const auto res = fit_fibre_to_prior(s, q.data(), T, p, FibrePriorFitOptions{100, 0.1});
+    EXPECT_LT(res.final_cost, res.initial_cost);
+    const FibrePriorModel end = fibre_prior_model(s, q.data(), T, p, 0.1);
+    EXPECT_NEAR(end.r.squaredNorm(), res.final_cost, 1e-9 * res.final_cost);
+    const FibrePriorModel start = fibre_prior_model(s, q0.data(), T, p, 0.1);
+    const double g0 = (start.J_r_z.transpose() * start.r).norm(), g1 = (end.J_r_z.transpose() * end.r).norm();
+    EXPECT_LT(g1, 1e-4 * end.J_r_z.norm() * end.r.norm()) << (joint ? "joint covariance" : "independent");
+    EXPECT_LT(g1, 1e-3 * g0);
   }
 }
 
