@@ -294,8 +294,9 @@ int main(int argc, char** argv) {
                      std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
                      std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
                      std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
-                     ", the model's rotation prior fitted in the fibre after the initialisation (" + std::to_string(tuned.rotation_prior_iterations) +
-                     " Gauss-Newton iterations per frame; the rows that use the field's fibre projection give it 10 iterations after a " +
+                     ", the model's rotation prior (all joints together) fitted in the fibre over the clip after the initialisation (up to " +
+                     std::to_string(tuned.rotation_prior_iterations) + " Levenberg-Marquardt steps, smoothness " +
+                     std::to_string(tuned.rotation_smoothing).substr(0, 3) + " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " +
                      std::to_string(tuned.fibre_grid) + "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "

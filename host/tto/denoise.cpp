@@ -140,7 +140,8 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   auto fibre_project = [&](int grid) {
     if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, grid);
   };
-  if (o.priors.pose) fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations, o.rotation_smoothing / model.fps);
+  if (o.priors.pose) fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
+                                         o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0);
   fibre_project(o.fibre_grid);
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};

@@ -48,8 +48,9 @@ struct DenoiseOptions {
   // the stages instead it cost MPJPE for no rotation gain (w 1e-4: +0.08 mm, -0.5 deg). Most clips
   // converge in a few steps, those that start with twists far off in 20-40.
   int rotation_prior_iterations = 40;
-  // rad/s: FibrePriorFitOptions::smoothing times the fps. On the 24 validation windows (40 steps)
-  // 0, 1, 2, 4 gave 16.1, 14.6, 14.6, 14.5 deg over the joints with a child.
+  // rad/s: FibrePriorFitOptions::smoothing times the fps, a prior on rotation velocities, so part
+  // of the velocity prior (off without it). On the 24 validation windows (40 steps, independent
+  // joints) 0, 1, 2, 4 gave 16.1, 14.6, 14.6, 14.5 deg over the joints with a child.
   double rotation_smoothing = 4;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
