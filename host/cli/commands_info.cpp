@@ -80,6 +80,11 @@ void register_info(CLI::App& app, CommonOptions& o) {
         }
         std::printf("  trained by: %s (git %s)\n", m.provenance.value("command", "?").c_str(),
                     m.provenance.value("git_revision", "?").c_str());
+        const char* prior = m.rotation_prior.empty() ? "none (denoise and fit2d leave the unseen rotations where IK puts them)"
+                            : m.rotation_prior.joint() ? "21 joints, with their correlations"
+                                                       : "21 joints, independent";
+        std::printf("  rotation prior: %s\n", prior);
+        model_info["rotation_prior"] = m.rotation_prior.empty() ? "none" : m.rotation_prior.joint() ? "joint" : "independent";
       } catch (const Error& e) {
         std::printf("model: %s (unusable: %s)\n", model.c_str(), e.what());
       }

@@ -85,6 +85,7 @@ TEST(Cli, InfoListsBackends) {
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("cpu"), std::string::npos);
   EXPECT_NE(r.out.find("model:"), std::string::npos);
+  EXPECT_NE(r.out.find("rotation prior: 21 joints, with their correlations"), std::string::npos) << "the shipped model's prior";
   // A data folder that exists but holds no motion is not "present".
   const fs::path dir = test::scratch("cli_info_data");
   fs::create_directories(dir / "empty" / "sub");
