@@ -189,26 +189,67 @@ NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const 
   return ne;
 }
 
-// Solves (H + lambda diag(1 + H_ii)) x = g by block elimination forward in time and substitution
-// back; false when a block is not positive definite.
-bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd>& x) {
-  const size_t T = ne.diag.size();
-  std::vector<Eigen::LLT<MatrixXd>> S(T);
-  std::vector<VectorXd> y(T);
-  for (size_t t = 0; t < T; ++t) {
-    MatrixXd St = ne.diag[t];
-    St.diagonal().array() += lambda * (1.0 + ne.diag[t].diagonal().array());
-    y[t] = ne.g[t];
-    if (t > 0) {
-      const MatrixXd& U = ne.upper[t - 1];
-      St.noalias() -= U.transpose() * S[t - 1].solve(U);
-      y[t].noalias() -= U.transpose() * S[t - 1].solve(y[t - 1]);
+// One side of the elimination: the blocks of frames `from` ... `to` (stepping by `dir`) with the
+// frames before them folded in, S_t = H_tt - V^T V and y_t = g_t - V^T L^-1 y_prev, where
+// V = L_prev^-1 C and C the coupling block (U forward, U^T backward). false: not positive definite.
+bool eliminate(const NormalEquations& ne, double lambda, long from, long to, int dir, std::vector<Eigen::LLT<MatrixXd>>& S,
+               std::vector<VectorXd>& y) {
+  for (long t = from;; t += dir) {
+    MatrixXd St = ne.diag[size_t(t)];
+    St.diagonal().array() += lambda * (1.0 + ne.diag[size_t(t)].diagonal().array());
+    y[size_t(t)] = ne.g[size_t(t)];
+    if (t != from) {
+      const long p = t - dir;
+      const MatrixXd C = dir > 0 ? ne.upper[size_t(p)] : MatrixXd(ne.upper[size_t(t)].transpose());
+      const MatrixXd V = S[size_t(p)].matrixL().solve(C);
+      St.selfadjointView<Eigen::Lower>().rankUpdate(V.transpose(), -1.0);
+      St.triangularView<Eigen::StrictlyUpper>() = St.transpose();
+      y[size_t(t)].noalias() -= V.transpose() * S[size_t(p)].matrixL().solve(y[size_t(p)]);
     }
-    S[t].compute(St);
-    if (S[t].info() != Eigen::Success) return false;
+    S[size_t(t)].compute(St);
+    if (S[size_t(t)].info() != Eigen::Success) return false;
+    if (t == to) return true;
   }
-  x.assign(T, VectorXd());
-  for (size_t k = T; k-- > 0;) x[k] = S[k].solve(k + 1 < T ? VectorXd(y[k] - ne.upper[k] * x[k + 1]) : y[k]);
+}
+
+// Solves (H + lambda diag(1 + H_ii)) x = g, H block-tridiagonal, by block elimination from both
+// ends at once (the two halves in parallel) to a 2 x 2 block system in the middle, then
+// substitution outwards; false when a block is not positive definite.
+bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd>& x) {
+  const long T = long(ne.diag.size());
+  std::vector<Eigen::LLT<MatrixXd>> S(static_cast<size_t>(T));
+  std::vector<VectorXd> y(static_cast<size_t>(T));
+  x.assign(size_t(T), VectorXd());
+  if (T == 1) {
+    if (!eliminate(ne, lambda, 0, 0, 1, S, y)) return false;
+    x[0] = S[0].solve(y[0]);
+    return true;
+  }
+  const long m = (T - 1) / 2;  // frames 0..m forward, T-1..m+1 backward
+  bool ok[2] = {true, true};
+#pragma omp parallel sections
+  {
+#pragma omp section
+    ok[0] = eliminate(ne, lambda, 0, m, 1, S, y);
+#pragma omp section
+    ok[1] = eliminate(ne, lambda, T - 1, m + 1, -1, S, y);
+  }
+  if (!ok[0] || !ok[1]) return false;
+  const long n = ne.diag[0].rows();
+  MatrixXd M(2 * n, 2 * n);
+  M.topLeftCorner(n, n) = S[size_t(m)].reconstructedMatrix();
+  M.bottomRightCorner(n, n) = S[size_t(m + 1)].reconstructedMatrix();
+  M.topRightCorner(n, n) = ne.upper[size_t(m)];
+  M.bottomLeftCorner(n, n) = ne.upper[size_t(m)].transpose();
+  VectorXd b(2 * n);
+  b << y[size_t(m)], y[size_t(m + 1)];
+  const Eigen::LLT<MatrixXd> mid(M);
+  if (mid.info() != Eigen::Success) return false;
+  const VectorXd xm = mid.solve(b);
+  x[size_t(m)] = xm.head(n), x[size_t(m + 1)] = xm.tail(n);
+  for (long t = m - 1; t >= 0; --t) x[size_t(t)] = S[size_t(t)].solve(VectorXd(y[size_t(t)] - ne.upper[size_t(t)] * x[size_t(t + 1)]));
+  for (long t = m + 2; t < T; ++t)
+    x[size_t(t)] = S[size_t(t)].solve(VectorXd(y[size_t(t)] - ne.upper[size_t(t - 1)].transpose() * x[size_t(t - 1)]));
   return true;
 }
 
