@@ -612,7 +612,9 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
   zero.rotation_prior_iterations = 0;
   pose.priors = parse_priors("pose");
-  stage1.stage2 = false;
+  // Stage I alone is the pose prior alone once the rotation prior's smoothness over time (part of
+  // the velocity prior) is off as well.
+  stage1.stage2 = false, stage1.rotation_smoothing = 0;
   vel.priors = parse_priors("pose,velocity");
   EXPECT_EQ(run(none), run(zero));
   EXPECT_EQ(run(pose), run(stage1));
