@@ -287,6 +287,8 @@ int main(int argc, char** argv) {
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const auto trials = import_trials({data});
+    char smoothing[32];
+    std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.rotation_smoothing);
     std::string md = "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
                      "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
                      "NRMF options (every prior row): w_pose " +
@@ -296,7 +298,7 @@ int main(int argc, char** argv) {
                      std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
                      ", the model's rotation prior (all joints together) fitted in the fibre over the clip after the initialisation (up to " +
                      std::to_string(tuned.rotation_prior_iterations) + " Levenberg-Marquardt steps, smoothness " +
-                     std::to_string(tuned.rotation_smoothing).substr(0, 3) + " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " +
+                     smoothing + " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " +
                      std::to_string(tuned.fibre_grid) + "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
                      std::to_string(tuned.stage2_iterations) +
                      "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "

@@ -31,28 +31,25 @@ RotationPrior estimate_rotation_prior(const StateSet& s, double correlation, dou
       M += v * v.transpose();
     }
     const Eigen::Vector4d top = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(M).eigenvectors().col(3);
-    const Quatd mean = so3::canonical_hemisphere(Quatd{top[0], top[1], top[2], top[3]}.normalized());
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-    for (long r = 0; r < s.rows; ++r) {
-      const Eigen::Vector3d d = so3::minus(state_rotation(s, r, m), mean);
-      C += d * d.transpose();
-    }
-    p.mean[size_t(m + 1)] = mean;
-    p.covariance[size_t(m + 1)] = C / double(s.rows) + floor_rad * floor_rad * Eigen::Matrix3d::Identity();
+    p.mean[size_t(m + 1)] = so3::canonical_hemisphere(Quatd{top[0], top[1], top[2], top[3]}.normalized());
   }
+  // One covariance of all joints' Log(mean^-1 q) stacked: its diagonal blocks are the per-joint
+  // covariances, the blocks between joints (scaled by the correlation) the joint one's.
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * JM, 3 * JM);
+  Eigen::VectorXd e(3 * JM);
+  for (long r = 0; r < s.rows; ++r) {
+    for (int m = 0; m < JM; ++m) e.segment<3>(3 * m) = so3::minus(state_rotation(s, r, m), p.mean[size_t(m + 1)]);
+    C.selfadjointView<Eigen::Lower>().rankUpdate(e);
+  }
+  C = C.selfadjointView<Eigen::Lower>();
+  C /= double(s.rows);
+  const double floor2 = floor_rad * floor_rad;
+  for (int m = 0; m < JM; ++m) p.covariance[size_t(m + 1)] = C.block<3, 3>(3 * m, 3 * m) + floor2 * Eigen::Matrix3d::Identity();
   if (correlation > 0) {
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * JM, 3 * JM);
-    Eigen::VectorXd e(3 * JM);
-    for (long r = 0; r < s.rows; ++r) {
-      for (int m = 0; m < JM; ++m) e.segment<3>(3 * m) = so3::minus(state_rotation(s, r, m), p.mean[size_t(m + 1)]);
-      C.selfadjointView<Eigen::Lower>().rankUpdate(e);
-    }
-    C = C.selfadjointView<Eigen::Lower>();
-    C /= double(s.rows);
     for (int a = 0; a < JM; ++a)
       for (int b = 0; b < JM; ++b)
         if (a != b) C.block<3, 3>(3 * a, 3 * b) *= correlation;
-    p.joint_covariance = C + floor_rad * floor_rad * Eigen::MatrixXd::Identity(3 * JM, 3 * JM);
+    p.joint_covariance = C + floor2 * Eigen::MatrixXd::Identity(3 * JM, 3 * JM);
   }
   if (!p.update_whitening()) throw Error("rotation prior: a covariance is not positive definite");
   return p;

@@ -20,47 +20,88 @@ namespace {
 
 constexpr int JM = kModelledJoints;
 
-// J_delta_z (3 JM x slots): the right turn delta_j of every modelled joint per unit of each fibre
-// coordinate. Joint m turns by v, each child c by Exp(-v) on the left, which is q_c Exp(-R_c^T v).
-MatrixXd turns_per_coordinate(const Fibre& fb, const Quatd* q) {
-  MatrixXd D = MatrixXd::Zero(3 * JM, long(fb.slots.size()));
+// The turns of the fibre, per modelled joint: (coordinate, the joint's right turn per unit of
+// it). Coordinate i of joint m turns m by v (its twist axis or a body axis), each child c by
+// Exp(-v) on the left, which is q_c Exp(-R_c^T v). A joint moves with its own coordinates and its
+// parent's, so each list is short, and the terms that are block-diagonal over joints
+// (smoothness, independent priors) cost O(J) per frame.
+using Turns = std::array<std::vector<std::pair<int, Vector3d>>, JM>;
+
+Turns turns_by_joint(const Fibre& fb, const Quatd* q) {
+  Turns t;
   for (size_t i = 0; i < fb.slots.size(); ++i) {
     const int m = fb.slots[i].first;
     const Vector3d v = fb.direction(i);
-    D.col(long(i)).segment<3>(3 * m) = v;
-    for (int c : fb.children[size_t(m)]) D.col(long(i)).segment<3>(3 * (c - 1)) = -so3::act(q[c].conjugate(), v);
+    t[size_t(m)].emplace_back(int(i), v);
+    for (int c : fb.children[size_t(m)]) t[size_t(c - 1)].emplace_back(int(i), -so3::act(q[c].conjugate(), v));
   }
+  return t;
+}
+
+// The same turns dense, J_delta_z (3 JM x slots), for the dense model.
+MatrixXd turns_per_coordinate(const Fibre& fb, const Quatd* q) {
+  MatrixXd D = MatrixXd::Zero(3 * JM, long(fb.slots.size()));
+  const Turns t = turns_by_joint(fb, q);
+  for (int m = 0; m < JM; ++m)
+    for (const auto& [i, u] : t[size_t(m)]) D.col(i).segment<3>(3 * m) = u;
   return D;
 }
 
-// r_j = W_j e_j, e_j = Log(mean_j^-1 q_j); q_j Exp(d) moves e_j by Jr^-1(e_j) d. With a joint
-// covariance r = W e over the stacked e instead.
+// e_j = Log(mean_j^-1 q_j) per modelled joint and, when asked, Jr^-1(e_j): q_j Exp(d) moves e_j
+// by Jr^-1(e_j) d.
+struct PriorErrors {
+  std::array<Vector3d, JM> e;
+  std::array<Matrix3d, JM> Jinv;
+};
+PriorErrors prior_errors(const RotationPrior& p, const Quatd* q, bool jacobian) {
+  PriorErrors pe;
+  for (int m = 0; m < JM; ++m) {
+    pe.e[size_t(m)] = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+    if (jacobian) pe.Jinv[size_t(m)] = so3::right_jacobian_inverse(pe.e[size_t(m)]);
+  }
+  return pe;
+}
+
+// r_j = W_j e_j, or with a joint covariance r = W e over the stacked e.
 void prior_term(const RotationPrior& p, const Quatd* q, VectorXd& r, MatrixXd* J_r_delta) {
+  const PriorErrors pe = prior_errors(p, q, J_r_delta != nullptr);
   VectorXd e(3 * JM);
   r.resize(3 * JM);
   if (J_r_delta) J_r_delta->setZero(3 * JM, 3 * JM);
   for (int m = 0; m < JM; ++m) {
-    e.segment<3>(3 * m) = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+    e.segment<3>(3 * m) = pe.e[size_t(m)];
     const Matrix3d W = p.joint() ? Matrix3d::Identity() : p.whiten[size_t(m + 1)];
-    r.segment<3>(3 * m) = W * e.segment<3>(3 * m);
-    if (J_r_delta) J_r_delta->block<3, 3>(3 * m, 3 * m) = W * so3::right_jacobian_inverse(Vector3d(e.segment<3>(3 * m)));
+    r.segment<3>(3 * m) = W * pe.e[size_t(m)];
+    if (J_r_delta) J_r_delta->block<3, 3>(3 * m, 3 * m) = W * pe.Jinv[size_t(m)];
   }
   if (!p.joint()) return;
   r = p.joint_whiten.triangularView<Eigen::Lower>() * e;
   if (J_r_delta) *J_r_delta = p.joint_whiten.triangularView<Eigen::Lower>() * *J_r_delta;
 }
 
-// s_j = Log(q_aj^-1 q_bj) / sigma for consecutive frames a, b. Turning q_b by d on the right moves
-// it by Jr^-1(e) d / sigma; turning q_a moves it by -Jl^-1(e) d / sigma = -Jr^-1(-e) d / sigma.
+// One joint's smoothness term between consecutive frames a, b: s = e / sigma, e = Log(q_a^-1 q_b).
+// Turning q_b by d on the right moves s by B d = Jr^-1(e) d / sigma, turning q_a by A d =
+// -Jl^-1(e) d / sigma = -Jr^-1(-e) d / sigma.
+struct SmoothnessJoint {
+  Vector3d e, s;
+  Matrix3d A, B;
+};
+SmoothnessJoint smoothness_joint(const Quatd& qa, const Quatd& qb, double sigma, bool jacobian) {
+  SmoothnessJoint sj;
+  sj.e = so3::minus(qb, qa);
+  sj.s = sj.e / sigma;
+  if (jacobian) sj.A = -so3::right_jacobian_inverse(Vector3d(-sj.e)) / sigma, sj.B = so3::right_jacobian_inverse(sj.e) / sigma;
+  return sj;
+}
+
+// The smoothness term of all modelled joints, stacked (J_s_da, J_s_db block-diagonal).
 void smoothness_term(const Quatd* qa, const Quatd* qb, double sigma, VectorXd& s, MatrixXd* J_s_da, MatrixXd* J_s_db) {
   s.resize(3 * JM);
   if (J_s_da) J_s_da->setZero(3 * JM, 3 * JM), J_s_db->setZero(3 * JM, 3 * JM);
   for (int m = 0; m < JM; ++m) {
-    const Vector3d e = so3::minus(qb[m + 1], qa[m + 1]);
-    s.segment<3>(3 * m) = e / sigma;
-    if (!J_s_da) continue;
-    J_s_da->block<3, 3>(3 * m, 3 * m) = -so3::right_jacobian_inverse(Vector3d(-e)) / sigma;
-    J_s_db->block<3, 3>(3 * m, 3 * m) = so3::right_jacobian_inverse(e) / sigma;
+    const SmoothnessJoint sj = smoothness_joint(qa[m + 1], qb[m + 1], sigma, J_s_da != nullptr);
+    s.segment<3>(3 * m) = sj.s;
+    if (J_s_da) J_s_da->block<3, 3>(3 * m, 3 * m) = sj.A, J_s_db->block<3, 3>(3 * m, 3 * m) = sj.B;
   }
 }
 
@@ -77,22 +118,6 @@ double cost_of(const RotationPrior& p, const Quatd* local, int J, int T, double 
     }
   }
   return c;
-}
-
-// The same turns sparse, per modelled joint: (coordinate, the joint's turn per unit of it). A
-// joint moves with its own coordinates and its parent's, so each list is short, and the terms
-// that are block-diagonal over joints (smoothness, independent priors) cost O(J) per frame.
-using Turns = std::array<std::vector<std::pair<int, Vector3d>>, JM>;
-
-Turns turns_by_joint(const Fibre& fb, const Quatd* q) {
-  Turns t;
-  for (size_t i = 0; i < fb.slots.size(); ++i) {
-    const int m = fb.slots[i].first;
-    const Vector3d v = fb.direction(i);
-    t[size_t(m)].emplace_back(int(i), v);
-    for (int c : fb.children[size_t(m)]) t[size_t(c - 1)].emplace_back(int(i), -so3::act(q[c].conjugate(), v));
-  }
-  return t;
 }
 
 // H += sum_j a_j^T M_j b_j and g += sum_j a_j^T v_j, with a_j, b_j the turns of joint j.
@@ -117,12 +142,9 @@ struct NormalEquations {
 // One frame's prior term: r = W e, so H += G^T W^T W G and g += G^T W^T W e with G = J_e_z.
 // With independent joints that is block-diagonal; with the joint covariance W^T W = C^-1 (P).
 void add_prior(const RotationPrior& p, const Quatd* q, const Turns& turns, long n, MatrixXd& H, VectorXd& g) {
-  std::array<Vector3d, JM> e;
-  std::array<Matrix3d, JM> Jinv;
-  for (int m = 0; m < JM; ++m) {
-    e[size_t(m)] = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
-    Jinv[size_t(m)] = so3::right_jacobian_inverse(e[size_t(m)]);
-  }
+  const PriorErrors pe = prior_errors(p, q, true);
+  const auto& e = pe.e;
+  const auto& Jinv = pe.Jinv;
   if (!p.joint()) {
     std::array<Matrix3d, JM> M;
     std::array<Vector3d, JM> v;
@@ -162,8 +184,7 @@ NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const 
     add_prior(p, local + size_t(t) * J, turns[size_t(t)], n, ne.diag[size_t(t)], ne.g[size_t(t)]);
   }
   if (sigma <= 0) return ne;
-  // s_j = e_j / sigma, e_j = Log(q_t,j^-1 q_t+1,j): d/d(delta_t) = -Jr^-1(-e) / sigma, d/d(delta_t+1)
-  // = Jr^-1(e) / sigma (smoothness_term). Edges of one parity touch disjoint frames: race-free.
+  // The smoothness terms (smoothness_joint); edges of one parity touch disjoint frames: race-free.
   for (int parity = 0; parity < 2; ++parity) {
 #pragma omp parallel for schedule(static)
     for (int t = parity; t < T - 1; t += 2) {
@@ -172,10 +193,9 @@ NormalEquations normal_equations(const Fibre& fb, const RotationPrior& p, const 
       std::array<Matrix3d, JM> AA, BB, AB;
       std::array<Vector3d, JM> As, Bs;
       for (int m = 0; m < JM; ++m) {
-        const Vector3d e = so3::minus(qb[m + 1], qa[m + 1]);
-        const Matrix3d A = -so3::right_jacobian_inverse(Vector3d(-e)) / sigma, B = so3::right_jacobian_inverse(e) / sigma;
-        AA[size_t(m)] = A.transpose() * A, BB[size_t(m)] = B.transpose() * B, AB[size_t(m)] = A.transpose() * B;
-        As[size_t(m)] = A.transpose() * e / sigma, Bs[size_t(m)] = B.transpose() * e / sigma;
+        const SmoothnessJoint sj = smoothness_joint(qa[m + 1], qb[m + 1], sigma, true);
+        AA[size_t(m)] = sj.A.transpose() * sj.A, BB[size_t(m)] = sj.B.transpose() * sj.B, AB[size_t(m)] = sj.A.transpose() * sj.B;
+        As[size_t(m)] = sj.A.transpose() * sj.e / sigma, Bs[size_t(m)] = sj.B.transpose() * sj.e / sigma;
       }
       const Turns& ta = turns[size_t(t)];
       const Turns& tb = turns[size_t(t + 1)];

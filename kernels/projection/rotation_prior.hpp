@@ -6,7 +6,6 @@
 #include <Eigen/Core>
 #include <array>
 
-
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf {

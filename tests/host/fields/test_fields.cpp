@@ -2,6 +2,7 @@
 // determinism and resume, model file round trip and validation.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
 
 #include "host/fields/model.hpp"
@@ -205,17 +206,26 @@ TEST(ModelFile, CacheKeysAndProvenanceHoldFiveThousandFiles) {
   std::filesystem::remove_all(dir);
 }
 
+namespace {
+
+// Four training states, one per angle a of -0.2, 0, 0.2, 0.4 rad, modelled joint m at rotation(m, a).
+StateSet four_states(const std::function<Quatd(int, double)>& rotation) {
+  StateSet s;
+  s.rows = 4;
+  for (double a : {-0.2, 0.0, 0.2, 0.4})
+    for (int m = 0; m < kModelledJoints; ++m) {
+      const Quatd q = rotation(m, a);
+      s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
+    }
+  return s;
+}
+
+}  // namespace
+
 // Rotations about x by -0.2, 0, 0.2, 0.4 rad: the chordal mean turns by 0.1 about x, the
 // covariance holds their variance 0.05 on x and only the floor on y and z.
 TEST(RotationPrior, EstimatesMeanAndCovarianceOfTheStates) {
-  StateSet s;
-  const double angles[] = {-0.2, 0.0, 0.2, 0.4};
-  s.rows = 4;
-  for (double a : angles)
-    for (int m = 0; m < kModelledJoints; ++m) {
-      const Quatd q = m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : Quatd::identity();
-      s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
-    }
+  const StateSet s = four_states([](int m, double a) { return m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : Quatd::identity(); });
   const double floor = 0.05;
   const RotationPrior p = estimate_rotation_prior(s, 0.0, floor);
   EXPECT_LT(so3::geodesic_distance(p.mean[4], so3::exp_quat(Vector3d(0.1, 0, 0))), 1e-12);
@@ -232,14 +242,9 @@ TEST(RotationPrior, EstimatesMeanAndCovarianceOfTheStates) {
 // block between them holds -var(a) on (x, y), scaled by the correlation, its diagonal blocks are
 // the per-joint covariances, and the whitening inverts it.
 TEST(RotationPrior, JointCovarianceHoldsTheCorrelationsBetweenJoints) {
-  StateSet s;
-  const double angles[] = {-0.2, 0.0, 0.2, 0.4};
-  s.rows = 4;
-  for (double a : angles)
-    for (int m = 0; m < kModelledJoints; ++m) {
-      const Quatd q = m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : m == 6 ? so3::exp_quat(Vector3d(0, -a, 0)) : Quatd::identity();
-      s.theta.insert(s.theta.end(), {q.w, q.x, q.y, q.z});
-    }
+  const StateSet s = four_states([](int m, double a) {
+    return m == 3 ? so3::exp_quat(Vector3d(a, 0, 0)) : m == 6 ? so3::exp_quat(Vector3d(0, -a, 0)) : Quatd::identity();
+  });
   const double floor = 0.05, rho = 0.5;
   const RotationPrior p = estimate_rotation_prior(s, rho, floor);
   ASSERT_TRUE(p.joint());
