@@ -276,6 +276,7 @@ int main(int argc, char** argv) {
                                      {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
                                      {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
                                      {"rotation_smoothing", [&](double x) { o.rotation_smoothing = x; }},
+                                     {"w_rotation_prior", [&](double x) { o.w_rotation_prior = x; }},
                                      {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
                                      {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
                                      {"noise_m", [&](double x) { noise_m = x; }},

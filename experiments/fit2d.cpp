@@ -77,6 +77,13 @@ int main(int argc, char** argv) {
   const int max_windows = argc > 1 ? std::atoi(argv[1]) : 12;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/fit2d");
+  tto::Fit2dOptions tuned;
+  bool quick = false;  // quick=1: only the no-prior and full rows (for searches)
+  if (!experiments::apply_overrides(argc, argv, 4, "fit2d_experiment",
+                                    {{"w_rotation_prior", [&](double x) { tuned.w_rotation_prior = x; }},
+                                     {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
+                                     {"quick", [&](double x) { quick = x != 0; }}}))
+    return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
     const FieldSet fields = cpu_field_set(model);
@@ -122,17 +129,19 @@ int main(int argc, char** argv) {
       const std::vector<Vector3d>& init = corrupted.init;
       add(rows[0], init, g, 0);
       for (int r = 1; r <= 7; ++r) {
-        tto::Fit2dOptions o;
+        if (quick && r != 1 && r != 5) continue;
+        tto::Fit2dOptions o = tuned;
         o.priors = {priors[r][0], priors[r][1], priors[r][2]};
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         add_rotations(rows[r], model, fields, res.motion, gms[w]);
       }
+      if (quick) continue;
       // No per-frame 3-D estimate: what `nrmf fit2d` does without --init.
       const auto start = tto::joints_from_keypoints(model.skeleton, cam, kp, W);
       add(rows[8], start, g, 0);
-      tto::Fit2dOptions alone;
+      tto::Fit2dOptions alone = tuned;
       alone.init_mask = tto::pelvis_only_mask(W);
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
@@ -140,7 +149,7 @@ int main(int argc, char** argv) {
       add(rows[9], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       add_rotations(rows[9], model, fields, res.motion, gms[w]);
       {
-        tto::Fit2dOptions canonical;
+        tto::Fit2dOptions canonical = tuned;
         canonical.fit_rest = false;
         const auto t1 = std::chrono::steady_clock::now();
         const auto cr = tto::fit2d(model, fields, cam, kp, init, W, canonical);
@@ -160,7 +169,7 @@ int main(int argc, char** argv) {
         add_rotations(rows[12 + k], model, fields, kr.motion, gms[w]);
       }
       for (int k = 0; k < 2; ++k) {
-        tto::Fit2dOptions ab;
+        tto::Fit2dOptions ab = tuned;
         if (k == 0) ab.debias_bones = false;
         else ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
         const auto t1 = std::chrono::steady_clock::now();
@@ -170,7 +179,7 @@ int main(int argc, char** argv) {
       }
       if (have_oracle) {
         const auto t1 = std::chrono::steady_clock::now();
-        const auto orc = tto::fit2d(oracle_model, oracle_fields, cam, kp, init, W, tto::Fit2dOptions{});
+        const auto orc = tto::fit2d(oracle_model, oracle_fields, cam, kp, init, W, tuned);
         add(rows[11], orc.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         add_rotations(rows[11], model, fields, orc.motion, gms[w]);
       }

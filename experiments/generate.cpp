@@ -132,6 +132,12 @@ int main(int argc, char** argv) {
   const int count = argc > 1 ? std::atoi(argv[1]) : 64;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/generate");
+  tto::GenerateOptions tuned;
+  if (!experiments::apply_overrides(argc, argv, 4, "generate_experiment",
+                                    {{"start_from_prior", [&](double x) { tuned.start_from_prior = x != 0; }},
+                                     {"start_prior_scale", [&](double x) { tuned.start_prior_scale = x; }},
+                                     {"alpha", [&](double x) { tuned.integrator.projection.alpha = x; }}}))
+    return 2;
   const int T = 120;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -189,7 +195,7 @@ int main(int argc, char** argv) {
       double f_sum = 0, seconds = 0;
       for (int k = 0; k < count; ++k) {
         const auto t0 = std::chrono::steady_clock::now();
-        tto::GenerateOptions go;
+        tto::GenerateOptions go = tuned;
         go.project = method <= 1 || method == 4 || method == 6;
         if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
         if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;

@@ -155,6 +155,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     e += scene.add(positions);
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr, o.penalty);
+    if (o.priors.pose) e += rotation_prior_energy(model.rotation_prior, v, o.w_rotation_prior, gr);
     if (stage2 && o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr, o.penalty);
     if (stage2 && o.priors.acceleration)
       e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr, o.penalty);

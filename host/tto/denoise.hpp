@@ -44,14 +44,18 @@ struct DenoiseOptions {
   int fibre_iterations = 0, fibre_every = 0;
   int fibre_grid = 8;  // FibreProjectionOptions::grid of the projection after the initialisation
   // The model's rotation prior (Model::rotation_prior) fitted within the fibre over the clip after
-  // the initialisation, Levenberg-Marquardt steps (0: off); part of the pose prior. As an energy in
-  // the stages instead it cost MPJPE for no rotation gain (w 1e-4: +0.08 mm, -0.5 deg). Most clips
+  // the initialisation, Levenberg-Marquardt steps (0: off); part of the pose prior. Most clips
   // converge in a few steps, those that start with twists far off in 20-40.
   int rotation_prior_iterations = 40;
   // rad/s: FibrePriorFitOptions::smoothing times the fps, a prior on rotation velocities, so part
   // of the velocity prior (off without it). On the 24 validation windows (40 steps, independent
   // joints) 0, 1, 2, 4 gave 16.1, 14.6, 14.6, 14.5 deg over the joints with a child.
   double rotation_smoothing = 4;
+  // The rotation prior as an energy in both stages too (rotation_prior_energy; 0: off), where the
+  // joints can move: it holds knees and elbows near their hinges. On the 24 validation windows
+  // 0, 1e-4, 2e-4, 3e-4, 5e-4, 1e-3, 3e-3 gave 17.42, 17.31, 17.24, 17.20, 17.19, 17.47, 19.94 mm
+  // and 13.2, 13.0, 12.8, 12.6, 12.4, 12.0, 12.0 deg; 3e-4 sits in the middle of the flat part.
+  double w_rotation_prior = 3e-4;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
   Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)

@@ -270,6 +270,21 @@ double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradi
   return e;
 }
 
+double rotation_prior_energy(const RotationPrior& p, const Variables& v, double w, Gradient* g) {
+  const int T = v.frames, J = v.base.size();
+  if (p.empty() || w == 0) return 0;
+  std::vector<double> e(T);
+  for_frames(T, [&](int t) {
+    Vector3d d[kCanonicalJoints];
+    e[t] = w * rotation_prior_cost(p, &v.rot[size_t(t) * J], g ? d : nullptr);
+    if (g)
+      for (int j = 1; j < kCanonicalJoints; ++j) g->rot[size_t(t) * J + j] += w * d[j];
+  });
+  double sum = 0;
+  for (double x : e) sum += x;
+  return sum;
+}
+
 namespace {
 
 // phi_tj = Log(q_tj^-1 q_{t+1,j}) and the two Jacobians of phi with respect to right perturbations

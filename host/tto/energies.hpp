@@ -11,6 +11,7 @@
 #include "host/motion/motion.hpp"
 #include "host/tto/scene.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/projection/rotation_prior.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf::tto {
@@ -47,6 +48,9 @@ double reprojection_energy(const Variables& v, const Camera& cam, const std::vec
 enum class PriorPenalty { Linear, Squared };
 // E = w sum_t f_R(theta_t) (or its square).
 double pose_prior(mlp::FieldEvaluator& pose, const Variables& v, double w, Gradient* g, PriorPenalty p = PriorPenalty::Linear);
+// E = w sum_t 1/2 e_t^T C^-1 e_t: the model's Gaussian rotation prior (rotation_prior.hpp) as an
+// energy on every frame's local rotations.
+double rotation_prior_energy(const RotationPrior& p, const Variables& v, double w, Gradient* g);
 // E = w sum_t f_w(w_t | theta_t), w_t = Log(R_t^T R_{t+1}) fps.
 double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
                       PriorPenalty p = PriorPenalty::Linear);

@@ -27,6 +27,10 @@ struct Fit2dOptions {
   int fibre_iterations = 0, fibre_grid = 8;  // the position-preserving projection after the start (DenoiseOptions)
   int rotation_prior_iterations = 40;         // the rotation prior before it (DenoiseOptions)
   double rotation_smoothing = 4;              // rad/s (DenoiseOptions)
+  // The rotation prior as an energy too (DenoiseOptions). On the 12 validation windows 0, 5e-5,
+  // 1e-4, 2e-4, 3e-4, 1e-3 gave 31.00, 30.93, 30.91, 30.97, 31.08, 32.42 mm and 17.6, 17.2, 16.9,
+  // 16.5, 16.3, 15.9 deg.
+  double w_rotation_prior = 1e-4;
   int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
   double init_sigma = 2.0;
   std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1

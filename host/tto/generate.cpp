@@ -7,6 +7,7 @@
 #include "kernels/parallel/thread_budget.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_grad.hpp"
+#include "kernels/projection/rotation_prior.hpp"
 
 namespace nrmf::tto {
 
@@ -25,11 +26,19 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
   std::vector<Vector3d> omega = o.start_omega;
   if (!given) {
     theta.resize(J), omega.resize(J);
-    for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(dir() * o.start_angle)));
-    // Around a standing pose with the arms down (the rest is a T-pose): the shoulders turned
-    // 70 degrees about the forward axis.
-    theta[16 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, -1.2)) * theta[16 - 1]);
-    theta[17 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, 1.2)) * theta[17 - 1]);
+    if (o.start_from_prior && !model.rotation_prior.empty()) {
+      Eigen::VectorXd z(3 * J);
+      for (int k = 0; k < 3 * J; ++k) z[k] = o.start_prior_scale * n(rng);
+      std::vector<Quatd> q(size_t(J) + 1, Quatd::identity());
+      sample_rotation_prior(model.rotation_prior, z, q.data());
+      for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(q[size_t(j) + 1]);
+    } else {
+      for (int j = 0; j < J; ++j) theta[j] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(dir() * o.start_angle)));
+      // Around a standing pose with the arms down (the rest is a T-pose): the shoulders turned
+      // 70 degrees about the forward axis.
+      theta[16 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, -1.2)) * theta[16 - 1]);
+      theta[17 - 1] = so3::canonical_hemisphere(so3::exp_quat(Vector3d(0, 0, 1.2)) * theta[17 - 1]);
+    }
     for (int j = 0; j < J; ++j) omega[j] = dir() * o.start_speed;
     ProjectionOptions start;
     start.max_iterations = 60;

@@ -17,6 +17,11 @@
 namespace nrmf::tto {
 
 struct GenerateOptions {
+  // A random start pose drawn from the model's rotation prior (the training poses' Gaussian, its
+  // spread scaled by start_prior_scale) before the projection; false, or a model without a prior:
+  // random rotations of start_angle around a standing pose with the arms down.
+  bool start_from_prior = true;
+  double start_prior_scale = 1.0;
   double start_angle = 0.3;  // rad, per-joint angle of the random start rotations
   double start_speed = 1.0;  // rad/s, per-joint random start velocity
   bool project = true;       // false: the integrator without projection (a baseline)

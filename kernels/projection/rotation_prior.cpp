@@ -1,8 +1,10 @@
 // RotationPrior's whitening (rotation_prior.hpp): W_j = L_j^-1 for C_j = L_j L_j^T, and the same
-// for the joint covariance.
+// for the joint covariance; the prior's cost and its gradient on the group.
 #include "kernels/projection/rotation_prior.hpp"
 
 #include <Eigen/Cholesky>
+
+#include "kernels/so3/so3.hpp"
 
 namespace nrmf {
 
@@ -26,6 +28,38 @@ bool RotationPrior::update_whitening() {
   joint_whiten = wj;
   joint_precision = wj.transpose() * wj;
   return true;
+}
+
+double rotation_prior_cost(const RotationPrior& p, const Quatd* q, Eigen::Vector3d* J_cost_delta) {
+  constexpr int JM = kCanonicalJoints - 1;
+  Eigen::VectorXd e(3 * JM), Pe(3 * JM);
+  for (int m = 0; m < JM; ++m) e.segment<3>(3 * m) = so3::minus(q[m + 1], p.mean[size_t(m + 1)]);
+  if (p.joint())
+    Pe.noalias() = p.joint_precision * e;
+  else
+    for (int m = 0; m < JM; ++m) {
+      const Eigen::Matrix3d& W = p.whiten[size_t(m + 1)];
+      Pe.segment<3>(3 * m) = W.transpose() * (W * e.segment<3>(3 * m));
+    }
+  if (J_cost_delta) {
+    // e_j moves by Jr^-1(e_j) d when q_j turns by Exp(d) on the right.
+    J_cost_delta[0].setZero();
+    for (int m = 0; m < JM; ++m)
+      J_cost_delta[m + 1] = so3::right_jacobian_inverse(Eigen::Vector3d(e.segment<3>(3 * m))).transpose() * Pe.segment<3>(3 * m);
+  }
+  return 0.5 * e.dot(Pe);
+}
+
+void sample_rotation_prior(const RotationPrior& p, const Eigen::VectorXd& z, Quatd* q) {
+  constexpr int JM = kCanonicalJoints - 1;
+  // W = L^-1 is lower triangular, so e = L z solves W e = z.
+  Eigen::VectorXd e(3 * JM);
+  if (p.joint())
+    e = p.joint_whiten.triangularView<Eigen::Lower>().solve(z);
+  else
+    for (int m = 0; m < JM; ++m)
+      e.segment<3>(3 * m) = p.whiten[size_t(m + 1)].triangularView<Eigen::Lower>().solve(Eigen::Vector3d(z.segment<3>(3 * m)));
+  for (int m = 0; m < JM; ++m) q[m + 1] = so3::plus(p.mean[size_t(m + 1)], Eigen::Vector3d(e.segment<3>(3 * m)));
 }
 
 }  // namespace nrmf

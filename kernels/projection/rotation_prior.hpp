@@ -30,4 +30,13 @@ struct RotationPrior {
   bool update_whitening();
 };
 
+// The prior's negative log-density up to a constant, 1/2 e^T C^-1 e over the stacked
+// e_j = Log(mean_j^-1 q_j) of one frame (q: its 22 local rotations, joint 0 not modelled), and,
+// when J_cost_delta is set, its gradient in right perturbations of each q_j (22, joint 0 zero).
+double rotation_prior_cost(const RotationPrior& p, const Quatd* q, Eigen::Vector3d* J_cost_delta);
+
+// A draw from the prior: q_j = mean_j Exp(e_j) with e = L z, C = L L^T (the joint covariance when
+// the prior has one), for z the 63 given standard normal numbers. q: 22 rotations, joint 0 untouched.
+void sample_rotation_prior(const RotationPrior& p, const Eigen::VectorXd& z, Quatd* q);
+
 }  // namespace nrmf

@@ -584,7 +584,14 @@ TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
   const std::string d = dir.string() + "/";
   ASSERT_EQ(run("denoise --backend cpu --in " + d + "walk.npy --out " + d + "den.npy --bvh " + d + "den.bvh --npz " + d + "den.npz").code, 0);
   ASSERT_EQ(run("convert --in " + d + "den.npz --skeleton " + d + "den.bvh --out " + d + "back.bvh --joints " + d + "back.npy").code, 0);
-  EXPECT_EQ(npy::read(d + "den.npy").data, npy::read(d + "back.npy").data) << "the archive holds the same motion";
+  {
+    // The archive stores axis-angles: the round trip may move a float32 position by its last bits.
+    const auto den = npy::read(d + "den.npy").data, back = npy::read(d + "back.npy").data;
+    ASSERT_EQ(den.size(), back.size());
+    double worst = 0;
+    for (size_t i = 0; i < den.size(); ++i) worst = std::max(worst, double(std::abs(den[i] - back[i])));
+    EXPECT_LT(worst, 1e-5) << "the archive holds the same motion";
+  }
   const npz::Members f = npz::read(d + "den.npz");
   for (const char* k : {"root_orient", "pose_body", "trans", "mocap_frame_rate", "gender", "poses"}) EXPECT_EQ(f.count(k), 1u) << k;
   // inbetween, convert and generate write it too; generate one archive per motion.

@@ -218,6 +218,39 @@ TEST(TtoEnergies, PosePriorGradient) {
       v, [&](const Variables& x, Gradient* g) { return pose_prior(*e, x, 1.5, g); }, 1e-2, 2e-3, "pose prior");
 }
 
+// The Gaussian rotation prior as an energy: its gradient, with independent joints and with the
+// joint covariance, and its value: zero at the mean, e^2 / (2 s^2) for one joint turned by e.
+TEST(TtoEnergies, RotationPriorGradientAndValue) {
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n(0, 1);
+  RotationPrior p;
+  for (int j = 0; j < 22; ++j) {
+    p.mean[size_t(j)] = so3::exp_quat(Vector3d(0.3 * Vector3d(n(rng), n(rng), n(rng))));
+    Eigen::Matrix3d a;
+    for (int k = 0; k < 9; ++k) a(k / 3, k % 3) = 0.2 * n(rng);
+    p.covariance[size_t(j)] = a * a.transpose() + 0.05 * Eigen::Matrix3d::Identity();
+  }
+  ASSERT_TRUE(p.update_whitening());
+  const Variables v = random_motion(3, 8);
+  auto energy = [&](const Variables& x, Gradient* g) { return rotation_prior_energy(p, x, 0.7, g); };
+  check(v, energy, 1e-4, 1e-5, "rotation prior, independent joints");
+  Eigen::MatrixXd a(63, 63);
+  for (int k = 0; k < a.size(); ++k) a(k) = 0.05 * n(rng);
+  p.joint_covariance = a * a.transpose() + 0.05 * Eigen::MatrixXd::Identity(63, 63);
+  ASSERT_TRUE(p.update_whitening());
+  check(v, energy, 1e-4, 1e-5, "rotation prior, joint covariance");
+
+  RotationPrior iso;
+  for (int j = 0; j < 22; ++j) iso.covariance[size_t(j)] = 0.01 * Eigen::Matrix3d::Identity();
+  ASSERT_TRUE(iso.update_whitening());
+  Variables at_mean = random_motion(1, 9);
+  for (auto& q : at_mean.rot) q = Quatd::identity();
+  at_mean.rot[5] = so3::exp_quat(Vector3d(0, 0.2, 0));
+  EXPECT_NEAR(rotation_prior_energy(iso, at_mean, 1.0, nullptr), 0.5 * 0.04 / 0.01, 1e-9);
+  at_mean.rot[5] = Quatd::identity();
+  EXPECT_NEAR(rotation_prior_energy(iso, at_mean, 1.0, nullptr), 0.0, 1e-12);
+}
+
 TEST(TtoEnergies, VelocityPriorGradient) {
   const Variables v = random_motion(4, 5);
   const mlp::FieldNet net = smooth_net(7);
@@ -610,7 +643,7 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   // The weights-zero run keeps the pose field and the rotation prior out of the fibre too (both
   // part of the pose prior).
   zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
-  zero.rotation_prior_iterations = 0;
+  zero.rotation_prior_iterations = 0, zero.w_rotation_prior = 0;
   pose.priors = parse_priors("pose");
   // Stage I alone is the pose prior alone once the rotation prior's smoothness over time (part of
   // the velocity prior) is off as well.
