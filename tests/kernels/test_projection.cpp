@@ -450,3 +450,43 @@ TEST(FibreProjection, JointRotationPriorSetsAnUnseenTwistFromASeenRotation) {
   fit_fibre_to_prior(body, independent.data(), 1, separate, FibrePriorFitOptions{30, 0.0});
   EXPECT_NEAR(so3::twist_angle(independent[size_t(shoulder)], u), 0.0, 0.01);
 }
+
+// Draws of the prior have its mean and covariance: the sample covariance of Log(mean_j^-1 q_j)
+// over many draws matches C, a joint covariance with correlations between joints included (a
+// draw that used the whitening W instead of W^-1, or its transpose, would not).
+TEST(RotationPrior, DrawsHaveThePriorsCovariance) {
+  const long n = 3 * kModelledJoints;
+  std::mt19937 rng(21);
+  std::normal_distribution<double> g(0, 1);
+  RotationPrior p = loose_prior(0.1);
+  for (int j = 1; j < kCanonicalJoints; ++j) p.mean[size_t(j)] = so3::exp_quat(Vector3d(0.5 * Vector3d(g(rng), g(rng), g(rng))));
+  Eigen::MatrixXd a(n, n);
+  for (long k = 0; k < a.size(); ++k) a(k) = 0.03 * g(rng);
+  p.joint_covariance = a * a.transpose() + 0.004 * Eigen::MatrixXd::Identity(n, n);
+  ASSERT_TRUE(p.update_whitening());
+  for (const bool joint : {true, false}) {
+    RotationPrior q = p;
+    if (!joint) {
+      q.joint_covariance.resize(0, 0);
+      ASSERT_TRUE(q.update_whitening());
+    }
+    const int draws = 20000;
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
+    std::vector<Quatd> r(size_t(kCanonicalJoints), Quatd::identity());
+    for (int d = 0; d < draws; ++d) {
+      Eigen::VectorXd z(n), e(n);
+      for (long k = 0; k < n; ++k) z[k] = g(rng);
+      sample_rotation_prior(q, z, r.data());
+      for (int m = 0; m < kModelledJoints; ++m) e.segment<3>(3 * m) = so3::minus(r[size_t(m + 1)], q.mean[size_t(m + 1)]);
+      S += e * e.transpose() / draws;
+    }
+    Eigen::MatrixXd C(n, n);
+    if (joint)
+      C = q.joint_covariance;
+    else {
+      C.setZero();
+      for (int m = 0; m < kModelledJoints; ++m) C.block<3, 3>(3 * m, 3 * m) = q.covariance[size_t(m + 1)];
+    }
+    EXPECT_LT((S - C).cwiseAbs().maxCoeff(), 0.05 * C.diagonal().maxCoeff()) << (joint ? "joint" : "independent");
+  }
+}
