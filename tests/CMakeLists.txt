@@ -79,4 +79,10 @@ if(NRMF_SANITIZE)
   # library, which keeps its -O1; gtest's macros compile much faster unoptimised.
   target_compile_options(test_kernels PRIVATE -O0)
   target_compile_options(test_host PRIVATE -O0)
+else()
+  # In the release build too the tests' own code needs no -O3 (the library keeps it), and gtest's
+  # macros compile much faster at -O1.
+  foreach(t test_kernels test_host test_vulkan)
+    target_compile_options(${t} PRIVATE $<$<CONFIG:Release>:-O1>)
+  endforeach()
 endif()
