@@ -70,8 +70,4 @@ if(NRMF_SANITIZE)
   # The command layer is option parsing and JSON around the library calls the sanitizers are
   # after; unoptimised, its template-heavy files compile much faster and still run instrumented.
   target_compile_options(nrmf PRIVATE -O0)
-else()
-  # Its files are option parsing and JSON around the library, which keeps -O3: CLI11's inline
-  # members take twice as long to compile at -O3 as at -O1, for nothing a user waits on.
-  target_compile_options(nrmf PRIVATE $<$<CONFIG:Release>:-O1>)
 endif()
