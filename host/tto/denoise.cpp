@@ -131,8 +131,6 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
   Variables v = initialise_from_joints(base, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
                                        o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
-  const auto t1 = std::chrono::steady_clock::now();
-
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
@@ -140,9 +138,14 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   auto fibre_project = [&](int grid) {
     if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, grid);
   };
-  if (o.priors.pose) fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                         o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0);
+  TaskResult r;
+  if (o.priors.pose)
+    if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
+                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0))
+      r.stages.push_back(*fit);
   fibre_project(o.fibre_grid);
+  // The initialisation's time includes the fits within the fibre, as fit2d's does.
+  const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
   Gradient g(v);
@@ -161,7 +164,6 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
       e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr, o.penalty);
     return e;
   };
-  TaskResult r;
   const bool stage2 = o.stage2 && o.priors.motion();
   r.energy_initial = energy(stage2, nullptr);
   r.stages.push_back({"denoise stage I"});

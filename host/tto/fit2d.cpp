@@ -19,8 +19,11 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   const bool free_bones = o.fit_bones && o.bones.empty();
   Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15, {}, o.bones, {}, {}, o.fit_rest && free_bones,
                                        o.debias_bones && free_bones);
-  if (o.priors.pose) fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                         o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0);
+  TaskResult r;
+  if (o.priors.pose)
+    if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
+                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0))
+      r.stages.push_back(*fit);
   if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
@@ -41,7 +44,6 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
     return e;
   };
-  TaskResult r;
   r.energy_initial = energy(nullptr);
   r.stages.push_back({"fit2d"});
   for (int it = 0; it < o.iterations; ++it) {

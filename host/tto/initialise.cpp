@@ -233,9 +233,15 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
   project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, o);
 }
 
-void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing) {
-  if (iterations > 0 && !prior.empty())
-    fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing});
+std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing) {
+  if (iterations <= 0 || prior.empty()) return std::nullopt;
+  const FibrePriorFitResult r = fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing});
+  StageReport s{"rotation prior fit"};
+  s.iterations = r.accepted_steps;
+  s.energy_start = r.initial_cost, s.energy_end = r.final_cost;
+  s.last_relative_change = (r.initial_cost - r.final_cost) / std::max(r.initial_cost, 1e-12);
+  s.converged = r.converged;
+  return s;
 }
 
 }  // namespace nrmf::tto

@@ -3,9 +3,11 @@
 // fit2d start here).
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "host/tto/energies.hpp"
+#include "host/tto/stage_report.hpp"
 #include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/field_set.hpp"
@@ -62,7 +64,8 @@ Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Eigen::Vect
 // clip-wide search over `grid` angles (0: none).
 void project_unseen_rotations(const FieldSet& fields, Variables& v, int iterations, int grid);
 // The same rotations fitted to the model's rotation prior over the clip (fit_fibre_to_prior,
-// smoothing in rad per frame); nothing when the model carries none or iterations is 0.
-void fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing);
+// smoothing in rad per frame), reported as the stage "rotation prior fit" (its iterations are the
+// accepted steps); nothing, and no report, when the model carries none or iterations is 0.
+std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing);
 
 }  // namespace nrmf::tto

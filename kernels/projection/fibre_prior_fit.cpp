@@ -281,7 +281,9 @@ FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, c
   const Fibre fb = fibre_of(s);
   const int J = s.size();
   res.initial_cost = res.final_cost = cost_of(prior, local, J, T, o.smoothing);
+  res.converged = true;
   if (fb.slots.empty() || T <= 0) return res;
+  res.converged = false;
   std::vector<Quatd> trial(local, local + size_t(T) * J);
   std::vector<VectorXd> x;
   double lambda = 1e-4;
@@ -303,11 +305,16 @@ FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, c
       std::copy(trial.begin(), trial.end(), local);
       const bool converged = res.final_cost - c < 1e-8 * res.final_cost;
       res.final_cost = c, lambda = std::max(1e-8, lambda * 0.3), fresh = false, ++res.accepted_steps;
-      if (converged) break;
+      if (converged) {
+        res.converged = true;
+        break;
+      }
     } else {
       lambda *= 10;
     }
   }
+  // No step lowers the cost even at the largest damping: the fit sits at a minimum.
+  if (lambda >= 1e12) res.converged = true;
   return res;
 }
 

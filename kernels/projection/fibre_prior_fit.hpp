@@ -18,10 +18,13 @@ struct FibrePriorFitOptions {
   double smoothing = 0;
 };
 
-// Ceres-style summary: the cost sum |r|^2 before and after, and the steps that lowered it.
+// Ceres-style summary: the cost sum |r|^2 before and after, the steps that lowered it, and whether
+// the fit converged (a step lowered the cost by less than 1e-8 of it, or none could lower it at
+// all) rather than running out of iterations.
 struct FibrePriorFitResult {
   double initial_cost = 0, final_cost = 0;
   int accepted_steps = 0;
+  bool converged = false;
 };
 
 // local: frames x s.size() local rotations (joint 0: the root, not modelled), moved in place.

@@ -376,8 +376,13 @@ TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
     for (int t = 0; t < T; ++t)
       for (int j = 0; j < J; ++j) q[size_t(t) * J + j] = p.mean[size_t(j)] * random_rotation(0.2);
     const std::vector<Quatd> q0 = q;
+    std::vector<Quatd> one_step = q;
+    const auto short_fit = fit_fibre_to_prior(s, one_step.data(), T, p, FibrePriorFitOptions{1, 0.1});
+    EXPECT_FALSE(short_fit.converged) << "one step from a random start has not converged";
+    EXPECT_LE(short_fit.accepted_steps, 1);
     const auto res = fit_fibre_to_prior(s, q.data(), T, p, FibrePriorFitOptions{100, 0.1});
     EXPECT_LT(res.final_cost, res.initial_cost);
+    EXPECT_TRUE(res.converged);
     const FibrePriorModel end = fibre_prior_model(s, q.data(), T, p, 0.1);
     EXPECT_NEAR(end.r.squaredNorm(), res.final_cost, 1e-9 * res.final_cost);
     const FibrePriorModel start = fibre_prior_model(s, q0.data(), T, p, 0.1);

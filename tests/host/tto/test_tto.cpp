@@ -620,6 +620,29 @@ TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
 // The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
 // data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
 // and each prior, when on, changes the fit.
+// The rotation prior's fit is reported as a stage of its own (results as values): it lowers its
+// cost, and with the pose prior off it does not run.
+TEST(Denoise, ReportsTheRotationPriorFit) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  std::vector<Eigen::Vector3d> y = m.joint_positions();
+  std::mt19937 rng(10);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  DenoiseOptions o;
+  o.stage1_iterations = o.stage2_iterations = 5;
+  const TaskResult r = denoise(model, fields, y, m.frames, o);
+  ASSERT_EQ(r.stages.size(), 3u);
+  EXPECT_EQ(r.stages[0].name, "rotation prior fit");
+  EXPECT_GT(r.stages[0].iterations, 0);
+  EXPECT_LT(r.stages[0].energy_end, r.stages[0].energy_start);
+  o.priors = parse_priors("velocity,acceleration");
+  const TaskResult without = denoise(model, fields, y, m.frames, o);
+  ASSERT_EQ(without.stages.size(), 2u);
+  EXPECT_EQ(without.stages[0].name, "denoise stage I");
+}
+
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
   EXPECT_EQ(parse_priors("pose,velocity,acceleration"), nrmf::tto::Priors{});
