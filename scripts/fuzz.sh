@@ -33,22 +33,41 @@ if [ -x build/nrmf ]; then
 fi
 
 export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0"
-status=0
-for t in "${TARGETS[@]}"; do
+# One target: replay its regressions, then fuzz it; its report goes to build-fuzz/$t.out.
+fuzz_one() {
+  local t=$1 rc=0
   mkdir -p "build-fuzz/corpus/$t"
-  if compgen -G "fuzz/regressions/$t/*" >/dev/null; then
-    echo "fuzz: replaying fuzz/regressions/$t"
-    "build-fuzz/fuzz_$t" fuzz/regressions/$t/* || status=1
+  {
+    if compgen -G "fuzz/regressions/$t/*" >/dev/null; then
+      echo "fuzz: replaying fuzz/regressions/$t"
+      "build-fuzz/fuzz_$t" fuzz/regressions/$t/* 2>&1 || rc=1
+    fi
+    echo "fuzz: $t for ${SECONDS_EACH}s"
+    local extra=()
+    # The model seed is the shipped 2 MB model: let mutations keep it whole.
+    [ "$t" = model ] && extra=(-max_len=2200000)
+    if ! "build-fuzz/fuzz_$t" "${extra[@]}" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2560 -print_final_stats=1 \
+        -artifact_prefix="build-fuzz/artifacts/$t-" "build-fuzz/corpus/$t" "$seeds/$t" 2>"build-fuzz/$t.log"; then
+      rc=1
+      tail -40 "build-fuzz/$t.log"
+    fi
+    grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$t.log" | tr '\n' ' '; echo
+  } >"build-fuzz/$t.out"
+  return $rc
+}
+
+# libFuzzer runs one thread: as many targets at a time as there are cores, reports in order.
+status=0
+jobs_at_once=$(nproc)
+pids=()
+for t in "${TARGETS[@]}"; do
+  fuzz_one "$t" &
+  pids+=($!)
+  if [ "${#pids[@]}" -ge "$jobs_at_once" ]; then
+    wait "${pids[0]}" || status=1
+    pids=("${pids[@]:1}")
   fi
-  echo "fuzz: $t for ${SECONDS_EACH}s"
-  extra=()
-  # The model seed is the shipped 2 MB model: let mutations keep it whole.
-  [ "$t" = model ] && extra=(-max_len=2200000)
-  if ! "build-fuzz/fuzz_$t" "${extra[@]}" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2560 -print_final_stats=1 \
-      -artifact_prefix="build-fuzz/artifacts/$t-" "build-fuzz/corpus/$t" "$seeds/$t" 2>"build-fuzz/$t.log"; then
-    status=1
-    tail -40 "build-fuzz/$t.log"
-  fi
-  grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$t.log" | tr '\n' ' '; echo
 done
+for p in "${pids[@]}"; do wait "$p" || status=1; done
+for t in "${TARGETS[@]}"; do cat "build-fuzz/$t.out"; done
 exit $status
