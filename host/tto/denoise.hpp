@@ -22,7 +22,9 @@ namespace nrmf::tto {
 struct DenoiseOptions {
   // Defaults from the search in results/denoise/summary.md (validation split). With fitted rest
   // directions, on 24 middle windows: w_smooth 8, 12, 16 gave 18.35, 18.41, 18.54 mm and Acc Err
-  // 3.93, 3.63, 3.42 against the best smoothing's 3.58; 16 keeps both below the smoothing.
+  // 3.93, 3.63, 3.42 against the best smoothing's 3.58; 16 keeps both below the smoothing. With
+  // the rotation prior's energy 10, 12, 16 gave 16.95, 17.02, 17.20 mm and Acc Err 3.61, 3.48,
+  // 3.33: 16 still keeps the widest margin under the smoothing's Acc Err.
   double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 16.0;
   // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
   // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
