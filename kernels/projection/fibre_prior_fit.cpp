@@ -303,12 +303,12 @@ FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, c
     const double c = cost_of(prior, trial.data(), J, T, o.smoothing);
     if (c < res.final_cost) {
       std::copy(trial.begin(), trial.end(), local);
-      const bool converged = res.final_cost - c < 1e-8 * res.final_cost;
+      const double decrease = (res.final_cost - c) / res.final_cost;
       res.final_cost = c, lambda = std::max(1e-8, lambda * 0.3), fresh = false, ++res.accepted_steps;
-      if (converged) {
-        res.converged = true;
-        break;
-      }
+      // Converged by Ceres' default function tolerance (1e-6), where Ceres would stop; the steps
+      // go on to 1e-8 to polish, which can only lower the cost further.
+      res.converged = res.converged || decrease < 1e-6;
+      if (decrease < 1e-8) break;
     } else {
       lambda *= 10;
     }

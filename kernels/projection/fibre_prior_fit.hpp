@@ -19,8 +19,8 @@ struct FibrePriorFitOptions {
 };
 
 // Ceres-style summary: the cost sum |r|^2 before and after, the steps that lowered it, and whether
-// the fit converged (a step lowered the cost by less than 1e-8 of it, or none could lower it at
-// all) rather than running out of iterations.
+// the fit converged: a step lowered the cost by less than 1e-6 of it (Ceres' default function
+// tolerance, where Ceres stops; this fit polishes on to 1e-8), or no step could lower it at all.
 struct FibrePriorFitResult {
   double initial_cost = 0, final_cost = 0;
   int accepted_steps = 0;
