@@ -280,9 +280,7 @@ double rotation_prior_energy(const RotationPrior& p, const Variables& v, double 
     if (g)
       for (int j = 1; j < kCanonicalJoints; ++j) g->rot[size_t(t) * J + j] += w * d[j];
   });
-  double sum = 0;
-  for (double x : e) sum += x;
-  return sum;
+  return sum(e);
 }
 
 namespace {

@@ -617,19 +617,26 @@ TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
   EXPECT_GT(start_gap, 0.0);
 }
 
-// The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
-// data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
-// and each prior, when on, changes the fit.
+namespace {
+
+// A 30-frame synthetic walk's joints with 4 cm of noise (seeded), for short denoise runs.
+std::vector<Eigen::Vector3d> noisy_walk(const nrmf::Motion& m, uint32_t seed) {
+  std::vector<Eigen::Vector3d> y = m.joint_positions();
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 0.04);
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  return y;
+}
+
+}  // namespace
+
 // The rotation prior's fit is reported as a stage of its own (results as values): it lowers its
 // cost, and with the pose prior off it does not run.
 TEST(Denoise, ReportsTheRotationPriorFit) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   const nrmf::Motion m = nrmf::synthetic_walk(30);
-  std::vector<Eigen::Vector3d> y = m.joint_positions();
-  std::mt19937 rng(10);
-  std::normal_distribution<double> n(0, 0.04);
-  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  const std::vector<Eigen::Vector3d> y = noisy_walk(m, 10);
   DenoiseOptions o;
   o.stage1_iterations = o.stage2_iterations = 5;
   const TaskResult r = denoise(model, fields, y, m.frames, o);
@@ -643,6 +650,9 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
   EXPECT_EQ(without.stages[0].name, "denoise stage I");
 }
 
+// The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
+// data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
+// and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
   EXPECT_EQ(parse_priors("pose,velocity,acceleration"), nrmf::tto::Priors{});
@@ -654,10 +664,7 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   const nrmf::Motion m = nrmf::synthetic_walk(30);
-  std::vector<Eigen::Vector3d> y = m.joint_positions();
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n(0, 0.04);
-  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  const std::vector<Eigen::Vector3d> y = noisy_walk(m, 9);
   nrmf::tto::DenoiseOptions base;
   base.stage1_iterations = base.stage2_iterations = 15;
   auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
