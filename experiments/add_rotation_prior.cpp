@@ -1,7 +1,8 @@
-// Writes the rotation prior (host/fields/rotation_prior.hpp) of the data's training split into a
-// model file trained before `nrmf train` made one, or made its prior the older way, its networks
-// unchanged; provenance records it. --oracle-coverage: the validation states too, as
-// `nrmf train --oracle-coverage` (experiments/oracle_model.sh).
+// Writes the Gaussian priors of the data's training split, the rotation prior
+// (host/fields/rotation_prior.hpp) and the window prior (host/fields/window_prior.hpp), into a
+// model file trained before `nrmf train` made them, its networks unchanged; provenance records
+// it. --oracle-coverage: the validation trials too, as `nrmf train --oracle-coverage`
+// (experiments/oracle_model.sh).
 // Usage: build/add_rotation_prior MODEL.h5 [DATA] [--oracle-coverage]   (the shipped model: models/nrmf.h5)
 #include <cstdio>
 #include <string>
@@ -9,6 +10,7 @@
 #include "experiments/experiment_support.hpp"
 #include "host/fields/model.hpp"
 #include "host/fields/rotation_prior.hpp"
+#include "host/fields/window_prior.hpp"
 
 using namespace nrmf;
 
@@ -26,12 +28,16 @@ int main(int argc, char** argv) {
     StateSet states = collect_states(trials, false);
     if (oracle) append_states(states, collect_states(trials, true));
     m.rotation_prior = estimate_rotation_prior(states);
-    m.provenance["rotation_prior"] = {{"command", std::string("build/add_rotation_prior ") + argv[1] + (oracle ? " --oracle-coverage" : "")},
+    const std::string command = std::string("build/add_rotation_prior ") + argv[1] + (oracle ? " --oracle-coverage" : "");
+    m.provenance["rotation_prior"] = {{"command", command},
                                       {"training_states", states.rows},
                                       {"floor_deg", kRotationPriorFloor * 180 / M_PI},
                                       {"correlation", kRotationPriorCorrelation}};
+    long windows = 0;
+    m.window_prior = estimate_window_prior(trials, oracle, kWindowPriorLength, kWindowPriorRank, 2, &windows);
+    m.provenance["window_prior"] = {{"command", command}, {"windows", windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}};
     save_model(m, argv[1]);
-    std::printf("%s: rotation prior from %ld training states\n", argv[1], states.rows);
+    std::printf("%s: rotation prior from %ld training states, window prior from %ld windows\n", argv[1], states.rows, windows);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "add_rotation_prior: error: %s\n", e.what());

@@ -48,6 +48,7 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "noisy input",
                                          "gaussian smoothing (best sigma)",
                                          "savitzky-golay (best window and order)",
+                                         "the window prior's Wiener filter alone (no skeleton)",
                                          "IK to smoothed joints (the initialisation)",
                                          "data + smoothness (no prior)",
                                          "data + smoothness + foot contact (no prior)",
@@ -104,6 +105,13 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     add("noisy input", y, 0);
     for (size_t k = 0; k < sigmas.size(); ++k) score(smooth[k], tto::gaussian_smooth(y, W, J, sigmas[k]), gts[w], 0);
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
+    if (!model.window_prior.empty()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto filtered = window_prior_filter(model.window_prior, y, tto::gaussian_smooth(y, W, J, 2.0), W,
+                                                0.5 * tto::bone_noise_variance(model.skeleton, y, W));
+      add("the window prior's Wiener filter alone (no skeleton)", filtered,
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
     auto run = [&](const std::string& name, tto::DenoiseOptions o, const Model* with = nullptr) {
       const auto t0 = std::chrono::steady_clock::now();
       const auto r = with ? tto::denoise(*with, oracle_fields, y, W, o) : tto::denoise(model, fields, y, W, o);
@@ -277,6 +285,9 @@ int main(int argc, char** argv) {
                                      {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
                                      {"rotation_smoothing", [&](double x) { o.rotation_smoothing = x; }},
                                      {"w_rotation_prior", [&](double x) { o.w_rotation_prior = x; }},
+                                     {"w_window", [&](double x) { o.w_window = x; }},
+                                     {"window_stride", [&](double x) { o.window_stride = int(x); }},
+                                     {"window_init", [&](double x) { o.window_init = x != 0; }},
                                      {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
                                      {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
                                      {"noise_m", [&](double x) { noise_m = x; }},

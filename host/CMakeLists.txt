@@ -36,6 +36,7 @@ add_library(nrmf_host STATIC
   fields/trainer.cpp
   fields/model.cpp
   fields/rotation_prior.cpp
+  fields/window_prior.cpp
   fields/train_model.cpp
   fields/scoring.cpp
   fields/backend.cpp

@@ -36,6 +36,7 @@ add_library(nrmf_kernels STATIC
   projection/fibre_projection.cpp
   projection/fibre_prior_fit.cpp
   projection/rotation_prior.cpp
+  projection/window_prior.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "host/fields/rotation_prior.hpp"
+#include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -174,6 +175,7 @@ void save_model(const Model& m, const std::string& path) {
     h.create_group("/fields");
     for (int k = 0; k < 3; ++k) NetIo::write(h, std::string("/fields/") + field_name(FieldKind(k)), m.fields[k]);
     if (!m.rotation_prior.empty()) write_rotation_prior(h, m.rotation_prior);
+    if (!m.window_prior.empty()) write_window_prior(h, m.window_prior);
   }
   out.commit();
 }
@@ -221,6 +223,7 @@ Model load_model(const std::string& path) {
       throw Error(path + ": field '" + field_name(FieldKind(k)) + "' has the wrong input size");
   }
   if (h.exists("/rotation_prior")) m.rotation_prior = read_rotation_prior(h, path);
+  if (h.exists("/window_prior")) m.window_prior = read_window_prior(h, path);
   return m;
 }
 

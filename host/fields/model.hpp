@@ -14,6 +14,7 @@
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/mlp/field_net.hpp"
 #include "kernels/projection/rotation_prior.hpp"
+#include "kernels/projection/window_prior.hpp"
 
 namespace nrmf {
 
@@ -23,6 +24,7 @@ struct Model {
   std::array<mlp::FieldNet, 3> fields;  // indexed by FieldKind
   nlohmann::json provenance = nlohmann::json::object();
   RotationPrior rotation_prior;  // optional group /rotation_prior (host/fields/rotation_prior)
+  WindowPrior window_prior;      // optional group /window_prior (host/fields/window_prior)
 
   mlp::FieldNet& field(FieldKind k) { return fields[size_t(k)]; }
   const mlp::FieldNet& field(FieldKind k) const { return fields[size_t(k)]; }

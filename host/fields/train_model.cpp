@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "host/fields/rotation_prior.hpp"
+#include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -143,6 +144,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                                 {"candidates", o.noise.candidates},     {"neighbours", o.noise.neighbours}};
   Model m;
   m.rotation_prior = estimate_rotation_prior(train_states);
+  long prior_windows = 0;
+  m.window_prior = estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, 2, &prior_windows);
   nlohmann::json fields = nlohmann::json::object();
   const bool root = parallel::cluster_rank() == 0;
   for (int k = 0; k < 3; ++k) {
@@ -206,6 +209,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                   {"oracle_coverage", o.oracle_coverage},
                   {"files", files},
                   {"train_states", train_states.rows},
+                  {"window_prior", {{"windows", prior_windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}}},
                   {"noise", noise},
                   {"data_spread", {{"omega_per_frame", data.omega_spread}, {"acc_per_frame2", data.acc_spread}}},
                   {"optimiser",

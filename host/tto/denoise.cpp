@@ -129,8 +129,14 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     throw Error("denoise: fixed rest offsets need one per joint");
   Skeleton base = model.skeleton;
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
-  Variables v = initialise_from_joints(base, seen, T, o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
-                                       o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
+  const WindowPrior& wp = model.window_prior;
+  const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0;
+  const double noise_var = use_window ? 0.5 * bone_noise_variance(model.skeleton, seen, T, o.visibility) : 0.0;
+  const bool filtered = use_window && o.window_init && o.visibility.empty() && T >= wp.length;
+  const std::vector<Vector3d> target =
+      filtered ? window_prior_filter(wp, seen, gaussian_smooth(seen, T, model.skeleton.size(), 2.0), T, noise_var) : seen;
+  Variables v = initialise_from_joints(base, target, T, filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root,
+                                       o.warm_rot, o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
@@ -149,10 +155,18 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
   Gradient g(v);
+  const double w_window = use_window ? o.w_window * noise_var * o.window_stride / wp.length : 0.0;
+  std::vector<WindowFrame> windows;
+  auto frame_windows = [&] {
+    if (!use_window) return;
+    const std::vector<Vector3d> p = to_motion(v, model.fps).joint_positions();
+    windows = window_frames(wp, p.data(), T, o.window_stride);
+  };
   auto energy = [&](bool stage2, Gradient* gr) {
     PositionTerms positions(v, gr != nullptr);
     double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+    if (use_window) e += positions.window_prior(wp, windows, w_window);
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     e += scene.add(positions);
@@ -165,6 +179,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     return e;
   };
   const bool stage2 = o.stage2 && o.priors.motion();
+  frame_windows();
   r.energy_initial = energy(stage2, nullptr);
   r.stages.push_back({"denoise stage I"});
   for (int it = 0; it < o.stage1_iterations; ++it) {
@@ -177,6 +192,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
   if (stage2) {
+    frame_windows();
     r.stages.push_back({"denoise stage II"});
     for (int it = 0; it < o.stage2_iterations; ++it) {
       g.clear();

@@ -25,7 +25,9 @@ struct DenoiseOptions {
   // 3.93, 3.63, 3.42 against the best smoothing's 3.58; 16 keeps both below the smoothing. With
   // the rotation prior's energy 10, 12, 16 gave 16.95, 17.02, 17.20 mm and Acc Err 3.61, 3.48,
   // 3.33: 16 still keeps the widest margin under the smoothing's Acc Err.
-  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 16.0;
+  // With the window prior (w_window 0.1) on the 24 windows: w_smooth 8, 12, 16 gave 15.46, 15.63,
+  // 15.80 mm and Acc Err 3.48, 3.28, 3.19; 12 keeps an 8 % margin under the smoothing's 3.58.
+  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 12.0;
   // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
   // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
   double w_contact = 100, w_penetration = 100;
@@ -58,6 +60,21 @@ struct DenoiseOptions {
   // 0, 1e-4, 2e-4, 3e-4, 5e-4, 1e-3, 3e-3 gave 17.42, 17.31, 17.24, 17.20, 17.19, 17.47, 19.94 mm
   // and 13.2, 13.0, 12.8, 12.6, 12.4, 12.0, 12.0 deg; 3e-4 sits in the middle of the flat part.
   double w_rotation_prior = 3e-4;
+  // The model's window prior (Model::window_prior, `--priors window`) as an energy in both stages,
+  // weighted as a Gaussian posterior weighs it against the data: w_window times the noise variance
+  // measured on the input (bone_noise_variance / 2) times window_stride / length, so that every
+  // frame counts about once. Windows start every window_stride frames; their canonical frames come
+  // from the motion at the start of each stage.
+  // On the 24 validation windows (w_smooth 8): 0.03, 0.1, 0.3 gave 15.55, 15.46, 15.86 mm
+  // (w_smooth 16: 0.1, 0.3 gave 15.80, 16.18); 1 over-smooths (8 windows: 16.4 against 14.9 at 0.1)
+  // because the skeleton cannot follow the prior's windows exactly (its rest offsets are not the
+  // capture's), so the prior and the joints pull apart.
+  double w_window = 0.1;
+  int window_stride = 4;  // 2 and 4 gave the same 15.63 mm and Acc Err (3.28, 3.27); 4 costs less
+  // The IK initialisation fits the window prior's Wiener filter of the joints
+  // (window_prior_filter) instead of Gaussian-smoothed joints (with the window prior on and every
+  // joint seen).
+  bool window_init = true;
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
   Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)

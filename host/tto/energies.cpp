@@ -205,6 +205,14 @@ double PositionTerms::scene_contact(const SceneSdf& scene, const std::vector<dou
 }
 
 // J^T dEdp for every frame, bone gradients summed in frame order.
+double PositionTerms::window_prior(const WindowPrior& p, const std::vector<WindowFrame>& windows, double w) {
+  if (w == 0 || windows.empty()) return 0;
+  std::vector<Vector3d> d(grad_ ? P_.size() : 0, Vector3d::Zero());
+  const double e = window_prior_cost(p, windows, P_.data(), grad_ ? d.data() : nullptr);
+  for (size_t k = 0; k < d.size(); ++k) dEdp_[k] += w * d[k];
+  return w * e;
+}
+
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;
   const int J = s_.size(), T = v_.frames;

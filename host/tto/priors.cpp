@@ -9,7 +9,7 @@ namespace nrmf::tto {
 
 std::string Priors::to_string() const {
   std::string s;
-  for (const auto& [on, name] : {std::pair{pose, "pose"}, {velocity, "velocity"}, {acceleration, "acceleration"}})
+  for (const auto& [on, name] : {std::pair{pose, "pose"}, {velocity, "velocity"}, {acceleration, "acceleration"}, {window, "window"}})
     if (on) {
       if (!s.empty()) s += ',';
       s += name;
@@ -25,13 +25,17 @@ Priors parse_priors(const std::string& list) {
   std::string item;
   int count = 0;
   while (std::getline(in, item, ',')) {
-    bool* slot = item == "pose" ? &p.pose : item == "velocity" ? &p.velocity : item == "acceleration" ? &p.acceleration : nullptr;
-    if (!slot) throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use pose, velocity, acceleration or none)");
+    bool* slot = item == "pose"           ? &p.pose
+                 : item == "velocity"     ? &p.velocity
+                 : item == "acceleration" ? &p.acceleration
+                 : item == "window"       ? &p.window
+                                          : nullptr;
+    if (!slot) throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use pose, velocity, acceleration, window or none)");
     if (*slot) throw Error("--priors: '" + item + "' is listed twice in '" + list + "'");
     *slot = true;
     ++count;
   }
-  if (count == 0) throw Error("--priors: the list is empty (use pose, velocity, acceleration or none)");
+  if (count == 0) throw Error("--priors: the list is empty (use pose, velocity, acceleration, window or none)");
   return p;
 }
 

@@ -1,4 +1,4 @@
-// Which of the three learned priors a task uses (issue 14 item 7; DESIGN §4 `--priors`): every
+// Which of the learned priors a task uses (issue 14 item 7; DESIGN §4 `--priors`): every
 // ablation row of the experiments is one of these, and so is the CLI's switch.
 #pragma once
 
@@ -7,16 +7,18 @@
 namespace nrmf::tto {
 
 struct Priors {
-  bool pose = true, velocity = true, acceleration = true;
+  // window: the Gaussian over 21-frame windows of joint positions (window_prior.hpp), where a task
+  // uses it (denoise).
+  bool pose = true, velocity = true, acceleration = true, window = true;
 
-  static Priors none() { return {false, false, false}; }
+  static Priors none() { return {false, false, false, false}; }
   bool motion() const { return velocity || acceleration; }  // Stage II has something to add
   bool operator==(const Priors&) const = default;
-  // "pose,velocity,acceleration", a subset in that order, or "none".
+  // "pose,velocity,acceleration,window", a subset in that order, or "none".
   std::string to_string() const;
 };
 
-// A comma list of pose, velocity, acceleration (any order, no repeats), or none; throws
+// A comma list of pose, velocity, acceleration, window (any order, no repeats), or none; throws
 // nrmf::Error naming the item it does not know.
 Priors parse_priors(const std::string& list);
 

@@ -174,7 +174,7 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
 
 void bind_tasks(pyb::module_& m) {
   using namespace pybind11::literals;
-  const char* all = "pose,velocity,acceleration";
+  const char* all = "pose,velocity,acceleration,window";
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = all);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,

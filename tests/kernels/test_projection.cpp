@@ -3,6 +3,7 @@
 // against finite differences.
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <random>
 
 #include "kernels/error.hpp"
@@ -10,6 +11,7 @@
 #include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
+#include "kernels/projection/window_prior.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 #include "random_net.hpp"
 
@@ -494,4 +496,113 @@ TEST(RotationPrior, DrawsHaveThePriorsCovariance) {
     }
     EXPECT_LT((S - C).cwiseAbs().maxCoeff(), 0.05 * C.diagonal().maxCoeff()) << (joint ? "joint" : "independent");
   }
+}
+
+namespace {
+
+// A window prior of `length` frames with a random orthonormal basis of the given rank.
+WindowPrior random_window_prior(int length, int rank, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  WindowPrior p;
+  p.length = length;
+  const int D = p.dimension();
+  Eigen::MatrixXd a(D, rank);
+  for (long k = 0; k < a.size(); ++k) a(k) = g(rng);
+  p.basis = Eigen::HouseholderQR<Eigen::MatrixXd>(a).householderQ() * Eigen::MatrixXd::Identity(D, rank);
+  p.variance.resize(rank);
+  for (int k = 0; k < rank; ++k) p.variance[k] = 0.5 / (1 + k);
+  p.residual_variance = 1e-3;
+  p.mean.resize(D);
+  for (int k = 0; k < D; ++k) p.mean[k] = 0.1 * g(rng);
+  return p;
+}
+
+std::vector<Vector3d> random_points(int count, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Vector3d> p(static_cast<size_t>(count));
+  for (auto& x : p) x = 0.3 * Vector3d(g(rng), g(rng), g(rng));
+  return p;
+}
+
+}  // namespace
+
+TEST(WindowPrior, CostIsTheDenseGaussiansAndItsGradientMatchesFiniteDifferences) {
+  std::mt19937 rng(5);
+  const WindowPrior p = random_window_prior(3, 10, rng);
+  const int T = 8, J = p.joints, D = p.dimension();
+  std::vector<Vector3d> x = random_points(T * J, rng);
+  const auto windows = window_frames(p, x.data(), T, 2);
+  ASSERT_EQ(windows.size(), 4u);  // starts 0, 2, 4 and the last full window at 5
+  EXPECT_EQ(windows.back().start, 5);
+  const Eigen::MatrixXd U = p.basis;
+  const Eigen::MatrixXd C = U * p.variance.asDiagonal() * U.transpose() +
+                            p.residual_variance * (Eigen::MatrixXd::Identity(D, D) - U * U.transpose());
+  const Eigen::MatrixXd P = C.inverse();
+  double dense = 0;
+  for (const WindowFrame& f : windows) {
+    const Eigen::VectorXd r = window_coordinates(p, f, x.data()) - p.mean;
+    dense += 0.5 * r.dot(P * r);
+  }
+  std::vector<Vector3d> grad(x.size(), Vector3d::Zero());
+  const double cost = window_prior_cost(p, windows, x.data(), grad.data());
+  EXPECT_NEAR(cost, dense, 1e-8 * dense);
+  const double h = 1e-6;
+  for (int k : {0, 23, 5 * J + 7, 7 * J + 21})
+    for (int a = 0; a < 3; ++a) {
+      std::vector<Vector3d> up = x, down = x;
+      up[size_t(k)][a] += h, down[size_t(k)][a] -= h;
+      const double fd = (window_prior_cost(p, windows, up.data(), nullptr) - window_prior_cost(p, windows, down.data(), nullptr)) / (2 * h);
+      EXPECT_NEAR(grad[size_t(k)][a], fd, 1e-5 * (1 + std::abs(fd))) << "point " << k << " axis " << a;
+    }
+}
+
+TEST(WindowPrior, CoordinatesIgnoreWhereTheBodyStandsAndFaces) {
+  std::mt19937 rng(6);
+  const WindowPrior p = random_window_prior(4, 3, rng);
+  const int T = 4, J = p.joints;
+  const std::vector<Vector3d> x = random_points(T * J, rng);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(2.1, Vector3d::UnitY()).toRotationMatrix();
+  std::vector<Vector3d> moved(x.size());
+  for (size_t k = 0; k < x.size(); ++k) moved[k] = R * x[k] + Vector3d(3, 0.5, -2);
+  const Eigen::VectorXd a = window_coordinates(p, window_frames(p, x.data(), T, 1)[0], x.data());
+  const Eigen::VectorXd b = window_coordinates(p, window_frames(p, moved.data(), T, 1)[0], moved.data());
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12);
+  // The mean hip vector faces +x in the window's frame.
+  Vector3d hips = Vector3d::Zero();
+  for (int l = 0; l < T; ++l) hips += a.segment<3>(3 * (l * J + 1)) - a.segment<3>(3 * (l * J + 2));
+  EXPECT_GT(hips.x(), 0);
+  EXPECT_NEAR(hips.z(), 0, 1e-12);
+  // A turn about another axis is not ignored.
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.5, Vector3d::UnitX()).toRotationMatrix();
+  for (size_t k = 0; k < x.size(); ++k) moved[k] = tilt * x[k];
+  const Eigen::VectorXd c = window_coordinates(p, window_frames(p, moved.data(), T, 1)[0], moved.data());
+  EXPECT_GT((a - c).cwiseAbs().maxCoeff(), 1e-2);
+}
+
+// The Wiener filter: with no noise it returns the joints; on windows drawn from the prior's own
+// Gaussian with noise added it brings them closer to the truth than the noisy joints are.
+TEST(WindowPrior, FilterIsExactWithoutNoiseAndRemovesNoiseTheGaussianExplains) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  WindowPrior p = random_window_prior(4, 8, rng);
+  p.residual_variance = 1e-6;
+  const int T = 4, J = p.joints;
+  const std::vector<Vector3d> x = random_points(T * J, rng);
+  const auto same = window_prior_filter(p, x, x, T, 0.0);
+  for (size_t k = 0; k < x.size(); ++k) EXPECT_LT((same[k] - x[k]).norm(), 1e-10);
+  // A window of the Gaussian, filtered in the identity frame: `framing` has its centre at 0 and
+  // its hips along +x.
+  std::vector<Vector3d> framing(x.size(), Vector3d::Zero());
+  for (int t = 0; t < T; ++t) framing[size_t(t * J + 1)] = Vector3d(1, 0, 0), framing[size_t(t * J + 2)] = Vector3d(-1, 0, 0);
+  Eigen::VectorXd c(8);
+  for (int k = 0; k < 8; ++k) c[k] = std::sqrt(p.variance[k]) * g(rng);
+  const Eigen::VectorXd z = p.mean + p.basis * c;
+  std::vector<Vector3d> truth(x.size()), noisy(x.size());
+  for (int k = 0; k < T * J; ++k) truth[size_t(k)] = z.segment<3>(3 * k);
+  const double sigma = 0.05;
+  for (size_t k = 0; k < x.size(); ++k) noisy[k] = truth[k] + sigma * Vector3d(g(rng), g(rng), g(rng));
+  const auto filtered = window_prior_filter(p, noisy, framing, T, sigma * sigma);
+  double before = 0, after = 0;
+  for (size_t k = 0; k < x.size(); ++k) before += (noisy[k] - truth[k]).norm(), after += (filtered[k] - truth[k]).norm();
+  EXPECT_LT(after, 0.5 * before);
 }

@@ -8,6 +8,7 @@
 #include "host/fields/model.hpp"
 #include "host/fields/rotation_prior.hpp"
 #include "host/fields/train_model.hpp"
+#include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/states.hpp"
 #include "host/motion/synthetic.hpp"
@@ -258,6 +259,60 @@ TEST(RotationPrior, JointCovarianceHoldsTheCorrelationsBetweenJoints) {
   EXPECT_NEAR(C(0, 3), 0.0, 1e-12);
   const Eigen::MatrixXd W = p.joint_whiten;
   EXPECT_LT((W.transpose() * W * C - Eigen::MatrixXd::Identity(C.rows(), C.cols())).norm(), 1e-8);
+}
+
+// Two synthetic walks as trials: the estimate is the mean and covariance of their canonical
+// windows (checked against the windows themselves), validation trials and windows over frozen
+// frames stay out, and the prior round-trips through the model file.
+TEST(WindowPrior, EstimatesTheWindowsGaussianAndRoundTrips) {
+  std::vector<Trial> trials(3);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    trials[k].imported.motion = synthetic_walk(40 + 10 * int(k));
+    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
+  }
+  trials[2].validation = true;
+  trials[1].frozen[20] = true;  // frames 16..20 start the 5 windows that hold it
+  const int L = 5, rank = 6;
+  long used = 0;
+  const WindowPrior p = estimate_window_prior(trials, false, L, rank, 1, &used);
+  EXPECT_EQ(used, (40 - L + 1) + (50 - L + 1 - 5));
+  long with_validation = 0;
+  estimate_window_prior(trials, true, L, rank, 1, &with_validation);
+  EXPECT_EQ(with_validation, used + (60 - L + 1));
+  std::vector<Eigen::VectorXd> z;
+  for (size_t k = 0; k < 2; ++k) {
+    const auto pos = trials[k].imported.motion.joint_positions();
+    for (const WindowFrame& f : window_frames(p, pos.data(), trials[k].imported.motion.frames, 1))
+      if (k == 0 || f.start + L <= 20 || f.start > 20) z.push_back(window_coordinates(p, f, pos.data()));
+  }
+  ASSERT_EQ(long(z.size()), used);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(p.dimension());
+  for (const auto& x : z) mean += x / double(z.size());
+  EXPECT_LT((mean - p.mean).cwiseAbs().maxCoeff(), 1e-9);
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(p.dimension(), p.dimension());
+  for (const auto& x : z) C += (x - mean) * (x - mean).transpose() / double(z.size() - 1);
+  EXPECT_LT((p.basis.transpose() * p.basis - Eigen::MatrixXd::Identity(rank, rank)).norm(), 1e-9);
+  for (int k = 0; k < rank; ++k) {
+    EXPECT_NEAR(p.basis.col(k).dot(C * p.basis.col(k)), p.variance[k], 1e-9 * p.variance[0]) << k;
+    if (k > 0) EXPECT_LE(p.variance[k], p.variance[k - 1]);
+  }
+  EXPECT_NEAR(p.variance.sum() + p.residual_variance * (p.dimension() - rank), C.trace(), 1e-9 * C.trace());
+  EXPECT_TRUE(estimate_window_prior(trials, false, L, 200, 1).empty()) << "more rank than windows: no prior";
+  EXPECT_THROW(estimate_window_prior(trials, false, L, 5 * 66, 1), Error) << "a rank as large as the dimension";
+
+  Model m;
+  for (int k = 0; k < 3; ++k) m.fields[k] = small_net(FieldKind(k), 30 + k);
+  m.window_prior = p;
+  const auto dir = test::scratch("window_prior");
+  save_model(m, (dir / "w.h5").string());
+  const Model l = load_model((dir / "w.h5").string());
+  ASSERT_EQ(l.window_prior.length, L);
+  EXPECT_EQ(l.window_prior.basis, p.basis);
+  EXPECT_EQ(l.window_prior.mean, p.mean);
+  EXPECT_EQ(l.window_prior.residual_variance, p.residual_variance);
+  m.window_prior.basis.col(1) = m.window_prior.basis.col(0);
+  save_model(m, (dir / "bad.h5").string());
+  EXPECT_THROW(load_model((dir / "bad.h5").string()), Error) << "a basis that is not orthonormal";
 }
 
 TEST(ModelFile, RoundTripsAndRejectsBadFiles) {

@@ -655,7 +655,8 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
 // and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
-  EXPECT_EQ(parse_priors("pose,velocity,acceleration"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("pose,velocity,acceleration,window"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("window,pose").to_string(), "pose,window");
   EXPECT_EQ(parse_priors("acceleration,pose").to_string(), "pose,acceleration");
   EXPECT_EQ(parse_priors("none"), nrmf::tto::Priors::none());
   EXPECT_EQ(nrmf::tto::Priors::none().to_string(), "none");
@@ -668,21 +669,23 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   nrmf::tto::DenoiseOptions base;
   base.stage1_iterations = base.stage2_iterations = 15;
   auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
-  nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base;
+  nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base, fields_only = base;
   none.priors = nrmf::tto::Priors::none();
   // The weights-zero run keeps the pose field and the rotation prior out of the fibre too (both
   // part of the pose prior).
   zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
-  zero.rotation_prior_iterations = 0, zero.w_rotation_prior = 0;
+  zero.rotation_prior_iterations = 0, zero.w_rotation_prior = 0, zero.w_window = 0;
   pose.priors = parse_priors("pose");
   // Stage I alone is the pose prior alone once the rotation prior's smoothness over time (part of
   // the velocity prior) is off as well.
-  stage1.stage2 = false, stage1.rotation_smoothing = 0;
+  stage1.stage2 = false, stage1.rotation_smoothing = 0, stage1.w_window = 0;
   vel.priors = parse_priors("pose,velocity");
+  fields_only.priors = parse_priors("pose,velocity,acceleration");
   EXPECT_EQ(run(none), run(zero));
   EXPECT_EQ(run(pose), run(stage1));
   const auto full = run(base), only_vel = run(vel), p = run(pose), nn = run(none);
-  EXPECT_NE(full, only_vel);
+  EXPECT_NE(full, run(fields_only));
+  EXPECT_NE(run(fields_only), only_vel);
   EXPECT_NE(only_vel, p);
   EXPECT_NE(p, nn);
 }
