@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
                                       {"floor_deg", kRotationPriorFloor * 180 / M_PI},
                                       {"correlation", kRotationPriorCorrelation}};
     long windows = 0;
-    m.window_prior = estimate_window_prior(trials, oracle, kWindowPriorLength, kWindowPriorRank, 2, &windows);
+    m.window_prior = estimate_window_prior(trials, oracle, kWindowPriorLength, kWindowPriorRank, kWindowPriorStride, &windows);
     m.provenance["window_prior"] = {{"command", command}, {"windows", windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}};
     save_model(m, argv[1]);
     std::printf("%s: rotation prior from %ld training states, window prior from %ld windows\n", argv[1], states.rows, windows);

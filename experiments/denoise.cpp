@@ -107,8 +107,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     for (size_t k = 0; k < sg.size(); ++k) score(sgrows[k], tto::savitzky_golay(y, W, J, sg[k].first, sg[k].second), gts[w], 0);
     if (!model.window_prior.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto filtered = window_prior_filter(model.window_prior, y, tto::gaussian_smooth(y, W, J, 2.0), W,
-                                                0.5 * tto::bone_noise_variance(model.skeleton, y, W));
+      const auto filtered = tto::window_prior_smooth(model.window_prior, y, W, tto::joint_noise_variance(model.skeleton, y, W));
       add("the window prior's Wiener filter alone (no skeleton)", filtered,
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }

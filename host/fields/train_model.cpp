@@ -145,7 +145,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   Model m;
   m.rotation_prior = estimate_rotation_prior(train_states);
   long prior_windows = 0;
-  m.window_prior = estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, 2, &prior_windows);
+  m.window_prior = estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, kWindowPriorStride, &prior_windows);
   nlohmann::json fields = nlohmann::json::object();
   const bool root = parallel::cluster_rank() == 0;
   for (int k = 0; k < 3; ++k) {

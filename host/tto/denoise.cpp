@@ -131,10 +131,9 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
   const WindowPrior& wp = model.window_prior;
   const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0;
-  const double noise_var = use_window ? 0.5 * bone_noise_variance(model.skeleton, seen, T, o.visibility) : 0.0;
+  const double noise_var = use_window ? joint_noise_variance(model.skeleton, seen, T, o.visibility) : 0.0;
   const bool filtered = use_window && o.window_init && o.visibility.empty() && T >= wp.length;
-  const std::vector<Vector3d> target =
-      filtered ? window_prior_filter(wp, seen, gaussian_smooth(seen, T, model.skeleton.size(), 2.0), T, noise_var) : seen;
+  const std::vector<Vector3d> target = filtered ? window_prior_smooth(wp, seen, T, noise_var) : seen;
   Variables v = initialise_from_joints(base, target, T, filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root,
                                        o.warm_rot, o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
   double floor = 0;

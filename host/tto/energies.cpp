@@ -204,7 +204,6 @@ double PositionTerms::scene_contact(const SceneSdf& scene, const std::vector<dou
   return sum(e);
 }
 
-// J^T dEdp for every frame, bone gradients summed in frame order.
 double PositionTerms::window_prior(const WindowPrior& p, const std::vector<WindowFrame>& windows, double w) {
   if (w == 0 || windows.empty()) return 0;
   std::vector<Vector3d> d(grad_ ? P_.size() : 0, Vector3d::Zero());
@@ -213,6 +212,7 @@ double PositionTerms::window_prior(const WindowPrior& p, const std::vector<Windo
   return w * e;
 }
 
+// J^T dEdp for every frame, bone gradients summed in frame order.
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;
   const int J = s_.size(), T = v_.frames;

@@ -52,6 +52,10 @@ double bone_noise_variance(const Skeleton& sk, const std::vector<Vector3d>& y, i
   return s[s.size() / 2] / (6 * 0.4549);
 }
 
+double joint_noise_variance(const Skeleton& s, const std::vector<Vector3d>& y, int T, const std::vector<double>& visibility) {
+  return 0.5 * bone_noise_variance(s, y, T, visibility);
+}
+
 double smoothing_noise_gain(double sigma) {
   if (sigma <= 0) return 1;
   const int r = int(std::ceil(3 * sigma));

@@ -1,9 +1,12 @@
 // Temporal smoothing of joint positions (issue 5 baselines; also the denoiser's IK target):
-// a Gaussian kernel of width sigma frames, clamped at the clip ends, and Savitzky-Golay filtering.
+// a Gaussian kernel of width sigma frames, clamped at the clip ends, Savitzky-Golay filtering and
+// the window prior's Wiener filter.
 #pragma once
 
 #include <Eigen/Core>
 #include <vector>
+
+#include "kernels/projection/window_prior.hpp"
 
 namespace nrmf::tto {
 
@@ -18,5 +21,11 @@ std::vector<Eigen::Vector3d> masked_gaussian_smooth(const std::vector<Eigen::Vec
 // degree `order` over the frames within `half_window` of it (the window shrinks at the clip ends,
 // so the fit is one-sided there). Polynomials of degree <= order pass through unchanged.
 std::vector<Eigen::Vector3d> savitzky_golay(const std::vector<Eigen::Vector3d>& x, int frames, int joints, int half_window, int order);
+
+// The window prior's Wiener filter (window_prior_filter) of joints with white noise of variance
+// noise_var per coordinate, each window framed on the joints Gaussian-smoothed by 2 frames (a
+// noisy hip vector would turn the frames).
+std::vector<Eigen::Vector3d> window_prior_smooth(const WindowPrior& prior, const std::vector<Eigen::Vector3d>& x, int frames,
+                                                 double noise_var);
 
 }  // namespace nrmf::tto

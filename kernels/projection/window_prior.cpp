@@ -63,10 +63,6 @@ double window_prior_cost(const WindowPrior& prior, const std::vector<WindowFrame
   return cost;
 }
 
-}  // namespace nrmf
-
-namespace nrmf {
-
 std::vector<Vector3d> window_prior_filter(const WindowPrior& prior, const std::vector<Vector3d>& y, const std::vector<Vector3d>& framing,
                                           int T, double noise_var) {
   const std::vector<WindowFrame> windows = window_frames(prior, framing.data(), T, 1);

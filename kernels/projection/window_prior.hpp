@@ -43,10 +43,6 @@ Eigen::VectorXd window_coordinates(const WindowPrior& prior, const WindowFrame& 
 double window_prior_cost(const WindowPrior& prior, const std::vector<WindowFrame>& windows, const Eigen::Vector3d* p,
                          Eigen::Vector3d* J_cost_p);
 
-}  // namespace nrmf
-
-namespace nrmf {
-
 // The prior's Wiener filter of noisy joints y (T x joints, i.i.d. noise of variance noise_var per
 // coordinate): every window's posterior mean mean + C (C + noise_var I)^-1 (z - mean), the frames
 // taken from `framing` (e.g. y smoothed), averaged over the windows that hold each frame. Frames

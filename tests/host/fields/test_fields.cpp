@@ -294,7 +294,9 @@ TEST(WindowPrior, EstimatesTheWindowsGaussianAndRoundTrips) {
   EXPECT_LT((p.basis.transpose() * p.basis - Eigen::MatrixXd::Identity(rank, rank)).norm(), 1e-9);
   for (int k = 0; k < rank; ++k) {
     EXPECT_NEAR(p.basis.col(k).dot(C * p.basis.col(k)), p.variance[k], 1e-9 * p.variance[0]) << k;
-    if (k > 0) EXPECT_LE(p.variance[k], p.variance[k - 1]);
+    if (k > 0) {
+      EXPECT_LE(p.variance[k], p.variance[k - 1]);
+    }
   }
   EXPECT_NEAR(p.variance.sum() + p.residual_variance * (p.dimension() - rank), C.trace(), 1e-9 * C.trace());
   EXPECT_TRUE(estimate_window_prior(trials, false, L, 200, 1).empty()) << "more rank than windows: no prior";
