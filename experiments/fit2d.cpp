@@ -2,7 +2,8 @@
 // 90-frame window: a frontal pinhole camera 6 m away, keypoints projected from the ground truth
 // with 2 px noise and 10 % dropped, and a per-frame 3-D "regressor" estimate = ground truth +
 // 5 cm per-joint jitter + a 10 cm per-frame depth error. Rows: the initial estimate, data only
-// (reprojection + pull to the estimate + smoothness), + pose prior, + velocity prior, full.
+// (reprojection + pull to the estimate + smoothness), + pose prior, + velocity prior, full, the window
+// prior alone and the full fit without it.
 // Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2), root
 // translation error (mm).
 // Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR]
@@ -82,6 +83,9 @@ int main(int argc, char** argv) {
   if (!experiments::apply_overrides(argc, argv, 4, "fit2d_experiment",
                                     {{"w_rotation_prior", [&](double x) { tuned.w_rotation_prior = x; }},
                                      {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
+                                     {"w_window", [&](double x) { tuned.w_window = x; }},
+                                     {"window_stride", [&](double x) { tuned.window_stride = int(x); }},
+                                     {"window_reframe", [&](double x) { tuned.window_reframe = int(x); }},
                                      {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
@@ -104,20 +108,23 @@ int main(int argc, char** argv) {
                            "2-D alone, known height (--height): NRMF (full)",
                            "2-D alone, known bones (--bones): NRMF (full)",
                            "NRMF (full) without the bone-length noise correction",
-                           "NRMF (full) without the rotation prior (the field's fibre projection instead)"};
-    constexpr int kRows = 16;
+                           "NRMF (full) without the rotation prior (the field's fibre projection instead)",
+                           "window prior only",
+                           "NRMF (full) without the window prior (the three fields)"};
+    constexpr int kRows = 18;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
-    // Rows 1..7: which priors are on (pose, velocity, acceleration).
-    const bool priors[8][3] = {{},
-                               {false, false, false},
-                               {true, false, false},
-                               {true, true, false},
-                               {true, false, true},
-                               {true, true, true},
-                               {false, true, false},
-                               {false, false, true}};
+    // Rows 1..7, 16 and 17: which priors are on (pose, velocity, acceleration, window).
+    std::vector<std::pair<int, tto::Priors>> prior_rows = {{1, tto::Priors::none()},
+                                                           {2, {true, false, false, false}},
+                                                           {3, {true, true, false, false}},
+                                                           {4, {true, false, true, false}},
+                                                           {5, tto::Priors{}},
+                                                           {6, {false, true, false, false}},
+                                                           {7, {false, false, true, false}},
+                                                           {16, {false, false, false, true}},
+                                                           {17, {true, true, true, false}}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -128,10 +135,10 @@ int main(int argc, char** argv) {
       const std::vector<double>& kp = corrupted.keypoints;
       const std::vector<Vector3d>& init = corrupted.init;
       add(rows[0], init, g, 0);
-      for (int r = 1; r <= 7; ++r) {
+      for (const auto& [r, on] : prior_rows) {
         if (quick && r != 1 && r != 5) continue;
         tto::Fit2dOptions o = tuned;
-        o.priors = {priors[r][0], priors[r][1], priors[r][2]};
+        o.priors = on;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -224,14 +231,17 @@ int main(int argc, char** argv) {
     int best_single = 2;
     for (int r : singles)
       if (rows[r].acc / rows[r].n < rows[best_single].acc / rows[best_single].n) best_single = r;
-    char line[640];
+    char line[800];
     std::snprintf(line, sizeof line,
                   "\nFull NRMF vs `--priors none`: %.1f %% lower MPJPE (floor 5 %%: %s). Among the single-prior rows the lowest Acc Err "
-                  "is %s's (%.2f m/s^2; the paper finds the velocity prior's: %s). Rotations: %.1f deg with the priors against %.1f "
+                  "is %s's (%.2f m/s^2; the paper finds the velocity prior's: %s; the window prior alone: %.2f). The three fields "
+                  "without the window prior: %.1f %% lower MPJPE than `--priors none`. Rotations: %.1f deg with the priors against %.1f "
                   "without, pose f %.4f against %.4f.\n",
                   100 * (1 - (full.mpjpe / full.n) / (none.mpjpe / none.n)),
                   full.mpjpe / full.n <= 0.95 * none.mpjpe / none.n ? "met" : "missed", names[best_single],
-                  rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold", full.rot / full.nr,
+                  rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold",
+                  rows[16].n ? rows[16].acc / rows[16].n : std::nan(""),
+                  rows[17].n ? 100 * (1 - (rows[17].mpjpe / rows[17].n) / (none.mpjpe / none.n)) : std::nan(""), full.rot / full.nr,
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
     md += line;
     if (have_oracle)

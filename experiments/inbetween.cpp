@@ -9,7 +9,8 @@
 // weighted by the ground truth's power.
 // Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::InbetweenOptions: w_pose, w_velocity, w_acceleration, w_smooth, iterations,
-//   lr_rotation, lr_root, shared_scale (the weight search is done with these).
+//   lr_rotation, lr_root, shared_scale, w_window, window_stride, window_reframe, context (the weight
+//   search is done with these).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -113,7 +114,11 @@ int main(int argc, char** argv) {
                                      {"iterations", [&](double x) { o.iterations = int(x); }},
                                      {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
                                      {"lr_root", [&](double x) { o.lr_root = x; }},
-                                     {"shared_scale", [&](double x) { o.shared_scale = x; }}}))
+                                     {"shared_scale", [&](double x) { o.shared_scale = x; }},
+                                     {"w_window", [&](double x) { o.w_window = x; }},
+                                     {"window_stride", [&](double x) { o.window_stride = int(x); }},
+                                     {"window_reframe", [&](double x) { o.window_reframe = int(x); }},
+                                     {"context", [&](double x) { o.context = int(x); }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -159,7 +164,7 @@ int main(int argc, char** argv) {
           const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
                               : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
-                                       : tto::nrmf_inbetween(k == 6 ? oracle_fields : fields, gt, start, end,
+                                       : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
                                                              k == 2 ? no_prior : k == 5 ? from_rollout : tuned)
                                              .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);

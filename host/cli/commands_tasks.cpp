@@ -114,7 +114,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   } else if (a.method == "hold") {
     out = tto::hold_inbetween(m, start, end);
   } else {
-    tto::TaskResult r = tto::nrmf_inbetween(backend.fields(model), m, start, end, opt);
+    tto::TaskResult r = tto::nrmf_inbetween(model, backend.fields(model), m, start, end, opt);
     out = std::move(r.motion);
     stages = r.stages;
   }
@@ -274,7 +274,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise only), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_option("--scene", a->scene, "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
@@ -326,7 +326,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (denoise only: accepted, unused here), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
@@ -355,7 +355,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise only), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--scene", a->scene, "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");

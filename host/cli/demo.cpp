@@ -130,7 +130,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   ts = std::chrono::steady_clock::now();
   const int g0 = T / 2 - 15, g1 = T / 2 + 15;
   const Motion slerp = tto::slerp_inbetween(m, g0, g1);
-  const Motion filled = tto::nrmf_inbetween(fields, m, g0, g1, tto::InbetweenOptions{}).motion;
+  const Motion filled = tto::nrmf_inbetween(model, fields, m, g0, g1, tto::InbetweenOptions{}).motion;
   bvh::write(to_bvh(filled), dir + "inbetween.bvh");
   const Joints js = slerp.joint_positions(), jn = filled.joint_positions();
   const Joints gt_gap(gt.begin() + long(g0) * J, gt.begin() + long(g1) * J);

@@ -31,6 +31,17 @@ struct Fit2dOptions {
   // 1e-4, 2e-4, 3e-4, 1e-3 gave 31.00, 30.93, 30.91, 30.97, 31.08, 32.42 mm and 17.6, 17.2, 16.9,
   // 16.5, 16.3, 15.9 deg.
   double w_rotation_prior = 1e-4;
+  // The model's window prior (Model::window_prior, `--priors window`) as an energy, windows every
+  // window_stride frames, each window's canonical frame taken again from the fit every
+  // window_reframe iterations (DenoiseOptions::w_window; here no measured noise sets its scale).
+  // It sees what the 2-D keypoints cannot, the depth of the joints over time. On the 12 validation
+  // windows, MPJPE / PA-MPJPE / Acc Err:
+  // 0: 30.91 / 13.89 / 5.65; 3e-5: 27.46 / 13.37 / 4.22; 5e-5: 26.95 / 13.65 / 3.92;
+  // 1e-4: 26.71 / 14.43 / 3.53; 3e-4: 27.78 / 16.80 / 3.07; 1e-3: 32.11 / 21.18 / 2.80.
+  // Beyond 5e-5 the body's shape follows the prior's mean rather than the person (PA-MPJPE rises).
+  // Stride 2 acts as twice the weight; reframing every 25 iterations instead of 50 changed 0.04 mm.
+  double w_window = 5e-5;
+  int window_stride = 4, window_reframe = 50;
   int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
   double init_sigma = 2.0;
   std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1

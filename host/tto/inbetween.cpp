@@ -60,7 +60,7 @@ Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int
   return out;
 }
 
-TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o) {
+TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   Motion out = o.rollout_start ? rollout_inbetween(fields, m, start, end) : slerp_inbetween(m, start, end);
   // Optimise a window: the gap plus some known context on each side, which stays fixed.
@@ -77,14 +77,31 @@ TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, in
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, 0.0, o.shared_scale};
   Gradient g(v);
+  // The window prior judges only windows that hold unknown frames; each window's canonical frame
+  // follows the fill every window_reframe iterations (the fill moves far from its SLERP start).
+  const WindowPrior& wp = model.window_prior;
+  const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0 && v.frames >= wp.length;
+  std::vector<WindowFrame> windows;
+  auto frame_windows = [&] {
+    const std::vector<Eigen::Vector3d> p = to_motion(v, fields.fps).joint_positions();
+    windows.clear();
+    for (const WindowFrame& f : window_frames(wp, p.data(), v.frames, o.window_stride))
+      if (f.start < end - w0 && f.start + wp.length > start - w0) windows.push_back(f);
+  };
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
+    if (use_window && it % std::max(1, o.window_reframe) == 0) frame_windows();
     g.clear();
     double e = 0;
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
     if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
     if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
-    if (o.w_smooth > 0) e += smoothness(v, o.w_smooth, &g);
+    if (o.w_smooth > 0 || use_window) {
+      PositionTerms positions(v, true);
+      if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+      if (use_window) e += positions.window_prior(wp, windows, o.w_window);
+      positions.add_gradient(&g);
+    }
     stage.record(e);
     adam.step(v, g, rates, frozen, true);
     if (o.progress) o.progress(it + 1, o.iterations);

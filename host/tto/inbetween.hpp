@@ -6,6 +6,7 @@
 
 #include <functional>
 
+#include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
 #include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
@@ -24,6 +25,15 @@ struct InbetweenOptions {
   // (its pose and velocity), blended into the SLERP towards the target by a smoothstep over the
   // gap, instead of from the SLERP alone (the root stays LERP/SLERP: the fields model joints).
   bool rollout_start = false;
+  // The model's window prior (Model::window_prior, `--priors window`) on the windows that hold gap
+  // frames, every window_stride frames: w_window sum 1/2 (z - mean)^T C^-1 (z - mean), a learned
+  // motion model for the fill where smoothness knows only straight lines. Each window's canonical
+  // frame is taken again from the fill every window_reframe iterations. Off by default: on the 24
+  // validation windows at gap 30, 1e-5, 1e-4, 1e-3 gave L2P 0.3304, 0.3299, 0.3252 (0.3261 without)
+  // and L2Q 0.579, 0.591, 0.607 (0.577): NPSS fell (0.0255 to 0.0243) but L2P did not move, and the
+  // rotations positions do not see drifted. Larger weights saturate (0.01 to 1 the same).
+  double w_window = 0.0;
+  int window_stride = 2, window_reframe = 30;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
@@ -35,6 +45,6 @@ Motion hold_inbetween(const Motion& m, int start, int end);
 // The rollout start of InbetweenOptions::rollout_start (needs two known frames before the gap).
 Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int end);
 // The filled motion with the optimisation's energies and convergence (one stage).
-TaskResult nrmf_inbetween(const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o);
+TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o);
 
 }  // namespace nrmf::tto

@@ -15,6 +15,12 @@ namespace nrmf {
 // about 10 deg of the mean (shoulders 25) and the knees' and CMU elbows' within a fraction of a
 // degree: hinges, which is what lets the prior set the twist of the bone above them.
 struct RotationPrior {
+  // Eigen leaves a fixed-size matrix uninitialised even under {}: without this, empty() read
+  // garbage and a model with no rotation prior could save one.
+  RotationPrior() {
+    for (auto& c : covariance) c.setZero();
+    for (auto& w : whiten) w.setZero();
+  }
   std::array<Quatd, kCanonicalJoints> mean{};
   std::array<Eigen::Matrix3d, kCanonicalJoints> covariance{};
   std::array<Eigen::Matrix3d, kCanonicalJoints> whiten{};  // W_j^T W_j = C_j^-1 (update_whitening)

@@ -90,7 +90,7 @@ pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, co
     } else if (method == "hold") {
       out = tto::hold_inbetween(m, start, end);
     } else {
-      tto::TaskResult r = tto::nrmf_inbetween(h.fields(), m, start, end, opt);
+      tto::TaskResult r = tto::nrmf_inbetween(h.model(), h.fields(), m, start, end, opt);
       out = std::move(r.motion);
       stages = r.stages;
     }

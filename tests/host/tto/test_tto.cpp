@@ -16,6 +16,7 @@
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
 #include "host/tto/energies.hpp"
+#include "host/tto/fit2d.hpp"
 #include "host/tto/generate.hpp"
 #include "host/tto/grounding.hpp"
 #include "host/tto/inbetween.hpp"
@@ -755,5 +756,62 @@ TEST(Grounding, TheRootFollowsThePlantedFeet) {
   for (int t = 0; t < held.frames; ++t) {
     const Vector3d* p = &P[size_t(t) * kCanonicalJoints];
     EXPECT_NEAR(std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}), o.foot_height, 1e-9) << t;
+  }
+}
+
+namespace {
+
+// The model's window prior cost of a motion's joints, each window framed on those joints.
+double window_cost(const nrmf::WindowPrior& wp, const nrmf::Motion& m) {
+  const std::vector<Eigen::Vector3d> p = m.joint_positions();
+  return nrmf::window_prior_cost(wp, nrmf::window_frames(wp, p.data(), m.frames, 2), p.data(), nullptr);
+}
+
+}  // namespace
+
+// The window prior in fit2d and in-betweening (issue 14): on, it lowers its own cost against the
+// same fit without it; `--priors` without window is exactly the fit with weight 0.
+TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  ASSERT_FALSE(model.window_prior.empty());
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  const std::vector<Eigen::Vector3d> truth = m.joint_positions();
+  Camera cam;
+  cam.t = Eigen::Vector3d(0.0, -0.9, 5.0);
+  std::vector<double> kp;
+  for (const auto& p : truth) {
+    const Eigen::Vector2d uv = cam.project(p);
+    kp.insert(kp.end(), {uv.x(), uv.y(), 1.0});
+  }
+  const std::vector<Eigen::Vector3d> init = noisy_walk(m, 11);
+  Fit2dOptions f;
+  f.iterations = 40;
+  f.priors = parse_priors("window");
+  f.w_window = 1e-4;
+  Fit2dOptions f_zero = f, f_off = f;
+  f_zero.w_window = 0;
+  f_off.priors = Priors::none();
+  const TaskResult with = fit2d(model, fields, cam, kp, init, m.frames, f);
+  const TaskResult zero = fit2d(model, fields, cam, kp, init, m.frames, f_zero);
+  EXPECT_LT(window_cost(model.window_prior, with.motion), 0.9 * window_cost(model.window_prior, zero.motion));
+  EXPECT_EQ(fit2d(model, fields, cam, kp, init, m.frames, f_off).joints, zero.joints);
+
+  const nrmf::Motion walk = nrmf::synthetic_walk(40);
+  const int start = 10, end = 30;
+  InbetweenOptions b;
+  b.iterations = 40;
+  b.priors = parse_priors("window");
+  b.w_window = 1e-3;
+  InbetweenOptions b_zero = b, b_off = b;
+  b_zero.w_window = 0;
+  b_off.priors = Priors::none();
+  const nrmf::Motion filled = nrmf_inbetween(model, fields, walk, start, end, b).motion;
+  const nrmf::Motion plain = nrmf_inbetween(model, fields, walk, start, end, b_zero).motion;
+  EXPECT_LT(window_cost(model.window_prior, filled), 0.9 * window_cost(model.window_prior, plain));
+  EXPECT_EQ(nrmf_inbetween(model, fields, walk, start, end, b_off).motion.joint_positions(), plain.joint_positions());
+  for (int t = 0; t < walk.frames; ++t) {
+    if (t >= start && t < end) continue;
+    EXPECT_EQ(filled.root[t], walk.root[t]) << t;
   }
 }
