@@ -150,6 +150,7 @@ int main(int argc, char** argv) {
       add(rows[8], start, g, 0);
       tto::Fit2dOptions alone = tuned;
       alone.init_mask = tto::pelvis_only_mask(W);
+      alone.w_window = 0;  // as tto::fit2d_start sets it without a 3-D estimate
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);

@@ -191,6 +191,7 @@ std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double heig
   if (!init.empty()) return init;
   opt.init_mask = pelvis_only_mask(frames);
   opt.fit_bones = false;
+  opt.w_window = 0;  // Fit2dOptions::w_window: it stalls a fit that must move the whole body in depth
   return joints_from_keypoints(body, cam, kp, frames);
 }
 

@@ -40,6 +40,9 @@ struct Fit2dOptions {
   // 1e-4: 26.71 / 14.43 / 3.53; 3e-4: 27.78 / 16.80 / 3.07; 1e-3: 32.11 / 21.18 / 2.80.
   // Beyond 5e-5 the body's shape follows the prior's mean rather than the person (PA-MPJPE rises).
   // Stride 2 acts as twice the weight; reframing every 25 iterations instead of 50 changed 0.04 mm.
+  // Without a 3-D estimate (fit2d_start from the keypoints alone) it is off: the fit must then move
+  // the whole body in depth, and the window energy's gradients, which set Adam's scale, stalled
+  // that move (the 2-D-alone rows: 259 -> 432 mm, 194 -> 238 mm with the bones known).
   double w_window = 5e-5;
   int window_stride = 4, window_reframe = 50;
   int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
