@@ -6,7 +6,9 @@
 // prior alone and the full fit without it.
 // Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2), root
 // translation error (mm).
-// Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR]
+// Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
+//   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
+//   window_reframe, w_pose, w_velocity, w_acceleration; quick=1 runs the no-prior and full rows only.
 #include <Eigen/SVD>
 #include <chrono>
 #include <cstdio>
@@ -84,6 +86,9 @@ int main(int argc, char** argv) {
                                     {{"w_rotation_prior", [&](double x) { tuned.w_rotation_prior = x; }},
                                      {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
                                      {"w_window", [&](double x) { tuned.w_window = x; }},
+                                     {"w_pose", [&](double x) { tuned.w_pose = x; }},
+                                     {"w_velocity", [&](double x) { tuned.w_velocity = x; }},
+                                     {"w_acceleration", [&](double x) { tuned.w_acceleration = x; }},
                                      {"window_stride", [&](double x) { tuned.window_stride = int(x); }},
                                      {"window_reframe", [&](double x) { tuned.window_reframe = int(x); }},
                                      {"quick", [&](double x) { quick = x != 0; }}}))

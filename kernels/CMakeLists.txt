@@ -37,6 +37,7 @@ add_library(nrmf_kernels STATIC
   projection/fibre_prior_fit.cpp
   projection/rotation_prior.cpp
   projection/window_prior.cpp
+  projection/window_prior_evaluator.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

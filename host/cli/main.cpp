@@ -83,8 +83,13 @@ int main(int argc, char** argv) {
     line += " stopped: another rank of this job failed or the job was cancelled (nothing half-written is left)\n";
     nrmf::io::set_signal_line(line);
   }
+  // Past MPI_Finalize every rank has done its part: a SIGTERM from mpirun to a rank still exiting
+  // (another rank returned 1 first) is cleanup, not news, so the line goes quiet there.
   struct StopCluster {
-    ~StopCluster() { nrmf::parallel::stop_cluster(); }
+    ~StopCluster() {
+      nrmf::parallel::stop_cluster();
+      nrmf::io::set_signal_line("");
+    }
   } stop_cluster;
   // The tasks allocate and free megabytes of per-iteration buffers on long clips; glibc would hand
   // them back to the kernel each time (mmap above its threshold, heap trimming) and fault them in

@@ -156,6 +156,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Gradient g(v);
   const double w_window = use_window ? o.w_window * noise_var * o.window_stride / wp.length : 0.0;
   std::vector<WindowFrame> windows;
+  WindowPriorEvaluator window_cost(wp);
   auto frame_windows = [&] {
     if (!use_window) return;
     const std::vector<Vector3d> p = to_motion(v, model.fps).joint_positions();
@@ -165,7 +166,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     PositionTerms positions(v, gr != nullptr);
     double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    if (use_window) e += positions.window_prior(wp, windows, w_window);
+    if (use_window) e += positions.window_prior(window_cost, windows, w_window);
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     e += scene.add(positions);

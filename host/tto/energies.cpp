@@ -204,12 +204,8 @@ double PositionTerms::scene_contact(const SceneSdf& scene, const std::vector<dou
   return sum(e);
 }
 
-double PositionTerms::window_prior(const WindowPrior& p, const std::vector<WindowFrame>& windows, double w) {
-  if (w == 0 || windows.empty()) return 0;
-  std::vector<Vector3d> d(grad_ ? P_.size() : 0, Vector3d::Zero());
-  const double e = window_prior_cost(p, windows, P_.data(), grad_ ? d.data() : nullptr);
-  for (size_t k = 0; k < d.size(); ++k) dEdp_[k] += w * d[k];
-  return w * e;
+double PositionTerms::window_prior(WindowPriorEvaluator& p, const std::vector<WindowFrame>& windows, double w) {
+  return p.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
 }
 
 // J^T dEdp for every frame, bone gradients summed in frame order.

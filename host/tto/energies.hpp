@@ -13,6 +13,7 @@
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rotation_prior.hpp"
 #include "kernels/projection/window_prior.hpp"
+#include "kernels/projection/window_prior_evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf::tto {
@@ -72,7 +73,7 @@ class PositionTerms {
   double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1);
   double smoothness(double w);
   // w window_prior_cost over the given windows (their frames held fixed).
-  double window_prior(const WindowPrior& p, const std::vector<WindowFrame>& windows, double w);
+  double window_prior(WindowPriorEvaluator& p, const std::vector<WindowFrame>& windows, double w);
   // Foot-floor terms (Y up) on the ankles and feet: w/2 sum c_tf |dp_xz|^2 over consecutive frames
   // in contact (contact: frames x 4 weights for joints 7, 8, 10, 11, fixed for the optimisation),
   // and w_pen/2 sum max(0, floor - y)^2 for every foot point below the floor.

@@ -33,6 +33,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   const WindowPrior& wp = model.window_prior;
   const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0 && T >= wp.length;
   std::vector<WindowFrame> windows;
+  WindowPriorEvaluator window_cost(wp);
   auto frame_windows = [&] {
     const std::vector<Eigen::Vector3d> p = to_motion(v, model.fps).joint_positions();
     windows = window_frames(wp, p.data(), T, o.window_stride);
@@ -43,7 +44,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     double e = positions.reprojection(cam, kp, o.w_reprojection);
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    if (use_window) e += positions.window_prior(wp, windows, o.w_window);
+    if (use_window) e += positions.window_prior(window_cost, windows, o.w_window);
     e += scene.add(positions);
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);

@@ -82,6 +82,7 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   const WindowPrior& wp = model.window_prior;
   const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0 && v.frames >= wp.length;
   std::vector<WindowFrame> windows;
+  WindowPriorEvaluator window_cost(wp);
   auto frame_windows = [&] {
     const std::vector<Eigen::Vector3d> p = to_motion(v, fields.fps).joint_positions();
     windows.clear();
@@ -99,7 +100,7 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
     if (o.w_smooth > 0 || use_window) {
       PositionTerms positions(v, true);
       if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-      if (use_window) e += positions.window_prior(wp, windows, o.w_window);
+      if (use_window) e += positions.window_prior(window_cost, windows, o.w_window);
       positions.add_gradient(&g);
     }
     stage.record(e);

@@ -12,6 +12,7 @@
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/window_prior.hpp"
+#include "kernels/projection/window_prior_evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 #include "random_net.hpp"
 
@@ -554,6 +555,30 @@ TEST(WindowPrior, CostIsTheDenseGaussiansAndItsGradientMatchesFiniteDifferences)
       const double fd = (window_prior_cost(p, windows, up.data(), nullptr) - window_prior_cost(p, windows, down.data(), nullptr)) / (2 * h);
       EXPECT_NEAR(grad[size_t(k)][a], fd, 1e-5 * (1 + std::abs(fd))) << "point " << k << " axis " << a;
     }
+}
+
+// The float evaluator the tasks call against the double reference: the weighted cost, and the
+// weighted gradient added to what the buffer already holds, over calls that reuse its buffers.
+TEST(WindowPrior, EvaluatorMatchesTheReference) {
+  std::mt19937 rng(7);
+  const WindowPrior p = random_window_prior(6, 12, rng);
+  WindowPriorEvaluator ev(p);
+  for (int T : {20, 9}) {
+    const std::vector<Vector3d> x = random_points(T * p.joints, rng);
+    const auto windows = window_frames(p, x.data(), T, 3);
+    std::vector<Vector3d> ref(x.size(), Vector3d::Zero()), got(x.size(), Vector3d::Ones());
+    const double w = 0.7, cost = window_prior_cost(p, windows, x.data(), ref.data());
+    EXPECT_NEAR(ev.cost(windows, x.data(), w, got.data()), w * cost, 1e-5 * w * cost) << T;
+    EXPECT_NEAR(ev.cost(windows, x.data(), w, nullptr), w * cost, 1e-5 * w * cost) << T;
+    double scale = 0, worst = 0;
+    for (size_t k = 0; k < x.size(); ++k) {
+      scale = std::max(scale, (w * ref[k]).cwiseAbs().maxCoeff());
+      worst = std::max(worst, (got[k] - Vector3d::Ones() - w * ref[k]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_GT(scale, 0) << T;
+    EXPECT_LT(worst, 1e-4 * scale) << T;
+  }
+  EXPECT_EQ(WindowPriorEvaluator(WindowPrior{}).cost({}, nullptr, 1.0, nullptr), 0.0);
 }
 
 TEST(WindowPrior, CoordinatesIgnoreWhereTheBodyStandsAndFaces) {
