@@ -154,19 +154,12 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Adam adam(v);
   const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
   Gradient g(v);
-  const double w_window = use_window ? o.w_window * noise_var * o.window_stride / wp.length : 0.0;
-  std::vector<WindowFrame> windows;
-  WindowPriorEvaluator window_cost(wp);
-  auto frame_windows = [&] {
-    if (!use_window) return;
-    const std::vector<Vector3d> p = to_motion(v, model.fps).joint_positions();
-    windows = window_frames(wp, p.data(), T, o.window_stride);
-  };
+  WindowTerm window(wp, use_window, use_window ? o.w_window * noise_var * o.window_stride / wp.length : 0.0, o.window_stride);
   auto energy = [&](bool stage2, Gradient* gr) {
     PositionTerms positions(v, gr != nullptr);
     double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    if (use_window) e += positions.window_prior(window_cost, windows, w_window);
+    e += window.add(positions);
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     e += scene.add(positions);
@@ -179,7 +172,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     return e;
   };
   const bool stage2 = o.stage2 && o.priors.motion();
-  frame_windows();
+  window.reframe(v, model.fps);
   r.energy_initial = energy(stage2, nullptr);
   r.stages.push_back({"denoise stage I"});
   for (int it = 0; it < o.stage1_iterations; ++it) {
@@ -192,7 +185,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
   if (stage2) {
-    frame_windows();
+    window.reframe(v, model.fps);
     r.stages.push_back({"denoise stage II"});
     for (int it = 0; it < o.stage2_iterations; ++it) {
       g.clear();

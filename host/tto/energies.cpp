@@ -208,6 +208,20 @@ double PositionTerms::window_prior(WindowPriorEvaluator& p, const std::vector<Wi
   return p.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
 }
 
+WindowTerm::WindowTerm(const WindowPrior& prior, bool wanted, double w, int stride) : prior_(prior), w_(w), stride_(stride) {
+  if (wanted && !prior.empty() && w > 0 && stride > 0) evaluator_.emplace(prior);
+}
+
+void WindowTerm::reframe(const Variables& v, double fps, int first, int last) {
+  if (!on()) return;
+  const std::vector<Vector3d> p = to_motion(v, fps).joint_positions();
+  windows_.clear();
+  for (const WindowFrame& f : window_frames(prior_, p.data(), v.frames, stride_))
+    if (f.start < last && f.start + prior_.length > first) windows_.push_back(f);
+}
+
+double WindowTerm::add(PositionTerms& p) { return on() ? p.window_prior(*evaluator_, windows_, w_) : 0.0; }
+
 // J^T dEdp for every frame, bone gradients summed in frame order.
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;

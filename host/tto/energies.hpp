@@ -5,6 +5,8 @@
 // and the bone lengths shared by all frames.
 #pragma once
 
+#include <limits>
+#include <optional>
 #include <vector>
 
 #include "host/io/camera.hpp"
@@ -108,6 +110,26 @@ class SceneTerms {
   SceneOptions o_;
   std::vector<ScenePoint> points_;
   std::vector<double> contact_;
+};
+
+// The window prior as a task's energy: on when the task asks for it (wanted, w > 0, stride > 0)
+// and the model has one; windows every `stride` frames whose canonical frames reframe() takes from
+// the current motion and holds until its next call. Off, it converts nothing and adds nothing.
+class WindowTerm {
+ public:
+  WindowTerm(const WindowPrior& prior, bool wanted, double w, int stride);
+  bool on() const { return evaluator_.has_value(); }
+  // The windows of v's current joints; only those holding a frame of [first, last) (in-betweening:
+  // windows wholly over known frames are constants).
+  void reframe(const Variables& v, double fps, int first = 0, int last = std::numeric_limits<int>::max());
+  double add(PositionTerms& p);
+
+ private:
+  const WindowPrior& prior_;
+  double w_;
+  int stride_;
+  std::optional<WindowPriorEvaluator> evaluator_;
+  std::vector<WindowFrame> windows_;
 };
 
 }  // namespace nrmf::tto

@@ -30,21 +30,14 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   const AdamRates rates{0.005, 0.004, 0.0005};
   Gradient g(v);
   const SceneTerms scene(o.scene, o.scene.scene ? to_motion(v, model.fps).joint_positions() : std::vector<Eigen::Vector3d>{}, T, model.fps);
-  const WindowPrior& wp = model.window_prior;
-  const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0 && T >= wp.length;
-  std::vector<WindowFrame> windows;
-  WindowPriorEvaluator window_cost(wp);
-  auto frame_windows = [&] {
-    const std::vector<Eigen::Vector3d> p = to_motion(v, model.fps).joint_positions();
-    windows = window_frames(wp, p.data(), T, o.window_stride);
-  };
+  WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
   auto energy = [&](Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
     PositionTerms positions(v, gr != nullptr);
     double e = positions.reprojection(cam, kp, o.w_reprojection);
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    if (use_window) e += positions.window_prior(window_cost, windows, o.w_window);
+    e += window.add(positions);
     e += scene.add(positions);
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
@@ -53,11 +46,11 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
     return e;
   };
-  if (use_window) frame_windows();
+  window.reframe(v, model.fps);
   r.energy_initial = energy(nullptr);
   r.stages.push_back({"fit2d"});
   for (int it = 0; it < o.iterations; ++it) {
-    if (use_window && it > 0 && it % std::max(1, o.window_reframe) == 0) frame_windows();
+    if (window.on() && it > 0 && it % std::max(1, o.window_reframe) == 0) window.reframe(v, model.fps);
     g.clear();
     r.stages.back().record(energy(&g));
     adam.step(v, g, rates, {}, !free_bones);

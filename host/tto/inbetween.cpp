@@ -79,28 +79,19 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   Gradient g(v);
   // The window prior judges only windows that hold unknown frames; each window's canonical frame
   // follows the fill every window_reframe iterations (the fill moves far from its SLERP start).
-  const WindowPrior& wp = model.window_prior;
-  const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0 && v.frames >= wp.length;
-  std::vector<WindowFrame> windows;
-  WindowPriorEvaluator window_cost(wp);
-  auto frame_windows = [&] {
-    const std::vector<Eigen::Vector3d> p = to_motion(v, fields.fps).joint_positions();
-    windows.clear();
-    for (const WindowFrame& f : window_frames(wp, p.data(), v.frames, o.window_stride))
-      if (f.start < end - w0 && f.start + wp.length > start - w0) windows.push_back(f);
-  };
+  WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
-    if (use_window && it % std::max(1, o.window_reframe) == 0) frame_windows();
+    if (window.on() && it % std::max(1, o.window_reframe) == 0) window.reframe(v, fields.fps, start - w0, end - w0);
     g.clear();
     double e = 0;
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
     if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
     if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
-    if (o.w_smooth > 0 || use_window) {
+    if (o.w_smooth > 0 || window.on()) {
       PositionTerms positions(v, true);
       if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-      if (use_window) e += positions.window_prior(window_cost, windows, o.w_window);
+      e += window.add(positions);
       positions.add_gradient(&g);
     }
     stage.record(e);

@@ -8,7 +8,7 @@ namespace nrmf::tto {
 
 struct Priors {
   // window: the Gaussian over 21-frame windows of joint positions (window_prior.hpp), where a task
-  // uses it (denoise).
+  // uses it (denoise, fit2d; in-betweening only with InbetweenOptions::w_window set).
   bool pose = true, velocity = true, acceleration = true, window = true;
 
   static Priors none() { return {false, false, false, false}; }
