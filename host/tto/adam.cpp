@@ -29,14 +29,20 @@ void Adam::step(Variables& v, const Gradient& g, const AdamRates& r, const std::
   };
   const int J = v.base.size();
   auto moving = [&](int t) { return frozen.empty() || !frozen[size_t(t)]; };
-  double sum_root = 0, sum_rot = 0;
-  long n = 0;
+  // Frames in parallel; the per-frame sums are added in frame order, so the step does not depend
+  // on the thread count.
+  sums_.assign(size_t(v.frames), {0.0, 0.0});
+#pragma omp parallel for schedule(static) if (v.frames >= 32)
   for (int t = 0; t < v.frames; ++t) {
     if (!moving(t)) continue;
-    sum_root += moments(g.root[t], m_root_[t], v_root_[t]);
-    for (int j = 0; j < J; ++j) sum_rot += moments(g.rot[size_t(t) * J + j], m_rot_[size_t(t) * J + j], v_rot_[size_t(t) * J + j]);
-    ++n;
+    sums_[size_t(t)].first = moments(g.root[t], m_root_[t], v_root_[t]);
+    for (int j = 0; j < J; ++j)
+      sums_[size_t(t)].second += moments(g.rot[size_t(t) * J + j], m_rot_[size_t(t) * J + j], v_rot_[size_t(t) * J + j]);
   }
+  double sum_root = 0, sum_rot = 0;
+  long n = 0;
+  for (int t = 0; t < v.frames; ++t)
+    if (moving(t)) sum_root += sums_[size_t(t)].first, sum_rot += sums_[size_t(t)].second, ++n;
   // r.shared_scale = 0 is plain Adam; otherwise each denominator also gets kappa times the RMS of
   // its kind (root or rotation) over every moving coordinate.
   const double kappa = r.shared_scale;
@@ -44,6 +50,7 @@ void Adam::step(Variables& v, const Gradient& g, const AdamRates& r, const std::
   auto step_of = [&](const Vector3d& m, const Vector3d& s, double rms) {
     return Vector3d((1 + kappa) * (m / c1).array() / ((s / c2).array().sqrt() + kappa * rms + eps));
   };
+#pragma omp parallel for schedule(static) if (v.frames >= 32)
   for (int t = 0; t < v.frames; ++t) {
     if (!moving(t)) continue;
     v.root[t] -= r.root * step_of(m_root_[t], v_root_[t], rms_root);

@@ -27,6 +27,7 @@ class Adam {
  private:
   std::vector<Eigen::Vector3d> m_root_, v_root_, m_rot_, v_rot_;
   std::vector<double> m_bone_, v_bone_;
+  std::vector<std::pair<double, double>> sums_;  // per frame: root and rotation second moments
   int t_ = 0;
 };
 

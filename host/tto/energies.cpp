@@ -304,7 +304,7 @@ double rotation_prior_energy(const RotationPrior& p, const Variables& v, double 
 namespace {
 
 // phi_tj = Log(q_tj^-1 q_{t+1,j}) and the two Jacobians of phi with respect to right perturbations
-// of q_t (-Jr^-1(-phi)) and q_{t+1} (Jr^-1(phi)).
+// of q_t (-Jr^-1(-phi), which is -Jr^-1(phi)^T) and q_{t+1} (Jr^-1(phi)).
 struct Step {
   Vector3d phi;
   Eigen::Matrix3d d_prev, d_next;
@@ -317,7 +317,7 @@ std::vector<Step> steps(const Variables& v) {
       Step& st = s[size_t(t) * JM + j];
       st.phi = so3::minus(modelled(v, t + 1, j), modelled(v, t, j));
       st.d_next = so3::right_jacobian_inverse(st.phi);
-      st.d_prev = -so3::right_jacobian_inverse<double>(-st.phi);
+      st.d_prev = -st.d_next.transpose();
     }
   });
   return s;
@@ -337,12 +337,9 @@ void gather_window_gradients(const Variables& v, int samples, int K, const std::
   });
 }
 
-}  // namespace
-
-double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
+double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
   const int T = v.frames - 1, J = v.base.size(), D = JM * 7;
   if (T <= 0) return 0;
-  const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
   for_frames(T, [&](int t) {
     Vector3d w_t[JM];
@@ -367,10 +364,10 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
   return e;
 }
 
-double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
+double acceleration_on(const std::vector<Step>& st, mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
+                       PriorPenalty p) {
   const int T = v.frames - 2, J = v.base.size(), D = JM * 10;
   if (T <= 0) return 0;
-  const auto st = steps(v);
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
   for_frames(T, [&](int t) {
     Vector3d w_t[JM], a_t[JM];
@@ -400,6 +397,26 @@ double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w
     gather_window_gradients(v, T, 3, c, w, g);
   }
   return e;
+}
+
+}  // namespace
+
+double motion_priors(mlp::FieldEvaluator* vel, double w_vel, mlp::FieldEvaluator* acc, double w_acc, const Variables& v, double fps,
+                     Gradient* g, PriorPenalty p) {
+  if ((!vel || w_vel == 0) && (!acc || w_acc == 0)) return 0;
+  const std::vector<Step> st = steps(v);
+  double e = 0;
+  if (vel && w_vel != 0) e += velocity_on(st, *vel, v, w_vel, fps, g, p);
+  if (acc && w_acc != 0) e += acceleration_on(st, *acc, v, w_acc, fps, g, p);
+  return e;
+}
+
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
+  return motion_priors(&vel, w, nullptr, 0, v, fps, g, p);
+}
+
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
+  return motion_priors(nullptr, 0, &acc, w, v, fps, g, p);
 }
 
 }  // namespace nrmf::tto

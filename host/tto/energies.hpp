@@ -61,6 +61,10 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
 // E = w sum_t f_a(a_t | theta_t, w_t), a_t = (w_{t+1} - w_t) fps.
 double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
                           PriorPenalty p = PriorPenalty::Linear);
+// velocity_prior + acceleration_prior (a null evaluator or zero weight leaves its term out) on one
+// pass over the rotation steps both read.
+double motion_priors(mlp::FieldEvaluator* vel, double w_vel, mlp::FieldEvaluator* acc, double w_acc, const Variables& v, double fps,
+                     Gradient* g, PriorPenalty p = PriorPenalty::Linear);
 // E = w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
 double smoothness(const Variables& v, double w, Gradient* g);
 

@@ -42,8 +42,8 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     positions.add_gradient(gr);
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
     if (o.priors.pose) e += rotation_prior_energy(model.rotation_prior, v, o.w_rotation_prior, gr);
-    if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, gr);
-    if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, gr);
+    e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
+                       o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, gr);
     return e;
   };
   window.reframe(v, model.fps);

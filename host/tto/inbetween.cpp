@@ -86,8 +86,8 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
     g.clear();
     double e = 0;
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
-    if (o.priors.velocity) e += velocity_prior(fields[FieldKind::Velocity], v, o.w_velocity, fields.fps, &g);
-    if (o.priors.acceleration) e += acceleration_prior(fields[FieldKind::Acceleration], v, o.w_acceleration, fields.fps, &g);
+    e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
+                       o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, &g);
     if (o.w_smooth > 0 || window.on()) {
       PositionTerms positions(v, true);
       if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);

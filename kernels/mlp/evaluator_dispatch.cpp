@@ -8,18 +8,25 @@ namespace nrmf::mlp {
 #ifdef NRMF_TILED_NATIVE
 namespace isa_native {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
 }
 const char* tiled_kernel_isa() { return "native"; }
 std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return isa_native::make_tiled_evaluator(net); }
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
+  isa_native::dense_products(W, M, K, in, S, stride, out, transposed);
+}
 #else
 namespace isa_avx512 {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
 }
 namespace isa_avx2 {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
 }
 namespace isa_generic {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
 }
 
 namespace {
@@ -46,6 +53,13 @@ std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) {
   if (isa == "avx512") return isa_avx512::make_tiled_evaluator(net);
   if (isa == "avx2") return isa_avx2::make_tiled_evaluator(net);
   return isa_generic::make_tiled_evaluator(net);
+}
+
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
+  const std::string_view isa = tiled_kernel_isa();
+  if (isa == "avx512") return isa_avx512::dense_products(W, M, K, in, S, stride, out, transposed);
+  if (isa == "avx2") return isa_avx2::dense_products(W, M, K, in, S, stride, out, transposed);
+  isa_generic::dense_products(W, M, K, in, S, stride, out, transposed);
 }
 #endif
 

@@ -110,6 +110,38 @@ void dense_backward_nv(const float* W, int M, int K, const float* g, int stride,
   for (; k < K; ++k) cols.template operator()<1>(k);
 }
 
+// Rows [r0, r1) of out = W in (transposed: out = W^T in) for one chunk of NV vectors of samples;
+// W is row-major M x K, in and out hold one row per feature, `stride` floats apart.
+template <int NV>
+void product_rows(const float* W, int M, int K, const float* in, int stride, float* out, bool transposed, int r0, int r1) {
+  auto rows = [&]<int R>(int o) {
+    if (transposed)
+      tile_backward<R, NV>(W + o, K, M, in, stride, nullptr, out + size_t(o) * stride);
+    else
+      tile_forward<R, NV>(W + size_t(o) * K, K, K, nullptr, in, stride, out + size_t(o) * stride);
+  };
+  int o = r0;
+  for (; o + kRows <= r1; o += kRows) rows.template operator()<kRows>(o);
+  for (; o + 2 <= r1; o += 2) rows.template operator()<2>(o);
+  for (; o < r1; ++o) rows.template operator()<1>(o);
+}
+
+// The threads split the output's rows in blocks of a few tiles; each block walks every sample chunk.
+void products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
+  const int outer = transposed ? K : M, block = kRows, blocks = (outer + block - 1) / block;
+  constexpr int kChunk = kLanes * kMaxVectors;
+#pragma omp parallel for schedule(static) if (blocks > 1 && size_t(M) * K * S > 100000)
+  for (int b = 0; b < blocks; ++b) {
+    const int r0 = b * block, r1 = std::min(outer, r0 + block);
+    for (int s = 0; s < S; s += kChunk) {
+      const int nv = std::min(kMaxVectors, (S - s + kLanes - 1) / kLanes);
+      if (nv == 3) product_rows<3>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+      else if (nv == 2) product_rows<2>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+      else product_rows<1>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+    }
+  }
+}
+
 inline V load_n(const float* p, int n) {
   V v = {};
   std::memcpy(&v, p, sizeof(float) * size_t(n));
@@ -426,5 +458,8 @@ class TiledEvaluator final : public FieldEvaluator {
 namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA) {
 
   std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
+  void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
+    products(W, M, K, in, S, stride, out, transposed);
+  }
 
 }  // namespace nrmf::mlp::NRMF_CAT(isa_,NRMF_ISA)

@@ -306,9 +306,9 @@ FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, c
       const double decrease = (res.final_cost - c) / res.final_cost;
       res.final_cost = c, lambda = std::max(1e-8, lambda * 0.3), fresh = false, ++res.accepted_steps;
       // Converged by Ceres' default function tolerance (1e-6), where Ceres would stop; the steps
-      // go on to 1e-8 to polish, which can only lower the cost further.
+      // may go on to polish, which can only lower the cost further.
       res.converged = res.converged || decrease < 1e-6;
-      if (decrease < 1e-8) break;
+      if (decrease < o.function_tolerance) break;
     } else {
       lambda *= 10;
     }

@@ -16,11 +16,16 @@ struct FibrePriorFitOptions {
   // positions leave a twist ambiguous (a straight arm), the frames beside it set it. 0: every
   // frame is fitted alone.
   double smoothing = 0;
+  // A step that lowers the cost by less than this fraction of it ends the fit. Ceres' default
+  // function tolerance is 1e-6; the default polishes on, and a task that optimises the rotations
+  // further afterwards stops at 1e-6.
+  double function_tolerance = 1e-8;
 };
 
 // Ceres-style summary: the cost sum |r|^2 before and after, the steps that lowered it, and whether
 // the fit converged: a step lowered the cost by less than 1e-6 of it (Ceres' default function
-// tolerance, where Ceres stops; this fit polishes on to 1e-8), or no step could lower it at all.
+// tolerance, where Ceres stops; this fit polishes on to function_tolerance), or no step could
+// lower it at all.
 struct FibrePriorFitResult {
   double initial_cost = 0, final_cost = 0;
   int accepted_steps = 0;

@@ -18,12 +18,14 @@ class WindowPriorEvaluator {
   double cost(const std::vector<WindowFrame>& windows, const Eigen::Vector3d* p, double w, Eigen::Vector3d* J_cost_p);
 
  private:
-  int length_, joints_;
-  Eigen::MatrixXf basis_;
+  int length_, joints_, dim_, rank_;
+  std::vector<float> u_, ut_;  // the basis row-major (dim x rank) and transposed (rank x dim)
   Eigen::VectorXf mean_;
   Eigen::ArrayXf weight_;  // 1 / variance - 1 / residual_variance
   float inv_s2_;
-  Eigen::MatrixXf r_, c_, g_;
+  std::vector<float> r_, c_, g_;  // one row per window: residual, basis coordinates, U (weight c)
+  std::vector<double> costs_;
+  std::vector<Eigen::Matrix3d> back_;  // w R^T per window
 };
 
 }  // namespace nrmf

@@ -4,8 +4,10 @@
 #include <omp.h>
 
 #include <random>
+#include <tuple>
 
 #include "kernels/mlp/evaluator.hpp"
+#include "kernels/mlp/evaluator_dispatch.hpp"
 #include "random_net.hpp"
 
 using namespace nrmf::mlp;
@@ -132,4 +134,29 @@ TEST(Mlp, OutputIsNonNegative) {
   std::vector<float> f(500);
   fast->forward(x.data(), 500, f.data());
   for (float v : f) EXPECT_GE(v, 0.0f);
+}
+
+// The tiled products the window prior runs on (dense_products) against plain double sums, at
+// sizes that leave partial row tiles, partial sample vectors and partial chunks, both ways round.
+TEST(Mlp, DenseProductsMatchPlainSums) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (const auto& [M, K, S] : {std::tuple{1, 5, 3}, std::tuple{13, 37, 50}, std::tuple{71, 130, 128}, std::tuple{9, 16, 97}})
+    for (bool transposed : {false, true}) {
+      const int stride = (S + kProductAlign - 1) / kProductAlign * kProductAlign;
+      const int in_rows = transposed ? M : K, out_rows = transposed ? K : M;
+      std::vector<float> W(size_t(M) * K), in(size_t(in_rows) * stride), out(size_t(out_rows) * stride, 9.0f);
+      for (float& x : W) x = u(rng);
+      for (float& x : in) x = u(rng);
+      dense_products(W.data(), M, K, in.data(), S, stride, out.data(), transposed);
+      double worst = 0;
+      for (int r = 0; r < out_rows; ++r)
+        for (int s = 0; s < S; ++s) {
+          double want = 0;
+          for (int k = 0; k < in_rows; ++k)
+            want += double(transposed ? W[size_t(k) * K + r] : W[size_t(r) * K + k]) * in[size_t(k) * stride + s];
+          worst = std::max(worst, std::abs(want - out[size_t(r) * stride + s]));
+        }
+      EXPECT_LT(worst, 1e-5 * std::sqrt(double(in_rows))) << M << " x " << K << " x " << S << (transposed ? " transposed" : "");
+    }
 }
