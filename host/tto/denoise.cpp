@@ -146,7 +146,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   TaskResult r;
   if (o.priors.pose)
     if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0))
+                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0, o.rotation_prior_tolerance))
       r.stages.push_back(*fit);
   fibre_project(o.fibre_grid);
   // The initialisation's time includes the fits within the fibre, as fit2d's does.

@@ -51,6 +51,10 @@ struct DenoiseOptions {
   // the initialisation, Levenberg-Marquardt steps (0: off); part of the pose prior. Most clips
   // converge in a few steps, those that start with twists far off in 20-40.
   int rotation_prior_iterations = 40;
+  // Its relative cost decrease that ends the fit (FibrePriorFitOptions::function_tolerance):
+  // Ceres' default; polishing on to 1e-8 took 0.03 s of a 300-frame clip and changed neither the
+  // 24 validation windows' metrics nor the 12 fit2d windows'.
+  double rotation_prior_tolerance = 1e-6;
   // rad/s: FibrePriorFitOptions::smoothing times the fps, a prior on rotation velocities, so part
   // of the velocity prior (off without it). On the 24 validation windows (40 steps, independent
   // joints) 0, 1, 2, 4 gave 16.1, 14.6, 14.6, 14.5 deg over the joints with a child.

@@ -22,7 +22,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   TaskResult r;
   if (o.priors.pose)
     if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0))
+                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0, o.rotation_prior_tolerance))
       r.stages.push_back(*fit);
   if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
   const auto t1 = std::chrono::steady_clock::now();

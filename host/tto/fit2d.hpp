@@ -26,6 +26,7 @@ struct Fit2dOptions {
   Priors priors;                              // the learned priors in the energy
   int fibre_iterations = 0, fibre_grid = 8;  // the position-preserving projection after the start (DenoiseOptions)
   int rotation_prior_iterations = 40;         // the rotation prior before it (DenoiseOptions)
+  double rotation_prior_tolerance = 1e-6;    // DenoiseOptions
   double rotation_smoothing = 4;              // rad/s (DenoiseOptions)
   // The rotation prior as an energy too (DenoiseOptions). On the 12 validation windows 0, 5e-5,
   // 1e-4, 2e-4, 3e-4, 1e-3 gave 31.00, 30.93, 30.91, 30.97, 31.08, 32.42 mm and 17.6, 17.2, 16.9,

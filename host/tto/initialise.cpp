@@ -146,7 +146,7 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
     Eigen::VectorXd e2;
     const double c2 = residual(r2, q2.data(), e2);
     if (c2 < cost) {
-      const bool settled = cost - c2 < 1e-6 * cost;
+      const bool settled = cost - c2 < 1e-9 * cost;
       std::copy(q2.begin(), q2.end(), rot);
       root = r2, e = e2, cost = c2;
       lambda = std::max(1e-6, lambda * 0.3);
@@ -240,9 +240,10 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
   project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, o);
 }
 
-std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing) {
+std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing,
+                                                double tolerance) {
   if (iterations <= 0 || prior.empty()) return std::nullopt;
-  const FibrePriorFitResult r = fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing, 1e-6});
+  const FibrePriorFitResult r = fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing, tolerance});
   StageReport s{"rotation prior fit"};
   s.iterations = r.accepted_steps;
   s.energy_start = r.initial_cost, s.energy_end = r.final_cost;

@@ -69,8 +69,8 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
 // The same rotations fitted to the model's rotation prior over the clip (fit_fibre_to_prior,
 // smoothing in rad per frame), reported as the stage "rotation prior fit" (its iterations are the
 // accepted steps); nothing, and no report, when the model carries none or iterations is 0.
-// The tasks stop it at Ceres' default function tolerance: their optimisation refines the
-// rotations afterwards, and the polish to 1e-8 took a fifth of a 300-frame denoise's set-up.
-std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing);
+// tolerance: FibrePriorFitOptions::function_tolerance.
+std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing,
+                                                double tolerance);
 
 }  // namespace nrmf::tto
