@@ -115,12 +115,18 @@ int main(int argc, char** argv) {
                            "NRMF (full) without the bone-length noise correction",
                            "NRMF (full) without the rotation prior (the field's fibre projection instead)",
                            "window prior only",
-                           "NRMF (full) without the window prior (the three fields)"};
-    constexpr int kRows = 18;
+                           "NRMF (full) without the window prior (the three fields)",
+                           "no smoothness term: data only",
+                           "no smoothness term: pose prior only",
+                           "no smoothness term: velocity prior only",
+                           "no smoothness term: acceleration prior only"};
+    constexpr int kRows = 22;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
-    // Rows 1..7, 16 and 17: which priors are on (pose, velocity, acceleration, window).
+    // Rows 1..7, 16 and 17: which priors are on (pose, velocity, acceleration, window). Rows 18..21
+    // repeat the single-field rows without the smoothness term, the paper's ablation setting (its
+    // refinement has no hand-made temporal term, so a field that cuts Acc Err shows there).
     std::vector<std::pair<int, tto::Priors>> prior_rows = {{1, tto::Priors::none()},
                                                            {2, {true, false, false, false}},
                                                            {3, {true, true, false, false}},
@@ -129,7 +135,11 @@ int main(int argc, char** argv) {
                                                            {6, {false, true, false, false}},
                                                            {7, {false, false, true, false}},
                                                            {16, {false, false, false, true}},
-                                                           {17, {true, true, true, false}}};
+                                                           {17, {true, true, true, false}},
+                                                           {18, tto::Priors::none()},
+                                                           {19, {true, false, false, false}},
+                                                           {20, {false, true, false, false}},
+                                                           {21, {false, false, true, false}}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -144,6 +154,7 @@ int main(int argc, char** argv) {
         if (quick && r != 1 && r != 5) continue;
         tto::Fit2dOptions o = tuned;
         o.priors = on;
+        if (r >= 18) o.w_smooth = 0;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -233,10 +244,12 @@ int main(int argc, char** argv) {
     }
     // Issue 14's fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
     const Row &none = rows[1], &full = rows[5];
-    const int singles[3] = {2, 6, 7};
-    int best_single = 2;
+    const int singles[3] = {2, 6, 7}, bare[3] = {19, 20, 21};
+    int best_single = 2, best_bare = 19;
     for (int r : singles)
       if (rows[r].acc / rows[r].n < rows[best_single].acc / rows[best_single].n) best_single = r;
+    for (int r : bare)
+      if (rows[r].n && rows[r].acc / rows[r].n < rows[best_bare].acc / rows[best_bare].n) best_bare = r;
     char line[800];
     std::snprintf(line, sizeof line,
                   "\nFull NRMF vs `--priors none`: %.1f %% lower MPJPE (floor 5 %%: %s). Among the single-prior rows the lowest Acc Err "
@@ -250,6 +263,14 @@ int main(int argc, char** argv) {
                   rows[17].n ? 100 * (1 - (rows[17].mpjpe / rows[17].n) / (none.mpjpe / none.n)) : std::nan(""), full.rot / full.nr,
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
     md += line;
+    if (rows[18].n) {
+      std::snprintf(line, sizeof line,
+                    "Without the smoothness term (the paper's setting): data only %.2f m/s^2; the lowest Acc Err among the single "
+                    "fields is %s's (%.2f; pose %.2f, velocity %.2f, acceleration %.2f): the paper's finding %s there.\n",
+                    rows[18].acc / rows[18].n, names[best_bare], rows[best_bare].acc / rows[best_bare].n, rows[19].acc / rows[19].n,
+                    rows[20].acc / rows[20].n, rows[21].acc / rows[21].n, best_bare == 20 ? "holds" : "does not hold");
+      md += line;
+    }
     if (have_oracle)
       md += experiments::oracle_verdict("fit2d MPJPE", none.mpjpe / none.n, full.mpjpe / full.n, rows[11].mpjpe / rows[11].n,
                                         0.05 * none.mpjpe / none.n, "mm");
