@@ -118,7 +118,9 @@ int main(int argc, char** argv) {
                                      {"w_window", [&](double x) { o.w_window = x; }},
                                      {"window_stride", [&](double x) { o.window_stride = int(x); }},
                                      {"window_reframe", [&](double x) { o.window_reframe = int(x); }},
-                                     {"context", [&](double x) { o.context = int(x); }}}))
+                                     {"context", [&](double x) { o.context = int(x); }},
+                                     {"library_k", [&](double x) { o.library_k = int(x); }},
+                                     {"w_library", [&](double x) { o.w_library = x; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -133,10 +135,19 @@ int main(int argc, char** argv) {
                            "NRMF",
                            "integrator rollout blended into SLERP (no optimisation)",
                            "NRMF from the integrator rollout",
-                           "NRMF, oracle-coverage model (bound)"};
+                           "NRMF, oracle-coverage model (bound)",
+                           "smoothness + motion matching on the training set (no learned prior)",
+                           "NRMF + motion matching on the training set"};
+    constexpr int kMethods = 9;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
-    const int methods = have_oracle ? 7 : 6;
+    // The motion-matching rows' library: every training trial's joints (never a validation one).
+    tto::MotionLibrary library;
+    for (const auto& t : trials)
+      if (!t.validation) library.clips.push_back(t.imported.motion.joint_positions());
+    tto::InbetweenOptions matched = tuned, matched_no_prior = tuned;
+    matched.library = matched_no_prior.library = &library;
+    matched_no_prior.priors = tto::Priors::none();
     tto::InbetweenOptions from_rollout = tuned;
     from_rollout.rollout_start = true;
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -155,22 +166,24 @@ int main(int argc, char** argv) {
                      "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
-      Score s[7];
+      Score s[kMethods];
       for (const Motion* full : clips) {
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
         const int start = 10, end = 10 + G;
-        for (int k = 0; k < methods; ++k) {
+        for (int k = 0; k < kMethods; ++k) {
+          if (k == 6 && !have_oracle) continue;
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
                               : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
                                        : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
-                                                             k == 2 ? no_prior : k == 5 ? from_rollout : tuned)
+                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 7 ? matched_no_prior : k == 8 ? matched : tuned)
                                              .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
-      for (int k = 0; k < methods; ++k) {
+      for (int k = 0; k < kMethods; ++k) {
+        if (s[k].n == 0) continue;
         char line[256];
         std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
                       s[k].npss / s[k].n, s[k].seconds / s[k].n);
@@ -199,6 +212,15 @@ int main(int argc, char** argv) {
         if (have_oracle)
           floors += "* gap 30, " + experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(3, &Score::l2p),
                                                               mean(6, &Score::l2p), 0.03 * mean(2, &Score::l2p), "m");
+      }
+      if (G >= 30) {
+        // The same floors with the training set as a motion library (experiments/gap_priors.py).
+        const double vs_slerp = 1 - mean(8, &Score::l2p) / mean(1, &Score::l2p), vs_none = 1 - mean(8, &Score::l2p) / mean(7, &Score::l2p);
+        std::snprintf(line, sizeof line,
+                      "* gap %d, NRMF + motion matching: L2P %.4f, %.1f %% below SLERP (issue 14 floor at gap 30: 10 %%) and %.1f %% below "
+                      "the same without the learned priors (floor 3 %%); NPSS %.4f vs SLERP %.4f\n",
+                      G, mean(8, &Score::l2p), 100 * vs_slerp, 100 * vs_none, mean(8, &Score::npss), mean(1, &Score::npss));
+        floors += line;
       }
       std::snprintf(line, sizeof line,
                     "* gap %d, starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,

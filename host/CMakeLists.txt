@@ -23,6 +23,7 @@ add_library(nrmf_host STATIC
   tto/initialise.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
+  tto/motion_library.cpp
   tto/fit2d.cpp
   tto/generate.cpp
   tto/grounding.cpp

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "host/cli/batch.hpp"
 #include "host/cli/cli.hpp"
@@ -84,8 +85,20 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, method = "nrmf";
   std::string priors = "pose,velocity,acceleration,window";
+  std::string library;
+  int library_k = 8;
   bool force = false;
+  std::shared_ptr<const tto::MotionLibrary> loaded;  // --library, read once for a batch run
 };
+
+// --library: every motion file of a folder or glob, as joint positions.
+std::shared_ptr<const tto::MotionLibrary> load_library(const std::string& path) {
+  const std::vector<std::string> files = expand_inputs(path, {".bvh", ".npz"});
+  if (files.empty()) throw Error("--library: no .bvh or .npz motion in '" + path + "'");
+  auto library = std::make_shared<tto::MotionLibrary>();
+  for (const std::string& f : files) library->clips.push_back(import_file(f).motion.joint_positions());
+  return library;
+}
 
 void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   apply_common_options(o);
@@ -99,12 +112,16 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Motion m = import_file(a.in).motion;
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
+  if (!a.library.empty() && a.method != "nrmf") throw Error("--library needs --method nrmf");
+  const std::shared_ptr<const tto::MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
   // The baselines need no model, unless the report scores their result.
   const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
   opt.priors = tto::parse_priors(a.priors);
+  opt.library = library.get();
+  opt.library_k = a.library_k;
   Progress progress("nrmf inbetween", opt.iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
   std::vector<tto::StageReport> stages;
@@ -327,11 +344,18 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
   c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--library", a->library,
+                 "Motion matching: a folder or glob of motions (.bvh, .npz; e.g. the training data) whose nearest windows, by the known "
+                 "frames around the gap, pull the fill (results/inbetween: 31 % below SLERP at gap 30 with the training set)");
+  c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_inbetween(*a, o);
+    if (!a->library.empty()) a->loaded = load_library(a->library);
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,

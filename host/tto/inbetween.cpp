@@ -80,6 +80,20 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   // The window prior judges only windows that hold unknown frames; each window's canonical frame
   // follows the fill every window_reframe iterations (the fill moves far from its SLERP start).
   WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
+  std::vector<Eigen::Vector3d> matched;
+  std::vector<double> matched_mask;
+  if (o.library && !o.library->empty() && o.w_library > 0) {
+    const std::vector<Eigen::Vector3d> fill = library_fill(*o.library, m.joint_positions(), m.frames, start, end, o.context, o.library_k);
+    if (!fill.empty()) {
+      matched.assign(size_t(v.frames) * J, Eigen::Vector3d::Zero());
+      matched_mask.assign(matched.size(), 0.0);
+      for (int t = start; t < end; ++t)
+        for (int i = 0; i < J; ++i) {
+          matched[size_t(t - w0) * J + i] = fill[size_t(t - start) * J + i];
+          matched_mask[size_t(t - w0) * J + i] = 1.0;
+        }
+    }
+  }
   StageReport stage{"inbetween"};
   for (int it = 0; it < o.iterations; ++it) {
     if (window.on() && it % std::max(1, o.window_reframe) == 0) window.reframe(v, fields.fps, start - w0, end - w0);
@@ -88,9 +102,10 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
     e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
                        o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, &g);
-    if (o.w_smooth > 0 || window.on()) {
+    if (o.w_smooth > 0 || window.on() || !matched.empty()) {
       PositionTerms positions(v, true);
       if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
+      if (!matched.empty()) e += positions.joints(matched, matched_mask, o.w_library);
       e += window.add(positions);
       positions.add_gradient(&g);
     }

@@ -8,6 +8,7 @@
 
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
+#include "host/tto/motion_library.hpp"
 #include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
@@ -34,6 +35,12 @@ struct InbetweenOptions {
   // rotations positions do not see drifted. Larger weights saturate (0.01 to 1 the same).
   double w_window = 0.0;
   int window_stride = 2, window_reframe = 30;
+  // Motion matching (motion_library.hpp): with a library, every gap joint is also pulled to
+  // library_fill's position from the library_k nearest windows, w_library / 2 |p - fill|^2. The
+  // library is the caller's (a motion collection, e.g. the training set); null: off.
+  const MotionLibrary* library = nullptr;
+  int library_k = 8;
+  double w_library = 10;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 

@@ -446,6 +446,50 @@ TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
   fs::remove_all(dir);
 }
 
+// --library: a folder holding the true motion (turned and moved, so the match is not a copy of
+// the input file) fills the gap far closer than without it; a library that holds no motion, or a
+// baseline method with one, is a clear input error.
+TEST(Cli, InbetweenWithAMotionLibraryFollowsItsNearestWindow) {
+  const fs::path dir = test::scratch("cli_inbetween_library");
+  Motion m = synthetic_walk(60);
+  const Motion truth = m;
+  for (int t = 20; t < 35; ++t) m.root[t] = Eigen::Vector3d(9, 9, 9);
+  bvh::write(to_bvh(m), (dir / "in.bvh").string());
+  fs::create_directories(dir / "lib");
+  Motion moved = truth;
+  const Quatd turn = so3::exp_quat(Eigen::Vector3d(0, 0.8, 0));
+  for (int t = 0; t < moved.frames; ++t) {
+    moved.root[t] = so3::act(turn, truth.root[t]) + Eigen::Vector3d(2, 0, 1);
+    moved.rotation(t, 0) = turn * truth.rotation(t, 0);
+  }
+  bvh::write(to_bvh(moved), (dir / "lib" / "walk.bvh").string());
+  const auto P = truth.joint_positions();
+  auto gap_error = [&](const std::string& extra) {
+    const std::string out = (dir / "o.npy").string();
+    const Result r = run("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --out " + (dir / "o.bvh").string() + " --joints " +
+                         out + extra);
+    EXPECT_EQ(r.code, 0) << r.err;
+    const npy::Array j = npy::read(out);
+    double e = 0;
+    for (int t = 20; t < 35; ++t)
+      for (int i = 0; i < 22; ++i) {
+        const size_t k = size_t(t) * 22 + i;
+        e += (Eigen::Vector3d(j.data[3 * k], j.data[3 * k + 1], j.data[3 * k + 2]) - P[k]).norm() / (15 * 22);
+      }
+    return e;
+  };
+  const double with = gap_error(" --library " + (dir / "lib").string() + " --library-k 1"), without = gap_error("");
+  EXPECT_LT(with, 0.5 * without) << with << " m with the library, " << without << " m without";
+  fs::create_directories(dir / "empty");
+  expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --library " + (dir / "empty").string() + " --out " +
+                         (dir / "x.bvh").string(),
+                     dir / "x.bvh");
+  expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --method slerp --library " + (dir / "lib").string() +
+                         " --out " + (dir / "x.bvh").string(),
+                     dir / "x.bvh");
+  fs::remove_all(dir);
+}
+
 TEST(Cli, GenerateRollsOutPlausibleMovingMotions) {
   const fs::path dir = test::scratch("cli_generate");
   const Result r =

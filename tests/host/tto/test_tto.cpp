@@ -21,6 +21,7 @@
 #include "host/tto/grounding.hpp"
 #include "host/tto/inbetween.hpp"
 #include "host/tto/initialise.hpp"
+#include "host/tto/motion_library.hpp"
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
@@ -616,6 +617,48 @@ TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
   EXPECT_LT(to_continuation, 0.05);
   EXPECT_LT(end_gap, 0.01);  // 1 - smoothstep(15/16) = 1.1 % of the rollout's drift is left there
   EXPECT_GT(start_gap, 0.0);
+}
+
+// Motion matching (motion_library.hpp): a library holding the query's own motion, turned about +y
+// and moved, gives back the true gap with k = 1 (the match is rigid-invariant and exact); with
+// other clips beside it, the nearest window is still that one; a library with no clip long enough
+// gives nothing; and in-betweening pulled to it lands far closer to the truth than SLERP.
+TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
+  const nrmf::Motion m = nrmf::synthetic_walk(60);
+  const std::vector<Vector3d> p = m.joint_positions();
+  const int T = m.frames, J = 22, start = 20, end = 35;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(1.1, Vector3d::UnitY()).toRotationMatrix();
+  std::vector<Vector3d> moved(p.size());
+  for (size_t i = 0; i < p.size(); ++i) moved[i] = turn * p[i] + Vector3d(3, 0, -2);
+  std::vector<Vector3d> other = p;  // the same walk slowed down: a different gap
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < J; ++i) other[size_t(t) * J + i] = p[size_t(t / 2) * J + i];
+  MotionLibrary library;
+  library.stride = 1;
+  library.clips = {other, moved};
+  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1);
+  ASSERT_EQ(fill.size(), size_t(end - start) * J);
+  double worst = 0;
+  for (int t = start; t < end; ++t)
+    for (int i = 0; i < J; ++i) worst = std::max(worst, (fill[size_t(t - start) * J + i] - p[size_t(t) * J + i]).norm());
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_TRUE(library_fill(MotionLibrary{{std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1}, p, T, start, end, 10, 4).empty());
+  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1), nrmf::Error);
+
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  InbetweenOptions o;
+  o.library = &library;
+  o.library_k = 1;
+  const nrmf::Motion filled = nrmf_inbetween(model, fields, m, start, end, o).motion, slerp = slerp_inbetween(m, start, end);
+  const std::vector<Vector3d> pf = filled.joint_positions(), ps = slerp.joint_positions();
+  double err = 0, err_slerp = 0;
+  for (int t = start; t < end; ++t)
+    for (int i = 0; i < J; ++i) {
+      err += (pf[size_t(t) * J + i] - p[size_t(t) * J + i]).norm();
+      err_slerp += (ps[size_t(t) * J + i] - p[size_t(t) * J + i]).norm();
+    }
+  EXPECT_LT(err, 0.5 * err_slerp) << err << " vs SLERP " << err_slerp;
 }
 
 namespace {
