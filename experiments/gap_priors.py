@@ -37,7 +37,10 @@ def load(data):
         for i, p in enumerate(paths):
             m, _ = nrmf.convert(p)
             y = np.asarray(m.joints(), dtype=np.float64)
-            (val[k] if i % 8 == 3 else train).append(y)
+            if i % 8 == 3:
+                val[k].append(y)
+            else:
+                train.append((os.path.basename(k), y))
     return train, val
 
 
@@ -81,13 +84,14 @@ def l2p(pred, truth):
 
 def study(train, val, G):
     L = C + G + 1
-    X, Y = [], []
-    for y in train:
+    X, Y, source = [], [], []
+    for folder, y in train:
         for s in range(0, len(y) - L + 1, 3):
             z = canonical(y[s:s + L])
             X.append(known(z))
             Y.append((z[C:L - 1] - lerp(z, G)).reshape(-1))
-    X, Y = np.array(X), np.array(Y)
+            source.append(folder)
+    X, Y, source = np.array(X), np.array(Y), np.array(source)
     mx, my = X.mean(0), Y.mean(0)
     Xc = X - mx
     W = np.linalg.solve(Xc.T @ Xc + 1e-7 * len(X) * np.eye(X.shape[1]), Xc.T @ (Y - my))
@@ -98,6 +102,9 @@ def study(train, val, G):
     rows = {"LERP of the joints": [], "linear (one window's Gaussian conditional mean)": []}
     for K in (8, 32):
         rows[f"kNN, K = {K}"] = []
+    plain = "kNN as `nrmf inbetween --library` finds it (plain squared distance, K = 8)"
+    cross = "the same with a library of the other sources only (no clip of the query's dataset)"
+    rows[plain], rows[cross] = [], []
     folders, nearest = [], []
     for folder, w in validation_clips(val, L):
         z = canonical(w)
@@ -109,6 +116,10 @@ def study(train, val, G):
         order = np.argsort(dist)
         for K in (8, 32):
             rows[f"kNN, K = {K}"].append(l2p(base + Y[order[:K]].mean(0).reshape(G, J, 3), truth))
+        flat = ((X - known(z)) ** 2).sum(1)
+        rows[plain].append(l2p(base + Y[np.argsort(flat)[:8]].mean(0).reshape(G, J, 3), truth))
+        other = np.flatnonzero(source != folder)
+        rows[cross].append(l2p(base + Y[other[np.argsort(flat[other])[:8]]].mean(0).reshape(G, J, 3), truth))
         folders.append(folder)
         nearest.append(float(np.sqrt(dist[order[0]] / d)))
     return len(X), rows, folders, nearest
