@@ -346,7 +346,9 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--library", a->library,
                  "Motion matching: a folder or glob of motions (.bvh, .npz; e.g. the training data) whose nearest windows, by the known "
-                 "frames around the gap, pull the fill (results/inbetween: 31 % below SLERP at gap 30 with the training set)");
+                 "frames around the gap, pull the fill. It pays when the library holds motion like the gap's: with the training set 31 % "
+                 "below SLERP at gap 30 (results/inbetween), with only other datasets' motion no better than SLERP "
+                 "(results/inbetween/gap_priors.md)");
   c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
