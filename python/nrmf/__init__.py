@@ -113,11 +113,14 @@ def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))
 
 
-def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS):
+def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS, library=None, library_k=8):
     """Fill frames gap[0] .. gap[1]-1 of a Motion (their values are ignored) by the priors
-    (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). Returns a dict
-    with joints, motion and metrics."""
-    return _nrmf.inbetween(_model(model), motion, tuple(int(g) for g in gap), method=method, priors=priors)
+    (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). library: motion
+    matching as `--library`, a list of Motions or joint arrays (T, 22, 3) whose library_k nearest
+    windows pull the fill. Returns a dict with joints, motion and metrics."""
+    clips = [x.joints() if hasattr(x, "joints") else x for x in (library or [])]
+    return _nrmf.inbetween(_model(model), motion, tuple(int(g) for g in gap), method=method, priors=priors, library=clips,
+                           library_k=int(library_k))
 
 
 def _camera_text(camera):

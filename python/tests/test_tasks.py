@@ -2,6 +2,7 @@
 threads, nrmf.denoise / inbetween / fit2d / generate give the joints `nrmf` writes (its float32
 files to the bit) and the same energies to 1e-9; bad input raises the command's words."""
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -90,6 +91,20 @@ def test_inbetween_equals_nrmf_inbetween(model, walk, tmp_path):
     assert np.abs(slerp["joints"] - r["joints"]).max() > 1e-3
     with pytest.raises(nrmf.Error, match="gap"):
         nrmf.inbetween(walk, (0, 10), model=model)
+
+
+def test_inbetween_library_equals_nrmf_inbetween_library(model, walk, tmp_path):
+    (tmp_path / "lib").mkdir()
+    shutil.copy(WALK, tmp_path / "lib" / "walk.bvh")
+    run_cli("inbetween", "--in", WALK, "--gap", "30:60", "--out", tmp_path / "f.bvh", "--joints", tmp_path / "f.npy",
+            "--library", tmp_path / "lib", "--library-k", 1, "--threads", 1, "--backend", "cpu")
+    r = nrmf.inbetween(walk, (30, 60), model=model, library=[walk], library_k=1)
+    np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "f.npy"))
+    plain = nrmf.inbetween(walk, (30, 60), model=model)
+    truth = walk.joints()[30:60]
+    assert np.abs(r["joints"][30:60] - truth).mean() < 0.5 * np.abs(plain["joints"][30:60] - truth).mean()
+    with pytest.raises(ValueError, match="library"):
+        nrmf.inbetween(walk, (30, 60), method="slerp", library=[walk])
 
 
 def test_fit2d_equals_nrmf_fit2d(model, walk, tmp_path):
