@@ -25,6 +25,9 @@ add_executable(test_kernels
 target_include_directories(test_kernels PRIVATE support)
 target_link_libraries(test_kernels PRIVATE nrmf_kernels GTest::gtest_main)
 target_compile_definitions(test_kernels PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(NRMF_NATIVE)
+  target_compile_definitions(test_kernels PRIVATE NRMF_TILED_NATIVE)  # one tiled variant only
+endif()
 nrmf_discover(test_kernels cpu "*Vulkan*")
 
 add_executable(test_host

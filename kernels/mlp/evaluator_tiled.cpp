@@ -5,7 +5,8 @@
 // Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
 // Compiled once per instruction set (NRMF_ISA: avx512, avx2, generic or native; kernels/CMakeLists.txt)
 // and chosen at run time by evaluator_dispatch.cpp; everything here has internal linkage but the
-// one entry point in nrmf::mlp::isa_<NRMF_ISA>.
+// entry points in nrmf::mlp::isa_<NRMF_ISA>: the evaluator, and dense_products (plain products on
+// the same tiles, for the window prior).
 #include <omp.h>
 #include <immintrin.h>
 
@@ -126,7 +127,7 @@ void product_rows(const float* W, int M, int K, const float* in, int stride, flo
   for (; o < r1; ++o) rows.template operator()<1>(o);
 }
 
-// The threads split the output's rows in blocks of a few tiles; each block walks every sample chunk.
+// The threads split the output's rows, one row tile at a time; each tile walks every sample chunk.
 void products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
   const int outer = transposed ? K : M, block = kRows, blocks = (outer + block - 1) / block;
   constexpr int kChunk = kLanes * kMaxVectors;

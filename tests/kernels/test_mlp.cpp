@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <random>
+#include <string>
 #include <tuple>
 
 #include "kernels/mlp/evaluator.hpp"
@@ -136,27 +137,51 @@ TEST(Mlp, OutputIsNonNegative) {
   for (float v : f) EXPECT_GE(v, 0.0f);
 }
 
+#ifndef NRMF_TILED_NATIVE
+namespace nrmf::mlp {
+namespace isa_generic {
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
+}
+namespace isa_avx2 {
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
+}
+namespace isa_avx512 {
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
+}
+}  // namespace nrmf::mlp
+#endif
+
 // The tiled products the window prior runs on (dense_products) against plain double sums, at
-// sizes that leave partial row tiles, partial sample vectors and partial chunks, both ways round.
+// sizes that leave partial row tiles, partial sample vectors and partial chunks, both ways round;
+// in a portable build every variant this CPU can run, not only the one the dispatch picks.
 TEST(Mlp, DenseProductsMatchPlainSums) {
+  using Products = void (*)(const float*, int, int, const float*, int, int, float*, bool);
+  std::vector<std::pair<std::string, Products>> variants = {{"dispatched", &dense_products}};
+#ifndef NRMF_TILED_NATIVE
+  variants.emplace_back("generic", &isa_generic::dense_products);
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) variants.emplace_back("avx2", &isa_avx2::dense_products);
+  if (std::string(tiled_kernel_isa()) == "avx512") variants.emplace_back("avx512", &isa_avx512::dense_products);
+#endif
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-1, 1);
-  for (const auto& [M, K, S] : {std::tuple{1, 5, 3}, std::tuple{13, 37, 50}, std::tuple{71, 130, 128}, std::tuple{9, 16, 97}})
-    for (bool transposed : {false, true}) {
-      const int stride = (S + kProductAlign - 1) / kProductAlign * kProductAlign;
-      const int in_rows = transposed ? M : K, out_rows = transposed ? K : M;
-      std::vector<float> W(size_t(M) * K), in(size_t(in_rows) * stride), out(size_t(out_rows) * stride, 9.0f);
-      for (float& x : W) x = u(rng);
-      for (float& x : in) x = u(rng);
-      dense_products(W.data(), M, K, in.data(), S, stride, out.data(), transposed);
-      double worst = 0;
-      for (int r = 0; r < out_rows; ++r)
-        for (int s = 0; s < S; ++s) {
-          double want = 0;
-          for (int k = 0; k < in_rows; ++k)
-            want += double(transposed ? W[size_t(k) * K + r] : W[size_t(r) * K + k]) * in[size_t(k) * stride + s];
-          worst = std::max(worst, std::abs(want - out[size_t(r) * stride + s]));
-        }
-      EXPECT_LT(worst, 1e-5 * std::sqrt(double(in_rows))) << M << " x " << K << " x " << S << (transposed ? " transposed" : "");
-    }
+  for (const auto& [name, products] : variants) {
+    for (const auto& [M, K, S] : {std::tuple{1, 5, 3}, std::tuple{13, 37, 50}, std::tuple{71, 130, 128}, std::tuple{9, 16, 97}})
+      for (bool transposed : {false, true}) {
+        const int stride = (S + kProductAlign - 1) / kProductAlign * kProductAlign;
+        const int in_rows = transposed ? M : K, out_rows = transposed ? K : M;
+        std::vector<float> W(size_t(M) * K), in(size_t(in_rows) * stride), out(size_t(out_rows) * stride, 9.0f);
+        for (float& x : W) x = u(rng);
+        for (float& x : in) x = u(rng);
+        products(W.data(), M, K, in.data(), S, stride, out.data(), transposed);
+        double worst = 0;
+        for (int r = 0; r < out_rows; ++r)
+          for (int s = 0; s < S; ++s) {
+            double want = 0;
+            for (int k = 0; k < in_rows; ++k)
+              want += double(transposed ? W[size_t(k) * K + r] : W[size_t(r) * K + k]) * in[size_t(k) * stride + s];
+            worst = std::max(worst, std::abs(want - out[size_t(r) * stride + s]));
+          }
+        EXPECT_LT(worst, 1e-5 * std::sqrt(double(in_rows))) << name << ": " << M << " x " << K << " x " << S << (transposed ? " transposed" : "");
+      }
+  }
 }
