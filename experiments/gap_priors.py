@@ -102,7 +102,7 @@ def study(train, val, G):
     rows = {"LERP of the joints": [], "linear (one window's Gaussian conditional mean)": []}
     for K in (8, 32):
         rows[f"kNN, K = {K}"] = []
-    plain = "kNN as `nrmf inbetween --library` finds it (plain squared distance, K = 8)"
+    plain = "as `nrmf inbetween --library` finds it (60 whitened components, 64 nearest weighted exp(-(d - d0) / (0.4 d0)))"
     cross = "the same with a library of the other sources only (no clip of the query's dataset)"
     rows[plain], rows[cross] = [], []
     folders, nearest = [], []
@@ -116,10 +116,10 @@ def study(train, val, G):
         order = np.argsort(dist)
         for K in (8, 32):
             rows[f"kNN, K = {K}"].append(l2p(base + Y[order[:K]].mean(0).reshape(G, J, 3), truth))
-        flat = ((X - known(z)) ** 2).sum(1)
-        rows[plain].append(l2p(base + Y[np.argsort(flat)[:8]].mean(0).reshape(G, J, 3), truth))
-        other = np.flatnonzero(source != folder)
-        rows[cross].append(l2p(base + Y[other[np.argsort(flat[other])[:8]]].mean(0).reshape(G, J, 3), truth))
+        for idx, name in ((np.arange(len(dist)), plain), (np.flatnonzero(source != folder), cross)):
+            near = idx[np.argsort(dist[idx])[:64]]
+            weight = np.exp(-(dist[near] - dist[near[0]]) / (0.4 * dist[near[0]] + 1e-12))
+            rows[name].append(l2p(base + ((weight / weight.sum()) @ Y[near]).reshape(G, J, 3), truth))
         folders.append(folder)
         nearest.append(float(np.sqrt(dist[order[0]] / d)))
     return len(X), rows, folders, nearest

@@ -15,6 +15,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <memory>
 
 #include "experiment_support.hpp"
 #include "host/fields/backend.hpp"
@@ -127,7 +129,9 @@ int main(int argc, char** argv) {
     const FieldSet fields = cpu_field_set(model);
     const auto trials = import_trials({data});
     std::vector<const Motion*> clips;
-    for (const Trial* t : experiments::validation_trials(trials, 65, max_windows)) clips.push_back(&t->imported.motion);
+    std::vector<std::string> sources;  // each clip's folder
+    auto source_of = [](const Trial& t) { return std::filesystem::path(t.file).parent_path().string(); };
+    for (const Trial* t : experiments::validation_trials(trials, 65, max_windows)) clips.push_back(&t->imported.motion), sources.push_back(source_of(*t));
     const int gaps[] = {5, 15, 30, 45};
     const char* names[] = {"zero-velocity",
                            "SLERP / LERP",
@@ -137,14 +141,23 @@ int main(int argc, char** argv) {
                            "NRMF from the integrator rollout",
                            "NRMF, oracle-coverage model (bound)",
                            "smoothness + motion matching on the training set (no learned prior)",
-                           "NRMF + motion matching on the training set"};
-    constexpr int kMethods = 9;
+                           "NRMF + motion matching on the training set",
+                           "NRMF + motion matching on the other datasets' training trials only (motion from elsewhere)"};
+    constexpr int kMethods = 10;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     // The motion-matching rows' library: every training trial's joints (never a validation one).
+    // The last row's libraries leave out the clip's own folder (dataset): how motion matching does
+    // on motion no library trial shares a source with.
     tto::MotionLibrary library;
-    for (const auto& t : trials)
-      if (!t.validation) library.clips.push_back(t.imported.motion.joint_positions());
+    std::map<std::string, std::unique_ptr<tto::MotionLibrary>> elsewhere;
+    for (const std::string& s : sources) elsewhere.emplace(s, std::make_unique<tto::MotionLibrary>());
+    for (const auto& t : trials) {
+      if (t.validation) continue;
+      library.clips.push_back(t.imported.motion.joint_positions());
+      for (auto& [s, lib] : elsewhere)
+        if (source_of(t) != s) lib->clips.push_back(library.clips.back());
+    }
     tto::InbetweenOptions matched = tuned, matched_no_prior = tuned;
     matched.library = matched_no_prior.library = &library;
     matched_no_prior.priors = tto::Priors::none();
@@ -167,8 +180,11 @@ int main(int argc, char** argv) {
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
       Score s[kMethods];
-      for (const Motion* full : clips) {
+      for (size_t c = 0; c < clips.size(); ++c) {
+        const Motion* full = clips[c];
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
+        tto::InbetweenOptions matched_elsewhere = matched;
+        matched_elsewhere.library = elsewhere.at(sources[c]).get();
         const int start = 10, end = 10 + G;
         for (int k = 0; k < kMethods; ++k) {
           if (k == 6 && !have_oracle) continue;
@@ -177,7 +193,10 @@ int main(int argc, char** argv) {
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
                               : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
                                        : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
-                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 7 ? matched_no_prior : k == 8 ? matched : tuned)
+                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 7   ? matched_no_prior
+                                                             : k == 8 ? matched
+                                                             : k == 9 ? matched_elsewhere
+                                                                      : tuned)
                                              .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
@@ -220,6 +239,9 @@ int main(int argc, char** argv) {
                       "* gap %d, NRMF + motion matching: L2P %.4f, %.1f %% below SLERP (issue 14 floor at gap 30: 10 %%) and %.1f %% below "
                       "the same without the learned priors (floor 3 %%); NPSS %.4f vs SLERP %.4f\n",
                       G, mean(8, &Score::l2p), 100 * vs_slerp, 100 * vs_none, mean(8, &Score::npss), mean(1, &Score::npss));
+        floors += line;
+        std::snprintf(line, sizeof line, "* gap %d, NRMF + motion matching on the other datasets only: L2P %.4f, %.1f %% below SLERP\n", G,
+                      mean(9, &Score::l2p), 100 * (1 - mean(9, &Score::l2p) / mean(1, &Score::l2p)));
         floors += line;
       }
       std::snprintf(line, sizeof line,

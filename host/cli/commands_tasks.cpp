@@ -86,7 +86,7 @@ struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, method = "nrmf";
   std::string priors = "pose,velocity,acceleration,window";
   std::string library;
-  int library_k = 8;
+  int library_k = 64;
   bool force = false;
   std::shared_ptr<const tto::MotionLibrary> loaded;  // --library, read once for a batch run
 };
@@ -346,9 +346,8 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--library", a->library,
                  "Motion matching: a folder or glob of motions (.bvh, .npz; e.g. the training data) whose nearest windows, by the known "
-                 "frames around the gap, pull the fill. It pays when the library holds motion like the gap's: with the training set 31 % "
-                 "below SLERP at gap 30 (results/inbetween), with only other datasets' motion no better than SLERP "
-                 "(results/inbetween/gap_priors.md)");
+                 "frames around the gap, pull the fill. results/inbetween, gap 30: 41 % below SLERP with the training set as the library, "
+                 "11 % below with only other datasets' trials; at gaps of 5-15 frames a library of other motion is worse than none");
   c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();

@@ -83,7 +83,7 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   std::vector<Eigen::Vector3d> matched;
   std::vector<double> matched_mask;
   if (o.library && !o.library->empty() && o.w_library > 0) {
-    const std::vector<Eigen::Vector3d> fill = library_fill(*o.library, m.joint_positions(), m.frames, start, end, o.context, o.library_k);
+    const std::vector<Eigen::Vector3d> fill = library_fill(*o.library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread);
     if (!fill.empty()) {
       matched.assign(size_t(v.frames) * J, Eigen::Vector3d::Zero());
       matched_mask.assign(matched.size(), 0.0);

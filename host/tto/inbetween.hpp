@@ -36,12 +36,16 @@ struct InbetweenOptions {
   double w_window = 0.0;
   int window_stride = 2, window_reframe = 30;
   // Motion matching (motion_library.hpp): with a library, every gap joint is also pulled to
-  // library_fill's position from the library_k nearest windows, w_library / 2 |p - fill|^2. The
+  // library_fill's position from the library_k nearest windows (kernel spread library_spread),
+  // w_library / 2 |p - fill|^2. The
   // library is the caller's (a motion collection, e.g. the training set); null: off. On the 24
-  // validation windows with the training set, gap 30: w_library 3, 10, 30 gave L2P 0.2343, 0.2337,
-  // 0.2341; library_k 4, 8, 16 gave 0.2397, 0.2337, 0.2481.
+  // validation windows with the training set, gap 30, plain distances and k nearest averaged:
+  // w_library 3, 10, 30 gave L2P 0.2343, 0.2337, 0.2341; k 4, 8, 16 gave 0.2397, 0.2337, 0.2481.
+  // Whitened components and kernel weights (spread 0.4 of 64, chosen in experiments/gap_priors.py
+  // for both the same-dataset and the other-datasets library): 0.2010.
   const MotionLibrary* library = nullptr;
-  int library_k = 8;
+  int library_k = 64;
+  double library_spread = 0.4;
   double w_library = 10;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };

@@ -1,10 +1,11 @@
-// library_fill (motion_library.hpp): a brute-force nearest-window search, the clips split between
-// the threads and the neighbours ordered by (distance, clip, start) so ties never depend on them.
+// library_fill (motion_library.hpp): the windows of a shape whitened once per library, then a
+// brute-force nearest search in the components, ties broken by window order.
 #include "host/tto/motion_library.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <tuple>
+#include <numeric>
 
 #include "kernels/error.hpp"
 
@@ -16,7 +17,7 @@ namespace {
 
 constexpr int J = 22;
 
-// The canonical frame of frame c of a window: x -> R (x - centre).
+// A window's canonical frame, from its frame `frame`: x -> R (x - centre).
 struct Canonical {
   Vector3d centre;
   Eigen::Matrix3d R;
@@ -30,85 +31,108 @@ Canonical canonical_of(const Vector3d* frame) {
   return {frame[0], R};
 }
 
-// Squared distance between the known frames of a candidate starting at q and the query's (already
-// canonical); stops early once above `bound`.
-double known_distance(const Vector3d* q, const Canonical& f, const std::vector<Vector3d>& known, const std::vector<int>& offsets,
-                      double bound) {
-  double d = 0;
-  for (size_t m = 0; m < offsets.size(); ++m) {
-    const Vector3d* frame = q + size_t(offsets[m]) * J;
-    for (int i = 0; i < J; ++i) d += (f.R * (frame[i] - f.centre) - known[m * J + size_t(i)]).squaredNorm();
-    if (d > bound) return d;
+// The known frames (0 .. C-1 and L-1) of the window starting at q, in its canonical frame.
+void known_coordinates(const Vector3d* q, int C, int L, float* out) {
+  const Canonical f = canonical_of(q + size_t(C - 1) * J);
+  size_t k = 0;
+  for (int m = 0; m <= C; ++m) {
+    const Vector3d* frame = q + size_t(m < C ? m : L - 1) * J;
+    for (int i = 0; i < J; ++i) {
+      const Vector3d v = f.R * (frame[i] - f.centre);
+      for (int a = 0; a < 3; ++a) out[k++] = float(v[a]);
+    }
   }
-  return d;
 }
 
 }  // namespace
 
-std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vector<Vector3d>& p, int T, int start, int end, int context,
-                                   int k) {
-  if (start < 1 || end <= start || end >= T || p.size() != size_t(T) * J) throw Error("library_fill: the gap needs known frames on both sides");
-  if (k < 1) throw Error("library_fill: k must be at least 1");
-  const int C = std::max(1, std::min(context, start)), G = end - start, L = C + G + 1;
-  // The query's known frames (C before the gap and the one after it) in its canonical frame.
-  std::vector<int> offsets;
-  for (int m = 0; m < C; ++m) offsets.push_back(m);
-  offsets.push_back(L - 1);
-  const int first = start - C;
-  const Canonical qf = canonical_of(&p[size_t(start - 1) * J]);
-  std::vector<Vector3d> known;
-  for (int off : offsets)
-    for (int i = 0; i < J; ++i) known.push_back(qf.R * (p[size_t(first + off) * J + i] - qf.centre));
-  // Each thread keeps its own k best as (distance, clip, start); merged and cut to k after.
-  using Hit = std::tuple<double, int, int>;
-  std::vector<Hit> hits;
-  const int clips = int(library.clips.size()), stride = std::max(1, library.stride);
+const LibraryWindows& MotionLibrary::windows(int C, int G) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  std::unique_ptr<LibraryWindows>& slot = shapes_[{C, G}];
+  if (slot) return *slot;
+  slot = std::make_unique<LibraryWindows>();
+  LibraryWindows& w = *slot;
+  const int L = C + G + 1, D = (C + 1) * J * 3, step = std::max(1, stride);
+  for (size_t c = 0; c < clips.size(); ++c)
+    for (int s = 0; s + L <= int(clips[c].size() / J); s += step) w.at.emplace_back(int(c), s);
+  const int n = int(w.at.size());
+  if (n == 0) return w;
+  auto window = [&](int i) { return &clips[size_t(w.at[size_t(i)].first)][size_t(w.at[size_t(i)].second) * J]; };
+  // Principal components of every fourth window (all of them when there are few).
+  const int every = n >= 4 * D ? 4 : 1, m = (n + every - 1) / every;
+  Eigen::MatrixXf S(D, m);
+#pragma omp parallel for schedule(static)
+  for (int j = 0; j < m; ++j) known_coordinates(window(j * every), C, L, S.col(j).data());
+  w.mean = S.rowwise().mean();
+  S.colwise() -= w.mean;
+  const Eigen::MatrixXd cov = (S * S.transpose()).cast<double>() / double(m);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
+  const int d = std::min(kLibraryComponents, D);
+  const double floor = 1e-9 * std::max(eig.eigenvalues().maxCoeff(), 1e-30);
+  w.whiten.resize(d, D);
+  for (int r = 0; r < d; ++r) {
+    const int e = D - 1 - r;  // eigenvalues ascend
+    w.whiten.row(r) = (eig.eigenvectors().col(e) / std::sqrt(std::max(eig.eigenvalues()[e], floor))).transpose().cast<float>();
+  }
+  w.features.resize(d, n);
 #pragma omp parallel
   {
-    std::vector<Hit> best;
-    auto worst = [&] { return best.size() < size_t(k) ? INFINITY : std::get<0>(best.front()); };
-#pragma omp for schedule(dynamic)
-    for (int c = 0; c < clips; ++c) {
-      const std::vector<Vector3d>& clip = library.clips[size_t(c)];
-      const int n = int(clip.size() / J);
-      for (int s = 0; s + L <= n; s += stride) {
-        const Vector3d* q = &clip[size_t(s) * J];
-        const double d = known_distance(q, canonical_of(q + size_t(C - 1) * J), known, offsets, worst());
-        if (best.size() == size_t(k) && !(Hit{d, c, s} < best.front())) continue;
-        if (best.size() == size_t(k)) {
-          std::pop_heap(best.begin(), best.end());
-          best.pop_back();
-        }
-        best.emplace_back(d, c, s);
-        std::push_heap(best.begin(), best.end());
-      }
-    }
-#pragma omp critical
-    hits.insert(hits.end(), best.begin(), best.end());
-  }
-  if (hits.empty()) return {};
-  std::sort(hits.begin(), hits.end());
-  hits.resize(std::min(hits.size(), size_t(k)));
-  // LERP of the joints plus the neighbours' mean residual over their own LERP, back in the
-  // query's frame.
-  std::vector<Vector3d> residual(size_t(G) * J, Vector3d::Zero());
-  for (const auto& [d, c, s] : hits) {
-    const Vector3d* q = &library.clips[size_t(c)][size_t(s) * J];
-    const Canonical f = canonical_of(q + size_t(C - 1) * J);
-    for (int g = 0; g < G; ++g) {
-      const double u = double(g + 1) / double(G + 1);
-      for (int i = 0; i < J; ++i) {
-        const Vector3d a = f.R * (q[size_t(C - 1) * J + i] - f.centre), b = f.R * (q[size_t(L - 1) * J + i] - f.centre);
-        residual[size_t(g) * J + i] += (f.R * (q[size_t(C + g) * J + i] - f.centre) - ((1 - u) * a + u * b)) / double(hits.size());
-      }
+    Eigen::VectorXf x(D);
+#pragma omp for schedule(static)
+    for (int i = 0; i < n; ++i) {
+      known_coordinates(window(i), C, L, x.data());
+      w.features.col(i).noalias() = w.whiten * (x - w.mean);
     }
   }
+  return w;
+}
+
+std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vector<Vector3d>& p, int T, int start, int end, int context,
+                                   int k, double spread) {
+  if (start < 1 || end <= start || end >= T || p.size() != size_t(T) * J) throw Error("library_fill: the gap needs known frames on both sides");
+  if (k < 1 || !(spread > 0)) throw Error("library_fill: k must be at least 1 and the spread positive");
+  const int C = std::max(1, std::min(context, start)), G = end - start, L = C + G + 1, first = start - C;
+  const LibraryWindows& lw = library.windows(C, G);
+  const int n = int(lw.at.size());
+  if (n == 0) return {};
+  // The query's known frames are its frames first .. start - 1 and end: a window starting at
+  // `first` whose gap is unknown (known_coordinates reads only its known frames).
+  std::vector<Vector3d> query(size_t(L) * J, Vector3d::Zero());
+  for (int m = 0; m < C; ++m) std::copy_n(&p[size_t(first + m) * J], J, &query[size_t(m) * J]);
+  std::copy_n(&p[size_t(end) * J], J, &query[size_t(L - 1) * J]);
+  Eigen::VectorXf x(lw.mean.size());
+  known_coordinates(query.data(), C, L, x.data());
+  const Eigen::VectorXf q = lw.whiten * (x - lw.mean);
+  std::vector<float> dist(static_cast<size_t>(n));
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < n; ++i) dist[size_t(i)] = (lw.features.col(i) - q).squaredNorm();
+  std::vector<int> order(static_cast<size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  const int kk = std::min(k, n);
+  std::partial_sort(order.begin(), order.begin() + kk, order.end(),
+                    [&](int a, int b) { return dist[size_t(a)] < dist[size_t(b)] || (dist[size_t(a)] == dist[size_t(b)] && a < b); });
+  // Kernel weights relative to the nearest: a near match dominates, far ones average.
+  const double d0 = dist[size_t(order[0])];
+  std::vector<double> weight(static_cast<size_t>(kk));
+  double total = 0;
+  for (int r = 0; r < kk; ++r) total += weight[size_t(r)] = std::exp(-(dist[size_t(order[size_t(r)])] - d0) / (spread * d0 + 1e-12));
+  const Canonical qf = canonical_of(&p[size_t(start - 1) * J]);
   std::vector<Vector3d> fill(size_t(G) * J);
   for (int g = 0; g < G; ++g) {
     const double u = double(g + 1) / double(G + 1);
-    for (int i = 0; i < J; ++i) {
-      const Vector3d lerp = (1 - u) * p[size_t(start - 1) * J + i] + u * p[size_t(end) * J + i];
-      fill[size_t(g) * J + i] = lerp + qf.R.transpose() * residual[size_t(g) * J + i];
+    for (int i = 0; i < J; ++i) fill[size_t(g) * J + i] = (1 - u) * p[size_t(start - 1) * J + i] + u * p[size_t(end) * J + i];
+  }
+  for (int r = 0; r < kk; ++r) {
+    const Vector3d* q0 = &library.clips[size_t(lw.at[size_t(order[size_t(r)])].first)][size_t(lw.at[size_t(order[size_t(r)])].second) * J];
+    const Canonical f = canonical_of(q0 + size_t(C - 1) * J);
+    const double wr = weight[size_t(r)] / total;
+    for (int g = 0; g < G; ++g) {
+      const double u = double(g + 1) / double(G + 1);
+      for (int i = 0; i < J; ++i) {
+        const Vector3d a = f.R * (q0[size_t(C - 1) * J + i] - f.centre), b = f.R * (q0[size_t(L - 1) * J + i] - f.centre);
+        const Vector3d residual = f.R * (q0[size_t(C + g) * J + i] - f.centre) - ((1 - u) * a + u * b);
+        fill[size_t(g) * J + i] += wr * (qf.R.transpose() * residual);
+      }
     }
   }
   return fill;

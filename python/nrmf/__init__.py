@@ -113,7 +113,7 @@ def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))
 
 
-def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS, library=None, library_k=8):
+def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS, library=None, library_k=64):
     """Fill frames gap[0] .. gap[1]-1 of a Motion (their values are ignored) by the priors
     (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). library: motion
     matching as `--library`, a list of Motions or joint arrays (T, 22, 3) whose library_k nearest

@@ -187,7 +187,7 @@ void bind_tasks(pyb::module_& m) {
   const char* all = "pose,velocity,acceleration,window";
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = all,
-        "library"_a = pyb::list(), "library_k"_a = 8);
+        "library"_a = pyb::list(), "library_k"_a = 64);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");
   m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());

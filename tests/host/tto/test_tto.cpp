@@ -636,14 +636,14 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   MotionLibrary library;
   library.stride = 1;
   library.clips = {other, moved};
-  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1);
+  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1, 0.4);
   ASSERT_EQ(fill.size(), size_t(end - start) * J);
   double worst = 0;
   for (int t = start; t < end; ++t)
     for (int i = 0; i < J; ++i) worst = std::max(worst, (fill[size_t(t - start) * J + i] - p[size_t(t) * J + i]).norm());
   EXPECT_LT(worst, 1e-9);
-  EXPECT_TRUE(library_fill(MotionLibrary{{std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1}, p, T, start, end, 10, 4).empty());
-  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1), nrmf::Error);
+  EXPECT_TRUE(library_fill(MotionLibrary{{std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1}, p, T, start, end, 10, 4, 0.4).empty());
+  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1, 0.4), nrmf::Error);
 
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
