@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "kernels/error.hpp"
+#include "kernels/projection/window_prior.hpp"
 
 namespace nrmf::tto {
 
@@ -23,13 +24,7 @@ struct Canonical {
   Eigen::Matrix3d R;
 };
 
-Canonical canonical_of(const Vector3d* frame) {
-  const Vector3d hips = frame[1] - frame[2];
-  const double a = std::atan2(hips.z(), hips.x()), c = std::cos(a), s = std::sin(a);
-  Eigen::Matrix3d R;
-  R << c, 0, s, 0, 1, 0, -s, 0, c;
-  return {frame[0], R};
-}
+Canonical canonical_of(const Vector3d* frame) { return {frame[0], heading_turn(frame[1] - frame[2])}; }
 
 // The known frames (0 .. C-1 and L-1) of the window starting at q, in its canonical frame.
 void known_coordinates(const Vector3d* q, int C, int L, float* out) {

@@ -10,6 +10,13 @@ using Eigen::Matrix3d;
 using Eigen::MatrixXd;
 using Eigen::Vector3d;
 
+Eigen::Matrix3d heading_turn(const Vector3d& hips) {
+  const double a = std::atan2(hips.z(), hips.x()), c = std::cos(a), sn = std::sin(a);
+  Eigen::Matrix3d R;
+  R << c, 0, sn, 0, 1, 0, -sn, 0, c;
+  return R;
+}
+
 std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Vector3d* p, int T, int stride) {
   std::vector<WindowFrame> out;
   const int L = prior.length, J = prior.joints;
@@ -27,8 +34,7 @@ std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Vector3d*
       hips += q[1] - q[2];
     }
     f.centre /= double(L * J);
-    const double a = std::atan2(hips.z(), hips.x()), c = std::cos(a), sn = std::sin(a);
-    f.turn << c, 0, sn, 0, 1, 0, -sn, 0, c;
+    f.turn = heading_turn(hips);
     out.push_back(f);
   }
   return out;

@@ -31,6 +31,10 @@ struct WindowFrame {
   Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
 };
 
+// The turn about +y that takes a left-minus-right hip vector to +x (its height ignored): the
+// heading every canonical frame of windows of motion removes.
+Eigen::Matrix3d heading_turn(const Eigen::Vector3d& hips);
+
 // The windows of a T-frame clip (p: T x joints): starts 0, stride, 2 stride, ... and T - length
 // when the last one falls short; none when T < length.
 std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Eigen::Vector3d* p, int T, int stride);
