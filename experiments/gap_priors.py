@@ -14,7 +14,6 @@ windows; the per-folder means and the nearest-neighbour distance say how much of
 that is. Writes results/inbetween/gap_priors.md.
 Usage: experiments/gap_priors.py [DATA_DIR]   (after the build; about a minute)
 """
-import glob
 import os
 import sys
 
@@ -23,21 +22,19 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 import nrmf  # noqa: E402
+from validation_split import bvh_folders, deal, is_validation  # noqa: E402
 
 J, C = 22, 10
 
 
 def load(data):
-    folders = {}
-    for p in sorted(glob.glob(os.path.join(data, "**", "*.bvh"), recursive=True)):
-        folders.setdefault(os.path.dirname(p), []).append(p)
     train, val = [], {}
-    for k, paths in folders.items():
+    for k, paths in bvh_folders(data).items():
         val[k] = []
         for i, p in enumerate(paths):
             m, _ = nrmf.convert(p)
             y = np.asarray(m.joints(), dtype=np.float64)
-            if i % 8 == 3:
+            if is_validation(i):
                 val[k].append(y)
             else:
                 train.append((os.path.basename(k), y))
@@ -45,20 +42,14 @@ def load(data):
 
 
 def validation_clips(val, frames, count=24):
-    """The middle `frames` frames of the validation trials at least 65 long, dealt round-robin
-    over the sorted folders (the experiment's order), with each clip's folder."""
-    val = {k: list(v) for k, v in val.items()}
-    keys, clips, i = sorted(val), [], 0
-    while len(clips) < count and any(val.values()):
-        k = keys[i % len(keys)]
-        i += 1
-        if not val[k]:
-            continue
-        y = val[k].pop(0)
-        if len(y) >= 65:
-            s0 = (len(y) - frames) // 2
-            clips.append((os.path.basename(k), y[s0:s0 + frames]))
-    return clips
+    """The middle `frames` frames of the validation trials at least 65 long, dealt as the
+    experiment deals them, with each clip's folder."""
+    def middle(folder, y):
+        if len(y) < 65:
+            return None
+        s0 = (len(y) - frames) // 2
+        return os.path.basename(folder), y[s0:s0 + frames]
+    return deal(val, count, middle)
 
 
 def canonical(w):

@@ -7,7 +7,6 @@ re-taken from the estimate three times), against LERP of the joints and the mini
 second differences. L2P as the experiment's: the stacked 22 x 3 error's norm, mean over the gap.
 Usage: experiments/window_prior_gap.py [GAP] [DATA_DIR]   (after the build; about 5 minutes)
 """
-import glob
 import os
 import sys
 
@@ -17,6 +16,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 import nrmf  # noqa: E402
+from validation_split import bvh_folders, deal, is_validation  # noqa: E402
 
 J, CONTEXT, STRIDE = 22, 10, 2
 
@@ -33,22 +33,15 @@ def load_prior(path):
 
 
 def validation_clips(data, frames, count=24):
-    folders = {}
-    for p in sorted(glob.glob(os.path.join(data, "**", "*.bvh"), recursive=True)):
-        folders.setdefault(os.path.dirname(p), []).append(p)
-    val = {k: [p for i, p in enumerate(v) if i % 8 == 3] for k, v in folders.items()}
-    keys, clips, i = sorted(val), [], 0
-    while len(clips) < count and any(val.values()):
-        k = keys[i % len(keys)]
-        i += 1
-        if not val[k]:
-            continue
-        m, _ = nrmf.convert(val[k].pop(0))
-        if m.frames >= 65:
-            y = m.joints()
-            s0 = (m.frames - frames) // 2
-            clips.append(y[s0:s0 + frames])
-    return clips
+    """The middle `frames` frames of the validation trials at least 65 long, as the experiment deals them."""
+    def middle(folder, path):
+        m, _ = nrmf.convert(path)
+        if m.frames < 65:
+            return None
+        s0 = (m.frames - frames) // 2
+        return m.joints()[s0:s0 + frames]
+    val = {k: [p for i, p in enumerate(v) if is_validation(i)] for k, v in bvh_folders(data).items()}
+    return deal(val, count, middle)
 
 
 def window_map(x, known, length, mean, precision):
