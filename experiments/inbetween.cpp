@@ -3,20 +3,22 @@
 // mean over gap frames of the L2 norm of the stacked global joint positions' error (m); L2Q: the
 // same for stacked global quaternions (each aligned to the ground truth's hemisphere). Rows:
 // zero-velocity (hold), SLERP/LERP, the same refinement with the smoothness term only (the
-// priors' ablation), NRMF (SLERP refined by the priors). NPSS (normalised power
+// priors' ablation), NRMF (SLERP refined by the priors: the three fields and motion matching on
+// the model's motion library), and each of those two alone. NPSS (normalised power
 // spectrum similarity, lower is better): per global-quaternion component over the gap frames, the
 // earth mover's distance between the normalised power spectra of prediction and ground truth,
 // weighted by the ground truth's power.
 // Usage: build/inbetween_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::InbetweenOptions: w_pose, w_velocity, w_acceleration, w_smooth, iterations,
-//   lr_rotation, lr_root, shared_scale, w_window, window_stride, window_reframe, context (the weight
-//   search is done with these).
+//   lr_rotation, lr_root, shared_scale, w_window, window_stride, window_reframe, context, library_k,
+//   w_library, library_tension, library_spread (the weight search is done with these).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "experiment_support.hpp"
 #include "host/fields/backend.hpp"
@@ -122,7 +124,9 @@ int main(int argc, char** argv) {
                                      {"window_reframe", [&](double x) { o.window_reframe = int(x); }},
                                      {"context", [&](double x) { o.context = int(x); }},
                                      {"library_k", [&](double x) { o.library_k = int(x); }},
-                                     {"w_library", [&](double x) { o.w_library = x; }}}))
+                                     {"w_library", [&](double x) { o.w_library = x; }},
+                                     {"library_tension", [&](double x) { o.library_tension = x; }},
+                                     {"library_spread", [&](double x) { o.library_spread = x; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -136,32 +140,30 @@ int main(int argc, char** argv) {
     const char* names[] = {"zero-velocity",
                            "SLERP / LERP",
                            "smoothness only (no prior)",
-                           "NRMF",
+                           "NRMF (the three fields + the model's motion library)",
                            "integrator rollout blended into SLERP (no optimisation)",
                            "NRMF from the integrator rollout",
-                           "NRMF, oracle-coverage model (bound)",
-                           "smoothness + motion matching on the training set (no learned prior)",
-                           "NRMF + motion matching on the training set",
-                           "NRMF + motion matching on the other datasets' training trials only (motion from elsewhere)"};
+                           "the three fields with the oracle-coverage model (bound)",
+                           "smoothness + the motion library (no learned field)",
+                           "the three fields without the motion library",
+                           "NRMF with the other datasets' training trials as the library (motion from elsewhere)"};
     constexpr int kMethods = 10;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
-    // The motion-matching rows' library: every training trial's joints (never a validation one).
+    if (!model.motion_library) throw Error("the shipped model has no motion library (build/add_motion_library models/nrmf.h5)");
     // The last row's libraries leave out the clip's own folder (dataset): how motion matching does
-    // on motion no library trial shares a source with.
-    tto::MotionLibrary library;
-    std::map<std::string, std::unique_ptr<tto::MotionLibrary>> elsewhere;
-    for (const std::string& s : sources) elsewhere.emplace(s, std::make_unique<tto::MotionLibrary>());
-    for (const auto& t : trials) {
-      if (t.validation) continue;
-      library.clips.push_back(t.imported.motion.joint_positions());
-      for (auto& [s, lib] : elsewhere)
-        if (source_of(t) != s) lib->clips.push_back(library.clips.back());
+    // on motion no library trial shares a source with. Never a validation trial.
+    std::map<std::string, std::unique_ptr<MotionLibrary>> elsewhere;
+    for (const std::string& s : std::set<std::string>(sources.begin(), sources.end())) {
+      MotionClips others;
+      for (const auto& t : trials)
+        if (!t.validation && source_of(t) != s) others.push_back(t.imported.motion.joint_positions());
+      elsewhere.emplace(s, std::make_unique<MotionLibrary>(std::move(others)));
     }
-    tto::InbetweenOptions matched = tuned, matched_no_prior = tuned;
-    matched.library = matched_no_prior.library = &library;
-    matched_no_prior.priors = tto::Priors::none();
-    tto::InbetweenOptions from_rollout = tuned;
+    tto::InbetweenOptions library_only = tuned, fields_only = tuned, oracle_fields_only = tuned;
+    library_only.priors = tto::Priors::none(), library_only.priors.library = true;
+    fields_only.priors.library = oracle_fields_only.priors.library = false;
+    tto::InbetweenOptions from_rollout = fields_only;
     from_rollout.rollout_start = true;
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     tto::InbetweenOptions no_prior = tuned;
@@ -172,7 +174,8 @@ int main(int argc, char** argv) {
                      "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
                      "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
                      "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
-                     "`tto::InbetweenOptions`." +
+                     "`tto::InbetweenOptions`; the motion library is the model's `/motion_library` (every training trial's "
+                     "joints, never a validation one; `build/add_motion_library`)." +
                      (have_oracle ? std::string(" Oracle-coverage rows: the same options with the model of `") + experiments::kOracleCommand + "`."
                                   : std::string()) +
                      "\n\n"
@@ -183,7 +186,7 @@ int main(int argc, char** argv) {
       for (size_t c = 0; c < clips.size(); ++c) {
         const Motion* full = clips[c];
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
-        tto::InbetweenOptions matched_elsewhere = matched;
+        tto::InbetweenOptions matched_elsewhere = tuned;
         matched_elsewhere.library = elsewhere.at(sources[c]).get();
         const int start = 10, end = 10 + G;
         for (int k = 0; k < kMethods; ++k) {
@@ -193,8 +196,9 @@ int main(int argc, char** argv) {
                               : k == 1 ? tto::slerp_inbetween(gt, start, end)
                               : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
                                        : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
-                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 7   ? matched_no_prior
-                                                             : k == 8 ? matched
+                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 6   ? oracle_fields_only
+                                                             : k == 7 ? library_only
+                                                             : k == 8 ? fields_only
                                                              : k == 9 ? matched_elsewhere
                                                                       : tuned)
                                              .motion;
@@ -229,29 +233,26 @@ int main(int argc, char** argv) {
                       100 * vs_slerp, vs_slerp >= 0.10 ? "met" : "missed", 100 * vs_none, vs_none >= 0.03 ? "met" : "missed");
         floors += line;
         if (have_oracle)
-          floors += "* gap 30, " + experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(3, &Score::l2p),
-                                                              mean(6, &Score::l2p), 0.03 * mean(2, &Score::l2p), "m");
-      }
-      if (G >= 30) {
-        // The same floors with the training set as a motion library (experiments/gap_priors.py).
-        const double vs_slerp = 1 - mean(8, &Score::l2p) / mean(1, &Score::l2p), vs_none = 1 - mean(8, &Score::l2p) / mean(7, &Score::l2p);
-        std::snprintf(line, sizeof line,
-                      "* gap %d, NRMF + motion matching: L2P %.4f, %.1f %% below SLERP (issue 14 floor at gap 30: 10 %%) and %.1f %% below "
-                      "the same without the learned priors (floor 3 %%); NPSS %.4f vs SLERP %.4f\n",
-                      G, mean(8, &Score::l2p), 100 * vs_slerp, 100 * vs_none, mean(8, &Score::npss), mean(1, &Score::npss));
-        floors += line;
-        std::snprintf(line, sizeof line, "* gap %d, NRMF + motion matching on the other datasets only: L2P %.4f, %.1f %% below SLERP\n", G,
-                      mean(9, &Score::l2p), 100 * (1 - mean(9, &Score::l2p) / mean(1, &Score::l2p)));
-        floors += line;
+          floors += "* gap 30, the three fields alone: " +
+                    experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(8, &Score::l2p), mean(6, &Score::l2p),
+                                                0.03 * mean(2, &Score::l2p), "m");
       }
       std::snprintf(line, sizeof line,
-                    "* gap %d, starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
-                    mean(5, &Score::l2p) - mean(3, &Score::l2p), mean(5, &Score::l2q) - mean(3, &Score::l2q),
-                    mean(5, &Score::npss) - mean(3, &Score::npss));
+                    "* gap %d, the motion library's share: NRMF %.4f, without the library %.4f, the library without the fields %.4f; "
+                    "with only other datasets' trials as the library %.4f (%.1f %% below SLERP, %+.1f %% against the fields without a library)\n",
+                    G, mean(3, &Score::l2p), mean(8, &Score::l2p), mean(7, &Score::l2p), mean(9, &Score::l2p),
+                    100 * (1 - mean(9, &Score::l2p) / mean(1, &Score::l2p)), 100 * (mean(9, &Score::l2p) / mean(8, &Score::l2p) - 1));
       floors += line;
-      std::snprintf(line, sizeof line, "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
-                    mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
-                    mean(3, &Score::npss) - mean(2, &Score::npss));
+      std::snprintf(line, sizeof line,
+                    "* gap %d, the three fields starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
+                    mean(5, &Score::l2p) - mean(8, &Score::l2p), mean(5, &Score::l2q) - mean(8, &Score::l2q),
+                    mean(5, &Score::npss) - mean(8, &Score::npss));
+      floors += line;
+      std::snprintf(line, sizeof line,
+                    "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f; the three fields on top of "
+                    "the library (NRMF minus the library alone): L2P %+.4f\n",
+                    G, mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
+                    mean(3, &Score::npss) - mean(2, &Score::npss), mean(3, &Score::l2p) - mean(7, &Score::l2p));
       floors += line;
       std::fprintf(stderr, "gap %d done\n", G);
     }

@@ -1,4 +1,5 @@
-// libFuzzer harness: the model file reader (HDF5 container, then every check of load_model).
+// libFuzzer harness: the model file reader (HDF5 container, then every check of load_model and
+// of the motion library it reads on first use).
 // The bytes go through a file because HDF5 opens paths; /dev/shm keeps that in memory.
 #include <unistd.h>
 
@@ -17,6 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::fclose(f);
   try {
     const nrmf::Model m = nrmf::load_model(path);
+    if (m.motion_library) m.motion_library->clips();  // read on first use: its checks too
   } catch (const nrmf::Error&) {
   }
   std::remove(path.c_str());

@@ -23,7 +23,7 @@ add_library(nrmf_host STATIC
   tto/initialise.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
-  tto/motion_library.cpp
+  tto/library_fill.cpp
   tto/fit2d.cpp
   tto/generate.cpp
   tto/grounding.cpp
@@ -38,6 +38,7 @@ add_library(nrmf_host STATIC
   fields/model.cpp
   fields/rotation_prior.cpp
   fields/window_prior.cpp
+  fields/motion_library.cpp
   fields/train_model.cpp
   fields/scoring.cpp
   fields/backend.cpp

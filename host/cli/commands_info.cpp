@@ -85,6 +85,13 @@ void register_info(CLI::App& app, CommonOptions& o) {
                                                        : "21 joints, independent";
         std::printf("  rotation prior: %s\n", prior);
         model_info["rotation_prior"] = m.rotation_prior.empty() ? "none" : m.rotation_prior.joint() ? "joint" : "independent";
+        // From the provenance: reading the library itself would take a tenth of a second.
+        const auto& lib = m.provenance.contains("motion_library") ? m.provenance["motion_library"] : nlohmann::json::object();
+        if (!m.motion_library)
+          std::printf("  motion library: none (in-betweening runs on the fields alone)\n");
+        else
+          std::printf("  motion library: %ld clips, %ld frames (in-betweening's motion matching)\n", lib.value("clips", 0L), lib.value("frames", 0L));
+        model_info["motion_library_frames"] = m.motion_library ? lib.value("frames", 0L) : 0L;
       } catch (const Error& e) {
         std::printf("model: %s (unusable: %s)\n", model.c_str(), e.what());
       }

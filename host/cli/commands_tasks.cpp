@@ -84,20 +84,20 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, method = "nrmf";
-  std::string priors = "pose,velocity,acceleration,window";
+  std::string priors = "pose,velocity,acceleration,window,library";
   std::string library;
   int library_k = 64;
   bool force = false;
-  std::shared_ptr<const tto::MotionLibrary> loaded;  // --library, read once for a batch run
+  std::shared_ptr<const MotionLibrary> loaded;  // --library, read once for a batch run
 };
 
 // --library: every motion file of a folder or glob, as joint positions.
-std::shared_ptr<const tto::MotionLibrary> load_library(const std::string& path) {
+std::shared_ptr<const MotionLibrary> load_library(const std::string& path) {
   const std::vector<std::string> files = expand_inputs(path, {".bvh", ".npz"});
   if (files.empty()) throw Error("--library: no .bvh or .npz motion in '" + path + "'");
-  auto library = std::make_shared<tto::MotionLibrary>();
-  for (const std::string& f : files) library->clips.push_back(import_file(f).motion.joint_positions());
-  return library;
+  MotionClips clips;
+  for (const std::string& f : files) clips.push_back(import_file(f).motion.joint_positions());
+  return std::make_shared<MotionLibrary>(std::move(clips));
 }
 
 void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
@@ -113,7 +113,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
   if (!a.library.empty() && a.method != "nrmf") throw Error("--library needs --method nrmf");
-  const std::shared_ptr<const tto::MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
+  if (!a.library.empty() && !tto::parse_priors(a.priors).library) throw Error("--library needs library in --priors");
+  const std::shared_ptr<const MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
   // The baselines need no model, unless the report scores their result.
   const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
@@ -291,7 +292,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_option("--scene", a->scene, "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
@@ -343,11 +344,10 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), library (motion matching on the model's motion library, its training trials' joints: the nearest windows by the known frames around the gap pull the fill), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--library", a->library,
-                 "Motion matching: a folder or glob of motions (.bvh, .npz; e.g. the training data) whose nearest windows, by the known "
-                 "frames around the gap, pull the fill. results/inbetween, gap 30: 41 % below SLERP with the training set as the library, "
-                 "11 % below with only other datasets' trials; at gaps of 5-15 frames a library of other motion is worse than none");
+                 "Motion matching on your own motions instead of the model's library: a folder or glob of motions (.bvh, .npz) whose "
+                 "nearest windows pull the fill (needs library in --priors)");
   c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -380,7 +380,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")->check(kPriorsList)->capture_default_str();
   c->add_option("--scene", a->scene, "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");

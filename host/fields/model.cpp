@@ -176,6 +176,7 @@ void save_model(const Model& m, const std::string& path) {
     for (int k = 0; k < 3; ++k) NetIo::write(h, std::string("/fields/") + field_name(FieldKind(k)), m.fields[k]);
     if (!m.rotation_prior.empty()) write_rotation_prior(h, m.rotation_prior);
     if (!m.window_prior.empty()) write_window_prior(h, m.window_prior);
+    if (m.motion_library && !m.motion_library->empty()) m.motion_library->write(h);
   }
   out.commit();
 }
@@ -224,6 +225,7 @@ Model load_model(const std::string& path) {
   }
   if (h.exists("/rotation_prior")) m.rotation_prior = read_rotation_prior(h, path);
   if (h.exists("/window_prior")) m.window_prior = read_window_prior(h, path);
+  if (h.exists("/motion_library")) m.motion_library = MotionLibrary::in_model_file(path);
   return m;
 }
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "kernels/fields/field_kind.hpp"
+#include "host/fields/motion_library.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/motion.hpp"
 #include "kernels/mlp/evaluator.hpp"
@@ -25,6 +26,9 @@ struct Model {
   nlohmann::json provenance = nlohmann::json::object();
   RotationPrior rotation_prior;  // optional group /rotation_prior (host/fields/rotation_prior)
   WindowPrior window_prior;      // optional group /window_prior (host/fields/window_prior)
+  // Optional group /motion_library (host/fields/motion_library): the training trials' joints for
+  // in-betweening by motion matching, read on first use (it is the model's largest part).
+  std::shared_ptr<const MotionLibrary> motion_library;
 
   mlp::FieldNet& field(FieldKind k) { return fields[size_t(k)]; }
   const mlp::FieldNet& field(FieldKind k) const { return fields[size_t(k)]; }

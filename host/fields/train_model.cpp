@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "host/fields/rotation_prior.hpp"
+#include "host/fields/motion_library.hpp"
 #include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
@@ -146,6 +147,10 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   m.rotation_prior = estimate_rotation_prior(train_states);
   long prior_windows = 0;
   m.window_prior = estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, kWindowPriorStride, &prior_windows);
+  long library_frames = 0;
+  const MotionClips library = training_clips(trials, o.oracle_coverage, &library_frames);
+  const long library_clips = long(library.size());
+  if (!library.empty()) m.motion_library = std::make_shared<MotionLibrary>(library);
   nlohmann::json fields = nlohmann::json::object();
   const bool root = parallel::cluster_rank() == 0;
   for (int k = 0; k < 3; ++k) {
@@ -210,6 +215,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                   {"files", files},
                   {"train_states", train_states.rows},
                   {"window_prior", {{"windows", prior_windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}}},
+                  {"motion_library", {{"clips", library_clips}, {"frames", library_frames}}},
                   {"noise", noise},
                   {"data_spread", {{"omega_per_frame", data.omega_spread}, {"acc_per_frame2", data.acc_spread}}},
                   {"optimiser",

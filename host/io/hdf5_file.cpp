@@ -2,6 +2,10 @@
 #include "host/io/hdf5_file.hpp"
 
 #include <hdf5.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <memory>
 
 #include "kernels/error.hpp"
 
@@ -26,20 +30,21 @@ std::vector<hsize_t> dims(const std::vector<long>& shape) { return {shape.begin(
 
 template <typename T>
 void write_impl(hid_t file, const std::string& path, const std::string& name, const std::vector<T>& data, const std::vector<long>& shape,
-                hid_t type) {
+                hid_t type, hid_t create = H5P_DEFAULT) {
   long n = 1;
   for (long s : shape) n *= s;
   if (n != long(data.size())) throw Error(path + ": dataset '" + name + "' size does not match its shape");
   const auto d = dims(shape);
   Handle space(H5Screate_simple(int(d.size()), d.data(), nullptr), H5Sclose);
-  Handle set(H5Dcreate2(file, name.c_str(), type, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle set(H5Dcreate2(file, name.c_str(), type, space.id, H5P_DEFAULT, create, H5P_DEFAULT), H5Dclose);
   if (set.id < 0) throw Error(path + ": cannot create dataset '" + name + "'");
   if (!data.empty() && H5Dwrite(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
     throw Error(path + ": cannot write dataset '" + name + "'");
 }
 
 template <typename T>
-std::vector<T> read_impl(hid_t file, const std::string& path, const std::string& name, std::vector<long>* shape, hid_t type) {
+std::vector<T> read_impl(hid_t file, const std::string& path, const std::string& name, std::vector<long>* shape, hid_t type,
+                         size_t ratio = 1) {
   Handle set(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (set.id < 0) throw Error(path + ": missing dataset '" + name + "'");
   Handle space(H5Dget_space(set.id), H5Sclose);
@@ -47,13 +52,14 @@ std::vector<T> read_impl(hid_t file, const std::string& path, const std::string&
   if (rank < 0 || rank > 8) throw Error(path + ": cannot read the shape of '" + name + "'");
   std::vector<hsize_t> d(static_cast<size_t>(rank));
   H5Sget_simple_extent_dims(space.id, d.data(), nullptr);
-  // Refuse a shape the file cannot hold before allocating for it (nrmf writes uncompressed data).
+  // Refuse a shape the file cannot hold before allocating for it (nrmf writes uncompressed data,
+  // but for the datasets it deflates, which it reads with the ratio they may reach).
   size_t n = 1;
   for (auto x : d)
     if (__builtin_mul_overflow(n, size_t(x), &n)) throw Error(path + ": dataset '" + name + "' claims an absurd shape");
   hsize_t file_size = 0;
   H5Fget_filesize(file, &file_size);
-  if (n > size_t(file_size) + (1u << 20) || n > (size_t(1) << 31))
+  if (n > ratio * size_t(file_size) + (1u << 20) || n > (size_t(1) << 31))
     throw Error(path + ": dataset '" + name + "' claims " + std::to_string(n) + " elements, more than the file holds");
   std::vector<T> out(n);
   if (n > 0 && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
@@ -124,6 +130,106 @@ void File::write(const std::string& name, const std::vector<int64_t>& data, cons
 }
 void File::write(const std::string& name, const std::vector<float>& data, const std::vector<long>& shape) {
   write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_FLOAT);
+}
+void File::write_compressed(const std::string& name, const std::vector<int16_t>& data, const std::vector<long>& shape) {
+  if (shape.empty() || shape[0] < 1) throw Error(path_ + ": compressed dataset '" + name + "' needs at least one row");
+  auto chunk = dims(shape);
+  chunk[0] = std::min<hsize_t>(chunk[0], 4096);
+  Handle create(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (create.id < 0 || H5Pset_chunk(create.id, int(chunk.size()), chunk.data()) < 0 || H5Pset_shuffle(create.id) < 0 ||
+      H5Pset_deflate(create.id, 6) < 0)
+    throw Error(path_ + ": cannot set up compression for dataset '" + name + "'");
+  write_impl(hid_t(id_), path_, name, data, shape, H5T_NATIVE_INT16, create.id);
+}
+namespace {
+
+// write_compressed's datasets read chunk by chunk, the chunks inflated and unshuffled on every
+// core (HDF5's own filter pipeline runs on one): false where the dataset is any other layout, and
+// the caller then reads it through HDF5.
+bool read_deflated_chunks(hid_t set, const std::vector<hsize_t>& d, int16_t* out) {
+  Handle create(H5Dget_create_plist(set), H5Pclose);
+  if (create.id < 0 || H5Pget_layout(create.id) != H5D_CHUNKED || H5Pget_nfilters(create.id) != 2) return false;
+  const H5Z_filter_t order[2] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE};
+  for (unsigned i = 0; i < 2; ++i) {
+    unsigned flags = 0, config = 0;
+    size_t n = 8;
+    unsigned values[8];
+    char filter_name[32];
+    if (H5Pget_filter2(create.id, i, &flags, &n, values, sizeof filter_name, filter_name, &config) != order[i]) return false;
+  }
+  std::vector<hsize_t> chunk(d.size());
+  if (H5Pget_chunk(create.id, int(d.size()), chunk.data()) != int(d.size())) return false;
+  for (size_t k = 1; k < d.size(); ++k)
+    if (chunk[k] != d[k]) return false;
+  const size_t row = [&] {
+    size_t r = 1;
+    for (size_t k = 1; k < d.size(); ++k) r *= size_t(d[k]);
+    return r;
+  }();
+  const size_t chunk_rows = size_t(chunk[0]), chunks = (size_t(d[0]) + chunk_rows - 1) / chunk_rows;
+  // The stored chunks one after another (left uninitialised: every byte is read into).
+  std::vector<size_t> at(chunks + 1, 0);
+  std::vector<hsize_t> offset(d.size(), 0);
+  for (size_t c = 0; c < chunks; ++c) {
+    offset[0] = hsize_t(c * chunk_rows);
+    hsize_t bytes = 0;
+    if (H5Dget_chunk_storage_size(set, offset.data(), &bytes) < 0 || bytes == 0) return false;
+    at[c + 1] = at[c] + size_t(bytes);
+  }
+  const std::unique_ptr<unsigned char[]> raw(new unsigned char[at[chunks]]);
+  for (size_t c = 0; c < chunks; ++c) {
+    offset[0] = hsize_t(c * chunk_rows);
+    uint32_t skipped = 0;
+    if (H5Dread_chunk(set, H5P_DEFAULT, offset.data(), &skipped, raw.get() + at[c]) < 0 || skipped != 0) return false;
+  }
+  bool ok = true;
+#pragma omp parallel
+  {
+    // Every chunk holds chunk_rows rows, the last one padded past the dataset's end.
+    const size_t n = chunk_rows * row;
+    const std::unique_ptr<unsigned char[]> shuffled(new unsigned char[n * 2]);
+#pragma omp for schedule(dynamic)
+    for (size_t c = 0; c < chunks; ++c) {
+      const size_t rows = std::min(chunk_rows, size_t(d[0]) - c * chunk_rows);
+      uLongf size = uLongf(n * 2);
+      if (uncompress(shuffled.get(), &size, raw.get() + at[c], uLong(at[c + 1] - at[c])) != Z_OK || size != n * 2) {
+#pragma omp atomic write
+        ok = false;
+        continue;
+      }
+      unsigned char* to = reinterpret_cast<unsigned char*>(out + c * chunk_rows * row);
+      for (size_t i = 0; i < rows * row; ++i) to[2 * i] = shuffled[i], to[2 * i + 1] = shuffled[n + i];
+    }
+  }
+  return ok;
+}
+
+}  // namespace
+
+std::vector<int16_t> File::read_shorts(const std::string& name, std::vector<long>* shape) const {
+  {
+    Handle set(H5Dopen2(hid_t(id_), name.c_str(), H5P_DEFAULT), H5Dclose);
+    Handle space(set.id < 0 ? -1 : H5Dget_space(set.id), H5Sclose);
+    const int rank = space.id < 0 ? -1 : H5Sget_simple_extent_ndims(space.id);
+    Handle type(set.id < 0 ? -1 : H5Dget_type(set.id), H5Tclose);
+    if (rank >= 1 && rank <= 8 && type.id >= 0 && H5Tequal(type.id, H5T_NATIVE_INT16) > 0) {
+      std::vector<hsize_t> d(static_cast<size_t>(rank));
+      H5Sget_simple_extent_dims(space.id, d.data(), nullptr);
+      size_t n = 1;
+      for (auto x : d) n *= size_t(x);
+      hsize_t file_size = 0;
+      H5Fget_filesize(hid_t(id_), &file_size);
+      if (n > 0 && n <= 1024 * size_t(file_size) + (1u << 20) && n <= (size_t(1) << 31)) {
+        std::vector<int16_t> out(n);
+        if (read_deflated_chunks(set.id, d, out.data())) {
+          if (shape) shape->assign(d.begin(), d.end());
+          return out;
+        }
+      }
+    }
+  }
+  // Deflate reaches about 1000:1 at most.
+  return read_impl<int16_t>(hid_t(id_), path_, name, shape, H5T_NATIVE_INT16, 1024);
 }
 std::vector<float> File::read_floats(const std::string& name, std::vector<long>* shape) const {
   return read_impl<float>(hid_t(id_), path_, name, shape, H5T_NATIVE_FLOAT);

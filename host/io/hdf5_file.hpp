@@ -22,6 +22,10 @@ class File {
   void write(const std::string& name, const std::vector<double>& data, const std::vector<long>& shape);
   void write(const std::string& name, const std::vector<int64_t>& data, const std::vector<long>& shape);
   void write(const std::string& name, const std::vector<float>& data, const std::vector<long>& shape);
+  // 16-bit integers, chunked along the first axis and deflated (byte shuffle first): for large
+  // quantised data such as the model's motion library.
+  void write_compressed(const std::string& name, const std::vector<int16_t>& data, const std::vector<long>& shape);
+  std::vector<int16_t> read_shorts(const std::string& name, std::vector<long>* shape) const;
   std::vector<float> read_floats(const std::string& name, std::vector<long>* shape) const;
   std::vector<double> read_doubles(const std::string& name, std::vector<long>* shape) const;
   std::vector<int64_t> read_ints(const std::string& name, std::vector<long>* shape) const;

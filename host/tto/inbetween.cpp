@@ -82,8 +82,9 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
   std::vector<Eigen::Vector3d> matched;
   std::vector<double> matched_mask;
-  if (o.library && !o.library->empty() && o.w_library > 0) {
-    const std::vector<Eigen::Vector3d> fill = library_fill(*o.library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread);
+  const MotionLibrary* library = o.library ? o.library : model.motion_library.get();
+  if (o.priors.library && library && o.w_library > 0 && !library->empty()) {
+    const std::vector<Eigen::Vector3d> fill = library_fill(*library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread, o.library_tension);
     if (!fill.empty()) {
       matched.assign(size_t(v.frames) * J, Eigen::Vector3d::Zero());
       matched_mask.assign(matched.size(), 0.0);

@@ -8,7 +8,7 @@
 
 #include "host/fields/model.hpp"
 #include "host/motion/motion.hpp"
-#include "host/tto/motion_library.hpp"
+#include "host/tto/library_fill.hpp"
 #include "host/tto/priors.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
@@ -35,18 +35,23 @@ struct InbetweenOptions {
   // rotations positions do not see drifted. Larger weights saturate (0.01 to 1 the same).
   double w_window = 0.0;
   int window_stride = 2, window_reframe = 30;
-  // Motion matching (motion_library.hpp): with a library, every gap joint is also pulled to
-  // library_fill's position from the library_k nearest windows (kernel spread library_spread),
-  // w_library / 2 |p - fill|^2. The
-  // library is the caller's (a motion collection, e.g. the training set); null: off. On the 24
-  // validation windows with the training set, gap 30, plain distances and k nearest averaged:
-  // w_library 3, 10, 30 gave L2P 0.2343, 0.2337, 0.2341; k 4, 8, 16 gave 0.2397, 0.2337, 0.2481.
-  // Whitened components and kernel weights (spread 0.4 of 64, chosen in experiments/gap_priors.py
-  // for both the same-dataset and the other-datasets library): 0.2010.
+  // Motion matching (`--priors library`; host/fields/motion_library, library_fill.hpp): every gap
+  // joint is also pulled to library_fill's position from the library_k nearest windows (kernel
+  // spread library_spread, base tension library_tension), w_library / 2 |p - fill|^2. The library
+  // is the model's (Model::motion_library, its training trials) unless the caller gives one; a
+  // model without one leaves the term off. On the 24 validation windows with the training set,
+  // gap 30, plain distances and k nearest averaged: w_library 3, 10, 30 gave L2P 0.2343, 0.2337,
+  // 0.2341; k 4, 8, 16 gave 0.2397, 0.2337, 0.2481. Whitened components and kernel weights
+  // (spread 0.4 of 64, chosen in experiments/gap_priors.py for both the same-dataset and the
+  // other-datasets library): 0.2010 over a LERP base. The base through the last two context frames
+  // (velocity known) instead of LERP, chosen on the other datasets' library (motion from
+  // elsewhere): tension 0, 0.003, 0.01, 0.03 gave L2P 0.2870, 0.2808, 0.2738, 0.2706 at gap 30
+  // (LERP 0.3002), 0.0374, 0.0375, 0.0377, 0.0381 at gap 5 (LERP 0.0554, no library 0.0438).
   const MotionLibrary* library = nullptr;
   int library_k = 64;
   double library_spread = 0.4;
   double w_library = 10;
+  double library_tension = 0.03;
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 

@@ -21,6 +21,7 @@ __all__ = ["Error", "Model", "Motion", "project", "integrate", "denoise", "inbet
            "read_bvh", "write_bvh", "write_npz", "convert", "states", "set_threads", "threads", "__version__"]
 
 PRIORS = "pose,velocity,acceleration,window"
+INBETWEEN_PRIORS = PRIORS + ",library"
 
 
 class Model(_nrmf.Model):
@@ -113,11 +114,12 @@ def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))
 
 
-def inbetween(motion, gap, *, model=None, method="nrmf", priors=PRIORS, library=None, library_k=64):
+def inbetween(motion, gap, *, model=None, method="nrmf", priors=INBETWEEN_PRIORS, library=None, library_k=64):
     """Fill frames gap[0] .. gap[1]-1 of a Motion (their values are ignored) by the priors
-    (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). library: motion
-    matching as `--library`, a list of Motions or joint arrays (T, 22, 3) whose library_k nearest
-    windows pull the fill. Returns a dict with joints, motion and metrics."""
+    (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). The "library"
+    prior is motion matching on the model's motion library; library: your own instead, as
+    `--library`, a list of Motions or joint arrays (T, 22, 3) whose library_k nearest windows pull
+    the fill. Returns a dict with joints, motion and metrics."""
     clips = [x.joints() if hasattr(x, "joints") else x for x in (library or [])]
     return _nrmf.inbetween(_model(model), motion, tuple(int(g) for g in gap), method=method, priors=priors, library=clips,
                            library_k=int(library_k))

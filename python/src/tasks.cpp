@@ -73,7 +73,7 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   return task_dict(r.motion, r.joints, metrics);
 }
 
-// library: joint arrays (T, 22, 3), as `--library` reads its files' joints.
+// library: joint arrays (T, 22, 3), as `--library` reads its files' joints; empty: the model's.
 pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, const std::string& method, const std::string& priors,
                     const pyb::list& library, int library_k) {
   const auto [start, end] = gap;
@@ -83,12 +83,14 @@ pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, co
     throw pyb::value_error("method must be nrmf, slerp or hold, found '" + method + "'");
   if (!library.empty() && method != "nrmf") throw pyb::value_error("library needs method nrmf");
   if (library_k < 1) throw pyb::value_error("library_k must be at least 1");
-  tto::MotionLibrary lib;
+  MotionClips clips;
   for (size_t i = 0; i < library.size(); ++i)
-    lib.clips.push_back(joints_from_array(to_npy(array_in(library[i], "library[" + std::to_string(i) + "]")), -1,
-                                          "library[" + std::to_string(i) + "]"));
+    clips.push_back(joints_from_array(to_npy(array_in(library[i], "library[" + std::to_string(i) + "]")), -1,
+                                      "library[" + std::to_string(i) + "]"));
+  const MotionLibrary lib(std::move(clips));
   tto::InbetweenOptions opt;
   opt.priors = tto::parse_priors(priors);
+  if (!lib.empty() && !opt.priors.library) throw pyb::value_error("library needs \"library\" in priors");
   opt.library = lib.empty() ? nullptr : &lib;
   opt.library_k = library_k;
   const auto t0 = std::chrono::steady_clock::now();
@@ -186,7 +188,8 @@ void bind_tasks(pyb::module_& m) {
   using namespace pybind11::literals;
   const char* all = "pose,velocity,acceleration,window";
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
-  m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = all,
+  m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf",
+        "priors"_a = "pose,velocity,acceleration,window,library",
         "library"_a = pyb::list(), "library_k"_a = 64);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");

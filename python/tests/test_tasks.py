@@ -100,11 +100,19 @@ def test_inbetween_library_equals_nrmf_inbetween_library(model, walk, tmp_path):
             "--library", tmp_path / "lib", "--library-k", 1, "--threads", 1, "--backend", "cpu")
     r = nrmf.inbetween(walk, (30, 60), model=model, library=[walk], library_k=1)
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "f.npy"))
-    plain = nrmf.inbetween(walk, (30, 60), model=model)
+    plain = nrmf.inbetween(walk, (30, 60), model=model, priors="pose,velocity,acceleration")
     truth = walk.joints()[30:60]
     assert np.abs(r["joints"][30:60] - truth).mean() < 0.5 * np.abs(plain["joints"][30:60] - truth).mean()
+    # By default the model's own library (its training trials) fills the gap, as the CLI's does.
+    run_cli("inbetween", "--in", WALK, "--gap", "30:60", "--out", tmp_path / "d.bvh", "--joints", tmp_path / "d.npy",
+            "--threads", 1, "--backend", "cpu")
+    default = nrmf.inbetween(walk, (30, 60), model=model)
+    np.testing.assert_array_equal(default["joints"].astype(np.float32), np.load(tmp_path / "d.npy"))
+    assert np.abs(default["joints"][30:60] - plain["joints"][30:60]).max() > 1e-3
     with pytest.raises(ValueError, match="library"):
         nrmf.inbetween(walk, (30, 60), method="slerp", library=[walk])
+    with pytest.raises(ValueError, match="library"):
+        nrmf.inbetween(walk, (30, 60), model=model, priors="pose", library=[walk])
 
 
 def test_fit2d_equals_nrmf_fit2d(model, walk, tmp_path):

@@ -447,8 +447,8 @@ TEST(Cli, InbetweenFillsTheGapAndKeepsTheRest) {
 }
 
 // --library: a folder holding the true motion (turned and moved, so the match is not a copy of
-// the input file) fills the gap far closer than without it; a library that holds no motion, or a
-// baseline method with one, is a clear input error.
+// the input file) fills the gap far closer than without any; a library that holds no motion, one
+// with `library` left out of --priors, or a baseline method with one, is a clear input error.
 TEST(Cli, InbetweenWithAMotionLibraryFollowsItsNearestWindow) {
   const fs::path dir = test::scratch("cli_inbetween_library");
   Motion m = synthetic_walk(60);
@@ -478,8 +478,12 @@ TEST(Cli, InbetweenWithAMotionLibraryFollowsItsNearestWindow) {
       }
     return e;
   };
-  const double with = gap_error(" --library " + (dir / "lib").string() + " --library-k 1"), without = gap_error("");
+  const double with = gap_error(" --library " + (dir / "lib").string() + " --library-k 1"),
+               without = gap_error(" --priors pose,velocity,acceleration");
   EXPECT_LT(with, 0.5 * without) << with << " m with the library, " << without << " m without";
+  expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --priors pose --library " + (dir / "lib").string() +
+                         " --out " + (dir / "x.bvh").string(),
+                     dir / "x.bvh");
   fs::create_directories(dir / "empty");
   expect_input_error("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --library " + (dir / "empty").string() + " --out " +
                          (dir / "x.bvh").string(),

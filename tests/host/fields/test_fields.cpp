@@ -6,6 +6,7 @@
 #include <random>
 
 #include "host/fields/model.hpp"
+#include "host/fields/motion_library.hpp"
 #include "host/fields/rotation_prior.hpp"
 #include "host/fields/train_model.hpp"
 #include "host/fields/window_prior.hpp"
@@ -315,6 +316,73 @@ TEST(WindowPrior, EstimatesTheWindowsGaussianAndRoundTrips) {
   m.window_prior.basis.col(1) = m.window_prior.basis.col(0);
   save_model(m, (dir / "bad.h5").string());
   EXPECT_THROW(load_model((dir / "bad.h5").string()), Error) << "a basis that is not orthonormal";
+}
+
+// The motion library keeps every position to half a millimetre (a 70 m walk is cut into pieces
+// the int16 steps can hold), round-trips through a model file read on first use (deflated, read
+// in parallel chunks: more than one 4,096-frame chunk here), and refuses inconsistent groups.
+TEST(MotionLibrary, KeepsPositionsToTheMillimetreAndRoundTrips) {
+  const Motion walk = synthetic_walk(5000);
+  MotionClips clips = {walk.joint_positions(), synthetic_walk(40).joint_positions()};
+  for (size_t k = 0; k < clips[0].size(); ++k) clips[0][k] += Vector3d(0.014 * double(k / 22), 0, -1.0);  // 70 m along x
+  const MotionLibrary lib(clips, 2);
+  ASSERT_GE(lib.clips(), 3) << "the 70 m clip is cut into pieces";
+  auto worst_error = [&](const MotionLibrary& l) {
+    double worst = 0;
+    size_t at = 0;
+    int frames = 0;
+    for (int c = 0; c < l.clips(); ++c) {
+      std::vector<Vector3d> p(size_t(l.frames(c)) * 22);
+      l.decode(c, 0, l.frames(c), p.data());
+      frames += l.frames(c);
+      for (size_t k = 0; k < p.size(); ++k, ++at) {
+        const size_t clip = at < clips[0].size() ? 0 : 1, i = clip == 0 ? at : at - clips[0].size();
+        worst = std::max(worst, (p[k] - clips[clip][i]).cwiseAbs().maxCoeff());
+      }
+    }
+    EXPECT_EQ(frames, 5040);
+    return worst;
+  };
+  EXPECT_LE(worst_error(lib), 0.5e-3 + 1e-12);
+  Model m;
+  for (int k = 0; k < 3; ++k) m.fields[k] = small_net(FieldKind(k), 40 + k);
+  m.motion_library = std::make_shared<MotionLibrary>(clips);
+  const auto dir = test::scratch("motion_library");
+  const std::string path = (dir / "m.h5").string();
+  save_model(m, path);
+  const Model l = load_model(path);
+  ASSERT_TRUE(l.motion_library);
+  EXPECT_EQ(l.motion_library->clips(), lib.clips());
+  EXPECT_LE(worst_error(*l.motion_library), 0.5e-3 + 1e-12);
+  EXPECT_FALSE(load_model(path).motion_library->windows(10, 30).at.empty());
+  // A model saved again from a loaded one keeps its library.
+  save_model(l, (dir / "again.h5").string());
+  EXPECT_LE(worst_error(*load_model((dir / "again.h5").string()).motion_library), 0.5e-3 + 1e-12);
+  EXPECT_THROW(MotionLibrary({std::vector<Vector3d>(21)}), Error) << "not whole frames";
+  EXPECT_THROW(MotionLibrary({std::vector<Vector3d>(22, Vector3d(0, std::nan(""), 0))}), Error);
+  // Groups that do not hold together are refused on first use, naming the file.
+  m.motion_library.reset();
+  for (int fault = 0; fault < 4; ++fault) {
+    const std::string bad = (dir / ("bad" + std::to_string(fault) + ".h5")).string();
+    save_model(m, bad);
+    {
+      h5::File h = h5::File::open_rw(bad);
+      h.create_group("/motion_library");
+      h.write("/motion_library/frames", std::vector<int64_t>{2, fault == 1 ? 2 : 1}, {2});
+      h.write("/motion_library/centre", std::vector<double>(fault == 2 ? 3 : 6, fault == 3 ? std::nan("") : 0.0), {fault == 2 ? 1 : 2, 3});
+      h.write_compressed("/motion_library/positions", std::vector<int16_t>(3 * 66, 7), {3, 22, 3});
+      h.set_attr("/motion_library", "unit", fault == 0 ? -1.0 : 1e-3);
+    }
+    const Model b = load_model(bad);
+    ASSERT_TRUE(b.motion_library);
+    try {
+      b.motion_library->clips();
+      ADD_FAILURE() << "fault " << fault << " was not refused";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ModelFile, RoundTripsAndRejectsBadFiles) {

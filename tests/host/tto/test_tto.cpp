@@ -21,7 +21,7 @@
 #include "host/tto/grounding.hpp"
 #include "host/tto/inbetween.hpp"
 #include "host/tto/initialise.hpp"
-#include "host/tto/motion_library.hpp"
+#include "host/tto/library_fill.hpp"
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
@@ -619,7 +619,7 @@ TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
   EXPECT_GT(start_gap, 0.0);
 }
 
-// Motion matching (motion_library.hpp): a library holding the query's own motion, turned about +y
+// Motion matching (library_fill.hpp): a library holding the query's own motion, turned about +y
 // and moved, gives back the true gap with k = 1 (the match is rigid-invariant and exact); with
 // other clips beside it, the nearest window is still that one; a library with no clip long enough
 // gives nothing; and in-betweening pulled to it lands far closer to the truth than SLERP.
@@ -633,17 +633,15 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   std::vector<Vector3d> other = p;  // the same walk slowed down: a different gap
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < J; ++i) other[size_t(t) * J + i] = p[size_t(t / 2) * J + i];
-  MotionLibrary library;
-  library.stride = 1;
-  library.clips = {other, moved};
-  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1, 0.4);
+  const MotionLibrary library(MotionClips{other, moved}, 1);
+  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1, 0.4, 0.03);
   ASSERT_EQ(fill.size(), size_t(end - start) * J);
   double worst = 0;
   for (int t = start; t < end; ++t)
     for (int i = 0; i < J; ++i) worst = std::max(worst, (fill[size_t(t - start) * J + i] - p[size_t(t) * J + i]).norm());
-  EXPECT_LT(worst, 1e-9);
-  EXPECT_TRUE(library_fill(MotionLibrary{{std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1}, p, T, start, end, 10, 4, 0.4).empty());
-  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1, 0.4), nrmf::Error);
+  EXPECT_LT(worst, 5e-3);  // the library keeps positions to the millimetre, and the base extrapolates them
+  EXPECT_TRUE(library_fill(MotionLibrary({std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1), p, T, start, end, 10, 4, 0.4, 0.03).empty());
+  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1, 0.4, 0.03), nrmf::Error);
 
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
@@ -659,6 +657,20 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
       err_slerp += (ps[size_t(t) * J + i] - p[size_t(t) * J + i]).norm();
     }
   EXPECT_LT(err, 0.5 * err_slerp) << err << " vs SLERP " << err_slerp;
+  // The model's own library serves when the caller gives none, and `library` in the priors
+  // switches it: off, the fill is the one without any library.
+  nrmf::Model with_library = model;
+  with_library.motion_library = std::make_shared<MotionLibrary>(MotionClips{other, moved}, 1);
+  InbetweenOptions from_model = o;
+  from_model.library = nullptr;
+  EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, from_model).joints, nrmf_inbetween(model, fields, m, start, end, o).joints);
+  InbetweenOptions off = from_model, none = from_model;
+  off.priors.library = false;
+  nrmf::Model without_library = model;
+  without_library.motion_library.reset();
+  EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, off).joints, nrmf_inbetween(without_library, fields, m, start, end, from_model).joints);
+  none.priors = Priors::none();
+  EXPECT_NE(nrmf_inbetween(with_library, fields, m, start, end, none).joints, nrmf_inbetween(with_library, fields, m, start, end, from_model).joints);
 }
 
 namespace {
@@ -699,7 +711,8 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
 // and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
-  EXPECT_EQ(parse_priors("pose,velocity,acceleration,window"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("pose,velocity,acceleration,window,library"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("library,pose").to_string(), "pose,library");
   EXPECT_EQ(parse_priors("window,pose").to_string(), "pose,window");
   EXPECT_EQ(parse_priors("acceleration,pose").to_string(), "pose,acceleration");
   EXPECT_EQ(parse_priors("none"), nrmf::tto::Priors::none());
