@@ -88,7 +88,7 @@ struct InbetweenArgs {
   std::string library;
   int library_k = 64;
   bool force = false;
-  std::shared_ptr<const MotionLibrary> loaded;  // --library, read once for a batch run
+  std::shared_ptr<const MotionLibrary> loaded;  // --library or the model's, read once for a batch run
 };
 
 // --library: every motion file of a folder or glob, as joint positions.
@@ -356,7 +356,9 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   add_common_options(c, o);
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_inbetween(*a, o);
+    // One library for every input, so its windows are searched from the first input on.
     if (!a->library.empty()) a->loaded = load_library(a->library);
+    else if (a->method == "nrmf" && tto::parse_priors(a->priors).library) a->loaded = load_model_option(o).motion_library;
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,

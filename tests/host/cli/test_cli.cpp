@@ -223,6 +223,11 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   EXPECT_TRUE(fs::exists(model));
   EXPECT_FALSE(fs::exists(model + ".pose.ckpt.h5")) << "checkpoints are removed once the model is written";
   EXPECT_NE(io::read_file((dir / "train.json").string()).find("target_queries_per_second"), std::string::npos);
+  // The model carries its training trials' joints as the motion library.
+  const Model trained = load_model(model);
+  ASSERT_TRUE(trained.motion_library);
+  ASSERT_EQ(trained.motion_library->clips(), 2);
+  EXPECT_EQ(trained.motion_library->frames(0) + trained.motion_library->frames(1), 90);
 
   const std::string walk = (dir / "data" / "walk0.bvh").string();
   r = run("score --in " + walk + " --out " + (dir / "s.csv").string() + " --model " + model);
@@ -246,7 +251,7 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   const fs::path dir = test::scratch("cli_oracle");
   fs::create_directories(dir / "data");
   for (int i = 0; i < 4; ++i) bvh::write(to_bvh(synthetic_walk(30 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
-  long states[2] = {0, 0};
+  long states[2] = {0, 0}, library_frames[2] = {0, 0};
   for (int oracle = 0; oracle < 2; ++oracle) {
     const std::string json = (dir / ("train" + std::to_string(oracle) + ".json")).string();
     const Result r = run("train --data " + (dir / "data").string() + " --out " + (dir / "m.h5").string() +
@@ -254,11 +259,13 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(io::read_file(json));
     states[oracle] = j["provenance"]["train_states"].get<long>();
+    library_frames[oracle] = j["provenance"]["motion_library"]["frames"].get<long>();
     EXPECT_EQ(j["provenance"]["oracle_coverage"].get<bool>(), oracle == 1);
     EXPECT_EQ(j["provenance"]["command"].get<std::string>().find("--oracle-coverage") != std::string::npos, oracle == 1);
   }
   // walk3 (60 frames) is the validation trial: its 58 states (t + 2 < 60) join.
   EXPECT_EQ(states[1] - states[0], 58);
+  EXPECT_EQ(library_frames[1] - library_frames[0], 60) << "the motion library holds the validation trial too";
   fs::remove_all(dir);
 }
 
