@@ -4,8 +4,8 @@
 // 5 cm per-joint jitter + a 10 cm per-frame depth error. Rows: the initial estimate, data only
 // (reprojection + pull to the estimate + smoothness), + pose prior, + velocity prior, full, the window
 // prior alone and the full fit without it.
-// Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2), root
-// translation error (mm).
+// Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2) of the
+// global joints and of the joints relative to the pelvis (3DPW's protocol), root translation error (mm).
 // Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
 //   window_reframe, w_pose, w_velocity, w_acceleration; quick=1 runs the no-prior and full rows only.
@@ -48,7 +48,7 @@ double pa_mpjpe(const std::vector<Vector3d>& a, const std::vector<Vector3d>& b) 
 }
 
 struct Row {
-  double mpjpe = 0, pa = 0, acc = 0, trans = 0, seconds = 0;
+  double mpjpe = 0, pa = 0, acc = 0, acc_aligned = 0, trans = 0, seconds = 0;
   int n = 0;
   double rot = 0, leaf = 0, f = 0;  // rows with a fitted motion: rotations as in the denoise experiment
   int nr = 0;
@@ -71,6 +71,10 @@ void add(Row& r, const std::vector<Vector3d>& p, const std::vector<Vector3d>& g,
   double tr = 0;
   for (int t = 0; t < W; ++t) tr += (p[size_t(t) * J] - g[size_t(t) * J]).norm();
   r.mpjpe += experiments::mpjpe_mm(p, g), r.pa += pa_mpjpe(p, g), r.acc += experiments::acc_error(p, g, W, J), r.trans += 1000 * tr / W;
+  // 3DPW's Acc Err (as VIBE and the refinement papers compute it): the joints relative to the pelvis.
+  std::vector<Vector3d> pa_rel(p.size()), ga_rel(g.size());
+  for (size_t k = 0; k < p.size(); ++k) pa_rel[k] = p[k] - p[k / J * J], ga_rel[k] = g[k] - g[k / J * J];
+  r.acc_aligned += experiments::acc_error(pa_rel, ga_rel, W, J);
   r.seconds += sec, ++r.n;
 }
 
@@ -109,7 +113,7 @@ int main(int argc, char** argv) {
                            "2-D alone: start from the keypoints",
                            "2-D alone: NRMF (full)",
                            "NRMF (full) with the canonical rest directions (not fitted)",
-                           "NRMF (full), oracle-coverage model (bound)",
+                           "NRMF (full) with the oracle-coverage model (bound)",
                            "2-D alone, known height (--height): NRMF (full)",
                            "2-D alone, known bones (--bones): NRMF (full)",
                            "NRMF (full) without the bone-length noise correction",
@@ -119,14 +123,22 @@ int main(int argc, char** argv) {
                            "no smoothness term: data only",
                            "no smoothness term: pose prior only",
                            "no smoothness term: velocity prior only",
-                           "no smoothness term: acceleration prior only"};
-    constexpr int kRows = 22;
+                           "no smoothness term: acceleration prior only",
+                           "no smoothness term: pose prior only at weight 1",
+                           "no smoothness term: velocity prior only at weight 1",
+                           "no smoothness term: acceleration prior only at weight 1",
+                           "no smoothness term: pose prior only at weight 10",
+                           "no smoothness term: velocity prior only at weight 10",
+                           "no smoothness term: acceleration prior only at weight 10"};
+    constexpr int kRows = 28;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     // Rows 1..7, 16 and 17: which priors are on (pose, velocity, acceleration, window). Rows 18..21
     // repeat the single-field rows without the smoothness term, the paper's ablation setting (its
-    // refinement has no hand-made temporal term, so a field that cuts Acc Err shows there).
+    // refinement has no hand-made temporal term, so a field that cuts Acc Err shows there); rows
+    // 22..27 again with every field at one weight sized for that setting (1, 10: the defaults, 0.05,
+    // were chosen beside the smoothness term).
     std::vector<std::pair<int, tto::Priors>> prior_rows = {{1, tto::Priors::none()},
                                                            {2, {true, false, false, false}},
                                                            {3, {true, true, false, false}},
@@ -139,7 +151,13 @@ int main(int argc, char** argv) {
                                                            {18, tto::Priors::none()},
                                                            {19, {true, false, false, false}},
                                                            {20, {false, true, false, false}},
-                                                           {21, {false, false, true, false}}};
+                                                           {21, {false, false, true, false}},
+                                                           {22, {true, false, false, false}},
+                                                           {23, {false, true, false, false}},
+                                                           {24, {false, false, true, false}},
+                                                           {25, {true, false, false, false}},
+                                                           {26, {false, true, false, false}},
+                                                           {27, {false, false, true, false}}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -155,6 +173,7 @@ int main(int argc, char** argv) {
         tto::Fit2dOptions o = tuned;
         o.priors = on;
         if (r >= 18) o.w_smooth = 0;
+        if (r >= 22) o.w_pose = o.w_velocity = o.w_acceleration = r < 25 ? 1.0 : 10.0;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -222,10 +241,10 @@ int main(int argc, char** argv) {
                      "\n\n"
                      "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
                      "leaves, and the output's mean pose f.\n\n"
-                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | root translation error (mm) | rot err, 17 joints (deg) | "
-                     "rot err, leaves (deg) | pose f | runtime per clip (s) |\n"
-                     "|---|---|---|---|---|---|---|---|---|\n";
-    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
+                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | Acc Err, pelvis-aligned (m/s^2) | root translation error (mm) | "
+                     "rot err, 17 joints (deg) | rot err, leaves (deg) | pose f | runtime per clip (s) |\n"
+                     "|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,acc_err_aligned,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
       if (x.n == 0) continue;
@@ -235,21 +254,25 @@ int main(int argc, char** argv) {
         std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
         std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
       }
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
-                    x.trans / x.n, rot, x.seconds / x.n);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
+                    x.acc_aligned / x.n, x.trans / x.n, rot, x.seconds / x.n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%s,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n, x.trans / x.n,
-                    rot_csv, x.seconds / x.n);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%s,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
+                    x.acc_aligned / x.n, x.trans / x.n, rot_csv, x.seconds / x.n);
       csv += line;
     }
     // Issue 14's fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
     const Row &none = rows[1], &full = rows[5];
     const int singles[3] = {2, 6, 7}, bare[3] = {19, 20, 21};
-    int best_single = 2, best_bare = 19;
-    for (int r : singles)
+    int best_single = 2, best_bare = 19, best_single_aligned = 2, best_bare_aligned = 19;
+    for (int r : singles) {
       if (rows[r].acc / rows[r].n < rows[best_single].acc / rows[best_single].n) best_single = r;
-    for (int r : bare)
+      if (rows[r].acc_aligned / rows[r].n < rows[best_single_aligned].acc_aligned / rows[best_single_aligned].n) best_single_aligned = r;
+    }
+    for (int r : bare) {
       if (rows[r].n && rows[r].acc / rows[r].n < rows[best_bare].acc / rows[best_bare].n) best_bare = r;
+      if (rows[r].n && rows[r].acc_aligned / rows[r].n < rows[best_bare_aligned].acc_aligned / rows[best_bare_aligned].n) best_bare_aligned = r;
+    }
     char line[800];
     std::snprintf(line, sizeof line,
                   "\nFull NRMF vs `--priors none`: %.1f %% lower MPJPE (floor 5 %%: %s). Among the single-prior rows the lowest Acc Err "
@@ -263,12 +286,43 @@ int main(int argc, char** argv) {
                   rows[17].n ? 100 * (1 - (rows[17].mpjpe / rows[17].n) / (none.mpjpe / none.n)) : std::nan(""), full.rot / full.nr,
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
     md += line;
+    std::snprintf(line, sizeof line,
+                  "With the joints relative to the pelvis (3DPW's Acc Err, which leaves out the root's depth jitter no field sees): "
+                  "the lowest among the single-prior rows is %s's (%.2f m/s^2; pose %.2f, velocity %.2f, acceleration %.2f): the paper's "
+                  "finding %s.\n",
+                  names[best_single_aligned], rows[best_single_aligned].acc_aligned / rows[best_single_aligned].n,
+                  rows[2].acc_aligned / rows[2].n, rows[6].acc_aligned / rows[6].n, rows[7].acc_aligned / rows[7].n,
+                  best_single_aligned == 6 ? "holds" : "does not hold");
+    md += line;
     if (rows[18].n) {
       std::snprintf(line, sizeof line,
                     "Without the smoothness term (the paper's setting): data only %.2f m/s^2; the lowest Acc Err among the single "
                     "fields is %s's (%.2f; pose %.2f, velocity %.2f, acceleration %.2f): the paper's finding %s there.\n",
                     rows[18].acc / rows[18].n, names[best_bare], rows[best_bare].acc / rows[best_bare].n, rows[19].acc / rows[19].n,
                     rows[20].acc / rows[20].n, rows[21].acc / rows[21].n, best_bare == 20 ? "holds" : "does not hold");
+      md += line;
+      std::snprintf(line, sizeof line,
+                    "Without the smoothness term, pelvis-aligned: data only %.2f m/s^2, pose %.2f, velocity %.2f, acceleration %.2f: the "
+                    "paper's finding %s there.\n",
+                    rows[18].acc_aligned / rows[18].n, rows[19].acc_aligned / rows[19].n, rows[20].acc_aligned / rows[20].n,
+                    rows[21].acc_aligned / rows[21].n, best_bare_aligned == 20 ? "holds" : "does not hold");
+      md += line;
+    }
+    for (int first : {22, 25}) {
+      if (!rows[first].n) continue;
+      auto acc = [&](int r, bool aligned) { return (aligned ? rows[r].acc_aligned : rows[r].acc) / rows[r].n; };
+      auto best = [&](bool aligned) {
+        int b = first;
+        for (int r = first + 1; r < first + 3; ++r)
+          if (acc(r, aligned) < acc(b, aligned)) b = r;
+        return b;
+      };
+      std::snprintf(line, sizeof line,
+                    "Without the smoothness term, every field at weight %d: Acc Err pose %.2f, velocity %.2f, acceleration %.2f m/s^2 "
+                    "(pelvis-aligned %.2f, %.2f, %.2f): the paper's finding %s (pelvis-aligned: %s).\n",
+                    first == 22 ? 1 : 10, acc(first, false), acc(first + 1, false), acc(first + 2, false), acc(first, true),
+                    acc(first + 1, true), acc(first + 2, true), best(false) == first + 1 ? "holds" : "does not hold",
+                    best(true) == first + 1 ? "holds" : "does not hold");
       md += line;
     }
     if (have_oracle)

@@ -46,14 +46,24 @@ int main(int argc, char** argv) {
       std::string line;
       std::getline(in, line);
       const std::vector<std::string> head = split(line);
-      std::vector<std::vector<std::string>> rows;
-      while (std::getline(in, line))
-        if (!line.empty()) rows.push_back(split(line));
       const auto col = [&](const std::string& name) {
         for (size_t i = 0; i < head.size(); ++i)
           if (head[i] == name) return int(i);
         return -1;
       };
+      // The experiments write method names as they are, some with commas: a row with more cells
+      // than the header gives the extra ones back to its method.
+      std::vector<std::vector<std::string>> rows;
+      while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        std::vector<std::string> r = split(line);
+        const int m = col("method");
+        while (m >= 0 && r.size() > head.size()) {
+          r[size_t(m)] += "," + r[size_t(m) + 1];
+          r.erase(r.begin() + m + 1);
+        }
+        rows.push_back(r);
+      }
       // Tables with several protocols group the bars by them: in-betweening by gap, denoising by
       // window length, partial observations by mask.
       int gap = -1;
