@@ -46,7 +46,8 @@ struct InbetweenOptions {
   // other-datasets library): 0.2010 over a LERP base. The base through the last two context frames
   // (velocity known) instead of LERP, chosen on the other datasets' library (motion from
   // elsewhere): tension 0, 0.003, 0.01, 0.03 gave L2P 0.2870, 0.2808, 0.2738, 0.2706 at gap 30
-  // (LERP 0.3002), 0.0374, 0.0375, 0.0377, 0.0381 at gap 5 (LERP 0.0554, no library 0.0438).
+  // (LERP 0.3002), 0.0374, 0.0375, 0.0377, 0.0381 at gap 5 (LERP 0.0554, no library 0.0438). With
+  // the search of motion_library.hpp, w_library 3, 10, 30 gave 0.2628, 0.2637, 0.2640 there.
   const MotionLibrary* library = nullptr;
   int library_k = 64;
   double library_spread = 0.4;
