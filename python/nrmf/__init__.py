@@ -17,7 +17,7 @@ import numpy as _np
 from . import _nrmf
 from ._nrmf import Error, Motion, __version__, integrate as _integrate, project as _project
 
-__all__ = ["Error", "Model", "Motion", "project", "integrate", "denoise", "inbetween", "fit2d", "generate",
+__all__ = ["Error", "Model", "Motion", "project", "integrate", "denoise", "inbetween", "MotionLibrary", "fit2d", "generate",
            "read_bvh", "write_bvh", "write_npz", "convert", "states", "set_threads", "threads", "__version__"]
 
 PRIORS = "pose,velocity,acceleration,window"
@@ -114,14 +114,24 @@ def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))
 
 
+class MotionLibrary(_nrmf.MotionLibrary):
+    """Motions that in-betweening's motion matching searches instead of the model's own library,
+    as `--library`: a list of Motions or joint arrays (T, 22, 3). Keep one to search it many times:
+    each gap shape's search is built on first use and kept. clips and frames count what it holds."""
+
+    def __init__(self, clips):
+        super().__init__([x.joints() if hasattr(x, "joints") else x for x in clips])
+
+
 def inbetween(motion, gap, *, model=None, method="nrmf", priors=INBETWEEN_PRIORS, library=None, library_k=64):
     """Fill frames gap[0] .. gap[1]-1 of a Motion (their values are ignored) by the priors
     (method "nrmf"), SLERP/LERP ("slerp") or holding the last known frame ("hold"). The "library"
     prior is motion matching on the model's motion library; library: your own instead, as
-    `--library`, a list of Motions or joint arrays (T, 22, 3) whose library_k nearest windows pull
-    the fill. Returns a dict with joints, motion and metrics."""
-    clips = [x.joints() if hasattr(x, "joints") else x for x in (library or [])]
-    return _nrmf.inbetween(_model(model), motion, tuple(int(g) for g in gap), method=method, priors=priors, library=clips,
+    `--library`, a MotionLibrary or a list of Motions or joint arrays (T, 22, 3) whose library_k
+    nearest windows pull the fill. Returns a dict with joints, motion and metrics."""
+    if library is not None and not isinstance(library, _nrmf.MotionLibrary):
+        library = MotionLibrary(library)
+    return _nrmf.inbetween(_model(model), motion, tuple(int(g) for g in gap), method=method, priors=priors, library=library,
                            library_k=int(library_k))
 
 

@@ -73,25 +73,29 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   return task_dict(r.motion, r.joints, metrics);
 }
 
-// library: joint arrays (T, 22, 3), as `--library` reads its files' joints; empty: the model's.
+// nrmf.MotionLibrary: joint arrays (T, 22, 3), as `--library` reads its files' joints.
+std::shared_ptr<MotionLibrary> motion_library(const pyb::list& clips) {
+  MotionClips c;
+  for (size_t i = 0; i < clips.size(); ++i)
+    c.push_back(joints_from_array(to_npy(array_in(clips[i], "clips[" + std::to_string(i) + "]")), -1, "clips[" + std::to_string(i) + "]"));
+  return std::make_shared<MotionLibrary>(c);
+}
+
+// library: a MotionLibrary to search instead of the model's (None or empty: the model's).
 pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, const std::string& method, const std::string& priors,
-                    const pyb::list& library, int library_k) {
+                    const std::shared_ptr<MotionLibrary>& library, int library_k) {
   const auto [start, end] = gap;
   m.validate("motion");
   tto::check_gap(m, start, end);
   if (method != "nrmf" && method != "slerp" && method != "hold")
     throw pyb::value_error("method must be nrmf, slerp or hold, found '" + method + "'");
-  if (!library.empty() && method != "nrmf") throw pyb::value_error("library needs method nrmf");
+  const bool given = library && !library->empty();
+  if (given && method != "nrmf") throw pyb::value_error("library needs method nrmf");
   if (library_k < 1) throw pyb::value_error("library_k must be at least 1");
-  MotionClips clips;
-  for (size_t i = 0; i < library.size(); ++i)
-    clips.push_back(joints_from_array(to_npy(array_in(library[i], "library[" + std::to_string(i) + "]")), -1,
-                                      "library[" + std::to_string(i) + "]"));
-  const MotionLibrary lib(std::move(clips));
   tto::InbetweenOptions opt;
   opt.priors = tto::parse_priors(priors);
-  if (!lib.empty() && !opt.priors.library) throw pyb::value_error("library needs \"library\" in priors");
-  opt.library = lib.empty() ? nullptr : &lib;
+  if (given && !opt.priors.library) throw pyb::value_error("library needs \"library\" in priors");
+  opt.library = given ? library.get() : nullptr;
   opt.library_k = library_k;
   const auto t0 = std::chrono::steady_clock::now();
   Motion out;
@@ -190,7 +194,16 @@ void bind_tasks(pyb::module_& m) {
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf",
         "priors"_a = "pose,velocity,acceleration,window,library",
-        "library"_a = pyb::list(), "library_k"_a = 64);
+        "library"_a = nullptr, "library_k"_a = 64);
+  pyb::class_<MotionLibrary, std::shared_ptr<MotionLibrary>>(
+      m, "MotionLibrary", "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")
+      .def(pyb::init(&motion_library), "clips"_a)
+      .def_property_readonly("clips", &MotionLibrary::clips)
+      .def_property_readonly("frames", [](const MotionLibrary& l) {
+        long n = 0;
+        for (int c = 0; c < l.clips(); ++c) n += l.frames(c);
+        return n;
+      });
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");
   m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());

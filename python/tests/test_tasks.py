@@ -113,6 +113,14 @@ def test_inbetween_library_equals_nrmf_inbetween_library(model, walk, tmp_path):
         nrmf.inbetween(walk, (30, 60), method="slerp", library=[walk])
     with pytest.raises(ValueError, match="library"):
         nrmf.inbetween(walk, (30, 60), model=model, priors="pose", library=[walk])
+    # A MotionLibrary kept for many calls gives what the list gives.
+    lib = nrmf.MotionLibrary([walk])
+    assert lib.clips == 1 and lib.frames == walk.frames
+    for _ in range(2):
+        again = nrmf.inbetween(walk, (30, 60), model=model, library=lib, library_k=1)
+        np.testing.assert_array_equal(again["joints"], r["joints"])
+    with pytest.raises(ValueError, match="clips"):
+        nrmf.MotionLibrary([np.zeros((5, 21, 3))])
 
 
 def test_fit2d_equals_nrmf_fit2d(model, walk, tmp_path):
