@@ -22,13 +22,13 @@ constexpr int J = 22;
 // Windows the covariance is estimated from. With them and leading_eigenpairs (and the positions
 // kept to the millimetre), in-betweening's L2P at gap 30 was 0.1864 with the training set and
 // 0.2698 with other datasets' trials, against 0.1874 and 0.2706 from every fourth window (13,000)
-// and a full eigensolver, which took three times as long.
+// and a full eigensolver (both measured comparing every context frame).
 constexpr int kCovarianceWindows = 2048;
 
 // The d leading eigenpairs of a symmetric positive semi-definite matrix, descending: subspace
 // iteration on d + 20 vectors (from a fixed pseudo-random start), then Rayleigh-Ritz. The library's
-// whitening needs only its leading subspace, where a full eigensolver of the 700 x 700 covariance
-// took most of a command's time.
+// whitening needs only its leading subspace, where a full eigensolver of the covariance (726 x 726
+// when every context frame was compared) took most of an in-betweening command's time.
 void leading_eigenpairs(const Eigen::MatrixXd& A, int d, Eigen::VectorXd* values, Eigen::MatrixXd* vectors) {
   const int D = int(A.rows()), p = std::min(D, d + 20);
   Eigen::MatrixXd Q(D, p);
