@@ -85,13 +85,19 @@ void register_info(CLI::App& app, CommonOptions& o) {
                                                        : "21 joints, independent";
         std::printf("  rotation prior: %s\n", prior);
         model_info["rotation_prior"] = m.rotation_prior.empty() ? "none" : m.rotation_prior.joint() ? "joint" : "independent";
-        // From the provenance: reading the library itself would take a tenth of a second.
-        const auto& lib = m.provenance.contains("motion_library") ? m.provenance["motion_library"] : nlohmann::json::object();
-        if (!m.motion_library)
+        // Read here, though in-betweening alone needs it: info is where a broken library should show.
+        long library_frames = 0;
+        if (!m.motion_library) {
           std::printf("  motion library: none (in-betweening runs on the fields alone)\n");
-        else
-          std::printf("  motion library: %ld clips, %ld frames (in-betweening's motion matching)\n", lib.value("clips", 0L), lib.value("frames", 0L));
-        model_info["motion_library_frames"] = m.motion_library ? lib.value("frames", 0L) : 0L;
+        } else {
+          try {
+            for (int c = 0; c < m.motion_library->clips(); ++c) library_frames += m.motion_library->frames(c);
+            std::printf("  motion library: %d clips, %ld frames (in-betweening's motion matching)\n", m.motion_library->clips(), library_frames);
+          } catch (const Error& e) {
+            std::printf("  motion library: unusable (%s)\n", e.what());
+          }
+        }
+        model_info["motion_library_frames"] = library_frames;
       } catch (const Error& e) {
         std::printf("model: %s (unusable: %s)\n", model.c_str(), e.what());
       }

@@ -86,8 +86,18 @@ TEST(Cli, InfoListsBackends) {
   EXPECT_NE(r.out.find("cpu"), std::string::npos);
   EXPECT_NE(r.out.find("model:"), std::string::npos);
   EXPECT_NE(r.out.find("rotation prior: 21 joints, with their correlations"), std::string::npos) << "the shipped model's prior";
-  // A data folder that exists but holds no motion is not "present".
+  EXPECT_NE(r.out.find("motion library: 915 clips"), std::string::npos) << "the shipped model's library";
   const fs::path dir = test::scratch("cli_info_data");
+  // A broken motion library is reported, not fatal.
+  {
+    fs::copy_file(NRMF_SOURCE_DIR "/models/nrmf.h5", dir / "m.h5");
+    h5::File h = h5::File::open_rw((dir / "m.h5").string());
+    h.set_attr("/motion_library", "unit", -1.0);
+  }
+  const Result broken = run("info --model " + (dir / "m.h5").string());
+  EXPECT_EQ(broken.code, 0);
+  EXPECT_NE(broken.out.find("motion library: unusable ("), std::string::npos) << broken.out;
+  // A data folder that exists but holds no motion is not "present".
   fs::create_directories(dir / "empty" / "sub");
   EXPECT_NE(run("info", "NRMF_DATA=" + (dir / "empty").string() + " ").out.find("(empty: no .bvh or .npz files)"), std::string::npos);
   bvh::write(to_bvh(synthetic_walk(10)), (dir / "empty" / "sub" / "w.bvh").string());
