@@ -43,6 +43,8 @@ const char* kDenoiseVisibility = "denoise --backend cpu --in {NPY} --visibility 
 const char* kConvertAmass = "convert --in {IN} --skeleton {BVH} --out {OUT}";
 const char* kDenoiseScene = "denoise --backend cpu --in {NPY} --scene {IN} --out {OUT}";
 const char* kScoreModel = "score --backend cpu --in {BVH} --model {IN} --out {OUT}";
+// The model's motion library is read only where a command in-betweens.
+const char* kInbetweenModel = "inbetween --backend cpu --in {BVH} --gap 10:20 --model {IN} --out {OUT}.bvh";
 
 struct Row {
   const char* id;       // the row's name in docs/robustness.md
@@ -103,6 +105,7 @@ npz::Members amass() { return npz::read(NRMF_SOURCE_DIR "/fuzz/seeds/amass/walk1
 
 void write_model(const fs::path& p, const std::function<void(Model&)>& edit) {
   Model m = load_model(NRMF_SOURCE_DIR "/models/nrmf.h5");
+  m.motion_library.reset();  // these rows break other parts; writing the library would only take time
   edit(m);
   save_model(m, p.string());
 }
@@ -348,6 +351,11 @@ const std::vector<Row>& rows() {
        [](auto& in) { write_model(in, [](Model& m) { m.fields[0].spec.parents[2] = 5; }); }},
       {"model-nan-weight", kScoreModel, "not finite", [](auto& in) { write_model(in, [](Model& m) { m.fields[2].params[7] = NAN; }); }},
       {"model-directory", kScoreModel, "not a readable HDF5 file", [](auto& in) { fs::create_directories(in); }},
+      {"model-bad-library", kInbetweenModel, "unit must be a positive number",
+       [](auto& in) {
+         fs::copy_file(NRMF_SOURCE_DIR "/models/nrmf.h5", in);
+         h5::File::open_rw(in.string()).set_attr("/motion_library", "unit", -1.0);
+       }},
       {"model-missing", kScoreModel, "no model at", [](auto&) {}},
   };
   return r;
@@ -394,6 +402,7 @@ TEST_P(Hostile, ExitsOneWithOneLineAndNoOutput) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
   EXPECT_NE(r.err.find(row.expect), std::string::npos) << "expected '" << row.expect << "' in: " << r.err;
   EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
+  EXPECT_FALSE(fs::exists(out.string() + ".bvh")) << "output written despite the error";
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
   fs::remove_all(dir);
 }
