@@ -658,9 +658,10 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
     }
   EXPECT_LT(err, 0.5 * err_slerp) << err << " vs SLERP " << err_slerp;
   // The model's own library serves when the caller gives none, and `library` in the priors
-  // switches it: off, the fill is the one without any library.
+  // switches it: off, the fill is the one without any library (a few iterations show it).
   nrmf::Model with_library = model;
   with_library.motion_library = std::make_shared<MotionLibrary>(MotionClips{other, moved}, 1);
+  o.iterations = 10;
   InbetweenOptions from_model = o;
   from_model.library = nullptr;
   EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, from_model).joints, nrmf_inbetween(model, fields, m, start, end, o).joints);
