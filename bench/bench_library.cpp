@@ -11,17 +11,11 @@ namespace {
 
 const std::string kModel = NRMF_SOURCE_DIR "/models/nrmf.h5";
 
-long frames(const nrmf::MotionLibrary& lib) {
-  long n = 0;
-  for (int c = 0; c < lib.clips(); ++c) n += lib.frames(c);
-  return n;
-}
-
 void BM_LibraryRead(benchmark::State& state) {
   long n = 0;
   for (auto _ : state) {
     const auto lib = nrmf::MotionLibrary::in_model_file(kModel);
-    n = frames(*lib);
+    n = lib->total_frames();
     benchmark::DoNotOptimize(n);
   }
   state.SetItemsProcessed(state.iterations() * n);

@@ -91,7 +91,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
           std::printf("  motion library: none (in-betweening runs on the fields alone)\n");
         } else {
           try {
-            for (int c = 0; c < m.motion_library->clips(); ++c) library_frames += m.motion_library->frames(c);
+            library_frames = m.motion_library->total_frames();
             std::printf("  motion library: %d clips, %ld frames (in-betweening's motion matching)\n", m.motion_library->clips(), library_frames);
           } catch (const Error& e) {
             std::printf("  motion library: unusable (%s)\n", e.what());

@@ -112,15 +112,16 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const Motion m = import_file(a.in).motion;
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
+  const tto::Priors priors = tto::parse_priors(a.priors);
   if (!a.library.empty() && a.method != "nrmf") throw Error("--library needs --method nrmf");
-  if (!a.library.empty() && !tto::parse_priors(a.priors).library) throw Error("--library needs library in --priors");
+  if (!a.library.empty() && !priors.library) throw Error("--library needs library in --priors");
   const std::shared_ptr<const MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
   // The baselines need no model, unless the report scores their result.
   const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
-  opt.priors = tto::parse_priors(a.priors);
+  opt.priors = priors;
   opt.library = library.get();
   opt.library_k = a.library_k;
   Progress progress("nrmf inbetween", opt.iterations, "iterations");

@@ -122,6 +122,7 @@ const MotionLibrary::Store& MotionLibrary::store() const {
 
 int MotionLibrary::clips() const { return int(store().centre.size()); }
 int MotionLibrary::frames(int clip) const { return int(store().first[size_t(clip) + 1] - store().first[size_t(clip)]); }
+long MotionLibrary::total_frames() const { return long(store().first.back()); }
 
 void MotionLibrary::decode(int clip, int frame, int count, Vector3d* out) const { decode(store(), clip, frame, count, out); }
 

@@ -59,6 +59,7 @@ class MotionLibrary {
 
   int clips() const;
   int frames(int clip) const;
+  long total_frames() const;  // over all clips
   // Frames [frame, frame + count) of a clip, 22 joints each, into out.
   void decode(int clip, int frame, int count, Eigen::Vector3d* out) const;
   int stride() const { return stride_; }

@@ -42,9 +42,10 @@ void write_impl(hid_t file, const std::string& path, const std::string& name, co
     throw Error(path + ": cannot write dataset '" + name + "'");
 }
 
+// direct: a faster reader for the layouts it knows, tried before H5Dread (false: not one of them).
 template <typename T>
 std::vector<T> read_impl(hid_t file, const std::string& path, const std::string& name, std::vector<long>* shape, hid_t type,
-                         size_t ratio = 1) {
+                         size_t ratio = 1, bool (*direct)(hid_t, const std::vector<hsize_t>&, T*) = nullptr) {
   Handle set(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (set.id < 0) throw Error(path + ": missing dataset '" + name + "'");
   Handle space(H5Dget_space(set.id), H5Sclose);
@@ -62,7 +63,7 @@ std::vector<T> read_impl(hid_t file, const std::string& path, const std::string&
   if (n > ratio * size_t(file_size) + (1u << 20) || n > (size_t(1) << 31))
     throw Error(path + ": dataset '" + name + "' claims " + std::to_string(n) + " elements, more than the file holds");
   std::vector<T> out(n);
-  if (n > 0 && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+  if (n > 0 && !(direct && direct(set.id, d, out.data())) && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     throw Error(path + ": cannot read dataset '" + name + "'");
   if (shape) shape->assign(d.begin(), d.end());
   return out;
@@ -147,6 +148,8 @@ namespace {
 // core (HDF5's own filter pipeline runs on one): false where the dataset is any other layout, and
 // the caller then reads it through HDF5.
 bool read_deflated_chunks(hid_t set, const std::vector<hsize_t>& d, int16_t* out) {
+  Handle type(H5Dget_type(set), H5Tclose);
+  if (type.id < 0 || H5Tequal(type.id, H5T_NATIVE_INT16) <= 0) return false;
   Handle create(H5Dget_create_plist(set), H5Pclose);
   if (create.id < 0 || H5Pget_layout(create.id) != H5D_CHUNKED || H5Pget_nfilters(create.id) != 2) return false;
   const H5Z_filter_t order[2] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE};
@@ -207,29 +210,8 @@ bool read_deflated_chunks(hid_t set, const std::vector<hsize_t>& d, int16_t* out
 }  // namespace
 
 std::vector<int16_t> File::read_shorts(const std::string& name, std::vector<long>* shape) const {
-  {
-    Handle set(H5Dopen2(hid_t(id_), name.c_str(), H5P_DEFAULT), H5Dclose);
-    Handle space(set.id < 0 ? -1 : H5Dget_space(set.id), H5Sclose);
-    const int rank = space.id < 0 ? -1 : H5Sget_simple_extent_ndims(space.id);
-    Handle type(set.id < 0 ? -1 : H5Dget_type(set.id), H5Tclose);
-    if (rank >= 1 && rank <= 8 && type.id >= 0 && H5Tequal(type.id, H5T_NATIVE_INT16) > 0) {
-      std::vector<hsize_t> d(static_cast<size_t>(rank));
-      H5Sget_simple_extent_dims(space.id, d.data(), nullptr);
-      size_t n = 1;
-      for (auto x : d) n *= size_t(x);
-      hsize_t file_size = 0;
-      H5Fget_filesize(hid_t(id_), &file_size);
-      if (n > 0 && n <= 1024 * size_t(file_size) + (1u << 20) && n <= (size_t(1) << 31)) {
-        std::vector<int16_t> out(n);
-        if (read_deflated_chunks(set.id, d, out.data())) {
-          if (shape) shape->assign(d.begin(), d.end());
-          return out;
-        }
-      }
-    }
-  }
   // Deflate reaches about 1000:1 at most.
-  return read_impl<int16_t>(hid_t(id_), path_, name, shape, H5T_NATIVE_INT16, 1024);
+  return read_impl<int16_t>(hid_t(id_), path_, name, shape, H5T_NATIVE_INT16, 1024, read_deflated_chunks);
 }
 std::vector<float> File::read_floats(const std::string& name, std::vector<long>* shape) const {
   return read_impl<float>(hid_t(id_), path_, name, shape, H5T_NATIVE_FLOAT);

@@ -199,11 +199,7 @@ void bind_tasks(pyb::module_& m) {
       m, "MotionLibrary", "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")
       .def(pyb::init(&motion_library), "clips"_a)
       .def_property_readonly("clips", &MotionLibrary::clips)
-      .def_property_readonly("frames", [](const MotionLibrary& l) {
-        long n = 0;
-        for (int c = 0; c < l.clips(); ++c) n += l.frames(c);
-        return n;
-      });
+      .def_property_readonly("frames", &MotionLibrary::total_frames);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");
   m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());

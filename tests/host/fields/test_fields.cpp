@@ -344,6 +344,7 @@ TEST(MotionLibrary, KeepsPositionsToTheMillimetreAndRoundTrips) {
     return worst;
   };
   EXPECT_LE(worst_error(lib), 0.5e-3 + 1e-12);
+  EXPECT_EQ(lib.total_frames(), 5040);
   Model m;
   for (int k = 0; k < 3; ++k) m.fields[k] = small_net(FieldKind(k), 40 + k);
   m.motion_library = std::make_shared<MotionLibrary>(clips);
