@@ -172,11 +172,13 @@ def main():
     for exp, pick, metrics in (("denoise", lambda r: r["method"] in ("NRMF (Stage I + II)", "NRMF (pose + velocity + acceleration)") and r.get("frames", "90") == "90",
                                 ("mpjpe_mm", "acc_err")),
                                ("fit2d", lambda r: r["method"] == "NRMF (full)", ("mpjpe_mm", "pa_mpjpe_mm", "acc_err")),
-                               ("inbetween", lambda r: r["method"] == "NRMF", ("l2p", "l2q", "npss"))):
+                               # The fields-alone row, named "NRMF" until the motion library joined it.
+                               ("inbetween", lambda r: r["method"] in ("NRMF", "the three fields without the motion library"),
+                                ("l2p", "l2q", "npss"))):
         old, new = csv_rows(exp, BASE), csv_rows(exp, None)
         for r_old in filter(pick, old):
             key = r_old.get("gap")
-            r_new = next((r for r in new if pick(r) and r.get("gap") == key and (r["method"] == r_old["method"] or exp == "denoise")), None)
+            r_new = next((r for r in new if pick(r) and r.get("gap") == key and (r["method"] == r_old["method"] or exp in ("denoise", "inbetween"))), None)
             if not r_new:
                 continue
             for m in metrics:

@@ -8,7 +8,7 @@ residual predicted from the 11 known frames, in the canonical frame of the last 
     of 10 + G + 1 frames (stride 3): the Gaussian conditional mean of one window that spans the gap;
   * kNN: the mean residual of the K training windows whose known frames lie nearest (whitened
     PCA of the known frames, d components): motion matching, a prior that stores its data.
-SLERP and NRMF are read from results/inbetween/metrics.csv. Near-duplicate takes (the Bandai
+SLERP and NRMF's three fields are read from results/inbetween/metrics.csv. Near-duplicate takes (the Bandai
 Namco sets hold the same action in several styles) put some validation clips close to training
 windows; the per-folder means and the nearest-neighbour distance say how much of kNN's gain
 that is. Writes results/inbetween/gap_priors.md.
@@ -21,24 +21,9 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
-import nrmf  # noqa: E402
-from validation_split import bvh_folders, deal, is_validation  # noqa: E402
+from validation_split import deal, joints_by_split  # noqa: E402
 
 J, C = 22, 10
-
-
-def load(data):
-    train, val = [], {}
-    for k, paths in bvh_folders(data).items():
-        val[k] = []
-        for i, p in enumerate(paths):
-            m, _ = nrmf.convert(p)
-            y = np.asarray(m.joints(), dtype=np.float64)
-            if is_validation(i):
-                val[k].append(y)
-            else:
-                train.append((os.path.basename(k), y))
-    return train, val
 
 
 def validation_clips(val, frames, count=24):
@@ -118,7 +103,7 @@ def study(train, val, G):
 
 def main():
     data = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "..", "shared", "data")
-    train, val = load(data)
+    train, val = joints_by_split(data)
     ref = {}
     # Method names hold commas and are not quoted: the gap first, the four numbers last.
     with open(os.path.join(ROOT, "results", "inbetween", "metrics.csv")) as f:
@@ -132,14 +117,15 @@ def main():
           "known frames in the canonical frame of the last context frame. Linear: ridge regression on every training window "
           "of 10 + G + 1 frames (stride 3), the Gaussian conditional mean of one window that spans the gap. kNN: the mean "
           "residual of the K training windows whose known frames lie nearest (whitened PCA, 60 components), a prior that "
-          "stores its data (motion matching). SLERP and NRMF from results/inbetween/metrics.csv.", "",
+          "stores its data (motion matching). SLERP and NRMF's three fields (without the motion library) from results/inbetween/metrics.csv.", "",
           "| gap | method | L2P | vs SLERP |", "|---|---|---|---|"]
     notes = []
     for G in (30, 45):
         n, rows, folders, nearest = study(train, val, G)
         slerp = ref[(G, "SLERP / LERP")]
         md.append(f"| {G} | SLERP (results/inbetween) | {slerp:.4f} | |")
-        md.append(f"| {G} | NRMF (results/inbetween) | {ref[(G, 'NRMF')]:.4f} | {100 * (ref[(G, 'NRMF')] / slerp - 1):+.1f} % |")
+        fields = ref[(G, "the three fields without the motion library")]
+        md.append(f"| {G} | NRMF's three fields (results/inbetween) | {fields:.4f} | {100 * (fields / slerp - 1):+.1f} % |")
         for name, v in rows.items():
             md.append(f"| {G} | {name} | {np.mean(v):.4f} | {100 * (np.mean(v) / slerp - 1):+.1f} % |")
         per = []

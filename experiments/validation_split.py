@@ -17,6 +17,24 @@ def is_validation(index):
     return index % 8 == 3
 
 
+def joints_by_split(data):
+    """Every trial's joints (T, 22, 3) as `nrmf convert` imports them: the training trials as
+    (folder name, joints) and the validation trials per folder (folder path -> list of joints)."""
+    import numpy as np
+    import nrmf
+    train, val = [], {}
+    for k, paths in bvh_folders(data).items():
+        val[k] = []
+        for i, p in enumerate(paths):
+            m, _ = nrmf.convert(p)
+            y = np.asarray(m.joints(), dtype=np.float64)
+            if is_validation(i):
+                val[k].append(y)
+            else:
+                train.append((os.path.basename(k), y))
+    return train, val
+
+
 def deal(per_folder, count, clip_of):
     """Up to `count` clips taken round-robin over the sorted folders of per_folder (folder -> items,
     each list used in order); clip_of(folder, item) gives the clip, or None to pass the item over."""
