@@ -61,6 +61,7 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF with the field's fibre projection after the rotation prior",
                                          "NRMF without the bone-length noise correction",
                                          "NRMF with the canonical rest directions (not fitted to the clip)",
+                                         "NRMF without the pose projection in the joints' metric (after Stage II)",
                                          "NRMF (pose + velocity + acceleration)",
                                          "NRMF, oracle-coverage model (bound)"};
 const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
@@ -157,6 +158,9 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     tto::DenoiseOptions ir = tuned;
     ir.refine_every = 40;
     run("NRMF + integrator refinement every 40 Stage II iterations", ir);
+    tto::DenoiseOptions np = tuned;
+    np.metric.max_iterations = 0;
+    run("NRMF without the pose projection in the joints' metric (after Stage II)", np);
   }
   size_t best = 0, best_sg = 0;
   for (size_t k = 1; k < sigmas.size(); ++k)
@@ -277,6 +281,13 @@ int main(int argc, char** argv) {
                                      {"w_contact", [&](double x) { o.w_contact = x; }},
                                      {"w_penetration", [&](double x) { o.w_penetration = x; }},
                                      {"refine_every", [&](double x) { o.refine_every = int(x); }},
+                                     {"metric", [&](double x) { o.metric.max_iterations = int(x); }},
+                                     {"metric_cost", [&](double x) { o.metric.rotation_cost = x; }},
+                                     {"metric_sigma", [&](double x) { o.metric.temporal_sigma = x; }},
+                                     {"metric_tolerance", [&](double x) { o.metric.tolerance = x; }},
+                                     {"metric_eta", [&](double x) { o.metric.eta = x; }},
+                                     {"metric_angle", [&](double x) { o.metric.max_angle = x; }},
+                                     {"metric_growth", [&](double x) { o.metric.max_cost_growth = x; }},
                                      {"shared_scale", [&](double x) { o.shared_scale = x; }},
                                      {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},

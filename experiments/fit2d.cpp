@@ -95,6 +95,11 @@ int main(int argc, char** argv) {
                                      {"w_acceleration", [&](double x) { tuned.w_acceleration = x; }},
                                      {"window_stride", [&](double x) { tuned.window_stride = int(x); }},
                                      {"window_reframe", [&](double x) { tuned.window_reframe = int(x); }},
+                                     {"metric", [&](double x) { tuned.metric.max_iterations = int(x); }},
+                                     {"metric_cost", [&](double x) { tuned.metric.rotation_cost = x; }},
+                                     {"metric_sigma", [&](double x) { tuned.metric.temporal_sigma = x; }},
+                                     {"metric_eta", [&](double x) { tuned.metric.eta = x; }},
+                                     {"metric_tolerance", [&](double x) { tuned.metric.tolerance = x; }},
                                      {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
@@ -129,8 +134,9 @@ int main(int argc, char** argv) {
                            "no smoothness term: acceleration prior only at weight 1",
                            "no smoothness term: pose prior only at weight 10",
                            "no smoothness term: velocity prior only at weight 10",
-                           "no smoothness term: acceleration prior only at weight 10"};
-    constexpr int kRows = 28;
+                           "no smoothness term: acceleration prior only at weight 10",
+                           "NRMF (full) without the pose projection in the joints' metric (after the fit)"};
+    constexpr int kRows = 29;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -211,14 +217,16 @@ int main(int argc, char** argv) {
         add(rows[12 + k], kr.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
         add_rotations(rows[12 + k], model, fields, kr.motion, gms[w]);
       }
-      for (int k = 0; k < 2; ++k) {
+      for (int k = 0; k < 3; ++k) {
         tto::Fit2dOptions ab = tuned;
         if (k == 0) ab.debias_bones = false;
-        else ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
+        else if (k == 1) ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
+        else ab.metric.max_iterations = 0;
         const auto t1 = std::chrono::steady_clock::now();
         const auto ar = tto::fit2d(model, fields, cam, kp, init, W, ab);
-        add(rows[14 + k], ar.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
-        add_rotations(rows[14 + k], model, fields, ar.motion, gms[w]);
+        const int row = k < 2 ? 14 + k : 28;
+        add(rows[row], ar.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count());
+        add_rotations(rows[row], model, fields, ar.motion, gms[w]);
       }
       if (have_oracle) {
         const auto t1 = std::chrono::steady_clock::now();

@@ -27,7 +27,7 @@ def main():
         names = sorted(f for f in os.listdir(os.path.join(DATA, folder)) if f.endswith(".bvh"))
         files += [os.path.join(DATA, folder, f) for k, f in enumerate(names) if k % 8 == 3][:3]  # the split rule
     rng = np.random.default_rng(0)
-    rows, lowered, conv, frames = [], 0, 0, 0
+    rows, lowered, settled, conv, frames = [], 0, 0, 0, 0
     with tempfile.TemporaryDirectory() as tmp:
         for i, f in enumerate(files):
             p = lambda name: os.path.join(tmp, f"{name}{i}")
@@ -41,7 +41,11 @@ def main():
             m = json.load(open(p("m") + ".json"))
             before, after = m["pose_f_mean_before"], m["pose_f_mean_after"]
             n, c = m["frames"], m["converged"]
+            # A clip whose every frame is within project's tolerance before projecting has nothing
+            # to lower: project takes no step (iterations_max 0) and returns it as it was.
+            already = m["iterations_max"] == 0 and c == n
             lowered += after < before
+            settled += already and not after < before
             conv += c
             frames += n
             rows.append(f"| {os.path.relpath(f, DATA)} | {n} | {before:.4f} | {after:.4f} | {c} ({100 * c / n:.0f} %) |")
@@ -55,7 +59,9 @@ def main():
         "|---|---|---|---|---|",
         *rows,
         "",
-        f"Mean pose f lowered on {lowered} of {len(rows)} clips (floor: every clip: {'met' if lowered == len(rows) else 'missed'}); "
+        f"Mean pose f lowered on {lowered} of {len(rows)} clips; {settled} already on the set (every frame within project's "
+        f"tolerance, so no step to take) (floor: every clip lowered or on the set: "
+        f"{'met' if lowered + settled == len(rows) else 'missed'}); "
         f"{conv} of {frames} frames converged, {100 * conv / frames:.0f} % (floor 90 %: {'met' if conv >= 0.9 * frames else 'missed'}).",
         "",
     ]

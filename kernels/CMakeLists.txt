@@ -35,6 +35,7 @@ add_library(nrmf_kernels STATIC
   projection/fibre.cpp
   projection/fibre_projection.cpp
   projection/fibre_prior_fit.cpp
+  projection/metric_projection.cpp
   projection/rotation_prior.cpp
   projection/window_prior.cpp
   projection/window_prior_evaluator.cpp

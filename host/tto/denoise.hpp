@@ -16,6 +16,7 @@
 #include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
+#include "kernels/projection/metric_projection.hpp"
 
 namespace nrmf::tto {
 
@@ -36,6 +37,20 @@ struct DenoiseOptions {
   // after the first is re-made by one RMF-Integrator step from the frame before (its velocity and
   // the resulting pose projected onto the fields' sets).
   int refine_every = 0;
+  // After Stage II: every frame's pose projected onto the pose field's set in the joint positions'
+  // metric (kernels/projection/metric_projection.hpp; metric.max_iterations 0: off), part of the
+  // pose prior. On the 24 validation windows (90 frames, `denoise_experiment 24 quick=1`) it took
+  // the output's pose f from 0.0312 to 0.0032 (clean frames 0.0024), MPJPE 15.63 -> 15.60 mm, Acc
+  // Err 3.27 -> 3.23, rotation error 12.5 -> 12.0 deg. Swept there: rotation_cost 1e-4, 1e-3, 1e-2
+  // (5 steps, eta 0.5) left f at 0.0155, 0.0104, 0.0075 (MPJPE 15.61, 15.59, 15.67); 10 steps at
+  // eta 1 and 3e-3 reach tolerance 2e-3 on most frames; without the temporal term (temporal_sigma
+  // 0) Acc Err rose to 3.32, with sigma 2, 3 f was 0.0035, 0.0036. Plain RMF-Grad instead (each of
+  // the last 10-60 Stage II iterations ending in a pose projection, a projected gradient) reached
+  // f 0.001 but MPJPE 18.8-29 mm: the field's own direction moves the joints. Letting a frame's
+  // rotation cost grow where its steps go badly (max_cost_growth 10, 100; no temporal term)
+  // lowered f to 0.0019, 0.0016 for 15.73, 15.97 mm and Acc Err 3.55, 3.96 against 3.32: the
+  // frames the field cannot settle cheaply are better left.
+  MetricProjectionOptions metric;
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   // Rotations positions cannot see (twists about single-child bones, the leaves): projected onto
   // the pose field within the position-preserving fibre (kernels/projection/fibre_projection.hpp)

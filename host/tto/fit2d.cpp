@@ -56,6 +56,8 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     adam.step(v, g, rates, {}, !free_bones);
     if (o.progress) o.progress(it + 1, o.iterations);
   }
+  if (o.priors.pose && o.metric.max_iterations > 0)
+    project_poses_in_position_metric(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.root.data(), v.frames, o.metric);
   r.stages.back().finish();
   const auto t2 = std::chrono::steady_clock::now();
   r.energy_final = energy(nullptr);

@@ -16,6 +16,7 @@
 #include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
 #include "kernels/projection/field_set.hpp"
+#include "kernels/projection/metric_projection.hpp"
 
 namespace nrmf::tto {
 
@@ -46,6 +47,11 @@ struct Fit2dOptions {
   // that move (the 2-D-alone rows: 259 -> 432 mm, 194 -> 238 mm with the bones known).
   double w_window = 5e-5;
   int window_stride = 4, window_reframe = 50;
+  // The pose projection in the joints' metric after the fit (DenoiseOptions::metric). On the 12
+  // validation windows (`fit2d_experiment 12 quick=1`) pose f 0.0295 -> 0.0132, rotation error
+  // 16.3 -> 16.1 deg, MPJPE 26.95 both, Acc Err 3.91 -> 3.97 (4.16 without the temporal term);
+  // 3 steps at eta 0.5 gave f 0.0205 and Acc Err 3.99.
+  MetricProjectionOptions metric;
   int iterations = 250;  // swept on the validation split: 200, 250, 300 gave 37.20, 36.93, 36.74 mm at 1, 1.13, 1.22x the time
   double init_sigma = 2.0;
   std::vector<double> init_mask;  // T x 22 weights of the pull to the initial joints; empty: all 1

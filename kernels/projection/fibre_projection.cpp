@@ -15,12 +15,6 @@ namespace {
 
 constexpr int JM = kModelledJoints;
 
-void features(const Quatd* local, int J, const std::vector<int>& frames, std::vector<float>& x) {
-  x.resize(frames.size() * JM * 4);
-  for (size_t k = 0; k < frames.size(); ++k)
-    field_features(FieldKind::Pose, local + size_t(frames[k]) * J + 1, nullptr, nullptr, 1.0, &x[k * JM * 4]);
-}
-
 // One offset per joint for the whole clip (FibreProjectionOptions::grid): candidates for joint m
 // are turns by 2 pi i / grid about its bone (with the child turned back) or, for a leaf, about
 // each body axis; all frames of all candidates go to the field in one batch per joint.
@@ -48,7 +42,7 @@ void search_offsets(mlp::FieldEvaluator& pose, const Fibre& fb, int J, Quatd* lo
       }
     std::vector<int> all(size_t(K) * S);
     for (size_t i = 0; i < all.size(); ++i) all[i] = int(i);
-    features(trial.data(), J, all, x);
+    pose_features_of_frames(trial.data(), J, all, x);
     f.resize(all.size());
     pose.forward(x.data(), int(all.size()), f.data());
     int best = 0;
@@ -75,7 +69,7 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
     std::vector<int> all(static_cast<size_t>(T));
     for (int t = 0; t < T; ++t) all[size_t(t)] = t;
     std::vector<float> x0;
-    features(local, J, all, x0);
+    pose_features_of_frames(local, J, all, x0);
     f0.resize(size_t(T));
     pose.forward(x0.data(), T, f0.data());
     search_offsets(pose, fb, J, local, T, o.grid);
@@ -86,7 +80,7 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
   std::vector<float> x, f, g, ft;
   for (int it = 0; !active.empty(); ++it) {
     const int n = int(active.size());
-    features(local, J, active, x);
+    pose_features_of_frames(local, J, active, x);
     f.resize(size_t(n)), g.resize(x.size());
     pose.forward_grad(x.data(), n, f.data(), g.data());
     // The Newton step of every active frame along its fibre, capped per joint.
@@ -135,7 +129,7 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
         move_in_fibre(fb, steps[size_t(pending[i])], scale, local + size_t(t) * J);
         frames.push_back(t);
       }
-      features(local, J, frames, x);
+      pose_features_of_frames(local, J, frames, x);
       ft.resize(frames.size());
       pose.forward(x.data(), int(frames.size()), ft.data());
       std::vector<int> again;

@@ -121,6 +121,12 @@ std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, Fie
       [&](int i) { std::copy_n(kept.begin() + long(i) * J, J, v + size_t(i) * J); });
 }
 
+void pose_features_of_frames(const Quatd* local, int joints, const std::vector<int>& frames, std::vector<float>& x) {
+  x.resize(frames.size() * J * 4);
+  for (size_t k = 0; k < frames.size(); ++k)
+    field_features(FieldKind::Pose, local + size_t(frames[k]) * joints + 1, nullptr, nullptr, 1.0, &x[k * J * 4]);
+}
+
 std::vector<ProjectionResult> project_poses(mlp::FieldEvaluator& pose, Quatd* theta, int batch, const ProjectionOptions& o) {
   return pose.project_poses(theta, batch, o);
 }

@@ -30,6 +30,10 @@ std::vector<ProjectionResult> project_motion_cpu(mlp::FieldEvaluator& field, Fie
                                                  const Eigen::Vector3d* omega, Eigen::Vector3d* v, int batch, double fps,
                                                  const ProjectionOptions& o);
 
+// The pose-field features (x: frames.size() x 21 x 4) of the listed frames of a clip of frames x J
+// local rotations whose joint 0 is the (unmodelled) root; the clip-level projections share it.
+void pose_features_of_frames(const Quatd* local, int J, const std::vector<int>& frames, std::vector<float>& x);
+
 // The body-frame (right-trivialised) gradient of f at q from the quaternion gradient g:
 // d/dxi f(q Exp(xi)) at 0 = 1/2 vec(conj(q) * g).
 Eigen::Vector3d body_gradient(const Quatd& q, const Quatd& g);

@@ -10,6 +10,7 @@
 #include "kernels/projection/fibre.hpp"
 #include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
+#include "kernels/projection/metric_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/window_prior.hpp"
 #include "kernels/projection/window_prior_evaluator.hpp"
@@ -240,6 +241,135 @@ TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
     lower += r.f_final < r.f_initial;
   }
   EXPECT_GE(lower, 0.9 * T);
+}
+
+namespace {
+
+// f(q) = arccos |<q_m, p>|: the distance of one modelled joint's rotation to p, whatever the
+// others do. Its zero set leaves every other joint free, so projections onto it differ in how
+// far they move the body.
+class OneJointDistance final : public mlp::FieldEvaluator {
+ public:
+  OneJointDistance(int m, Quatd p) : m_(m), p_(p) {}
+  const char* name() const override { return "analytic"; }
+  void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
+  void forward_grad(const float* x, int batch, float* f, float* g) override { run(x, batch, f, g); }
+  void backward_params(const float*, int, const float*, float*, float*) override {}
+
+ private:
+  void run(const float* x, int batch, float* f, float* g) const {
+    for (int i = 0; i < batch; ++i) {
+      const float* q = x + (size_t(i) * J + m_) * 4;
+      const double d = q[0] * p_.w + q[1] * p_.x + q[2] * p_.y + q[3] * p_.z, c = std::min(1.0, std::abs(d));
+      f[i] = float(std::acos(c));
+      if (!g) continue;
+      std::fill_n(g + size_t(i) * J * 4, J * 4, 0.0f);
+      const double k = c < 1 - 1e-12 ? -(d < 0 ? -1.0 : 1.0) / std::sqrt(1 - c * c) : 0.0;
+      float* gj = g + (size_t(i) * J + m_) * 4;
+      gj[0] = float(k * p_.w), gj[1] = float(k * p_.x), gj[2] = float(k * p_.y), gj[3] = float(k * p_.z);
+    }
+  }
+  int m_;
+  Quatd p_;
+};
+
+}  // namespace
+
+// The projection in the positions' metric (issue 14 items 5-6) reaches a field that asks spine1
+// to turn by 0.4 rad, and, where RMF-Grad's own step swings the whole upper body, it turns
+// spine1's child back (and the root along) so that the joints stay close to where they were.
+TEST(MetricProjection, ReachesTheSetMovingTheJointsLeast) {
+  const Skeleton& body = canonical_body();
+  const int T = 6, JB = body.size(), m = 2;  // modelled joint 2 is spine1 (skeleton joint 3)
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.3);
+  std::vector<Quatd> q(size_t(T) * JB);
+  for (auto& r : q) r = so3::canonical_hemisphere(so3::exp_quat(Vector3d(g(rng), g(rng), g(rng))));
+  std::vector<Vector3d> root(size_t(T), Vector3d(0, 1, 0));
+  const Quatd p = so3::canonical_hemisphere(so3::plus(q[m + 1], Vector3d(0.4, 0, 0)));
+  for (int t = 1; t < T; ++t) q[size_t(t) * JB + m + 1] = q[m + 1];  // every frame the same distance
+  OneJointDistance field(m, p);
+  auto moved = [&](const std::vector<Quatd>& a, const std::vector<Vector3d>& ra) {
+    std::vector<Vector3d> p0(q.size()), p1(q.size());
+    forward_kinematics(body, T, root.data(), q.data(), p0.data());
+    forward_kinematics(body, T, ra.data(), a.data(), p1.data());
+    double worst = 0;
+    for (size_t i = 0; i < p0.size(); ++i) worst = std::max(worst, (p1[i] - p0[i]).norm());
+    return worst;
+  };
+  MetricProjectionOptions o;
+  o.max_iterations = 20;
+  o.temporal_sigma = 0;  // frames on their own (the next test couples them)
+  std::vector<Quatd> qm = q;
+  std::vector<Vector3d> rm = root;
+  const auto res = project_poses_in_position_metric(field, body, qm.data(), rm.data(), T, o);
+  std::vector<Quatd> theta(size_t(T) * J), qg = q;
+  for (int t = 0; t < T; ++t) std::copy_n(&q[size_t(t) * JB + 1], J, &theta[size_t(t) * J]);
+  ProjectionOptions po;
+  po.max_iterations = 20;
+  project_poses(field, theta.data(), T, po);
+  for (int t = 0; t < T; ++t) std::copy_n(&theta[size_t(t) * J], J, &qg[size_t(t) * JB + 1]);
+  for (const auto& r : res) {
+    EXPECT_TRUE(r.converged) << r.f_initial << " -> " << r.f_final;
+    EXPECT_NEAR(r.f_initial, 0.2, 1e-3);  // arccos of the half angle
+  }
+  const double by_metric = moved(qm, rm), by_field = moved(qg, root);
+  EXPECT_GT(by_field, 0.1);  // RMF-Grad turns spine1 and all above it
+  EXPECT_LT(by_metric, 0.25 * by_field);
+  // Large rotation costs bring the step back to the field's own direction.
+  o.rotation_cost = 1e3;
+  qm = q, rm = root;
+  project_poses_in_position_metric(field, body, qm.data(), rm.data(), T, o);
+  EXPECT_GT(moved(qm, rm), 0.5 * by_field);
+  // Turns that cost almost nothing make the linear model take a twist about spine1's bone far
+  // beyond where it holds; the dearer retries still reach the set.
+  o.rotation_cost = 1e-6;
+  o.max_cost_growth = 1e4;
+  qm = q, rm = root;
+  for (const auto& r : project_poses_in_position_metric(field, body, qm.data(), rm.data(), T, o)) EXPECT_TRUE(r.converged) << r.f_final << " after " << r.iterations;
+  EXPECT_LT(moved(qm, rm), 0.25 * by_field);
+}
+
+// Frames projected one by one move their joints by unrelated amounts, which shows as jitter; with
+// temporal_sigma each step also follows the clip's smoothed moves, so the moves' second
+// differences over time shrink while every frame still reaches the set.
+TEST(MetricProjection, TemporalCouplingKeepsTheMovesSmoothOverTime) {
+  const Skeleton& body = canonical_body();
+  const int T = 40, JB = body.size(), m = 2;
+  std::mt19937 rng(9);
+  std::normal_distribution<double> g(0, 0.3), wobble(0, 0.05);
+  std::vector<Quatd> q(size_t(T) * JB);
+  for (auto& r : q) r = so3::canonical_hemisphere(so3::exp_quat(Vector3d(g(rng), g(rng), g(rng))));
+  // A smooth motion: frame t is frame 0 turned a little more each frame; the field asks for
+  // spine1 at a pose each frame reaches by a different turn.
+  for (int t = 1; t < T; ++t)
+    for (int j = 0; j < JB; ++j) q[size_t(t) * JB + j] = so3::plus(q[size_t(j)], Vector3d(0.01 * t, 0, 0));
+  for (int t = 0; t < T; ++t)
+    q[size_t(t) * JB + m + 1] = so3::plus(q[size_t(t) * JB + m + 1], Vector3d(wobble(rng), wobble(rng), wobble(rng)));
+  OneJointDistance field(m, q[m + 1]);
+  const std::vector<Vector3d> root(size_t(T), Vector3d(0, 1, 0));
+  std::vector<Vector3d> p0(q.size());
+  forward_kinematics(body, T, root.data(), q.data(), p0.data());
+  auto jitter = [&](double sigma) {
+    MetricProjectionOptions o;
+    o.max_iterations = 20;
+    o.temporal_sigma = sigma;
+    std::vector<Quatd> a = q;
+    std::vector<Vector3d> ra = root, p1(q.size());
+    for (const auto& r : project_poses_in_position_metric(field, body, a.data(), ra.data(), T, o))
+      EXPECT_LE(r.f_final, std::max(o.tolerance, 0.2 * r.f_initial)) << r.f_initial;
+    forward_kinematics(body, T, ra.data(), a.data(), p1.data());
+    double second = 0;
+    for (int t = 1; t + 1 < T; ++t)
+      for (int j = 0; j < JB; ++j) {
+        auto d = [&](int u) { return Vector3d(p1[size_t(u) * JB + j] - p0[size_t(u) * JB + j]); };
+        second += (d(t + 1) - 2 * d(t) + d(t - 1)).norm();
+      }
+    return second;
+  };
+  const double alone = jitter(0), coupled = jitter(1);
+  EXPECT_GT(alone, 0);
+  EXPECT_LT(coupled, 0.7 * alone);
 }
 
 namespace {

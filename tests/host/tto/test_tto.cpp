@@ -25,6 +25,7 @@
 #include "host/tto/smoothing.hpp"
 #include "host/tto/stage_report.hpp"
 #include "kernels/error.hpp"
+#include "kernels/projection/rmf_grad.hpp"
 
 using namespace nrmf;
 using namespace nrmf::tto;
@@ -707,6 +708,46 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
   EXPECT_EQ(without.stages[0].name, "denoise stage I");
 }
 
+// The pose projection in the joints' metric after Stage II (issue 14 item 6): the output's pose f
+// falls well below what the optimisation alone leaves, while the joints move a small part of what
+// RMF-Grad's own step moves them (on this walk about 2 mm against 23), and no further from the truth.
+TEST(Denoise, OutputPoseProjectionLowersTheFieldAndKeepsTheFit) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  const std::vector<Eigen::Vector3d> y = noisy_walk(m, 12);
+  DenoiseOptions on;
+  on.stage1_iterations = on.stage2_iterations = 30;
+  DenoiseOptions off = on;
+  off.metric.max_iterations = 0;
+  const TaskResult a = denoise(model, fields, y, m.frames, on), b = denoise(model, fields, y, m.frames, off);
+  auto mean_f = [&](const nrmf::Motion& out) {
+    std::vector<float> x(size_t(out.frames) * nrmf::kModelledJoints * 4), f(size_t(out.frames));
+    for (int t = 0; t < out.frames; ++t)
+      nrmf::field_features(nrmf::FieldKind::Pose, &out.local[size_t(t) * out.joints() + 1], nullptr, nullptr, 1.0,
+                           &x[size_t(t) * nrmf::kModelledJoints * 4]);
+    fields[nrmf::FieldKind::Pose].forward(x.data(), out.frames, f.data());
+    double s = 0;
+    for (float v : f) s += v;
+    return s / out.frames;
+  };
+  const double fa = mean_f(a.motion), fb = mean_f(b.motion);
+  EXPECT_LT(fa, 0.5 * fb) << fa << " against " << fb;
+  // RMF-Grad's own step from the same fit, to the same f.
+  nrmf::Motion c = b.motion;
+  std::vector<nrmf::Quatd> theta(size_t(c.frames) * nrmf::kModelledJoints);
+  for (int t = 0; t < c.frames; ++t)
+    for (int j = 0; j < nrmf::kModelledJoints; ++j) theta[size_t(t) * nrmf::kModelledJoints + j] = c.rotation(t, j + 1);
+  nrmf::ProjectionOptions po;
+  po.tolerance = on.metric.tolerance;
+  nrmf::project_poses(fields[nrmf::FieldKind::Pose], theta.data(), c.frames, po);
+  for (int t = 0; t < c.frames; ++t)
+    for (int j = 0; j < nrmf::kModelledJoints; ++j) c.rotation(t, j + 1) = theta[size_t(t) * nrmf::kModelledJoints + j];
+  const double moved = nrmf::report::mpjpe_mm(a.joints, b.joints), moved_by_field = nrmf::report::mpjpe_mm(c.joint_positions(), b.joints);
+  EXPECT_LT(moved, 0.25 * moved_by_field);
+  EXPECT_LT(nrmf::report::mpjpe_mm(a.joints, m.joint_positions()), nrmf::report::mpjpe_mm(b.joints, m.joint_positions()) + 0.5);
+}
+
 // The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
 // data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
 // and each prior, when on, changes the fit.
@@ -729,9 +770,10 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
   nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base, fields_only = base;
   none.priors = nrmf::tto::Priors::none();
-  // The weights-zero run keeps the pose field and the rotation prior out of the fibre too (both
-  // part of the pose prior).
+  // The weights-zero run keeps the pose field and the rotation prior out of the fibre too, and the
+  // pose projection after Stage II off (all part of the pose prior).
   zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
+  zero.metric.max_iterations = 0;
   zero.rotation_prior_iterations = 0, zero.w_rotation_prior = 0, zero.w_window = 0;
   pose.priors = parse_priors("pose");
   // Stage I alone is the pose prior alone once the rotation prior's smoothness over time (part of
