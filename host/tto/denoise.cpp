@@ -197,8 +197,8 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     }
     r.stages.back().finish();
   }
-  if (o.priors.pose && o.metric.max_iterations > 0)
-    project_poses_in_position_metric(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.root.data(), v.frames, o.metric);
+  if (o.priors.pose)
+    if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
   const auto t3 = std::chrono::steady_clock::now();
   r.energy_final = energy(stage2, nullptr);
   r.motion = to_motion(v, model.fps);

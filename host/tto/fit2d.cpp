@@ -56,9 +56,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     adam.step(v, g, rates, {}, !free_bones);
     if (o.progress) o.progress(it + 1, o.iterations);
   }
-  if (o.priors.pose && o.metric.max_iterations > 0)
-    project_poses_in_position_metric(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.root.data(), v.frames, o.metric);
   r.stages.back().finish();
+  if (o.priors.pose)
+    if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
   const auto t2 = std::chrono::steady_clock::now();
   r.energy_final = energy(nullptr);
   r.motion = to_motion(v, model.fps);

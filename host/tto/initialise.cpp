@@ -130,14 +130,18 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
   Eigen::VectorXd e;
   double cost = residual(root, rot, e);
   for (int it = 0; it < iterations; ++it) {
-    const Eigen::MatrixXd Jf = position_jacobian(s, root, rot);
-    Eigen::MatrixXd A = Jf.leftCols(3 * J + 3);
-    if (w)
-      for (int i = 0; i < J; ++i) A.middleRows(3 * i, 3) *= std::sqrt(w[i]);
-    // The normal matrix's lower triangle only (all LDLT reads): half the products of A^T A.
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(A.cols(), A.cols());
-    H.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
-    const Eigen::VectorXd b = A.transpose() * e;
+    // A^T W A by the tree's structure and A^T W (p - y) by subtree sums: neither forms A.
+    Eigen::MatrixXd H = position_normal_matrix(s, root, rot, w);
+    std::vector<Vector3d> P(J), r(J), grot(J, Vector3d::Zero());
+    std::vector<Quatd> G(J);
+    std::vector<double> bone(J, 0.0);
+    forward_kinematics(s, 1, &root, rot, P.data(), G.data());
+    for (int i = 0; i < J; ++i) r[i] = (w ? w[i] : 1.0) * (P[i] - y[i]);
+    Vector3d groot = Vector3d::Zero();
+    add_position_gradient(s, P.data(), G.data(), r.data(), grot.data(), groot, bone.data());
+    Eigen::VectorXd b(3 * J + 3);
+    for (int k = 0; k < J; ++k) b.segment<3>(L.rotation(k)) = grot[k];
+    b.segment<3>(L.translation()) = groot;
     H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
     const Eigen::VectorXd dx = -H.ldlt().solve(b);
     std::vector<Quatd> q2(rot, rot + J);
@@ -249,6 +253,23 @@ std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Vari
   s.energy_start = r.initial_cost, s.energy_end = r.final_cost;
   s.last_relative_change = (r.initial_cost - r.final_cost) / std::max(r.initial_cost, 1e-12);
   s.converged = r.converged;
+  return s;
+}
+
+std::optional<StageReport> project_output_poses(const FieldSet& fields, Variables& v, const MetricProjectionOptions& o) {
+  if (o.max_iterations <= 0) return std::nullopt;
+  const auto res = project_poses_in_position_metric(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.root.data(), v.frames, o);
+  StageReport s{"pose projection in the joints' metric"};
+  double f0 = 0, f1 = 0;
+  bool capped = false;
+  for (const ProjectionResult& r : res) {
+    f0 += r.f_initial, f1 += r.f_final;
+    s.iterations = std::max(s.iterations, r.iterations);
+    capped = capped || (!r.converged && r.iterations >= o.max_iterations);
+  }
+  s.energy_start = f0 / std::max<size_t>(1, res.size()), s.energy_end = f1 / std::max<size_t>(1, res.size());
+  s.last_relative_change = (s.energy_start - s.energy_end) / std::max(s.energy_start, 1e-12);
+  s.converged = !capped;
   return s;
 }
 

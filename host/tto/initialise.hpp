@@ -10,6 +10,7 @@
 #include "host/tto/stage_report.hpp"
 #include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/projection/fibre_projection.hpp"
+#include "kernels/projection/metric_projection.hpp"
 #include "kernels/projection/field_set.hpp"
 
 namespace nrmf::tto {
@@ -72,5 +73,12 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
 // tolerance: FibrePriorFitOptions::function_tolerance.
 std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing,
                                                 double tolerance);
+
+// The last step of denoise and fit2d: every frame's pose projected in the joints' metric
+// (kernels/projection/metric_projection.hpp), reported as the stage "pose projection in the joints'
+// metric": energies are the mean pose f before and after, iterations the most any frame took, and
+// it converged when no frame was stopped by the iteration cap above the tolerance. Nothing, and
+// no report, when o.max_iterations is 0.
+std::optional<StageReport> project_output_poses(const FieldSet& fields, Variables& v, const MetricProjectionOptions& o);
 
 }  // namespace nrmf::tto

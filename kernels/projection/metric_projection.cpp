@@ -1,6 +1,7 @@
 // The position-metric pose projection of metric_projection.hpp: per frame, the step d minimising
 // |A d - c|^2 + rotation_cost |d|^2 subject to b^T d = -eta f, with A the FK Jacobian of all joints'
-// positions, b the field's body gradient (zero on the root) and c the temporal term (or zero).
+// positions (its normal matrix formed by the tree's structure, position_normal_matrix), b the
+// field's body gradient (zero on the root) and c the temporal term (or zero).
 #include "kernels/projection/metric_projection.hpp"
 
 #include <Eigen/Cholesky>
@@ -26,12 +27,9 @@ Eigen::VectorXd metric_step(const Skeleton& s, const Quatd* q, const Vector3d& r
   const int J = s.size();
   const FkJacobianLayout L{J};
   const int n = 3 * J + 3;
-  const Eigen::MatrixXd A = position_jacobian(s, root, q).leftCols(n);
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
-  M.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose());
+  Eigen::MatrixXd M = position_normal_matrix(s, root, q);
   M.diagonal().head(3 * J).array() += cost;
   M.diagonal().tail(3).array() += 1e-9;  // the root translation: positions alone cost it
-  if (!o.move_root) M.diagonal().segment<3>(L.rotation(0)).array() += 1e12, M.diagonal().tail(3).array() += 1e12;
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
   for (int m = 0; m < JM; ++m) b.segment<3>(L.rotation(m + 1)) = body_gradient(q[m + 1], feature_gradient(q[m + 1], g + m * 4));
   const Eigen::LLT<Eigen::MatrixXd> llt(M);
@@ -40,7 +38,19 @@ Eigen::VectorXd metric_step(const Skeleton& s, const Quatd* q, const Vector3d& r
   if (!(by > 1e-20)) return Eigen::VectorXd::Zero(n);
   // min |A d - c|^2 / 2 + cost |d_rot|^2 / 2 subject to f + b^T d = (1 - eta) f.
   Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
-  if (c) d = llt.solve(A.transpose() * Eigen::Map<const Eigen::VectorXd>(c->data(), 3 * J));
+  if (c) {
+    // A^T c by the subtree sums of add_position_gradient.
+    std::vector<Vector3d> P(J), rot(J, Vector3d::Zero());
+    std::vector<Quatd> G(J);
+    std::vector<double> bone(J, 0.0);
+    forward_kinematics(s, 1, &root, q, P.data(), G.data());
+    Vector3d dt = Vector3d::Zero();
+    add_position_gradient(s, P.data(), G.data(), c, rot.data(), dt, bone.data());
+    Eigen::VectorXd Atc(n);
+    for (int k = 0; k < J; ++k) Atc.segment<3>(L.rotation(k)) = rot[k];
+    Atc.segment<3>(L.translation()) = dt;
+    d = llt.solve(Atc);
+  }
   d += (-o.eta * f - b.dot(d)) / by * y;
   double largest = 0;
   for (int k = 0; k < J; ++k) largest = std::max(largest, d.segment<3>(L.rotation(k)).norm());

@@ -28,7 +28,6 @@ struct MetricProjectionOptions {
   // joint moves of the projection so far, so that frames projected alone add no jitter. 0: off.
   double temporal_sigma = 1;
   int backtracks = 3;       // halvings of a step that does not lower f
-  bool move_root = true;    // the root's rotation and position may move to hold the joints
 };
 
 // local: frames x s.size() local rotations, root: frames root positions, both moved in place.

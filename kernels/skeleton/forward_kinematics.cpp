@@ -46,6 +46,36 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Vector3d& root, co
   return Jac;
 }
 
+Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Vector3d& root, const Quatd* local, const double* weights) {
+  const int J = skel.size(), t = 3 * J;
+  std::vector<Vector3d> P(J);
+  std::vector<Quatd> G(J);
+  forward_kinematics(skel, 1, &root, local, P.data(), G.data());
+  std::vector<Eigen::Matrix3d> Gm(J);
+  for (int j = 0; j < J; ++j) Gm[j] = so3::matrix_from_quat(G[j]);
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(t + 3, t + 3);
+  std::vector<int> above;
+  std::vector<Eigen::Matrix3d> B;
+  for (int i = 0; i < J; ++i) {
+    const double w = weights ? weights[i] : 1.0;
+    if (w == 0) continue;
+    above.clear(), B.clear();
+    for (int k = skel.parents[i]; k >= 0; k = skel.parents[k]) above.push_back(k), B.push_back(-so3::hat<double>(P[i] - P[k]) * Gm[k]);
+    M.block<3, 3>(t, t).diagonal().array() += w;
+    for (size_t a = 0; a < above.size(); ++a) {
+      const int k = above[a];
+      const Eigen::Matrix3d wB = w * B[a].transpose();
+      M.block<3, 3>(3 * k, t) += wB;
+      for (size_t b = 0; b <= a; ++b) M.block<3, 3>(3 * k, 3 * above[b]) += wB * B[b];
+    }
+  }
+  // Parents precede children, so block (k, l) with k further up the chain sits above the
+  // diagonal, as does the rotation-translation block; the diagonal blocks are whole. Mirror.
+  for (int c = 0; c < t + 3; ++c)
+    for (int r = c + 1; r < t + 3; ++r) M(r, c) = M(c, r);
+  return M;
+}
+
 void add_position_gradient(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r, Vector3d* rot, Vector3d& root,
                            double* bone) {
   const int J = skel.size();

@@ -36,4 +36,11 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Eigen::Vector3d& r
 void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const Eigen::Vector3d* r, Eigen::Vector3d* rot,
                            Eigen::Vector3d& root, double* bone);
 
+// One frame's normal matrix A^T A (3 J + 3 square: the rotation and root-translation columns of
+// position_jacobian, no bone lengths) without forming A: joint k's rotation moves each strict
+// descendant i by B_ik = -[p_i - p_k]x G_k, so block (k, l) sums B_ik^T B_il over the joints below
+// both. O(J depth^2) 3x3 products instead of the dense O(J^3) product. weights (J, may be null):
+// joint i's rows weighted by weights[i] (A^T W A).
+Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local, const double* weights = nullptr);
+
 }  // namespace nrmf

@@ -172,3 +172,32 @@ TEST(ForwardKinematics, PositionGradientIsTheJacobianTranspose) {
   EXPECT_LT(worst, 1e-12);
   EXPECT_GT(expect.cwiseAbs().maxCoeff(), 0.5);
 }
+
+// The structured normal matrix is the dense Jacobian's A^T A over the rotation and translation
+// columns (the reference), on a posed body with lengths off the rest.
+TEST(ForwardKinematics, NormalMatrixIsTheJacobiansGram) {
+  std::mt19937 rng(12);
+  Skeleton s = canonical_body();
+  const int J = s.size();
+  auto lengths = s.bone_lengths();
+  for (auto& l : lengths) l *= 0.9;
+  s = s.with_bone_lengths(lengths);
+  const std::vector<Quatd> R = random_pose(rng, J, 0.8);
+  const Vector3d root(-0.1, 0.9, 0.4);
+  const Eigen::MatrixXd A = position_jacobian(s, root, R.data()).leftCols(3 * J + 3);
+  const Eigen::MatrixXd expect = A.transpose() * A, M = position_normal_matrix(s, root, R.data());
+  ASSERT_EQ(M.rows(), expect.rows());
+  ASSERT_EQ(M.cols(), expect.cols());
+  EXPECT_LT((M - expect).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(expect.cwiseAbs().maxCoeff(), 1.0);
+  // Per-joint weights: A^T W A, a zero weight leaving the joint out.
+  std::vector<double> w(J);
+  std::uniform_real_distribution<double> u(0, 2);
+  for (auto& x : w) x = u(rng);
+  w[5] = 0;
+  Eigen::VectorXd W(3 * J);
+  for (int j = 0; j < J; ++j) W.segment<3>(3 * j).setConstant(w[j]);
+  const Eigen::MatrixXd weighted = A.transpose() * W.asDiagonal() * A;
+  EXPECT_LT((position_normal_matrix(s, root, R.data(), w.data()) - weighted).cwiseAbs().maxCoeff(), 1e-12);
+}
+

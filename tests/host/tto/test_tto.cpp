@@ -688,8 +688,8 @@ std::vector<Eigen::Vector3d> noisy_walk(const nrmf::Motion& m, uint32_t seed) {
 
 }  // namespace
 
-// The rotation prior's fit is reported as a stage of its own (results as values): it lowers its
-// cost, and with the pose prior off it does not run.
+// The rotation prior's fit and the pose projection after Stage II are reported as stages of their
+// own (results as values): each lowers its cost, and with the pose prior off neither runs.
 TEST(Denoise, ReportsTheRotationPriorFit) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
@@ -698,10 +698,14 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
   DenoiseOptions o;
   o.stage1_iterations = o.stage2_iterations = 5;
   const TaskResult r = denoise(model, fields, y, m.frames, o);
-  ASSERT_EQ(r.stages.size(), 3u);
+  ASSERT_EQ(r.stages.size(), 4u);
   EXPECT_EQ(r.stages[0].name, "rotation prior fit");
   EXPECT_GT(r.stages[0].iterations, 0);
   EXPECT_LT(r.stages[0].energy_end, r.stages[0].energy_start);
+  // The pose projection after Stage II reports its mean pose f before and after.
+  EXPECT_EQ(r.stages[3].name, "pose projection in the joints' metric");
+  EXPECT_GT(r.stages[3].iterations, 0);
+  EXPECT_LT(r.stages[3].energy_end, 0.5 * r.stages[3].energy_start);
   o.priors = parse_priors("velocity,acceleration");
   const TaskResult without = denoise(model, fields, y, m.frames, o);
   ASSERT_EQ(without.stages.size(), 2u);
