@@ -197,7 +197,9 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     }
     r.stages.back().finish();
   }
-  if (o.priors.pose)
+  // Not with a scene: the projection does not see it and moved bodies into it (scene_experiment 12:
+  // fit2d's frames clear of the scene 1.000 -> 0.979).
+  if (o.priors.pose && !o.scene.scene)
     if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
   const auto t3 = std::chrono::steady_clock::now();
   r.energy_final = energy(stage2, nullptr);

@@ -57,7 +57,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
     if (o.progress) o.progress(it + 1, o.iterations);
   }
   r.stages.back().finish();
-  if (o.priors.pose)
+  // Not with a scene: the projection does not see it and moved bodies into it (scene_experiment 12:
+  // fit2d's frames clear of the scene 1.000 -> 0.979).
+  if (o.priors.pose && !o.scene.scene)
     if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
   const auto t2 = std::chrono::steady_clock::now();
   r.energy_final = energy(nullptr);

@@ -78,7 +78,10 @@ std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Vari
 // (kernels/projection/metric_projection.hpp), reported as the stage "pose projection in the joints'
 // metric": energies are the mean pose f before and after, iterations the most any frame took, and
 // it converged when no frame was stopped by the iteration cap above the tolerance. Nothing, and
-// no report, when o.max_iterations is 0.
+// no report, when o.max_iterations is 0. Hidden joints (denoise --visibility) count in the metric
+// as seen ones: left free (weight 0), they moved frame by frame and doubled the partial
+// experiment's Acc Err (4.8 -> 11.7 m/s^2) for 18 mm on the hidden joints; at 0.1 or 0.3 the
+// changes were within a few mm and 0.2 m/s^2 either way.
 std::optional<StageReport> project_output_poses(const FieldSet& fields, Variables& v, const MetricProjectionOptions& o);
 
 }  // namespace nrmf::tto
