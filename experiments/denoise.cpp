@@ -288,6 +288,7 @@ int main(int argc, char** argv) {
                                      {"metric_eta", [&](double x) { o.metric.eta = x; }},
                                      {"metric_angle", [&](double x) { o.metric.max_angle = x; }},
                                      {"metric_growth", [&](double x) { o.metric.max_cost_growth = x; }},
+                                     {"metric_backtracks", [&](double x) { o.metric.backtracks = int(x); }},
                                      {"shared_scale", [&](double x) { o.shared_scale = x; }},
                                      {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
                                      {"fibre_every", [&](double x) { o.fibre_every = int(x); }},

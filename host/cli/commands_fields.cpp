@@ -14,6 +14,7 @@
 #include "host/motion/motion_formats.hpp"
 #include "kernels/error.hpp"
 #include "kernels/parallel/cluster.hpp"
+#include "kernels/projection/metric_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
 namespace nrmf::cli {
@@ -125,6 +126,7 @@ struct ProjectArgs {
     p.alpha = 0.05, p.max_iterations = 600;
     return p;
   }();
+  int iterations = 0;  // 0: the rule's own (600 for group and nrdf, 30 for joints)
 };
 
 void run_project(const ProjectArgs& a, const CommonOptions& o) {
@@ -141,13 +143,26 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
     for (int j = 0; j < J; ++j) theta[size_t(t) * J + j] = m.rotation(t, j + 1);
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
-  // The evaluator runs the loop where its backend does (on the device for Vulkan).
-  std::vector<ProjectionResult> out =
-      project_poses(*backend.make(model.field(FieldKind::Pose), FieldKind::Pose), theta.data(), m.frames, opt);
+  const auto pose = backend.make(model.field(FieldKind::Pose), FieldKind::Pose);
+  const bool joints = a.rule == "joints";
+  if (a.iterations > 0) opt.max_iterations = a.iterations;
+  // More steps and halvings than denoise's last step, which must fit its time: on a denoised
+  // 300-frame CMU 01_06 clip, f 0.0326 -> 0.0275 with denoise's 10 steps and 3 halvings, 0.0102
+  // with 30 and 8 (joints moved 0.03 and 0.23 mm; RMF-Grad's step, to 0.0014, moved them 11 mm).
+  MetricProjectionOptions mo;
+  mo.tolerance = opt.tolerance;
+  mo.max_iterations = a.iterations > 0 ? a.iterations : 30;
+  mo.backtracks = 8;
+  // joints: the pose change that moves the joints least (kernels/projection/metric_projection),
+  // which keeps a motion's joint positions; otherwise RMF-Grad, run where the evaluator's backend
+  // runs it (on the device for Vulkan).
+  std::vector<ProjectionResult> out = joints ? project_poses_in_position_metric(*pose, m.skeleton, m.local.data(), m.root.data(), m.frames, mo)
+                                             : project_poses(*pose, theta.data(), m.frames, opt);
   // A frame whose projection ended above where it started keeps its input pose: the command
-  // never returns a less plausible pose than it was given.
+  // never returns a less plausible pose than it was given (the joints rule only takes steps
+  // that lower f).
   int kept = 0;
-  for (int t = 0; t < m.frames; ++t) {
+  for (int t = 0; t < m.frames && !joints; ++t) {
     ProjectionResult& r = out[size_t(t)];
     if (r.f_final > r.f_initial) {
       r.f_final = r.f_initial;
@@ -176,7 +191,7 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
           {"rule", a.rule},
           {"backend", backend.name()},
           {"device", backend.device()},
-          {"alpha", opt.alpha},
+          {"alpha", joints ? 0.0 : opt.alpha},
           {"tolerance", opt.tolerance},
           {"pose_f_mean_before", f0 / n},
           {"pose_f_mean_after", f1 / n},
@@ -195,11 +210,13 @@ void register_project(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("project", "Project every frame's pose onto the pose field's zero-level set (RMF-Grad)");
   c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
   c->add_option("--out", a->out, "Projected canonical BVH")->required();
-  c->add_option("--rule", a->rule, "Pose step: group (exp map along the body-frame gradient) or nrdf")
-      ->check(CLI::IsMember({"group", "nrdf"}))
+  c->add_option("--rule", a->rule,
+                "Pose step: group (exp map along the body-frame gradient), nrdf, or joints (the change that moves the joints "
+                "least: keeps the motion's joint positions)")
+      ->check(CLI::IsMember({"group", "nrdf", "joints"}))
       ->capture_default_str();
-  c->add_option("--alpha", a->opt.alpha, "Step size factor (step = alpha * f per joint)")->capture_default_str();
-  c->add_option("--iterations", a->opt.max_iterations, "Maximum iterations")->capture_default_str();
+  c->add_option("--alpha", a->opt.alpha, "Step size factor (step = alpha * f per joint; group and nrdf)")->capture_default_str();
+  c->add_option("--iterations", a->iterations, "Maximum iterations (0: 600 for group and nrdf, 30 for joints)")->capture_default_str();
   c->add_option("--tolerance", a->opt.tolerance, "Converged when f <= tolerance")->capture_default_str();
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <random>
@@ -744,7 +745,7 @@ TEST(Cli, BatchRunsSkipFinishedOutputsAndReportBadFiles) {
 
 // Issue 14: `nrmf project` with its defaults lowers the mean pose field of an implausible motion
 // and never hands back a frame less plausible than it was given, even with the library's
-// overshooting full step (--alpha 1).
+// overshooting full step (--alpha 1); --rule joints lowers it too while keeping the joints.
 TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
   const auto dir = nrmf::test::scratch("project");
   nrmf::Motion m = nrmf::synthetic_walk(60);
@@ -755,17 +756,28 @@ TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
       m.rotation(t, j) = nrmf::so3::canonical_hemisphere(
           nrmf::so3::plus(m.rotation(t, j), Eigen::Vector3d(Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized() * 0.3)));
   nrmf::bvh::write(nrmf::to_bvh(m), (dir / "in.bvh").string());
-  for (const std::string extra : {"", " --alpha 1"}) {
+  const std::vector<Eigen::Vector3d> given = m.joint_positions();
+  std::map<std::string, double> moved;  // mean joint move (mm) per run
+  for (const std::string extra : {"", " --alpha 1", " --rule joints"}) {
     const Result r = run("project --backend cpu --in " + (dir / "in.bvh").string() + " --out " + (dir / "out.bvh").string() +
                          " --metrics-out " + (dir / "m.json").string() + extra);
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(nrmf::io::read_file((dir / "m.json").string()));
     EXPECT_LE(j["pose_f_mean_after"].get<double>(), j["pose_f_mean_before"].get<double>()) << extra;
+    if (extra != " --alpha 1") {
+      EXPECT_LT(j["pose_f_mean_after"].get<double>(), 0.8 * j["pose_f_mean_before"].get<double>()) << extra;
+    }
     if (extra.empty()) {
-      EXPECT_LT(j["pose_f_mean_after"].get<double>(), 0.8 * j["pose_f_mean_before"].get<double>());
       EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.05);  // the default, gentler than the library's 1
     }
+    const std::vector<Eigen::Vector3d> out = nrmf::import_file((dir / "out.bvh").string()).motion.joint_positions();
+    ASSERT_EQ(out.size(), given.size());
+    double sum = 0;
+    for (size_t i = 0; i < out.size(); ++i) sum += (out[i] - given[i]).norm();
+    moved[extra] = 1000 * sum / double(out.size());
   }
+  // --rule joints keeps the joints where RMF-Grad's step moves them.
+  EXPECT_LT(moved[" --rule joints"], 0.3 * moved[""]) << moved[" --rule joints"] << " mm against " << moved[""];
   std::filesystem::remove_all(dir);
 }
 
