@@ -10,7 +10,9 @@
 //   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
 //   window_reframe, w_pose, w_velocity, w_acceleration; quick=1 runs the no-prior and full rows only.
 #include <Eigen/SVD>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -281,15 +283,21 @@ int main(int argc, char** argv) {
       if (rows[r].n && rows[r].acc / rows[r].n < rows[best_bare].acc / rows[best_bare].n) best_bare = r;
       if (rows[r].n && rows[r].acc_aligned / rows[r].n < rows[best_bare_aligned].acc_aligned / rows[best_bare_aligned].n) best_bare_aligned = r;
     }
-    char line[800];
+    // How far the lowest single-prior row is below the next, and below the data term alone.
+    double next_single = INFINITY;
+    for (int r : singles)
+      if (r != best_single) next_single = std::min(next_single, rows[r].acc / rows[r].n);
+    char line[900];
     std::snprintf(line, sizeof line,
                   "\nFull NRMF vs `--priors none`: %.1f %% lower MPJPE (floor 5 %%: %s). Among the single-prior rows the lowest Acc Err "
-                  "is %s's (%.2f m/s^2; the paper finds the velocity prior's: %s; the window prior alone: %.2f). The three fields "
+                  "is %s's (%.2f m/s^2, %.2f below the next single prior and %.2f below the data term alone; the paper finds the "
+                  "velocity prior's: %s; the window prior alone: %.2f). The three fields "
                   "without the window prior: %.1f %% lower MPJPE than `--priors none`. Rotations: %.1f deg with the priors against %.1f "
                   "without, pose f %.4f against %.4f.\n",
                   100 * (1 - (full.mpjpe / full.n) / (none.mpjpe / none.n)),
                   full.mpjpe / full.n <= 0.95 * none.mpjpe / none.n ? "met" : "missed", names[best_single],
-                  rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold",
+                  rows[best_single].acc / rows[best_single].n, next_single - rows[best_single].acc / rows[best_single].n,
+                  none.acc / none.n - rows[best_single].acc / rows[best_single].n, best_single == 6 ? "holds" : "does not hold",
                   rows[16].n ? rows[16].acc / rows[16].n : std::nan(""),
                   rows[17].n ? 100 * (1 - (rows[17].mpjpe / rows[17].n) / (none.mpjpe / none.n)) : std::nan(""), full.rot / full.nr,
                   none.rot / none.nr, full.f / full.nr, none.f / none.nr);
