@@ -131,17 +131,12 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
   double cost = residual(root, rot, e);
   for (int it = 0; it < iterations; ++it) {
     // A^T W A by the tree's structure and A^T W (p - y) by subtree sums: neither forms A.
-    Eigen::MatrixXd H = position_normal_matrix(s, root, rot, w);
-    std::vector<Vector3d> P(J), r(J), grot(J, Vector3d::Zero());
+    std::vector<Vector3d> P(J), r(J);
     std::vector<Quatd> G(J);
-    std::vector<double> bone(J, 0.0);
     forward_kinematics(s, 1, &root, rot, P.data(), G.data());
+    Eigen::MatrixXd H = position_normal_matrix(s, P.data(), G.data(), w);
     for (int i = 0; i < J; ++i) r[i] = (w ? w[i] : 1.0) * (P[i] - y[i]);
-    Vector3d groot = Vector3d::Zero();
-    add_position_gradient(s, P.data(), G.data(), r.data(), grot.data(), groot, bone.data());
-    Eigen::VectorXd b(3 * J + 3);
-    for (int k = 0; k < J; ++k) b.segment<3>(L.rotation(k)) = grot[k];
-    b.segment<3>(L.translation()) = groot;
+    const Eigen::VectorXd b = position_gradient_vector(s, P.data(), G.data(), r.data());
     H.diagonal().array() += lambda * (1.0 + H.diagonal().array());
     const Eigen::VectorXd dx = -H.ldlt().solve(b);
     std::vector<Quatd> q2(rot, rot + J);

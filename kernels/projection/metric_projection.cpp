@@ -19,15 +19,25 @@ namespace {
 
 constexpr int JM = kModelledJoints;
 
-// The step of one frame: rotation perturbations of all J joints (3 J) then the root translation.
-// clamped: the step turned some joint beyond max_angle and was cut back.
+// The step of one frame: rotation perturbations of all J joints (3 J) then the root translation,
+// the linear model's decrease of f along it, and whether it turned some joint beyond max_angle
+// and was cut back.
+struct MetricStep {
+  Eigen::VectorXd d;
+  double predicted = 0;
+  bool clamped = false;
+};
+
 // c (3 J, may be null): the joint moves the step should make besides reaching the set.
-Eigen::VectorXd metric_step(const Skeleton& s, const Quatd* q, const Vector3d& root, const float* g, double f, double cost,
-                            const Vector3d* c, const MetricProjectionOptions& o, bool& clamped) {
+MetricStep metric_step(const Skeleton& s, const Quatd* q, const Vector3d& root, const float* g, double f, double cost, const Vector3d* c,
+                       const MetricProjectionOptions& o) {
   const int J = s.size();
   const FkJacobianLayout L{J};
   const int n = 3 * J + 3;
-  Eigen::MatrixXd M = position_normal_matrix(s, root, q);
+  std::vector<Vector3d> P(J);
+  std::vector<Quatd> G(J);
+  forward_kinematics(s, 1, &root, q, P.data(), G.data());
+  Eigen::MatrixXd M = position_normal_matrix(s, P.data(), G.data());
   M.diagonal().head(3 * J).array() += cost;
   M.diagonal().tail(3).array() += 1e-9;  // the root translation: positions alone cost it
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
@@ -35,28 +45,18 @@ Eigen::VectorXd metric_step(const Skeleton& s, const Quatd* q, const Vector3d& r
   const Eigen::LLT<Eigen::MatrixXd> llt(M);
   const Eigen::VectorXd y = llt.solve(b);
   const double by = b.dot(y);
-  if (!(by > 1e-20)) return Eigen::VectorXd::Zero(n);
+  MetricStep st;
+  st.d = Eigen::VectorXd::Zero(n);
+  if (!(by > 1e-20)) return st;
   // min |A d - c|^2 / 2 + cost |d_rot|^2 / 2 subject to f + b^T d = (1 - eta) f.
-  Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
-  if (c) {
-    // A^T c by the subtree sums of add_position_gradient.
-    std::vector<Vector3d> P(J), rot(J, Vector3d::Zero());
-    std::vector<Quatd> G(J);
-    std::vector<double> bone(J, 0.0);
-    forward_kinematics(s, 1, &root, q, P.data(), G.data());
-    Vector3d dt = Vector3d::Zero();
-    add_position_gradient(s, P.data(), G.data(), c, rot.data(), dt, bone.data());
-    Eigen::VectorXd Atc(n);
-    for (int k = 0; k < J; ++k) Atc.segment<3>(L.rotation(k)) = rot[k];
-    Atc.segment<3>(L.translation()) = dt;
-    d = llt.solve(Atc);
-  }
-  d += (-o.eta * f - b.dot(d)) / by * y;
+  if (c) st.d = llt.solve(position_gradient_vector(s, P.data(), G.data(), c));
+  st.d += (-o.eta * f - b.dot(st.d)) / by * y;
   double largest = 0;
-  for (int k = 0; k < J; ++k) largest = std::max(largest, d.segment<3>(L.rotation(k)).norm());
-  clamped = largest > o.max_angle;
-  if (clamped) d *= o.max_angle / largest;
-  return d;
+  for (int k = 0; k < J; ++k) largest = std::max(largest, st.d.segment<3>(L.rotation(k)).norm());
+  st.clamped = largest > o.max_angle;
+  if (st.clamped) st.d *= o.max_angle / largest;
+  st.predicted = -b.dot(st.d);
+  return st;
 }
 
 // x: T x J vectors smoothed over frames by a Gaussian of sigma frames, cut at 3 sigma and
@@ -118,8 +118,7 @@ std::vector<ProjectionResult> project_poses_in_position_metric(mlp::FieldEvaluat
     pose_features_of_frames(local, J, active, x);
     f.resize(size_t(n)), g.resize(x.size());
     pose.forward_grad(x.data(), n, f.data(), g.data());
-    std::vector<Eigen::VectorXd> steps(static_cast<size_t>(n));
-    std::vector<char> moving(static_cast<size_t>(n), 0);
+    std::vector<MetricStep> steps(static_cast<size_t>(n));
 #pragma omp parallel for schedule(dynamic, 8)
     for (int k = 0; k < n; ++k) {
       const int t = active[size_t(k)];
@@ -129,24 +128,13 @@ std::vector<ProjectionResult> project_poses_in_position_metric(mlp::FieldEvaluat
       r.iterations = it;
       r.converged = f[size_t(k)] <= o.tolerance;
       if (r.converged || it >= o.max_iterations) continue;
-      bool clamped = false;
       steps[size_t(k)] = metric_step(s, local + size_t(t) * J, root[t], &g[size_t(k) * JM * 4], f[size_t(k)], cost[size_t(t)],
-                                     temporal ? &c[size_t(t) * J] : nullptr, o, clamped);
-      if (clamped && cost[size_t(t)] < o.max_cost_growth * o.rotation_cost) cost[size_t(t)] *= 10;
-      moving[size_t(k)] = steps[size_t(k)].squaredNorm() > 0;
+                                     temporal ? &c[size_t(t) * J] : nullptr, o);
+      if (steps[size_t(k)].clamped && cost[size_t(t)] < o.max_cost_growth * o.rotation_cost) cost[size_t(t)] *= 10;
     }
     std::vector<int> pending;
-    // The linear model's decrease of each step at scale 1 (it is linear in f's gradient).
-    std::vector<double> predicted(static_cast<size_t>(n), 0.0);
     for (int k = 0; k < n; ++k)
-      if (moving[size_t(k)]) {
-        const Quatd* q = local + size_t(active[size_t(k)]) * J;
-        for (int m = 0; m < JM; ++m)
-          predicted[size_t(k)] -= body_gradient(q[m + 1], feature_gradient(q[m + 1], &g[(size_t(k) * JM + m) * 4]))
-                                      .dot(steps[size_t(k)].segment<3>(3 * (m + 1)));
-      }
-    for (int k = 0; k < n; ++k)
-      if (moving[size_t(k)]) pending.push_back(k);
+      if (steps[size_t(k)].d.size() > 0 && steps[size_t(k)].d.squaredNorm() > 0) pending.push_back(k);
     // Backtracking: a frame keeps the first of step, step/2, ... that lowers f, else it stops.
     std::vector<int> next;
     double scale = 1.0;
@@ -158,7 +146,7 @@ std::vector<ProjectionResult> project_poses_in_position_metric(mlp::FieldEvaluat
         const int t = active[size_t(pending[i])];
         std::copy_n(local + size_t(t) * J, J, &saved[i * J]);
         saved_root[i] = root[t];
-        apply(s, steps[size_t(pending[i])], scale, local + size_t(t) * J, root[t]);
+        apply(s, steps[size_t(pending[i])].d, scale, local + size_t(t) * J, root[t]);
         frames.push_back(t);
       }
       pose_features_of_frames(local, J, frames, x);
@@ -170,7 +158,7 @@ std::vector<ProjectionResult> project_poses_in_position_metric(mlp::FieldEvaluat
         if (ft[i] < f[size_t(k)]) {
           next.push_back(t);
           // Less than a quarter of the predicted decrease: the linear model overrates cheap turns.
-          if (f[size_t(k)] - ft[i] < 0.25 * scale * predicted[size_t(k)] && cost[size_t(t)] < o.max_cost_growth * o.rotation_cost)
+          if (f[size_t(k)] - ft[i] < 0.25 * scale * steps[size_t(k)].predicted && cost[size_t(t)] < o.max_cost_growth * o.rotation_cost)
             cost[size_t(t)] *= 10;
         } else {
           std::copy_n(&saved[i * J], J, local + size_t(t) * J);

@@ -47,10 +47,15 @@ Eigen::MatrixXd position_jacobian(const Skeleton& skel, const Vector3d& root, co
 }
 
 Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Vector3d& root, const Quatd* local, const double* weights) {
-  const int J = skel.size(), t = 3 * J;
+  const int J = skel.size();
   std::vector<Vector3d> P(J);
   std::vector<Quatd> G(J);
   forward_kinematics(skel, 1, &root, local, P.data(), G.data());
+  return position_normal_matrix(skel, P.data(), G.data(), weights);
+}
+
+Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Vector3d* P, const Quatd* G, const double* weights) {
+  const int J = skel.size(), t = 3 * J;
   std::vector<Eigen::Matrix3d> Gm(J);
   for (int j = 0; j < J; ++j) Gm[j] = so3::matrix_from_quat(G[j]);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(t + 3, t + 3);
@@ -74,6 +79,19 @@ Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Vector3d& roo
   for (int c = 0; c < t + 3; ++c)
     for (int r = c + 1; r < t + 3; ++r) M(r, c) = M(c, r);
   return M;
+}
+
+Eigen::VectorXd position_gradient_vector(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r) {
+  const int J = skel.size();
+  const FkJacobianLayout L{J};
+  std::vector<Vector3d> rot(J, Vector3d::Zero());
+  std::vector<double> bone(J, 0.0);
+  Vector3d root = Vector3d::Zero();
+  add_position_gradient(skel, P, G, r, rot.data(), root, bone.data());
+  Eigen::VectorXd out(3 * J + 3);
+  for (int k = 0; k < J; ++k) out.segment<3>(L.rotation(k)) = rot[k];
+  out.segment<3>(L.translation()) = root;
+  return out;
 }
 
 void add_position_gradient(const Skeleton& skel, const Vector3d* P, const Quatd* G, const Vector3d* r, Vector3d* rot, Vector3d& root,

@@ -42,5 +42,11 @@ void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const
 // both. O(J depth^2) 3x3 products instead of the dense O(J^3) product. weights (J, may be null):
 // joint i's rows weighted by weights[i] (A^T W A).
 Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local, const double* weights = nullptr);
+// The same from the frame's positions P and global rotations G (forward_kinematics' outputs).
+Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const double* weights = nullptr);
+// A^T r over the same columns (3 J rotations, then the root translation), by
+// add_position_gradient's subtree sums: what a Gauss-Newton step on these columns needs beside
+// the normal matrix.
+Eigen::VectorXd position_gradient_vector(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const Eigen::Vector3d* r);
 
 }  // namespace nrmf

@@ -24,10 +24,12 @@ namespace {
 
 constexpr int J = kModelledJoints;
 
-// f(q) = mean_j arccos |<q_j, p_j>|: the pose distance to p, an exact distance field.
+// f(q) = mean_j arccos |<q_j, p_j>|: the pose distance to p, an exact distance field. With `only`
+// set, the distance of that one modelled joint alone, whatever the others do: its zero set leaves
+// every other joint free, so projections onto it differ in how far they move the body.
 class PoseDistance final : public mlp::FieldEvaluator {
  public:
-  explicit PoseDistance(std::vector<Quatd> p) : p_(std::move(p)) {}
+  explicit PoseDistance(std::vector<Quatd> p, int only = -1) : p_(std::move(p)), only_(only) {}
   const char* name() const override { return "analytic"; }
   void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
   void forward_grad(const float* x, int batch, float* f, float* g) override { run(x, batch, f, g); }
@@ -35,23 +37,26 @@ class PoseDistance final : public mlp::FieldEvaluator {
 
  private:
   void run(const float* x, int batch, float* f, float* g) const {
+    const int first = only_ < 0 ? 0 : only_, last = only_ < 0 ? J : only_ + 1, count = last - first;
     for (int i = 0; i < batch; ++i) {
+      if (g) std::fill_n(g + size_t(i) * J * 4, J * 4, 0.0f);
       double s = 0;
-      for (int j = 0; j < J; ++j) {
+      for (int j = first; j < last; ++j) {
         const float* q = x + (size_t(i) * J + j) * 4;
         const double d = q[0] * p_[j].w + q[1] * p_[j].x + q[2] * p_[j].y + q[3] * p_[j].z;
         const double c = std::min(1.0, std::abs(d));
         s += std::acos(c);
         if (g) {
-          const double k = c < 1 - 1e-12 ? -(d < 0 ? -1.0 : 1.0) / std::sqrt(1 - c * c) / J : 0.0;
+          const double k = c < 1 - 1e-12 ? -(d < 0 ? -1.0 : 1.0) / std::sqrt(1 - c * c) / count : 0.0;
           float* gj = g + (size_t(i) * J + j) * 4;
           gj[0] = float(k * p_[j].w), gj[1] = float(k * p_[j].x), gj[2] = float(k * p_[j].y), gj[3] = float(k * p_[j].z);
         }
       }
-      f[i] = float(s / J);
+      f[i] = float(s / count);
     }
   }
   std::vector<Quatd> p_;
+  int only_;
 };
 
 // f(w | theta) = |w - target| / fps over all joints stacked (one Euclidean distance, ignoring the
@@ -243,38 +248,6 @@ TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
   EXPECT_GE(lower, 0.9 * T);
 }
 
-namespace {
-
-// f(q) = arccos |<q_m, p>|: the distance of one modelled joint's rotation to p, whatever the
-// others do. Its zero set leaves every other joint free, so projections onto it differ in how
-// far they move the body.
-class OneJointDistance final : public mlp::FieldEvaluator {
- public:
-  OneJointDistance(int m, Quatd p) : m_(m), p_(p) {}
-  const char* name() const override { return "analytic"; }
-  void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
-  void forward_grad(const float* x, int batch, float* f, float* g) override { run(x, batch, f, g); }
-  void backward_params(const float*, int, const float*, float*, float*) override {}
-
- private:
-  void run(const float* x, int batch, float* f, float* g) const {
-    for (int i = 0; i < batch; ++i) {
-      const float* q = x + (size_t(i) * J + m_) * 4;
-      const double d = q[0] * p_.w + q[1] * p_.x + q[2] * p_.y + q[3] * p_.z, c = std::min(1.0, std::abs(d));
-      f[i] = float(std::acos(c));
-      if (!g) continue;
-      std::fill_n(g + size_t(i) * J * 4, J * 4, 0.0f);
-      const double k = c < 1 - 1e-12 ? -(d < 0 ? -1.0 : 1.0) / std::sqrt(1 - c * c) : 0.0;
-      float* gj = g + (size_t(i) * J + m_) * 4;
-      gj[0] = float(k * p_.w), gj[1] = float(k * p_.x), gj[2] = float(k * p_.y), gj[3] = float(k * p_.z);
-    }
-  }
-  int m_;
-  Quatd p_;
-};
-
-}  // namespace
-
 // The projection in the positions' metric (issue 14 items 5-6) reaches a field that asks spine1
 // to turn by 0.4 rad, and, where RMF-Grad's own step swings the whole upper body, it turns
 // spine1's child back (and the root along) so that the joints stay close to where they were.
@@ -288,7 +261,9 @@ TEST(MetricProjection, ReachesTheSetMovingTheJointsLeast) {
   std::vector<Vector3d> root(size_t(T), Vector3d(0, 1, 0));
   const Quatd p = so3::canonical_hemisphere(so3::plus(q[m + 1], Vector3d(0.4, 0, 0)));
   for (int t = 1; t < T; ++t) q[size_t(t) * JB + m + 1] = q[m + 1];  // every frame the same distance
-  OneJointDistance field(m, p);
+  std::vector<Quatd> target(J, Quatd::identity());
+  target[m] = p;
+  PoseDistance field(target, m);
   auto moved = [&](const std::vector<Quatd>& a, const std::vector<Vector3d>& ra) {
     std::vector<Vector3d> p0(q.size()), p1(q.size());
     forward_kinematics(body, T, root.data(), q.data(), p0.data());
@@ -346,7 +321,9 @@ TEST(MetricProjection, TemporalCouplingKeepsTheMovesSmoothOverTime) {
     for (int j = 0; j < JB; ++j) q[size_t(t) * JB + j] = so3::plus(q[size_t(j)], Vector3d(0.01 * t, 0, 0));
   for (int t = 0; t < T; ++t)
     q[size_t(t) * JB + m + 1] = so3::plus(q[size_t(t) * JB + m + 1], Vector3d(wobble(rng), wobble(rng), wobble(rng)));
-  OneJointDistance field(m, q[m + 1]);
+  std::vector<Quatd> target(J, Quatd::identity());
+  target[m] = q[m + 1];
+  PoseDistance field(target, m);
   const std::vector<Vector3d> root(size_t(T), Vector3d(0, 1, 0));
   std::vector<Vector3d> p0(q.size());
   forward_kinematics(body, T, root.data(), q.data(), p0.data());
