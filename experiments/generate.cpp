@@ -1,12 +1,14 @@
-// Experiment: generation (issue 5): 64 motions of 120 frames from random plausible states, by
+// Experiment: generation (issue 5): seed sets (5 by default) of COUNT motions of 120 frames from
+// random plausible states or training frames, by
 // the RMF-Integrator with projection (generation's pose step, and the integrator's default one
 // as an ablation), the same integrator without projection, and a random walk
 // in rotation space (each joint a Brownian rotation). Metrics on root-relative joint positions:
 // mean joint acceleration (m/s^2) against the validation split's, diversity (APD: mean distance
 // between the motions' poses at the same frame, m), FID between the per-frame pose feature
 // distributions (66-D, root-relative) of generated and validation frames, and the mean pose field
-// value. Foot skating is not measured: the generator holds the root in place.
-// Usage: build/generate_experiment [COUNT] [DATA_DIR] [RESULTS_DIR]
+// value, pooled and per seed set (the sets' spread is the sampling noise of a comparison).
+// Reference row: 120-frame windows of training trials, as FID's floor for motion like the data.
+// Usage: build/generate_experiment [COUNT] [DATA_DIR] [RESULTS_DIR] [seeds=N alpha=X ...]
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -78,12 +80,33 @@ struct Human {
   double mean_speed() const { return motions ? speed / motions : 0; }
 };
 
+// Mean and standard error of a few per-seed-set values.
+struct Spread {
+  double mean = 0, error = 0;
+};
+Spread spread(const std::vector<double>& v) {
+  Spread s;
+  for (double x : v) s.mean += x / double(v.size());
+  if (v.size() < 2) return s;
+  double ss = 0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.error = std::sqrt(ss / double(v.size() - 1) / double(v.size()));
+  return s;
+}
+
 Eigen::MatrixXd sqrtm_psd(const Eigen::MatrixXd& A) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A);
   return es.eigenvectors() * es.eigenvalues().cwiseMax(0).cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
 }
 
-double fid(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) {
+// FID's two parts: the squared distance of the means and the covariances' term; spread_a and
+// spread_b are the covariances' traces (the features' total variance).
+struct Fid {
+  double mean = 0, covariance = 0, spread_a = 0, spread_b = 0;
+  double total() const { return mean + covariance; }
+};
+
+Fid fid_parts(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) {
   auto stats = [](const std::vector<Eigen::VectorXd>& x, Eigen::VectorXd& mu, Eigen::MatrixXd& cov) {
     mu = Eigen::VectorXd::Zero(x[0].size());
     for (const auto& v : x) mu += v;
@@ -97,8 +120,10 @@ double fid(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::Vecto
   stats(a, ma, ca);
   stats(b, mb, cb);
   const Eigen::MatrixXd sa = sqrtm_psd(ca);
-  return (ma - mb).squaredNorm() + (ca + cb - 2 * sqrtm_psd(sa * cb * sa)).trace();
+  return {(ma - mb).squaredNorm(), (ca + cb - 2 * sqrtm_psd(sa * cb * sa)).trace(), ca.trace(), cb.trace()};
 }
+
+double fid(const std::vector<Eigen::VectorXd>& a, const std::vector<Eigen::VectorXd>& b) { return fid_parts(a, b).total(); }
 
 double apd(const std::vector<std::vector<Eigen::VectorXd>>& motions, int T) {
   double s = 0;
@@ -133,10 +158,12 @@ int main(int argc, char** argv) {
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/generate");
   tto::GenerateOptions tuned;
+  int seeds = 5;
   if (!experiments::apply_overrides(argc, argv, 4, "generate_experiment",
                                     {{"start_from_prior", [&](double x) { tuned.start_from_prior = x != 0; }},
                                      {"start_prior_scale", [&](double x) { tuned.start_prior_scale = x; }},
-                                     {"alpha", [&](double x) { tuned.integrator.projection.alpha = x; }}}))
+                                     {"alpha", [&](double x) { tuned.integrator.projection.alpha = x; }},
+                                     {"seeds", [&](double x) { seeds = std::max(1, int(x)); }}}))
     return 2;
   const int T = 120;
   try {
@@ -160,19 +187,20 @@ int main(int argc, char** argv) {
       }
     }
     std::string md =
-        "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(count) + " motions of " +
-        std::to_string(T) +
-        " frames per method; validation reference: every validation frame (FID) and the first 120 frames of "
+        "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(seeds) + " seed sets of " +
+        std::to_string(count) + " motions of " + std::to_string(T) +
+        " frames per method (every set draws other starts; FID is that of the pooled motions, and per set as mean ± standard error "
+        "over the sets, which shows how much of a difference is sampling noise); validation reference: every validation frame (FID) and the first 120 frames of "
         "each validation trial (acceleration, floor, upright, root speed). Features: root-relative joint positions in the root "
         "frame. On the floor: a foot joint (ankle or toe) within 5 cm of y = 0; upright: pelvis to neck within 30 degrees of +Y; "
         "root speed: the mean horizontal speed of the pelvis.\n\n"
-        "| method | mean joint accel (m/s^2) | APD (m) | FID | mean pose f | on the floor (% frames) | upright (% frames) | "
-        "root speed (m/s) | seconds per motion |\n|---|---|---|---|---|---|---|---|---|\n";
+        "| method | mean joint accel (m/s^2) | APD (m) | FID | FID per set | mean pose f | on the floor (% frames) | upright (% frames) | "
+        "root speed (m/s) | seconds per motion |\n|---|---|---|---|---|---|---|---|---|---|\n";
     char line[512];
-    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | %.1f | %.1f | %.2f | |\n", mean_acceleration(val_windows, T),
+    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | | %.1f | %.1f | %.2f | |\n", mean_acceleration(val_windows, T),
                   100 * data_human.foot_share(), 100 * data_human.upright_share(), data_human.mean_speed());
     md += line;
-    std::string csv = "method,mean_accel,apd,fid,mean_pose_f,seconds\n";
+    std::string csv = "method,mean_accel,apd,fid,fid_per_set_mean,fid_per_set_error,mean_pose_f,seconds\n";
     const char* names[] = {"NRMF (projected integrator)",
                            "NRMF, the integrator's default pose step (alpha 1)",
                            "integrator without projection",
@@ -183,51 +211,102 @@ int main(int argc, char** argv) {
     constexpr int kMethods = 7;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
-    std::vector<const Motion*> train_motions;
-    for (const auto& t : trials)
+    std::vector<const Motion*> train_motions, train_windows;
+    for (const auto& t : trials) {
       if (!t.validation && t.imported.motion.frames >= 3) train_motions.push_back(&t.imported.motion);
+      if (!t.validation && t.imported.motion.frames >= T) train_windows.push_back(&t.imported.motion);
+    }
+    {
+      std::vector<Eigen::VectorXd> all;
+      std::vector<double> per_set;
+      for (int s = 0; s < seeds; ++s) {
+        std::vector<Eigen::VectorXd> this_seed;
+        for (int k = 0; k < count; ++k) {
+          std::mt19937_64 pick(5000 + uint64_t(s) * 100003 + uint64_t(k));
+          const Motion& from = *train_windows[pick() % train_windows.size()];
+          const auto f = features(from);
+          const size_t t0 = pick() % uint64_t(from.frames - T + 1);
+          this_seed.insert(this_seed.end(), f.begin() + long(t0), f.begin() + long(t0) + T);
+        }
+        per_set.push_back(fid(this_seed, val));
+        all.insert(all.end(), this_seed.begin(), this_seed.end());
+      }
+      const Spread sp = spread(per_set);
+      std::snprintf(line, sizeof line, "| training data (120-frame windows of training trials) | %.2f | | %.3f | %.3f ± %.3f | | | | | |\n",
+                    mean_acceleration(all, T), fid(all, val), sp.mean, sp.error);
+      md += line;
+    }
     double fids[kMethods] = {}, accels[kMethods] = {};
+    Fid parts[kMethods];
+    std::vector<double> seed_fids[kMethods];
     Human humans[kMethods];
     for (int method = 0; method < kMethods; ++method) {
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
       double f_sum = 0, seconds = 0;
-      for (int k = 0; k < count; ++k) {
-        const auto t0 = std::chrono::steady_clock::now();
-        tto::GenerateOptions go = tuned;
-        go.project = method <= 1 || method == 4 || method == 6;
-        if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
-        if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
-        if (method >= 4) {
-          std::mt19937_64 pick(9000 + k);
-          const Motion& from = *train_motions[pick() % train_motions.size()];
-          tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
+      for (int s = 0; s < seeds; ++s) {
+        std::vector<Eigen::VectorXd> this_seed;
+        for (int k = 0; k < count; ++k) {
+          // Seed set s draws other starts; set 0 is the one earlier sessions measured alone.
+          const uint64_t key = uint64_t(s) * 100003 + uint64_t(k);
+          const auto t0 = std::chrono::steady_clock::now();
+          tto::GenerateOptions go = tuned;
+          go.project = method <= 1 || method == 4 || method == 6;
+          if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
+          if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
+          if (method >= 4) {
+            std::mt19937_64 pick(9000 + key);
+            const Motion& from = *train_motions[pick() % train_motions.size()];
+            tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
+          }
+          const Motion m = method == 3 ? random_walk(model, T, 77 + key) : tto::generate_motion(model, fields, T, 1000 + key, go);
+          seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          const auto sc = score_motion(model, fields, m);
+          for (float v : sc.pose) f_sum += v / sc.pose.size();
+          humans[method].add(m);
+          motions.push_back(features(m));
+          this_seed.insert(this_seed.end(), motions.back().begin(), motions.back().end());
         }
-        const Motion m = method == 3 ? random_walk(model, T, 77 + k) : tto::generate_motion(model, fields, T, 1000 + k, go);
-        seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const auto s = score_motion(model, fields, m);
-        for (float v : s.pose) f_sum += v / s.pose.size();
-        humans[method].add(m);
-        motions.push_back(features(m));
-        all.insert(all.end(), motions.back().begin(), motions.back().end());
+        seed_fids[method].push_back(fid(this_seed, val));
+        all.insert(all.end(), this_seed.begin(), this_seed.end());
       }
-      fids[method] = fid(all, val);
+      const int n = count * seeds;
+      parts[method] = fid_parts(all, val);
+      fids[method] = parts[method].total();
       accels[method] = mean_acceleration(all, T);
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name, accels[method],
-                    apd(motions, T), fids[method], f_sum / count, 100 * humans[method].foot_share(), 100 * humans[method].upright_share(),
-                    humans[method].mean_speed(), seconds / count);
+      const Spread sp = spread(seed_fids[method]);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.3f ± %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name, accels[method],
+                    apd(motions, T), fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
+                    100 * humans[method].upright_share(), humans[method].mean_speed(), seconds / n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, mean_acceleration(all, T), apd(motions, T), fids[method],
-                    f_sum / count, seconds / count);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], apd(motions, T), fids[method],
+                    sp.mean, sp.error, f_sum / n, seconds / n);
       csv += line;
     }
     {
-      // Issue 14's generation floor, on both starts: FID of the projected rollout below the unprojected one's.
+      // Issue 14's generation floor, on both starts: FID of the projected rollout below the unprojected one's,
+      // pooled over the seed sets, with the per-set differences' mean and standard error to show whether
+      // the gap is larger than the sampling noise.
+      auto floor = [&](const char* what, int projected, int plain) {
+        std::vector<double> d;
+        int held = 0;
+        for (int s = 0; s < seeds; ++s) d.push_back(seed_fids[projected][s] - seed_fids[plain][s]), held += d.back() < 0;
+        const Spread sp = spread(d);
+        std::snprintf(line, sizeof line, "%s %.3f vs %.3f (%s; per set of %d motions the difference is %+.3f ± %.3f, below zero in %d of %d sets)",
+                      what, fids[projected], fids[plain], fids[projected] < fids[plain] ? "met" : "missed", count, sp.mean, sp.error,
+                      held, seeds);
+        return std::string(line);
+      };
+      md += "\nIssue 14 floor (FID below the unprojected rollout's, pooled over the " + std::to_string(seeds) + " seed sets): " +
+            floor("random starts", 0, 2) + "; " + floor("training-state starts", 4, 5) + ".\n";
       std::snprintf(line, sizeof line,
-                    "\nIssue 14 floor (FID below the unprojected rollout's): random starts %.3f vs %.3f (%s); training-state starts "
-                    "%.3f vs %.3f (%s).\n",
-                    fids[0], fids[2], fids[0] < fids[2] ? "met" : "missed", fids[4], fids[5], fids[4] < fids[5] ? "met" : "missed");
+                    "\nWhat FID measures here: for NRMF from random starts %.3f of its %.3f is the means' distance and %.3f the "
+                    "covariances' term; the generated frames' total variance is %.2f m^2 against the validation frames' %.2f (from "
+                    "training states %.2f, unprojected %.2f). The generated motions spread over far more poses than the data holds, "
+                    "which a distance field, zero on the whole plausible set, does not tell apart.\n",
+                    parts[0].mean, parts[0].total(), parts[0].covariance, parts[0].spread_a, parts[0].spread_b, parts[4].spread_a,
+                    parts[5].spread_a);
       md += line;
       // Issue 19's floors for what `nrmf generate` writes (random starts).
       const Human& h = humans[0];
@@ -244,7 +323,7 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"count", count}, {"frames", T}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"count", count}, {"seeds", seeds}, {"frames", T}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {
