@@ -18,6 +18,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
+#include "host/motion/states.hpp"
 #include "host/fields/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
@@ -53,8 +54,32 @@ struct Row {
   double mpjpe = 0, pa = 0, acc = 0, acc_aligned = 0, trans = 0, seconds = 0;
   int n = 0;
   double rot = 0, leaf = 0, f = 0;  // rows with a fitted motion: rotations as in the denoise experiment
+  // The velocity and acceleration fields' mean values on the output, and the mean per-joint speed
+  // and acceleration of its 21 local rotations (rad/s, rad/s^2): where the fields read low while
+  // the rotations move fast, the fit has found states the fields wrongly call plausible.
+  double fv = 0, fa = 0, speed = 0, accel = 0;
   int nr = 0;
 };
+
+struct FieldMeans {
+  double pose = 0, velocity = 0, acceleration = 0, speed = 0, accel = 0;
+};
+
+FieldMeans field_means(const Model& model, const FieldSet& fields, const Motion& m) {
+  const FrameScores s = score_motion(model, fields, m);
+  auto mean = [](const auto& v) {
+    double a = 0;
+    for (const auto& x : v) a += double(x) / double(v.size());
+    return v.empty() ? 0.0 : a;
+  };
+  auto mean_norm = [](const std::vector<Vector3d>& v) {
+    double a = 0;
+    for (const auto& x : v) a += x.norm() / double(v.size());
+    return v.empty() ? 0.0 : a;
+  };
+  const MotionStates st = compute_states(m);
+  return {mean(s.pose), mean(s.velocity), mean(s.acceleration), mean_norm(st.omega), mean_norm(st.acc)};
+}
 
 void add_rotations(Row& r, const Model& model, const FieldSet& fields, const Motion& pred, const Motion& gt) {
   const std::vector<double> e = experiments::global_rotation_error_deg(pred, gt);
@@ -66,7 +91,9 @@ void add_rotations(Row& r, const Model& model, const FieldSet& fields, const Mot
     else
       leaves += e[size_t(j)];
   }
-  r.rot += inner / ni, r.leaf += leaves / (J - ni), r.f += experiments::mean_pose_f(model, fields, pred), ++r.nr;
+  const FieldMeans m = field_means(model, fields, pred);
+  r.rot += inner / ni, r.leaf += leaves / (J - ni), r.f += m.pose, r.fv += m.velocity, r.fa += m.acceleration, r.speed += m.speed,
+      r.accel += m.accel, ++r.nr;
 }
 
 void add(Row& r, const std::vector<Vector3d>& p, const std::vector<Vector3d>& g, double sec) {
@@ -252,17 +279,22 @@ int main(int argc, char** argv) {
                      "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
                      "leaves, and the output's mean pose f.\n\n"
                      "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | Acc Err, pelvis-aligned (m/s^2) | root translation error (mm) | "
-                     "rot err, 17 joints (deg) | rot err, leaves (deg) | pose f | runtime per clip (s) |\n"
-                     "|---|---|---|---|---|---|---|---|---|---|\n";
-    std::string csv = "method,mpjpe_mm,pa_mpjpe_mm,acc_err,acc_err_aligned,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
+                     "rot err, 17 joints (deg) | rot err, leaves (deg) | pose f | velocity f | acceleration f | rotation speed (rad/s) | "
+                     "rotation accel (rad/s^2) | runtime per clip (s) |\n"
+                     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string csv =
+        "method,mpjpe_mm,pa_mpjpe_mm,acc_err,acc_err_aligned,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,velocity_f,acceleration_f,"
+        "rotation_speed,rotation_accel,seconds\n";
     for (int r = 0; r < kRows; ++r) {
       const Row& x = rows[r];
       if (x.n == 0) continue;
-      char line[320];
-      char rot[128] = "| - | - | -", rot_csv[96] = ",,";
+      char line[512];
+      char rot[192] = "| - | - | - | - | - | - | -", rot_csv[160] = ",,,,,,";
       if (x.nr) {
-        std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
-        std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr);
+        std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f | %.4f | %.4f | %.2f | %.1f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr,
+                      x.fv / x.nr, x.fa / x.nr, x.speed / x.nr, x.accel / x.nr);
+        std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.2f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr,
+                      x.fv / x.nr, x.fa / x.nr, x.speed / x.nr, x.accel / x.nr);
       }
       std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
                     x.acc_aligned / x.n, x.trans / x.n, rot, x.seconds / x.n);
@@ -339,6 +371,28 @@ int main(int argc, char** argv) {
                     first == 22 ? 1 : 10, acc(first, false), acc(first + 1, false), acc(first + 2, false), acc(first, true),
                     acc(first + 1, true), acc(first + 2, true), best(false) == first + 1 ? "holds" : "does not hold",
                     best(true) == first + 1 ? "holds" : "does not hold");
+      md += line;
+    }
+    {
+      // The same field values and rotation rates on the ground truth: what a fit the fields rightly
+      // call plausible moves like.
+      FieldMeans truth;
+      for (const Motion& g : gms) {
+        const FieldMeans m = field_means(model, fields, g);
+        truth.velocity += m.velocity / gms.size(), truth.acceleration += m.acceleration / gms.size();
+        truth.speed += m.speed / gms.size(), truth.accel += m.accel / gms.size();
+      }
+      const Row &d = rows[1], &v = rows[6], &bv = rows[20], &ba = rows[21];
+      std::snprintf(line, sizeof line,
+                    "Where the temporal fields stop telling: the ground truth's local rotations turn at %.2f rad/s and accelerate at %.1f "
+                    "rad/s^2 (velocity f %.4f, acceleration f %.4f). Data only: %.2f rad/s, %.1f rad/s^2 (f %.4f, %.4f); with the velocity "
+                    "prior %.2f rad/s, %.1f rad/s^2 while its f falls to %.4f. Without the smoothness term the velocity prior alone takes "
+                    "its f to %.4f at %.2f rad/s, and the acceleration prior alone its f to %.4f at %.1f rad/s^2: the fit finds "
+                    "states far outside the data that the fields score as plausible, so lowering their values does not lower the "
+                    "jitter.\n",
+                    truth.speed, truth.accel, truth.velocity, truth.acceleration, d.speed / d.nr, d.accel / d.nr, d.fv / d.nr,
+                    d.fa / d.nr, v.speed / v.nr, v.accel / v.nr, v.fv / v.nr, bv.nr ? bv.fv / bv.nr : std::nan(""),
+                    bv.nr ? bv.speed / bv.nr : std::nan(""), ba.nr ? ba.fa / ba.nr : std::nan(""), ba.nr ? ba.accel / ba.nr : std::nan(""));
       md += line;
     }
     if (have_oracle)
