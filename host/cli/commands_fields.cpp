@@ -1,6 +1,7 @@
 // `nrmf train` (data -> model file), `nrmf score` (per-frame field values) and `nrmf project`
 // (RMF-Grad of every frame), DESIGN §4.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -28,6 +29,7 @@ struct TrainArgs {
   int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
   bool resume = false, oracle_coverage = false, shard_index = false;
+  std::vector<double> motion_scales = NoiseConfig().motion_scales;
 };
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -49,6 +51,10 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.amass_skeleton = a.skeleton;
   t.oracle_coverage = a.oracle_coverage;
   t.shard_index = a.shard_index;
+  for (double x : a.motion_scales)
+    if (!(x > 0) || !std::isfinite(x)) throw Error("--motion-scales: every scale must be a positive number");
+  if (a.motion_scales.empty()) throw Error("--motion-scales needs at least one scale");
+  t.noise.motion_scales = a.motion_scales;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -247,6 +253,10 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_flag("--resume", a->resume, "Continue from the checkpoints beside OUT");
   c->add_flag("--shard-index", a->shard_index,
               "Under mpirun: split the target search index over the ranks instead of one copy each (same targets)");
+  c->add_option("--motion-scales", a->motion_scales,
+                 "Velocity and acceleration noise scales (comma list, x the data spread; docs/field-targets.md)")
+      ->delimiter(',')
+      ->capture_default_str();
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
@@ -255,6 +265,15 @@ void register_train(CLI::App& app, CommonOptions& o) {
     for (const auto& d : a->data) cmd += " --data " + d;
     cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) + " --batch " +
            std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
+    if (a->motion_scales != NoiseConfig().motion_scales) {
+      std::string list;
+      for (double x : a->motion_scales) {
+        char v[32];
+        std::snprintf(v, sizeof v, "%g", x);
+        list += (list.empty() ? "" : ",") + std::string(v);
+      }
+      cmd += " --motion-scales " + list;
+    }
     if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);
   });

@@ -60,6 +60,9 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(run("generate --count -3 --out g.npy").code, 2);
   EXPECT_EQ(run("generate --frames 1 --out g.npy").code, 2);
   EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
+  const Result scales = run("train --motion-scales 1,-2 --out m.h5");
+  EXPECT_EQ(scales.code, 1);
+  EXPECT_NE(scales.err.find("--motion-scales: every scale must be a positive number"), std::string::npos) << scales.err;
   // An output name of another format than the command writes there is refused before any work.
   const fs::path dir = test::scratch("cli_usage");
   const std::string walk = (dir / "walk.bvh").string();
@@ -228,14 +231,17 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
     bvh::write(to_bvh(m), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
   }
   const std::string model = (dir / "m.h5").string();
-  Result r = run("train --data " + (dir / "data").string() + " --out " + model + " --samples 400 --steps 20 --batch 64 --metrics-out " +
-                 (dir / "train.json").string());
+  Result r = run("train --data " + (dir / "data").string() + " --out " + model +
+                 " --samples 400 --steps 20 --batch 64 --motion-scales 0.5,8 --metrics-out " + (dir / "train.json").string());
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(model));
   EXPECT_FALSE(fs::exists(model + ".pose.ckpt.h5")) << "checkpoints are removed once the model is written";
   EXPECT_NE(io::read_file((dir / "train.json").string()).find("target_queries_per_second"), std::string::npos);
   // The model carries its training trials' joints as the motion library.
   const Model trained = load_model(model);
+  // The noise scales given are the ones trained with, and the command says so.
+  EXPECT_EQ(trained.provenance["noise"]["motion_scales"], nlohmann::json({0.5, 8.0}));
+  EXPECT_NE(trained.provenance["command"].get<std::string>().find("--motion-scales 0.5,8"), std::string::npos);
   ASSERT_TRUE(trained.motion_library);
   ASSERT_EQ(trained.motion_library->clips(), 2);
   EXPECT_EQ(trained.motion_library->frames(0) + trained.motion_library->frames(1), 90);
