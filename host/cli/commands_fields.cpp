@@ -30,6 +30,7 @@ struct TrainArgs {
   double lr = 1e-3;
   bool resume = false, oracle_coverage = false, shard_index = false;
   std::vector<double> motion_scales = NoiseConfig().motion_scales;
+  double max_joint_speed = 0;
 };
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -55,6 +56,8 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
     if (!(x > 0) || !std::isfinite(x)) throw Error("--motion-scales: every scale must be a positive number");
   if (a.motion_scales.empty()) throw Error("--motion-scales needs at least one scale");
   t.noise.motion_scales = a.motion_scales;
+  if (!(a.max_joint_speed >= 0) || !std::isfinite(a.max_joint_speed)) throw Error("--max-joint-speed must be a non-negative number");
+  t.max_joint_speed = a.max_joint_speed;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -257,6 +260,9 @@ void register_train(CLI::App& app, CommonOptions& o) {
                  "Velocity and acceleration noise scales (comma list, x the data spread; docs/field-targets.md)")
       ->delimiter(',')
       ->capture_default_str();
+  c->add_option("--max-joint-speed", a->max_joint_speed,
+                 "Leave out training states next to a frame in which a joint turns faster (rad/s; capture flips); 0: none")
+      ->capture_default_str();
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
@@ -273,6 +279,11 @@ void register_train(CLI::App& app, CommonOptions& o) {
         list += (list.empty() ? "" : ",") + std::string(v);
       }
       cmd += " --motion-scales " + list;
+    }
+    if (a->max_joint_speed > 0) {
+      char v[32];
+      std::snprintf(v, sizeof v, "%g", a->max_joint_speed);
+      cmd += " --max-joint-speed " + std::string(v);
     }
     if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);

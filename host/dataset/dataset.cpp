@@ -87,16 +87,23 @@ void append_states(StateSet& to, const StateSet& more) {
   to.rows += more.rows;
 }
 
-StateSet collect_states(const std::vector<Trial>& trials, bool validation) {
+StateSet collect_states(const std::vector<Trial>& trials, bool validation, double max_joint_speed) {
   StateSet out;
   for (size_t i = 0; i < trials.size(); ++i) {
     if (trials[i].validation != validation) continue;
     const MotionStates st = compute_states(trials[i].imported.motion);
     const auto& frozen = trials[i].frozen;
     const int J = st.joints;
+    // Frame steps s (frame s to s + 1) in which some joint turns faster than max_joint_speed.
+    std::vector<bool> jump(size_t(std::max(0, st.frames - 1)), false);
+    if (max_joint_speed > 0)
+      for (int s = 0; s + 1 < st.frames; ++s)
+        for (int j = 0; j < J && !jump[size_t(s)]; ++j) jump[size_t(s)] = st.omega[size_t(s) * J + j].norm() > max_joint_speed;
     for (int t = 0; t + 2 < st.frames; ++t) {
       // A frozen frame has a false zero velocity: leave its states out.
       if (frozen[size_t(t)] || frozen[size_t(t + 1)] || frozen[size_t(t + 2)]) continue;
+      // Row t reads steps t and t + 1, and its pose follows step t - 1.
+      if (jump[size_t(t)] || jump[size_t(t + 1)] || (t > 0 && jump[size_t(t - 1)])) continue;
       for (int j = 0; j < J; ++j) {
         const Quatd& q = st.theta[size_t(t) * J + j];
         out.theta.insert(out.theta.end(), {q.w, q.x, q.y, q.z});

@@ -49,7 +49,9 @@ struct Trial {
 };
 // AMASS .npz files join when `amass_skeleton` names their body (see import_file).
 std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std::string& amass_skeleton = "");
-// Rows t of every trial of the split with frames t..t+2 present and not frozen.
-StateSet collect_states(const std::vector<Trial>& trials, bool validation);
+// Rows t of every trial of the split with frames t..t+2 present and not frozen. max_joint_speed
+// (rad/s, > 0) also leaves out the rows next to a frame step in which some joint turns faster:
+// capture artefacts such as a twist flipping 170 degrees in one frame while no joint moves.
+StateSet collect_states(const std::vector<Trial>& trials, bool validation, double max_joint_speed = 0);
 
 }  // namespace nrmf

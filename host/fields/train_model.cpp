@@ -131,8 +131,8 @@ void write_cache(const std::string& path, FieldKind k, const std::string& key, c
 Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
-  StateSet train_states = collect_states(trials, false);
-  if (o.oracle_coverage) append_states(train_states, collect_states(trials, true));
+  StateSet train_states = collect_states(trials, false, o.max_joint_speed);
+  if (o.oracle_coverage) append_states(train_states, collect_states(trials, true, o.max_joint_speed));
   if (train_states.rows == 0) throw Error("the data holds no training states");
   const FieldData data = FieldData::from_states(train_states, kInternalFps);
   nlohmann::json files = nlohmann::json::array();
@@ -158,6 +158,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
     FieldTrainReport& rep = (*report)[k];
     nlohmann::json key_json = {{"files", files}, {"noise", noise}, {"samples", o.samples}, {"seed", o.seed}, {"field", k}};
     if (o.oracle_coverage) key_json["oracle_coverage"] = true;  // absent otherwise, so existing caches stay valid
+    if (o.max_joint_speed > 0) key_json["max_joint_speed"] = o.max_joint_speed;
     const std::string key = key_json.dump();
     std::vector<float> x, t, scale;
     const auto ts = std::chrono::steady_clock::now();
@@ -214,6 +215,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                   {"oracle_coverage", o.oracle_coverage},
                   {"files", files},
                   {"train_states", train_states.rows},
+                  {"max_joint_speed", o.max_joint_speed},
                   {"window_prior", {{"windows", prior_windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}}},
                   {"motion_library", {{"clips", library_clips}, {"frames", library_frames}}},
                   {"noise", noise},

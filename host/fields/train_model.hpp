@@ -25,6 +25,9 @@ struct TrainModelOptions {
   // Issue 14 item 2: the validation trials' states join D and the samples too. Such a model bounds
   // what a prior of perfect coverage gives the tasks on that split; it is never a shipped model.
   bool oracle_coverage = false;
+  // Training states next to a frame step in which a joint turns faster than this (rad/s) are
+  // left out of D (collect_states); 0: none are.
+  double max_joint_speed = 0;
   // Under mpirun: split the target index's rows over the ranks (the targets do not change).
   bool shard_index = false;
 };

@@ -63,6 +63,9 @@ TEST(Cli, UsageErrorsExitTwo) {
   const Result scales = run("train --motion-scales 1,-2 --out m.h5");
   EXPECT_EQ(scales.code, 1);
   EXPECT_NE(scales.err.find("--motion-scales: every scale must be a positive number"), std::string::npos) << scales.err;
+  const Result speed = run("train --max-joint-speed -1 --out m.h5");
+  EXPECT_EQ(speed.code, 1);
+  EXPECT_NE(speed.err.find("--max-joint-speed must be a non-negative number"), std::string::npos) << speed.err;
   // An output name of another format than the command writes there is refused before any work.
   const fs::path dir = test::scratch("cli_usage");
   const std::string walk = (dir / "walk.bvh").string();

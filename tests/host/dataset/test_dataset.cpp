@@ -76,6 +76,32 @@ TEST(Dataset, FrozenFramesHaveNoStates) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Dataset, JointSpeedLimitLeavesOutTheStatesBesideAFlip) {
+  // A twist flip: from frame 12 on, the left hip turns 170 degrees more about its bone and the
+  // knee turns back, so no joint moves but the hip's step 11 -> 12 is 89 rad/s.
+  Trial t;
+  t.imported.motion = synthetic_walk(30);
+  Motion& m = t.imported.motion;
+  const int T = m.frames, hip = 1, knee = 4;
+  const Eigen::Vector3d bone = m.skeleton.offsets[size_t(knee)].normalized();
+  const Quatd flip = so3::exp_quat(Eigen::Vector3d(bone * (170 * M_PI / 180)));
+  for (int f = 12; f < T; ++f) {
+    m.rotation(f, hip) = m.rotation(f, hip) * flip;
+    m.rotation(f, knee) = flip.conjugate() * m.rotation(f, knee);
+  }
+  t.frozen.assign(size_t(T), false);
+  const std::vector<Trial> trials = {t};
+  const StateSet all = collect_states(trials, false);
+  EXPECT_EQ(all.rows, T - 2);
+  // Rows 10 and 11 read step 11 -> 12; row 12's pose follows it. The walk itself stays below 30 rad/s.
+  const StateSet kept = collect_states(trials, false, 30);
+  ASSERT_EQ(kept.rows, T - 5);
+  for (long r = 0; r < kept.rows; ++r) EXPECT_TRUE(kept.frame[r] < 10 || kept.frame[r] > 12) << kept.frame[r];
+  // The flip leaves every joint where it was.
+  const auto before = synthetic_walk(30).joint_positions(), after = m.joint_positions();
+  for (size_t k = 0; k < before.size(); ++k) EXPECT_LT((before[k] - after[k]).norm(), 1e-9);
+}
+
 TEST(Dataset, MissingDirectoryIsAnError) {
   DatasetOptions o;
   o.data_dirs = {"/nonexistent/dir"};
