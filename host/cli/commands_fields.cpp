@@ -31,6 +31,7 @@ struct TrainArgs {
   bool resume = false, oracle_coverage = false, shard_index = false;
   std::vector<double> motion_scales = NoiseConfig().motion_scales;
   double max_joint_speed = 0;
+  double theta_jitter = NoiseConfig().theta_jitter;
 };
 
 void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -58,6 +59,8 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.noise.motion_scales = a.motion_scales;
   if (!(a.max_joint_speed >= 0) || !std::isfinite(a.max_joint_speed)) throw Error("--max-joint-speed must be a non-negative number");
   t.max_joint_speed = a.max_joint_speed;
+  if (!(a.theta_jitter >= 0) || !std::isfinite(a.theta_jitter)) throw Error("--theta-jitter must be a non-negative number");
+  t.noise.theta_jitter = a.theta_jitter;
   t.seed = o.seed;
   t.command = cmdline;
   std::array<FieldTrainReport, 3> rep;
@@ -263,6 +266,9 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--max-joint-speed", a->max_joint_speed,
                  "Leave out training states next to a frame in which a joint turns faster (rad/s; capture flips); 0: none")
       ->capture_default_str();
+  c->add_option("--theta-jitter", a->theta_jitter,
+                 "Sigma (rad) of the conditioning poses' noise in the velocity and acceleration samples (docs/field-targets.md)")
+      ->capture_default_str();
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
@@ -284,6 +290,11 @@ void register_train(CLI::App& app, CommonOptions& o) {
       char v[32];
       std::snprintf(v, sizeof v, "%g", a->max_joint_speed);
       cmd += " --max-joint-speed " + std::string(v);
+    }
+    if (a->theta_jitter != NoiseConfig().theta_jitter) {
+      char v[32];
+      std::snprintf(v, sizeof v, "%g", a->theta_jitter);
+      cmd += " --theta-jitter " + std::string(v);
     }
     if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);

@@ -66,6 +66,9 @@ TEST(Cli, UsageErrorsExitTwo) {
   const Result speed = run("train --max-joint-speed -1 --out m.h5");
   EXPECT_EQ(speed.code, 1);
   EXPECT_NE(speed.err.find("--max-joint-speed must be a non-negative number"), std::string::npos) << speed.err;
+  const Result jitter = run("train --theta-jitter nan --out m.h5");
+  EXPECT_EQ(jitter.code, 1);
+  EXPECT_NE(jitter.err.find("--theta-jitter must be a non-negative number"), std::string::npos) << jitter.err;
   // An output name of another format than the command writes there is refused before any work.
   const fs::path dir = test::scratch("cli_usage");
   const std::string walk = (dir / "walk.bvh").string();
