@@ -276,11 +276,12 @@ int main(int argc, char** argv) {
       fids[method] = parts[method].total();
       accels[method] = mean_acceleration(all, T);
       const Spread sp = spread(seed_fids[method]);
+      const double diversity = apd(motions, T);  // all pairs of the pooled motions: computed once
       std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.3f ± %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name, accels[method],
-                    apd(motions, T), fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
+                    diversity, fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
                     100 * humans[method].upright_share(), humans[method].mean_speed(), seconds / n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], apd(motions, T), fids[method],
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], diversity, fids[method],
                     sp.mean, sp.error, f_sum / n, seconds / n);
       csv += line;
     }

@@ -277,25 +277,19 @@ void register_train(CLI::App& app, CommonOptions& o) {
     for (const auto& d : a->data) cmd += " --data " + d;
     cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) + " --batch " +
            std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
+    // A number as the user would type it back (%g: 0.5, 8, 30).
+    auto number = [](double x) {
+      char v[32];
+      std::snprintf(v, sizeof v, "%g", x);
+      return std::string(v);
+    };
     if (a->motion_scales != NoiseConfig().motion_scales) {
       std::string list;
-      for (double x : a->motion_scales) {
-        char v[32];
-        std::snprintf(v, sizeof v, "%g", x);
-        list += (list.empty() ? "" : ",") + std::string(v);
-      }
+      for (double x : a->motion_scales) list += (list.empty() ? "" : ",") + number(x);
       cmd += " --motion-scales " + list;
     }
-    if (a->max_joint_speed > 0) {
-      char v[32];
-      std::snprintf(v, sizeof v, "%g", a->max_joint_speed);
-      cmd += " --max-joint-speed " + std::string(v);
-    }
-    if (a->theta_jitter != NoiseConfig().theta_jitter) {
-      char v[32];
-      std::snprintf(v, sizeof v, "%g", a->theta_jitter);
-      cmd += " --theta-jitter " + std::string(v);
-    }
+    if (a->max_joint_speed > 0) cmd += " --max-joint-speed " + number(a->max_joint_speed);
+    if (a->theta_jitter != NoiseConfig().theta_jitter) cmd += " --theta-jitter " + number(a->theta_jitter);
     if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);
   });

@@ -60,15 +60,15 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(run("generate --count -3 --out g.npy").code, 2);
   EXPECT_EQ(run("generate --frames 1 --out g.npy").code, 2);
   EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
-  const Result scales = run("train --motion-scales 1,-2 --out m.h5");
-  EXPECT_EQ(scales.code, 1);
-  EXPECT_NE(scales.err.find("--motion-scales: every scale must be a positive number"), std::string::npos) << scales.err;
-  const Result speed = run("train --max-joint-speed -1 --out m.h5");
-  EXPECT_EQ(speed.code, 1);
-  EXPECT_NE(speed.err.find("--max-joint-speed must be a non-negative number"), std::string::npos) << speed.err;
-  const Result jitter = run("train --theta-jitter nan --out m.h5");
-  EXPECT_EQ(jitter.code, 1);
-  EXPECT_NE(jitter.err.find("--theta-jitter must be a non-negative number"), std::string::npos) << jitter.err;
+  // Training noise settings out of range are refused with a one-line error naming the option.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--motion-scales 1,-2", "--motion-scales: every scale must be a positive number"},
+           {"--max-joint-speed -1", "--max-joint-speed must be a non-negative number"},
+           {"--theta-jitter nan", "--theta-jitter must be a non-negative number"}}) {
+    const Result refused = run("train " + args + " --out m.h5");
+    EXPECT_EQ(refused.code, 1) << args;
+    EXPECT_NE(refused.err.find(message), std::string::npos) << refused.err;
+  }
   // An output name of another format than the command writes there is refused before any work.
   const fs::path dir = test::scratch("cli_usage");
   const std::string walk = (dir / "walk.bvh").string();
