@@ -40,6 +40,7 @@ add_library(nrmf_host STATIC
   fields/window_prior.cpp
   fields/motion_library.cpp
   fields/train_model.cpp
+  fields/task_states.cpp
   fields/scoring.cpp
   fields/backend.cpp
   report/plots.cpp

@@ -8,6 +8,7 @@
 
 #include "host/fields/rotation_prior.hpp"
 #include "host/fields/motion_library.hpp"
+#include "host/fields/task_states.hpp"
 #include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
@@ -143,6 +144,12 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   const nlohmann::json noise = {{"pose_sigmas", o.noise.pose_sigmas},   {"motion_scales", o.noise.motion_scales},
                                 {"theta_jitter", o.noise.theta_jitter}, {"omega_jitter", o.noise.omega_jitter},
                                 {"candidates", o.noise.candidates},     {"neighbours", o.noise.neighbours}};
+  TaskStates mined;
+  nlohmann::json mined_files = nlohmann::json::array();
+  for (const auto& f : o.task_states) {
+    append_task_states(mined, read_task_states(f));
+    mined_files.push_back({{"file", f}, {"fnv1a64", file_hash(f)}});
+  }
   Model m;
   m.rotation_prior = estimate_rotation_prior(train_states);
   long prior_windows = 0;
@@ -177,11 +184,22 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
       scale = s.scale;
       if (root) write_cache(cache, kind, key, x, t, scale);
     }
+    // The task states' targets are found afresh each time (a minute per field for 10^5 states),
+    // so the noisy samples' cache serves every set of task states.
+    const long noisy = long(t.size());
+    if (mined.n > 0) {
+      SampleSet h = task_state_samples(mined, kind);
+      TargetFinder(data, kind, o.noise, o.shard_index).compute_on_ranks(h);
+      const std::vector<float> hx = sample_features(h, data.fps);
+      x.insert(x.end(), hx.begin(), hx.end());
+      t.insert(t.end(), h.target.begin(), h.target.end());
+      scale.insert(scale.end(), h.scale.begin(), h.scale.end());
+    }
     rep.target_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
-    rep.queries_per_second = rep.cache_hit ? 0 : double(o.samples) / rep.target_seconds;
+    rep.queries_per_second = rep.cache_hit && mined.n == 0 ? 0 : double(rep.cache_hit ? mined.n : long(t.size())) / rep.target_seconds;
     if (!quiet)
-      std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s in %.1f s\n", field_name(kind), long(t.size()),
-                   rep.cache_hit ? "from cache" : "computed", rep.target_seconds);
+      std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s, %ld task states, in %.1f s\n", field_name(kind), noisy,
+                   rep.cache_hit ? "from cache" : "computed", long(mined.n), rep.target_seconds);
 
     mlp::FieldNet& net = m.field(kind);
     net = mlp::FieldNet::create(spec_for(kind), o.seed * 31 + uint64_t(k));
@@ -216,6 +234,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                   {"files", files},
                   {"train_states", train_states.rows},
                   {"max_joint_speed", o.max_joint_speed},
+                  {"task_states", {{"files", mined_files}, {"states", mined.n}}},
                   {"window_prior", {{"windows", prior_windows}, {"length", kWindowPriorLength}, {"rank", kWindowPriorRank}}},
                   {"motion_library", {{"clips", library_clips}, {"frames", library_frames}}},
                   {"noise", noise},

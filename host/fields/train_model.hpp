@@ -28,6 +28,9 @@ struct TrainModelOptions {
   // Training states next to a frame step in which a joint turns faster than this (rad/s) are
   // left out of D (collect_states); 0: none are.
   double max_joint_speed = 0;
+  // Hard negatives (host/fields/task_states.hpp): states the tasks wrote on training clips, added
+  // to every field's samples with their exact targets.
+  std::vector<std::string> task_states;
   // Under mpirun: split the target index's rows over the ranks (the targets do not change).
   bool shard_index = false;
 };

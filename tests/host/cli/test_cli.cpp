@@ -24,6 +24,8 @@
 #include "host/io/text_file.hpp"
 #include "host/motion/motion.hpp"
 #include "host/motion/motion_formats.hpp"
+#include "host/motion/states.hpp"
+#include "host/io/hdf5_file.hpp"
 #include "host/motion/synthetic.hpp"
 #include "host/fields/model.hpp"
 #include "host/tto/fit2d.hpp"
@@ -289,6 +291,47 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   // walk3 (60 frames) is the validation trial: its 58 states (t + 2 < 60) join.
   EXPECT_EQ(states[1] - states[0], 58);
   EXPECT_EQ(library_frames[1] - library_frames[0], 60) << "the motion library holds the validation trial too";
+  fs::remove_all(dir);
+}
+
+// --task-states (issue 14): the mined states join every field's samples, the provenance and the
+// command name the file, and a malformed file is an input error before any training.
+TEST(Cli, TaskStatesJoinEveryFieldsSamples) {
+  const fs::path dir = test::scratch("cli_task_states");
+  fs::create_directories(dir / "data");
+  const Motion walk = synthetic_walk(40);
+  bvh::write(to_bvh(walk), (dir / "data" / "walk.bvh").string());
+  const MotionStates st = compute_states(walk);
+  const long n = 12;
+  std::vector<double> q, w, a;
+  for (long i = 0; i < n * 21; ++i) {
+    q.insert(q.end(), {st.theta[i].w, st.theta[i].x, st.theta[i].y, st.theta[i].z});
+    // Three times the walk's speed: off the data, so the targets are not all zero.
+    for (int k = 0; k < 3; ++k) w.push_back(3.0 * st.omega[i][k]), a.push_back(st.acc[i][k]);
+  }
+  const std::string mined = (dir / "mined.h5").string();
+  {
+    h5::File h = h5::File::create(mined);
+    h.write("/theta", q, {n, 21, 4});
+    h.write("/omega", w, {n, 21, 3});
+    h.write("/acc", a, {n, 21, 3});
+  }
+  const std::string json = (dir / "train.json").string();
+  Result r = run("train --data " + (dir / "data").string() + " --out " + (dir / "m.h5").string() +
+                 " --samples 200 --steps 5 --batch 64 --task-states " + mined + " --metrics-out " + json);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(io::read_file(json));
+  EXPECT_EQ(j["provenance"]["task_states"]["states"].get<long>(), n);
+  EXPECT_NE(j["provenance"]["command"].get<std::string>().find("--task-states " + mined), std::string::npos);
+  for (const char* f : {"pose", "velocity", "acceleration"}) EXPECT_EQ(j["provenance"]["fields"][f]["samples"].get<long>(), 200 + n) << f;
+  {
+    h5::File h = h5::File::create(mined);
+    h.write("/theta", q, {n, 21, 4});
+    h.write("/omega", w, {n, 21, 3});
+  }
+  expect_input_error("train --data " + (dir / "data").string() + " --out " + (dir / "m2.h5").string() +
+                         " --samples 200 --steps 5 --batch 64 --task-states " + mined,
+                     dir / "m2.h5");
   fs::remove_all(dir);
 }
 

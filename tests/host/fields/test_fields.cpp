@@ -8,6 +8,7 @@
 #include "host/fields/model.hpp"
 #include "host/fields/motion_library.hpp"
 #include "host/fields/rotation_prior.hpp"
+#include "host/fields/task_states.hpp"
 #include "host/fields/train_model.hpp"
 #include "host/fields/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
@@ -114,6 +115,76 @@ TEST(FieldTargets, VelocityTargetUsesTheNearestConditioningStates) {
       best = std::min(best, motion_distance21(&s.omega[size_t(i) * 21], &d.omega[size_t(by_pose[k].second) * 21], 30.0));
     EXPECT_NEAR(s.target[i], best, 1e-6);
   }
+}
+
+// Task states (hard negatives) are read as they were written, put in the w >= 0 hemisphere, and
+// their targets are the definition's by brute force: no source row helps them.
+TEST(TaskStates, BecomeSamplesWhoseTargetsAreTheExactDistances) {
+  const FieldData d = toy_data(120, 21);
+  const FieldData mined = toy_data(15, 22);
+  namespace fs = std::filesystem;
+  const fs::path dir = test::scratch("task_states");
+  const std::string path = (dir / "mined.h5").string();
+  auto write = [&](const std::string& p, long n, int qwidth, double poison, double qscale) {
+    std::vector<double> q, w, a;
+    for (long i = 0; i < n * 21; ++i) {
+      const Quatd r = i == 5 ? mined.theta[i].negated() : mined.theta[i];
+      for (double c : {r.w, r.x, r.y, r.z}) q.push_back(c * qscale);
+      for (int k = 0; k < 3; ++k) w.push_back(mined.omega[i][k]), a.push_back(mined.acc[i][k]);
+    }
+    q.resize(size_t(n) * 21 * qwidth);
+    w[7] = poison;
+    h5::File h = h5::File::create(p);
+    h.write("/theta", q, {n, 21, qwidth});
+    h.write("/omega", w, {n, 21, 3});
+    h.write("/acc", a, {n, 21, 3});
+  };
+  write(path, 15, 4, mined.omega[2][1], 1.0);
+  const TaskStates t = read_task_states(path);
+  ASSERT_EQ(t.n, 15);
+  EXPECT_NEAR(t.theta[5].w, mined.theta[5].w, 1e-12) << "a quaternion given in the other hemisphere is canonicalised";
+  EXPECT_NEAR(t.omega[2][1], mined.omega[2][1], 1e-12);
+  EXPECT_NEAR(t.acc[20][2], mined.acc[20][2], 1e-12);
+  NoiseConfig c;
+  c.candidates = 120;
+  c.neighbours = 6;
+  for (int k = 0; k < 3; ++k) {
+    SampleSet s = task_state_samples(t, FieldKind(k));
+    EXPECT_FALSE(s.source_in_data);
+    EXPECT_EQ(s.scale[3], kTaskStateScale);
+    const TargetFinder f(d, FieldKind(k), c);
+    f.compute(s);
+    for (long i = 0; i < s.n; ++i) {
+      EXPECT_NEAR(s.target[i], f.exact(s, i), 1e-6) << field_name(FieldKind(k));
+      EXPECT_GT(s.target[i], 0.0f) << "random states lie off the toy data";
+    }
+  }
+  TaskStates both = t;
+  append_task_states(both, t);
+  EXPECT_EQ(both.n, 30);
+  EXPECT_EQ(both.acc.size(), size_t(30 * 21));
+
+  const std::string bad = (dir / "bad.h5").string();
+  auto refused = [&](const std::string& what) {
+    try {
+      read_task_states(bad);
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos);
+      return;
+    }
+    ADD_FAILURE() << "accepted a file with " << what;
+  };
+  write(bad, 15, 3, 0.0, 1.0);
+  refused("'/theta' must have shape (n, 21, 4)");
+  write(bad, 15, 4, std::nan(""), 1.0);
+  refused("non-finite");
+  write(bad, 15, 4, 0.0, 1.1);
+  refused("not unit");
+  fs::remove(bad);
+  refused("no such task-state file");
+  fs::remove_all(dir);
 }
 
 TEST(Trainer, LearnsDeterministicallyAndResumesExactly) {
