@@ -7,7 +7,7 @@ output's states (theta_t, omega_t, a_t) kept every STRIDE-th frame. The optimise
 field is wrong (results/fields/velocity_target_probe.md); training on those states with their exact
 targets teaches the field the regime the tasks live in. No validation clip is read.
 Usage: experiments/mine_task_states.py OUT.h5 [--model M.h5] [--clips N] [--stride S] [--seed K]
-       [--data DIR]   (after the build; about 2 s per clip)
+       [--priors "SET;SET;..."] [--data DIR]   (after the build; about 2.5 s per clip)
 """
 import argparse
 import os
@@ -23,7 +23,7 @@ from validation_split import bvh_folders, deal, is_validation  # noqa: E402
 from velocity_target_probe import corrupted  # noqa: E402
 
 W = 90
-PRIOR_SETS = ("pose,velocity,acceleration", "pose", "velocity", "acceleration", "none")
+PRIOR_SETS = (nrmf.PRIORS, "pose,velocity,acceleration", "pose", "velocity", "acceleration", "none")
 
 
 def main():
@@ -33,8 +33,10 @@ def main():
     ap.add_argument("--clips", type=int, default=240)
     ap.add_argument("--stride", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--priors", default=";".join(PRIOR_SETS), help="prior sets (each a --priors list), ';'-separated")
     ap.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data"))
     a = ap.parse_args()
+    prior_sets = a.priors.split(";")
     model = nrmf.Model(a.model) if a.model else nrmf.Model.load()
     per = {k: [p for i, p in enumerate(v) if not is_validation(i)] for k, v in bvh_folders(a.data).items()}
     rng = np.random.default_rng(a.seed)
@@ -57,7 +59,7 @@ def main():
         kp, cam, init = corrupted(g, rng)
         noisy = g + rng.normal(0, 0.04, g.shape)
         for task in ("denoise", "fit2d"):
-            for priors in PRIOR_SETS:
+            for priors in prior_sets:
                 if task == "denoise":
                     out = nrmf.denoise(noisy, model=model, priors=priors)["motion"]
                 else:
@@ -65,7 +67,7 @@ def main():
                 th, om, ac = nrmf.states(out)
                 keep = np.arange(int(rng.integers(0, a.stride)), len(ac), a.stride)
                 th_all.append(th[keep]), om_all.append(om[keep]), ac_all.append(ac[keep])
-                task_all.append(np.full(len(keep), PRIOR_SETS.index(priors) + (len(PRIOR_SETS) if task == "fit2d" else 0)))
+                task_all.append(np.full(len(keep), prior_sets.index(priors) + (len(prior_sets) if task == "fit2d" else 0)))
         if (n + 1) % 20 == 0:
             print("mine_task_states: %d/%d clips" % (n + 1, len(paths)), file=sys.stderr)
     tmp = a.out + ".tmp"
@@ -74,7 +76,7 @@ def main():
         h["omega"] = np.concatenate(om_all)
         h["acc"] = np.concatenate(ac_all)
         h["task"] = np.concatenate(task_all).astype(np.int32)
-        h.attrs["tasks"] = ";".join("denoise:" + p for p in PRIOR_SETS) + ";" + ";".join("fit2d:" + p for p in PRIOR_SETS)
+        h.attrs["tasks"] = ";".join("denoise:" + p for p in prior_sets) + ";" + ";".join("fit2d:" + p for p in prior_sets)
         h.attrs["command"] = " ".join(["experiments/mine_task_states.py"] + sys.argv[1:])
         h.attrs["model"] = model.path
         h.attrs["clips"] = len(paths)
