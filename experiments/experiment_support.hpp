@@ -139,6 +139,7 @@ inline bool load_oracle_model(Model& m) {
 }
 inline const char* kOracleCommand =
     "nrmf train --out build/oracle/nrmf_oracle.h5 --samples 300000 --steps 6000 --batch 2048 --seed 0 --oracle-coverage "
+    "--task-states build/hard/mined_r1.h5 --task-states build/hard/mined_r2.h5 --task-state-fields velocity,acceleration "
     "(experiments/oracle_model.sh)";
 
 // The one-sentence answer of the oracle rows: how much of the gap between `--priors none` and the

@@ -382,17 +382,24 @@ int main(int argc, char** argv) {
         truth.velocity += m.velocity / gms.size(), truth.acceleration += m.acceleration / gms.size();
         truth.speed += m.speed / gms.size(), truth.accel += m.accel / gms.size();
       }
-      const Row &d = rows[1], &v = rows[6], &bv = rows[20], &ba = rows[21];
+      const Row &d = rows[1], &v = rows[6], &nd = rows[18], &bv = rows[20], &ba = rows[21];
+      // The fields tell when lowering them slows the rotations towards the truth's.
+      const bool slower = v.speed / v.nr < d.speed / d.nr && bv.nr && ba.nr && bv.speed / bv.nr < nd.speed / nd.nr &&
+                          ba.accel / ba.nr < nd.accel / nd.nr;
+      const char* verdict = slower ? "lowering the temporal fields slows the rotations towards the truth's, with and without the "
+                                     "smoothness term."
+                                   : "the fit finds states far outside the data that the fields score as plausible, so lowering "
+                                     "their values does not lower the jitter.";
       std::snprintf(line, sizeof line,
-                    "Where the temporal fields stop telling: the ground truth's local rotations turn at %.2f rad/s and accelerate at %.1f "
+                    "What the temporal fields do to the rotations: the ground truth's local rotations turn at %.2f rad/s and accelerate at %.1f "
                     "rad/s^2 (velocity f %.4f, acceleration f %.4f). Data only: %.2f rad/s, %.1f rad/s^2 (f %.4f, %.4f); with the velocity "
                     "prior %.2f rad/s, %.1f rad/s^2 while its f falls to %.4f. Without the smoothness term the velocity prior alone takes "
-                    "its f to %.4f at %.2f rad/s, and the acceleration prior alone its f to %.4f at %.1f rad/s^2: the fit finds "
-                    "states far outside the data that the fields score as plausible, so lowering their values does not lower the "
-                    "jitter.\n",
+                    "its f to %.4f at %.2f rad/s, and the acceleration prior alone its f to %.4f at %.1f rad/s^2 (data only %.2f "
+                    "rad/s, %.1f rad/s^2): %s\n",
                     truth.speed, truth.accel, truth.velocity, truth.acceleration, d.speed / d.nr, d.accel / d.nr, d.fv / d.nr,
                     d.fa / d.nr, v.speed / v.nr, v.accel / v.nr, v.fv / v.nr, bv.nr ? bv.fv / bv.nr : std::nan(""),
-                    bv.nr ? bv.speed / bv.nr : std::nan(""), ba.nr ? ba.fa / ba.nr : std::nan(""), ba.nr ? ba.accel / ba.nr : std::nan(""));
+                    bv.nr ? bv.speed / bv.nr : std::nan(""), ba.nr ? ba.fa / ba.nr : std::nan(""), ba.nr ? ba.accel / ba.nr : std::nan(""),
+                    nd.speed / nd.nr, nd.accel / nd.nr, verdict);
       md += line;
     }
     if (have_oracle)

@@ -23,7 +23,7 @@ namespace nrmf::cli {
 namespace {
 
 struct TrainArgs {
-  std::vector<std::string> data, task_states;
+  std::vector<std::string> data, task_states, task_state_fields = {"pose", "velocity", "acceleration"};
   std::string out, cache, skeleton;
   long samples = 200000;
   int steps = 3000, batch = 2048, checkpoint_every = 250;
@@ -53,6 +53,13 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.amass_skeleton = a.skeleton;
   t.oracle_coverage = a.oracle_coverage;
   t.task_states = a.task_states;
+  t.task_state_fields = {false, false, false};
+  for (const auto& f : a.task_state_fields) {
+    int k = 0;
+    while (k < 3 && f != field_name(FieldKind(k))) ++k;
+    if (k == 3) throw Error("--task-state-fields: '" + f + "' is not one of pose, velocity, acceleration");
+    t.task_state_fields[size_t(k)] = true;
+  }
   t.shard_index = a.shard_index;
   for (double x : a.motion_scales)
     if (!(x > 0) || !std::isfinite(x)) throw Error("--motion-scales: every scale must be a positive number");
@@ -273,6 +280,9 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--task-states", a->task_states,
                  "HDF5 files of states the tasks wrote on training clips (experiments/mine_task_states.py), added to every "
                  "field's samples with exact targets (hard negatives; repeatable)");
+  c->add_option("--task-state-fields", a->task_state_fields, "Fields that train on the task states (comma list)")
+      ->delimiter(',')
+      ->capture_default_str();
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
@@ -295,6 +305,11 @@ void register_train(CLI::App& app, CommonOptions& o) {
     if (a->max_joint_speed > 0) cmd += " --max-joint-speed " + number(a->max_joint_speed);
     if (a->theta_jitter != NoiseConfig().theta_jitter) cmd += " --theta-jitter " + number(a->theta_jitter);
     for (const auto& f : a->task_states) cmd += " --task-states " + f;
+    if (!a->task_states.empty() && a->task_state_fields.size() != 3) {
+      std::string list;
+      for (const auto& f : a->task_state_fields) list += (list.empty() ? "" : ",") + f;
+      cmd += " --task-state-fields " + list;
+    }
     if (a->oracle_coverage) cmd += " --oracle-coverage";
     run_train(*a, o, cmd);
   });

@@ -187,7 +187,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
     // The task states' targets are found afresh each time (a minute per field for 10^5 states),
     // so the noisy samples' cache serves every set of task states.
     const long noisy = long(t.size());
-    if (mined.n > 0) {
+    const long mined_here = o.task_state_fields[size_t(k)] ? mined.n : 0;
+    if (mined_here > 0) {
       SampleSet h = task_state_samples(mined, kind);
       TargetFinder(data, kind, o.noise, o.shard_index).compute_on_ranks(h);
       const std::vector<float> hx = sample_features(h, data.fps);
@@ -196,10 +197,10 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
       scale.insert(scale.end(), h.scale.begin(), h.scale.end());
     }
     rep.target_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
-    rep.queries_per_second = rep.cache_hit && mined.n == 0 ? 0 : double(rep.cache_hit ? mined.n : long(t.size())) / rep.target_seconds;
+    rep.queries_per_second = rep.cache_hit && mined_here == 0 ? 0 : double(rep.cache_hit ? mined_here : long(t.size())) / rep.target_seconds;
     if (!quiet)
       std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s, %ld task states, in %.1f s\n", field_name(kind), noisy,
-                   rep.cache_hit ? "from cache" : "computed", long(mined.n), rep.target_seconds);
+                   rep.cache_hit ? "from cache" : "computed", mined_here, rep.target_seconds);
 
     mlp::FieldNet& net = m.field(kind);
     net = mlp::FieldNet::create(spec_for(kind), o.seed * 31 + uint64_t(k));
@@ -225,7 +226,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
     fields[field_name(kind)] = {{"steps", rep.stats.steps},           {"final_l1", rep.stats.l1},
                                 {"final_clean", rep.stats.clean},     {"final_loss", rep.stats.loss},
                                 {"train_seconds", rep.stats.seconds}, {"target_seconds", rep.target_seconds},
-                                {"samples", long(t.size())}};
+                                {"samples", long(t.size())},          {"task_states", mined_here}};
   }
   m.provenance = {{"command", o.command},
                   {"git_revision", git_revision()},

@@ -31,6 +31,7 @@ struct TrainModelOptions {
   // Hard negatives (host/fields/task_states.hpp): states the tasks wrote on training clips, added
   // to every field's samples with their exact targets.
   std::vector<std::string> task_states;
+  std::array<bool, 3> task_state_fields = {true, true, true};  // which fields (FieldKind order) get them
   // Under mpirun: split the target index's rows over the ranks (the targets do not change).
   bool shard_index = false;
 };

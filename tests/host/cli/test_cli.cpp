@@ -324,6 +324,18 @@ TEST(Cli, TaskStatesJoinEveryFieldsSamples) {
   EXPECT_EQ(j["provenance"]["task_states"]["states"].get<long>(), n);
   EXPECT_NE(j["provenance"]["command"].get<std::string>().find("--task-states " + mined), std::string::npos);
   for (const char* f : {"pose", "velocity", "acceleration"}) EXPECT_EQ(j["provenance"]["fields"][f]["samples"].get<long>(), 200 + n) << f;
+  // --task-state-fields: only the fields named train on them; the others keep the plain samples.
+  r = run("train --data " + (dir / "data").string() + " --out " + (dir / "m.h5").string() +
+          " --samples 200 --steps 5 --batch 64 --task-states " + mined + " --task-state-fields velocity,acceleration --metrics-out " + json);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j2 = nlohmann::json::parse(io::read_file(json));
+  EXPECT_EQ(j2["provenance"]["fields"]["pose"]["samples"].get<long>(), 200);
+  EXPECT_EQ(j2["provenance"]["fields"]["velocity"]["task_states"].get<long>(), n);
+  EXPECT_NE(j2["provenance"]["command"].get<std::string>().find("--task-state-fields velocity,acceleration"), std::string::npos);
+  EXPECT_EQ(run("train --data " + (dir / "data").string() + " --out " + (dir / "m3.h5").string() + " --task-states " + mined +
+                " --task-state-fields twist").code,
+            1);
+  EXPECT_FALSE(fs::exists(dir / "m3.h5"));
   {
     h5::File h = h5::File::create(mined);
     h.write("/theta", q, {n, 21, 4});

@@ -102,10 +102,12 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
     return s / double(v.size());
   };
   for (const auto& q : a.theta) ASSERT_TRUE(std::isfinite(q.w));
-  // Measured with the shipped model (3 iterations per step): mean pose f 0.11 projected vs 0.73
-  // unprojected, velocity 0.016 vs 0.10; the first second stays near clean-data values.
+  // Measured with the shipped model (3 iterations per step): velocity f 0.061 projected vs 0.10
+  // unprojected. Before its velocity field trained on the tasks' own states (hard negatives) it
+  // read 0.016: that field had near-zero values beside the data, which the projection found.
+  // The first second stays near clean-data values.
   EXPECT_LT(mean(a.f_pose), 0.25 * mean(b.f_pose)) << mean(a.f_pose) << " vs " << mean(b.f_pose);
-  EXPECT_LT(mean(a.f_velocity), 0.5 * mean(b.f_velocity)) << mean(a.f_velocity) << " vs " << mean(b.f_velocity);
+  EXPECT_LT(mean(a.f_velocity), 0.75 * mean(b.f_velocity)) << mean(a.f_velocity) << " vs " << mean(b.f_velocity);
   const std::vector<float> first_second(a.f_pose.begin(), a.f_pose.begin() + 30);
   EXPECT_LT(mean(first_second), 0.05);
 }
