@@ -1,7 +1,7 @@
 // Experiment: generation (issue 5): seed sets (5 by default) of COUNT motions of 120 frames from
 // random plausible states or training frames, by
-// the RMF-Integrator with projection (generation's pose step, and the integrator's default one
-// as an ablation), the same integrator without projection, and a random walk
+// the RMF-Integrator with projection (with its stop at the pose boundary, and without it or with
+// a gentle pose step as ablations), the same integrator without projection, and a random walk
 // in rotation space (each joint a Brownian rotation). Metrics on root-relative joint positions:
 // mean joint acceleration (m/s^2) against the validation split's, diversity (APD: mean distance
 // between the motions' poses at the same frame, m), FID between the per-frame pose feature
@@ -162,6 +162,8 @@ int main(int argc, char** argv) {
   if (!experiments::apply_overrides(argc, argv, 4, "generate_experiment",
                                     {{"start_from_prior", [&](double x) { tuned.start_from_prior = x != 0; }},
                                      {"start_prior_scale", [&](double x) { tuned.start_prior_scale = x; }},
+                                     {"start_speed", [&](double x) { tuned.start_speed = x; }},
+                                     {"stop_at_pose_boundary", [&](double x) { tuned.integrator.stop_at_pose_boundary = x != 0; }},
                                      {"alpha", [&](double x) { tuned.integrator.projection.alpha = x; }},
                                      {"seeds", [&](double x) { seeds = std::max(1, int(x)); }}}))
     return 2;
@@ -202,13 +204,15 @@ int main(int argc, char** argv) {
     md += line;
     std::string csv = "method,mean_accel,apd,fid,fid_per_set_mean,fid_per_set_error,mean_pose_f,seconds\n";
     const char* names[] = {"NRMF (projected integrator)",
-                           "NRMF, the integrator's default pose step (alpha 1)",
+                           "NRMF without the stop at the pose boundary",
                            "integrator without projection",
                            "random walk",
                            "NRMF from a training state (`generate --from`)",
                            "integrator without projection, from the same training states",
-                           "NRMF without the standing constraints (root held, no upright torso, no supporting leg)"};
-    constexpr int kMethods = 7;
+                           "NRMF without the standing constraints (root held, no upright torso, no supporting leg)",
+                           "NRMF from a training state without the stop at the pose boundary",
+                           "NRMF with the stop and a gentle pose step (alpha 0.17)"};
+    constexpr int kMethods = 9;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions, train_windows;
@@ -252,10 +256,11 @@ int main(int argc, char** argv) {
           const uint64_t key = uint64_t(s) * 100003 + uint64_t(k);
           const auto t0 = std::chrono::steady_clock::now();
           tto::GenerateOptions go = tuned;
-          go.project = method <= 1 || method == 4 || method == 6;
+          go.project = method != 2 && method != 5;
           if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
-          if (method == 1) go.integrator.projection.alpha = IntegratorOptions().projection.alpha;
-          if (method >= 4) {
+          if (method == 1 || method == 7) go.integrator.stop_at_pose_boundary = false;
+          if (method == 8) go.integrator.projection.alpha = 0.17;
+          if (method == 4 || method == 5 || method == 7) {
             std::mt19937_64 pick(9000 + key);
             const Motion& from = *train_motions[pick() % train_motions.size()];
             tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
@@ -301,6 +306,12 @@ int main(int argc, char** argv) {
       };
       md += "\nIssue 14 floor (FID below the unprojected rollout's, pooled over the " + std::to_string(seeds) + " seed sets): " +
             floor("random starts", 0, 2) + "; " + floor("training-state starts", 4, 5) + ".\n";
+      std::snprintf(line, sizeof line,
+                    "\nThe stop at the pose boundary (a joint's velocity loses its part out of the pose set): joint accelerations "
+                    "from random starts %.2f m/s^2 with it against %.2f without, from training states %.2f against %.2f (data "
+                    "%.2f); FID %.3f against %.3f and %.3f against %.3f.\n",
+                    accels[0], accels[1], accels[4], accels[7], mean_acceleration(val_windows, T), fids[0], fids[1], fids[4], fids[7]);
+      md += line;
       std::snprintf(line, sizeof line,
                     "\nWhat FID measures here: for NRMF from random starts %.3f of its %.3f is the means' distance and %.3f the "
                     "covariances' term; the generated frames' total variance is %.2f m^2 against the validation frames' %.2f (from "

@@ -23,7 +23,9 @@ namespace nrmf::tto {
 struct Fit2dOptions {
   double w_reprojection = 1e-4;  // per squared pixel
   double w_init = 0.5, w_smooth = 8.0;
-  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05;
+  // On the 12 validation windows (fit2d_experiment 12), w_velocity 0.05, 0.1, 0.2, 0.4 gave full
+  // fits of 26.82, 26.78, 26.72, 26.65 mm at Acc Err 3.76, 3.73, 3.75, 3.85 m/s^2.
+  double w_pose = 0.05, w_velocity = 0.2, w_acceleration = 0.05;
   Priors priors;                              // the learned priors in the energy
   int fibre_iterations = 0, fibre_grid = 8;  // the position-preserving projection after the start (DenoiseOptions)
   int rotation_prior_iterations = 40;         // the rotation prior before it (DenoiseOptions)

@@ -42,14 +42,19 @@ struct GenerateOptions {
   double stand_rate = 0.2;  // per step, how far a folded supporting leg turns towards straight
   bool ground = true;       // false: the root held at start_root, as the fields alone would leave it
   GroundOptions ground_options;
-  // The rollout's per-step pose projection moves alpha * f per iteration; the integrator's default
-  // (1) snaps each step back hard enough to make joint accelerations 3x the data's. Swept on the
-  // validation split (generate_experiment 32, with the standing constraints and the arms-down
-  // start): 0.25 and 0.15 gave 4.65 and 3.60 m/s^2 against the data's 3.87, FID 1.21 and 1.14.
-  // Damping the velocities (1 % or 2 % a step) instead froze the motion (1.9 and 1.1 m/s^2).
+  // The rollout stops each joint at the pose set's boundary (IntegratorOptions::
+  // stop_at_pose_boundary) with the integrator's full pose step (alpha 1). Without the stop the
+  // velocity pushed joints out every step and the projection pulled them back: at alpha 1 joint
+  // accelerations were 1.5x the data's, so a gentle step (alpha 0.15-0.17) stood in for it, and
+  // from training states they were still 3.3x (12.7 m/s^2). On the validation split
+  // (generate_experiment 64, hard-negative model), with the stop, alpha 0.17, 0.5, 0.7, 1 gave
+  // joint accelerations from random starts of 32, 75, 75, 78 % of the data's (issue 19's band is
+  // 75-125 %), FID 0.665, 0.753, 0.742, 0.726 (unprojected 0.797), and from training states
+  // 3.28, 4.89, 5.32, 5.93 m/s^2 (data 3.87) at FID 0.702, 0.736, 0.765, 0.766 (unprojected
+  // 0.781). Faster random starts (start_speed 2, 3 at alpha 0.17) raised FID to 1.056, 1.236.
   IntegratorOptions integrator = [] {
     IntegratorOptions io;
-    io.projection.alpha = 0.15;
+    io.stop_at_pose_boundary = true;
     return io;
   }();
 };

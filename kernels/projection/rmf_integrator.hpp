@@ -20,6 +20,11 @@ struct IntegratorOptions {
     p.max_iterations = 3;  // a few iterations per step keep the rollout on the set
     return p;
   }();
+  // After each step, a joint whose velocity points out of the pose set (the pose field above the
+  // projection's tolerance there) loses that outward part along its unit pose-field gradient, as
+  // a constraint stops a body at a wall. Without it the velocity keeps pushing each joint out and
+  // the pose projection pulls it back every step: the rollout jitters (generate_experiment).
+  bool stop_at_pose_boundary = false;
   // Called after each step of a rollout with the next state (21 rotations, 21 velocities), which
   // it may change: a constraint the fields do not model (generation keeps the torso upright).
   std::function<void(int step, Quatd* theta_next, Eigen::Vector3d* omega_next)> after_step;
@@ -33,6 +38,10 @@ struct StepResult {
 // theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)) for batch states of 21 joints each.
 std::vector<ProjectionResult> pose_step(const FieldSet& fields, const Quatd* theta, const Eigen::Vector3d* omega, int batch,
                                         const ProjectionOptions& o, Quatd* theta_next);
+
+// The outward-velocity removal of IntegratorOptions::stop_at_pose_boundary for batch states at
+// theta, omega moved in place; states with pose f <= tolerance are left as they are.
+void stop_at_pose_boundary(mlp::FieldEvaluator& pose, const Quatd* theta, Eigen::Vector3d* omega, int batch, double tolerance);
 
 // One full step for batch states: acc (batch x 21) is projected in place, then the next pose and
 // velocity are written to theta_next and omega_next.

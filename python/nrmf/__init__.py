@@ -95,14 +95,16 @@ def project(theta, omega=None, acc=None, *, model=None, alpha=0.05, eta=0.5, max
                     tolerance=tolerance, rule=rule)
 
 
-def integrate(theta0, omega0, steps, acc=None, *, model=None, project=True, alpha=1.0, max_iterations=3):
+def integrate(theta0, omega0, steps, acc=None, *, model=None, project=True, alpha=1.0, max_iterations=3,
+              stop_at_pose_boundary=False):
     """RMF-Integrator: a projected explicit-Euler rollout of `steps` steps from theta0 (21, 4) and
     omega0 (21, 3). acc (steps, 21, 3) proposes each step's acceleration (None: the previous step's
-    projected one). project=False is plain re-integration. Returns a dict with theta (steps+1, 21,
-    4), omega (steps+1, 21, 3), acc (steps, 21, 3) and the per-step field values f_pose,
-    f_velocity, f_acceleration."""
+    projected one). project=False is plain re-integration. stop_at_pose_boundary=True takes from
+    each joint's velocity its part out of the pose set after every step (what `generate` does).
+    Returns a dict with theta (steps+1, 21, 4), omega (steps+1, 21, 3), acc (steps, 21, 3) and
+    the per-step field values f_pose, f_velocity, f_acceleration."""
     return _integrate(_model(model), theta0, omega0, int(steps), acc, project=project, alpha=alpha,
-                      max_iterations=max_iterations)
+                      max_iterations=max_iterations, stop_at_pose_boundary=stop_at_pose_boundary)
 
 
 def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):

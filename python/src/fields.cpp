@@ -290,7 +290,7 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
 }
 
 pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int steps, pyb::handle acc, bool project, double alpha,
-                    int max_iterations) {
+                    int max_iterations, bool stop_at_pose_boundary) {
   if (steps < 1) throw pyb::value_error("steps must be at least 1, found " + std::to_string(steps));
   ArrayIn t0 = array_in(theta0, "theta0"), w0 = array_in(omega0, "omega0");
   require_shape(t0, {J, 4});
@@ -310,6 +310,7 @@ pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int 
   o.project = project;
   o.projection.alpha = alpha;
   o.projection.max_iterations = max_iterations;
+  o.stop_at_pose_boundary = stop_at_pose_boundary;
   Rollout r;
   h.run([&] {
     r = nrmf::integrate(h.fields(), q.data(), w.data(), a.empty() ? nullptr : a.data(), steps, o);
@@ -367,7 +368,7 @@ void bind_fields(pyb::module_& m) {
   m.def("project", &project, "model"_a, "theta"_a, "omega"_a = pyb::none(), "acc"_a = pyb::none(), pyb::kw_only(), "alpha"_a = 0.05,
         "eta"_a = 0.5, "max_iterations"_a = 600, "tolerance"_a = 2e-3, "rule"_a = "group");
   m.def("integrate", &integrate, "model"_a, "theta0"_a, "omega0"_a, "steps"_a, "acc"_a = pyb::none(), pyb::kw_only(), "project"_a = true,
-        "alpha"_a = 1.0, "max_iterations"_a = 3);
+        "alpha"_a = 1.0, "max_iterations"_a = 3, "stop_at_pose_boundary"_a = false);
   m.def("shipped_model_path", &shipped_model_path);
 }
 

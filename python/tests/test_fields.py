@@ -226,6 +226,21 @@ def test_integrate_without_projection_reintegrates_the_motion(model, walk):
         nrmf.integrate(theta[0], omega[0], steps, acc[:10], model=model)
 
 
+def test_integrate_stop_at_pose_boundary_slows_no_joint_into_the_set(model, walk):
+    # Every joint's velocity after a stopped step may only lose speed, and the rollout stays nearer
+    # the pose set than the same one without the stop.
+    theta, omega, _ = walk_states(walk)
+    steps = 60
+    fast = omega[10] * 3
+    plain = nrmf.integrate(theta[10], fast, steps, model=model)
+    stopped = nrmf.integrate(theta[10], fast, steps, model=model, stop_at_pose_boundary=True)
+    assert np.mean(stopped["f_pose"]) < np.mean(plain["f_pose"])
+    first = nrmf.integrate(theta[10], fast, 1, model=model)
+    first_stopped = nrmf.integrate(theta[10], fast, 1, model=model, stop_at_pose_boundary=True)
+    np.testing.assert_allclose(first_stopped["theta"], first["theta"], atol=1e-12)
+    assert np.all(np.linalg.norm(first_stopped["omega"][1], axis=-1) <= np.linalg.norm(first["omega"][1], axis=-1) + 1e-12)
+
+
 def vulkan_or_skip():
     try:
         return nrmf.Model.load(backend="vulkan")

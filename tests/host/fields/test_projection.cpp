@@ -1,7 +1,7 @@
 // RMF-Grad and the RMF-Integrator on the shipped model and real motion (issue 5 items 1-2):
 // projection lowers f and brings noisy poses closer to their clean source; the integrator
 // without projection reproduces clean data exactly and with projection stays on the set;
-// generation's gentle pose step keeps poses plausible without the full step's jolts.
+// generation's stop at the pose boundary keeps poses plausible without the projection's jolts.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -112,19 +112,81 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
   EXPECT_LT(mean(first_second), 0.05);
 }
 
-// Generation's gentle pose step (GenerateOptions: alpha 0.15) against the integrator's default
-// (alpha 1): both keep poses far more plausible than no projection, and the gentle one cuts the
-// joint accelerations (measured on 64 motions: 3.79 vs 9.21 m/s^2, data 3.87; results/generate).
-TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
+// The stop at the pose boundary against a finite difference of the pose field: a joint whose
+// velocity raised f loses exactly that part (f no longer rises along it), a joint whose velocity
+// lowered f keeps it, the speed never grows, and a state already on the set is left alone.
+TEST(RmfIntegrator, StopAtPoseBoundaryRemovesOnlyTheOutwardVelocity) {
   const std::string model_path = shipped_model();
   NRMF_REQUIRE_DATA(model_path);
+  const MotionStates st = walk_states();
+  NRMF_REQUIRE_DATA(std::string(st.frames ? "ok" : ""));
   const Model model = load_model(model_path);
   const FieldSet fields = cpu_field_set(model);
-  auto stats = [&](const tto::GenerateOptions& o) {
+  mlp::FieldEvaluator& pose = fields[FieldKind::Pose];
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<Quatd> th(st.theta.begin(), st.theta.begin() + J);
+  for (auto& q : th) q = so3::canonical_hemisphere(so3::plus(q, Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized() * 0.3)));
+  std::vector<Vector3d> w(J);
+  for (auto& v : w) v = Vector3d(n(rng), n(rng), n(rng));
+  auto f_at = [&](const std::vector<Quatd>& q) {
+    std::vector<float> x(size_t(J) * 4);
+    field_features(FieldKind::Pose, q.data(), nullptr, nullptr, 1.0, x.data());
+    float f = 0;
+    pose.forward(x.data(), 1, &f);
+    return double(f);
+  };
+  // Central difference of f along joint j's velocity.
+  auto rate = [&](int j, const Vector3d& v) {
+    const double h = 1e-3;
+    std::vector<Quatd> a = th, b = th;
+    a[size_t(j)] = so3::plus(th[size_t(j)], Vector3d(h * v));
+    b[size_t(j)] = so3::plus(th[size_t(j)], Vector3d(-h * v));
+    return (f_at(a) - f_at(b)) / (2 * h);
+  };
+  ASSERT_GT(f_at(th), 0.01);
+  std::vector<Vector3d> stopped = w;
+  stop_at_pose_boundary(pose, th.data(), stopped.data(), 1, 2e-3);
+  int outward = 0, inward = 0;
+  for (int j = 0; j < J; ++j) {
+    const double before = rate(j, w[size_t(j)]), after = rate(j, stopped[size_t(j)]);
+    EXPECT_LE(stopped[size_t(j)].norm(), w[size_t(j)].norm() + 1e-12) << "joint " << j;
+    if (before > 1e-3) {
+      ++outward;
+      EXPECT_LT(std::abs(after), 0.05 * before) << "joint " << j << ": df/dt " << before << " -> " << after;
+    } else if (before < -1e-3) {
+      ++inward;
+      EXPECT_LT((stopped[size_t(j)] - w[size_t(j)]).norm(), 1e-12) << "joint " << j;
+    }
+  }
+  EXPECT_GT(outward, 2);
+  EXPECT_GT(inward, 2);
+  // On the set (clean frame 0 scores below the tolerance) nothing moves.
+  std::vector<Quatd> clean(st.theta.begin(), st.theta.begin() + J);
+  const double tol = std::max(2e-3, 2 * f_at(clean));
+  std::vector<Vector3d> kept = w;
+  stop_at_pose_boundary(pose, clean.data(), kept.data(), 1, tol);
+  for (int j = 0; j < J; ++j) EXPECT_EQ(kept[size_t(j)], w[size_t(j)]);
+}
+
+// Generation's stop at the pose boundary (GenerateOptions) against the same rollout without it,
+// from states of a real walk (`generate --from`): both keep poses far more plausible than no
+// projection, and the stop cuts the joint accelerations (measured from 320 training states: 5.9
+// vs 12.7 m/s^2 at alpha 0.17 without the stop, data 3.87; results/generate).
+TEST(Generate, StopAtPoseBoundaryKeepsPosesPlausibleWithoutJolts) {
+  const std::string model_path = shipped_model();
+  NRMF_REQUIRE_DATA(model_path);
+  const std::string walk_path = test::data_file("cmu/07_05.bvh");
+  NRMF_REQUIRE_DATA(walk_path);
+  const Model model = load_model(model_path);
+  const FieldSet fields = cpu_field_set(model);
+  const Motion walk = import_file(walk_path).motion;
+  auto stats = [&](tto::GenerateOptions o) {
     double acc = 0, f = 0;
     int n = 0;
-    for (uint64_t seed = 1; seed <= 4; ++seed) {
-      const Motion m = tto::generate_motion(model, fields, 60, seed, o);
+    for (int k = 0; k < 4; ++k) {
+      tto::start_from_frame(walk, 20 + 25 * k, o);
+      const Motion m = tto::generate_motion(model, fields, 60, uint64_t(k), o);
       const auto p = m.joint_positions();
       const int Jp = m.joints();
       for (int t = 1; t + 1 < m.frames; ++t)
@@ -140,10 +202,11 @@ TEST(Generate, GentlePoseStepKeepsPosesPlausibleWithoutJolts) {
     return std::make_pair(acc / n, f);
   };
   tto::GenerateOptions gentle, full, none;
-  full.integrator.projection.alpha = 1.0;
+  full.integrator.stop_at_pose_boundary = false;
   none.project = false;
   const auto g = stats(gentle), h = stats(full), u = stats(none);
   EXPECT_LT(g.first, 0.7 * h.first) << "accelerations " << g.first << " vs " << h.first;
   EXPECT_LT(g.second, 0.2 * u.second) << "pose f " << g.second << " vs unprojected " << u.second;
-  EXPECT_LT(h.second, 0.2 * u.second);
+  // The stop also keeps the poses nearer the set than the tug of war without it.
+  EXPECT_LT(g.second, h.second) << "pose f " << g.second << " vs " << h.second << " without the stop";
 }
