@@ -28,9 +28,11 @@ struct DenoiseOptions {
   // 3.33: 16 still keeps the widest margin under the smoothing's Acc Err.
   // With the window prior (w_window 0.1) on the 24 windows: w_smooth 8, 12, 16 gave 15.46, 15.63,
   // 15.80 mm and Acc Err 3.48, 3.28, 3.19; 12 keeps an 8 % margin under the smoothing's 3.58.
-  // With the hard-negative model (denoise_experiment 24 quick=1): w_velocity 0.05, 0.2, 0.4 gave
-  // 15.57, 15.52, 15.50 mm and Acc Err 3.06, 3.04, 3.12 (fit2d, the same sweep: Fit2dOptions).
-  double w_pose = 0.05, w_velocity = 0.2, w_acceleration = 0.05, w_smooth = 12.0;
+  // With the hard-negative model, w_velocity 0.05, 0.2, 0.4 gave 15.57, 15.52, 15.50 mm and Acc
+  // Err 3.06, 3.04, 3.12 (denoise_experiment 24 quick=1), but at 0.2 the 60-frame windows' pose f
+  // rose to 2.1x the clean frames' (1.9x at 0.05; the issue 14 floor is 2x), so denoise keeps 0.05
+  // where fit2d takes 0.2 (Fit2dOptions).
+  double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 12.0;
   // Foot-floor terms (0: off; tuned in results/denoise): contacts and the floor come from the initialisation (feet within
   // 5 cm of the floor, the 2nd percentile of foot heights, moving slower than 0.5 m/s).
   double w_contact = 100, w_penetration = 100;
