@@ -171,8 +171,8 @@ TEST(RmfIntegrator, StopAtPoseBoundaryRemovesOnlyTheOutwardVelocity) {
 
 // Generation's stop at the pose boundary (GenerateOptions) against the same rollout without it,
 // from states of a real walk (`generate --from`): both keep poses far more plausible than no
-// projection, and the stop cuts the joint accelerations (measured from 320 training states: 5.9
-// vs 12.7 m/s^2 at alpha 0.17 without the stop, data 3.87; results/generate).
+// projection, and the stop cuts the joint accelerations (measured from 320 training states: 5.93
+// vs 19.39 m/s^2 without the stop, data 3.87; results/generate).
 TEST(Generate, StopAtPoseBoundaryKeepsPosesPlausibleWithoutJolts) {
   const std::string model_path = shipped_model();
   NRMF_REQUIRE_DATA(model_path);
@@ -201,10 +201,10 @@ TEST(Generate, StopAtPoseBoundaryKeepsPosesPlausibleWithoutJolts) {
     }
     return std::make_pair(acc / n, f);
   };
-  tto::GenerateOptions gentle, full, none;
-  full.integrator.stop_at_pose_boundary = false;
+  tto::GenerateOptions stopped, unstopped, none;
+  unstopped.integrator.stop_at_pose_boundary = false;
   none.project = false;
-  const auto g = stats(gentle), h = stats(full), u = stats(none);
+  const auto g = stats(stopped), h = stats(unstopped), u = stats(none);
   EXPECT_LT(g.first, 0.7 * h.first) << "accelerations " << g.first << " vs " << h.first;
   EXPECT_LT(g.second, 0.2 * u.second) << "pose f " << g.second << " vs unprojected " << u.second;
   // The stop also keeps the poses nearer the set than the tug of war without it.
