@@ -22,6 +22,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 from validation_split import deal, joints_by_split  # noqa: E402
+from result_file import write_result  # noqa: E402
 
 J, C = 22, 10
 
@@ -142,11 +143,7 @@ def main():
                      f"{np.mean([rows['LERP of the joints'][i] for i in near]):.3f}; on the other {len(far)}: "
                      f"{np.mean([rows['kNN, K = 8'][i] for i in far]):.3f} against {np.mean([rows['LERP of the joints'][i] for i in far]):.3f}.")
     md += [""] + notes + [""]
-    out = os.path.join(ROOT, "results", "inbetween", "gap_priors.md")
-    with open(out + ".tmp", "w") as f:
-        f.write("\n".join(md))
-    os.replace(out + ".tmp", out)
-    print("\n".join(md))
+    write_result(os.path.join(ROOT, "results", "inbetween", "gap_priors.md"), "\n".join(md))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 import nrmf  # noqa: E402
 from validation_split import bvh_folders, is_validation  # noqa: E402
+from result_file import write_result  # noqa: E402
 
 FPS, STEPS = 30.0, 119
 
@@ -70,11 +71,7 @@ def main():
           "|---|---|---|---|---|\n") % (len(starts), np.mean(data_speed), np.mean(data_acc))
     for alpha, stop, s, a, f in rows:
         md += "| %.2f | %s | %.2f | %.1f | %.4f |\n" % (alpha, "yes" if stop else "no", s, a, f)
-    out = os.path.join(ROOT, "results", "generate", "pose_boundary_probe.md")
-    with open(out + ".tmp", "w") as fh:
-        fh.write(md)
-    os.replace(out + ".tmp", out)
-    print(md, end="")
+    write_result(os.path.join(ROOT, "results", "generate", "pose_boundary_probe.md"), md)
 
 
 if __name__ == "__main__":

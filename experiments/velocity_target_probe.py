@@ -17,6 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 import nrmf  # noqa: E402
 from validation_split import bvh_folders, deal, is_validation  # noqa: E402
+from result_file import write_result  # noqa: E402
 
 K, FPS, W = 16, 30.0, 90
 
@@ -94,11 +95,7 @@ def main():
            (n[1], v[1], "rises" if v[2] > n[2] else "falls", n[2], v[2],
             "the fit finds states where the network is wrong, not states its target calls plausible." if v[2] > n[2]
             else "the fit moves towards states the target calls plausible."))
-    out = os.path.join(ROOT, "results", "fields", "velocity_target_probe.md")
-    with open(out + ".tmp", "w") as fh:
-        fh.write(md)
-    os.replace(out + ".tmp", out)
-    print(md, end="")
+    write_result(os.path.join(ROOT, "results", "fields", "velocity_target_probe.md"), md)
 
 
 if __name__ == "__main__":
