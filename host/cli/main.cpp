@@ -83,12 +83,13 @@ int main(int argc, char** argv) {
     line += " stopped: another rank of this job failed or the job was cancelled (nothing half-written is left)\n";
     nrmf::io::set_signal_line(line);
   }
-  // Past MPI_Finalize every rank has done its part: a SIGTERM from mpirun to a rank still exiting
-  // (another rank returned 1 first) is cleanup, not news, so the line goes quiet there.
+  // Once main returns the rank has done its part: a SIGTERM from mpirun to a rank still exiting
+  // (another rank returned 1 first) is cleanup, not news, so the line goes quiet before
+  // MPI_Finalize, which may wait on the other ranks long enough for that signal to land.
   struct StopCluster {
     ~StopCluster() {
-      nrmf::parallel::stop_cluster();
       nrmf::io::set_signal_line("");
+      nrmf::parallel::stop_cluster();
     }
   } stop_cluster;
   // The tasks allocate and free megabytes of per-iteration buffers on long clips; glibc would hand
