@@ -132,18 +132,18 @@ void BM_Project_vulkan(benchmark::State& s) { project(s, 2); }
 typedef float Lanes16 __attribute__((vector_size(64)));
 typedef float Lanes8 __attribute__((vector_size(32)));
 // A macro, not a template: a target attribute does not reach an inlined template body.
-#define NRMF_FMA_CHAINS(NAME, TARGET, L)                                 \
-  __attribute__((target(TARGET))) float NAME(long steps) {               \
-    constexpr int kChains = 12;                                         \
-    L a[kChains], b = L{} + 0.999f, c = L{} + 1e-4f;                    \
-    for (int i = 0; i < kChains; ++i) a[i] = L{} + float(i) * 1e-3f;    \
-    for (long it = 0; it < steps; ++it) {                               \
+#define NRMF_FMA_CHAINS(NAME, TARGET, L)                                              \
+  __attribute__((target(TARGET))) float NAME(long steps) {                            \
+    constexpr int kChains = 12;                                                       \
+    L a[kChains], b = L{} + 0.999f, c = L{} + 1e-4f;                                  \
+    for (int i = 0; i < kChains; ++i) a[i] = L{} + float(i) * 1e-3f;                  \
+    for (long it = 0; it < steps; ++it) {                                             \
       _Pragma("GCC unroll 12") for (int i = 0; i < kChains; ++i) a[i] = a[i] * b + c; \
-      asm volatile("" : "+v"(b));                                       \
-    }                                                                   \
-    float sum = 0;                                                      \
-    for (int i = 0; i < kChains; ++i) sum += a[i][0];                   \
-    return sum;                                                         \
+      asm volatile("" : "+v"(b));                                                     \
+    }                                                                                 \
+    float sum = 0;                                                                    \
+    for (int i = 0; i < kChains; ++i) sum += a[i][0];                                 \
+    return sum;                                                                       \
   }
 NRMF_FMA_CHAINS(fma_chains_avx512, "avx512f,fma", Lanes16)
 NRMF_FMA_CHAINS(fma_chains_avx2, "avx2,fma", Lanes8)

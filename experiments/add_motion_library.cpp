@@ -25,9 +25,10 @@ int main(int argc, char** argv) {
     const MotionClips clips = training_clips(import_trials({data}), oracle, &frames);
     const long n = long(clips.size());
     m.motion_library = std::make_shared<MotionLibrary>(clips);
-    m.provenance["motion_library"] = {{"command", std::string("build/add_motion_library ") + argv[1] + (oracle ? " --oracle-coverage" : "")},
-                                      {"clips", n},
-                                      {"frames", frames}};
+    m.provenance["motion_library"] = {
+        {"command", std::string("build/add_motion_library ") + argv[1] + (oracle ? " --oracle-coverage" : "")},
+        {"clips", n},
+        {"frames", frames}};
     save_model(m, argv[1]);
     std::printf("%s: motion library of %ld clips, %ld frames\n", argv[1], n, frames);
     return 0;

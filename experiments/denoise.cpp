@@ -125,7 +125,8 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     run("NRMF (pose + velocity + acceleration)", tuned);
     if (oracle) run(kOracleRow, tuned, oracle);
     std::fprintf(stderr, "%d frames: window %zu/%zu (%s: gaussian sigma 2 %.2f mm, NRMF %.2f mm)\n", W, w + 1, gts.size(),
-                 fs::path(picked[w]->file).filename().c_str(), experiments::mpjpe_mm(tto::gaussian_smooth(y, W, J, 2.0), gts[w]), last_full);
+                 fs::path(picked[w]->file).filename().c_str(), experiments::mpjpe_mm(tto::gaussian_smooth(y, W, J, 2.0), gts[w]),
+                 last_full);
     if (quick) continue;
     tto::DenoiseOptions ik = tuned;
     ik.priors = tto::Priors::none(), ik.stage1_iterations = 0;
@@ -172,7 +173,8 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   Protocol out;
   char buf[2048];
   std::snprintf(buf, sizeof buf,
-                "## %d-frame windows\n\n%zu windows (the middle %d frames of validation trials that long, dealt round-robin over the source folders: captures begin and end standing still). Gaussian smoothing: best "
+                "## %d-frame windows\n\n%zu windows (the middle %d frames of validation trials that long, dealt round-robin over the "
+                "source folders: captures begin and end standing still). Gaussian smoothing: best "
                 "of sigma = 1, 1.5, 2, 3, 4 frames (sigma = %.1f); Savitzky-Golay: best of half-windows 2-9 and orders 2-3 "
                 "(half-window %d, order %d), both by MPJPE on these windows. Foot skating: mean horizontal displacement (mm "
                 "per frame) of ankles and feet in contact (within 5 cm of the clip's lowest foot).\n\n"
@@ -267,43 +269,44 @@ int main(int argc, char** argv) {
   tto::DenoiseOptions tuned;
   auto& o = tuned;
   double noise_m = 0.04;  // noise_m=0: the clean joints, what the skeleton itself can represent
-  bool quick = false;    // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
-  if (!experiments::apply_overrides(argc, argv, 4, "denoise_experiment",
-                                    {{"w_pose", [&](double x) { o.w_pose = x; }},
-                                     {"w_velocity", [&](double x) { o.w_velocity = x; }},
-                                     {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
-                                     {"w_smooth", [&](double x) { o.w_smooth = x; }},
-                                     {"stage1", [&](double x) { o.stage1_iterations = int(x); }},
-                                     {"stage2", [&](double x) { o.stage2_iterations = int(x); }},
-                                     {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
-                                     {"lr_root", [&](double x) { o.lr_root = x; }},
-                                     {"init_sigma", [&](double x) { o.init_sigma = x; }},
-                                     {"w_contact", [&](double x) { o.w_contact = x; }},
-                                     {"w_penetration", [&](double x) { o.w_penetration = x; }},
-                                     {"refine_every", [&](double x) { o.refine_every = int(x); }},
-                                     {"metric", [&](double x) { o.metric.max_iterations = int(x); }},
-                                     {"metric_cost", [&](double x) { o.metric.rotation_cost = x; }},
-                                     {"metric_sigma", [&](double x) { o.metric.temporal_sigma = x; }},
-                                     {"metric_tolerance", [&](double x) { o.metric.tolerance = x; }},
-                                     {"metric_eta", [&](double x) { o.metric.eta = x; }},
-                                     {"metric_angle", [&](double x) { o.metric.max_angle = x; }},
-                                     {"metric_growth", [&](double x) { o.metric.max_cost_growth = x; }},
-                                     {"metric_backtracks", [&](double x) { o.metric.backtracks = int(x); }},
-                                     {"shared_scale", [&](double x) { o.shared_scale = x; }},
-                                     {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
-                                     {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
-                                     {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
-                                     {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
-                                     {"rotation_smoothing", [&](double x) { o.rotation_smoothing = x; }},
-                                     {"w_rotation_prior", [&](double x) { o.w_rotation_prior = x; }},
-                                     {"w_window", [&](double x) { o.w_window = x; }},
-                                     {"window_stride", [&](double x) { o.window_stride = int(x); }},
-                                     {"window_init", [&](double x) { o.window_init = x != 0; }},
-                                     {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
-                                     {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
-                                     {"noise_m", [&](double x) { noise_m = x; }},
-                                     {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
-                                     {"quick", [&](double x) { quick = x != 0; }}}))
+  bool quick = false;     // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
+  if (!experiments::apply_overrides(
+          argc, argv, 4, "denoise_experiment",
+          {{"w_pose", [&](double x) { o.w_pose = x; }},
+           {"w_velocity", [&](double x) { o.w_velocity = x; }},
+           {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
+           {"w_smooth", [&](double x) { o.w_smooth = x; }},
+           {"stage1", [&](double x) { o.stage1_iterations = int(x); }},
+           {"stage2", [&](double x) { o.stage2_iterations = int(x); }},
+           {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
+           {"lr_root", [&](double x) { o.lr_root = x; }},
+           {"init_sigma", [&](double x) { o.init_sigma = x; }},
+           {"w_contact", [&](double x) { o.w_contact = x; }},
+           {"w_penetration", [&](double x) { o.w_penetration = x; }},
+           {"refine_every", [&](double x) { o.refine_every = int(x); }},
+           {"metric", [&](double x) { o.metric.max_iterations = int(x); }},
+           {"metric_cost", [&](double x) { o.metric.rotation_cost = x; }},
+           {"metric_sigma", [&](double x) { o.metric.temporal_sigma = x; }},
+           {"metric_tolerance", [&](double x) { o.metric.tolerance = x; }},
+           {"metric_eta", [&](double x) { o.metric.eta = x; }},
+           {"metric_angle", [&](double x) { o.metric.max_angle = x; }},
+           {"metric_growth", [&](double x) { o.metric.max_cost_growth = x; }},
+           {"metric_backtracks", [&](double x) { o.metric.backtracks = int(x); }},
+           {"shared_scale", [&](double x) { o.shared_scale = x; }},
+           {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
+           {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
+           {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
+           {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
+           {"rotation_smoothing", [&](double x) { o.rotation_smoothing = x; }},
+           {"w_rotation_prior", [&](double x) { o.w_rotation_prior = x; }},
+           {"w_window", [&](double x) { o.w_window = x; }},
+           {"window_stride", [&](double x) { o.window_stride = int(x); }},
+           {"window_init", [&](double x) { o.window_init = x != 0; }},
+           {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
+           {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
+           {"noise_m", [&](double x) { noise_m = x; }},
+           {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
+           {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -312,24 +315,25 @@ int main(int argc, char** argv) {
     const auto trials = import_trials({data});
     char smoothing[32];
     std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.rotation_smoothing);
-    std::string md = "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
-                     "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
-                     "NRMF options (every prior row): w_pose " +
-                     std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
-                     std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
-                     std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
-                     std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
-                     ", the model's rotation prior (all joints together) fitted in the fibre over the clip after the initialisation (up to " +
-                     std::to_string(tuned.rotation_prior_iterations) + " Levenberg-Marquardt steps, smoothness " +
-                     smoothing + " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " +
-                     std::to_string(tuned.fibre_grid) + "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " + std::to_string(tuned.stage1_iterations) + " + " +
-                     std::to_string(tuned.stage2_iterations) +
-                     "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
-                     "floor terms unless it says otherwise." +
-                     (have_oracle ? std::string(" Oracle-coverage row: the same options with the model of `") + experiments::kOracleCommand +
-                                        "`; its pose f is scored by the shipped model."
-                                  : std::string()) +
-                     "\n\n";
+    std::string md =
+        "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
+        "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
+        "NRMF options (every prior row): w_pose " +
+        std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
+        std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
+        std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
+        std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
+        ", the model's rotation prior (all joints together) fitted in the fibre over the clip after the initialisation (up to " +
+        std::to_string(tuned.rotation_prior_iterations) + " Levenberg-Marquardt steps, smoothness " + smoothing +
+        " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " + std::to_string(tuned.fibre_grid) +
+        "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " +
+        std::to_string(tuned.stage1_iterations) + " + " + std::to_string(tuned.stage2_iterations) +
+        "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "
+        "floor terms unless it says otherwise." +
+        (have_oracle ? std::string(" Oracle-coverage row: the same options with the model of `") + experiments::kOracleCommand +
+                           "`; its pose f is scored by the shipped model."
+                     : std::string()) +
+        "\n\n";
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
     for (int W : {90, 60}) {
       if (quick && W != 90) continue;

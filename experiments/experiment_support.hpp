@@ -144,7 +144,8 @@ inline const char* kOracleCommand =
 
 // The one-sentence answer of the oracle rows: how much of the gap between `--priors none` and the
 // floor a perfect-coverage prior closes with this optimiser, and so which of the two is the limit.
-inline std::string oracle_verdict(const std::string& what, double none, double shipped, double oracle, double floor_gain, const char* unit) {
+inline std::string oracle_verdict(const std::string& what, double none, double shipped, double oracle, double floor_gain,
+                                  const char* unit) {
   char buf[1024];
   const double gain = none - oracle;
   std::snprintf(buf, sizeof buf,
@@ -166,7 +167,7 @@ inline std::string oracle_verdict(const std::string& what, double none, double s
 // per-frame depth error, drawn from rng (experiments/fit2d.cpp, experiments/scene.cpp).
 struct Fit2dCorruption {
   Camera cam;
-  std::vector<double> keypoints;       // frames x 22 x (u, v, confidence)
+  std::vector<double> keypoints;      // frames x 22 x (u, v, confidence)
   std::vector<Eigen::Vector3d> init;  // frames x 22
 };
 

@@ -208,8 +208,8 @@ int main(int argc, char** argv) {
         mae /= double(f.size()), mf /= double(f.size()), mt /= double(f.size()), ms /= double(f.size());
         const double rho = spearman(f, t), rho_strict = spearman(f, strict), mae_strict = mean_abs_error(f, strict);
         char line[320];
-        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f | %.5f |\n", field_name(kind), scales[si], mae,
-                      rho, mf, mt, rho_strict, ms, mae_strict);
+        std::snprintf(line, sizeof line, "| %s | %g | %.5f | %.3f | %.5f | %.5f | %.3f | %.5f | %.5f |\n", field_name(kind), scales[si],
+                      mae, rho, mf, mt, rho_strict, ms, mae_strict);
         md += line;
         if (!baseline_path.empty()) {
           const auto fb = evaluate(baseline.field(kind), sample_features(s, kInternalFps));

@@ -248,9 +248,12 @@ int main(int argc, char** argv) {
       }
       for (int k = 0; k < 3; ++k) {
         tto::Fit2dOptions ab = tuned;
-        if (k == 0) ab.debias_bones = false;
-        else if (k == 1) ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
-        else ab.metric.max_iterations = 0;
+        if (k == 0)
+          ab.debias_bones = false;
+        else if (k == 1)
+          ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
+        else
+          ab.metric.max_iterations = 0;
         const auto t1 = std::chrono::steady_clock::now();
         const auto ar = tto::fit2d(model, fields, cam, kp, init, W, ab);
         const int row = k < 2 ? 14 + k : 28;
@@ -265,23 +268,24 @@ int main(int argc, char** argv) {
       }
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
-    std::string md = "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
-                     std::to_string(max_windows) + "`. " + std::to_string(gts.size()) +
-                     " windows of 90 frames; frontal camera (f = 1000 px) 6 m away; keypoints with 2 px noise, 10 % dropped; "
-                     "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
-                     "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
-                     "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
-                     "lengths (or, in the known-height and known-bones rows, the ground truth's rest height or bone lengths, as "
-                     "`--height` and `--bones` give them), and a pull on the pelvis only." +
-                     (have_oracle ? std::string(" Oracle-coverage row: the full fit with the model of `") + experiments::kOracleCommand + "`."
-                                  : std::string()) +
-                     "\n\n"
-                     "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
-                     "leaves, and the output's mean pose f.\n\n"
-                     "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | Acc Err, pelvis-aligned (m/s^2) | root translation error (mm) | "
-                     "rot err, 17 joints (deg) | rot err, leaves (deg) | pose f | velocity f | acceleration f | rotation speed (rad/s) | "
-                     "rotation accel (rad/s^2) | runtime per clip (s) |\n"
-                     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string md =
+        "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " + std::to_string(max_windows) +
+        "`. " + std::to_string(gts.size()) +
+        " windows of 90 frames; frontal camera (f = 1000 px) 6 m away; keypoints with 2 px noise, 10 % dropped; "
+        "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
+        "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "
+        "(`nrmf fit2d` without --init): a rest body placed and turned per frame from the keypoints, the model's bone "
+        "lengths (or, in the known-height and known-bones rows, the ground truth's rest height or bone lengths, as "
+        "`--height` and `--bones` give them), and a pull on the pelvis only." +
+        (have_oracle ? std::string(" Oracle-coverage row: the full fit with the model of `") + experiments::kOracleCommand + "`."
+                     : std::string()) +
+        "\n\n"
+        "Rotations as in results/denoise: mean global-rotation error over the 17 joints with a child and over the 5 "
+        "leaves, and the output's mean pose f.\n\n"
+        "| method | MPJPE (mm) | PA-MPJPE (mm) | Acc Err (m/s^2) | Acc Err, pelvis-aligned (m/s^2) | root translation error (mm) | "
+        "rot err, 17 joints (deg) | rot err, leaves (deg) | pose f | velocity f | acceleration f | rotation speed (rad/s) | "
+        "rotation accel (rad/s^2) | runtime per clip (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     std::string csv =
         "method,mpjpe_mm,pa_mpjpe_mm,acc_err,acc_err_aligned,trans_mm,rot_err_deg,leaf_rot_err_deg,pose_f,velocity_f,acceleration_f,"
         "rotation_speed,rotation_accel,seconds\n";
@@ -293,11 +297,11 @@ int main(int argc, char** argv) {
       if (x.nr) {
         std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f | %.4f | %.4f | %.2f | %.1f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr,
                       x.fv / x.nr, x.fa / x.nr, x.speed / x.nr, x.accel / x.nr);
-        std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.2f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr,
-                      x.fv / x.nr, x.fa / x.nr, x.speed / x.nr, x.accel / x.nr);
+        std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f,%.5f,%.5f,%.3f,%.2f", x.rot / x.nr, x.leaf / x.nr, x.f / x.nr, x.fv / x.nr,
+                      x.fa / x.nr, x.speed / x.nr, x.accel / x.nr);
       }
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
-                    x.acc_aligned / x.n, x.trans / x.n, rot, x.seconds / x.n);
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %.2f | %.2f | %.2f %s | %.3f |\n", names[r], x.mpjpe / x.n, x.pa / x.n,
+                    x.acc / x.n, x.acc_aligned / x.n, x.trans / x.n, rot, x.seconds / x.n);
       md += line;
       std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%s,%.4f\n", names[r], x.mpjpe / x.n, x.pa / x.n, x.acc / x.n,
                     x.acc_aligned / x.n, x.trans / x.n, rot_csv, x.seconds / x.n);
@@ -313,7 +317,8 @@ int main(int argc, char** argv) {
     }
     for (int r : bare) {
       if (rows[r].n && rows[r].acc / rows[r].n < rows[best_bare].acc / rows[best_bare].n) best_bare = r;
-      if (rows[r].n && rows[r].acc_aligned / rows[r].n < rows[best_bare_aligned].acc_aligned / rows[best_bare_aligned].n) best_bare_aligned = r;
+      if (rows[r].n && rows[r].acc_aligned / rows[r].n < rows[best_bare_aligned].acc_aligned / rows[best_bare_aligned].n)
+        best_bare_aligned = r;
     }
     // How far the lowest single-prior row is below the next, and below the data term alone.
     double next_single = INFINITY;
@@ -384,22 +389,22 @@ int main(int argc, char** argv) {
       }
       const Row &d = rows[1], &v = rows[6], &nd = rows[18], &bv = rows[20], &ba = rows[21];
       // The fields tell when lowering them slows the rotations towards the truth's.
-      const bool slower = v.speed / v.nr < d.speed / d.nr && bv.nr && ba.nr && bv.speed / bv.nr < nd.speed / nd.nr &&
-                          ba.accel / ba.nr < nd.accel / nd.nr;
+      const bool slower =
+          v.speed / v.nr < d.speed / d.nr && bv.nr && ba.nr && bv.speed / bv.nr < nd.speed / nd.nr && ba.accel / ba.nr < nd.accel / nd.nr;
       const char* verdict = slower ? "lowering the temporal fields slows the rotations towards the truth's, with and without the "
                                      "smoothness term."
                                    : "the fit finds states far outside the data that the fields score as plausible, so lowering "
                                      "their values does not lower the jitter.";
-      std::snprintf(line, sizeof line,
-                    "What the temporal fields do to the rotations: the ground truth's local rotations turn at %.2f rad/s and accelerate at %.1f "
-                    "rad/s^2 (velocity f %.4f, acceleration f %.4f). Data only: %.2f rad/s, %.1f rad/s^2 (f %.4f, %.4f); with the velocity "
-                    "prior %.2f rad/s, %.1f rad/s^2 while its f falls to %.4f. Without the smoothness term the velocity prior alone takes "
-                    "its f to %.4f at %.2f rad/s, and the acceleration prior alone its f to %.4f at %.1f rad/s^2 (data only %.2f "
-                    "rad/s, %.1f rad/s^2): %s\n",
-                    truth.speed, truth.accel, truth.velocity, truth.acceleration, d.speed / d.nr, d.accel / d.nr, d.fv / d.nr,
-                    d.fa / d.nr, v.speed / v.nr, v.accel / v.nr, v.fv / v.nr, bv.nr ? bv.fv / bv.nr : std::nan(""),
-                    bv.nr ? bv.speed / bv.nr : std::nan(""), ba.nr ? ba.fa / ba.nr : std::nan(""), ba.nr ? ba.accel / ba.nr : std::nan(""),
-                    nd.speed / nd.nr, nd.accel / nd.nr, verdict);
+      std::snprintf(
+          line, sizeof line,
+          "What the temporal fields do to the rotations: the ground truth's local rotations turn at %.2f rad/s and accelerate at %.1f "
+          "rad/s^2 (velocity f %.4f, acceleration f %.4f). Data only: %.2f rad/s, %.1f rad/s^2 (f %.4f, %.4f); with the velocity "
+          "prior %.2f rad/s, %.1f rad/s^2 while its f falls to %.4f. Without the smoothness term the velocity prior alone takes "
+          "its f to %.4f at %.2f rad/s, and the acceleration prior alone its f to %.4f at %.1f rad/s^2 (data only %.2f "
+          "rad/s, %.1f rad/s^2): %s\n",
+          truth.speed, truth.accel, truth.velocity, truth.acceleration, d.speed / d.nr, d.accel / d.nr, d.fv / d.nr, d.fa / d.nr,
+          v.speed / v.nr, v.accel / v.nr, v.fv / v.nr, bv.nr ? bv.fv / bv.nr : std::nan(""), bv.nr ? bv.speed / bv.nr : std::nan(""),
+          ba.nr ? ba.fa / ba.nr : std::nan(""), ba.nr ? ba.accel / ba.nr : std::nan(""), nd.speed / nd.nr, nd.accel / nd.nr, verdict);
       md += line;
     }
     if (have_oracle)

@@ -192,7 +192,8 @@ int main(int argc, char** argv) {
         "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(seeds) + " seed sets of " +
         std::to_string(count) + " motions of " + std::to_string(T) +
         " frames per method (every set draws other starts; FID is that of the pooled motions, and per set as mean ± standard error "
-        "over the sets, which shows how much of a difference is sampling noise); validation reference: every validation frame (FID) and the first 120 frames of "
+        "over the sets, which shows how much of a difference is sampling noise); validation reference: every validation frame (FID) and "
+        "the first 120 frames of "
         "each validation trial (acceleration, floor, upright, root speed). Features: root-relative joint positions in the root "
         "frame. On the floor: a foot joint (ankle or toe) within 5 cm of y = 0; upright: pelvis to neck within 30 degrees of +Y; "
         "root speed: the mean horizontal speed of the pelvis.\n\n"
@@ -282,12 +283,12 @@ int main(int argc, char** argv) {
       accels[method] = mean_acceleration(all, T);
       const Spread sp = spread(seed_fids[method]);
       const double diversity = apd(motions, T);  // all pairs of the pooled motions: computed once
-      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.3f ± %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name, accels[method],
-                    diversity, fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
+      std::snprintf(line, sizeof line, "| %s | %.2f | %.3f | %.3f | %.3f ± %.3f | %.4f | %.1f | %.1f | %.2f | %.3f |\n", name,
+                    accels[method], diversity, fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
                     100 * humans[method].upright_share(), humans[method].mean_speed(), seconds / n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], diversity, fids[method],
-                    sp.mean, sp.error, f_sum / n, seconds / n);
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], diversity, fids[method], sp.mean,
+                    sp.error, f_sum / n, seconds / n);
       csv += line;
     }
     {
@@ -299,13 +300,13 @@ int main(int argc, char** argv) {
         int held = 0;
         for (int s = 0; s < seeds; ++s) d.push_back(seed_fids[projected][s] - seed_fids[plain][s]), held += d.back() < 0;
         const Spread sp = spread(d);
-        std::snprintf(line, sizeof line, "%s %.3f vs %.3f (%s; per set of %d motions the difference is %+.3f ± %.3f, below zero in %d of %d sets)",
-                      what, fids[projected], fids[plain], fids[projected] < fids[plain] ? "met" : "missed", count, sp.mean, sp.error,
-                      held, seeds);
+        std::snprintf(
+            line, sizeof line, "%s %.3f vs %.3f (%s; per set of %d motions the difference is %+.3f ± %.3f, below zero in %d of %d sets)",
+            what, fids[projected], fids[plain], fids[projected] < fids[plain] ? "met" : "missed", count, sp.mean, sp.error, held, seeds);
         return std::string(line);
       };
-      md += "\nIssue 14 floor (FID below the unprojected rollout's, pooled over the " + std::to_string(seeds) + " seed sets): " +
-            floor("random starts", 0, 2) + "; " + floor("training-state starts", 4, 5) + ".\n";
+      md += "\nIssue 14 floor (FID below the unprojected rollout's, pooled over the " + std::to_string(seeds) +
+            " seed sets): " + floor("random starts", 0, 2) + "; " + floor("training-state starts", 4, 5) + ".\n";
       std::snprintf(line, sizeof line,
                     "\nThe stop at the pose boundary (a joint's velocity loses its part out of the pose set): joint accelerations "
                     "from random starts %.2f m/s^2 with it against %.2f without, from training states %.2f against %.2f (data "
@@ -335,7 +336,8 @@ int main(int argc, char** argv) {
     fs::create_directories(out_dir);
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
-    io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"count", count}, {"seeds", seeds}, {"frames", T}, {"data", data}}).dump(2) + "\n");
+    io::write_file_atomic(out_dir + "/config.json",
+                          nlohmann::json({{"count", count}, {"seeds", seeds}, {"frames", T}, {"data", data}}).dump(2) + "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

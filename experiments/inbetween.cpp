@@ -135,7 +135,8 @@ int main(int argc, char** argv) {
     std::vector<const Motion*> clips;
     std::vector<std::string> sources;  // each clip's folder
     auto source_of = [](const Trial& t) { return std::filesystem::path(t.file).parent_path().string(); };
-    for (const Trial* t : experiments::validation_trials(trials, 65, max_windows)) clips.push_back(&t->imported.motion), sources.push_back(source_of(*t));
+    for (const Trial* t : experiments::validation_trials(trials, 65, max_windows))
+      clips.push_back(&t->imported.motion), sources.push_back(source_of(*t));
     const int gaps[] = {5, 15, 30, 45};
     const char* names[] = {"zero-velocity",
                            "SLERP / LERP",
@@ -168,18 +169,20 @@ int main(int argc, char** argv) {
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors = tto::Priors::none();
-    std::string md = "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
-                     std::to_string(clips.size()) +
-                     " windows (the middle frames of validation trials with at least 65 frames, dealt round-robin over the source folders): 10 context frames, the "
-                     "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
-                     "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
-                     "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
-                     "`tto::InbetweenOptions`; the motion library is the model's `/motion_library` (every training trial's "
-                     "joints, never a validation one; `build/add_motion_library`)." +
-                     (have_oracle ? std::string(" Oracle-coverage rows: the same options with the model of `") + experiments::kOracleCommand + "`."
-                                  : std::string()) +
-                     "\n\n"
-                     "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
+    std::string md =
+        "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
+        std::to_string(clips.size()) +
+        " windows (the middle frames of validation trials with at least 65 frames, dealt round-robin over the source folders): 10 context "
+        "frames, the "
+        "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
+        "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
+        "components over the gap (per window, then averaged; lower is better). NRMF options: the defaults of "
+        "`tto::InbetweenOptions`; the motion library is the model's `/motion_library` (every training trial's "
+        "joints, never a validation one; `build/add_motion_library`)." +
+        (have_oracle ? std::string(" Oracle-coverage rows: the same options with the model of `") + experiments::kOracleCommand + "`."
+                     : std::string()) +
+        "\n\n"
+        "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
       Score s[kMethods];
@@ -192,16 +195,19 @@ int main(int argc, char** argv) {
         for (int k = 0; k < kMethods; ++k) {
           if (k == 6 && !have_oracle) continue;
           const auto t0 = std::chrono::steady_clock::now();
-          const Motion pred = k == 0   ? tto::hold_inbetween(gt, start, end)
-                              : k == 1 ? tto::slerp_inbetween(gt, start, end)
-                              : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
-                                       : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
-                                                             k == 2 ? no_prior : k == 5 ? from_rollout : k == 6   ? oracle_fields_only
-                                                             : k == 7 ? library_only
-                                                             : k == 8 ? fields_only
-                                                             : k == 9 ? matched_elsewhere
-                                                                      : tuned)
-                                             .motion;
+          const Motion pred =
+              k == 0   ? tto::hold_inbetween(gt, start, end)
+              : k == 1 ? tto::slerp_inbetween(gt, start, end)
+              : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
+                       : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
+                                             k == 2   ? no_prior
+                                             : k == 5 ? from_rollout
+                                             : k == 6 ? oracle_fields_only
+                                             : k == 7 ? library_only
+                                             : k == 8 ? fields_only
+                                             : k == 9 ? matched_elsewhere
+                                                      : tuned)
+                             .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
         }
       }
@@ -220,39 +226,44 @@ int main(int argc, char** argv) {
       if (G >= 30) {
         const bool l2p = mean(3, &Score::l2p) < mean(1, &Score::l2p), np = mean(3, &Score::npss) < mean(1, &Score::npss);
         std::snprintf(line, sizeof line,
-                      "* gap %d, NRMF vs SLERP (issue 5 floor, and issue 14 for NPSS: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs %.4f (%s)\n", G,
-                      mean(3, &Score::l2p), mean(1, &Score::l2p), l2p ? "met" : "missed", mean(3, &Score::npss), mean(1, &Score::npss),
+                      "* gap %d, NRMF vs SLERP (issue 5 floor, and issue 14 for NPSS: better on both): L2P %.4f vs %.4f (%s), NPSS %.4f vs "
+                      "%.4f (%s)\n",
+                      G, mean(3, &Score::l2p), mean(1, &Score::l2p), l2p ? "met" : "missed", mean(3, &Score::npss), mean(1, &Score::npss),
                       np ? "met" : "missed");
         floors += line;
       }
       if (G == 30) {
         // Issue 14's floor at gap 30: the priors must carry L2P.
         const double vs_slerp = 1 - mean(3, &Score::l2p) / mean(1, &Score::l2p), vs_none = 1 - mean(3, &Score::l2p) / mean(2, &Score::l2p);
-        std::snprintf(line, sizeof line,
-                      "* gap 30, issue 14 floor: L2P %.1f %% below SLERP (floor 10 %%: %s) and %.1f %% below `--priors none` (floor 3 %%: %s)\n",
-                      100 * vs_slerp, vs_slerp >= 0.10 ? "met" : "missed", 100 * vs_none, vs_none >= 0.03 ? "met" : "missed");
+        std::snprintf(
+            line, sizeof line,
+            "* gap 30, issue 14 floor: L2P %.1f %% below SLERP (floor 10 %%: %s) and %.1f %% below `--priors none` (floor 3 %%: %s)\n",
+            100 * vs_slerp, vs_slerp >= 0.10 ? "met" : "missed", 100 * vs_none, vs_none >= 0.03 ? "met" : "missed");
         floors += line;
         if (have_oracle)
-          floors += "* gap 30, the three fields alone: " +
-                    experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p), mean(8, &Score::l2p), mean(6, &Score::l2p),
-                                                0.03 * mean(2, &Score::l2p), "m");
+          floors += "* gap 30, the three fields alone: " + experiments::oracle_verdict("in-betweening L2P", mean(2, &Score::l2p),
+                                                                                       mean(8, &Score::l2p), mean(6, &Score::l2p),
+                                                                                       0.03 * mean(2, &Score::l2p), "m");
       }
-      std::snprintf(line, sizeof line,
-                    "* gap %d, the motion library's share: NRMF %.4f, without the library %.4f, the library without the fields %.4f; "
-                    "with only other datasets' trials as the library %.4f (%.1f %% below SLERP, %+.1f %% against the fields without a library)\n",
-                    G, mean(3, &Score::l2p), mean(8, &Score::l2p), mean(7, &Score::l2p), mean(9, &Score::l2p),
-                    100 * (1 - mean(9, &Score::l2p) / mean(1, &Score::l2p)), 100 * (mean(9, &Score::l2p) / mean(8, &Score::l2p) - 1));
+      std::snprintf(
+          line, sizeof line,
+          "* gap %d, the motion library's share: NRMF %.4f, without the library %.4f, the library without the fields %.4f; "
+          "with only other datasets' trials as the library %.4f (%.1f %% below SLERP, %+.1f %% against the fields without a library)\n",
+          G, mean(3, &Score::l2p), mean(8, &Score::l2p), mean(7, &Score::l2p), mean(9, &Score::l2p),
+          100 * (1 - mean(9, &Score::l2p) / mean(1, &Score::l2p)), 100 * (mean(9, &Score::l2p) / mean(8, &Score::l2p) - 1));
       floors += line;
       std::snprintf(line, sizeof line,
-                    "* gap %d, the three fields starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q %+.4f, NPSS %+.4f\n", G,
-                    mean(5, &Score::l2p) - mean(8, &Score::l2p), mean(5, &Score::l2q) - mean(8, &Score::l2q),
+                    "* gap %d, the three fields starting from the integrator rollout instead of SLERP (issue 14 item 5): L2P %+.4f, L2Q "
+                    "%+.4f, NPSS %+.4f\n",
+                    G, mean(5, &Score::l2p) - mean(8, &Score::l2p), mean(5, &Score::l2q) - mean(8, &Score::l2q),
                     mean(5, &Score::npss) - mean(8, &Score::npss));
       floors += line;
-      std::snprintf(line, sizeof line,
-                    "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f; the three fields on top of "
-                    "the library (NRMF minus the library alone): L2P %+.4f\n",
-                    G, mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
-                    mean(3, &Score::npss) - mean(2, &Score::npss), mean(3, &Score::l2p) - mean(7, &Score::l2p));
+      std::snprintf(
+          line, sizeof line,
+          "* gap %d, what the priors add (NRMF minus smoothness only): L2P %+.4f, L2Q %+.4f, NPSS %+.4f; the three fields on top of "
+          "the library (NRMF minus the library alone): L2P %+.4f\n",
+          G, mean(3, &Score::l2p) - mean(2, &Score::l2p), mean(3, &Score::l2q) - mean(2, &Score::l2q),
+          mean(3, &Score::npss) - mean(2, &Score::npss), mean(3, &Score::l2p) - mean(7, &Score::l2p));
       floors += line;
       std::fprintf(stderr, "gap %d done\n", G);
     }

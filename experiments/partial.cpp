@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
     const int lower_body[] = {1, 2, 4, 5, 7, 8, 10, 11};  // hips, knees, ankles, feet (SMPL-22)
     std::string md = "# Denoising from partial observations (validation split)\n\nCommand: `build/partial_experiment " +
                      std::to_string(max_windows) + "`. " + std::to_string(gts.size()) +
-                     " windows of 90 frames (the middle 90 frames of validation trials, dealt round-robin over the source folders), N(0, 4 cm) i.i.d. on every coordinate of the "
+                     " windows of 90 frames (the middle 90 frames of validation trials, dealt round-robin over the source folders), N(0, 4 "
+                     "cm) i.i.d. on every coordinate of the "
                      "seen joints; hidden joints are given to the optimisation as unknown (weight 0) and come from the skeleton, the "
                      "smoothness term and the priors. Options: the defaults of `tto::DenoiseOptions` (`nrmf denoise`).\n\n";
     std::string csv = "mask,method,mpjpe_hidden_mm,mpjpe_seen_mm,mpjpe_all_mm,acc_err,seconds\n";

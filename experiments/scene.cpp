@@ -84,9 +84,9 @@ SceneBuild build_scene(const std::vector<Vector3d>& g, const std::vector<tto::Sc
   fwd.y() = 0;
   fwd = fwd.norm() > 0.3 ? fwd.normalized() : Vector3d::UnitX();
   const Vector3d side = Vector3d::UnitY().cross(fwd).normalized();
-  s.boxes.push_back(place(g, points, mid, side, Vector3d(0.6, 0.22, 0.2).cwiseMax(0.0), s.floor, 0.06));     // a bench beside the path
-  s.boxes.push_back(place(g, points, mid, -side, Vector3d(1.5, 1.2, 0.05), s.floor, 0.10));                 // a wall on the other side
-  s.boxes.push_back(place(g, points, end, fwd, Vector3d(0.5, 0.08, 0.5), s.floor, 0.04));                   // a low step ahead
+  s.boxes.push_back(place(g, points, mid, side, Vector3d(0.6, 0.22, 0.2).cwiseMax(0.0), s.floor, 0.06));  // a bench beside the path
+  s.boxes.push_back(place(g, points, mid, -side, Vector3d(1.5, 1.2, 0.05), s.floor, 0.10));               // a wall on the other side
+  s.boxes.push_back(place(g, points, end, fwd, Vector3d(0.5, 0.08, 0.5), s.floor, 0.04));                 // a low step ahead
   // The bench and the wall run along the path: turn their long side with it.
   for (int k = 0; k < 2; ++k) {
     Box& b = s.boxes[size_t(k)];
@@ -122,7 +122,8 @@ void add(SceneMetrics& m, const std::vector<Vector3d>& p, const std::vector<Vect
     free += worst >= -kPenetrationTolerance;
     depth += -worst;
     bool touch = false;
-    for (int j : tto::kFootJoints) touch = touch || std::abs(scene.distance(p[size_t(t) * J + j]) - tto::bone_radius(j)) <= kContactDistance;
+    for (int j : tto::kFootJoints)
+      touch = touch || std::abs(scene.distance(p[size_t(t) * J + j]) - tto::bone_radius(j)) <= kContactDistance;
     contact += touch;
   }
   m.mpjpe += experiments::mpjpe_mm(p, g), m.acc += experiments::acc_error(p, g, W, J);
@@ -268,14 +269,14 @@ int main(int argc, char** argv) {
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", gts.size()},
-                                                                     {"frames", W},
-                                                                     {"grid", kDim},
-                                                                     {"w_penetration", so.w_penetration},
-                                                                     {"w_contact", so.w_contact},
-                                                                     {"contact_distance", so.contact_distance},
-                                                                     {"data", data}})
-                                                          .dump(2) +
-                                                      "\n");
+                                                                    {"frames", W},
+                                                                    {"grid", kDim},
+                                                                    {"w_penetration", so.w_penetration},
+                                                                    {"w_contact", so.w_contact},
+                                                                    {"contact_distance", so.contact_distance},
+                                                                    {"data", data}})
+                                                            .dump(2) +
+                                                        "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

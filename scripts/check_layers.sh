@@ -3,7 +3,7 @@
 # folder includes only folders at or below its own rank: io, report < motion < import < dataset
 # < fields < tto < cli, and python/ (the module) beside cli. Prints every include that breaks it; exits 1 when there is one.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "${NRMF_CHECK_ROOT:-$(dirname "$0")/..}"
 declare -A rank=([io]=0 [report]=0 [motion]=1 [import]=2 [dataset]=3 [fields]=4 [tto]=5 [cli]=6)
 bad=0
 if grep -rn '#include "host/' kernels/; then

@@ -77,6 +77,10 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${slow_file})
 add_test(NAME Readme.ExamplesMatchTheProgram COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/readme_examples.py --check)
 set_tests_properties(Readme.ExamplesMatchTheProgram PROPERTIES LABELS "cpu;slow" SKIP_RETURN_CODE 77)
 
+# The CI tree checks (include order, formatting) fail on a violation (tests/scripts/test_checks.sh).
+add_test(NAME Checks.LayerAndFormatChecksCanFail COMMAND bash ${CMAKE_SOURCE_DIR}/tests/scripts/test_checks.sh)
+set_tests_properties(Checks.LayerAndFormatChecksCanFail PROPERTIES LABELS cpu SKIP_RETURN_CODE 77)
+
 if(NRMF_SANITIZE)
   # As for the command layer (host/CMakeLists.txt): the tests' own code is assertions around the
   # library, which keeps its -O1; gtest's macros compile much faster unoptimised.

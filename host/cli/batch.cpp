@@ -115,7 +115,7 @@ void run_batch(const std::string& command, const std::string& in, const std::str
       if (status == "failed") failures.push_back(item["in"].get<std::string>() + ": " + item["error"].get<std::string>());
       items[i] = std::move(item);
     }
-  const nlohmann::json aggregate = {{"command", command}, {"inputs", items},  {"written", written}, {"skipped", skipped},
+  const nlohmann::json aggregate = {{"command", command}, {"inputs", items}, {"written", written},     {"skipped", skipped},
                                     {"failed", failed},   {"ranks", ranks},  {"version", NRMF_VERSION}};
   io::write_file_atomic(o.metrics_out.empty() ? out_dir + "/metrics.json" : o.metrics_out, aggregate.dump(2) + "\n");
   const std::string on = ranks > 1 ? " (" + std::to_string(ranks) + " ranks)" : "";

@@ -176,8 +176,9 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   // joints: the pose change that moves the joints least (kernels/projection/metric_projection),
   // which keeps a motion's joint positions; otherwise RMF-Grad, run where the evaluator's backend
   // runs it (on the device for Vulkan).
-  std::vector<ProjectionResult> out = joints ? project_poses_in_position_metric(*pose, m.skeleton, m.local.data(), m.root.data(), m.frames, mo)
-                                             : project_poses(*pose, theta.data(), m.frames, opt);
+  std::vector<ProjectionResult> out = joints
+                                          ? project_poses_in_position_metric(*pose, m.skeleton, m.local.data(), m.root.data(), m.frames, mo)
+                                          : project_poses(*pose, theta.data(), m.frames, opt);
   // A frame whose projection ended above where it started keeps its input pose: the command
   // never returns a less plausible pose than it was given (the joints rule only takes steps
   // that lower f).
@@ -268,18 +269,18 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_flag("--shard-index", a->shard_index,
               "Under mpirun: split the target search index over the ranks instead of one copy each (same targets)");
   c->add_option("--motion-scales", a->motion_scales,
-                 "Velocity and acceleration noise scales (comma list, x the data spread; docs/field-targets.md)")
+                "Velocity and acceleration noise scales (comma list, x the data spread; docs/field-targets.md)")
       ->delimiter(',')
       ->capture_default_str();
   c->add_option("--max-joint-speed", a->max_joint_speed,
-                 "Leave out training states next to a frame in which a joint turns faster (rad/s; capture flips); 0: none")
+                "Leave out training states next to a frame in which a joint turns faster (rad/s; capture flips); 0: none")
       ->capture_default_str();
   c->add_option("--theta-jitter", a->theta_jitter,
-                 "Sigma (rad) of the conditioning poses' noise in the velocity and acceleration samples (docs/field-targets.md)")
+                "Sigma (rad) of the conditioning poses' noise in the velocity and acceleration samples (docs/field-targets.md)")
       ->capture_default_str();
   c->add_option("--task-states", a->task_states,
-                 "HDF5 files of states the tasks wrote on training clips (experiments/mine_task_states.py), added to every "
-                 "field's samples with exact targets (hard negatives; repeatable)");
+                "HDF5 files of states the tasks wrote on training clips (experiments/mine_task_states.py), added to every "
+                "field's samples with exact targets (hard negatives; repeatable)");
   c->add_option("--task-state-fields", a->task_state_fields, "Fields that train on the task states (comma list)")
       ->delimiter(',')
       ->capture_default_str();

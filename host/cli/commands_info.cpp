@@ -80,7 +80,7 @@ void register_info(CLI::App& app, CommonOptions& o) {
         }
         std::printf("  trained by: %s (git %s)\n", m.provenance.value("command", "?").c_str(),
                     m.provenance.value("git_revision", "?").c_str());
-        const char* prior = m.rotation_prior.empty() ? "none (denoise and fit2d leave the unseen rotations where IK puts them)"
+        const char* prior = m.rotation_prior.empty()   ? "none (denoise and fit2d leave the unseen rotations where IK puts them)"
                             : m.rotation_prior.joint() ? "21 joints, with their correlations"
                                                        : "21 joints, independent";
         std::printf("  rotation prior: %s\n", prior);
@@ -92,7 +92,8 @@ void register_info(CLI::App& app, CommonOptions& o) {
         } else {
           try {
             library_frames = m.motion_library->total_frames();
-            std::printf("  motion library: %d clips, %ld frames (in-betweening's motion matching)\n", m.motion_library->clips(), library_frames);
+            std::printf("  motion library: %d clips, %ld frames (in-betweening's motion matching)\n", m.motion_library->clips(),
+                        library_frames);
           } catch (const Error& e) {
             std::printf("  motion library: unusable (%s)\n", e.what());
           }
@@ -106,10 +107,12 @@ void register_info(CLI::App& app, CommonOptions& o) {
     }
     std::printf("data:  %s (%s)\n", data.c_str(), data_dir_state(data).c_str());
     std::printf("conventions: metres, seconds, radians; Y up; 30 fps; quaternions (w,x,y,z), w >= 0; right perturbations\n");
-    write_metrics(
-        o,
-        {{"command", "info"}, {"cpu_kernel", mlp::tiled_kernel_isa()}, {"model", model_info}, {"data", data}, {"vulkan_devices", devices},
-         {"mpi", {{"built", parallel::mpi_built()}, {"ranks", parallel::cluster_size()}}}});
+    write_metrics(o, {{"command", "info"},
+                      {"cpu_kernel", mlp::tiled_kernel_isa()},
+                      {"model", model_info},
+                      {"data", data},
+                      {"vulkan_devices", devices},
+                      {"mpi", {{"built", parallel::mpi_built()}, {"ranks", parallel::cluster_size()}}}});
   });
 }
 

@@ -90,7 +90,9 @@ void register_convert(CLI::App& app, CommonOptions& o) {
   c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
-  c->add_option("--map", a->map, "Joint map for a BVH of another skeleton: canonical joint -> source joint, units, reference pose (maps/*.json, docs/import.md)");
+  c->add_option(
+      "--map", a->map,
+      "Joint map for a BVH of another skeleton: canonical joint -> source joint, units, reference pose (maps/*.json, docs/import.md)");
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");

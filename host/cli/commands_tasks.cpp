@@ -288,14 +288,26 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
   c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
-  CLI::Option* height = c->add_option("--height", a->height, "Body height in metres, head joint to foot joints in the rest pose (fixes the scale 2-D keypoints cannot give; else the model's body)")->check(CLI::Range(0.3, 3.0));
-  c->add_option("--bones", a->bones, "Take the bone lengths from this body: a BVH nrmf reads, or a model .h5 (fixes the body's scale)")->excludes(height);
+  CLI::Option* height = c->add_option("--height", a->height,
+                                      "Body height in metres, head joint to foot joints in the rest pose (fixes the scale 2-D keypoints "
+                                      "cannot give; else the model's body)")
+                            ->check(CLI::Range(0.3, 3.0));
+  c->add_option("--bones", a->bones, "Take the bone lengths from this body: a BVH nrmf reads, or a model .h5 (fixes the body's scale)")
+      ->excludes(height);
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
-  c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--npz", a->npz,
+                "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
+  c->add_option("--priors", a->priors,
+                "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and "
+                "the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; "
+                "denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")
+      ->check(kPriorsList)
+      ->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
-  c->add_option("--scene", a->scene, "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
+  c->add_option("--scene", a->scene,
+                "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that "
+                "start near a surface stay on it");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -345,10 +357,15 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening by default, where it did not lower L2P), library (motion matching on the model's motion library, its training trials' joints: the nearest windows by the known frames around the gap pull the fill), or none (ablations)")->check(kPriorsList)->capture_default_str();
+  c->add_option("--priors", a->priors,
+                "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening "
+                "by default, where it did not lower L2P), library (motion matching on the model's motion library, its training trials' "
+                "joints: the nearest windows by the known frames around the gap pull the fill), or none (ablations)")
+      ->check(kPriorsList)
+      ->capture_default_str();
   c->add_option("--library", a->library,
-                 "Motion matching on your own motions instead of the model's library: a folder or glob of motions (.bvh, .npz) whose "
-                 "nearest windows pull the fill (needs library in --priors)");
+                "Motion matching on your own motions instead of the model's library: a folder or glob of motions (.bvh, .npz) whose "
+                "nearest windows pull the fill (needs library in --priors)");
   c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
@@ -358,8 +375,10 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     if (!is_batch_input(a->in)) return run_inbetween(*a, o);
     // One library for every input, so its windows are searched from the first input on.
-    if (!a->library.empty()) a->loaded = load_library(a->library);
-    else if (a->method == "nrmf" && tto::parse_priors(a->priors).library) a->loaded = load_model_option(o).motion_library;
+    if (!a->library.empty())
+      a->loaded = load_library(a->library);
+    else if (a->method == "nrmf" && tto::parse_priors(a->priors).library)
+      a->loaded = load_model_option(o).motion_library;
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
     run_batch("inbetween", a->in, a->out, {".bvh", ".npz"}, ".bvh", a->force, o,
@@ -381,10 +400,18 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
       ->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
-  c->add_option("--npz", a->npz, "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
+  c->add_option("--npz", a->npz,
+                "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
-  c->add_option("--priors", a->priors, "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")->check(kPriorsList)->capture_default_str();
-  c->add_option("--scene", a->scene, "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near a surface stay on it");
+  c->add_option("--priors", a->priors,
+                "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and "
+                "the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; "
+                "denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")
+      ->check(kPriorsList)
+      ->capture_default_str();
+  c->add_option("--scene", a->scene,
+                "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near "
+                "a surface stay on it");
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

@@ -21,7 +21,7 @@ report::Track motion_track(const std::string& name, const std::string& color, co
 struct ReportExtras {
   std::vector<std::pair<int, int>> marks;
   const Camera* camera = nullptr;
-  std::vector<double> keypoints;  // with camera: frames x 22 x 3
+  std::vector<double> keypoints;    // with camera: frames x 22 x 3
   const SceneSdf* scene = nullptr;  // --scene: its surface is drawn
 };
 

@@ -227,7 +227,8 @@ MotionLibrary::Store MotionLibrary::read(const h5::File& h, const std::string& w
   st.q = h.read_shorts("/motion_library/positions", &ps);
   st.unit = h.attr_double("/motion_library", "unit");
   const std::string bad = what + ": /motion_library: ";
-  if (fs.size() != 1 || fs[0] < 1 || cs != std::vector<long>{fs[0], 3}) throw Error(bad + "frames and centre do not describe the same clips");
+  if (fs.size() != 1 || fs[0] < 1 || cs != std::vector<long>{fs[0], 3})
+    throw Error(bad + "frames and centre do not describe the same clips");
   if (ps.size() != 3 || ps[1] != J || ps[2] != 3) throw Error(bad + "positions must be (frames, 22, 3)");
   if (!(st.unit > 0) || !std::isfinite(st.unit) || st.unit > 1) throw Error(bad + "unit must be a positive number of metres up to 1");
   st.first.push_back(0);

@@ -71,8 +71,8 @@ class MotionLibrary {
 
  private:
   struct Store {
-    std::vector<int16_t> q;           // frames x 22 x 3, all clips after one another
-    std::vector<size_t> first;        // per clip, its first frame in q; one more at the end
+    std::vector<int16_t> q;     // frames x 22 x 3, all clips after one another
+    std::vector<size_t> first;  // per clip, its first frame in q; one more at the end
     std::vector<Eigen::Vector3d> centre;
     double unit = 1e-3;
   };

@@ -128,8 +128,7 @@ SampleSet make_noisy_samples(const FieldData& d, FieldKind kind, long n, const N
   return s;
 }
 
-TargetFinder::TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg, bool shard_index)
-    : d_(d), kind_(kind), cfg_(cfg) {
+TargetFinder::TargetFinder(const FieldData& d, FieldKind kind, const NoiseConfig& cfg, bool shard_index) : d_(d), kind_(kind), cfg_(cfg) {
   dim_ = kind == FieldKind::Acceleration ? J * 7 : J * 4;
   const int N = parallel::cluster_size(), me = parallel::cluster_rank();
   sharded_ = shard_index && N > 1;

@@ -19,7 +19,8 @@ std::vector<double> read_block(const h5::File& h, const std::string& path, const
   std::vector<double> v = h.read_doubles(name, &shape);
   if (shape.size() != 3 || shape[1] != J || shape[2] != width)
     throw Error(path + ": '" + name + "' must have shape (n, " + std::to_string(J) + ", " + std::to_string(width) + ")");
-  if (*n >= 0 && shape[0] != *n) throw Error(path + ": '" + name + "' has " + std::to_string(shape[0]) + " rows, theta " + std::to_string(*n));
+  if (*n >= 0 && shape[0] != *n)
+    throw Error(path + ": '" + name + "' has " + std::to_string(shape[0]) + " rows, theta " + std::to_string(*n));
   *n = shape[0];
   for (double x : v)
     if (!std::isfinite(x)) throw Error(path + ": '" + name + "' holds a non-finite value");
@@ -43,7 +44,8 @@ TaskStates read_task_states(const std::string& path) {
   t.acc.resize(size_t(n) * J);
   for (size_t i = 0; i < t.theta.size(); ++i) {
     const Quatd r{q[4 * i], q[4 * i + 1], q[4 * i + 2], q[4 * i + 3]};
-    if (std::abs(r.norm() - 1.0) > 1e-3) throw Error(path + ": '/theta' row " + std::to_string(i / J) + " holds a quaternion that is not unit");
+    if (std::abs(r.norm() - 1.0) > 1e-3)
+      throw Error(path + ": '/theta' row " + std::to_string(i / J) + " holds a quaternion that is not unit");
     t.theta[i] = so3::canonical_hemisphere(r.normalized());
     t.omega[i] = Eigen::Vector3d(w[3 * i], w[3 * i + 1], w[3 * i + 2]);
     t.acc[i] = Eigen::Vector3d(a[3 * i], a[3 * i + 1], a[3 * i + 2]);

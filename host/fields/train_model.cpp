@@ -153,7 +153,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   Model m;
   m.rotation_prior = estimate_rotation_prior(train_states);
   long prior_windows = 0;
-  m.window_prior = estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, kWindowPriorStride, &prior_windows);
+  m.window_prior =
+      estimate_window_prior(trials, o.oracle_coverage, kWindowPriorLength, kWindowPriorRank, kWindowPriorStride, &prior_windows);
   long library_frames = 0;
   const MotionClips library = training_clips(trials, o.oracle_coverage, &library_frames);
   const long library_clips = long(library.size());
@@ -197,7 +198,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
       scale.insert(scale.end(), h.scale.begin(), h.scale.end());
     }
     rep.target_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
-    rep.queries_per_second = rep.cache_hit && mined_here == 0 ? 0 : double(rep.cache_hit ? mined_here : long(t.size())) / rep.target_seconds;
+    rep.queries_per_second =
+        rep.cache_hit && mined_here == 0 ? 0 : double(rep.cache_hit ? mined_here : long(t.size())) / rep.target_seconds;
     if (!quiet)
       std::fprintf(stderr, "nrmf train: %s targets: %ld samples %s, %ld task states, in %.1f s\n", field_name(kind), noisy,
                    rep.cache_hit ? "from cache" : "computed", mined_here, rep.target_seconds);

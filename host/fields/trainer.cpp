@@ -142,11 +142,14 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
         seed[i] = float(cfg.clean_weight / cfg.batch_clean);
       }
     }
-    parallel::ordered_allreduce(leaves, long(grad.size()), [&](int leaf, float* out) {
-      std::fill(out, out + grad.size(), 0.0f);
-      const int a = leaf * kLeafRows - row0, c = std::min(B, (leaf + 1) * kLeafRows) - row0 - a;
-      eval->backward_params(&x[size_t(a) * D], c, &seed[size_t(a)], &fb[size_t(a)], out);
-    }, grad.data());
+    parallel::ordered_allreduce(
+        leaves, long(grad.size()),
+        [&](int leaf, float* out) {
+          std::fill(out, out + grad.size(), 0.0f);
+          const int a = leaf * kLeafRows - row0, c = std::min(B, (leaf + 1) * kLeafRows) - row0 - a;
+          eval->backward_params(&x[size_t(a) * D], c, &seed[size_t(a)], &fb[size_t(a)], out);
+        },
+        grad.data());
     // The loss in leaf order too, so every rank reports the same numbers.
     const std::vector<double> losses = parallel::allgather_concat(leaf_loss);
     double l1 = 0, cl = 0;

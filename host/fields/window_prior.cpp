@@ -73,7 +73,8 @@ WindowPrior read_window_prior(const h5::File& h, const std::string& what) {
   WindowPrior p;
   const auto length = h.read_ints("/window_prior/length", &shape);
   // Bounds keep a corrupt file's declared sizes from asking for gigabytes.
-  if (shape != std::vector<long>{1} || length[0] < 2 || length[0] > 200) throw Error(what + ": /window_prior/length must be one count of 2 to 200 frames");
+  if (shape != std::vector<long>{1} || length[0] < 2 || length[0] > 200)
+    throw Error(what + ": /window_prior/length must be one count of 2 to 200 frames");
   p.length = int(length[0]);
   const long D = p.dimension();
   const auto mean = h.read_doubles("/window_prior/mean", &shape);

@@ -94,7 +94,8 @@ SourceProfile read_joint_map(const std::string& path) {
   if (j.contains("name") && !j["name"].is_string()) throw Error(path + ": \"name\" must be a string");
   p.name = j.value("name", std::string("map"));
   const nlohmann::json unit = j.value("metres_per_unit", nlohmann::json(1.0));
-  if (!unit.is_number() || !(unit.get<double>() > 0 && unit.get<double>() < 1e3)) throw Error(path + ": \"metres_per_unit\" must be a positive number");
+  if (!unit.is_number() || !(unit.get<double>() > 0 && unit.get<double>() < 1e3))
+    throw Error(path + ": \"metres_per_unit\" must be a positive number");
   p.metres_per_unit = unit.get<double>();
   if (j.contains("reference") && !j["reference"].is_string()) throw Error(path + ": \"reference\" must be a string");
   const std::string ref = j.value("reference", std::string("t-pose"));

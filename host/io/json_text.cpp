@@ -20,7 +20,8 @@ nlohmann::json parse_json_object(const std::string& text, const std::string& pat
     const size_t nl = text.rfind('\n', at == 0 ? 0 : at - 1);
     const size_t column = at - (nl == std::string::npos || at == 0 ? 0 : nl + 1) + 1;
     throw Error(path + ": not valid JSON (" +
-                (at >= text.size() ? std::string("it ends too soon") : "stops at line " + std::to_string(line) + ", column " + std::to_string(column)) +
+                (at >= text.size() ? std::string("it ends too soon")
+                                   : "stops at line " + std::to_string(line) + ", column " + std::to_string(column)) +
                 ")");
   } catch (const nlohmann::json::exception&) {
     throw Error(path + ": not valid JSON (nested too deeply)");

@@ -176,7 +176,8 @@ Header read_header(const std::string& path) {
   std::string head(std::min<size_t>(size, 12), '\0');
   in.read(head.data(), long(head.size()));
   size_t len = 0;
-  if (head.size() >= 10 && head[6] == 1) len = size_t(static_cast<unsigned char>(head[8])) | size_t(static_cast<unsigned char>(head[9])) << 8;
+  if (head.size() >= 10 && head[6] == 1)
+    len = size_t(static_cast<unsigned char>(head[8])) | size_t(static_cast<unsigned char>(head[9])) << 8;
   if (head.size() >= 12 && head[6] == 2)
     for (int i = 0; i < 4; ++i) len |= size_t(static_cast<unsigned char>(head[8 + i])) << (8 * i);
   const size_t want = std::min(size, 12 + std::min<size_t>(len, 1u << 20));
@@ -227,7 +228,8 @@ std::string npy_header(const std::string& dict) {
 }  // namespace
 
 std::string format_text(const std::string& ascii) {
-  std::string out = npy_header("{'descr': '<U" + std::to_string(std::max<size_t>(1, ascii.size())) + "', 'fortran_order': False, 'shape': (), }");
+  std::string out =
+      npy_header("{'descr': '<U" + std::to_string(std::max<size_t>(1, ascii.size())) + "', 'fortran_order': False, 'shape': (), }");
   for (char c : ascii) out += std::string{c, '\0', '\0', '\0'};  // UTF-32LE of ASCII
   if (ascii.empty()) out += std::string(4, '\0');
   return out;
@@ -240,7 +242,8 @@ std::string format(const Array& a, bool float64) {
   for (size_t i = 0; i < a.shape.size(); ++i)
     shape += std::to_string(a.shape[i]) + (a.shape.size() == 1 || i + 1 < a.shape.size() ? "," : "");
   shape += ")";
-  std::string out = npy_header(std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }");
+  std::string out =
+      npy_header(std::string("{'descr': '") + (float64 ? "<f8" : "<f4") + "', 'fortran_order': False, 'shape': " + shape + ", }");
   const size_t n = a.data.size();
   const size_t w = float64 ? 8 : 4;
   const size_t off = out.size();

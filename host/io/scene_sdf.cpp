@@ -79,7 +79,8 @@ void SceneSdf::validate(const std::string& source, bool check_values) const {
     if (!std::isfinite(values[i])) throw Error(source + ": value " + std::to_string(i) + " of the grid is not finite");
 }
 
-SceneSdf sample_sdf(const std::function<double(const Eigen::Vector3d&)>& sdf, const Eigen::Vector3d& min, const Eigen::Vector3d& max, int dim) {
+SceneSdf sample_sdf(const std::function<double(const Eigen::Vector3d&)>& sdf, const Eigen::Vector3d& min, const Eigen::Vector3d& max,
+                    int dim) {
   SceneSdf s;
   s.min = min, s.max = max, s.dim = dim;
   s.values.resize(size_t(dim) * dim * dim);

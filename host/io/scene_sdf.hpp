@@ -51,7 +51,8 @@ struct SceneSdf {
 };
 
 // A grid of an analytic signed distance over [min, max] (synthetic scenes, tests).
-SceneSdf sample_sdf(const std::function<double(const Eigen::Vector3d&)>& sdf, const Eigen::Vector3d& min, const Eigen::Vector3d& max, int dim);
+SceneSdf sample_sdf(const std::function<double(const Eigen::Vector3d&)>& sdf, const Eigen::Vector3d& min, const Eigen::Vector3d& max,
+                    int dim);
 
 // Up to `max_points` points on the zero level (between grid samples of opposite sign, placed by
 // linear interpolation), the cells taken at an even stride: what the viewer draws of a scene.

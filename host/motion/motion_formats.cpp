@@ -26,7 +26,8 @@ std::vector<Eigen::Vector3d> joints_from_array(const npy::Array& a, long frames,
   return y;
 }
 
-std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> partial_joints_from_arrays(const npy::Array& in, const std::string& joints_source,
+std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> partial_joints_from_arrays(const npy::Array& in,
+                                                                                        const std::string& joints_source,
                                                                                         const npy::Array& v,
                                                                                         const std::string& visibility_source) {
   npy::require_shape(in, {-1, kCanonicalJoints, 3}, joints_source);

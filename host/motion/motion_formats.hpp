@@ -21,7 +21,8 @@ npy::Array positions_array(const Motion& m);
 std::vector<Eigen::Vector3d> joints_from_array(const npy::Array& a, long frames, const std::string& source);
 // Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly
 // where the weight is 0. Returns the joints (hidden ones as given) and the weights.
-std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> partial_joints_from_arrays(const npy::Array& joints, const std::string& joints_source,
+std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> partial_joints_from_arrays(const npy::Array& joints,
+                                                                                        const std::string& joints_source,
                                                                                         const npy::Array& visibility,
                                                                                         const std::string& visibility_source);
 

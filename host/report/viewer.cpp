@@ -402,7 +402,9 @@ std::string viewer_html(const Scene& s) {
   if (s.has_camera) {
     const int w = 240, h = std::max(40, int(240.0 * s.camera.height / std::max(1, s.camera.width)));
     inset = "<canvas id=\"cam\" width=\"" + std::to_string(w) + "\" height=\"" + std::to_string(h) + "\"></canvas>";
-    legend_note = " Inset: the camera's image, its 2-D keypoints (dark dots) and each skeleton projected; the camera's frustum is drawn in the scene.";
+    legend_note =
+        " Inset: the camera's image, its 2-D keypoints (dark dots) and each skeleton projected; the camera's frustum is drawn in the "
+        "scene.";
   }
   if (!s.marks.empty()) legend_note += " Red: " + escape(s.mark_label) + " frames, on the timeline and around the picture.";
   if (!s.surface.empty()) legend_note += " Brown dots: the scene's surface.";
@@ -415,10 +417,12 @@ std::string viewer_html(const Scene& s) {
          escape(s.title) + "</h2><p>" + escape(s.note) +
          "</p><div id=\"legend\"></div><div id=\"stage\"><canvas id=\"view\" width=\"800\" height=\"520\"></canvas>" + inset +
          "</div><div id=\"controls\"><button id=\"play\">pause</button><button id=\"layout\">side by side</button>"
-         "<button id=\"follow\">whole path</button><button id=\"axes\">bone axes</button><span id=\"timeline\"><input id=\"frame\" type=\"range\" min=\"0\" "
+         "<button id=\"follow\">whole path</button><button id=\"axes\">bone axes</button><span id=\"timeline\"><input id=\"frame\" "
+         "type=\"range\" min=\"0\" "
          "value=\"0\" style=\"width:100%\"><div id=\"marks\"></div></span> <span id=\"label\"></span></div>"
          "<p style=\"color:#666\">Drag to orbit, wheel to zoom; the view follows the subject (<i>whole path</i> frames all of it). "
-         "Orange discs: foot contacts (within 5 cm of the floor, slower than 0.3 m/s)." + legend_note +
+         "Orange discs: foot contacts (within 5 cm of the floor, slower than 0.3 m/s)." +
+         legend_note +
          "</p><pre id=\"selftest\"></pre>"
          "<script type=\"application/json\" id=\"data\">" +
          scene_json(s) + "</script><script>" + kScript + "</script></body></html>\n";

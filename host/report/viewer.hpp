@@ -34,12 +34,12 @@ struct CameraView {
 struct Scene {
   std::string title, note;
   double fps = 30;
-  std::vector<int> parents;   // per joint, -1 for the root
-  std::vector<int> feet;      // joints that get foot-contact markers
-  std::vector<Track> tracks;  // all with the same frame count
+  std::vector<int> parents;                // per joint, -1 for the root
+  std::vector<int> feet;                   // joints that get foot-contact markers
+  std::vector<Track> tracks;               // all with the same frame count
   std::vector<std::pair<int, int>> marks;  // frame ranges [first, end) to mark, e.g. an in-between gap
   std::string mark_label = "gap";
-  bool side_by_side = false;               // the layout it opens in
+  bool side_by_side = false;  // the layout it opens in
   bool has_camera = false;
   CameraView camera;
   // Points on a scene's surface (scene_surface_points: the zero level of its SDF), drawn as dots.

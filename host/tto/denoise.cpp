@@ -167,8 +167,9 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr, o.penalty);
     if (o.priors.pose) e += rotation_prior_energy(model.rotation_prior, v, o.w_rotation_prior, gr);
     if (stage2)
-      e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
-                         o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, gr, o.penalty);
+      e +=
+          motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
+                        o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, gr, o.penalty);
     return e;
   };
   const bool stage2 = o.stage2 && o.priors.motion();

@@ -102,8 +102,8 @@ struct DenoiseOptions {
   double shared_scale = 0.3;  // AdamRates::shared_scale; on validation 0, 0.3, 1 gave 24.62, 24.49, 24.60 mm
   Priors priors;              // the learned priors in the energy (none: data, smoothness and foot terms only)
   PriorPenalty penalty = PriorPenalty::Linear;
-  bool stage2 = true;         // Stage II runs when this is set and a velocity or acceleration prior is on
-  double init_sigma = 4.0;    // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
+  bool stage2 = true;       // Stage II runs when this is set and a velocity or acceleration prior is on
+  double init_sigma = 4.0;  // the IK initialisation fits Gaussian-smoothed joints (frames; 0: raw)
   // Partial observations: T x 22 weights, 0 = hidden (its value is ignored), 1 = seen; empty: all
   // seen. Hidden joints come from the skeleton, the prior and smoothness alone.
   std::vector<double> visibility;

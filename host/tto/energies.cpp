@@ -337,7 +337,8 @@ void gather_window_gradients(const Variables& v, int samples, int K, const std::
   });
 }
 
-double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
+double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
+                   PriorPenalty p) {
   const int T = v.frames - 1, J = v.base.size(), D = JM * 7;
   if (T <= 0) return 0;
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);

@@ -176,8 +176,8 @@ std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& s
 }
 
 std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double height, const Skeleton* other, const std::string& other_source,
-                                         const Camera& cam, const std::vector<double>& kp, int frames,
-                                         std::vector<Eigen::Vector3d> init, Fit2dOptions& opt) {
+                                         const Camera& cam, const std::vector<double>& kp, int frames, std::vector<Eigen::Vector3d> init,
+                                         Fit2dOptions& opt) {
   Skeleton body = model_body;
   if (height > 0) {
     body = body_with_height(body, height);

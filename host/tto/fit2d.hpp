@@ -26,11 +26,11 @@ struct Fit2dOptions {
   // On the 12 validation windows (fit2d_experiment 12), w_velocity 0.05, 0.1, 0.2, 0.4 gave full
   // fits of 26.82, 26.78, 26.72, 26.65 mm at Acc Err 3.76, 3.73, 3.75, 3.85 m/s^2.
   double w_pose = 0.05, w_velocity = 0.2, w_acceleration = 0.05;
-  Priors priors;                              // the learned priors in the energy
+  Priors priors;                             // the learned priors in the energy
   int fibre_iterations = 0, fibre_grid = 8;  // the position-preserving projection after the start (DenoiseOptions)
-  int rotation_prior_iterations = 40;         // the rotation prior before it (DenoiseOptions)
+  int rotation_prior_iterations = 40;        // the rotation prior before it (DenoiseOptions)
   double rotation_prior_tolerance = 1e-6;    // DenoiseOptions
-  double rotation_smoothing = 4;              // rad/s (DenoiseOptions)
+  double rotation_smoothing = 4;             // rad/s (DenoiseOptions)
   // The rotation prior as an energy too (DenoiseOptions). On the 12 validation windows 0, 5e-5,
   // 1e-4, 2e-4, 3e-4, 1e-3 gave 31.00, 30.93, 30.91, 30.97, 31.08, 32.42 mm and 17.6, 17.2, 16.9,
   // 16.5, 16.3, 15.9 deg.
@@ -67,7 +67,7 @@ struct Fit2dOptions {
   // Fixed bone lengths (22; --height or --bones): the scale a start from the keypoints alone cannot
   // see. Set, they are held and replace the ones measured from the start.
   std::vector<double> bones;
-  SceneOptions scene;  // a scene the body must stay out of and stand on (issue 20; fit2d --scene)
+  SceneOptions scene;                                 // a scene the body must stay out of and stand on (issue 20; fit2d --scene)
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
 
@@ -95,7 +95,7 @@ std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& s
 // canonical 22-joint body named `other_source`), which then are held (opt.bones). Then the start:
 // `init` when given, else joints_from_keypoints with the pull on the pelvis only and the bones held.
 std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double height, const Skeleton* other, const std::string& other_source,
-                                         const Camera& cam, const std::vector<double>& kp, int frames,
-                                         std::vector<Eigen::Vector3d> init, Fit2dOptions& opt);
+                                         const Camera& cam, const std::vector<double>& kp, int frames, std::vector<Eigen::Vector3d> init,
+                                         Fit2dOptions& opt);
 
 }  // namespace nrmf::tto

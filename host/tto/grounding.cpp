@@ -54,8 +54,8 @@ double keep_standing(const Skeleton& s, const Quatd& root_rotation, Quatd* theta
   for (int side = 0; side < 2; ++side) {
     const Quatd g_hip = root_rotation * theta[kHip[side] - 1];
     const Quatd g_knee = g_hip * theta[kKnee[side] - 1];
-    const Vector3d ankle =
-        so3::act(root_rotation, s.offsets[kHip[side]]) + so3::act(g_hip, s.offsets[kKnee[side]]) + so3::act(g_knee, s.offsets[kAnkle[side]]);
+    const Vector3d ankle = so3::act(root_rotation, s.offsets[kHip[side]]) + so3::act(g_hip, s.offsets[kKnee[side]]) +
+                           so3::act(g_knee, s.offsets[kAnkle[side]]);
     const double rest = -s.offsets[kHip[side]].y() + s.offsets[kKnee[side]].norm() + s.offsets[kAnkle[side]].norm();
     ratio[side] = rest > 0 ? -ankle.y() / rest : 1.0;
   }

@@ -55,7 +55,8 @@ Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int
   for (int t = start; t < end; ++t) {
     const double x = double(t - a) / double(b - a), u = x * x * (3 - 2 * x);
     for (int j = 0; j < JM; ++j)
-      out.rotation(t, j + 1) = so3::canonical_hemisphere(so3::slerp(r.theta[size_t(t - a) * JM + j].normalized(), out.rotation(t, j + 1), u));
+      out.rotation(t, j + 1) =
+          so3::canonical_hemisphere(so3::slerp(r.theta[size_t(t - a) * JM + j].normalized(), out.rotation(t, j + 1), u));
   }
   return out;
 }
@@ -84,7 +85,8 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   std::vector<double> matched_mask;
   const MotionLibrary* library = o.library ? o.library : model.motion_library.get();
   if (o.priors.library && library && o.w_library > 0 && !library->empty()) {
-    const std::vector<Eigen::Vector3d> fill = library_fill(*library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread, o.library_tension);
+    const std::vector<Eigen::Vector3d> fill =
+        library_fill(*library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread, o.library_tension);
     if (!fill.empty()) {
       matched.assign(size_t(v.frames) * J, Eigen::Vector3d::Zero());
       matched_mask.assign(matched.size(), 0.0);

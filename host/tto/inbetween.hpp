@@ -19,9 +19,9 @@ struct InbetweenOptions {
   double w_pose = 0.05, w_velocity = 0.05, w_acceleration = 0.05, w_smooth = 8.0;
   int iterations = 180;  // swept on the validation split with shared_scale (150, 180, 200); 180 keeps the 45-frame gap under 0.5 s
   double lr_rotation = 0.005, lr_root = 0.002;
-  double shared_scale = 0.3;                          // AdamRates::shared_scale, swept on the validation split
-  int context = 10;                                   // known frames on each side that take part in the priors
-  Priors priors;  // the learned priors in the energy (none: smoothness alone)
+  double shared_scale = 0.3;  // AdamRates::shared_scale, swept on the validation split
+  int context = 10;           // known frames on each side that take part in the priors
+  Priors priors;              // the learned priors in the energy (none: smoothness alone)
   // Issue 14 item 5: start from a projected RMF-Integrator rollout out of the last known state
   // (its pose and velocity), blended into the SLERP towards the target by a smoothstep over the
   // gap, instead of from the SLERP alone (the root stays LERP/SLERP: the fields model joints).

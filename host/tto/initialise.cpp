@@ -107,7 +107,8 @@ Skeleton fit_rest_directions(const Skeleton& base, const std::vector<Vector3d>& 
     for (size_t i = 0; i < k; ++i) b[i] = canonical[i] * u[i].norm();
     const Eigen::Matrix3d Q = kabsch(u, b, w);
     for (size_t i = 0; i < k; ++i)
-      if (u[i].norm() >= 0.01 && canonical[i].norm() > 0) out.offsets[size_t(c[i])] = (Q * u[i]).normalized() * base.offsets[size_t(c[i])].norm();
+      if (u[i].norm() >= 0.01 && canonical[i].norm() > 0)
+        out.offsets[size_t(c[i])] = (Q * u[i]).normalized() * base.offsets[size_t(c[i])].norm();
   }
   return out;
 }
@@ -242,7 +243,8 @@ void project_unseen_rotations(const FieldSet& fields, Variables& v, int iteratio
 std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing,
                                                 double tolerance) {
   if (iterations <= 0 || prior.empty()) return std::nullopt;
-  const FibrePriorFitResult r = fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing, tolerance});
+  const FibrePriorFitResult r =
+      fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing, tolerance});
   StageReport s{"rotation prior fit"};
   s.iterations = r.accepted_steps;
   s.energy_start = r.initial_cost, s.energy_end = r.final_cost;

@@ -40,10 +40,12 @@ std::vector<double> median_bone_lengths(const Skeleton& s, const std::vector<Eig
 // parent: noise common to a frame's joints, a depth error, cancels), from their second
 // differences over time, robustly by the median over bones, frames and coordinates; a motion's
 // own accelerations add millimetres at 30 fps against centimetres of noise. Seen pairs only.
-double bone_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames, const std::vector<double>& visibility = {});
+double bone_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
+                           const std::vector<double>& visibility = {});
 // The variance per coordinate of the joints' own white noise: half the bone vectors' (a bone is
 // the difference of two independently noisy joints).
-double joint_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames, const std::vector<double>& visibility = {});
+double joint_noise_variance(const Skeleton& s, const std::vector<Eigen::Vector3d>& y, int frames,
+                            const std::vector<double>& visibility = {});
 // Sum of the squared weights of masked_gaussian_smooth's kernel (normalised): the share of a white
 // noise's variance that survives the smoothing.
 double smoothing_noise_gain(double sigma);

@@ -26,10 +26,14 @@ Eigen::MatrixXd base_weights(int G, double tension) {
   // Rows 0 .. G: d_s = x_{s-1} - 2 x_s + x_{s+1}; rows G+1 .. 2G+1: sqrt(tension) (x_{s+1} - x_s).
   Eigen::MatrixXd D = Eigen::MatrixXd::Zero(2 * G + 2, G), K = Eigen::MatrixXd::Zero(2 * G + 2, 3);
   auto put = [&](int row, int s, double c) {
-    if (s == -1) K(row, 0) -= c;
-    else if (s == 0) K(row, 1) -= c;
-    else if (s == G + 1) K(row, 2) -= c;
-    else D(row, s - 1) += c;
+    if (s == -1)
+      K(row, 0) -= c;
+    else if (s == 0)
+      K(row, 1) -= c;
+    else if (s == G + 1)
+      K(row, 2) -= c;
+    else
+      D(row, s - 1) += c;
   };
   const double t = std::sqrt(std::max(tension, 0.0));
   for (int s = 0; s <= G; ++s) put(s, s - 1, 1), put(s, s, -2), put(s, s + 1, 1), put(G + 1 + s, s, -t), put(G + 1 + s, s + 1, t);
@@ -40,7 +44,8 @@ Eigen::MatrixXd base_weights(int G, double tension) {
 
 std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vector<Vector3d>& p, int T, int start, int end, int context,
                                    int k, double spread, double tension) {
-  if (start < 1 || end <= start || end >= T || p.size() != size_t(T) * J) throw Error("library_fill: the gap needs known frames on both sides");
+  if (start < 1 || end <= start || end >= T || p.size() != size_t(T) * J)
+    throw Error("library_fill: the gap needs known frames on both sides");
   if (k < 1 || !(spread > 0)) throw Error("library_fill: k must be at least 1 and the spread positive");
   const int C = std::max(1, std::min(context, start)), G = end - start, L = C + G + 1, first = start - C;
   const LibraryWindows& lw = library.windows(C, G);
@@ -70,7 +75,8 @@ std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vect
   const LibraryFrame qf = library_frame(&p[size_t(start - 1) * J]);
   // The base the residuals are taken over (LERP with a single context frame: no velocity known).
   Eigen::MatrixXd beta = Eigen::MatrixXd::Zero(G, 3);
-  if (C >= 2) beta = base_weights(G, tension);
+  if (C >= 2)
+    beta = base_weights(G, tension);
   else
     for (int g = 0; g < G; ++g) beta(g, 2) = double(g + 1) / double(G + 1), beta(g, 1) = 1 - beta(g, 2);
   // Known frames x_{-1}, x_0, x_{G+1} of a window that starts at q (context C).

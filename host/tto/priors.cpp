@@ -9,8 +9,8 @@ namespace nrmf::tto {
 
 std::string Priors::to_string() const {
   std::string s;
-  for (const auto& [on, name] : {std::pair{pose, "pose"}, {velocity, "velocity"}, {acceleration, "acceleration"}, {window, "window"},
-                                 {library, "library"}})
+  for (const auto& [on, name] :
+       {std::pair{pose, "pose"}, {velocity, "velocity"}, {acceleration, "acceleration"}, {window, "window"}, {library, "library"}})
     if (on) {
       if (!s.empty()) s += ',';
       s += name;
@@ -32,7 +32,8 @@ Priors parse_priors(const std::string& list) {
                  : item == "window"       ? &p.window
                  : item == "library"      ? &p.library
                                           : nullptr;
-    if (!slot) throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use pose, velocity, acceleration, window, library or none)");
+    if (!slot)
+      throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use pose, velocity, acceleration, window, library or none)");
     if (*slot) throw Error("--priors: '" + item + "' is listed twice in '" + list + "'");
     *slot = true;
     ++count;

@@ -10,8 +10,8 @@ double bone_radius(int j) {
   // Rough adult limb and torso half-widths (metres) of the bone ending at each SMPL-22 joint:
   // pelvis, hips, spine1, knees, spine2, ankles, spine3, feet, neck, collars, head, shoulders,
   // elbows, wrists. The feet are thin so a foot joint resting on the floor is not "inside" it.
-  static const double r[kCanonicalJoints] = {0.10, 0.08, 0.08, 0.10, 0.06, 0.06, 0.10, 0.045, 0.045, 0.10, 0.025,
-                                             0.025, 0.05, 0.05, 0.05, 0.09, 0.05, 0.05, 0.04, 0.04, 0.035, 0.035};
+  static const double r[kCanonicalJoints] = {0.10,  0.08, 0.08, 0.10, 0.06, 0.06, 0.10, 0.045, 0.045, 0.10,  0.025,
+                                             0.025, 0.05, 0.05, 0.05, 0.09, 0.05, 0.05, 0.04,  0.04,  0.035, 0.035};
   return r[j];
 }
 

@@ -52,7 +52,8 @@ std::vector<Eigen::Vector3d> savitzky_golay(const std::vector<Eigen::Vector3d>& 
   return out;
 }
 
-std::vector<Eigen::Vector3d> window_prior_smooth(const WindowPrior& prior, const std::vector<Eigen::Vector3d>& x, int frames, double noise_var) {
+std::vector<Eigen::Vector3d> window_prior_smooth(const WindowPrior& prior, const std::vector<Eigen::Vector3d>& x, int frames,
+                                                 double noise_var) {
   return window_prior_filter(prior, x, gaussian_smooth(x, frames, prior.joints, 2.0), frames, noise_var);
 }
 

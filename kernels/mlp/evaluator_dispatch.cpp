@@ -9,7 +9,7 @@ namespace nrmf::mlp {
 namespace isa_native {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
-}
+}  // namespace isa_native
 const char* tiled_kernel_isa() { return "native"; }
 std::unique_ptr<FieldEvaluator> make_fast_evaluator(const FieldNet& net) { return isa_native::make_tiled_evaluator(net); }
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
@@ -19,15 +19,15 @@ void dense_products(const float* W, int M, int K, const float* in, int S, int st
 namespace isa_avx512 {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
-}
+}  // namespace isa_avx512
 namespace isa_avx2 {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
-}
+}  // namespace isa_avx2
 namespace isa_generic {
 std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net);
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
-}
+}  // namespace isa_generic
 
 namespace {
 

@@ -136,9 +136,12 @@ void products(const float* W, int M, int K, const float* in, int S, int stride, 
     const int r0 = b * block, r1 = std::min(outer, r0 + block);
     for (int s = 0; s < S; s += kChunk) {
       const int nv = std::min(kMaxVectors, (S - s + kLanes - 1) / kLanes);
-      if (nv == 3) product_rows<3>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
-      else if (nv == 2) product_rows<2>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
-      else product_rows<1>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+      if (nv == 3)
+        product_rows<3>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+      else if (nv == 2)
+        product_rows<2>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
+      else
+        product_rows<1>(W, M, K, in + s, stride, out + s, transposed, r0, r1);
     }
   }
 }
@@ -456,11 +459,12 @@ class TiledEvaluator final : public FieldEvaluator {
 
 #define NRMF_CAT2(a, b) a##b
 #define NRMF_CAT(a, b) NRMF_CAT2(a, b)
-namespace nrmf::mlp::NRMF_CAT(isa_, NRMF_ISA) {
+#define NRMF_ISA_NAMESPACE NRMF_CAT(isa_, NRMF_ISA)
+namespace nrmf::mlp::NRMF_ISA_NAMESPACE {
 
-  std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
-  void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
-    products(W, M, K, in, S, stride, out, transposed);
-  }
+std::unique_ptr<FieldEvaluator> make_tiled_evaluator(const FieldNet& net) { return std::make_unique<TiledEvaluator>(net); }
+void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed) {
+  products(W, M, K, in, S, stride, out, transposed);
+}
 
-}  // namespace nrmf::mlp::NRMF_CAT(isa_,NRMF_ISA)
+}  // namespace nrmf::mlp::NRMF_ISA_NAMESPACE

@@ -30,8 +30,8 @@ std::string mpi_library() {
 void start_cluster(int* argc, char*** argv) {
   // A launcher leaves its mark in the environment; a plain run stays a process of its own (no
   // MPI start-up, no singleton init).
-  const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMIX_RANK") || std::getenv("PMI_SIZE") ||
-                        std::getenv("PMI_RANK");
+  const bool launched =
+      std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMIX_RANK") || std::getenv("PMI_SIZE") || std::getenv("PMI_RANK");
   if (!launched || g_started) return;
   MPI_Init(argc, argv);
   g_started = true;
@@ -99,8 +99,7 @@ void broadcast_floats(std::vector<float>& v) {
   v.resize(size_t(n));
   // In pieces: MPI counts are int.
   const long piece = 1L << 28;
-  for (long at = 0; at < n; at += piece)
-    MPI_Bcast(v.data() + at, int(std::min(piece, n - at)), MPI_FLOAT, 0, MPI_COMM_WORLD);
+  for (long at = 0; at < n; at += piece) MPI_Bcast(v.data() + at, int(std::min(piece, n - at)), MPI_FLOAT, 0, MPI_COMM_WORLD);
 }
 
 namespace {

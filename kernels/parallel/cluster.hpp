@@ -33,7 +33,7 @@ std::vector<long> exchange(const std::vector<long>& send, const std::vector<long
 // fetch-and-add): inputs dealt dynamically so one long file does not hold back the rest.
 class SharedCounter {
  public:
-  SharedCounter();  // collective
+  SharedCounter();   // collective
   ~SharedCounter();  // collective
   SharedCounter(const SharedCounter&) = delete;
   SharedCounter& operator=(const SharedCounter&) = delete;

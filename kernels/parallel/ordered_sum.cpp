@@ -56,8 +56,8 @@ void add_into(float* out, const float* b, long n) {
 // The fixed tree over [lo, hi): a node for which is_unit holds is written by unit(lo, hi, out),
 // any other is split at (lo + hi) / 2 and its halves added, left + right. tree_sum and
 // combine_subtrees differ only in their units (leaves, owned subtrees), so they add alike.
-void reduce_at(int lo, int hi, long n, const std::function<bool(int, int)>& is_unit,
-               const std::function<void(int, int, float*)>& unit, float* out, int depth) {
+void reduce_at(int lo, int hi, long n, const std::function<bool(int, int)>& is_unit, const std::function<void(int, int, float*)>& unit,
+               float* out, int depth) {
   if (is_unit(lo, hi)) {
     unit(lo, hi, out);
     return;
@@ -136,8 +136,7 @@ void ordered_allreduce(int leaves, long n, const std::function<void(int, float*)
     total += rcount[size_t(r)];
   }
   recv.resize(size_t(total));
-  MPI_Alltoallv(send.data(), scount.data(), sdispl.data(), MPI_FLOAT, recv.data(), rcount.data(), rdispl.data(), MPI_FLOAT,
-                MPI_COMM_WORLD);
+  MPI_Alltoallv(send.data(), scount.data(), sdispl.data(), MPI_FLOAT, recv.data(), rcount.data(), rdispl.data(), MPI_FLOAT, MPI_COMM_WORLD);
   // Segment `me` of every subtree, in depth-first order, then the top of the tree over them.
   std::vector<const float*> ptrs;
   std::vector<int> used(static_cast<size_t>(N), 0);

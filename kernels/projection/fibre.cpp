@@ -40,8 +40,10 @@ Fibre fibre_of(const Skeleton& s) {
       ch.push_back(k);
       if (s.offsets[k].norm() < kMinBone) continue;
       const Vector3d u = s.offsets[k].normalized();
-      if (axis.isZero()) axis = u;
-      else colinear = colinear && u.dot(axis) > 0.999;
+      if (axis.isZero())
+        axis = u;
+      else
+        colinear = colinear && u.dot(axis) > 0.999;
     }
     const FibreKind kind = !colinear ? FibreKind::Fixed : axis.isZero() ? FibreKind::Free : FibreKind::Twist;
     fb.kind.push_back(kind);

@@ -275,8 +275,7 @@ bool solve_damped(const NormalEquations& ne, double lambda, std::vector<VectorXd
 
 }  // namespace
 
-FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPrior& prior,
-                                       const FibrePriorFitOptions& o) {
+FibrePriorFitResult fit_fibre_to_prior(const Skeleton& s, Quatd* local, int T, const RotationPrior& prior, const FibrePriorFitOptions& o) {
   FibrePriorFitResult res;
   const Fibre fb = fibre_of(s);
   const int J = s.size();

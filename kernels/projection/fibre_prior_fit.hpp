@@ -43,7 +43,6 @@ struct FibrePriorModel {
   Eigen::VectorXd r;
   Eigen::MatrixXd J_r_z;
 };
-FibrePriorModel fibre_prior_model(const Skeleton& s, const Quatd* local, int frames, const RotationPrior& prior,
-                                  double smoothing);
+FibrePriorModel fibre_prior_model(const Skeleton& s, const Quatd* local, int frames, const RotationPrior& prior, double smoothing);
 
 }  // namespace nrmf

@@ -104,8 +104,10 @@ std::vector<ProjectionResult> project_poses_in_fibre(mlp::FieldEvaluator& pose, 
         // A turn xi of joint m turns each child c back, which its body frame sees as -R_c^T xi.
         Vector3d dm = b[size_t(m)];
         for (int c : fb.children[size_t(m)]) dm -= so3::act(q[c], b[size_t(c - 1)]);
-        if (fb.kind[size_t(m)] == FibreKind::Free) d[size_t(m)] = dm;
-        else d[size_t(m)].x() = dm.dot(fb.axis[size_t(m)]);
+        if (fb.kind[size_t(m)] == FibreKind::Free)
+          d[size_t(m)] = dm;
+        else
+          d[size_t(m)].x() = dm.dot(fb.axis[size_t(m)]);
         n2 += d[size_t(m)].squaredNorm();
       }
       if (n2 < 1e-20) continue;

@@ -23,11 +23,11 @@ struct MetricProjectionOptions {
   // model's prediction or fails every halving goes on with rotation_cost 10x higher, up to this
   // factor (1: never), as Levenberg-Marquardt raises its damping.
   double max_cost_growth = 1;
-  double max_angle = 0.2;   // rad, per joint and iteration
+  double max_angle = 0.2;  // rad, per joint and iteration
   // Frames: each step also moves the frame's joints towards the Gaussian-smoothed (over the clip)
   // joint moves of the projection so far, so that frames projected alone add no jitter. 0: off.
   double temporal_sigma = 1;
-  int backtracks = 3;       // halvings of a step that does not lower f
+  int backtracks = 3;  // halvings of a step that does not lower f
 };
 
 // local: frames x s.size() local rotations, root: frames root positions, both moved in place.

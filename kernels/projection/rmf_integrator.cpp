@@ -17,7 +17,8 @@ std::vector<ProjectionResult> pose_step(const FieldSet& fields, const Quatd* the
 
 void stop_at_pose_boundary(mlp::FieldEvaluator& pose, const Quatd* theta, Vector3d* omega, int batch, double tolerance) {
   std::vector<float> x(size_t(batch) * J * 4), g(x.size()), f(static_cast<size_t>(batch));
-  for (int i = 0; i < batch; ++i) field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, x.data() + size_t(i) * J * 4);
+  for (int i = 0; i < batch; ++i)
+    field_features(FieldKind::Pose, theta + size_t(i) * J, nullptr, nullptr, 1.0, x.data() + size_t(i) * J * 4);
   pose.forward_grad(x.data(), batch, f.data(), g.data());
   for (int i = 0; i < batch; ++i) {
     if (f[size_t(i)] <= tolerance) continue;

@@ -63,8 +63,7 @@ double window_prior_cost(const WindowPrior& prior, const std::vector<WindowFrame
   for (int w = 0; w < n; ++w) {
     const WindowFrame& f = windows[size_t(w)];
     for (int l = 0; l < L; ++l)
-      for (int i = 0; i < J; ++i)
-        J_cost_p[size_t(f.start + l) * J + i] += f.turn.transpose() * g.col(w).segment<3>(3 * (l * J + i));
+      for (int i = 0; i < J; ++i) J_cost_p[size_t(f.start + l) * J + i] += f.turn.transpose() * g.col(w).segment<3>(3 * (l * J + i));
   }
   return cost;
 }

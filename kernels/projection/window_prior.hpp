@@ -12,7 +12,7 @@ namespace nrmf {
 // z = vec over (frame l, joint i, axis) of R (p_{s+l,i} - c) for a window starting at frame s;
 // z - mean ~ N(0, U diag(variance) U^T + residual_variance (I - U U^T)).
 struct WindowPrior {
-  int length = 0;            // frames per window
+  int length = 0;  // frames per window
   int joints = 22;
   Eigen::VectorXd mean;      // length * joints * 3
   Eigen::MatrixXd basis;     // (length * joints * 3) x rank, orthonormal columns

@@ -88,7 +88,8 @@ double WindowPriorEvaluator::cost(const std::vector<WindowFrame>& windows, const
         const float* g = &g_[size_t(k) * ld + 3 * l * J];
         const float* r = &r_[size_t(k) * D + 3 * l * J];
         for (int i = 0; i < J; ++i) {
-          const Eigen::Vector3d gk(g[3 * i] + r[3 * i] * inv_s2_, g[3 * i + 1] + r[3 * i + 1] * inv_s2_, g[3 * i + 2] + r[3 * i + 2] * inv_s2_);
+          const Eigen::Vector3d gk(g[3 * i] + r[3 * i] * inv_s2_, g[3 * i + 1] + r[3 * i + 1] * inv_s2_,
+                                   g[3 * i + 2] + r[3 * i + 2] * inv_s2_);
           J_cost_p[size_t(u) * J + i] += back_[size_t(k)] * gk;
         }
       }

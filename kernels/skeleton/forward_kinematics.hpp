@@ -41,7 +41,8 @@ void add_position_gradient(const Skeleton& skel, const Eigen::Vector3d* P, const
 // descendant i by B_ik = -[p_i - p_k]x G_k, so block (k, l) sums B_ik^T B_il over the joints below
 // both. O(J depth^2) 3x3 products instead of the dense O(J^3) product. weights (J, may be null):
 // joint i's rows weighted by weights[i] (A^T W A).
-Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local, const double* weights = nullptr);
+Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d& root, const Quatd* local,
+                                       const double* weights = nullptr);
 // The same from the frame's positions P and global rotations G (forward_kinematics' outputs).
 Eigen::MatrixXd position_normal_matrix(const Skeleton& skel, const Eigen::Vector3d* P, const Quatd* G, const double* weights = nullptr);
 // A^T r over the same columns (3 J rotations, then the root translation), by

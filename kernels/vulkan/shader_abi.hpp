@@ -18,7 +18,7 @@ namespace nrmf::vk::abi {
 #define NRMF_PUSH_ENCODER_BACKWARD(Ux, Fx) \
   Ux(batch) Ux(joints) Ux(table) Ux(I) Ux(F) Ux(H) Ux(cols1) Ux(cols2) Ux(ghc) Ux(s2) Ux(gxn) Ux(la)
 #define NRMF_PUSH_AFFINE(Ux, Fx) Ux(batch) Ux(dim) Ux(off_in) Ux(in_s) Ux(in_k) Ux(off_out) Ux(out_s) Ux(out_k) Ux(off_shift) Ux(off_scale)
-#define NRMF_PUSH_PROJECTION_STATUS(Ux, Fx) \
+#define NRMF_PUSH_PROJECTION_STATUS(Ux, Fx)                                                                                         \
   Ux(batch) Ux(iteration) Ux(max_iterations) Ux(off_f) Ux(off_done) Ux(off_last) Ux(off_final) Ux(off_iters) Ux(off_x) Ux(off_prev) \
       Ux(dim) Fx(tolerance) Fx(min_decrease)
 #define NRMF_PUSH_POSE_STEP(Ux, Fx) Ux(batch) Ux(joints) Ux(off_x) Ux(off_g) Ux(off_f) Ux(off_done) Ux(rule) Fx(alpha)

@@ -42,7 +42,9 @@ std::vector<long> require_trailing(const ArrayIn& a, const std::vector<long>& tr
   const size_t n = trailing.size();
   bool ok = a.shape.size() >= n;
   for (size_t i = 0; ok && i < n; ++i) ok = trailing[i] < 0 || a.shape[a.shape.size() - n + i] == trailing[i];
-  if (!ok) throw pyb::value_error(a.name + ": expected shape (...," + npy::shape_string(trailing).substr(1) + ", found " + npy::shape_string(a.shape));
+  if (!ok)
+    throw pyb::value_error(a.name + ": expected shape (...," + npy::shape_string(trailing).substr(1) + ", found " +
+                           npy::shape_string(a.shape));
   return std::vector<long>(a.shape.begin(), a.shape.end() - long(n));
 }
 

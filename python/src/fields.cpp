@@ -22,7 +22,8 @@ ModelHandle::ModelHandle(const std::string& path, const std::string& backend, co
     : path_(path.empty() ? shipped_model_path() : path),
       model_([&] {
         std::error_code ec;
-        if (!std::filesystem::exists(path_, ec)) throw Error("no model at '" + path_ + "' (train one with: nrmf train --out " + path_ + ")");
+        if (!std::filesystem::exists(path_, ec))
+          throw Error("no model at '" + path_ + "' (train one with: nrmf train --out " + path_ + ")");
         return std::make_unique<Model>(load_model(path_));
       }()),
       backend_(open_backend({backend, vk_device})),
@@ -283,7 +284,7 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
     else
       r = project_motion(h.fields()[kind], kind, q.data(), w.data(), a.data(), N, h.fields().fps, o);
   });
-  pyb::array projected = kind == FieldKind::Pose         ? pyb::array(quats_out(q, concat(s.lead, {J, 4})))
+  pyb::array projected = kind == FieldKind::Pose       ? pyb::array(quats_out(q, concat(s.lead, {J, 4})))
                          : kind == FieldKind::Velocity ? pyb::array(vec3_out(w, concat(s.lead, {J, 3})))
                                                        : pyb::array(vec3_out(a, concat(s.lead, {J, 3})));
   return pyb::make_tuple(projected, results_dict(r, s.lead));
@@ -312,9 +313,7 @@ pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int 
   o.projection.max_iterations = max_iterations;
   o.stop_at_pose_boundary = stop_at_pose_boundary;
   Rollout r;
-  h.run([&] {
-    r = nrmf::integrate(h.fields(), q.data(), w.data(), a.empty() ? nullptr : a.data(), steps, o);
-  });
+  h.run([&] { r = nrmf::integrate(h.fields(), q.data(), w.data(), a.empty() ? nullptr : a.data(), steps, o); });
   auto floats = [](const std::vector<float>& v) {
     auto out = array_out<double>({long(v.size())});
     for (size_t i = 0; i < v.size(); ++i) out.mutable_data()[i] = v[i];
@@ -332,28 +331,33 @@ pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int 
 
 void bind_fields(pyb::module_& m) {
   using namespace pybind11::literals;
-  pyb::class_<ModelHandle, std::shared_ptr<ModelHandle>>(m, "Model", "A model file: the three fields, their skeleton and provenance, on one backend.")
-      .def(pyb::init<const std::string&, const std::string&, const std::string&>(), "path"_a = "", "backend"_a = "cpu",
-           "vk_device"_a = "")
+  pyb::class_<ModelHandle, std::shared_ptr<ModelHandle>>(m, "Model",
+                                                         "A model file: the three fields, their skeleton and provenance, on one backend.")
+      .def(pyb::init<const std::string&, const std::string&, const std::string&>(), "path"_a = "", "backend"_a = "cpu", "vk_device"_a = "")
       .def_property_readonly("path", &ModelHandle::path)
       .def_property_readonly("backend", &ModelHandle::backend_name)
       .def_property_readonly("device", &ModelHandle::device)
       .def_property_readonly("fps", [](const ModelHandle& h) { return h.model().fps; })
       .def_property_readonly("provenance_json", [](const ModelHandle& h) { return h.model().provenance.dump(); })
-      .def_property_readonly("offsets", [](const ModelHandle& h) {
-        return vec3_out(h.model().skeleton.offsets, {long(h.model().skeleton.offsets.size()), 3});
-      })
-      .def_property_readonly("parameter_counts", [](const ModelHandle& h) {
-        return pyb::make_tuple(h.model().fields[0].param_count(), h.model().fields[1].param_count(), h.model().fields[2].param_count());
-      })
+      .def_property_readonly("offsets",
+                             [](const ModelHandle& h) {
+                               return vec3_out(h.model().skeleton.offsets, {long(h.model().skeleton.offsets.size()), 3});
+                             })
+      .def_property_readonly("parameter_counts",
+                             [](const ModelHandle& h) {
+                               return pyb::make_tuple(h.model().fields[0].param_count(), h.model().fields[1].param_count(),
+                                                      h.model().fields[2].param_count());
+                             })
       .def(
-          "pose", [](ModelHandle& h, pyb::handle theta, bool grad, bool tangent, bool exact) {
+          "pose",
+          [](ModelHandle& h, pyb::handle theta, bool grad, bool tangent, bool exact) {
             return evaluate(h, FieldKind::Pose, theta, pyb::none(), pyb::none(), grad, tangent, exact);
           },
           "theta"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,
           "Pose field f_R(theta), theta (..., 21, 4); grad=True: (f, df/dtheta).")
       .def(
-          "velocity", [](ModelHandle& h, pyb::handle theta, pyb::handle omega, bool grad, bool tangent, bool exact) {
+          "velocity",
+          [](ModelHandle& h, pyb::handle theta, pyb::handle omega, bool grad, bool tangent, bool exact) {
             return evaluate(h, FieldKind::Velocity, theta, omega, pyb::none(), grad, tangent, exact);
           },
           "theta"_a, "omega"_a, pyb::kw_only(), "grad"_a = false, "tangent"_a = true, "exact"_a = false,

@@ -13,7 +13,8 @@ PYBIND11_MODULE(_nrmf, m) {
   pyb::register_exception<nrmf::Error>(m, "Error", PyExc_ValueError);
   m.attr("__version__") = NRMF_VERSION;
   m.def(
-      "set_threads", [](int n) {
+      "set_threads",
+      [](int n) {
         if (n < 0) throw pyb::value_error("threads must be at least 0 (0: adapt to the machine's load), found " + std::to_string(n));
         nrmf::parallel::request_threads(n);
       },

@@ -75,7 +75,8 @@ pyb::tuple states(const Motion& m) {
     const Quatd& q = st.theta[i];
     p[4 * i] = q.w, p[4 * i + 1] = q.x, p[4 * i + 2] = q.y, p[4 * i + 3] = q.z;
   }
-  return pyb::make_tuple(theta, vec3_out(st.omega, {std::max(0, st.frames - 1), J, 3}), vec3_out(st.acc, {std::max(0, st.frames - 2), J, 3}));
+  return pyb::make_tuple(theta, vec3_out(st.omega, {std::max(0, st.frames - 1), J, 3}),
+                         vec3_out(st.acc, {std::max(0, st.frames - 2), J, 3}));
 }
 
 }  // namespace
@@ -88,13 +89,22 @@ void bind_motion(pyb::module_& m) {
       .def_property_readonly("fps", [](const Motion& x) { return x.fps; })
       .def_property_readonly("names", [](const Motion& x) { return x.skeleton.names; })
       .def_property_readonly("parents", [](const Motion& x) { return x.skeleton.parents; })
-      .def_property_readonly("root", [](const Motion& x) { return vec3_out(x.root, {x.frames, 3}); })
+      .def_property_readonly("root",
+                             [](const Motion& x) {
+                               return vec3_out(x.root, {x.frames, 3});
+                             })
       .def_property_readonly("rotations", &rotations_array)
-      .def_property_readonly("offsets", [](const Motion& x) { return vec3_out(x.skeleton.offsets, {x.joints(), 3}); })
+      .def_property_readonly("offsets",
+                             [](const Motion& x) {
+                               return vec3_out(x.skeleton.offsets, {x.joints(), 3});
+                             })
       .def("joints", &joints_array)
-      .def("__repr__", [](const Motion& x) { return "<nrmf.Motion " + std::to_string(x.frames) + " frames at " + std::to_string(int(x.fps)) + " fps>"; });
+      .def("__repr__", [](const Motion& x) {
+        return "<nrmf.Motion " + std::to_string(x.frames) + " frames at " + std::to_string(int(x.fps)) + " fps>";
+      });
   m.def(
-      "convert", [](const std::string& path, const std::string& skeleton, const std::string& joint_map) {
+      "convert",
+      [](const std::string& path, const std::string& skeleton, const std::string& joint_map) {
         Imported im;
         {
           pyb::gil_scoped_release nogil;
@@ -104,13 +114,15 @@ void bind_motion(pyb::module_& m) {
       },
       "path"_a, "skeleton"_a = "", "map"_a = "");
   m.def(
-      "write_bvh", [](const Motion& x, const std::string& path) {
+      "write_bvh",
+      [](const Motion& x, const std::string& path) {
         x.validate(path);
         bvh::write(to_bvh(x), path);
       },
       "motion"_a, "path"_a);
   m.def(
-      "write_npz", [](const Motion& x, const std::string& path) {
+      "write_npz",
+      [](const Motion& x, const std::string& path) {
         x.validate(path);
         io::write_file_atomic(path, amass_npz_bytes(x));
       },

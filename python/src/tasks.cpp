@@ -62,9 +62,7 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   SceneSdf scene;
   if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
-  h.run([&] {
-    r = tto::denoise(h.model(), h.fields(), y, T, opt);
-  });
+  h.run([&] { r = tto::denoise(h.model(), h.fields(), y, T, opt); });
   nlohmann::json metrics = stage_metrics(r);
   metrics.update({{"command", "denoise"},
                   {"frames", T},
@@ -156,9 +154,7 @@ pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera
   SceneSdf scene;
   if (!scene_path.empty()) scene = read_scene(scene_path), opt.scene.scene = &scene;
   tto::TaskResult r;
-  h.run([&] {
-    r = tto::fit2d(h.model(), h.fields(), cam, kp_clean, start, T, opt);
-  });
+  h.run([&] { r = tto::fit2d(h.model(), h.fields(), cam, kp_clean, start, T, opt); });
   nlohmann::json metrics = stage_metrics(r);
   metrics.update({{"command", "fit2d"}, {"frames", T}, {"timings_s", {{"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
   pyb::dict d = task_dict(r.motion, r.joints, metrics);
@@ -182,7 +178,8 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
   pyb::dict d;
   d["joints"] = joints;
   d["motions"] = motions;
-  d["metrics"] = json_to_python({{"command", "generate"}, {"count", count}, {"frames", frames}, {"timings_s", {{"total", seconds_since(t0)}}}});
+  d["metrics"] =
+      json_to_python({{"command", "generate"}, {"count", count}, {"frames", frames}, {"timings_s", {{"total", seconds_since(t0)}}}});
   return d;
 }
 
@@ -193,10 +190,10 @@ void bind_tasks(pyb::module_& m) {
   const char* all = "pose,velocity,acceleration,window";
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf",
-        "priors"_a = "pose,velocity,acceleration,window,library",
-        "library"_a = nullptr, "library_k"_a = 64);
+        "priors"_a = "pose,velocity,acceleration,window,library", "library"_a = nullptr, "library_k"_a = 64);
   pyb::class_<MotionLibrary, std::shared_ptr<MotionLibrary>>(
-      m, "MotionLibrary", "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")
+      m, "MotionLibrary",
+      "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")
       .def(pyb::init(&motion_library), "clips"_a)
       .def_property_readonly("clips", &MotionLibrary::clips)
       .def_property_readonly("frames", &MotionLibrary::total_frames);

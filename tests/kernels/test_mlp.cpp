@@ -181,7 +181,8 @@ TEST(Mlp, DenseProductsMatchPlainSums) {
               want += double(transposed ? W[size_t(k) * K + r] : W[size_t(r) * K + k]) * in[size_t(k) * stride + s];
             worst = std::max(worst, std::abs(want - out[size_t(r) * stride + s]));
           }
-        EXPECT_LT(worst, 1e-5 * std::sqrt(double(in_rows))) << name << ": " << M << " x " << K << " x " << S << (transposed ? " transposed" : "");
+        EXPECT_LT(worst, 1e-5 * std::sqrt(double(in_rows)))
+            << name << ": " << M << " x " << K << " x " << S << (transposed ? " transposed" : "");
       }
   }
 }

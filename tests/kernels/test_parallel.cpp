@@ -87,7 +87,6 @@ TEST(ThreadBudget, SeesABusyProcessAndGivesWayUnlessThreadsAreFixed) {
   }
 }
 
-
 // Leaves whose sum depends on the order of the additions (magnitudes from 1e-4 to 1e4), so a wrong
 // combination order shows up as different bits.
 std::vector<std::vector<float>> order_sensitive_leaves(int leaves, long n) {

@@ -301,7 +301,8 @@ TEST(MetricProjection, ReachesTheSetMovingTheJointsLeast) {
   o.rotation_cost = 1e-6;
   o.max_cost_growth = 1e4;
   qm = q, rm = root;
-  for (const auto& r : project_poses_in_position_metric(field, body, qm.data(), rm.data(), T, o)) EXPECT_TRUE(r.converged) << r.f_final << " after " << r.iterations;
+  for (const auto& r : project_poses_in_position_metric(field, body, qm.data(), rm.data(), T, o))
+    EXPECT_TRUE(r.converged) << r.f_final << " after " << r.iterations;
   EXPECT_LT(moved(qm, rm), 0.25 * by_field);
 }
 
@@ -448,58 +449,58 @@ TEST(FibreProjection, PriorJacobianMatchesFiniteDifferences) {
   Skeleton cmu_like = canonical_body();
   for (const char* c : {"left_collar", "right_collar"}) cmu_like.offsets[size_t(cmu_like.index_of(c))].setZero();
   for (const bool joint : {false, true})
-  for (const Skeleton& s : {canonical_body(), cmu_like}) {
-    RotationPrior p;
-    for (int j = 0; j < kCanonicalJoints; ++j) {
-      p.mean[size_t(j)] = random_rotation(0.5);
-      Eigen::Matrix3d L = Eigen::Matrix3d::Random();
-      p.covariance[size_t(j)] = 0.05 * (L * L.transpose() + 0.1 * Eigen::Matrix3d::Identity());
+    for (const Skeleton& s : {canonical_body(), cmu_like}) {
+      RotationPrior p;
+      for (int j = 0; j < kCanonicalJoints; ++j) {
+        p.mean[size_t(j)] = random_rotation(0.5);
+        Eigen::Matrix3d L = Eigen::Matrix3d::Random();
+        p.covariance[size_t(j)] = 0.05 * (L * L.transpose() + 0.1 * Eigen::Matrix3d::Identity());
+      }
+      if (joint) {
+        const Eigen::MatrixXd L = Eigen::MatrixXd::Random(3 * kModelledJoints, 3 * kModelledJoints);
+        p.joint_covariance = 0.01 * (L * L.transpose()) + 0.05 * Eigen::MatrixXd::Identity(L.rows(), L.cols());
+      }
+      ASSERT_TRUE(p.update_whitening());
+      const int J = s.size(), T = 3;
+      std::vector<Quatd> q(size_t(T) * J);
+      for (auto& x : q) x = random_rotation(0.8);
+      const Fibre fb = fibre_of(s);
+      const long n = long(fb.slots.size());
+      const FibrePriorModel m = fibre_prior_model(s, q.data(), T, p, 0.1);
+      ASSERT_GT(n, 0);
+      ASSERT_EQ(m.J_r_z.cols(), n * T);
+      ASSERT_EQ(m.r.size(), 3 * kModelledJoints * (2 * T - 1));
+      ASSERT_EQ(m.J_r_z.rows(), m.r.size());
+      constexpr double h = 1e-6;
+      for (long i = 0; i < m.J_r_z.cols(); ++i) {
+        Eigen::VectorXd dz = Eigen::VectorXd::Zero(n);
+        dz[i % n] = h;
+        std::vector<Quatd> a = q, b = q;
+        move_in_fibre(fb, dz, &a[size_t(i / n) * J]);
+        move_in_fibre(fb, Eigen::VectorXd(-dz), &b[size_t(i / n) * J]);
+        const Eigen::VectorXd fd = (fibre_prior_model(s, a.data(), T, p, 0.1).r - fibre_prior_model(s, b.data(), T, p, 0.1).r) / (2 * h);
+        EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i << (joint ? ", joint covariance" : "");
+      }
+      EXPECT_THROW(move_in_fibre(fb, Eigen::VectorXd::Zero(n + 1), q.data()), Error);
+      // The fit's own normal equations (sparse, per joint) lead to a stationary point of this model,
+      // from poses near the prior's mean (where Gauss-Newton converges fast).
+      for (int t = 0; t < T; ++t)
+        for (int j = 0; j < J; ++j) q[size_t(t) * J + j] = p.mean[size_t(j)] * random_rotation(0.2);
+      const std::vector<Quatd> q0 = q;
+      std::vector<Quatd> one_step = q;
+      const auto short_fit = fit_fibre_to_prior(s, one_step.data(), T, p, FibrePriorFitOptions{1, 0.1});
+      EXPECT_FALSE(short_fit.converged) << "one step from a random start has not converged";
+      EXPECT_LE(short_fit.accepted_steps, 1);
+      const auto res = fit_fibre_to_prior(s, q.data(), T, p, FibrePriorFitOptions{100, 0.1});
+      EXPECT_LT(res.final_cost, res.initial_cost);
+      EXPECT_TRUE(res.converged);
+      const FibrePriorModel end = fibre_prior_model(s, q.data(), T, p, 0.1);
+      EXPECT_NEAR(end.r.squaredNorm(), res.final_cost, 1e-9 * res.final_cost);
+      const FibrePriorModel start = fibre_prior_model(s, q0.data(), T, p, 0.1);
+      const double g0 = (start.J_r_z.transpose() * start.r).norm(), g1 = (end.J_r_z.transpose() * end.r).norm();
+      EXPECT_LT(g1, 1e-4 * end.J_r_z.norm() * end.r.norm()) << (joint ? "joint covariance" : "independent");
+      EXPECT_LT(g1, 1e-3 * g0);
     }
-    if (joint) {
-      const Eigen::MatrixXd L = Eigen::MatrixXd::Random(3 * kModelledJoints, 3 * kModelledJoints);
-      p.joint_covariance = 0.01 * (L * L.transpose()) + 0.05 * Eigen::MatrixXd::Identity(L.rows(), L.cols());
-    }
-    ASSERT_TRUE(p.update_whitening());
-    const int J = s.size(), T = 3;
-    std::vector<Quatd> q(size_t(T) * J);
-    for (auto& x : q) x = random_rotation(0.8);
-    const Fibre fb = fibre_of(s);
-    const long n = long(fb.slots.size());
-    const FibrePriorModel m = fibre_prior_model(s, q.data(), T, p, 0.1);
-    ASSERT_GT(n, 0);
-    ASSERT_EQ(m.J_r_z.cols(), n * T);
-    ASSERT_EQ(m.r.size(), 3 * kModelledJoints * (2 * T - 1));
-    ASSERT_EQ(m.J_r_z.rows(), m.r.size());
-    constexpr double h = 1e-6;
-    for (long i = 0; i < m.J_r_z.cols(); ++i) {
-      Eigen::VectorXd dz = Eigen::VectorXd::Zero(n);
-      dz[i % n] = h;
-      std::vector<Quatd> a = q, b = q;
-      move_in_fibre(fb, dz, &a[size_t(i / n) * J]);
-      move_in_fibre(fb, Eigen::VectorXd(-dz), &b[size_t(i / n) * J]);
-      const Eigen::VectorXd fd = (fibre_prior_model(s, a.data(), T, p, 0.1).r - fibre_prior_model(s, b.data(), T, p, 0.1).r) / (2 * h);
-      EXPECT_LT((fd - m.J_r_z.col(i)).norm(), 1e-6 * (1 + fd.norm())) << "coordinate " << i << (joint ? ", joint covariance" : "");
-    }
-    EXPECT_THROW(move_in_fibre(fb, Eigen::VectorXd::Zero(n + 1), q.data()), Error);
-    // The fit's own normal equations (sparse, per joint) lead to a stationary point of this model,
-    // from poses near the prior's mean (where Gauss-Newton converges fast).
-    for (int t = 0; t < T; ++t)
-      for (int j = 0; j < J; ++j) q[size_t(t) * J + j] = p.mean[size_t(j)] * random_rotation(0.2);
-    const std::vector<Quatd> q0 = q;
-    std::vector<Quatd> one_step = q;
-    const auto short_fit = fit_fibre_to_prior(s, one_step.data(), T, p, FibrePriorFitOptions{1, 0.1});
-    EXPECT_FALSE(short_fit.converged) << "one step from a random start has not converged";
-    EXPECT_LE(short_fit.accepted_steps, 1);
-    const auto res = fit_fibre_to_prior(s, q.data(), T, p, FibrePriorFitOptions{100, 0.1});
-    EXPECT_LT(res.final_cost, res.initial_cost);
-    EXPECT_TRUE(res.converged);
-    const FibrePriorModel end = fibre_prior_model(s, q.data(), T, p, 0.1);
-    EXPECT_NEAR(end.r.squaredNorm(), res.final_cost, 1e-9 * res.final_cost);
-    const FibrePriorModel start = fibre_prior_model(s, q0.data(), T, p, 0.1);
-    const double g0 = (start.J_r_z.transpose() * start.r).norm(), g1 = (end.J_r_z.transpose() * end.r).norm();
-    EXPECT_LT(g1, 1e-4 * end.J_r_z.norm() * end.r.norm()) << (joint ? "joint covariance" : "independent");
-    EXPECT_LT(g1, 1e-3 * g0);
-  }
 }
 
 // Where the arm is straight the elbow's hinge no longer says how the upper arm is twisted: fitted
@@ -643,8 +644,8 @@ TEST(WindowPrior, CostIsTheDenseGaussiansAndItsGradientMatchesFiniteDifferences)
   ASSERT_EQ(windows.size(), 4u);  // starts 0, 2, 4 and the last full window at 5
   EXPECT_EQ(windows.back().start, 5);
   const Eigen::MatrixXd U = p.basis;
-  const Eigen::MatrixXd C = U * p.variance.asDiagonal() * U.transpose() +
-                            p.residual_variance * (Eigen::MatrixXd::Identity(D, D) - U * U.transpose());
+  const Eigen::MatrixXd C =
+      U * p.variance.asDiagonal() * U.transpose() + p.residual_variance * (Eigen::MatrixXd::Identity(D, D) - U * U.transpose());
   const Eigen::MatrixXd P = C.inverse();
   double dense = 0;
   for (const WindowFrame& f : windows) {

@@ -200,4 +200,3 @@ TEST(ForwardKinematics, NormalMatrixIsTheJacobiansGram) {
   const Eigen::MatrixXd weighted = A.transpose() * W.asDiagonal() * A;
   EXPECT_LT((position_normal_matrix(s, root, R.data(), w.data()) - weighted).cwiseAbs().maxCoeff(), 1e-12);
 }
-

@@ -45,24 +45,24 @@ inline Result run_program(const std::string& cmd) {
 inline const char* kMpirun2 = "OMPI_MCA_btl=self,vader mpirun --allow-run-as-root --oversubscribe -n 2 ";
 
 // MPI tests fail in CI without MPI or mpirun and skip visibly elsewhere.
-#define NRMF_REQUIRE_MPIRUN()                                                                       \
-  do {                                                                                              \
-    if (!::nrmf::parallel::mpi_built() || std::system("command -v mpirun >/dev/null 2>&1") != 0) {  \
-      if (std::getenv("CI")) FAIL() << "nrmf was built without MPI or mpirun is missing";           \
-      GTEST_SKIP() << "nrmf was built without MPI or mpirun is missing";                            \
-    }                                                                                               \
+#define NRMF_REQUIRE_MPIRUN()                                                                      \
+  do {                                                                                             \
+    if (!::nrmf::parallel::mpi_built() || std::system("command -v mpirun >/dev/null 2>&1") != 0) { \
+      if (std::getenv("CI")) FAIL() << "nrmf was built without MPI or mpirun is missing";          \
+      GTEST_SKIP() << "nrmf was built without MPI or mpirun is missing";                           \
+    }                                                                                              \
   } while (0)
 
 inline bool have_chromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
 
 // Headless Chromium (Debian `chromium`): a test needing it fails in CI when it is missing and
 // skips visibly elsewhere.
-#define NRMF_REQUIRE_CHROMIUM()                                                 \
-  do {                                                                          \
-    if (!::nrmf::test::have_chromium()) {                                       \
-      if (std::getenv("CI")) FAIL() << "chromium is not installed";             \
-      GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";   \
-    }                                                                           \
+#define NRMF_REQUIRE_CHROMIUM()                                               \
+  do {                                                                        \
+    if (!::nrmf::test::have_chromium()) {                                     \
+      if (std::getenv("CI")) FAIL() << "chromium is not installed";           \
+      GTEST_SKIP() << "chromium is not installed (apt-get install chromium)"; \
+    }                                                                         \
   } while (0)
 
 // PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or

@@ -149,7 +149,8 @@ TEST_F(VulkanTest, LargeBatchGuardsTheLoopLimit) {
   expect_parity(fs, fr, gs, gr, D, 1e-4, 1e-3, "batch 65600 sample vs reference");
 }
 
-// alpha 400 (steps near 1 rad at this network's f of about 0.003) overshoots, so samples stop on a step that raised f and both loops must undo it.
+// alpha 400 (steps near 1 rad at this network's f of about 0.003) overshoots, so samples stop on a step that raised f and both loops must
+// undo it.
 TEST_F(VulkanTest, DeviceProjectionEndsWhereTheCpuDoes) {
   const mlp::FieldNet n = random_net(4, 21);
   const int batch = 100;

@@ -63,10 +63,10 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(run("generate --frames 1 --out g.npy").code, 2);
   EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
   // Training noise settings out of range are refused with a one-line error naming the option.
-  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
-           {"--motion-scales 1,-2", "--motion-scales: every scale must be a positive number"},
-           {"--max-joint-speed -1", "--max-joint-speed must be a non-negative number"},
-           {"--theta-jitter nan", "--theta-jitter must be a non-negative number"}}) {
+  for (const auto& [args, message] :
+       std::vector<std::pair<std::string, std::string>>{{"--motion-scales 1,-2", "--motion-scales: every scale must be a positive number"},
+                                                        {"--max-joint-speed -1", "--max-joint-speed must be a non-negative number"},
+                                                        {"--theta-jitter nan", "--theta-jitter must be a non-negative number"}}) {
     const Result refused = run("train " + args + " --out m.h5");
     EXPECT_EQ(refused.code, 1) << args;
     EXPECT_NE(refused.err.find(message), std::string::npos) << refused.err;
@@ -75,13 +75,12 @@ TEST(Cli, UsageErrorsExitTwo) {
   const fs::path dir = test::scratch("cli_usage");
   const std::string walk = (dir / "walk.bvh").string();
   bvh::write(to_bvh(synthetic_walk(40)), walk);
-  for (const std::string& cmd : {"inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.npy").string(),
-                                 "inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.bvh").string() + " --joints " + (dir / "j.bvh").string(),
-                                 "convert --in " + walk + " --out " + (dir / "x.npy").string(),
-                                 "score --in " + walk + " --out " + (dir / "x.bvh").string(),
-                                 "project --in " + walk + " --out " + (dir / "x.npy").string(),
-                                 "denoise --in x.npy --out " + (dir / "x.bvh").string(),
-                                 "convert --in " + walk + " --out " + (dir / "x.bvh").string() + " --metrics-out " + (dir / "m.csv").string()}) {
+  for (const std::string& cmd :
+       {"inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.npy").string(),
+        "inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.bvh").string() + " --joints " + (dir / "j.bvh").string(),
+        "convert --in " + walk + " --out " + (dir / "x.npy").string(), "score --in " + walk + " --out " + (dir / "x.bvh").string(),
+        "project --in " + walk + " --out " + (dir / "x.npy").string(), "denoise --in x.npy --out " + (dir / "x.bvh").string(),
+        "convert --in " + walk + " --out " + (dir / "x.bvh").string() + " --metrics-out " + (dir / "m.csv").string()}) {
     const Result r = run(cmd);
     EXPECT_EQ(r.code, 2) << cmd;
     EXPECT_NE(r.err.find("but this command writes"), std::string::npos) << cmd << ": " << r.err;
@@ -275,7 +274,8 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
 TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   const fs::path dir = test::scratch("cli_oracle");
   fs::create_directories(dir / "data");
-  for (int i = 0; i < 4; ++i) bvh::write(to_bvh(synthetic_walk(30 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
+  for (int i = 0; i < 4; ++i)
+    bvh::write(to_bvh(synthetic_walk(30 + 10 * i)), (dir / "data" / ("walk" + std::to_string(i) + ".bvh")).string());
   long states[2] = {0, 0}, library_frames[2] = {0, 0};
   for (int oracle = 0; oracle < 2; ++oracle) {
     const std::string json = (dir / ("train" + std::to_string(oracle) + ".json")).string();
@@ -326,14 +326,16 @@ TEST(Cli, TaskStatesJoinEveryFieldsSamples) {
   for (const char* f : {"pose", "velocity", "acceleration"}) EXPECT_EQ(j["provenance"]["fields"][f]["samples"].get<long>(), 200 + n) << f;
   // --task-state-fields: only the fields named train on them; the others keep the plain samples.
   r = run("train --data " + (dir / "data").string() + " --out " + (dir / "m.h5").string() +
-          " --samples 200 --steps 5 --batch 64 --task-states " + mined + " --task-state-fields velocity,acceleration --metrics-out " + json);
+          " --samples 200 --steps 5 --batch 64 --task-states " + mined + " --task-state-fields velocity,acceleration --metrics-out " +
+          json);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j2 = nlohmann::json::parse(io::read_file(json));
   EXPECT_EQ(j2["provenance"]["fields"]["pose"]["samples"].get<long>(), 200);
   EXPECT_EQ(j2["provenance"]["fields"]["velocity"]["task_states"].get<long>(), n);
   EXPECT_NE(j2["provenance"]["command"].get<std::string>().find("--task-state-fields velocity,acceleration"), std::string::npos);
   EXPECT_EQ(run("train --data " + (dir / "data").string() + " --out " + (dir / "m3.h5").string() + " --task-states " + mined +
-                " --task-state-fields twist").code,
+                " --task-state-fields twist")
+                .code,
             1);
   EXPECT_FALSE(fs::exists(dir / "m3.h5"));
   {
@@ -368,7 +370,8 @@ TEST(Cli, GenerateContinuesARealMotion) {
     const auto P = g.joint_positions();
     for (int f = 0; f < g.frames; ++f) {
       const Eigen::Vector3d* p = &P[size_t(f) * 22];
-      EXPECT_NEAR(std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}), tto::GroundOptions{}.foot_height, 0.03) << "frame " << f << " on the floor";
+      EXPECT_NEAR(std::min({p[7].y(), p[8].y(), p[10].y(), p[11].y()}), tto::GroundOptions{}.foot_height, 0.03)
+          << "frame " << f << " on the floor";
     }
   }
   Motion one = walk;
@@ -551,8 +554,8 @@ TEST(Cli, InbetweenWithAMotionLibraryFollowsItsNearestWindow) {
   const auto P = truth.joint_positions();
   auto gap_error = [&](const std::string& extra) {
     const std::string out = (dir / "o.npy").string();
-    const Result r = run("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --out " + (dir / "o.bvh").string() + " --joints " +
-                         out + extra);
+    const Result r =
+        run("inbetween --in " + (dir / "in.bvh").string() + " --gap 20:35 --out " + (dir / "o.bvh").string() + " --joints " + out + extra);
     EXPECT_EQ(r.code, 0) << r.err;
     const npy::Array j = npy::read(out);
     double e = 0;
@@ -715,7 +718,8 @@ TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
   npy::write(positions_array(m), (dir / "walk.npy").string());
   bvh::write(to_bvh(m), (dir / "walk.bvh").string());
   const std::string d = dir.string() + "/";
-  ASSERT_EQ(run("denoise --backend cpu --in " + d + "walk.npy --out " + d + "den.npy --bvh " + d + "den.bvh --npz " + d + "den.npz").code, 0);
+  ASSERT_EQ(run("denoise --backend cpu --in " + d + "walk.npy --out " + d + "den.npy --bvh " + d + "den.bvh --npz " + d + "den.npz").code,
+            0);
   ASSERT_EQ(run("convert --in " + d + "den.npz --skeleton " + d + "den.bvh --out " + d + "back.bvh --joints " + d + "back.npy").code, 0);
   {
     // The archive stores axis-angles: the round trip may move a float32 position by its last bits.
@@ -858,7 +862,8 @@ TEST(Mpi, BatchDenoiseOnTwoRanksEqualsOneProcess) {
   fs::create_directories(dir / "in");
   const int lengths[] = {30, 45, 24, 36, 28, 40};
   for (int k = 0; k < 6; ++k)
-    npy::write(noisy_joints(positions_array(synthetic_walk(lengths[k])), 10 + unsigned(k)), (dir / "in" / ("clip" + std::to_string(k) + ".npy")).string());
+    npy::write(noisy_joints(positions_array(synthetic_walk(lengths[k])), 10 + unsigned(k)),
+               (dir / "in" / ("clip" + std::to_string(k) + ".npy")).string());
   const std::string mpirun = test::kMpirun2;
   const std::string args = "denoise --backend cpu --threads 1 --in " + (dir / "in").string() + " --out ";
   ASSERT_EQ(run(args + (dir / "one").string()).code, 0);

@@ -246,7 +246,8 @@ const std::vector<Row>& rows() {
        }},
       // Camera JSON
       {"camera-invalid-json", kFit2dCamera, "not valid JSON (it ends too soon)", [](auto& in) { write_text(in, "{\"fx\": 1000,"); }},
-      {"camera-bad-value", kFit2dCamera, "not valid JSON (stops at line 2, column 9)", [](auto& in) { write_text(in, "{\"fx\": 1000,\n  \"fy\": x}"); }},
+      {"camera-bad-value", kFit2dCamera, "not valid JSON (stops at line 2, column 9)",
+       [](auto& in) { write_text(in, "{\"fx\": 1000,\n  \"fy\": x}"); }},
       {"camera-not-an-object", kFit2dCamera, "expected a JSON object", [](auto& in) { write_text(in, "[1, 2, 3]"); }},
       {"camera-deep-nesting", kFit2dCamera, "not valid JSON", [](auto& in) { write_text(in, std::string(200000, '[')); }},
       {"camera-missing-key", kFit2dCamera, "missing number 'fy'",
@@ -609,8 +610,7 @@ TEST(Mpi, TrainingOnTwoRanksEqualsOneProcess) {
   EXPECT_EQ(text.find("nrmf: error: rank 1"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(has_temp(dir)) << "a temporary file was left";
-  const Result resumed = run(common + " --threads 1 --resume --out " + out + " --metrics-out " + (dir / "three.json").string(),
-                             kMpirun2);
+  const Result resumed = run(common + " --threads 1 --resume --out " + out + " --metrics-out " + (dir / "three.json").string(), kMpirun2);
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(io::read_file((dir / "three.json").string()))["ranks"], 2);
   expect_same_model("three.h5");

@@ -117,7 +117,8 @@ TEST(Viewer, FollowsALongWalkMarksTheGapAndShowsTheCamera) {
   EXPECT_EQ(st["inside_follow"], 150) << "the subject left the canvas while followed";
   EXPECT_EQ(st["inside_whole"], 150) << "the whole-path view does not frame the whole path";
   EXPECT_GT(st["size_ratio_follow"].get<double>(), 0.6) << "followed, the walker keeps its size: " << st.dump();
-  EXPECT_LT(st["size_ratio_whole"].get<double>(), 0.8 * st["size_ratio_follow"].get<double>()) << "the two modes are not different views: " << st.dump();
+  EXPECT_LT(st["size_ratio_whole"].get<double>(), 0.8 * st["size_ratio_follow"].get<double>())
+      << "the two modes are not different views: " << st.dump();
   EXPECT_GT(st["grid_pixels"].get<int>(), 100) << "no floor grid";
   EXPECT_EQ(st["timeline_bands"], 1);
   EXPECT_GT(st["mark_pixels"].get<int>(), 100) << "a gap frame is not marked in the picture";

@@ -579,9 +579,13 @@ TEST(Initialise, FittedRestDirectionsReachJointsTheCanonicalRestCannot) {
   const auto y = m.joint_positions();
   const int T = m.frames;
   const Skeleton fitted = tto::fit_rest_directions(canon, y, T);
-  auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)); };
-  for (const auto& [a, b] : std::vector<std::pair<int, int>>{{lh, rh}, {lh, canon.index_of("spine1")}, {lc, rc}, {lc, canon.index_of("neck")}})
-    EXPECT_NEAR(angle(fitted.offsets[size_t(a)], fitted.offsets[size_t(b)]), angle(other.offsets[size_t(a)], other.offsets[size_t(b)]), 2e-3)
+  auto angle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+  };
+  for (const auto& [a, b] :
+       std::vector<std::pair<int, int>>{{lh, rh}, {lh, canon.index_of("spine1")}, {lc, rc}, {lc, canon.index_of("neck")}})
+    EXPECT_NEAR(angle(fitted.offsets[size_t(a)], fitted.offsets[size_t(b)]), angle(other.offsets[size_t(a)], other.offsets[size_t(b)]),
+                2e-3)
         << canon.names[size_t(a)] << " / " << canon.names[size_t(b)];
   auto ik_error_mm = [&](bool fit) {
     const Variables v = tto::initialise_from_joints(canon, y, T, 0.0, 30, {}, {}, {}, {}, fit);
@@ -641,7 +645,8 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   for (int t = start; t < end; ++t)
     for (int i = 0; i < J; ++i) worst = std::max(worst, (fill[size_t(t - start) * J + i] - p[size_t(t) * J + i]).norm());
   EXPECT_LT(worst, 5e-3);  // the library keeps positions to the millimetre, and the base extrapolates them
-  EXPECT_TRUE(library_fill(MotionLibrary({std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1), p, T, start, end, 10, 4, 0.4, 0.03).empty());
+  EXPECT_TRUE(
+      library_fill(MotionLibrary({std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1), p, T, start, end, 10, 4, 0.4, 0.03).empty());
   EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1, 0.4, 0.03), nrmf::Error);
 
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -670,9 +675,11 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   off.priors.library = false;
   nrmf::Model without_library = model;
   without_library.motion_library.reset();
-  EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, off).joints, nrmf_inbetween(without_library, fields, m, start, end, from_model).joints);
+  EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, off).joints,
+            nrmf_inbetween(without_library, fields, m, start, end, from_model).joints);
   none.priors = Priors::none();
-  EXPECT_NE(nrmf_inbetween(with_library, fields, m, start, end, none).joints, nrmf_inbetween(with_library, fields, m, start, end, from_model).joints);
+  EXPECT_NE(nrmf_inbetween(with_library, fields, m, start, end, none).joints,
+            nrmf_inbetween(with_library, fields, m, start, end, from_model).joints);
 }
 
 namespace {
