@@ -14,7 +14,7 @@ option(NRMF_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NRMF_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(NRMF_BUILD_EXPERIMENTS "Build the experiment programs" ON)
 option(NRMF_BUILD_PYTHON "Build the Python module nrmf (pybind11; build/python/nrmf)" ON)
-option(NRMF_WITH_MPI "MPI batch runs and training under mpirun (issue 15), when MPI is found" ON)
+option(NRMF_WITH_MPI "MPI batch runs and training under mpirun, when MPI is found" ON)
 option(NRMF_SANITIZE "AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/sanitize.sh)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -10,7 +10,7 @@
 #include <functional>
 #include <random>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/projection/rmf_grad.hpp"

@@ -1,10 +1,10 @@
-// Motion matching's costs on the shipped model's library (host/fields/motion_library.hpp,
+// Motion matching's costs on the shipped model's library (host/priors/motion_library.hpp,
 // host/tto/library_fill.hpp): reading it from the model file, building one gap shape's search
 // (10 context frames, gap 30) and filling one gap. Items are library frames, windows and gaps.
 // Run: build/bench_library --benchmark_out=results/bench/library.json --benchmark_out_format=json
 #include <benchmark/benchmark.h>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "host/tto/library_fill.hpp"
 
 namespace {

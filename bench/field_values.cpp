@@ -1,12 +1,12 @@
 // Writes one field's values and input gradients for a batch of raw inputs, so bench/torch_fields.py
-// can check an independent PyTorch network against ours (issue 6; docs/model-format.md).
+// can check an independent PyTorch network against ours (docs/model-format.md).
 // Run: build/field_values MODEL FIELD BACKEND IN.npy F.npy DFDX.npy  (BACKEND: reference | cpu)
 #include <cstdio>
 #include <exception>
 #include <optional>
 #include <string>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "host/io/npy.hpp"
 #include "kernels/error.hpp"
 

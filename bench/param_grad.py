@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Training's kernel against the Eigen path and the FMA peak (issue 14 item 4): BM_Field_ParamGrad
+"""Training's kernel against the Eigen path and the FMA peak: BM_Field_ParamGrad
 (values, then parameter gradients for per-sample seeds) for the tiled `cpu` evaluator and the Eigen
 path it replaced, with values and input gradients beside them, all from one run of
 build/bench_fields on this machine, with the machine's FMA peak measured in the same run.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Speed under load (issue 19, item 1): the demo and a 300-frame denoise with default threads, on an
+"""Speed under load: the demo and a 300-frame denoise with default threads, on an
 idle machine, beside one and two CPU-bound processes, and as two nrmf processes started together.
 Writes a markdown table with the slowdown of each against its idle time and the issue's floors.
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Writes results/perf/summary.md (issue 6) from the measurements: Google Benchmark JSON of
+"""Writes results/perf/summary.md from the measurements: Google Benchmark JSON of
 bench_fields (FMA peak, field kernels), bench/torch_fields.py's JSON, bench/perf_tasks.py's JSON
 and the shipped model's training record (results/fields/training.json). Every number below is
 read from those files.

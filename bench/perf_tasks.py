@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""End-to-end task timings and memory (issue 6): runs the real `nrmf` on clips of 60, 300 and
+"""End-to-end task timings and memory: runs the real `nrmf` on clips of 60, 300 and
 3000 frames cut from one long data trial (played forward then backward to reach 3000 frames
 without a jump) and reports the median wall time of several runs, the per-stage timings the
 task writes to --metrics-out, peak resident memory (getrusage of the child) and accuracy.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 17 item 7: the portable build (field kernel chosen at run time) against a native build
+"""The portable build (field kernel chosen at run time) against a native build
 (-DNRMF_NATIVE=ON, -march=native) on the field kernel, alternating the two binaries RUNS times so
 the machine's drift hits both alike; reports every run and the median ratio per benchmark.
 

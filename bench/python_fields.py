@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The Python module's speed (issue 16 floors): field evaluation through nrmf.Model against the C++
+"""The Python module's speed: field evaluation through nrmf.Model against the C++
 benchmark (build/bench_fields, same machine, same run) at batch 8192 and the call overhead at
 batch 1, and nrmf.torch.FieldPrior forward + backward against the pure-PyTorch rebuild of the
 network (bench/torch_fields.py). Writes a markdown table.

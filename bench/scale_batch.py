@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Batch denoise across MPI ranks on this machine (issue 15 item 4, batch part): the same folder of
+"""Batch denoise across MPI ranks on this machine: the same folder of
 clips denoised by 1 rank x 2 threads, 2 ranks x 1 thread and 1 rank x 1 thread, best of 3 runs
 each, with the outputs of the runs compared byte for byte. Clips: the first 300 frames of
 the validation-split CMU trials of the data set (converted by nrmf), with 4 cm noise.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Training across MPI ranks on this machine and a cost model for N machines (issue 15 item 4):
+"""Training across MPI ranks on this machine and a cost model for N machines:
 `nrmf train` on the data set's CMU folder by 1 rank x 2 threads, 2 ranks x 1 thread and 1 rank x
 1 thread (its own target cache each, so the target search is timed too), the weights of the first
 two compared bit for bit, then the bytes one step moves and what N machines on a stated network
@@ -22,7 +22,7 @@ from bench_report import MPI_ENV, MPIRUN, write_report
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-LEAF_ROWS = 256  # host/fields/trainer.cpp: rows per gradient leaf
+LEAF_ROWS = 256  # host/training/trainer.cpp: rows per gradient leaf
 # (name, bandwidth in bytes/s, one-message latency in s): stated, not measured.
 NETWORKS = [("10 GbE", 1.25e9, 20e-6), ("100 Gb/s InfiniBand", 12.5e9, 2e-6)]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The PyTorch side of the field-network comparison (issue 6): builds the network of
+"""The PyTorch side of the field-network comparison: builds the network of
 docs/model-format.md from the model file with h5py, checks its values and input gradients against
 nrmf's (build/field_values, reference and fast CPU paths), then times forward + input gradient (the best of 1 and all threads per batch).
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 4's floor on lavapipe: forward + input gradient at batch 8192, Vulkan over the fast CPU
+"""The floor on lavapipe: forward + input gradient at batch 8192, Vulkan over the fast CPU
 path, both measured in the same run. The machine's speed drifts by 10-20 % over minutes, so it
 runs the pair RUNS times (each run is one process measuring both) and reports every run's ratio
 and their median, with the device named.

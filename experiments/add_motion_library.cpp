@@ -1,4 +1,4 @@
-// Writes the motion library (host/fields/motion_library.hpp: every training trial's joints) into a
+// Writes the motion library (host/priors/motion_library.hpp: every training trial's joints) into a
 // model file trained before `nrmf train` made one, everything else unchanged; provenance records
 // it. --oracle-coverage: the validation trials too, as `nrmf train --oracle-coverage`.
 // Usage: build/add_motion_library MODEL.h5 [DATA] [--oracle-coverage]   (the shipped model: models/nrmf.h5)
@@ -6,8 +6,8 @@
 #include <string>
 
 #include "experiments/experiment_support.hpp"
-#include "host/fields/model.hpp"
-#include "host/fields/motion_library.hpp"
+#include "host/model/model.hpp"
+#include "host/priors/motion_library.hpp"
 
 using namespace nrmf;
 

@@ -1,5 +1,5 @@
 // Writes the Gaussian priors of the data's training split, the rotation prior
-// (host/fields/rotation_prior.hpp) and the window prior (host/fields/window_prior.hpp), into a
+// (host/priors/rotation_prior.hpp) and the window prior (host/priors/window_prior.hpp), into a
 // model file trained before `nrmf train` made them, its networks unchanged; provenance records
 // it. --oracle-coverage: the validation trials too, as `nrmf train --oracle-coverage`
 // (experiments/oracle_model.sh).
@@ -8,9 +8,9 @@
 #include <string>
 
 #include "experiments/experiment_support.hpp"
-#include "host/fields/model.hpp"
-#include "host/fields/rotation_prior.hpp"
-#include "host/fields/window_prior.hpp"
+#include "host/model/model.hpp"
+#include "host/priors/rotation_prior.hpp"
+#include "host/priors/window_prior.hpp"
 
 using namespace nrmf;
 

@@ -1,4 +1,4 @@
-// Experiment: denoising (issue 5, HuMoR/NRMF protocol on our validation split): 90- and 60-frame
+// Experiment: denoising (HuMoR/NRMF protocol on our validation split): 90- and 60-frame
 // windows at 30 fps, i.i.d. N(0, 4 cm) on every coordinate of the 22 joints; MPJPE (mm),
 // acceleration error (m/s^2, a = (x_{t+1} - 2 x_t + x_{t-1}) fps^2) in global coordinates and foot
 // skating; rows: noisy input, Gaussian and Savitzky-Golay smoothing (widths tuned here, on
@@ -6,9 +6,10 @@
 // (T-NRDF-like), pose + acceleration (A-NRDF-like), full NRMF.
 // Usage: build/denoise_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
-//   w_smooth, stage1, stage2, lr_rotation, lr_root, init_sigma, w_contact, w_penetration,
-//   refine_every, shared_scale, fibre, fibre_every, fibre_grid, squared (the weight search is done with
-//   these); quick=1: the 90-frame windows and the no-prior, full and oracle rows only.
+//   w_smooth, stage1, stage2, ik, lr_scale (the three learning rates times it), lr_rotation, lr_root,
+//   init_sigma, w_contact, w_penetration, refine_every, shared_scale, fibre, fibre_every, fibre_grid,
+//   squared (the weight search is done with these); quick=1: the 90-frame windows and the no-prior,
+//   full and oracle rows only.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -16,10 +17,11 @@
 #include <random>
 
 #include "experiment_support.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
+#include "host/tto/initialise.hpp"
 #include "host/tto/smoothing.hpp"
 
 using namespace nrmf;
@@ -120,7 +122,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
       score_rotations(rows[name], r.motion, w);
     };
     tto::DenoiseOptions ds = tuned;
-    ds.priors = tto::Priors::none();
+    ds.priors.use = tto::Priors::none();
     run("data + smoothness + foot contact (no prior)", ds);
     run("NRMF (pose + velocity + acceleration)", tuned);
     if (oracle) run(kOracleRow, tuned, oracle);
@@ -129,26 +131,26 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
                  last_full);
     if (quick) continue;
     tto::DenoiseOptions ik = tuned;
-    ik.priors = tto::Priors::none(), ik.stage1_iterations = 0;
+    ik.priors.use = tto::Priors::none(), ik.stage1_iterations = 0;
     run("IK to smoothed joints (the initialisation)", ik);
     ds.w_contact = ds.w_penetration = 0;
     run("data + smoothness (no prior)", ds);
     tto::DenoiseOptions s1 = tuned;
-    s1.priors = tto::parse_priors("pose");
+    experiments::set_ablation(s1.priors, "pose");
     run("pose prior only (Stage I: NRDF-like)", s1);
     tto::DenoiseOptions tv = tuned;
-    tv.priors = tto::parse_priors("pose,velocity");
+    experiments::set_ablation(tv.priors, "pose,velocity");
     run("pose + velocity (T-NRDF-like)", tv);
     tto::DenoiseOptions ta = tuned;
-    ta.priors = tto::parse_priors("pose,acceleration");
+    experiments::set_ablation(ta.priors, "pose,acceleration");
     run("pose + acceleration (A-NRDF-like)", ta);
     tto::DenoiseOptions nc = tuned;
     nc.w_contact = nc.w_penetration = 0;
     run("NRMF without foot contact", nc);
     tto::DenoiseOptions nf = tuned;
-    nf.rotation_prior_iterations = 0, nf.fibre_iterations = 10;
+    nf.priors.rotation_fit_iterations = 0, nf.priors.fibre_iterations = 10;
     run("NRMF without the rotation prior (the field's fibre projection instead)", nf);
-    nf.rotation_prior_iterations = tuned.rotation_prior_iterations;
+    nf.priors.rotation_fit_iterations = tuned.priors.rotation_fit_iterations;
     run("NRMF with the field's fibre projection after the rotation prior", nf);
     tto::DenoiseOptions nb = tuned;
     nb.debias_bones = false;
@@ -160,7 +162,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     ir.refine_every = 40;
     run("NRMF + integrator refinement every 40 Stage II iterations", ir);
     tto::DenoiseOptions np = tuned;
-    np.metric.max_iterations = 0;
+    np.priors.metric.max_iterations = 0;
     run("NRMF without the pose projection in the joints' metric (after Stage II)", np);
   }
   size_t best = 0, best_sg = 0;
@@ -203,7 +205,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
   const double best_smooth = std::min(g.mpjpe / g.n, sgb.mpjpe / sgb.n);
   {
-    // Issue 14's floors: against the best smoothing, and against the same optimisation with --priors none.
+    // The floor: against the best smoothing, and against the same optimisation with --priors none.
     const Row& none = rows["data + smoothness + foot contact (no prior)"];
     const double gain = 1 - (full.mpjpe / full.n) / (g.mpjpe / g.n), vs_none = none.mpjpe / none.n - full.mpjpe / full.n;
     std::snprintf(buf, sizeof buf,
@@ -236,7 +238,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
                 best_m.c_str(), rows[best_m].mpjpe / rows[best_m].n, best_a.c_str(), rows[best_a].acc / rows[best_a].n,
                 both ? "met" : "missed");
   out.md += buf;
-  // Issue 14's rotation floors, against the same optimisation with --priors none.
+  // The rotation floors, against the same optimisation with --priors none.
   const Row &nr = rows["data + smoothness + foot contact (no prior)"], &gt = rows["ground truth"];
   double worst = 0;
   int worst_j = 0;
@@ -272,38 +274,40 @@ int main(int argc, char** argv) {
   bool quick = false;     // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
   if (!experiments::apply_overrides(
           argc, argv, 4, "denoise_experiment",
-          {{"w_pose", [&](double x) { o.w_pose = x; }},
-           {"w_velocity", [&](double x) { o.w_velocity = x; }},
-           {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
+          {{"w_pose", [&](double x) { o.priors.weights.pose = x; }},
+           {"w_velocity", [&](double x) { o.priors.weights.velocity = x; }},
+           {"w_acceleration", [&](double x) { o.priors.weights.acceleration = x; }},
            {"w_smooth", [&](double x) { o.w_smooth = x; }},
            {"stage1", [&](double x) { o.stage1_iterations = int(x); }},
            {"stage2", [&](double x) { o.stage2_iterations = int(x); }},
+           {"ik", [&](double x) { o.ik_iterations = int(x); }},
+           {"lr_scale", [&](double x) { o.lr_rotation *= x, o.lr_root *= x, o.lr_bone *= x; }},
            {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
            {"lr_root", [&](double x) { o.lr_root = x; }},
            {"init_sigma", [&](double x) { o.init_sigma = x; }},
            {"w_contact", [&](double x) { o.w_contact = x; }},
            {"w_penetration", [&](double x) { o.w_penetration = x; }},
            {"refine_every", [&](double x) { o.refine_every = int(x); }},
-           {"metric", [&](double x) { o.metric.max_iterations = int(x); }},
-           {"metric_cost", [&](double x) { o.metric.rotation_cost = x; }},
-           {"metric_sigma", [&](double x) { o.metric.temporal_sigma = x; }},
-           {"metric_tolerance", [&](double x) { o.metric.tolerance = x; }},
-           {"metric_eta", [&](double x) { o.metric.eta = x; }},
-           {"metric_angle", [&](double x) { o.metric.max_angle = x; }},
-           {"metric_growth", [&](double x) { o.metric.max_cost_growth = x; }},
-           {"metric_backtracks", [&](double x) { o.metric.backtracks = int(x); }},
+           {"metric", [&](double x) { o.priors.metric.max_iterations = int(x); }},
+           {"metric_cost", [&](double x) { o.priors.metric.rotation_cost = x; }},
+           {"metric_sigma", [&](double x) { o.priors.metric.temporal_sigma = x; }},
+           {"metric_tolerance", [&](double x) { o.priors.metric.tolerance = x; }},
+           {"metric_eta", [&](double x) { o.priors.metric.eta = x; }},
+           {"metric_angle", [&](double x) { o.priors.metric.max_angle = x; }},
+           {"metric_growth", [&](double x) { o.priors.metric.max_cost_growth = x; }},
+           {"metric_backtracks", [&](double x) { o.priors.metric.backtracks = int(x); }},
            {"shared_scale", [&](double x) { o.shared_scale = x; }},
-           {"fibre", [&](double x) { o.fibre_iterations = int(x); }},
-           {"fibre_every", [&](double x) { o.fibre_every = int(x); }},
-           {"fibre_grid", [&](double x) { o.fibre_grid = int(x); }},
-           {"rotation_prior", [&](double x) { o.rotation_prior_iterations = int(x); }},
-           {"rotation_smoothing", [&](double x) { o.rotation_smoothing = x; }},
-           {"w_rotation_prior", [&](double x) { o.w_rotation_prior = x; }},
-           {"w_window", [&](double x) { o.w_window = x; }},
-           {"window_stride", [&](double x) { o.window_stride = int(x); }},
+           {"fibre", [&](double x) { o.priors.fibre_iterations = int(x); }},
+           {"fibre_every", [&](double x) { o.priors.fibre_every = int(x); }},
+           {"fibre_grid", [&](double x) { o.priors.fibre_grid = int(x); }},
+           {"rotation_prior", [&](double x) { o.priors.rotation_fit_iterations = int(x); }},
+           {"rotation_smoothing", [&](double x) { o.priors.rotation_smoothing = x; }},
+           {"w_rotation_prior", [&](double x) { o.priors.weights.rotation = x; }},
+           {"w_window", [&](double x) { o.priors.weights.window = x; }},
+           {"window_stride", [&](double x) { o.priors.window_stride = int(x); }},
            {"window_init", [&](double x) { o.window_init = x != 0; }},
            {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
-           {"squared", [&](double x) { o.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
+           {"squared", [&](double x) { o.priors.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
            {"noise_m", [&](double x) { noise_m = x; }},
            {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
            {"quick", [&](double x) { quick = x != 0; }}}))
@@ -314,18 +318,18 @@ int main(int argc, char** argv) {
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const auto trials = import_trials({data});
     char smoothing[32];
-    std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.rotation_smoothing);
+    std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.priors.rotation_smoothing);
     std::string md =
         "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
         "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
         "NRMF options (every prior row): w_pose " +
-        std::to_string(tuned.w_pose) + ", w_velocity " + std::to_string(tuned.w_velocity) + ", w_acceleration " +
-        std::to_string(tuned.w_acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
+        std::to_string(tuned.priors.weights.pose) + ", w_velocity " + std::to_string(tuned.priors.weights.velocity) + ", w_acceleration " +
+        std::to_string(tuned.priors.weights.acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
         std::to_string(tuned.w_contact) + ", w_penetration " + std::to_string(tuned.w_penetration) + ", Adam shared_scale " +
         std::to_string(tuned.shared_scale) + ", init_sigma " + std::to_string(tuned.init_sigma) +
         ", the model's rotation prior (all joints together) fitted in the fibre over the clip after the initialisation (up to " +
-        std::to_string(tuned.rotation_prior_iterations) + " Levenberg-Marquardt steps, smoothness " + smoothing +
-        " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " + std::to_string(tuned.fibre_grid) +
+        std::to_string(tuned.priors.rotation_fit_iterations) + " Levenberg-Marquardt steps, smoothness " + smoothing +
+        " rad/s; the rows that use the field's fibre projection give it 10 iterations after a " + std::to_string(tuned.priors.fibre_grid) +
         "-angle search), rest directions of the pelvis's and spine3's children fitted to the clip (fit_rest_directions), iterations " +
         std::to_string(tuned.stage1_iterations) + " + " + std::to_string(tuned.stage2_iterations) +
         "; T-NRDF-like and A-NRDF-like rows set the other weight to 0; every row from Stage I on has the foot-contact and "

@@ -12,12 +12,22 @@
 #include <vector>
 
 #include "host/dataset/dataset.hpp"
-#include "host/fields/scoring.hpp"
+#include "host/model/scoring.hpp"
 #include "host/io/camera.hpp"
 #include "host/report/motion_metrics.hpp"
+#include "host/tto/prior.hpp"
 #include "kernels/so3/so3.hpp"
 
 namespace nrmf::experiments {
+
+// An ablation row's priors as its numbers in results/ were measured, before the rotation prior had
+// its own switch: `fields` (a --priors list without "rotation") with the rotation prior riding on
+// the pose field and its fit's smoothing over time on the velocity field.
+inline void set_ablation(tto::PriorOptions& p, const std::string& fields) {
+  p.use = tto::parse_priors(fields);
+  if (p.use.has("pose")) p.use = p.use.with("rotation");
+  if (!p.use.has("velocity")) p.rotation_smoothing = 0;
+}
 
 // argv[index] when given, else $NRMF_DATA, else the build-time default beside the repository.
 inline std::string data_dir_arg(int argc, char** argv, int index) {
@@ -91,7 +101,7 @@ inline std::vector<std::vector<Eigen::Vector3d>> validation_windows(const std::v
   return out;
 }
 
-// Issue 14 item 6: per joint, the mean over frames of the geodesic angle (degrees, full angle)
+// Per joint, the mean over frames of the geodesic angle (degrees, full angle)
 // between the predicted and the true global rotations G_j = G_parent R_j.
 inline std::vector<double> global_rotation_error_deg(const Motion& pred, const Motion& gt) {
   const int J = gt.joints(), T = gt.frames;
@@ -121,7 +131,7 @@ inline double mean_pose_f(const Model& model, const FieldSet& fields, const Moti
   return s.pose.empty() ? 0.0 : f / double(s.pose.size());
 }
 
-// Issue 14 item 2: the oracle-coverage model (`nrmf train --oracle-coverage`, same networks and
+// The oracle-coverage model (`nrmf train --oracle-coverage`, same networks and
 // training as the shipped model, the validation trials' states inside D) bounds what a prior of
 // perfect coverage gives the unchanged optimisation. Its rows run when the file exists.
 inline std::string oracle_model_path() {

@@ -1,4 +1,4 @@
-// Experiment: field quality on the validation split (issue 3). For each field and noise scale:
+// Experiment: field quality on the validation split. For each field and noise scale:
 // MAE and Spearman of f against the nearest-training-data distance target; f on clean validation
 // frames vs noisy; ROC AUC of clean frames vs the same frames with fixed-budget noise. Also the
 // target audit: candidate search vs brute force (misses, mean excess).
@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <numeric>
 
-#include "host/fields/train_model.hpp"
+#include "host/training/train_model.hpp"
 #include "experiment_support.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/mlp/evaluator.hpp"
@@ -77,7 +77,7 @@ std::vector<double> evaluate(const mlp::FieldNet& net, const std::vector<float>&
   return {f.begin(), f.end()};
 }
 
-// Issue 14 items 3 and 6: does the pose field see twists that joint positions cannot? Each joint
+// Does the pose field see twists that joint positions cannot? Each joint
 // with one child twists by tau about its bone, the child turning back (every joint stays where
 // it was); mean f over validation frames against the exact distance that twist adds.
 std::string twist_table(const Model& model, const FieldData& val) {

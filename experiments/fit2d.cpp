@@ -1,4 +1,4 @@
-// Experiment: monocular fitting (issue 5, 3DPW-style refinement on our validation split). Per
+// Experiment: monocular fitting (3DPW-style refinement on our validation split). Per
 // 90-frame window: a frontal pinhole camera 6 m away, keypoints projected from the ground truth
 // with 2 px noise and 10 % dropped, and a per-frame 3-D "regressor" estimate = ground truth +
 // 5 cm per-joint jitter + a 10 cm per-frame depth error. Rows: the initial estimate, data only
@@ -8,7 +8,8 @@
 // global joints and of the joints relative to the pelvis (3DPW's protocol), root translation error (mm).
 // Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
-//   window_reframe, w_pose, w_velocity, w_acceleration; quick=1 runs the no-prior and full rows only.
+//   window_reframe, w_pose, w_velocity, w_acceleration, metric*, iterations, ik, init_sigma, lr_scale (all
+//   three learning rates times it); quick=1 runs the no-prior and full rows only.
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -19,7 +20,7 @@
 
 #include "experiment_support.hpp"
 #include "host/motion/states.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/fit2d.hpp"
@@ -116,19 +117,23 @@ int main(int argc, char** argv) {
   tto::Fit2dOptions tuned;
   bool quick = false;  // quick=1: only the no-prior and full rows (for searches)
   if (!experiments::apply_overrides(argc, argv, 4, "fit2d_experiment",
-                                    {{"w_rotation_prior", [&](double x) { tuned.w_rotation_prior = x; }},
+                                    {{"w_rotation_prior", [&](double x) { tuned.priors.weights.rotation = x; }},
                                      {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
-                                     {"w_window", [&](double x) { tuned.w_window = x; }},
-                                     {"w_pose", [&](double x) { tuned.w_pose = x; }},
-                                     {"w_velocity", [&](double x) { tuned.w_velocity = x; }},
-                                     {"w_acceleration", [&](double x) { tuned.w_acceleration = x; }},
-                                     {"window_stride", [&](double x) { tuned.window_stride = int(x); }},
-                                     {"window_reframe", [&](double x) { tuned.window_reframe = int(x); }},
-                                     {"metric", [&](double x) { tuned.metric.max_iterations = int(x); }},
-                                     {"metric_cost", [&](double x) { tuned.metric.rotation_cost = x; }},
-                                     {"metric_sigma", [&](double x) { tuned.metric.temporal_sigma = x; }},
-                                     {"metric_eta", [&](double x) { tuned.metric.eta = x; }},
-                                     {"metric_tolerance", [&](double x) { tuned.metric.tolerance = x; }},
+                                     {"w_window", [&](double x) { tuned.priors.weights.window = x; }},
+                                     {"w_pose", [&](double x) { tuned.priors.weights.pose = x; }},
+                                     {"w_velocity", [&](double x) { tuned.priors.weights.velocity = x; }},
+                                     {"w_acceleration", [&](double x) { tuned.priors.weights.acceleration = x; }},
+                                     {"window_stride", [&](double x) { tuned.priors.window_stride = int(x); }},
+                                     {"window_reframe", [&](double x) { tuned.priors.window_reframe = int(x); }},
+                                     {"metric", [&](double x) { tuned.priors.metric.max_iterations = int(x); }},
+                                     {"metric_cost", [&](double x) { tuned.priors.metric.rotation_cost = x; }},
+                                     {"metric_sigma", [&](double x) { tuned.priors.metric.temporal_sigma = x; }},
+                                     {"metric_eta", [&](double x) { tuned.priors.metric.eta = x; }},
+                                     {"metric_tolerance", [&](double x) { tuned.priors.metric.tolerance = x; }},
+                                     {"iterations", [&](double x) { tuned.iterations = int(x); }},
+                                     {"ik", [&](double x) { tuned.ik_iterations = int(x); }},
+                                     {"init_sigma", [&](double x) { tuned.init_sigma = x; }},
+                                     {"lr_scale", [&](double x) { tuned.lr_rotation *= x, tuned.lr_root *= x, tuned.lr_bone *= x; }},
                                      {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
@@ -174,25 +179,25 @@ int main(int argc, char** argv) {
     // refinement has no hand-made temporal term, so a field that cuts Acc Err shows there); rows
     // 22..27 again with every field at one weight sized for that setting (1, 10: the defaults, 0.05,
     // were chosen beside the smoothness term).
-    std::vector<std::pair<int, tto::Priors>> prior_rows = {{1, tto::Priors::none()},
-                                                           {2, {true, false, false, false}},
-                                                           {3, {true, true, false, false}},
-                                                           {4, {true, false, true, false}},
-                                                           {5, tto::Priors{}},
-                                                           {6, {false, true, false, false}},
-                                                           {7, {false, false, true, false}},
-                                                           {16, {false, false, false, true}},
-                                                           {17, {true, true, true, false}},
-                                                           {18, tto::Priors::none()},
-                                                           {19, {true, false, false, false}},
-                                                           {20, {false, true, false, false}},
-                                                           {21, {false, false, true, false}},
-                                                           {22, {true, false, false, false}},
-                                                           {23, {false, true, false, false}},
-                                                           {24, {false, false, true, false}},
-                                                           {25, {true, false, false, false}},
-                                                           {26, {false, true, false, false}},
-                                                           {27, {false, false, true, false}}};
+    std::vector<std::pair<int, std::string>> prior_rows = {{1, "none"},
+                                                           {2, "pose"},
+                                                           {3, "pose,velocity"},
+                                                           {4, "pose,acceleration"},
+                                                           {5, "pose,velocity,acceleration,window"},
+                                                           {6, "velocity"},
+                                                           {7, "acceleration"},
+                                                           {16, "window"},
+                                                           {17, "pose,velocity,acceleration"},
+                                                           {18, "none"},
+                                                           {19, "pose"},
+                                                           {20, "velocity"},
+                                                           {21, "acceleration"},
+                                                           {22, "pose"},
+                                                           {23, "velocity"},
+                                                           {24, "acceleration"},
+                                                           {25, "pose"},
+                                                           {26, "velocity"},
+                                                           {27, "acceleration"}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -206,9 +211,9 @@ int main(int argc, char** argv) {
       for (const auto& [r, on] : prior_rows) {
         if (quick && r != 1 && r != 5) continue;
         tto::Fit2dOptions o = tuned;
-        o.priors = on;
+        experiments::set_ablation(o.priors, on);
         if (r >= 18) o.w_smooth = 0;
-        if (r >= 22) o.w_pose = o.w_velocity = o.w_acceleration = r < 25 ? 1.0 : 10.0;
+        if (r >= 22) o.priors.weights.pose = o.priors.weights.velocity = o.priors.weights.acceleration = r < 25 ? 1.0 : 10.0;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);
         add(rows[r], res.joints, g, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
@@ -220,7 +225,7 @@ int main(int argc, char** argv) {
       add(rows[8], start, g, 0);
       tto::Fit2dOptions alone = tuned;
       alone.init_mask = tto::pelvis_only_mask(W);
-      alone.w_window = 0;  // as tto::fit2d_start sets it without a 3-D estimate
+      alone.priors.weights.window = 0;  // as tto::fit2d_start sets it without a 3-D estimate
       alone.fit_bones = false;
       const auto t0 = std::chrono::steady_clock::now();
       const auto res = tto::fit2d(model, fields, cam, kp, start, W, alone);
@@ -251,9 +256,9 @@ int main(int argc, char** argv) {
         if (k == 0)
           ab.debias_bones = false;
         else if (k == 1)
-          ab.rotation_prior_iterations = 0, ab.fibre_iterations = 10;
+          ab.priors.rotation_fit_iterations = 0, ab.priors.fibre_iterations = 10;
         else
-          ab.metric.max_iterations = 0;
+          ab.priors.metric.max_iterations = 0;
         const auto t1 = std::chrono::steady_clock::now();
         const auto ar = tto::fit2d(model, fields, cam, kp, init, W, ab);
         const int row = k < 2 ? 14 + k : 28;
@@ -307,7 +312,7 @@ int main(int argc, char** argv) {
                     x.acc_aligned / x.n, x.trans / x.n, rot_csv, x.seconds / x.n);
       csv += line;
     }
-    // Issue 14's fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
+    // The fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
     const Row &none = rows[1], &full = rows[5];
     const int singles[3] = {2, 6, 7}, bare[3] = {19, 20, 21};
     int best_single = 2, best_bare = 19, best_single_aligned = 2, best_bare_aligned = 19;

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """What a prior fitted straight to the training windows can say about an in-betweening gap
-(issue 14, in-betweening floors): on the same 24 validation clips as build/inbetween_experiment
+(in-betweening floors): on the same 24 validation clips as build/inbetween_experiment
 (10 context frames, the gap, one target frame), the gap's joints as LERP of the joints plus a
 residual predicted from the 11 known frames, in the canonical frame of the last context frame
 (pelvis at the origin, hips turned to +x about +y):

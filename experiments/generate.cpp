@@ -1,4 +1,4 @@
-// Experiment: generation (issue 5): seed sets (5 by default) of COUNT motions of 120 frames from
+// Experiment: generation: seed sets (5 by default) of COUNT motions of 120 frames from
 // random plausible states or training frames, by
 // the RMF-Integrator with projection (with its stop at the pose boundary, and without it or with
 // a gentle pose step as ablations), the same integrator without projection, and a random walk
@@ -18,9 +18,9 @@
 #include <random>
 
 #include "experiment_support.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/dataset/dataset.hpp"
-#include "host/fields/scoring.hpp"
+#include "host/model/scoring.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/generate.hpp"
 
@@ -56,7 +56,7 @@ double mean_acceleration(const std::vector<Eigen::VectorXd>& f, int T) {
   return n ? s / n : 0;
 }
 
-// Issue 19's "looks human" measures on world joints: frames with a foot joint within 5 cm of the
+// The "looks human" measures on world joints: frames with a foot joint within 5 cm of the
 // floor y = 0, frames with the torso (pelvis to neck) within 30 degrees of upright, and the mean
 // horizontal root speed.
 struct Human {
@@ -292,7 +292,7 @@ int main(int argc, char** argv) {
       csv += line;
     }
     {
-      // Issue 14's generation floor, on both starts: FID of the projected rollout below the unprojected one's,
+      // The generation floor, on both starts: FID of the projected rollout below the unprojected one's,
       // pooled over the seed sets, with the per-set differences' mean and standard error to show whether
       // the gap is larger than the sampling noise.
       auto floor = [&](const char* what, int projected, int plain) {
@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
                     parts[0].mean, parts[0].total(), parts[0].covariance, parts[0].spread_a, parts[0].spread_b, parts[4].spread_a,
                     parts[5].spread_a);
       md += line;
-      // Issue 19's floors for what `nrmf generate` writes (random starts).
+      // The floor for what `nrmf generate` writes (random starts).
       const Human& h = humans[0];
       const double data_acc = mean_acceleration(val_windows, T), ratio = accels[0] / data_acc;
       std::snprintf(line, sizeof line,

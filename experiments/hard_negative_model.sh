@@ -1,9 +1,9 @@
 #!/bin/sh
-# Issue 14: the shipped model's hard-negative chain (docs/field-targets.md "Task states"). r0 is
+# The shipped model's hard-negative chain (docs/field-targets.md "Task states"). r0 is
 # the plain recipe; round r mines the states denoise and fit2d write with r(r-1) on training
 # clips and trains the recipe with every round's states. The shipped model takes the task states
 # of rounds 1 and 2 in its velocity and acceleration fields only: with them the pose field made
-# denoising worse (docs/status.md), so it is the plain recipe's.
+# denoising worse (docs/changelog.md), so it is the plain recipe's.
 # Usage: experiments/hard_negative_model.sh [OUT]   (default models/nrmf.h5; about an hour here)
 set -e
 cd "$(dirname "$0")/.."

@@ -1,4 +1,4 @@
-// Experiment: import accuracy over all of the data (issue 2, DESIGN §3). Canonical FK of every
+// Experiment: import accuracy over all of the data (DESIGN §3). Canonical FK of every
 // imported motion against the source's mapped joint positions at the same times, per joint and
 // per source; also the consistency of the per-file rest-pose alignment within each source.
 // Usage: build/import_accuracy [DATA_DIR] [RESULTS_DIR]   (defaults: $NRMF_DATA, results/import)

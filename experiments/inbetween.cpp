@@ -1,4 +1,4 @@
-// Experiment: in-betweening (issue 5, LaFAN1-style protocol on our validation split): per window
+// Experiment: in-betweening (LaFAN1-style protocol on our validation split): per window
 // 10 context frames, a gap of G frames, one target frame after it; G in {5, 15, 30, 45}. L2P:
 // mean over gap frames of the L2 norm of the stacked global joint positions' error (m); L2Q: the
 // same for stacked global quaternions (each aligned to the ground truth's hemisphere). Rows:
@@ -21,7 +21,7 @@
 #include <set>
 
 #include "experiment_support.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/inbetween.hpp"
@@ -111,22 +111,22 @@ int main(int argc, char** argv) {
   tto::InbetweenOptions tuned;
   auto& o = tuned;
   if (!experiments::apply_overrides(argc, argv, 4, "inbetween_experiment",
-                                    {{"w_pose", [&](double x) { o.w_pose = x; }},
-                                     {"w_velocity", [&](double x) { o.w_velocity = x; }},
-                                     {"w_acceleration", [&](double x) { o.w_acceleration = x; }},
+                                    {{"w_pose", [&](double x) { o.priors.weights.pose = x; }},
+                                     {"w_velocity", [&](double x) { o.priors.weights.velocity = x; }},
+                                     {"w_acceleration", [&](double x) { o.priors.weights.acceleration = x; }},
                                      {"w_smooth", [&](double x) { o.w_smooth = x; }},
                                      {"iterations", [&](double x) { o.iterations = int(x); }},
                                      {"lr_rotation", [&](double x) { o.lr_rotation = x; }},
                                      {"lr_root", [&](double x) { o.lr_root = x; }},
                                      {"shared_scale", [&](double x) { o.shared_scale = x; }},
-                                     {"w_window", [&](double x) { o.w_window = x; }},
-                                     {"window_stride", [&](double x) { o.window_stride = int(x); }},
-                                     {"window_reframe", [&](double x) { o.window_reframe = int(x); }},
+                                     {"w_window", [&](double x) { o.priors.weights.window = x; }},
+                                     {"window_stride", [&](double x) { o.priors.window_stride = int(x); }},
+                                     {"window_reframe", [&](double x) { o.priors.window_reframe = int(x); }},
                                      {"context", [&](double x) { o.context = int(x); }},
-                                     {"library_k", [&](double x) { o.library_k = int(x); }},
-                                     {"w_library", [&](double x) { o.w_library = x; }},
-                                     {"library_tension", [&](double x) { o.library_tension = x; }},
-                                     {"library_spread", [&](double x) { o.library_spread = x; }}}))
+                                     {"library_k", [&](double x) { o.priors.library_k = int(x); }},
+                                     {"w_library", [&](double x) { o.priors.weights.library = x; }},
+                                     {"library_tension", [&](double x) { o.priors.library_tension = x; }},
+                                     {"library_spread", [&](double x) { o.priors.library_spread = x; }}}))
     return 2;
   try {
     const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -162,13 +162,13 @@ int main(int argc, char** argv) {
       elsewhere.emplace(s, std::make_unique<MotionLibrary>(std::move(others)));
     }
     tto::InbetweenOptions library_only = tuned, fields_only = tuned, oracle_fields_only = tuned;
-    library_only.priors = tto::Priors::none(), library_only.priors.library = true;
-    fields_only.priors.library = oracle_fields_only.priors.library = false;
+    library_only.priors.use = tto::Priors::none().with("library");
+    fields_only.priors.use = oracle_fields_only.priors.use = tto::Priors().without("library");
     tto::InbetweenOptions from_rollout = fields_only;
     from_rollout.rollout_start = true;
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
     tto::InbetweenOptions no_prior = tuned;
-    no_prior.priors = tto::Priors::none();
+    no_prior.priors.use = tto::Priors::none();
     std::string md =
         "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
         std::to_string(clips.size()) +
@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
         const Motion* full = clips[c];
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
         tto::InbetweenOptions matched_elsewhere = tuned;
-        matched_elsewhere.library = elsewhere.at(sources[c]).get();
+        matched_elsewhere.priors.library = elsewhere.at(sources[c]).get();
         const int start = 10, end = 10 + G;
         for (int k = 0; k < kMethods; ++k) {
           if (k == 6 && !have_oracle) continue;
@@ -233,7 +233,7 @@ int main(int argc, char** argv) {
         floors += line;
       }
       if (G == 30) {
-        // Issue 14's floor at gap 30: the priors must carry L2P.
+        // The floor at gap 30: the priors must carry L2P.
         const double vs_slerp = 1 - mean(3, &Score::l2p) / mean(1, &Score::l2p), vs_none = 1 - mean(3, &Score::l2p) / mean(2, &Score::l2p);
         std::snprintf(
             line, sizeof line,

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Does motion matching carry denoising as it carries in-betweening (issue 14)? On 24 validation
+"""Does motion matching carry denoising as it carries in-betweening? On 24 validation
 clips (the middle 90 frames of trials at least 90 long, dealt as the task experiments deal them),
 4 cm of noise: every 21-frame window of the Gaussian-smoothed joints (sigma 3, the best smoothing
 of results/denoise) replaced by the kernel-weighted mean of its 64 nearest training windows (each

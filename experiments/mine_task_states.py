@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Hard negatives for the fields (issue 14): the states the tasks' optimiser writes on *training*
+"""Hard negatives for the fields: the states the tasks' optimiser writes on *training*
 clips, for `nrmf train --task-states`. Per clip (dealt round-robin over the sorted folders, a
 random 90-frame window): denoise (4 cm noise) and fit2d (its experiment's protocol: frontal camera,
 2 px noise, 10 % dropped, init = truth + 5 cm jitter + 10 cm depth) under each prior set, the

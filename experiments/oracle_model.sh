@@ -1,5 +1,5 @@
 #!/bin/sh
-# Issue 14 item 2: the oracle-coverage model, trained exactly as the shipped model
+# The oracle-coverage model, trained exactly as the shipped model
 # (results/fields/training.json: the plain recipe with the task states of
 # experiments/hard_negative_model.sh in its temporal fields) but with the validation trials'
 # states inside D. The task experiments add its rows when build/oracle/nrmf_oracle.h5 exists (or

@@ -1,4 +1,4 @@
-// Experiment: denoising from partial observations (issue 5, HuMoR's occlusion protocol on our
+// Experiment: denoising from partial observations (HuMoR's occlusion protocol on our
 // validation split): 90-frame windows, N(0, 4 cm) on the seen joints, and either every joint lower
 // than 0.9 m hidden (per frame, from the ground truth; Y up, floor at 0) or the lower body hidden
 // throughout; MPJPE on the hidden joints, the seen joints and all, and Acc Err.
@@ -10,7 +10,7 @@
 #include <random>
 
 #include "experiment_support.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/dataset/dataset.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
@@ -83,8 +83,8 @@ int main(int argc, char** argv) {
         for (const auto& name : kRows) {
           tto::DenoiseOptions o;
           o.visibility = vis;
-          if (name == kRows[0]) o.priors = tto::Priors::none();
-          if (name == kRows[1]) o.priors = tto::parse_priors("pose");
+          if (name == kRows[0]) o.priors.use = tto::Priors::none();
+          if (name == kRows[1]) experiments::set_ablation(o.priors, "pose");
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

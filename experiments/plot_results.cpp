@@ -1,4 +1,4 @@
-// Plots next to the experiments' summaries (issue 7): every numeric column of each
+// Plots next to the experiments' summaries: every numeric column of each
 // results/<experiment>/metrics.csv as an SVG bar chart (methods as bars; grouped by gap, window
 // length or mask where the table has one), listed in results/<experiment>/plots.md. Usage: build/plot_results [RESULTS_DIR]
 #include <algorithm>

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Where generation's jitter came from (issue 14; IntegratorOptions::stop_at_pose_boundary): from
+"""Where generation's jitter came from (IntegratorOptions::stop_at_pose_boundary): from
 a random frame of every 8th training trial of each source folder, a 119-step RMF-Integrator
 rollout (nrmf.integrate, alpha 1 and 0.17, with and without the stop at the pose boundary; no
 grounding), and the rotations it makes: the effective body-frame velocity Log(theta_t^T

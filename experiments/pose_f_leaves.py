@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Where the denoised output's pose f sits (issue 14, pose f floor): on 8 validation clips (the
+"""Where the denoised output's pose f sits (pose f floor): on 8 validation clips (the
 middle 90 frames, dealt as the task experiments deal them, 4 cm of noise, seed 0), the mean pose f
 of the truth, of nrmf.denoise's output, of the output with the truth's leaf rotations (head,
 wrists, feet) and of the truth with the output's leaves. Prints the table.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Issue 14's `nrmf project` floor on denoised validation motion: the middle 90 frames of the
+"""The `nrmf project` floor on denoised validation motion: the middle 90 frames of the
 first three validation trials of each source folder, N(0, 4 cm) on every joint coordinate,
 `nrmf denoise` with its defaults, then `nrmf project` with its defaults; per clip the mean pose f
 before and after and the frames that converged. Writes results/project/summary.md.

@@ -1,4 +1,4 @@
-// Experiment: scene-aware fitting, PROX-style (issue 20). No PROX recording is available here, so
+// Experiment: scene-aware fitting, PROX-style. No PROX recording is available here, so
 // each validation window gets a synthetic scene built around its ground truth: the floor under its
 // lowest body sphere, a bench-high box beside the path, a wall on the other side and a low step
 // ahead, each placed a few centimetres from the nearest ground-truth sphere so that the truth
@@ -14,11 +14,10 @@
 #include <random>
 
 #include "experiment_support.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "host/io/scene_sdf.hpp"
 #include "host/io/text_file.hpp"
 #include "host/tto/denoise.hpp"
-#include "host/tto/energies.hpp"
 #include "host/tto/fit2d.hpp"
 
 using namespace nrmf;
@@ -187,7 +186,7 @@ int main(int argc, char** argv) {
       add(rows[1], init, g, scene, points, 0);
       for (int r = 2; r <= 5; ++r) {
         tto::Fit2dOptions o;
-        if (r == 2 || r == 4) o.priors = tto::Priors::none();
+        if (r == 2 || r == 4) o.priors.use = tto::Priors::none();
         if (r >= 4) o.scene = so, o.scene.scene = &scene;
         const auto t0 = std::chrono::steady_clock::now();
         const auto res = tto::fit2d(model, fields, cam, kp, init, W, o);

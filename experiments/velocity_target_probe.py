@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Does the fit fool the velocity field (issue 14, fit2d's temporal priors)? On 6 validation clips
+"""Does the fit fool the velocity field (fit2d's temporal priors)? On 6 validation clips
 (the middle 90 frames, dealt as the task experiments deal them; fit2d's protocol: a frontal camera
 6 m away, 2 px keypoint noise, 10 % dropped, init = truth + 5 cm jitter + 10 cm per-frame depth,
 seed 0), nrmf.fit2d with `--priors none` and with the velocity prior alone. At each output state

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""What the window prior alone can say about an in-betweening gap (issue 14): on the middle
+"""What the window prior alone can say about an in-betweening gap: on the middle
 10 + G + 1 frames of 24 validation trials (at least 65 frames, dealt round-robin over the source
 folders, as build/inbetween_experiment deals them), the gap's joints as the prior's Gaussian
 conditional mean given the known frames (every window holding a gap frame, stride 2, frames

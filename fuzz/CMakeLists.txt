@@ -21,12 +21,12 @@ set(src ${CMAKE_SOURCE_DIR}/..)
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 add_library(nrmf_readers STATIC
   ${src}/host/io/text_file.cpp ${src}/host/io/bvh.cpp ${src}/host/io/npy.cpp ${src}/host/io/json_text.cpp ${src}/host/io/camera.cpp
-  ${src}/host/io/hdf5_file.cpp ${src}/host/io/npz.cpp ${src}/host/fields/model.cpp ${src}/host/fields/rotation_prior.cpp ${src}/host/fields/window_prior.cpp ${src}/host/fields/motion_library.cpp ${src}/host/import/amass.cpp
+  ${src}/host/io/hdf5_file.cpp ${src}/host/io/npz.cpp ${src}/host/model/model.cpp ${src}/host/priors/rotation_prior.cpp ${src}/host/priors/window_prior.cpp ${src}/host/priors/motion_library.cpp ${src}/host/import/amass.cpp
   ${src}/host/import/source_profile.cpp ${src}/host/import/retarget.cpp ${src}/host/import/clean.cpp
   ${src}/host/import/resample.cpp ${src}/host/import/import.cpp
   ${src}/host/motion/motion.cpp ${src}/host/motion/states.cpp
   ${src}/kernels/skeleton/skeleton.cpp ${src}/kernels/skeleton/forward_kinematics.cpp ${src}/kernels/mlp/field_net.cpp
-  ${src}/kernels/projection/rotation_prior.cpp ${src}/kernels/projection/window_prior.cpp)
+  ${src}/kernels/priors/rotation_prior.cpp ${src}/kernels/priors/window_prior.cpp)
 target_include_directories(nrmf_readers PUBLIC ${src})
 target_compile_options(nrmf_readers PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link -g -O1)
 target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP)

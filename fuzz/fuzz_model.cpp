@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <string>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "kernels/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,4 +1,10 @@
 # Host code: I/O, import, motion states, data set, CLI (DESIGN §5).
+# The viewer page's script is a file of its own, embedded at build time as the shaders are.
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/viewer_script.cpp
+  COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/report/viewer.js -DOUT=${CMAKE_CURRENT_BINARY_DIR}/viewer_script.cpp
+          -DNAME=kViewerScript -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed_text.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/viewer.js ${CMAKE_CURRENT_SOURCE_DIR}/report/embed_text.cmake)
 add_library(nrmf_host STATIC
   io/text_file.cpp
   io/bvh.cpp
@@ -18,8 +24,12 @@ add_library(nrmf_host STATIC
   motion/motion_formats.cpp
   motion/states.cpp
   motion/synthetic.cpp
-  tto/energies.cpp
-  tto/adam.cpp
+  tto/variables.cpp
+  tto/position_terms.cpp
+  tto/prior_energies.cpp
+  tto/prior.cpp
+  tto/field_priors.cpp
+  tto/classical_priors.cpp
   tto/initialise.cpp
   tto/denoise.cpp
   tto/inbetween.cpp
@@ -32,20 +42,21 @@ add_library(nrmf_host STATIC
   tto/stage_report.cpp
   tto/scene.cpp
   dataset/dataset.cpp
-  fields/knn.cpp
-  fields/targets.cpp
-  fields/trainer.cpp
-  fields/model.cpp
-  fields/rotation_prior.cpp
-  fields/window_prior.cpp
-  fields/motion_library.cpp
-  fields/train_model.cpp
-  fields/task_states.cpp
-  fields/scoring.cpp
-  fields/backend.cpp
+  training/knn.cpp
+  training/targets.cpp
+  training/trainer.cpp
+  model/model.cpp
+  priors/rotation_prior.cpp
+  priors/window_prior.cpp
+  priors/motion_library.cpp
+  training/train_model.cpp
+  training/task_states.cpp
+  model/scoring.cpp
+  model/backend.cpp
   report/plots.cpp
   report/viewer.cpp
   report/demo_page.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/viewer_script.cpp
 )
 target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss ZLIB::ZLIB PkgConfig::LIBZIP)

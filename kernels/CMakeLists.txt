@@ -36,9 +36,9 @@ add_library(nrmf_kernels STATIC
   projection/fibre_projection.cpp
   projection/fibre_prior_fit.cpp
   projection/metric_projection.cpp
-  projection/rotation_prior.cpp
-  projection/window_prior.cpp
-  projection/window_prior_evaluator.cpp
+  priors/rotation_prior.cpp
+  priors/window_prior.cpp
+  priors/window_prior_evaluator.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

@@ -1,4 +1,4 @@
-# The Python module nrmf (issue 16): pybind11 bindings over nrmf_host for the system Python
+# The Python module nrmf: pybind11 bindings over nrmf_host for the system Python
 # (/usr/bin/python3), built into build/python/nrmf beside the package's .py files, and its pytest
 # suites as ctest entries (one per file, so ctest -j runs them side by side).
 set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for (Debian's, with python3-numpy)")

@@ -38,8 +38,8 @@ add_executable(test_host
   host/import/test_amass.cpp
   host/motion/test_states.cpp
   host/dataset/test_dataset.cpp
-  host/fields/test_fields.cpp
-  host/fields/test_projection.cpp
+  host/training/test_training.cpp
+  host/model/test_projection.cpp
   host/tto/test_tto.cpp
   host/cli/test_cli.cpp
   host/cli/test_robustness.cpp

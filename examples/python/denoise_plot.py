@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Denoise a clip from Python and plot it (issue 16): the shipped CMU walk's joints with 4 cm of
+"""Denoise a clip from Python and plot it: the shipped CMU walk's joints with 4 cm of
 noise, cleaned by nrmf.denoise, and the left wrist's height over time (truth, noisy, denoised).
 
 Run (after scripts/setup.sh; Debian's python3-numpy and python3-matplotlib):

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""NRMF's pose field as a prior inside a PyTorch fitting loop (issue 16): the shipped walk's local
+"""NRMF's pose field as a prior inside a PyTorch fitting loop: the shipped walk's local
 rotations with noise (0.15 rad per joint), fitted by Adam on quaternions to the noisy ones plus
 the pose field's distance (nrmf.torch.FieldPrior, whose backward is nrmf's C++ gradient).
 

@@ -1,6 +1,6 @@
-// Batch processing for the per-file commands (issue 7): --in may be a folder or a glob; one output
+// Batch processing for the per-file commands: --in may be a folder or a glob; one output
 // per input in the --out folder, finished outputs skipped unless --force, a bad file reported and
-// passed over, an aggregate metrics file, exit code 1 if any input failed. Under mpirun (issue 15)
+// passed over, an aggregate metrics file, exit code 1 if any input failed. Under mpirun
 // the ranks deal the inputs out dynamically and rank 0 writes the aggregate, which records each
 // input's rank and time; the outputs are the files one process writes.
 #pragma once

@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "host/cli/cli.hpp"
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "kernels/mlp/evaluator_dispatch.hpp"
 #include "kernels/vulkan/context.hpp"
 #include "kernels/error.hpp"

@@ -28,7 +28,7 @@ namespace {
 
 struct DenoiseArgs {
   std::string in, out, bvh, npz, report, visibility, scene;
-  std::string priors = "pose,velocity,acceleration,window";
+  std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
 };
 
@@ -41,7 +41,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   std::vector<Eigen::Vector3d> y;
   tto::DenoiseOptions opt;
-  opt.priors = tto::parse_priors(a.priors);
+  opt.priors.use = tto::parse_priors(a.priors);
   if (a.visibility.empty())
     y = read_joints(a.in, -1);
   else
@@ -70,7 +70,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   write_metrics(o, {{"command", "denoise"},
                     {"frames", T},
                     {"scene", a.scene},
-                    {"priors", opt.priors.to_string()},
+                    {"priors", opt.priors.use.to_string()},
                     {"energy_initial", r.energy_initial},
                     {"energy_final", r.energy_final},
                     {"stages", tto::stages_json(r.stages)},
@@ -84,7 +84,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, method = "nrmf";
-  std::string priors = "pose,velocity,acceleration,window,library";
+  std::string priors = tto::Priors().to_string();
   std::string library;
   int library_k = 64;
   bool force = false;
@@ -114,16 +114,16 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   tto::check_gap(m, start, end);
   const tto::Priors priors = tto::parse_priors(a.priors);
   if (!a.library.empty() && a.method != "nrmf") throw Error("--library needs --method nrmf");
-  if (!a.library.empty() && !priors.library) throw Error("--library needs library in --priors");
+  if (!a.library.empty() && !priors.has("library")) throw Error("--library needs library in --priors");
   const std::shared_ptr<const MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
   // The baselines need no model, unless the report scores their result.
   const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
   const Backend backend = open_backend(o);
   tto::InbetweenOptions opt;
-  opt.priors = priors;
-  opt.library = library.get();
-  opt.library_k = a.library_k;
+  opt.priors.use = priors;
+  opt.priors.library = library.get();
+  opt.priors.library_k = a.library_k;
   Progress progress("nrmf inbetween", opt.iterations, "iterations");
   opt.progress = [&](int done, int) { progress.update(done); };
   std::vector<tto::StageReport> stages;
@@ -154,6 +154,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   write_metrics(
       o, {{"command", "inbetween"},
           {"frames", m.frames},
+          {"priors", priors.to_string()},
           {"gap", {start, end}},
           {"method", a.method},
           {"stages", tto::stages_json(stages)},
@@ -218,7 +219,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh, npz, report, bones, scene;
   double height = 0;
-  std::string priors = "pose,velocity,acceleration,window";
+  std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
 };
 
@@ -234,7 +235,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints);
   const int T = int(kp.shape[0]);
   tto::Fit2dOptions opt;
-  opt.priors = tto::parse_priors(a.priors);
+  opt.priors.use = tto::parse_priors(a.priors);
   // The body's scale, which 2-D keypoints cannot give: a height, or the bones of another body.
   Skeleton other;
   if (!a.bones.empty())
@@ -259,6 +260,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   write_metrics(o,
                 {{"command", "fit2d"},
                  {"frames", T},
+                 {"priors", opt.priors.use.to_string()},
                  {"scene", a.scene},
                  {"stages", tto::stages_json(r.stages)},
                  {"converged", tto::all_converged(r.stages)},
@@ -298,12 +300,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
-  c->add_option("--priors", a->priors,
-                "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and "
-                "the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; "
-                "denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")
-      ->check(kPriorsList)
-      ->capture_default_str();
+  c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
   c->add_option("--scene", a->scene,
                 "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that "
@@ -357,12 +354,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
-  c->add_option("--priors", a->priors,
-                "Learned priors: a comma list of pose, velocity, acceleration (the three fields), window (accepted; off in in-betweening "
-                "by default, where it did not lower L2P), library (motion matching on the model's motion library, its training trials' "
-                "joints: the nearest windows by the known frames around the gap pull the fill), or none (ablations)")
-      ->check(kPriorsList)
-      ->capture_default_str();
+  c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
   c->add_option("--library", a->library,
                 "Motion matching on your own motions instead of the model's library: a folder or glob of motions (.bvh, .npz) whose "
                 "nearest windows pull the fill (needs library in --priors)");
@@ -377,7 +369,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
     // One library for every input, so its windows are searched from the first input on.
     if (!a->library.empty())
       a->loaded = load_library(a->library);
-    else if (a->method == "nrmf" && tto::parse_priors(a->priors).library)
+    else if (a->method == "nrmf" && tto::parse_priors(a->priors).has("library"))
       a->loaded = load_model_option(o).motion_library;
     if (!a->joints.empty()) std::filesystem::create_directories(a->joints);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
@@ -403,12 +395,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
-  c->add_option("--priors", a->priors,
-                "Learned priors: a comma list of pose (the pose field and the model's rotation prior), velocity (the velocity field and "
-                "the rotation prior's smoothness over time), acceleration, window (the model's Gaussian over 21-frame windows of joints; "
-                "denoise and fit2d), library (accepted; in-betweening only), or none (ablations)")
-      ->check(kPriorsList)
-      ->capture_default_str();
+  c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
   c->add_option("--scene", a->scene,
                 "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near "
                 "a surface stay on it");

@@ -1,4 +1,4 @@
-// `nrmf view FILE... --out VIEW.html` (issue 19): any motions (BVH nrmf reads, or joints .npy
+// `nrmf view FILE... --out VIEW.html`: any motions (BVH nrmf reads, or joints .npy
 // (T,22,3)) in one offline viewer page, side by side or overlaid, optionally in a scene.
 #include <algorithm>
 #include <cstdio>

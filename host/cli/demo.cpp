@@ -1,4 +1,4 @@
-// `nrmf demo`: the README's main job (issues 7, 19). On the shipped model it takes a real captured
+// `nrmf demo`: the README's main job. On the shipped model it takes a real captured
 // walk shipped in examples/motion (or --in FILE.bvh, or --generate), corrupts it three ways (joint noise, a gap, 2-D keypoints
 // with dropouts and a jittery 3-D guess), runs denoise, inbetween and fit2d, and writes a report
 // folder: index.html, one offline viewer page per task, SVG plots, BVH/NPY files, metrics.json.
@@ -10,8 +10,8 @@
 #include "host/motion/motion_formats.hpp"
 #include "host/cli/cli.hpp"
 #include "host/cli/task_report.hpp"
-#include "host/fields/backend.hpp"
-#include "host/fields/scoring.hpp"
+#include "host/model/backend.hpp"
+#include "host/model/scoring.hpp"
 #include "host/import/import.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/text_file.hpp"

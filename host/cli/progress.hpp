@@ -1,4 +1,4 @@
-// Progress on stderr for long commands (DESIGN §4, issue 7): a bar with ETA, redrawn in place, when
+// Progress on stderr for long commands (DESIGN §4): a bar with ETA, redrawn in place, when
 // stderr is a terminal; otherwise a plain line every few seconds, so logs stay short.
 #pragma once
 

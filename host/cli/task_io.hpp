@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "host/cli/cli.hpp"
-#include "host/fields/backend.hpp"
-#include "host/fields/model.hpp"
+#include "host/model/backend.hpp"
+#include "host/model/model.hpp"
 #include "host/tto/task_result.hpp"
 
 namespace nrmf::cli {

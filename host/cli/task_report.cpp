@@ -3,8 +3,8 @@
 
 #include <filesystem>
 
-#include "host/fields/backend.hpp"
-#include "host/fields/scoring.hpp"
+#include "host/model/backend.hpp"
+#include "host/model/scoring.hpp"
 #include "host/io/text_file.hpp"
 #include "host/report/motion_metrics.hpp"
 #include "host/report/plots.hpp"

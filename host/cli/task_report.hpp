@@ -1,11 +1,11 @@
-// `--report DIR` of the optimisation tasks (issue 7): the viewer page of input vs result and SVG
+// `--report DIR` of the optimisation tasks: the viewer page of input vs result and SVG
 // plots of how far each frame moved and of the fields over the result.
 #pragma once
 
 #include <string>
 #include <vector>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "host/io/scene_sdf.hpp"
 #include "host/report/viewer.hpp"
 

@@ -1,4 +1,4 @@
-// .npz reader and writer over libzip (issue 19): sizes, member count and compression methods are
+// .npz reader and writer over libzip: sizes, member count and compression methods are
 // checked from the central directory before anything is inflated; libzip verifies each CRC.
 #include "host/io/npz.hpp"
 

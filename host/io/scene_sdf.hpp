@@ -1,4 +1,4 @@
-// A scene as PROX gives it (issue 20): a signed distance grid SCENE_sdf.npy (float32, D^3 values,
+// A scene as PROX gives it: a signed distance grid SCENE_sdf.npy (float32, D^3 values,
 // flat or (D, D, D), metres, negative inside objects) with SCENE.json ({"min": [x, y, z], "max":
 // [x, y, z], "dim": D}), sampled trilinearly as PROX's grid_sample does: sample (i, j, k) lies at
 // min + (i, j, k) (max - min) / (D - 1), i along x and k along z, and points outside take the

@@ -1,4 +1,4 @@
-// The demo report's index.html (issue 7): results per task with links to the viewer pages, the
+// The demo report's index.html: results per task with links to the viewer pages, the
 // plots inline and the files, from the demo's metrics.
 #pragma once
 

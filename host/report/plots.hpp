@@ -1,4 +1,4 @@
-// SVG plots for reports (issue 7): line plots over frames and bar charts per joint, as standalone
+// SVG plots for reports: line plots over frames and bar charts per joint, as standalone
 // SVG text that a browser shows inline or as a file, with no scripting and no fonts to fetch.
 #pragma once
 

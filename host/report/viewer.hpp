@@ -1,9 +1,9 @@
-// The offline motion viewer (issues 7, 19): one self-contained HTML file per result, its data inline
+// The offline motion viewer: one self-contained HTML file per result, its data inline
 // and a few hundred lines of plain JavaScript on a canvas (no network): skeletons side by side or
 // overlaid, a camera that follows the subject (or frames the whole path), a floor grid, foot
 // contacts, optional bone axes (twist), marked frame ranges (an in-between gap) on the timeline and
 // in the picture, and for monocular fitting the camera in the scene and an inset of its image with
-// the 2-D keypoints, and a scene's surface as points (issue 20).
+// the 2-D keypoints, and a scene's surface as points.
 #pragma once
 
 #include <Eigen/Core>

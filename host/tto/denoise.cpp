@@ -7,7 +7,8 @@
 #include <cmath>
 #include <limits>
 
-#include "host/tto/adam.hpp"
+#include "host/tto/classical_priors.hpp"
+#include "host/tto/initialise.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
 #include "kernels/projection/rmf_grad.hpp"
@@ -68,7 +69,7 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
     starts.push_back(std::min(s0, T - o.window));
     if (starts.back() + o.window >= T) break;
   }
-  const int per_window = o.stage1_iterations + (o.stage2 && o.priors.motion() ? o.stage2_iterations : 0);
+  const int per_window = o.stage1_iterations + (o.stage2 && second_stage_wanted(o.priors.use) ? o.stage2_iterations : 0);
   TaskResult r;
   Skeleton rest = model.skeleton;
   if (!each.rest_offsets.empty()) rest.offsets = each.rest_offsets;
@@ -130,80 +131,58 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Skeleton base = model.skeleton;
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
   const WindowPrior& wp = model.window_prior;
-  const bool use_window = o.priors.window && !wp.empty() && o.w_window > 0 && o.window_stride > 0;
+  const bool use_window = window_prior_on(model, o.priors);
   const double noise_var = use_window ? joint_noise_variance(model.skeleton, seen, T, o.visibility) : 0.0;
   const bool filtered = use_window && o.window_init && o.visibility.empty() && T >= wp.length;
   const std::vector<Vector3d> target = filtered ? window_prior_smooth(wp, seen, T, noise_var) : seen;
-  Variables v = initialise_from_joints(base, target, T, filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root,
-                                       o.warm_rot, o.fit_rest && o.rest_offsets.empty(), o.debias_bones);
+  Variables v = initialise_from_joints(base, target, T,
+                                       {filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
+                                        o.fit_rest && o.rest_offsets.empty(), o.debias_bones});
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);
   const SceneTerms scene(o.scene, o.scene.scene ? to_motion(v, model.fps).joint_positions() : std::vector<Vector3d>{}, T, model.fps);
-  auto fibre_project = [&](int grid) {
-    if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, grid);
-  };
+  // The window prior weighs as a Gaussian posterior weighs it against data of this noise, each
+  // frame about once over the overlapping windows.
+  PriorTask task(model, fields, o.scene.scene != nullptr);
+  task.window_weight = use_window ? o.priors.weights.window * noise_var * o.priors.window_stride / wp.length : 0.0;
   TaskResult r;
-  if (o.priors.pose)
-    if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0, o.rotation_prior_tolerance))
-      r.stages.push_back(*fit);
-  fibre_project(o.fibre_grid);
+  PriorSet priors = start_priors(task, o.priors, v, r.stages);
   // The initialisation's time includes the fits within the fibre, as fit2d's does.
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
-  const AdamRates rates{o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale};
-  Gradient g(v);
-  WindowTerm window(wp, use_window, use_window ? o.w_window * noise_var * o.window_stride / wp.length : 0.0, o.window_stride);
-  auto energy = [&](bool stage2, Gradient* gr) {
+  auto energy = [&](PriorStage s, Gradient* gr) {
     PositionTerms positions(v, gr != nullptr);
     double e = positions.joints(seen, o.visibility);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    e += window.add(positions);
+    e += priors.positions(positions, s);
     if (o.w_contact > 0) e += positions.foot_contact(contact, o.w_contact);
     if (o.w_penetration > 0) e += positions.floor_penetration(floor, o.w_penetration);
     e += scene.add(positions);
     positions.add_gradient(gr);
-    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr, o.penalty);
-    if (o.priors.pose) e += rotation_prior_energy(model.rotation_prior, v, o.w_rotation_prior, gr);
-    if (stage2)
-      e +=
-          motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
-                        o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, gr, o.penalty);
-    return e;
+    return e + priors.rotations(v, gr, s);
   };
-  const bool stage2 = o.stage2 && o.priors.motion();
-  window.reframe(v, model.fps);
-  r.energy_initial = energy(stage2, nullptr);
-  r.stages.push_back({"denoise stage I"});
-  for (int it = 0; it < o.stage1_iterations; ++it) {
-    g.clear();
-    r.stages.back().record(energy(false, &g));
-    adam.step(v, g, rates);
-    if (o.fibre_every > 0 && (it + 1) % o.fibre_every == 0) fibre_project(0);
-    if (o.progress) o.progress(it + 1, o.stage1_iterations + (stage2 ? o.stage2_iterations : 0));
-  }
-  r.stages.back().finish();
+  const bool stage2 = o.stage2 && priors.has_second_stage();
+  const int total = o.stage1_iterations + (stage2 ? o.stage2_iterations : 0);
+  StageRun run("denoise stage I", o.stage1_iterations, PriorStage::First, {o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale});
+  if (o.progress) run.progress = [&](int done) { o.progress(done, total); };
+  priors.begin_stage(v, PriorStage::First);
+  r.energy_initial = energy(stage2 ? PriorStage::Second : PriorStage::First, nullptr);
+  r.stages.push_back(run_stage(run, v, adam, priors, energy));
   const auto t2 = std::chrono::steady_clock::now();
   if (stage2) {
-    window.reframe(v, model.fps);
-    r.stages.push_back({"denoise stage II"});
-    for (int it = 0; it < o.stage2_iterations; ++it) {
-      g.clear();
-      r.stages.back().record(energy(true, &g));
-      adam.step(v, g, rates);
-      if (o.fibre_every > 0 && (it + 1) % o.fibre_every == 0) fibre_project(0);
-      if (o.refine_every > 0 && (it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(fields, v);
-      if (o.progress) o.progress(o.stage1_iterations + it + 1, o.stage1_iterations + o.stage2_iterations);
-    }
-    r.stages.back().finish();
+    run.name = "denoise stage II", run.iterations = o.stage2_iterations, run.stage = PriorStage::Second;
+    if (o.progress) run.progress = [&](int done) { o.progress(o.stage1_iterations + done, total); };
+    if (o.refine_every > 0)
+      run.after_step = [&](int it) {
+        if ((it + 1) % o.refine_every == 0 && it + 1 < o.stage2_iterations) integrator_refine(fields, v);
+      };
+    priors.begin_stage(v, PriorStage::Second);
+    r.stages.push_back(run_stage(run, v, adam, priors, energy));
   }
-  // Not with a scene: the projection does not see it and moved bodies into it (scene_experiment 12:
-  // fit2d's frames clear of the scene 1.000 -> 0.979).
-  if (o.priors.pose && !o.scene.scene)
-    if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
+  priors.finish(v, r.stages);
   const auto t3 = std::chrono::steady_clock::now();
-  r.energy_final = energy(stage2, nullptr);
+  r.energy_final = energy(stage2 ? PriorStage::Second : PriorStage::First, nullptr);
   r.motion = to_motion(v, model.fps);
   r.joints = r.motion.joint_positions();
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();

@@ -5,64 +5,51 @@
 #include <algorithm>
 #include <cmath>
 
-#include "host/tto/adam.hpp"
-#include "host/tto/energies.hpp"
+#include "host/tto/initialise.hpp"
 #include "kernels/error.hpp"
-#include "kernels/mlp/evaluator.hpp"
 
 namespace nrmf::tto {
+
+PriorOptions fit2d_prior_defaults() {
+  PriorOptions p;
+  p.weights.velocity = 0.2, p.weights.rotation = 1e-4, p.weights.window = 5e-5;
+  p.window_reframe = 50;
+  return p;
+}
 
 TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp,
                  const std::vector<Eigen::Vector3d>& init, int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
   const auto t0 = std::chrono::steady_clock::now();
   const bool free_bones = o.fit_bones && o.bones.empty();
-  Variables v = initialise_from_joints(model.skeleton, init, T, o.init_sigma, 15, {}, o.bones, {}, {}, o.fit_rest && free_bones,
-                                       o.debias_bones && free_bones);
+  Variables v =
+      initialise_from_joints(model.skeleton, init, T,
+                             {o.init_sigma, o.ik_iterations, {}, o.bones, {}, {}, o.fit_rest && free_bones, o.debias_bones && free_bones});
   TaskResult r;
-  if (o.priors.pose)
-    if (auto fit = fit_unseen_rotations(model.rotation_prior, v, o.rotation_prior_iterations,
-                                        o.priors.velocity ? o.rotation_smoothing / model.fps : 0.0, o.rotation_prior_tolerance))
-      r.stages.push_back(*fit);
-  if (o.priors.pose) project_unseen_rotations(fields, v, o.fibre_iterations, o.fibre_grid);
+  PriorSet priors = start_priors(PriorTask(model, fields, o.scene.scene != nullptr), o.priors, v, r.stages);
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);
-  const AdamRates rates{0.005, 0.004, 0.0005};
-  Gradient g(v);
   const SceneTerms scene(o.scene, o.scene.scene ? to_motion(v, model.fps).joint_positions() : std::vector<Eigen::Vector3d>{}, T, model.fps);
-  WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
-  auto energy = [&](Gradient* gr) {
+  auto energy = [&](PriorStage s, Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
     PositionTerms positions(v, gr != nullptr);
     double e = positions.reprojection(cam, kp, o.w_reprojection);
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-    e += window.add(positions);
+    e += priors.positions(positions, s);
     e += scene.add(positions);
     positions.add_gradient(gr);
-    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, gr);
-    if (o.priors.pose) e += rotation_prior_energy(model.rotation_prior, v, o.w_rotation_prior, gr);
-    e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
-                       o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, gr);
-    return e;
+    return e + priors.rotations(v, gr, s);
   };
-  window.reframe(v, model.fps);
-  r.energy_initial = energy(nullptr);
-  r.stages.push_back({"fit2d"});
-  for (int it = 0; it < o.iterations; ++it) {
-    if (window.on() && it > 0 && it % std::max(1, o.window_reframe) == 0) window.reframe(v, model.fps);
-    g.clear();
-    r.stages.back().record(energy(&g));
-    adam.step(v, g, rates, {}, !free_bones);
-    if (o.progress) o.progress(it + 1, o.iterations);
-  }
-  r.stages.back().finish();
-  // Not with a scene: the projection does not see it and moved bodies into it (scene_experiment 12:
-  // fit2d's frames clear of the scene 1.000 -> 0.979).
-  if (o.priors.pose && !o.scene.scene)
-    if (auto s = project_output_poses(fields, v, o.metric)) r.stages.push_back(*s);
+  StageRun run("fit2d", o.iterations, PriorStage::Second, {o.lr_rotation, o.lr_root, o.lr_bone, 0.0});
+  run.freeze_bones = !free_bones;
+  if (o.progress) run.progress = [&](int done) { o.progress(done, o.iterations); };
+  priors.begin_stage(v, PriorStage::Second);
+  r.energy_initial = energy(PriorStage::Second, nullptr);
+  r.stages.push_back(run_stage(run, v, adam, priors, energy));
+  priors.finish(v, r.stages);
   const auto t2 = std::chrono::steady_clock::now();
-  r.energy_final = energy(nullptr);
+  r.energy_final = energy(PriorStage::Second, nullptr);
   r.motion = to_motion(v, model.fps);
   r.joints = r.motion.joint_positions();
   r.seconds_init = std::chrono::duration<double>(t1 - t0).count();
@@ -189,7 +176,9 @@ std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double heig
   if (!init.empty()) return init;
   opt.init_mask = pelvis_only_mask(frames);
   opt.fit_bones = false;
-  opt.w_window = 0;  // Fit2dOptions::w_window: it stalls a fit that must move the whole body in depth
+  // The window prior is off: its gradients, which set Adam's scale, stalled a fit that must move
+  // the whole body in depth (results/fit2d/tuning.md).
+  opt.priors.weights.window = 0;
   return joints_from_keypoints(body, cam, kp, frames);
 }
 

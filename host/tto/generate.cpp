@@ -7,7 +7,7 @@
 #include "kernels/parallel/thread_budget.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_grad.hpp"
-#include "kernels/projection/rotation_prior.hpp"
+#include "kernels/priors/rotation_prior.hpp"
 
 namespace nrmf::tto {
 

@@ -1,4 +1,4 @@
-// What makes a generated motion stand on a floor (issue 19): the torso kept near upright during
+// What makes a generated motion stand on a floor: the torso kept near upright during
 // the rollout, and a root trajectory from the feet afterwards (planted feet stay put, the lowest
 // foot joint rests on the floor y = 0). The fields model the 21 non-root joints only, so neither
 // follows from them.

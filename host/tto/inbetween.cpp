@@ -4,10 +4,7 @@
 #include <algorithm>
 #include <chrono>
 
-#include "host/tto/adam.hpp"
-#include "host/tto/energies.hpp"
 #include "kernels/error.hpp"
-#include "kernels/mlp/evaluator.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 
 namespace nrmf::tto {
@@ -61,6 +58,13 @@ Motion rollout_inbetween(const FieldSet& fields, const Motion& m, int start, int
   return out;
 }
 
+PriorOptions inbetween_prior_defaults() {
+  PriorOptions p;
+  p.weights.rotation = 0, p.rotation_fit_iterations = 0;
+  p.weights.window = 0, p.window_stride = 2, p.window_reframe = 30;
+  return p;
+}
+
 TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Motion& m, int start, int end, const InbetweenOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   Motion out = o.rollout_start ? rollout_inbetween(fields, m, start, end) : slerp_inbetween(m, start, end);
@@ -75,48 +79,28 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   v.rot.assign(out.local.begin() + long(w0) * J, out.local.begin() + long(w1) * J);
   std::vector<bool> frozen(size_t(v.frames));
   for (int t = 0; t < v.frames; ++t) frozen[size_t(t)] = w0 + t < start || w0 + t >= end;
+  // Priors over windows judge only windows that hold unknown frames; the library matches the
+  // known context of the whole motion.
+  PriorTask task(model, fields);
+  task.window_first = start - w0, task.window_last = end - w0;
+  task.known = &m, task.gap_start = start, task.gap_end = end, task.gap_context = o.context, task.optimised_from = w0;
+  PriorSet priors = make_priors(task, o.priors);
   Adam adam(v);
-  const AdamRates rates{o.lr_rotation, o.lr_root, 0.0, o.shared_scale};
-  Gradient g(v);
-  // The window prior judges only windows that hold unknown frames; each window's canonical frame
-  // follows the fill every window_reframe iterations (the fill moves far from its SLERP start).
-  WindowTerm window(model.window_prior, o.priors.window, o.w_window, o.window_stride);
-  std::vector<Eigen::Vector3d> matched;
-  std::vector<double> matched_mask;
-  const MotionLibrary* library = o.library ? o.library : model.motion_library.get();
-  if (o.priors.library && library && o.w_library > 0 && !library->empty()) {
-    const std::vector<Eigen::Vector3d> fill =
-        library_fill(*library, m.joint_positions(), m.frames, start, end, o.context, o.library_k, o.library_spread, o.library_tension);
-    if (!fill.empty()) {
-      matched.assign(size_t(v.frames) * J, Eigen::Vector3d::Zero());
-      matched_mask.assign(matched.size(), 0.0);
-      for (int t = start; t < end; ++t)
-        for (int i = 0; i < J; ++i) {
-          matched[size_t(t - w0) * J + i] = fill[size_t(t - start) * J + i];
-          matched_mask[size_t(t - w0) * J + i] = 1.0;
-        }
-    }
-  }
-  StageReport stage{"inbetween"};
-  for (int it = 0; it < o.iterations; ++it) {
-    if (window.on() && it % std::max(1, o.window_reframe) == 0) window.reframe(v, fields.fps, start - w0, end - w0);
-    g.clear();
-    double e = 0;
-    if (o.priors.pose) e += pose_prior(fields[FieldKind::Pose], v, o.w_pose, &g);
-    e += motion_priors(o.priors.velocity ? &fields[FieldKind::Velocity] : nullptr, o.w_velocity,
-                       o.priors.acceleration ? &fields[FieldKind::Acceleration] : nullptr, o.w_acceleration, v, fields.fps, &g);
-    if (o.w_smooth > 0 || window.on() || !matched.empty()) {
-      PositionTerms positions(v, true);
+  auto energy = [&](PriorStage s, Gradient* gr) {
+    double e = priors.rotations(v, gr, s);
+    if (o.w_smooth > 0 || priors.on_positions(s)) {
+      PositionTerms positions(v, gr != nullptr);
       if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
-      if (!matched.empty()) e += positions.joints(matched, matched_mask, o.w_library);
-      e += window.add(positions);
-      positions.add_gradient(&g);
+      e += priors.positions(positions, s);
+      positions.add_gradient(gr);
     }
-    stage.record(e);
-    adam.step(v, g, rates, frozen, true);
-    if (o.progress) o.progress(it + 1, o.iterations);
-  }
-  stage.finish();
+    return e;
+  };
+  StageRun run("inbetween", o.iterations, PriorStage::Second, {o.lr_rotation, o.lr_root, 0.0, o.shared_scale});
+  run.frozen = frozen, run.freeze_bones = true;
+  if (o.progress) run.progress = [&](int done) { o.progress(done, o.iterations); };
+  priors.begin_stage(v, PriorStage::Second);
+  const StageReport stage = run_stage(run, v, adam, priors, energy);
   for (int t = start; t < end; ++t) {
     out.root[t] = v.root[t - w0];
     for (int j = 0; j < J; ++j) out.rotation(t, j) = v.rot[size_t(t - w0) * J + j];

@@ -7,9 +7,9 @@
 #include <cmath>
 
 #include "host/import/retarget.hpp"
+#include "host/tto/scene.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/parallel/thread_budget.hpp"
-#include "kernels/projection/fibre_projection.hpp"
 
 namespace nrmf::tto {
 
@@ -160,10 +160,12 @@ void ik_frame(const Skeleton& s, const Vector3d* y, const double* w, Vector3d& r
 
 }  // namespace
 
-Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, double sigma, int ik_iterations,
-                                 const std::vector<double>& visibility, const std::vector<double>& bones,
-                                 const std::vector<Vector3d>& warm_root, const std::vector<Quatd>& warm_rot, bool fit_rest,
-                                 bool debias_bones) {
+Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3d>& y, int T, const InitialiseOptions& o) {
+  const double sigma = o.sigma;
+  const int ik_iterations = o.ik_iterations;
+  const std::vector<double>& visibility = o.visibility;
+  const std::vector<double>& bones = o.bones;
+  const bool fit_rest = o.fit_rest, debias_bones = o.debias_bones;
   const int J = base.size();
   Variables v;
   v.frames = T;
@@ -196,10 +198,10 @@ Variables initialise_from_joints(const Skeleton& base, const std::vector<Vector3
     v.root[t] = root_guess(t, from);
     ik_frame(s, &target[size_t(t) * J], w ? w + size_t(t) * J : nullptr, v.root[t], &v.rot[size_t(t) * J], iterations);
   };
-  const int warm = std::min(T, int(warm_root.size()));
+  const int warm = std::min(T, int(o.warm_root.size()));
   for (int t = 0; t < warm; ++t) {
-    v.root[t] = warm_root[t];
-    std::copy_n(&warm_rot[size_t(t) * J], J, &v.rot[size_t(t) * J]);
+    v.root[t] = o.warm_root[t];
+    std::copy_n(&o.warm_rot[size_t(t) * J], J, &v.rot[size_t(t) * J]);
   }
   for (int t0 = warm; t0 < T; t0 += kSegment) solve(t0, t0 == warm ? warm - 1 : t0 - kSegment, 4 * ik_iterations);
   const int segments = (T - warm + kSegment - 1) / kSegment;
@@ -230,44 +232,6 @@ std::vector<double> foot_contacts(const std::vector<Vector3d>& P, int T, double 
       c[size_t(t) * 4 + f] = p.y() - floor < 0.05 && speed < 0.5 ? 1.0 : 0.0;
     }
   return c;
-}
-
-void project_unseen_rotations(const FieldSet& fields, Variables& v, int iterations, int grid) {
-  if (iterations <= 0) return;
-  FibreProjectionOptions o;
-  o.max_iterations = iterations;
-  o.grid = grid;
-  project_poses_in_fibre(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.frames, o);
-}
-
-std::optional<StageReport> fit_unseen_rotations(const RotationPrior& prior, Variables& v, int iterations, double smoothing,
-                                                double tolerance) {
-  if (iterations <= 0 || prior.empty()) return std::nullopt;
-  const FibrePriorFitResult r =
-      fit_fibre_to_prior(v.skeleton(), v.rot.data(), v.frames, prior, FibrePriorFitOptions{iterations, smoothing, tolerance});
-  StageReport s{"rotation prior fit"};
-  s.iterations = r.accepted_steps;
-  s.energy_start = r.initial_cost, s.energy_end = r.final_cost;
-  s.last_relative_change = (r.initial_cost - r.final_cost) / std::max(r.initial_cost, 1e-12);
-  s.converged = r.converged;
-  return s;
-}
-
-std::optional<StageReport> project_output_poses(const FieldSet& fields, Variables& v, const MetricProjectionOptions& o) {
-  if (o.max_iterations <= 0) return std::nullopt;
-  const auto res = project_poses_in_position_metric(fields[FieldKind::Pose], v.skeleton(), v.rot.data(), v.root.data(), v.frames, o);
-  StageReport s{"pose projection in the joints' metric"};
-  double f0 = 0, f1 = 0;
-  bool capped = false;
-  for (const ProjectionResult& r : res) {
-    f0 += r.f_initial, f1 += r.f_final;
-    s.iterations = std::max(s.iterations, r.iterations);
-    capped = capped || (!r.converged && r.iterations >= o.max_iterations);
-  }
-  s.energy_start = f0 / std::max<size_t>(1, res.size()), s.energy_end = f1 / std::max<size_t>(1, res.size());
-  s.last_relative_change = (s.energy_start - s.energy_end) / std::max(s.energy_start, 1e-12);
-  s.converged = !capped;
-  return s;
 }
 
 }  // namespace nrmf::tto

@@ -1,5 +1,5 @@
 // library_fill (library_fill.hpp): a brute-force nearest search in the shape's whitened
-// components (host/fields/motion_library), ties broken by window order, over a tension-spline base.
+// components (host/priors/motion_library), ties broken by window order, over a tension-spline base.
 #include "host/tto/library_fill.hpp"
 
 #include <Eigen/Cholesky>

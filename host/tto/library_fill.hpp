@@ -1,5 +1,5 @@
-// Motion matching for in-betweening gaps (issue 14; experiments/gap_priors.py measured it): a
-// gap's fill from a motion library (host/fields/motion_library) as a base through the known frames
+// Motion matching for in-betweening gaps (experiments/gap_priors.py measured it): a
+// gap's fill from a motion library (host/priors/motion_library) as a base through the known frames
 // plus a weighted mean of the residuals of the library windows whose known frames lie nearest,
 // each window in its own canonical frame.
 #pragma once
@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "host/fields/motion_library.hpp"
+#include "host/priors/motion_library.hpp"
 
 namespace nrmf::tto {
 

@@ -1,19 +1,48 @@
-// Parsing and naming the `--priors` lists of priors.hpp.
+// The `--priors` sets of priors.hpp over the registry's names.
 #include "host/tto/priors.hpp"
 
 #include <sstream>
 
+#include "host/tto/prior.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::tto {
 
+namespace {
+
+int index_of(std::string_view name) {
+  const std::vector<PriorEntry>& r = prior_registry();
+  for (size_t i = 0; i < r.size(); ++i)
+    if (name == r[i].name) return int(i);
+  return -1;
+}
+
+int checked_index(std::string_view name) {
+  const int i = index_of(name);
+  if (i < 0) throw Error("no prior is named '" + std::string(name) + "'");
+  return i;
+}
+
+std::string known_names() {
+  std::string s;
+  for (const PriorEntry& e : prior_registry()) s += std::string(e.name) + ", ";
+  return s + "or none";
+}
+
+}  // namespace
+
+Priors::Priors() : bits_((1u << prior_registry().size()) - 1) {}
+Priors Priors::none() { return Priors(0u); }
+bool Priors::has(std::string_view name) const { return (bits_ >> checked_index(name)) & 1u; }
+Priors Priors::with(std::string_view name) const { return Priors(bits_ | (1u << checked_index(name))); }
+Priors Priors::without(std::string_view name) const { return Priors(bits_ & ~(1u << checked_index(name))); }
+
 std::string Priors::to_string() const {
   std::string s;
-  for (const auto& [on, name] :
-       {std::pair{pose, "pose"}, {velocity, "velocity"}, {acceleration, "acceleration"}, {window, "window"}, {library, "library"}})
-    if (on) {
+  for (const PriorEntry& e : prior_registry())
+    if (has(e.name)) {
       if (!s.empty()) s += ',';
-      s += name;
+      s += e.name;
     }
   return s.empty() ? "none" : s;
 }
@@ -26,19 +55,12 @@ Priors parse_priors(const std::string& list) {
   std::string item;
   int count = 0;
   while (std::getline(in, item, ',')) {
-    bool* slot = item == "pose"           ? &p.pose
-                 : item == "velocity"     ? &p.velocity
-                 : item == "acceleration" ? &p.acceleration
-                 : item == "window"       ? &p.window
-                 : item == "library"      ? &p.library
-                                          : nullptr;
-    if (!slot)
-      throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use pose, velocity, acceleration, window, library or none)");
-    if (*slot) throw Error("--priors: '" + item + "' is listed twice in '" + list + "'");
-    *slot = true;
+    if (index_of(item) < 0) throw Error("--priors: unknown prior '" + item + "' in '" + list + "' (use " + known_names() + ")");
+    if (p.has(item)) throw Error("--priors: '" + item + "' is listed twice in '" + list + "'");
+    p = p.with(item);
     ++count;
   }
-  if (count == 0) throw Error("--priors: the list is empty (use pose, velocity, acceleration, window, library or none)");
+  if (count == 0) throw Error("--priors: the list is empty (use " + known_names() + ")");
   return p;
 }
 

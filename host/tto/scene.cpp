@@ -1,7 +1,6 @@
-// The scene terms' body spheres and contacts (scene.hpp).
+// The scene terms' body spheres, contacts and their energies (scene.hpp).
 #include "host/tto/scene.hpp"
 
-#include "host/tto/energies.hpp"
 #include "kernels/skeleton/skeleton.hpp"
 
 namespace nrmf::tto {

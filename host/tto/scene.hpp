@@ -1,12 +1,13 @@
-// The scene terms' body and contacts (issue 20; the terms are PositionTerms::scene_penetration and
-// scene_contact): spheres along every bone that must stay outside a scene's SDF, and the foot
-// joints that start near a surface, which the contact term then holds on it.
+// The scene terms of a task (PositionTerms::scene_penetration and scene_contact): spheres along
+// every bone that must stay outside a scene's SDF, and the foot joints that start near a surface,
+// which the contact term then holds on it.
 #pragma once
 
 #include <Eigen/Core>
 #include <vector>
 
 #include "host/io/scene_sdf.hpp"
+#include "host/tto/position_terms.hpp"
 
 namespace nrmf::tto {
 
@@ -26,10 +27,7 @@ double sphere_clearance(const SceneSdf& scene, const ScenePoint& q, const Eigen:
 struct SceneOptions {
   const SceneSdf* scene = nullptr;  // none: no scene terms
   // Penetration: w/2 (clearance)^2 for every sphere inside the scene; contact: w/2 (clearance)^2
-  // for every foot joint in contact. On 6 validation windows (build/scene_experiment 6 with
-  // overrides; fit2d with the priors): w_penetration 300 and 2000 both left no collisions, MPJPE
-  // -0.7 % and +0.4 % against no scene; w_contact 5 (within 5 cm) raised it 2.5-3.1 %, w_contact 1
-  // within 2 cm gave -0.5 % and contact 0.765 against the truth's 0.739.
+  // for every foot joint in contact (the sweep: results/fit2d/tuning.md).
   double w_penetration = 300, w_contact = 1;
   double contact_distance = 0.02;  // a foot joint this near a surface at the start is in contact...
   double contact_speed = 0.5;      // ...when it moves slower than this (m/s)
@@ -38,5 +36,18 @@ struct SceneOptions {
 // frames x 4 (kFootJoints) contact weights of a motion's joints (frames x 22) in a scene.
 std::vector<double> scene_contacts(const SceneSdf& scene, const std::vector<Eigen::Vector3d>& joints, int frames, double fps,
                                    const SceneOptions& o);
+
+// A task's scene terms with what stays fixed during its optimisation: the body's spheres and the
+// foot contacts of its start (frames x 22 joints). Without a scene they add nothing.
+class SceneTerms {
+ public:
+  SceneTerms(const SceneOptions& o, const std::vector<Eigen::Vector3d>& start_joints, int frames, double fps);
+  double add(PositionTerms& p) const;
+
+ private:
+  SceneOptions o_;
+  std::vector<ScenePoint> points_;
+  std::vector<double> contact_;
+};
 
 }  // namespace nrmf::tto

@@ -1,4 +1,4 @@
-// Temporal smoothing of joint positions (issue 5 baselines; also the denoiser's IK target):
+// Temporal smoothing of joint positions (the baselines; also the denoiser's IK target):
 // a Gaussian kernel of width sigma frames, clamped at the clip ends, Savitzky-Golay filtering and
 // the window prior's Wiener filter.
 #pragma once
@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "kernels/projection/window_prior.hpp"
+#include "kernels/priors/window_prior.hpp"
 
 namespace nrmf::tto {
 

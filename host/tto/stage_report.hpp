@@ -2,13 +2,10 @@
 // whether it converged, reported as a value (Ceres-style) in --metrics-out rather than thrown.
 #pragma once
 
-#include <algorithm>
 #include <cmath>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
-
-#include "kernels/error.hpp"
 
 namespace nrmf::tto {
 
@@ -21,23 +18,10 @@ struct StageReport {
   bool converged = false;
   std::vector<double> trace = {};  // energy per iteration
 
-  // Records the energy of an iteration; a non-finite energy is a divergence, reported at once.
-  void record(double e) {
-    if (!std::isfinite(e))
-      throw Error(name + ": the optimisation diverged at iteration " + std::to_string(trace.size()) + " (energy is not finite)");
-    trace.push_back(e);
-  }
+  // Records the energy of an iteration; a non-finite energy is a divergence, thrown at once.
+  void record(double e);
   // Converged: the energy changed by less than `tolerance` (relative) over the last tenth.
-  void finish(double tolerance = 1e-3) {
-    iterations = int(trace.size());
-    if (trace.empty()) return;
-    energy_start = trace.front();
-    energy_end = trace.back();
-    const size_t k = std::min(trace.size() - 1, std::max<size_t>(5, trace.size() / 10));
-    const double before = trace[trace.size() - 1 - k];
-    last_relative_change = (before - energy_end) / std::max(std::abs(before), 1e-12);
-    converged = std::abs(last_relative_change) <= tolerance;
-  }
+  void finish(double tolerance = 1e-3);
 };
 
 // The stages as the metrics' "stages" array (name, iterations, energies, convergence), which the

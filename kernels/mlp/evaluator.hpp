@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
-#include "kernels/fields/field_kind.hpp"
+#include "kernels/mlp/field_kind.hpp"
 #include "kernels/mlp/field_net.hpp"
-#include "kernels/projection/projection_options.hpp"
+#include "kernels/mlp/projection_options.hpp"
 
 namespace nrmf::mlp {
 

@@ -1,5 +1,5 @@
 // The instruction sets the register-tiled kernel is built for and the run-time choice among them
-// (issue 17 item 7): the portable build carries avx512, avx2 (+FMA) and generic variants of
+//: the portable build carries avx512, avx2 (+FMA) and generic variants of
 // evaluator_tiled.cpp; an NRMF_NATIVE build carries one, for the build machine.
 #pragma once
 
@@ -15,7 +15,7 @@ const char* tiled_kernel_isa();
 // out = W in, or out = W^T in when transposed, on that variant's register tiles: W row-major
 // M x K; in and out hold one row per feature (K rows for W in, M for W^T in) of S samples, rows
 // `stride` floats apart, stride a multiple of kProductAlign and >= S. The lanes past S are read
-// and written. The window prior's basis products (projection/window_prior_evaluator.cpp).
+// and written. The window prior's basis products (priors/window_prior_evaluator.cpp).
 constexpr int kProductAlign = 16;
 void dense_products(const float* W, int M, int K, const float* in, int S, int stride, float* out, bool transposed);
 

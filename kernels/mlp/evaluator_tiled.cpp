@@ -1,5 +1,5 @@
-// The fast CPU path for field values, input gradients (issue 6) and training's parameter gradients
-// (issue 14 item 4): activations feature-major in chunks of 3 native vectors of samples, every
+// The fast CPU path for field values, input gradients and training's parameter gradients
+//: activations feature-major in chunks of 3 native vectors of samples, every
 // dense layer one register-tiled loop (rows x 3 vectors, weights broadcast from their row-major
 // storage) with bias and Softplus fused; weight gradients tiled rows x 2 vectors over samples.
 // Its Vulkan counterparts: shaders/dense_*.comp (layers), encoder_*.comp (the encoder walk).
@@ -287,7 +287,7 @@ class TiledEvaluator final : public FieldEvaluator {
 
   void forward(const float* x, int batch, float* f) override { run(x, batch, f, nullptr); }
   void forward_grad(const float* x, int batch, float* f, float* dfdx) override { run(x, batch, f, dfdx); }
-  // Training: the register-tiled passes with the weight gradients tiled too (issue 14 item 4).
+  // Training: the register-tiled passes with the weight gradients tiled too.
   void backward_params(const float* x, int batch, const float* dl_df, float* f, float* grad) override {
     if (batch <= kFewSamples) {
       eigen_->backward_params(x, batch, dl_df, f, grad);

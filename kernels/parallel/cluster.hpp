@@ -1,4 +1,4 @@
-// The processes of one run under mpirun or srun (issue 15, docs/scale.md): MPI when the build has
+// The processes of one run under mpirun or srun (docs/scale.md): MPI when the build has
 // it and a launcher started this process, else a cluster of one, so every caller works unchanged
 // without MPI. Reductions run in rank order, so results do not depend on timing.
 #pragma once

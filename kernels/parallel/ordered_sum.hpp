@@ -1,4 +1,4 @@
-// The data-parallel gradient sum (issue 15, docs/scale.md): the leaves of a global batch are summed
+// The data-parallel gradient sum (docs/scale.md): the leaves of a global batch are summed
 // by one fixed binary tree over leaf indices, whichever rank computed which leaf, so N ranks give
 // bit for bit the weights one process gives. The exchange is a reduce-scatter plus an allgather.
 #pragma once

@@ -1,4 +1,4 @@
-// Adaptive OpenMP thread count (issue 19, docs/performance.md): the CPU time other processes took
+// Adaptive OpenMP thread count (docs/performance.md): the CPU time other processes took
 // on this process's CPUs since the last sample, from /proc/stat minus this process's own time.
 #include "kernels/parallel/thread_budget.hpp"
 

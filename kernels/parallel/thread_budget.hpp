@@ -1,4 +1,4 @@
-// How many OpenMP threads nrmf uses when the user does not say (issue 19, docs/performance.md):
+// How many OpenMP threads nrmf uses when the user does not say (docs/performance.md):
 // all of its cores on an idle machine, fewer while other processes keep some of them busy.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The fibre of a pose (issue 14 item 6): the rotations that leave every joint where it is. A joint
+// The fibre of a pose: the rotations that leave every joint where it is. A joint
 // whose children lie along one bone twists about it, a joint with no child away from it turns
 // freely, and each child turns back by the same rotation. Shared by both fibre fits.
 #pragma once

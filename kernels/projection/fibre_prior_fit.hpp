@@ -1,11 +1,11 @@
-// The rotations positions cannot see, set by the model's rotation prior (issue 14 item 6): the
+// The rotations positions cannot see, set by the model's rotation prior: the
 // fibre coordinates of a whole clip (fibre.hpp) move to the minimum of the prior's whitened
 // residuals plus a smoothness term on each joint's local rotation between frames, no joint moving.
 #pragma once
 
 #include <Eigen/Core>
 
-#include "kernels/projection/rotation_prior.hpp"
+#include "kernels/priors/rotation_prior.hpp"
 #include "kernels/skeleton/skeleton.hpp"
 
 namespace nrmf {

@@ -1,4 +1,4 @@
-// RMF-Grad within the poses that give the same joint positions (issue 14 item 6): a joint with one
+// RMF-Grad within the poses that give the same joint positions: a joint with one
 // child can twist about the bone to that child, the child counter-twisting, and a leaf joint (head,
 // wrists, feet) can turn freely, without moving any joint. Positions cannot see these rotations,
 // so only the pose field can set them; this projection moves them alone, onto the field's zero

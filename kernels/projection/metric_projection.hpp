@@ -1,4 +1,4 @@
-// RMF-Grad in the joint positions' metric (issue 14 items 5-6): each step is the pose change that
+// RMF-Grad in the joint positions' metric: each step is the pose change that
 // lowers the pose field's linear model to zero while moving the joints least, so a projection of
 // a fitted motion keeps its fit. Damped Newton steps with backtracking; results are values.
 #pragma once

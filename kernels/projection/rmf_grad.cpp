@@ -1,4 +1,4 @@
-// RMF-Grad projection loops over a batch (issue 5 item 1). Each iteration is one batched field
+// RMF-Grad projection loops over a batch. Each iteration is one batched field
 // evaluation with input gradient; converged samples leave the batch. The device loop of
 // kernels/vulkan/evaluator_vulkan.cpp mirrors it: shaders/projection_status.comp, pose_step.comp, motion_step.comp.
 #include "kernels/projection/rmf_grad.hpp"
@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "kernels/error.hpp"
-#include "kernels/fields/field_kind.hpp"
+#include "kernels/mlp/field_kind.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf {

@@ -1,4 +1,4 @@
-// RMF-Grad (DESIGN §1, §8; issue 5): projection onto the fields' zero-level sets. Poses move on
+// RMF-Grad (DESIGN §1, §8): projection onto the fields' zero-level sets. Poses move on
 // SO(3)^21 by the exp map with the adaptive step alpha * f along each joint's unit Riemannian
 // gradient; velocities and accelerations take Euclidean Newton steps x -= eta f grad / |grad|^2.
 // Results are values: a projection that did not converge says so.
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "kernels/mlp/evaluator.hpp"
-#include "kernels/projection/projection_options.hpp"
+#include "kernels/mlp/projection_options.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 
 namespace nrmf {

@@ -1,7 +1,7 @@
 // The projected explicit Euler step and rollout of rmf_integrator.hpp.
 #include "kernels/projection/rmf_integrator.hpp"
 
-#include "kernels/fields/field_kind.hpp"
+#include "kernels/mlp/field_kind.hpp"
 
 namespace nrmf {
 

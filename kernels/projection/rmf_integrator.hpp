@@ -8,7 +8,7 @@
 #include <functional>
 #include <vector>
 
-#include "kernels/projection/field_set.hpp"
+#include "kernels/mlp/field_set.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 
 namespace nrmf {

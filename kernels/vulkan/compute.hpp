@@ -1,5 +1,5 @@
 // Buffers (host-visible, coherent, mapped once for their lifetime) and compute pipelines built
-// from SPIR-V embedded in the binary (issue 4; DESIGN §7: plain vkAllocateMemory suffices).
+// from SPIR-V embedded in the binary (DESIGN §7: plain vkAllocateMemory suffices).
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// The Vulkan device layer (issue 4, DESIGN §5/§7): instance and device creation, the device list
+// The Vulkan device layer (DESIGN §5/§7): instance and device creation, the device list
 // `nrmf info` prints, selection by index or name (--vk-device / NRMF_VK_DEVICE, default: discrete
 // > integrated > virtual > CPU), and the validation layer with a debug messenger on request.
 #pragma once

@@ -1,4 +1,4 @@
-// Where everything lives on the device (issue 17 item 5): the work buffer's regions (inputs,
+// Where everything lives on the device: the work buffer's regions (inputs,
 // activations and slopes feature-major with leading dimension kLd, gradients, projection state)
 // and the parameter buffer (each layer's W with its input segments padded to 4 columns for
 // dense_forward, W^T with rows padded to 4 for dense_backward, biases, and the encoder's joint

@@ -1,4 +1,4 @@
-// The Vulkan field evaluator behind mlp::FieldEvaluator (issue 4): the whole network as one
+// The Vulkan field evaluator behind mlp::FieldEvaluator: the whole network as one
 // command buffer of per-layer dispatches, and a device-resident RMF-Grad loop (no host round trip
 // per iteration). Buffers and pipelines are created once per evaluator and reused.
 #pragma once
@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "kernels/mlp/evaluator.hpp"
-#include "kernels/projection/projection_options.hpp"
+#include "kernels/mlp/projection_options.hpp"
 #include "kernels/vulkan/context.hpp"
 #include "kernels/vulkan/device_layout.hpp"
 
@@ -42,7 +42,7 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   std::unique_ptr<Impl> impl_;
 };
 
-// The factory behind `--backend vulkan` (host/fields/backend.hpp).
+// The factory behind `--backend vulkan` (host/model/backend.hpp).
 std::unique_ptr<mlp::FieldEvaluator> make_vulkan_evaluator(const mlp::FieldNet& net, Context& ctx, FieldKind kind);
 
 }  // namespace nrmf::vk

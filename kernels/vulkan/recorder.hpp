@@ -1,4 +1,4 @@
-// Command recording and submission for one evaluator (issue 17 item 5): a primary command
+// Command recording and submission for one evaluator: a primary command
 // buffer with a fence and, where the queue has them, two timestamp queries around the work;
 // every dispatch binds one descriptor set, pushes its shader's typed constants
 // (kernels/vulkan/shader_abi.hpp) and is followed by a compute-to-compute barrier.

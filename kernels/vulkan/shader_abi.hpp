@@ -1,4 +1,4 @@
-// The push constants of every compute shader (issue 17 item 5): one C++ struct per shader,
+// The push constants of every compute shader: one C++ struct per shader,
 // member for member the GLSL `layout(push_constant) uniform Push` block of shaders/<name>.comp.
 // Each struct comes from one X-macro list, which also gives the block's text for the test that
 // reads the shaders (ShaderAbi.PushBlocksMatchTheShaders); sizes and offsets are static_asserts.

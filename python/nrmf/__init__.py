@@ -1,4 +1,4 @@
-"""nrmf: Neural Riemannian Motion Fields from Python (issue 16).
+"""nrmf: Neural Riemannian Motion Fields from Python.
 
 The C++ engine of the `nrmf` command as a module: the three fields of a model (pose, velocity,
 acceleration) with values and gradients, RMF-Grad (`project`), the RMF-Integrator (`integrate`),
@@ -20,8 +20,8 @@ from ._nrmf import Error, Motion, __version__, integrate as _integrate, project 
 __all__ = ["Error", "Model", "Motion", "project", "integrate", "denoise", "inbetween", "MotionLibrary", "fit2d", "generate",
            "read_bvh", "write_bvh", "write_npz", "convert", "states", "set_threads", "threads", "__version__"]
 
-PRIORS = "pose,velocity,acceleration,window"
-INBETWEEN_PRIORS = PRIORS + ",library"
+PRIORS = _nrmf.TASK_PRIORS
+INBETWEEN_PRIORS = _nrmf.INBETWEEN_PRIORS
 
 
 class Model(_nrmf.Model):
@@ -110,7 +110,7 @@ def integrate(theta0, omega0, steps, acc=None, *, model=None, project=True, alph
 def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None):
     """Noisy joints (T, 22, 3) in metres at 30 fps (SMPL-22 order) -> a dict with the clean joints
     (T, 22, 3), the fitted `motion` and `metrics` (the keys of `nrmf denoise --metrics-out`).
-    priors: a comma list of pose, velocity, acceleration, window, or "none". visibility (T, 22) in [0, 1]:
+    priors: a comma list of pose, rotation, velocity, acceleration, window, or "none". visibility (T, 22) in [0, 1]:
     0 = hidden (those joints may be NaN). scene: a PROX-format SCENE.json (beside SCENE_sdf.npy) the
     body stays out of, as `--scene`."""
     return _nrmf.denoise(_model(model), joints, priors=priors, visibility=visibility, scene=str(scene or ""))

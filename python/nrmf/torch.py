@@ -1,4 +1,4 @@
-"""nrmf's fields as differentiable PyTorch priors (issue 16 item 3).
+"""nrmf's fields as differentiable PyTorch priors.
 
 `FieldPrior(field)` evaluates one field of an nrmf model on torch tensors; its backward is the C++
 input gradient (d f / d q of the quaternions as given, d f / d omega, d f / d a), so a PyTorch

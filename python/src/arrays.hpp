@@ -1,4 +1,4 @@
-// NumPy arrays in and out of the Python module (issue 16): float32/float64 checked with the CLI's
+// NumPy arrays in and out of the Python module: float32/float64 checked with the CLI's
 // words (npy::require_shape, require_finite), C-order views that copy only what is not C order.
 #pragma once
 

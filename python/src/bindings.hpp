@@ -1,4 +1,4 @@
-// The parts of the Python module nrmf._nrmf (issue 16), one translation unit each.
+// The parts of the Python module nrmf._nrmf, one translation unit each.
 #pragma once
 
 #include <pybind11/pybind11.h>

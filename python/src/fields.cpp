@@ -1,11 +1,11 @@
-// nrmf.Model and its fields in Python (issue 16 item 2): values and gradients of the three fields
+// nrmf.Model and its fields in Python: values and gradients of the three fields
 // (DESIGN §1) batched over any leading shape, RMF-Grad (nrmf.project) and the RMF-Integrator.
 #include <omp.h>
 
 #include <cmath>
 #include <filesystem>
 
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "kernels/error.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 #include "kernels/projection/rmf_grad.hpp"

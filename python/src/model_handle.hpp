@@ -1,4 +1,4 @@
-// The Python module's nrmf.Model (issue 16): a model file with its three fields on one backend.
+// The Python module's nrmf.Model: a model file with its three fields on one backend.
 // Evaluators keep scratch buffers, so one lock serialises the calls that use them: Python
 // threads may share a model while every heavy call runs without the GIL.
 #pragma once
@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "host/fields/backend.hpp"
-#include "host/fields/model.hpp"
+#include "host/model/backend.hpp"
+#include "host/model/model.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 
 namespace nrmf::python {

@@ -1,4 +1,4 @@
-// The Python module nrmf._nrmf (issue 16): nrmf::Error is nrmf.Error (a ValueError), threads are
+// The Python module nrmf._nrmf: nrmf::Error is nrmf.Error (a ValueError), threads are
 // chosen as the CLI's --threads chooses them; the parts are bound in their own files.
 #include <omp.h>
 

@@ -1,4 +1,4 @@
-// nrmf.Motion and motion I/O in Python (issue 16 item 2): the canonical motion as arrays, BVH and
+// nrmf.Motion and motion I/O in Python: the canonical motion as arrays, BVH and
 // AMASS npz in and out through the CLI's readers and writers, and the states of DESIGN §2.
 #include <pybind11/stl.h>
 

@@ -1,4 +1,4 @@
-// The test-time optimisation tasks in Python (issue 16 item 2): nrmf.denoise, inbetween, fit2d and
+// The test-time optimisation tasks in Python: nrmf.denoise, inbetween, fit2d and
 // generate with the CLI's options as keyword arguments and its checks, set-up and metrics, so a
 // task through Python gives what the same command gives.
 #include <pybind11/stl.h>
@@ -48,7 +48,7 @@ nlohmann::json stage_metrics(const tto::TaskResult& r) {
 
 pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors, pyb::handle visibility, const std::string& scene_path) {
   tto::DenoiseOptions opt;
-  opt.priors = tto::parse_priors(priors);
+  opt.priors.use = tto::parse_priors(priors);
   const npy::Array in = to_npy(array_in(joints, "joints"));
   std::vector<Eigen::Vector3d> y;
   if (visibility.is_none()) {
@@ -66,7 +66,7 @@ pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors,
   nlohmann::json metrics = stage_metrics(r);
   metrics.update({{"command", "denoise"},
                   {"frames", T},
-                  {"priors", opt.priors.to_string()},
+                  {"priors", opt.priors.use.to_string()},
                   {"timings_s", {{"init", r.seconds_init}, {"stage1", r.seconds_stage1}, {"stage2", r.seconds_stage2}}}});
   return task_dict(r.motion, r.joints, metrics);
 }
@@ -91,10 +91,10 @@ pyb::dict inbetween(ModelHandle& h, const Motion& m, std::pair<int, int> gap, co
   if (given && method != "nrmf") throw pyb::value_error("library needs method nrmf");
   if (library_k < 1) throw pyb::value_error("library_k must be at least 1");
   tto::InbetweenOptions opt;
-  opt.priors = tto::parse_priors(priors);
-  if (given && !opt.priors.library) throw pyb::value_error("library needs \"library\" in priors");
-  opt.library = given ? library.get() : nullptr;
-  opt.library_k = library_k;
+  opt.priors.use = tto::parse_priors(priors);
+  if (given && !opt.priors.use.has("library")) throw pyb::value_error("library needs \"library\" in priors");
+  opt.priors.library = given ? library.get() : nullptr;
+  opt.priors.library_k = library_k;
   const auto t0 = std::chrono::steady_clock::now();
   Motion out;
   std::vector<tto::StageReport> stages;
@@ -134,7 +134,7 @@ pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera
   const int T = int(kp.shape[0]);
   if (height != 0 && !(height >= 0.3 && height <= 3.0)) throw pyb::value_error("height must lie in [0.3, 3] metres");
   tto::Fit2dOptions opt;
-  opt.priors = tto::parse_priors(priors);
+  opt.priors.use = tto::parse_priors(priors);
   // The body's scale: a height, or the bones of another body (a Motion, or a BVH / model path).
   Skeleton other;
   std::string other_source = "bones";
@@ -187,10 +187,13 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
 
 void bind_tasks(pyb::module_& m) {
   using namespace pybind11::literals;
-  const char* all = "pose,velocity,acceleration,window";
+  // The CLI's defaults: every prior, the library only where there is a gap to fill.
+  const std::string all = tto::Priors().without("library").to_string(), with_library = tto::Priors().to_string();
+  m.attr("TASK_PRIORS") = all;
+  m.attr("INBETWEEN_PRIORS") = with_library;
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
-  m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf",
-        "priors"_a = "pose,velocity,acceleration,window,library", "library"_a = nullptr, "library_k"_a = 64);
+  m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = with_library,
+        "library"_a = nullptr, "library_k"_a = 64);
   pyb::class_<MotionLibrary, std::shared_ptr<MotionLibrary>>(
       m, "MotionLibrary",
       "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")

@@ -1,4 +1,4 @@
-"""The Python examples run as a user runs them (issue 16 item 5) and show what they claim: the
+"""The Python examples run as a user runs them and show what they claim: the
 denoised clip is nearer the truth than the noisy one, the plot is written, and the PyTorch loop
 with the pose field as a prior ends nearer the field's zero-level set and the truth."""
 import json

@@ -1,4 +1,4 @@
-"""nrmf.Model's fields, nrmf.project and nrmf.integrate from Python (issue 16): values against the
+"""nrmf.Model's fields, nrmf.project and nrmf.integrate from Python: values against the
 CLI's `nrmf score` and the reference network, gradients against finite differences, batching,
 bad arrays, threads, the GIL, and the Vulkan backend against the CPU."""
 import csv

@@ -1,4 +1,4 @@
-"""nrmf.Motion and motion I/O from Python (issue 16): the CLI's readers and writers, round trips,
+"""nrmf.Motion and motion I/O from Python: the CLI's readers and writers, round trips,
 states that re-integrate to the motion, and bad input as one-line errors."""
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""nrmf.torch.FieldPrior (issue 16 item 3): torch.autograd.gradcheck in double, and values and
+"""nrmf.torch.FieldPrior: torch.autograd.gradcheck in double, and values and
 gradients against the independent pure-PyTorch rebuild of the network (bench/torch_fields.py)."""
 import importlib.util
 import os

@@ -1,4 +1,4 @@
-// One parity sweep (issue 17 item 6, ncnn-style): every field backend - the reference, the Eigen
+// One parity sweep (ncnn-style): every field backend - the reference, the Eigen
 // path, the register-tiled fast path and Vulkan - against the double-precision oracle
 // reference_value, over the three fields' input sizes and batches that straddle every tile and
 // chunk boundary. Each tolerance says what it allows for.

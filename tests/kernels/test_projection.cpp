@@ -12,8 +12,8 @@
 #include "kernels/projection/fibre_projection.hpp"
 #include "kernels/projection/metric_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
-#include "kernels/projection/window_prior.hpp"
-#include "kernels/projection/window_prior_evaluator.hpp"
+#include "kernels/priors/window_prior.hpp"
+#include "kernels/priors/window_prior_evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
 #include "random_net.hpp"
 
@@ -215,7 +215,7 @@ TEST(Projection, VelocitiesTakeNewtonStepsToTheSet) {
   EXPECT_LE(res[0].iterations, int(std::ceil(std::log2(res[0].f_initial / o.tolerance))) + 2);
 }
 
-// The position-preserving projection (issue 14 item 6): it lowers the pose field (never raises it)
+// The position-preserving projection: it lowers the pose field (never raises it)
 // and leaves every joint position where it was (twists about single-child bones with the child
 // turned back, leaves turned freely), while the rotations do change.
 TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
@@ -248,7 +248,7 @@ TEST(FibreProjection, LowersTheFieldAndKeepsEveryPosition) {
   EXPECT_GE(lower, 0.9 * T);
 }
 
-// The projection in the positions' metric (issue 14 items 5-6) reaches a field that asks spine1
+// The projection in the positions' metric reaches a field that asks spine1
 // to turn by 0.4 rad, and, where RMF-Grad's own step swings the whole upper body, it turns
 // spine1's child back (and the root along) so that the joints stay close to where they were.
 TEST(MetricProjection, ReachesTheSetMovingTheJointsLeast) {

@@ -1,4 +1,4 @@
-// The Vulkan backend's host side without a device (issue 17 item 5): every shader's push-constant
+// The Vulkan backend's host side without a device: every shader's push-constant
 // block matches its C++ struct member for member, and the device layout puts each weight, its
 // transpose, each bias and the encoder table where the shaders read them.
 #include <gtest/gtest.h>

@@ -8,13 +8,17 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "test_checks: $1" >&2; exit 1; }
 
-mkdir -p "$tmp/layers/kernels/so3" "$tmp/layers/host/io" "$tmp/layers/host/cli" "$tmp/layers/python"
+mkdir -p "$tmp/layers/kernels/so3" "$tmp/layers/kernels/mlp" "$tmp/layers/host/io" "$tmp/layers/host/cli" "$tmp/layers/python"
 echo '#include "kernels/so3/so3.hpp"' >"$tmp/layers/host/cli/a.cpp"
+echo '#include "kernels/so3/so3.hpp"' >"$tmp/layers/kernels/mlp/e.cpp"
 echo '#include "host/io/npy.hpp"' >"$tmp/layers/host/cli/b.cpp"
 NRMF_CHECK_ROOT="$tmp/layers" "$src/scripts/check_layers.sh" >/dev/null || fail "check_layers refused a tree that keeps the order"
 echo '#include "host/cli/cli.hpp"' >"$tmp/layers/host/io/c.cpp"
 if NRMF_CHECK_ROOT="$tmp/layers" "$src/scripts/check_layers.sh" 2>/dev/null; then fail "check_layers passed host/io including host/cli"; fi
 rm "$tmp/layers/host/io/c.cpp"
+echo '#include "kernels/mlp/evaluator.hpp"' >"$tmp/layers/kernels/so3/f.cpp"
+if NRMF_CHECK_ROOT="$tmp/layers" "$src/scripts/check_layers.sh" 2>/dev/null; then fail "check_layers passed kernels/so3 including kernels/mlp"; fi
+rm "$tmp/layers/kernels/so3/f.cpp"
 echo '#include "host/io/npy.hpp"' >"$tmp/layers/kernels/so3/d.cpp"
 if NRMF_CHECK_ROOT="$tmp/layers" "$src/scripts/check_layers.sh" 2>/dev/null; then fail "check_layers passed kernels/ including host/"; fi
 

@@ -1,4 +1,4 @@
-// The one random field network of the tests and benchmarks (issue 17 item 6): the model's
+// The one random field network of the tests and benchmarks: the model's
 // architecture with seeded weights, a random input normalisation and non-zero biases (so no layer
 // sits exactly at the Softplus kink), and inputs shaped like a field's.
 #pragma once

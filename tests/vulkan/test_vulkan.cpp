@@ -16,7 +16,7 @@
 #include "host/tto/denoise.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/backend.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "random_net.hpp"
 #include "kernels/vulkan/evaluator_vulkan.hpp"

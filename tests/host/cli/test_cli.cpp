@@ -27,7 +27,7 @@
 #include "host/motion/states.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/synthetic.hpp"
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "host/tto/fit2d.hpp"
 #include "host/tto/grounding.hpp"
 #include "cli_support.hpp"
@@ -269,7 +269,7 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   fs::remove_all(dir);
 }
 
-// --oracle-coverage (issue 14 item 2): the validation trial's states join the data, and the
+// --oracle-coverage: the validation trial's states join the data, and the
 // model says so; without it they stay out. Trial 3 of a folder is validation (k % 8 == 3).
 TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   const fs::path dir = test::scratch("cli_oracle");
@@ -294,7 +294,7 @@ TEST(Cli, OracleCoverageTrainsOnTheValidationTrialsToo) {
   fs::remove_all(dir);
 }
 
-// --task-states (issue 14): the mined states join every field's samples, the provenance and the
+// --task-states: the mined states join every field's samples, the provenance and the
 // command name the file, and a malformed file is an input error before any training.
 TEST(Cli, TaskStatesJoinEveryFieldsSamples) {
   const fs::path dir = test::scratch("cli_task_states");
@@ -420,7 +420,7 @@ TEST(Cli, DenoiseCleansNoisyJoints) {
   fs::remove_all(dir);
 }
 
-// --scene (issue 20): a box placed where the noisy clip's arms pass keeps the denoised body out of
+// --scene: a box placed where the noisy clip's arms pass keeps the denoised body out of
 // it; without the scene the same run goes inside. A scene file that is not PROX's format is an
 // input error that leaves nothing behind.
 TEST(Cli, DenoiseStaysOutOfAScene) {
@@ -814,7 +814,7 @@ TEST(Cli, BatchRunsSkipFinishedOutputsAndReportBadFiles) {
   fs::remove_all(dir);
 }
 
-// Issue 14: `nrmf project` with its defaults lowers the mean pose field of an implausible motion
+// `nrmf project` with its defaults lowers the mean pose field of an implausible motion
 // and never hands back a frame less plausible than it was given, even with the library's
 // overshooting full step (--alpha 1); --rule joints lowers it too while keeping the joints.
 TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
@@ -852,7 +852,7 @@ TEST(Cli, ProjectLowersThePoseFieldAndNeverRaisesAFrame) {
   std::filesystem::remove_all(dir);
 }
 
-// Issue 15: `mpirun -n 2 nrmf denoise --in DIR` deals the clips out over two ranks; the outputs are
+// `mpirun -n 2 nrmf denoise --in DIR` deals the clips out over two ranks; the outputs are
 // byte for byte what one process writes, metrics.json names both ranks and each input's time, and
 // a bad clip fails alone (exit 1, reported once by rank 0). Fails in CI without MPI, skips
 // visibly elsewhere.

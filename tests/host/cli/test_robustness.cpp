@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "cli_support.hpp"
-#include "host/fields/model.hpp"
+#include "host/model/model.hpp"
 #include "host/io/bvh.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/npy.hpp"
@@ -555,7 +555,7 @@ TEST(Interrupt, KilledTrainingResumesToTheSameModel) {
   fs::remove_all(dir);
 }
 
-// Issue 15: `mpirun -n 2 nrmf train` gives one process's model bit for bit after 200 steps a field
+// `mpirun -n 2 nrmf train` gives one process's model bit for bit after 200 steps a field
 // (fixed-tree gradient sum) and the targets cache one process writes, with a sharded or a replicated index.
 // A rank killed mid-training stops the job with one line from the survivor and no model; --resume
 // under mpirun then ends at that same model. Fails in CI without MPI.

@@ -1,4 +1,4 @@
-// PROX-format scene grids (issue 20): trilinear lookup against analytic SDFs and finite
+// PROX-format scene grids: trilinear lookup against analytic SDFs and finite
 // differences, PROX's index order and corner placement, the border, and bad files refused.
 #include <gtest/gtest.h>
 

@@ -7,6 +7,7 @@
 
 #include "cli_support.hpp"
 #include "host/io/scene_sdf.hpp"
+#include "host/io/text_file.hpp"
 #include "host/motion/synthetic.hpp"
 #include "host/report/plots.hpp"
 #include "host/report/viewer.hpp"
@@ -63,6 +64,10 @@ TEST(Viewer, PageCarriesItsDataAndNeedsNoNetwork) {
   EXPECT_NEAR(data["tracks"][0]["p"][4].get<double>(), s.tracks[0].joints[1].y(), 5e-4);
   for (const char* remote : {"http://", "https://", "src=\"//"}) EXPECT_EQ(html.find(remote), std::string::npos) << remote;
   EXPECT_THROW(report::viewer_html(report::Scene{}), Error);
+  // The page's script is host/report/viewer.js as it is in the tree, embedded whole at build time.
+  const std::string js = io::read_file(std::string(NRMF_SOURCE_DIR) + "/host/report/viewer.js");
+  EXPECT_GT(js.size(), 1000u);
+  EXPECT_NE(html.find("<script>" + js + "</script>"), std::string::npos);
 }
 
 // Headless Chromium (Debian `chromium`): fails in CI when it is missing, skips visibly elsewhere.

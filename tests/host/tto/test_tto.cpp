@@ -8,14 +8,15 @@
 #include <random>
 
 #include "host/report/motion_metrics.hpp"
-#include "host/fields/model.hpp"
-#include "host/tto/adam.hpp"
-#include "host/fields/backend.hpp"
+#include "host/model/model.hpp"
+#include "host/model/backend.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
-#include "host/tto/energies.hpp"
+#include "host/tto/position_terms.hpp"
+#include "host/tto/prior.hpp"
+#include "host/tto/prior_energies.hpp"
 #include "host/tto/fit2d.hpp"
 #include "host/tto/generate.hpp"
 #include "host/tto/grounding.hpp"
@@ -166,7 +167,7 @@ TEST(TtoEnergies, FootContactAndPenetrationGradients) {
   EXPECT_GT(p.foot_contact(contact, 1.0), 0.0);
 }
 
-// Scene terms (issue 20): a box the random body reaches into, contact weights that vary, and the
+// Scene terms: a box the random body reaches into, contact weights that vary, and the
 // analytic gradient through the grid's trilinear interpolant.
 TEST(TtoEnergies, ScenePenetrationAndContactGradients) {
   const Variables v = random_motion(12, 21);
@@ -588,7 +589,9 @@ TEST(Initialise, FittedRestDirectionsReachJointsTheCanonicalRestCannot) {
                 2e-3)
         << canon.names[size_t(a)] << " / " << canon.names[size_t(b)];
   auto ik_error_mm = [&](bool fit) {
-    const Variables v = tto::initialise_from_joints(canon, y, T, 0.0, 30, {}, {}, {}, {}, fit);
+    tto::InitialiseOptions io;
+    io.sigma = 0.0, io.ik_iterations = 30, io.fit_rest = fit;
+    const Variables v = tto::initialise_from_joints(canon, y, T, io);
     return report::mpjpe_mm(to_motion(v, 30.0).joint_positions(), y);
   };
   const double canonical_mm = ik_error_mm(false), fitted_mm = ik_error_mm(true);
@@ -596,7 +599,7 @@ TEST(Initialise, FittedRestDirectionsReachJointsTheCanonicalRestCannot) {
   EXPECT_LT(fitted_mm, 0.5) << "canonical " << canonical_mm;
 }
 
-// The rollout start of in-betweening (issue 14 item 5): known frames untouched, the first gap
+// The rollout start of in-betweening: known frames untouched, the first gap
 // frame continues the last known velocity (one projected integrator step), the last gap frame has
 // blended into the SLERP towards the target.
 TEST(Inbetween, RolloutStartContinuesTheLastVelocityAndBlendsIntoTheTarget) {
@@ -652,8 +655,8 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   InbetweenOptions o;
-  o.library = &library;
-  o.library_k = 1;
+  o.priors.library = &library;
+  o.priors.library_k = 1;
   const nrmf::Motion filled = nrmf_inbetween(model, fields, m, start, end, o).motion, slerp = slerp_inbetween(m, start, end);
   const std::vector<Vector3d> pf = filled.joint_positions(), ps = slerp.joint_positions();
   double err = 0, err_slerp = 0;
@@ -669,15 +672,15 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   with_library.motion_library = std::make_shared<MotionLibrary>(MotionClips{other, moved}, 1);
   o.iterations = 10;
   InbetweenOptions from_model = o;
-  from_model.library = nullptr;
+  from_model.priors.library = nullptr;
   EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, from_model).joints, nrmf_inbetween(model, fields, m, start, end, o).joints);
   InbetweenOptions off = from_model, none = from_model;
-  off.priors.library = false;
+  off.priors.use = off.priors.use.without("library");
   nrmf::Model without_library = model;
   without_library.motion_library.reset();
   EXPECT_EQ(nrmf_inbetween(with_library, fields, m, start, end, off).joints,
             nrmf_inbetween(without_library, fields, m, start, end, from_model).joints);
-  none.priors = Priors::none();
+  none.priors.use = Priors::none();
   EXPECT_NE(nrmf_inbetween(with_library, fields, m, start, end, none).joints,
             nrmf_inbetween(with_library, fields, m, start, end, from_model).joints);
 }
@@ -713,13 +716,13 @@ TEST(Denoise, ReportsTheRotationPriorFit) {
   EXPECT_EQ(r.stages[3].name, "pose projection in the joints' metric");
   EXPECT_GT(r.stages[3].iterations, 0);
   EXPECT_LT(r.stages[3].energy_end, 0.5 * r.stages[3].energy_start);
-  o.priors = parse_priors("velocity,acceleration");
+  o.priors.use = parse_priors("velocity,acceleration");
   const TaskResult without = denoise(model, fields, y, m.frames, o);
   ASSERT_EQ(without.stages.size(), 2u);
   EXPECT_EQ(without.stages[0].name, "denoise stage I");
 }
 
-// The pose projection in the joints' metric after Stage II (issue 14 item 6): the output's pose f
+// The pose projection in the joints' metric after Stage II: the output's pose f
 // falls well below what the optimisation alone leaves, while the joints move a small part of what
 // RMF-Grad's own step moves them (on this walk about 2 mm against 23), and no further from the truth.
 TEST(Denoise, OutputPoseProjectionLowersTheFieldAndKeepsTheFit) {
@@ -730,7 +733,7 @@ TEST(Denoise, OutputPoseProjectionLowersTheFieldAndKeepsTheFit) {
   DenoiseOptions on;
   on.stage1_iterations = on.stage2_iterations = 30;
   DenoiseOptions off = on;
-  off.metric.max_iterations = 0;
+  off.priors.metric.max_iterations = 0;
   const TaskResult a = denoise(model, fields, y, m.frames, on), b = denoise(model, fields, y, m.frames, off);
   auto mean_f = [&](const nrmf::Motion& out) {
     std::vector<float> x(size_t(out.frames) * nrmf::kModelledJoints * 4), f(size_t(out.frames));
@@ -750,7 +753,7 @@ TEST(Denoise, OutputPoseProjectionLowersTheFieldAndKeepsTheFit) {
   for (int t = 0; t < c.frames; ++t)
     for (int j = 0; j < nrmf::kModelledJoints; ++j) theta[size_t(t) * nrmf::kModelledJoints + j] = c.rotation(t, j + 1);
   nrmf::ProjectionOptions po;
-  po.tolerance = on.metric.tolerance;
+  po.tolerance = on.priors.metric.tolerance;
   nrmf::project_poses(fields[nrmf::FieldKind::Pose], theta.data(), c.frames, po);
   for (int t = 0; t < c.frames; ++t)
     for (int j = 0; j < nrmf::kModelledJoints; ++j) c.rotation(t, j + 1) = theta[size_t(t) * nrmf::kModelledJoints + j];
@@ -759,18 +762,46 @@ TEST(Denoise, OutputPoseProjectionLowersTheFieldAndKeepsTheFit) {
   EXPECT_LT(nrmf::report::mpjpe_mm(a.joints, m.joint_positions()), nrmf::report::mpjpe_mm(b.joints, m.joint_positions()) + 0.5);
 }
 
-// The --priors switch (issue 14 item 7): lists parse and name themselves back; "none" is the
-// data and smoothness terms alone (exactly the weights-zero optimisation), "pose" is Stage I only,
-// and each prior, when on, changes the fit.
+// The registry makes what a task's switches and its context allow: every registered prior that
+// has something to add, in the registry's order; a prior the task cannot use (the library without
+// a gap, the window at zero weight, the rotation prior off in in-betweening) is left out, and the
+// second stage exists exactly when a temporal field is on.
+TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  std::vector<std::string> names;
+  for (const nrmf::tto::PriorEntry& e : nrmf::tto::prior_registry()) names.push_back(e.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window"}));
+  const nrmf::tto::PriorTask task(model, fields);
+  nrmf::tto::PriorOptions o;
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window");
+  EXPECT_TRUE(nrmf::tto::make_priors(task, o).has_second_stage());
+  o.use = parse_priors("rotation,window");
+  const nrmf::tto::PriorSet classical = nrmf::tto::make_priors(task, o);
+  EXPECT_EQ(classical.names(), "rotation,window");
+  EXPECT_FALSE(classical.has_second_stage());
+  EXPECT_TRUE(classical.on_positions(nrmf::tto::PriorStage::First));
+  o.weights.window = 0;
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "rotation");
+  EXPECT_FALSE(nrmf::tto::make_priors(task, o).on_positions(nrmf::tto::PriorStage::Second));
+  EXPECT_EQ(nrmf::tto::make_priors(task, nrmf::tto::inbetween_prior_defaults()).names(), "pose,velocity,acceleration");
+  EXPECT_TRUE(nrmf::tto::second_stage_wanted(parse_priors("acceleration")));
+  EXPECT_FALSE(nrmf::tto::second_stage_wanted(parse_priors("pose,rotation,window,library")));
+}
+
+// The --priors switch: lists parse and name themselves back in the registry's order; "none" is
+// the data and smoothness terms alone (exactly the weights-zero optimisation), each name switches
+// its own prior and nothing else, and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
-  EXPECT_EQ(parse_priors("pose,velocity,acceleration,window,library"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("pose,rotation,velocity,acceleration,library,window"), nrmf::tto::Priors{});
   EXPECT_EQ(parse_priors("library,pose").to_string(), "pose,library");
   EXPECT_EQ(parse_priors("window,pose").to_string(), "pose,window");
-  EXPECT_EQ(parse_priors("acceleration,pose").to_string(), "pose,acceleration");
+  EXPECT_EQ(parse_priors("acceleration,rotation").to_string(), "rotation,acceleration");
   EXPECT_EQ(parse_priors("none"), nrmf::tto::Priors::none());
   EXPECT_EQ(nrmf::tto::Priors::none().to_string(), "none");
   for (const char* bad : {"", "posee", "pose,pose", "pose,", "none,pose"}) EXPECT_THROW(parse_priors(bad), nrmf::Error) << bad;
+  EXPECT_THROW(nrmf::tto::Priors().has("poses"), nrmf::Error);
 
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
@@ -779,19 +810,28 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   nrmf::tto::DenoiseOptions base;
   base.stage1_iterations = base.stage2_iterations = 15;
   auto run = [&](nrmf::tto::DenoiseOptions o) { return nrmf::tto::denoise(model, fields, y, m.frames, o).joints; };
-  nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, vel = base, fields_only = base;
-  none.priors = nrmf::tto::Priors::none();
+  nrmf::tto::DenoiseOptions none = base, zero = base, pose = base, stage1 = base, rotation = base, rotation_only = base, vel = base,
+                            fields_only = base;
+  none.priors.use = nrmf::tto::Priors::none();
   // The weights-zero run keeps the pose field and the rotation prior out of the fibre too, and the
-  // pose projection after Stage II off (all part of the pose prior).
-  zero.w_pose = zero.w_velocity = zero.w_acceleration = 0, zero.stage2 = false, zero.fibre_iterations = 0;
-  zero.metric.max_iterations = 0;
-  zero.rotation_prior_iterations = 0, zero.w_rotation_prior = 0, zero.w_window = 0;
-  pose.priors = parse_priors("pose");
-  // Stage I alone is the pose prior alone once the rotation prior's smoothness over time (part of
-  // the velocity prior) is off as well.
-  stage1.stage2 = false, stage1.rotation_smoothing = 0, stage1.w_window = 0;
-  vel.priors = parse_priors("pose,velocity");
-  fields_only.priors = parse_priors("pose,velocity,acceleration");
+  // pose projection after Stage II off.
+  zero.priors.weights.pose = zero.priors.weights.velocity = zero.priors.weights.acceleration = 0, zero.stage2 = false;
+  zero.priors.metric.max_iterations = 0;
+  zero.priors.rotation_fit_iterations = 0, zero.priors.weights.rotation = 0, zero.priors.weights.window = 0;
+  // "pose" is the pose field alone: Stage I with the rotation prior and the window prior at zero.
+  pose.priors.use = parse_priors("pose");
+  stage1.stage2 = false, stage1.priors.rotation_fit_iterations = 0, stage1.priors.weights.rotation = 0, stage1.priors.weights.window = 0;
+  // "rotation" is the rotation prior alone, its fit's smoothing over time included (it rode on the
+  // velocity switch before): the pose field at zero weight and its projection off.
+  rotation.priors.use = parse_priors("rotation");
+  rotation_only.stage2 = false, rotation_only.priors.weights.pose = 0, rotation_only.priors.metric.max_iterations = 0;
+  rotation_only.priors.weights.window = 0;
+  vel.priors.use = parse_priors("pose,velocity");
+  fields_only.priors.use = parse_priors("pose,velocity,acceleration");
+  EXPECT_EQ(run(rotation), run(rotation_only));
+  nrmf::tto::DenoiseOptions unsmoothed = rotation;
+  unsmoothed.priors.rotation_smoothing = 0;
+  EXPECT_NE(run(rotation), run(unsmoothed));
   EXPECT_EQ(run(none), run(zero));
   EXPECT_EQ(run(pose), run(stage1));
   const auto full = run(base), only_vel = run(vel), p = run(pose), nn = run(none);
@@ -879,7 +919,7 @@ double window_cost(const nrmf::WindowPrior& wp, const nrmf::Motion& m) {
 
 }  // namespace
 
-// The window prior in fit2d and in-betweening (issue 14): on, it lowers its own cost against the
+// The window prior in fit2d and in-betweening: on, it lowers its own cost against the
 // same fit without it; `--priors` without window is exactly the fit with weight 0.
 TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
@@ -897,11 +937,11 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
   const std::vector<Eigen::Vector3d> init = noisy_walk(m, 11);
   Fit2dOptions f;
   f.iterations = 40;
-  f.priors = parse_priors("window");
-  f.w_window = 1e-4;
+  f.priors.use = parse_priors("window");
+  f.priors.weights.window = 1e-4;
   Fit2dOptions f_zero = f, f_off = f;
-  f_zero.w_window = 0;
-  f_off.priors = Priors::none();
+  f_zero.priors.weights.window = 0;
+  f_off.priors.use = Priors::none();
   const TaskResult with = fit2d(model, fields, cam, kp, init, m.frames, f);
   const TaskResult zero = fit2d(model, fields, cam, kp, init, m.frames, f_zero);
   EXPECT_LT(window_cost(model.window_prior, with.motion), 0.9 * window_cost(model.window_prior, zero.motion));
@@ -911,11 +951,11 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
   const int start = 10, end = 30;
   InbetweenOptions b;
   b.iterations = 40;
-  b.priors = parse_priors("window");
-  b.w_window = 1e-3;
+  b.priors.use = parse_priors("window");
+  b.priors.weights.window = 1e-3;
   InbetweenOptions b_zero = b, b_off = b;
-  b_zero.w_window = 0;
-  b_off.priors = Priors::none();
+  b_zero.priors.weights.window = 0;
+  b_off.priors.use = Priors::none();
   const nrmf::Motion filled = nrmf_inbetween(model, fields, walk, start, end, b).motion;
   const nrmf::Motion plain = nrmf_inbetween(model, fields, walk, start, end, b_zero).motion;
   EXPECT_LT(window_cost(model.window_prior, filled), 0.9 * window_cost(model.window_prior, plain));

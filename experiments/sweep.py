@@ -1,0 +1,53 @@
+#!/usr/bin/python3
+"""One option of a task swept through its experiment program: for each value, the experiment's
+full-NRMF row (MPJPE, Acc Err, seconds per clip) from its metrics.csv, as a markdown table that
+names the command that made it. The sweeps behind the defaults that had no measured reason.
+
+Usage: experiments/sweep.py TASK WINDOWS KEYS VALUES OUT [key=value ...]
+  TASK: denoise or fit2d (build/TASK_experiment); KEYS: comma list of override keys set to the same
+  value (stage1,stage2); VALUES: comma list; OUT: the markdown file; the rest go to every run.
+"""
+import csv
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from result_file import write_result  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FULL_ROW = {"denoise": "NRMF (pose + velocity + acceleration)", "fit2d": "NRMF (full)"}
+
+
+def full_row(task, out_dir):
+    with open(os.path.join(out_dir, "metrics.csv")) as fh:
+        for row in csv.DictReader(fh):
+            if row["method"] == FULL_ROW[task] and row.get("frames", "90") == "90":
+                return float(row["mpjpe_mm"]), float(row["acc_err"]), float(row["seconds"])
+    raise SystemExit(f"sweep: no '{FULL_ROW[task]}' row in {out_dir}/metrics.csv")
+
+
+def main():
+    if len(sys.argv) < 6 or sys.argv[1] not in FULL_ROW:
+        raise SystemExit(__doc__)
+    task, windows, keys, values, out = sys.argv[1:6]
+    extra = sys.argv[6:]
+    data = os.environ.get("NRMF_DATA", os.path.join(ROOT, "..", "shared", "data"))
+    rows = []
+    for v in values.split(","):
+        with tempfile.TemporaryDirectory() as tmp:
+            cmd = [os.path.join(ROOT, "build", f"{task}_experiment"), windows, data, tmp]
+            cmd += [f"{k}={v}" for k in keys.split(",")] + extra
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            rows.append((v,) + full_row(task, tmp))
+    command = " ".join(["experiments/sweep.py"] + sys.argv[1:])
+    lines = [f"# {task}: {keys} swept", "",
+             f"Command: `{command}` ({windows} windows of the validation split; every other option at its default).", "",
+             f"| {keys} | MPJPE (mm) | Acc Err (m/s^2) | seconds per clip |", "|---|---|---|---|"]
+    lines += [f"| {v} | {m:.2f} | {a:.2f} | {s:.3f} |" for v, m, a, s in rows]
+    write_result(out, "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+// The priors' weights and settings every task's options share (prior.hpp): one weight per prior
+// and the few numbers each prior's own hooks need; the tasks set their own defaults.
+#pragma once
+
+#include "host/priors/motion_library.hpp"
+#include "host/tto/prior_energies.hpp"
+#include "host/tto/priors.hpp"
+#include "kernels/projection/metric_projection.hpp"
+
+namespace nrmf::tto {
+
+// One weight per prior, shared by every task's options.
+struct PriorWeights {
+  double pose = 0.05, velocity = 0.05, acceleration = 0.05;
+  double rotation = 3e-4;  // the Gaussian's energy per frame, where the joints can move
+  double window = 0.1;     // per the task's scale of it (PriorTask::window_weight)
+  double library = 10;     // per squared metre of the gap joints' distance to the library's fill
+};
+
+// The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).
+struct PriorOptions {
+  Priors use;  // which priors the energy holds (`--priors`)
+  PriorWeights weights;
+  PriorPenalty penalty = PriorPenalty::Linear;  // how the fields' values become energy
+  // pose: the field's projection within the position-preserving fibre after the start (0: off,
+  // it turned the leaves away), its clip-wide search over angles, and again every fibre_every
+  // stage iterations (0: never); then each output pose projected in the joints' metric.
+  int fibre_iterations = 0, fibre_grid = 8, fibre_every = 0;
+  MetricProjectionOptions metric;
+  // rotation: the Gaussian fitted within the fibre after the start, Levenberg-Marquardt steps (far
+  // twists take 20-40), Ceres' relative decrease to stop, and a rad/s prior on its velocities.
+  int rotation_fit_iterations = 40;
+  double rotation_fit_tolerance = 1e-6;
+  double rotation_smoothing = 4;
+  // window: windows start every window_stride frames; their canonical frames are taken again from
+  // the motion every window_reframe iterations (0: at each stage's start only).
+  int window_stride = 4, window_reframe = 0;
+  // library: the library_k nearest windows, weighed by exp(-(d - d0) / (library_spread d0)),
+  // around a base with library_tension on its first differences; `library` replaces the model's.
+  const MotionLibrary* library = nullptr;
+  int library_k = 64;
+  double library_spread = 0.4, library_tension = 0.03;
+};
+
+}  // namespace nrmf::tto

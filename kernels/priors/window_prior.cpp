@@ -1,0 +1,95 @@
+// The window prior's canonical frames and its cost (window_prior.hpp): all windows' residuals as
+// the columns of one matrix, so the two products with the basis are matrix products.
+#include "kernels/priors/window_prior.hpp"
+
+#include <cmath>
+
+namespace nrmf {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+
+Eigen::Matrix3d heading_turn(const Vector3d& hips) {
+  const double a = std::atan2(hips.z(), hips.x()), c = std::cos(a), sn = std::sin(a);
+  Eigen::Matrix3d R;
+  R << c, 0, sn, 0, 1, 0, -sn, 0, c;
+  return R;
+}
+
+std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Vector3d* p, int T, int stride) {
+  std::vector<WindowFrame> out;
+  const int L = prior.length, J = prior.joints;
+  if (prior.empty() || T < L || stride < 1) return out;
+  std::vector<int> starts;
+  for (int s = 0; s + L <= T; s += stride) starts.push_back(s);
+  if (starts.back() + L < T) starts.push_back(T - L);
+  for (int s : starts) {
+    WindowFrame f;
+    f.start = s;
+    Vector3d hips = Vector3d::Zero();
+    for (int l = 0; l < L; ++l) {
+      const Vector3d* q = p + size_t(s + l) * J;
+      for (int i = 0; i < J; ++i) f.centre += q[i];
+      hips += q[1] - q[2];
+    }
+    f.centre /= double(L * J);
+    f.turn = heading_turn(hips);
+    out.push_back(f);
+  }
+  return out;
+}
+
+Eigen::VectorXd window_coordinates(const WindowPrior& prior, const WindowFrame& f, const Vector3d* p) {
+  const int L = prior.length, J = prior.joints;
+  Eigen::VectorXd z(prior.dimension());
+  for (int l = 0; l < L; ++l)
+    for (int i = 0; i < J; ++i) z.segment<3>(3 * (l * J + i)) = f.turn * (p[size_t(f.start + l) * J + i] - f.centre);
+  return z;
+}
+
+double window_prior_cost(const WindowPrior& prior, const std::vector<WindowFrame>& windows, const Vector3d* p, Vector3d* J_cost_p) {
+  if (prior.empty() || windows.empty()) return 0;
+  const int L = prior.length, J = prior.joints, n = int(windows.size());
+  MatrixXd r(prior.dimension(), n);
+  for (int w = 0; w < n; ++w) r.col(w) = window_coordinates(prior, windows[size_t(w)], p) - prior.mean;
+  // With c = U^T r: r^T C^-1 r = sum c_k^2 / v_k + (|r|^2 - |c|^2) / s2, and C^-1 r = U (c / v - c / s2) + r / s2.
+  const MatrixXd c = prior.basis.transpose() * r;
+  const double inv_s2 = 1.0 / prior.residual_variance;
+  const Eigen::ArrayXd weight = prior.variance.array().inverse() - inv_s2;
+  const double cost = 0.5 * ((c.array().square().colwise() * weight).sum() + r.squaredNorm() * inv_s2);
+  if (!J_cost_p) return cost;
+  const MatrixXd g = prior.basis * (c.array().colwise() * weight).matrix() + r * inv_s2;
+  for (int w = 0; w < n; ++w) {
+    const WindowFrame& f = windows[size_t(w)];
+    for (int l = 0; l < L; ++l)
+      for (int i = 0; i < J; ++i) J_cost_p[size_t(f.start + l) * J + i] += f.turn.transpose() * g.col(w).segment<3>(3 * (l * J + i));
+  }
+  return cost;
+}
+
+std::vector<Vector3d> window_prior_filter(const WindowPrior& prior, const std::vector<Vector3d>& y, const std::vector<Vector3d>& framing,
+                                          int T, double noise_var) {
+  const std::vector<WindowFrame> windows = window_frames(prior, framing.data(), T, 1);
+  if (windows.empty()) return y;
+  const int L = prior.length, J = prior.joints;
+  // C (C + s I)^-1 shrinks each principal direction by v / (v + s) and the rest by s2 / (s2 + s).
+  const Eigen::ArrayXd gain = prior.variance.array() / (prior.variance.array() + noise_var);
+  const double rest = prior.residual_variance / (prior.residual_variance + noise_var);
+  std::vector<Vector3d> sum(y.size(), Vector3d::Zero());
+  std::vector<int> count(size_t(T), 0);
+  for (const WindowFrame& f : windows) {
+    const Eigen::VectorXd r = window_coordinates(prior, f, y.data()) - prior.mean;
+    const Eigen::VectorXd c = prior.basis.transpose() * r;
+    const Eigen::VectorXd z = prior.mean + prior.basis * (c.array() * (gain - rest)).matrix() + rest * r;
+    for (int l = 0; l < L; ++l) {
+      ++count[size_t(f.start + l)];
+      for (int i = 0; i < J; ++i) sum[size_t(f.start + l) * J + i] += f.turn.transpose() * z.segment<3>(3 * (l * J + i)) + f.centre;
+    }
+  }
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < J; ++i) sum[size_t(t) * J + i] /= double(count[size_t(t)]);
+  return sum;
+}
+
+}  // namespace nrmf
