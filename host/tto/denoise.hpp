@@ -20,9 +20,10 @@ struct DenoiseOptions {
   double w_contact = 100, w_penetration = 100;  // foot-floor terms from the start's contacts (0: off)
   SceneOptions scene;                           // a scene the body must stay out of and stand on (--scene)
   int refine_every = 0;                         // integrator refinement every this many Stage II iterations (0: never; it cost 3 mm)
-  int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;  // where the stages' energies flatten
+  // 60 iterations a stage cost 0.12 mm, 240 raised Acc Err; 5 to 30 IK steps moved 0.01 mm.
+  int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
   bool window_init = true;                                      // IK to the window prior's Wiener filter of the joints (every joint seen)
-  double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;  // Adam's rates (rad, m, m per step)
+  double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;  // Adam's rates; half or twice: within 0.1 mm
   double shared_scale = 0.3;                                    // AdamRates::shared_scale
   bool stage2 = true;                                           // Stage II runs when this is set and a temporal field is on
   double init_sigma = 4.0;                                      // frames of the smoothing the IK start fits (without the window filter)
