@@ -313,14 +313,15 @@ int main(int argc, char** argv) {
            {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     char smoothing[32];
     std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.priors.rotation_smoothing);
     std::string md =
-        "# Denoising (validation split)\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
+        "# Denoising (" + experiments::split_label() + ")\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
+        experiments::split_args() +
         "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
         "NRMF options (every prior row): w_pose " +
         std::to_string(tuned.priors.weights.pose) + ", w_velocity " + std::to_string(tuned.priors.weights.velocity) + ", w_acceleration " +

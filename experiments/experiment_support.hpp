@@ -29,6 +29,37 @@ inline void set_ablation(tto::PriorOptions& p, const std::string& fields) {
   if (!p.use.has("velocity")) p.rotation_smoothing = 0;
 }
 
+// Which split an experiment runs on and which held-out part it reports (the keys split=trials|disjoint
+// and part=tune|test of every experiment): the trials split has one held-out part, its validation
+// trials (Part::Tune); the disjoint split reports on its test part and is tuned on its tune part.
+struct Evaluation {
+  Split split = Split::Trials;
+  Part part = Part::Tune;
+};
+inline Evaluation& evaluation() {
+  static Evaluation e;
+  return e;
+}
+// "validation split", "disjoint split, test part" or "disjoint split, tuning part": summaries' titles.
+inline std::string split_label() {
+  if (evaluation().split == Split::Trials) return "validation split";
+  return std::string("disjoint split, ") + (evaluation().part == Part::Test ? "test part" : "tuning part");
+}
+// The keys to type back for this evaluation ("" for the trials split), for the summaries' commands.
+inline std::string split_args() {
+  if (evaluation().split == Split::Trials) return "";
+  return std::string(" split=disjoint part=") + (evaluation().part == Part::Test ? "test" : "tune");
+}
+// The model an experiment evaluates: the shipped one on the trials split; on the disjoint split
+// the one trained on its train part alone (experiments/disjoint_model.sh), $NRMF_DISJOINT_MODEL or
+// build/disjoint/nrmf_disjoint.h5.
+inline std::string model_path() {
+  if (evaluation().split == Split::Trials) return std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5";
+  const char* env = std::getenv("NRMF_DISJOINT_MODEL");
+  return env && *env ? env : std::string(NRMF_SOURCE_DIR) + "/build/disjoint/nrmf_disjoint.h5";
+}
+inline std::vector<Trial> evaluation_trials(const std::string& data) { return import_trials({data}, "", evaluation().split); }
+
 // argv[index] when given, else $NRMF_DATA, else the build-time default beside the repository.
 inline std::string data_dir_arg(int argc, char** argv, int index) {
   if (argc > index) return argv[index];
@@ -40,11 +71,24 @@ inline std::string arg_or(int argc, char** argv, int index, const std::string& f
 
 // key=value arguments from argv[first] on, each applied by the setter of its key; false (after a
 // message naming the program and the key) when a key is unknown. The weight searches use these.
+// split= and part= (evaluation()) are every experiment's.
 inline bool apply_overrides(int argc, char** argv, int first, const char* program,
                             const std::map<std::string, std::function<void(double)>>& setters) {
   for (int i = first; i < argc; ++i) {
     const std::string kv = argv[i];
     const auto eq = kv.find('=');
+    const std::string key = kv.substr(0, eq), value = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    if (key == "split" || key == "part") {
+      const bool ok = key == "split" ? (value == "trials" || value == "disjoint") : (value == "tune" || value == "test");
+      if (!ok) {
+        std::fprintf(stderr, "%s: %s must be %s, found '%s'\n", program, key.c_str(),
+                     key == "split" ? "trials or disjoint" : "tune or test", value.c_str());
+        return false;
+      }
+      if (key == "split") evaluation().split = parse_split(value);
+      if (key == "part") evaluation().part = value == "test" ? Part::Test : Part::Tune;
+      continue;
+    }
     const auto it = setters.find(kv.substr(0, eq));
     if (eq == std::string::npos || it == setters.end()) {
       std::fprintf(stderr, "%s: unknown option '%s'\n", program, kv.c_str());
@@ -52,19 +96,24 @@ inline bool apply_overrides(int argc, char** argv, int first, const char* progra
     }
     it->second(std::atof(kv.substr(eq + 1).c_str()));
   }
+  if (evaluation().split == Split::Trials && evaluation().part == Part::Test) {
+    std::fprintf(stderr, "%s: part=test needs split=disjoint (the trials split has one held-out part)\n", program);
+    return false;
+  }
   return true;
 }
 
 using report::acc_error;
 using report::mpjpe_mm;
 
-// The validation trials the task experiments use: those at least `frames` long, dealt round-robin
+// The held-out trials the task experiments use (evaluation()'s part): those at least `frames` long, dealt round-robin
 // over the source folders (cmu/, bandai_namco/, bandai_namco_2/, ...) so that `max` windows sample
 // every source instead of the first folder in file order; at most `max` of them.
 inline std::vector<const Trial*> validation_trials(const std::vector<Trial>& trials, int frames, int max) {
   std::map<std::string, std::vector<const Trial*>> by_folder;
   for (const auto& t : trials)
-    if (t.validation && t.imported.motion.frames >= frames) by_folder[std::filesystem::path(t.file).parent_path().string()].push_back(&t);
+    if (t.part == evaluation().part && t.imported.motion.frames >= frames)
+      by_folder[std::filesystem::path(t.file).parent_path().string()].push_back(&t);
   std::vector<const Trial*> out;
   for (size_t k = 0; int(out.size()) < max; ++k) {
     bool any = false;
@@ -136,7 +185,9 @@ inline double mean_pose_f(const Model& model, const FieldSet& fields, const Moti
 // perfect coverage gives the unchanged optimisation. Its rows run when the file exists.
 inline std::string oracle_model_path() {
   const char* env = std::getenv("NRMF_ORACLE_MODEL");
-  return env && *env ? env : std::string(NRMF_SOURCE_DIR) + "/build/oracle/nrmf_oracle.h5";
+  if (env && *env) return env;
+  return std::string(NRMF_SOURCE_DIR) +
+         (evaluation().split == Split::Trials ? "/build/oracle/nrmf_oracle.h5" : "/build/disjoint/nrmf_disjoint_oracle.h5");
 }
 inline bool load_oracle_model(Model& m) {
   const std::string path = oracle_model_path();

@@ -137,9 +137,9 @@ int main(int argc, char** argv) {
                                      {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
     const char* names[] = {"initial per-frame estimate",
                            "data only (no prior)",
@@ -274,8 +274,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "window %zu/%zu\n", w + 1, gts.size());
     }
     std::string md =
-        "# Monocular fitting (validation split, 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " + std::to_string(max_windows) +
-        "`. " + std::to_string(gts.size()) +
+        "# Monocular fitting (" + experiments::split_label() + ", 3DPW-style refinement)\n\nCommand: `build/fit2d_experiment " +
+        std::to_string(max_windows) + experiments::split_args() + "`. " + std::to_string(gts.size()) +
         " windows of 90 frames; frontal camera (f = 1000 px) 6 m away; keypoints with 2 px noise, 10 % dropped; "
         "initial estimate = ground truth + 5 cm per-joint jitter + 10 cm per-frame depth error. Options: the "
         "defaults of `tto::Fit2dOptions`, prior terms switched on row by row. The 2-D-alone rows use no 3-D estimate "

@@ -169,14 +169,14 @@ int main(int argc, char** argv) {
     return 2;
   const int T = 120;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     std::vector<Eigen::VectorXd> val;
     std::vector<Eigen::VectorXd> val_windows;
     Human data_human;
     for (const auto& t : trials) {
-      if (!t.validation) continue;
+      if (t.part != experiments::evaluation().part) continue;
       const auto f = features(t.imported.motion);
       val.insert(val.end(), f.begin(), f.end());
       if (t.imported.motion.frames >= T) {
@@ -189,8 +189,9 @@ int main(int argc, char** argv) {
       }
     }
     std::string md =
-        "# Generation\n\nCommand: `build/generate_experiment " + std::to_string(count) + "`. " + std::to_string(seeds) + " seed sets of " +
-        std::to_string(count) + " motions of " + std::to_string(T) +
+        "# Generation" + std::string(experiments::evaluation().split == Split::Trials ? "" : " (" + experiments::split_label() + ")") +
+        "\n\nCommand: `build/generate_experiment " + std::to_string(count) + experiments::split_args() + "`. " + std::to_string(seeds) +
+        " seed sets of " + std::to_string(count) + " motions of " + std::to_string(T) +
         " frames per method (every set draws other starts; FID is that of the pooled motions, and per set as mean ± standard error "
         "over the sets, which shows how much of a difference is sampling noise); validation reference: every validation frame (FID) and "
         "the first 120 frames of "
@@ -218,8 +219,8 @@ int main(int argc, char** argv) {
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions, train_windows;
     for (const auto& t : trials) {
-      if (!t.validation && t.imported.motion.frames >= 3) train_motions.push_back(&t.imported.motion);
-      if (!t.validation && t.imported.motion.frames >= T) train_windows.push_back(&t.imported.motion);
+      if (t.part == Part::Train && t.imported.motion.frames >= 3) train_motions.push_back(&t.imported.motion);
+      if (t.part == Part::Train && t.imported.motion.frames >= T) train_windows.push_back(&t.imported.motion);
     }
     {
       std::vector<Eigen::VectorXd> all;

@@ -129,9 +129,9 @@ int main(int argc, char** argv) {
                                      {"library_spread", [&](double x) { o.priors.library_spread = x; }}}))
     return 2;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     std::vector<const Motion*> clips;
     std::vector<std::string> sources;  // each clip's folder
     auto source_of = [](const Trial& t) { return std::filesystem::path(t.file).parent_path().string(); };
@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     for (const std::string& s : std::set<std::string>(sources.begin(), sources.end())) {
       MotionClips others;
       for (const auto& t : trials)
-        if (!t.validation && source_of(t) != s) others.push_back(t.imported.motion.joint_positions());
+        if (t.part == Part::Train && source_of(t) != s) others.push_back(t.imported.motion.joint_positions());
       elsewhere.emplace(s, std::make_unique<MotionLibrary>(std::move(others)));
     }
     tto::InbetweenOptions library_only = tuned, fields_only = tuned, oracle_fields_only = tuned;
@@ -170,8 +170,8 @@ int main(int argc, char** argv) {
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors.use = tto::Priors::none();
     std::string md =
-        "# In-betweening (validation split)\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) + "`. " +
-        std::to_string(clips.size()) +
+        "# In-betweening (" + experiments::split_label() + ")\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) +
+        experiments::split_args() + "`. " + std::to_string(clips.size()) +
         " windows (the middle frames of validation trials with at least 65 frames, dealt round-robin over the source folders): 10 context "
         "frames, the "
         "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "

@@ -19,11 +19,14 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "python"))
 import nrmf  # noqa: E402
-from validation_split import bvh_folders, deal, is_validation  # noqa: E402
+from validation_split import bvh_folders, deal, part_of  # noqa: E402
 from velocity_target_probe import corrupted  # noqa: E402
 
 W = 90
-PRIOR_SETS = (nrmf.PRIORS, "pose,velocity,acceleration", "pose", "velocity", "acceleration", "none")
+# The sets the shipped model's chain mined with, named as --priors names them since the rotation
+# prior has its own switch ("pose" then carried it). One difference remains: "pose,rotation" now
+# smooths the rotation fit over time, which the chain's "pose" set did not (docs/changelog.md).
+PRIOR_SETS = (nrmf.PRIORS, "pose,rotation,velocity,acceleration", "pose,rotation", "velocity", "acceleration", "none")
 
 
 def main():
@@ -35,10 +38,11 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--priors", default=";".join(PRIOR_SETS), help="prior sets (each a --priors list), ';'-separated")
     ap.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data"))
+    ap.add_argument("--split", default="trials", choices=["trials", "disjoint"], help="mine the train part of this split only")
     a = ap.parse_args()
     prior_sets = a.priors.split(";")
     model = nrmf.Model(a.model) if a.model else nrmf.Model.load()
-    per = {k: [p for i, p in enumerate(v) if not is_validation(i)] for k, v in bvh_folders(a.data).items()}
+    per = {k: [p for i, p in enumerate(v) if part_of(p, i, a.split) == "train"] for k, v in bvh_folders(a.data).items()}
     rng = np.random.default_rng(a.seed)
     for v in per.values():
         rng.shuffle(v)

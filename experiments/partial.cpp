@@ -46,14 +46,15 @@ int main(int argc, char** argv) {
   const int max_windows = argc > 1 ? std::atoi(argv[1]) : 24;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/partial");
+  if (!experiments::apply_overrides(argc, argv, 4, "partial_experiment", {})) return 2;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     const auto gts = experiments::validation_windows(trials, W, max_windows);
     const int lower_body[] = {1, 2, 4, 5, 7, 8, 10, 11};  // hips, knees, ankles, feet (SMPL-22)
-    std::string md = "# Denoising from partial observations (validation split)\n\nCommand: `build/partial_experiment " +
-                     std::to_string(max_windows) + "`. " + std::to_string(gts.size()) +
+    std::string md = "# Denoising from partial observations (" + experiments::split_label() + ")\n\nCommand: `build/partial_experiment " +
+                     std::to_string(max_windows) + experiments::split_args() + "`. " + std::to_string(gts.size()) +
                      " windows of 90 frames (the middle 90 frames of validation trials, dealt round-robin over the source folders), N(0, 4 "
                      "cm) i.i.d. on every coordinate of the "
                      "seen joints; hidden joints are given to the optimisation as unknown (weight 0) and come from the skeleton, the "

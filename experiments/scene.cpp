@@ -142,9 +142,9 @@ int main(int argc, char** argv) {
                                      {"contact_distance", [&](double x) { so.contact_distance = x; }}}))
     return 2;
   try {
-    const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+    const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
-    const auto trials = import_trials({data});
+    const auto trials = experiments::evaluation_trials(data);
     const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
     const std::vector<tto::ScenePoint> points = tto::body_scene_points();
     const fs::path scratch = fs::temp_directory_path() / ("nrmf_scene_experiment_" + std::to_string(::getpid()));
@@ -214,10 +214,10 @@ int main(int argc, char** argv) {
     }
     fs::remove_all(scratch);
 
-    char head[1400];
+    char head[1600];
     std::snprintf(head, sizeof head,
-                  "# Scene-aware fitting, PROX-style (validation split, synthetic scenes)\n\n"
-                  "Command: `build/scene_experiment %d`. %zu windows of %d frames. **The scenes are synthetic** (no PROX "
+                  "# Scene-aware fitting, PROX-style (%s, synthetic scenes)\n\n"
+                  "Command: `build/scene_experiment %d%s`. %zu windows of %d frames. **The scenes are synthetic** (no PROX "
                   "recording is available here): around each window's ground truth, the floor under its lowest body sphere, a "
                   "bench-high box (0.44 m) beside the path 6 cm from the nearest ground-truth sphere, a wall on the other side "
                   "10 cm away and a 16 cm step ahead 4 cm away, so the truth never penetrates them; each is sampled on a "
@@ -231,8 +231,8 @@ int main(int argc, char** argv) {
                   "penetration = the frame's deepest sphere penetration, averaged over frames.\n\n"
                   "| method | MPJPE (mm) | Acc Err (m/s^2) | non-collision | contact | mean penetration (mm) | runtime per clip (s) |\n"
                   "|---|---|---|---|---|---|---|\n",
-                  max_windows, gts.size(), W, kDim, so.w_penetration, so.w_contact, so.contact_distance, 1000 * kPenetrationTolerance,
-                  100 * kContactDistance);
+                  experiments::split_label().c_str(), max_windows, experiments::split_args().c_str(), gts.size(), W, kDim, so.w_penetration,
+                  so.w_contact, so.contact_distance, 1000 * kPenetrationTolerance, 100 * kContactDistance);
     std::string md = head;
     std::string csv = "method,mpjpe_mm,acc_err,non_collision,contact,penetration_mm,seconds\n";
     for (int r = 0; r < kRows; ++r) {

@@ -1,6 +1,7 @@
-"""The validation split as the task experiments deal it (experiments/experiment_support.hpp,
-validation_trials): per folder of BVH files, sorted, every file whose index is 3 modulo 8; clips
-dealt round-robin over the sorted folders."""
+"""The splits as the task experiments deal them (experiments/experiment_support.hpp,
+validation_trials): per folder of BVH files, sorted, every file whose index is 3 modulo 8 is
+validation (the trials split), or, in the disjoint split, the held-out subjects and styles are the
+test part and that rule on the rest the tuning part; clips dealt round-robin over the sorted folders."""
 import glob
 import os
 
@@ -15,6 +16,33 @@ def bvh_folders(data):
 
 def is_validation(index):
     return index % 8 == 3
+
+
+def is_disjoint_test(path):
+    """The disjoint split's test part by file name, as host/dataset/dataset.cpp decides it: CMU
+    subject 06, Bandai dataset-1 styles childish and giant, dataset-2 style exhausted."""
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if os.path.basename(os.path.dirname(path)) == "cmu":
+        return stem.startswith("06_")
+    words = stem.split("_")
+    if len(words) < 3:
+        return False
+    style = words[-2]
+    if stem.startswith("dataset-1_"):
+        return style in ("childish", "giant")
+    if stem.startswith("dataset-2_"):
+        return style == "exhausted"
+    return False
+
+
+def part_of(path, index, split="trials"):
+    """The part of the index-th file (sorted) of its folder: "train", "validation" (trials split),
+    or "train", "tune", "test" (disjoint split), as `nrmf dataset --split` writes it."""
+    if split == "disjoint" and is_disjoint_test(path):
+        return "test"
+    if is_validation(index):
+        return "validation" if split == "trials" else "tune"
+    return "train"
 
 
 def joints_by_split(data):

@@ -24,7 +24,7 @@ namespace {
 
 struct TrainArgs {
   std::vector<std::string> data, task_states, task_state_fields = {"pose", "velocity", "acceleration"};
-  std::string out, cache, skeleton;
+  std::string out, cache, skeleton, split = "trials";
   long samples = 200000;
   int steps = 3000, batch = 2048, checkpoint_every = 250;
   double lr = 1e-3;
@@ -40,6 +40,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   if (a.samples < 1 || a.steps < 1 || a.batch < 2 || a.checkpoint_every < 1)
     throw Error("--samples, --steps, --batch and --checkpoint-every must be positive");
   TrainModelOptions t;
+  t.split = parse_split(a.split);
   t.data_dirs = a.data.empty() ? std::vector<std::string>{default_data_dir()} : a.data;
   t.out = a.out;
   t.cache = a.cache;
@@ -284,6 +285,11 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--task-state-fields", a->task_state_fields, "Fields that train on the task states (comma list)")
       ->delimiter(',')
       ->capture_default_str();
+  c->add_option("--split", a->split,
+                "Which trials train (docs/dataset.md): trials (all but every eighth trial of each folder) or disjoint (all but "
+                "the held-out subjects and styles and the tuning part); the priors come from the same trials")
+      ->check(CLI::IsMember({"trials", "disjoint"}))
+      ->capture_default_str();
   c->add_flag("--oracle-coverage", a->oracle_coverage,
               "Train on the validation split too (a bound on the priors' headroom for experiments, never a model to ship)");
   add_common_options(c, o);
@@ -312,6 +318,7 @@ void register_train(CLI::App& app, CommonOptions& o) {
       cmd += " --task-state-fields " + list;
     }
     if (a->oracle_coverage) cmd += " --oracle-coverage";
+    if (a->split != "trials") cmd += " --split " + a->split;
     run_train(*a, o, cmd);
   });
 }

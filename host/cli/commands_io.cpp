@@ -55,7 +55,7 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
 
 struct DatasetArgs {
   std::vector<std::string> data;
-  std::string out, skeleton;
+  std::string out, skeleton, split = "trials";
 };
 
 void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string& cmdline) {
@@ -66,18 +66,24 @@ void run_dataset(const DatasetArgs& a, const CommonOptions& o, const std::string
   d.out = a.out;
   d.command = cmdline;
   d.amass_skeleton = a.skeleton;
+  d.split = parse_split(a.split);
   const DatasetSummary s = build_dataset(d);
+  const std::string test = d.split == Split::Disjoint ? " (" + std::to_string(s.test_trials) + " of them test)" : "";
   std::fprintf(stderr,
-               "nrmf dataset: %d trials (%d train, %d validation), %ld frames at 30 fps, %ld train / %ld validation "
+               "nrmf dataset: %d trials (%d train, %d held out%s), %ld frames at 30 fps, %ld train / %ld held-out "
                "states -> %s in %.1f s\n",
-               s.trials, s.train_trials, s.validation_trials, s.frames, s.train_states, s.validation_states, a.out.c_str(), s.seconds);
+               s.trials, s.train_trials, s.validation_trials, test.c_str(), s.frames, s.train_states, s.validation_states, a.out.c_str(),
+               s.seconds);
   write_metrics(o, {{"command", "dataset"},
                     {"trials", s.trials},
                     {"train_trials", s.train_trials},
+                    {"split", a.split},
                     {"validation_trials", s.validation_trials},
+                    {"test_trials", s.test_trials},
                     {"frames", s.frames},
                     {"train_states", s.train_states},
                     {"validation_states", s.validation_states},
+                    {"test_states", s.test_states},
                     {"timings_s", {{"total", s.seconds}}}});
 }
 
@@ -114,8 +120,13 @@ void register_convert(CLI::App& app, CommonOptions& o) {
 
 void register_dataset(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DatasetArgs>();
-  CLI::App* c = app.add_subcommand("dataset", "Build the HDF5 data set of canonical motions and states (train/validation split)");
+  CLI::App* c = app.add_subcommand("dataset", "Build the HDF5 data set of canonical motions and states, split into parts");
   c->add_option("--data", a->data, "Data directories (default: $NRMF_DATA or ../shared/data)");
+  c->add_option("--split", a->split,
+                "trials: every eighth trial of each folder is validation; disjoint: whole subjects and styles are the test part, "
+                "every eighth other trial the tuning part (docs/dataset.md)")
+      ->check(CLI::IsMember({"trials", "disjoint"}))
+      ->capture_default_str();
   c->add_option("--out", a->out, "HDF5 file to write")->required();
   c->add_option("--skeleton", a->skeleton,
                 "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
@@ -123,7 +134,7 @@ void register_dataset(CLI::App& app, CommonOptions& o) {
   c->callback([a, &o] {
     std::string cmd = "nrmf dataset";
     for (const auto& d : a->data) cmd += " --data " + d;
-    run_dataset(*a, o, cmd + " --out " + a->out);
+    run_dataset(*a, o, cmd + " --split " + a->split + " --out " + a->out);
   });
 }
 

@@ -34,6 +34,45 @@ std::vector<std::string> find_bvh_files(const std::vector<std::string>& dirs, bo
 
 bool is_validation_trial(int k) { return k % 8 == 3; }
 
+Split parse_split(const std::string& name) {
+  if (name == "trials") return Split::Trials;
+  if (name == "disjoint") return Split::Disjoint;
+  throw Error("--split: unknown split '" + name + "' (use trials or disjoint)");
+}
+
+const char* split_name(Split s) { return s == Split::Trials ? "trials" : "disjoint"; }
+
+const char* part_name(Part p, Split s) {
+  if (p == Part::Train) return "train";
+  if (s == Split::Trials) return "validation";
+  return p == Part::Tune ? "tune" : "test";
+}
+
+std::string split_rule(Split s) {
+  const std::string trials = "within each source folder, sorted by file name, trial k is validation iff k % 8 == 3";
+  if (s == Split::Trials) return trials;
+  return "test: CMU subject 06 (cmu/06_*), Bandai dataset-1 styles childish and giant, dataset-2 style exhausted; tune: of "
+         "the others, within each source folder, sorted by file name, trial k iff k % 8 == 3; train: the rest";
+}
+
+bool is_disjoint_test_file(const std::string& path) {
+  const fs::path p(path);
+  const std::string stem = p.stem().string(), folder = p.parent_path().filename().string();
+  if (folder == "cmu") return stem.rfind("06_", 0) == 0;
+  // Bandai: dataset-N_<content>_<style>_<take>, the content's words joined by '-'.
+  const size_t last = stem.rfind('_'), before = last == std::string::npos || last == 0 ? std::string::npos : stem.rfind('_', last - 1);
+  if (before == std::string::npos) return false;
+  const std::string style = stem.substr(before + 1, last - before - 1);
+  if (stem.rfind("dataset-1_", 0) == 0) return style == "childish" || style == "giant";
+  if (stem.rfind("dataset-2_", 0) == 0) return style == "exhausted";
+  return false;
+}
+
+Part trial_part(const std::string& path, int index_in_folder, Split s) {
+  if (s == Split::Disjoint && is_disjoint_test_file(path)) return Part::Test;
+  return is_validation_trial(index_in_folder) ? Part::Tune : Part::Train;
+}
+
 namespace {
 
 std::vector<double> flat(const std::vector<Quatd>& q) {
@@ -51,7 +90,7 @@ std::vector<double> flat(const std::vector<Eigen::Vector3d>& p) {
 
 }  // namespace
 
-std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std::string& amass_skeleton) {
+std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std::string& amass_skeleton, Split split) {
   const std::vector<std::string> files = find_bvh_files(dirs, !amass_skeleton.empty());
   std::vector<Trial> trials(files.size());
   std::vector<std::string> errors(files.size());
@@ -70,7 +109,8 @@ std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std
   for (size_t i = 0; i < files.size(); ++i) {
     Trial& t = trials[i];
     t.file = files[i];
-    t.validation = is_validation_trial(seen[fs::path(files[i]).parent_path().string()]++);
+    t.part = trial_part(files[i], seen[fs::path(files[i]).parent_path().string()]++, split);
+    t.validation = t.part != Part::Train;
     t.frozen.assign(size_t(t.imported.motion.frames), false);
     for (const auto& r : t.imported.report.frozen)
       for (int k = r.first; k <= r.last; ++k) t.frozen[size_t(k)] = true;
@@ -87,10 +127,13 @@ void append_states(StateSet& to, const StateSet& more) {
   to.rows += more.rows;
 }
 
-StateSet collect_states(const std::vector<Trial>& trials, bool validation, double max_joint_speed) {
+namespace {
+
+template <typename Keep>
+StateSet collect_states_of(const std::vector<Trial>& trials, Keep keep, double max_joint_speed) {
   StateSet out;
   for (size_t i = 0; i < trials.size(); ++i) {
-    if (trials[i].validation != validation) continue;
+    if (!keep(trials[i])) continue;
     const MotionStates st = compute_states(trials[i].imported.motion);
     const auto& frozen = trials[i].frozen;
     const int J = st.joints;
@@ -120,9 +163,21 @@ StateSet collect_states(const std::vector<Trial>& trials, bool validation, doubl
   return out;
 }
 
+}  // namespace
+
+StateSet collect_states(const std::vector<Trial>& trials, bool validation, double max_joint_speed) {
+  return collect_states_of(
+      trials, [&](const Trial& t) { return t.validation == validation; }, max_joint_speed);
+}
+
+StateSet collect_part_states(const std::vector<Trial>& trials, Part part) {
+  return collect_states_of(
+      trials, [&](const Trial& t) { return t.part == part; }, 0.0);
+}
+
 DatasetSummary build_dataset(const DatasetOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
+  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton, o.split);
   io::AtomicOutput out(o.out);
   DatasetSummary s;
   {
@@ -133,7 +188,8 @@ DatasetSummary build_dataset(const DatasetOptions& o) {
     h.set_attr("/", "conventions",
                "metres, seconds, radians; Y up; quaternions (w,x,y,z) w>=0; right perturbations; "
                "omega_t = Log(R_t^T R_{t+1}) fps; a_t = (omega_{t+1} - omega_t) fps");
-    h.set_attr("/", "split_rule", "within each source folder, sorted by file name, trial k is validation iff k % 8 == 3");
+    h.set_attr("/", "split", split_name(o.split));
+    h.set_attr("/", "split_rule", split_rule(o.split));
     h.set_attr("/", "command", o.command);
     h.create_group("/trials");
     for (size_t i = 0; i < trials.size(); ++i) {
@@ -145,7 +201,7 @@ DatasetSummary build_dataset(const DatasetOptions& o) {
       h.create_group(g);
       h.set_attr(g, "source", trials[i].file);
       h.set_attr(g, "profile", im.report.profile);
-      h.set_attr(g, "split", trials[i].validation ? "validation" : "train");
+      h.set_attr(g, "split", part_name(trials[i].part, o.split));
       h.set_attr(g, "import_report", im.report.to_json().dump());
       h.write(g + "/offsets", flat(m.skeleton.offsets), {m.joints(), 3});
       h.write(g + "/root", flat(m.root), {m.frames, 3});
@@ -154,20 +210,23 @@ DatasetSummary build_dataset(const DatasetOptions& o) {
       h.write(g + "/frozen", std::vector<int64_t>(trials[i].frozen.begin(), trials[i].frozen.end()), {m.frames});
       ++s.trials;
       ++(trials[i].validation ? s.validation_trials : s.train_trials);
+      if (trials[i].part == Part::Test) ++s.test_trials;
       s.frames += m.frames;
     }
     h.create_group("/states");
-    const char* names[2] = {"train", "validation"};
-    for (int k = 0; k < 2; ++k) {
-      const StateSet sp = collect_states(trials, k == 1);
-      const std::string g = std::string("/states/") + names[k];
+    const std::vector<Part> parts =
+        o.split == Split::Trials ? std::vector<Part>{Part::Train, Part::Tune} : std::vector<Part>{Part::Train, Part::Tune, Part::Test};
+    for (const Part part : parts) {
+      const StateSet sp = collect_part_states(trials, part);
+      const std::string g = std::string("/states/") + part_name(part, o.split);
       h.create_group(g);
       h.write(g + "/theta", sp.theta, {sp.rows, kModelledJoints, 4});
       h.write(g + "/omega", sp.omega, {sp.rows, kModelledJoints, 3});
       h.write(g + "/acc", sp.acc, {sp.rows, kModelledJoints, 3});
       h.write(g + "/trial", sp.trial, {sp.rows});
       h.write(g + "/frame", sp.frame, {sp.rows});
-      (k ? s.validation_states : s.train_states) = sp.rows;
+      (part == Part::Train ? s.train_states : s.validation_states) += sp.rows;
+      if (part == Part::Test) s.test_states = sp.rows;
     }
   }
   out.commit();

@@ -131,14 +131,13 @@ void write_cache(const std::string& path, FieldKind k, const std::string& key, c
 
 Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* report) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton);
+  const std::vector<Trial> trials = import_trials(o.data_dirs, o.amass_skeleton, o.split);
   StateSet train_states = collect_states(trials, false, o.max_joint_speed);
   if (o.oracle_coverage) append_states(train_states, collect_states(trials, true, o.max_joint_speed));
   if (train_states.rows == 0) throw Error("the data holds no training states");
   const FieldData data = FieldData::from_states(train_states, kInternalFps);
   nlohmann::json files = nlohmann::json::array();
-  for (const auto& t : trials)
-    files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", t.validation ? "validation" : "train"}});
+  for (const auto& t : trials) files.push_back({{"file", t.file}, {"fnv1a64", file_hash(t.file)}, {"split", part_name(t.part, o.split)}});
   const std::string cache = o.cache.empty() ? o.out + ".targets.h5" : o.cache;
   const bool quiet = o.quiet || parallel::cluster_rank() != 0;
   const nlohmann::json noise = {{"pose_sigmas", o.noise.pose_sigmas},   {"motion_scales", o.noise.motion_scales},
@@ -234,6 +233,8 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                   {"git_revision", git_revision()},
                   {"seed", o.seed},
                   {"oracle_coverage", o.oracle_coverage},
+                  {"split", split_name(o.split)},
+                  {"split_rule", split_rule(o.split)},
                   {"files", files},
                   {"train_states", train_states.rows},
                   {"max_joint_speed", o.max_joint_speed},

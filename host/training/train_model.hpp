@@ -12,6 +12,7 @@
 namespace nrmf {
 
 struct TrainModelOptions {
+  Split split = Split::Trials;  // the train part alone trains, and the priors come from it
   std::vector<std::string> data_dirs;
   std::string out;
   std::string cache;      // target cache (HDF5); empty: OUT.targets.h5

@@ -19,6 +19,61 @@ TEST(Dataset, SplitRuleIsWholeTrialsEveryEighth) {
   EXPECT_FALSE(is_validation_trial(0));
 }
 
+// The disjoint split holds out whole subjects and styles by file name, and tunes on the trials
+// rule among the rest; the trials split never has a test part.
+TEST(Dataset, DisjointSplitHoldsOutWholeSubjectsAndStyles) {
+  for (const char* held : {"data/cmu/06_01.bvh", "data/cmu/06_15.bvh", "x/bandai_namco/dataset-1_walk-back_childish_001.bvh",
+                           "bandai_namco/dataset-1_bow_giant_013.bvh", "bandai_namco/dataset-2_raise-up-both-hands_exhausted_018.bvh",
+                           "bandai_namco_2/dataset-2_walk_exhausted_101.bvh"}) {
+    EXPECT_TRUE(is_disjoint_test_file(held)) << held;
+    for (int k = 0; k < 8; ++k) EXPECT_EQ(trial_part(held, k, Split::Disjoint), Part::Test) << held;
+    EXPECT_NE(trial_part(held, 0, Split::Trials), Part::Test);
+  }
+  for (const char* kept : {"data/cmu/05_06.bvh", "data/cmu/16_06.bvh", "other/06_01.bvh", "bandai_namco/dataset-1_bow_chimpira_001.bvh",
+                           "bandai_namco/dataset-2_walk_elderly_001.bvh", "bandai_namco/dataset-1_giant_walk_normal_001.bvh",
+                           "bandai_namco/dataset-2_exhausted.bvh"}) {
+    EXPECT_FALSE(is_disjoint_test_file(kept)) << kept;
+    EXPECT_EQ(trial_part(kept, 3, Split::Disjoint), Part::Tune) << kept;
+    EXPECT_EQ(trial_part(kept, 2, Split::Disjoint), Part::Train) << kept;
+    EXPECT_EQ(trial_part(kept, 3, Split::Trials), Part::Tune) << kept;
+  }
+  EXPECT_EQ(parse_split("disjoint"), Split::Disjoint);
+  EXPECT_EQ(std::string(part_name(Part::Tune, Split::Trials)), "validation");
+  EXPECT_EQ(std::string(part_name(Part::Test, Split::Disjoint)), "test");
+  EXPECT_THROW(parse_split("subjects"), Error);
+}
+
+// On the real data the disjoint split's test part is exactly CMU subject 06 and the three held-out
+// styles, and no other trial of them trains; its states are stored apart.
+TEST(Dataset, DisjointSplitOfTheSharedData) {
+  const std::string data = test::data_file("cmu").empty() ? "" : test::data_dir();
+  NRMF_REQUIRE_DATA(data);
+  const auto dir = test::scratch("dataset_disjoint");
+  DatasetOptions o;
+  o.split = Split::Disjoint;
+  o.data_dirs = {data};
+  o.out = (dir / "set.h5").string();
+  const DatasetSummary s = build_dataset(o);
+  EXPECT_EQ(s.test_trials, 171);  // 15 CMU 06, 11 childish, 11 giant, 134 exhausted
+  EXPECT_GT(s.validation_trials, s.test_trials);
+  const h5::File h = h5::File::open(o.out);
+  int cmu06 = 0;
+  for (int i = 0; i < s.trials; ++i) {
+    char g[32];
+    std::snprintf(g, sizeof g, "/trials/%04d", i);
+    const std::string source = h.attr_string(g, "source"), part = h.attr_string(g, "split");
+    EXPECT_EQ(part == "test", is_disjoint_test_file(source)) << source;
+    if (source.find("/cmu/06_") == std::string::npos) continue;
+    ++cmu06;
+    EXPECT_EQ(part, "test");
+  }
+  EXPECT_EQ(cmu06, 15);
+  EXPECT_EQ(load_states(o.out, "test").rows, s.test_states);
+  EXPECT_EQ(load_states(o.out, "tune").rows + s.test_states, s.validation_states);
+  EXPECT_THROW(load_states(o.out, "validation"), Error);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Dataset, BuildsStatesOfEveryTrialOnTheRightSide) {
   const auto dir = test::scratch("dataset");
   std::filesystem::create_directories(dir / "src");
