@@ -46,6 +46,8 @@ struct Protocol {
   std::string md, csv;
 };
 
+// The classical priors (rotation Gaussian, window PPCA) without any learned field.
+const char* kClassicalRow = "the classical priors alone (rotation + window, no field)";
 const std::vector<std::string> kOrder = {"ground truth",
                                          "noisy input",
                                          "gaussian smoothing (best sigma)",
@@ -64,6 +66,9 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF without the bone-length noise correction",
                                          "NRMF with the canonical rest directions (not fitted to the clip)",
                                          "NRMF without the pose projection in the joints' metric (after Stage II)",
+                                         kClassicalRow,
+                                         "NRMF without the rotation prior",
+                                         "NRMF without the window prior",
                                          "NRMF (pose + velocity + acceleration)",
                                          "NRMF, oracle-coverage model (bound)"};
 const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
@@ -130,6 +135,13 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
                  fs::path(picked[w]->file).filename().c_str(), experiments::mpjpe_mm(tto::gaussian_smooth(y, W, J, 2.0), gts[w]),
                  last_full);
     if (quick) continue;
+    tto::DenoiseOptions classical = tuned, no_rotation = tuned, no_window = tuned;
+    classical.priors.use = tto::parse_priors("rotation,window");
+    no_rotation.priors.use = tuned.priors.use.without("rotation");
+    no_window.priors.use = tuned.priors.use.without("window");
+    run(kClassicalRow, classical);
+    run("NRMF without the rotation prior", no_rotation);
+    run("NRMF without the window prior", no_window);
     tto::DenoiseOptions ik = tuned;
     ik.priors.use = tto::Priors::none(), ik.stage1_iterations = 0;
     run("IK to smoothed joints (the initialisation)", ik);
@@ -204,6 +216,19 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   }
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
   const double best_smooth = std::min(g.mpjpe / g.n, sgb.mpjpe / sgb.n);
+  if (rows[kClassicalRow].n > 0) {
+    // The share of each part: the three fields on top of the classical priors, and each classical
+    // prior on top of everything else.
+    auto mm = [&](const char* name) { return rows[name].mpjpe / rows[name].n; };
+    const double f = full.mpjpe / full.n;
+    std::snprintf(buf, sizeof buf,
+                  "\nThe share of each part (MPJPE): the three fields add %.2f mm on top of the classical priors (%.2f mm with "
+                  "the rotation and window priors alone, %.2f mm with everything); on top of the rest, the rotation prior adds "
+                  "%.2f mm and the window prior %.2f mm.\n",
+                  mm(kClassicalRow) - f, mm(kClassicalRow), f, mm("NRMF without the rotation prior") - f,
+                  mm("NRMF without the window prior") - f);
+    out.md += buf;
+  }
   {
     // The floor: against the best smoothing, and against the same optimisation with --priors none.
     const Row& none = rows["data + smoothness + foot contact (no prior)"];

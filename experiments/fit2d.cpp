@@ -169,8 +169,10 @@ int main(int argc, char** argv) {
                            "no smoothness term: pose prior only at weight 10",
                            "no smoothness term: velocity prior only at weight 10",
                            "no smoothness term: acceleration prior only at weight 10",
-                           "NRMF (full) without the pose projection in the joints' metric (after the fit)"};
-    constexpr int kRows = 29;
+                           "NRMF (full) without the pose projection in the joints' metric (after the fit)",
+                           "the classical priors alone (rotation + window, no field)",
+                           "NRMF (full) without the rotation prior"};
+    constexpr int kRows = 31;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -197,7 +199,9 @@ int main(int argc, char** argv) {
                                                            {24, "acceleration"},
                                                            {25, "pose"},
                                                            {26, "velocity"},
-                                                           {27, "acceleration"}};
+                                                           {27, "acceleration"},
+                                                           {29, "rotation,window"},
+                                                           {30, "without rotation"}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -211,7 +215,10 @@ int main(int argc, char** argv) {
       for (const auto& [r, on] : prior_rows) {
         if (quick && r != 1 && r != 5) continue;
         tto::Fit2dOptions o = tuned;
-        experiments::set_ablation(o.priors, on);
+        // Rows 29 and 30 switch the rotation prior by its own name.
+        if (r == 29) o.priors.use = tto::parse_priors(on);
+        if (r == 30) o.priors.use = tuned.priors.use.without("rotation");
+        if (r < 29) experiments::set_ablation(o.priors, on);
         if (r >= 18) o.w_smooth = 0;
         if (r >= 22) o.priors.weights.pose = o.priors.weights.velocity = o.priors.weights.acceleration = r < 25 ? 1.0 : 10.0;
         const auto t0 = std::chrono::steady_clock::now();
@@ -314,6 +321,18 @@ int main(int argc, char** argv) {
     }
     // The fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
     const Row &none = rows[1], &full = rows[5];
+    if (rows[29].n && rows[30].n && rows[17].n) {
+      // The share of each part: the three fields on top of the classical priors, and each
+      // classical prior on top of everything else.
+      char share[512];
+      auto mm = [&](int r) { return rows[r].mpjpe / rows[r].n; };
+      std::snprintf(share, sizeof share,
+                    "\nThe share of each part (MPJPE): the three fields add %.2f mm on top of the classical priors (%.2f mm with "
+                    "the rotation and window priors alone, %.2f mm with everything); on top of the rest, the rotation prior adds "
+                    "%.2f mm and the window prior %.2f mm.\n",
+                    mm(29) - mm(5), mm(29), mm(5), mm(30) - mm(5), mm(17) - mm(5));
+      md += share;
+    }
     const int singles[3] = {2, 6, 7}, bare[3] = {19, 20, 21};
     int best_single = 2, best_bare = 19, best_single_aligned = 2, best_bare_aligned = 19;
     for (int r : singles) {
