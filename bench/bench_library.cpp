@@ -41,7 +41,7 @@ void BM_LibraryFill(benchmark::State& state) {
   std::vector<Eigen::Vector3d> q(size_t(T) * 22);
   lib->decode(0, 0, T, q.data());
   lib->windows(10, 30);
-  for (auto _ : state) benchmark::DoNotOptimize(nrmf::tto::library_fill(*lib, q, T, 10, 40, 10, 64, 0.4, 0.03).data());
+  for (auto _ : state) benchmark::DoNotOptimize(nrmf::tto::library_fill(*lib, q, T, 10, 40, {}).positions.data());
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_LibraryFill)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
                                      {"library_k", [&](double x) { o.priors.library_k = int(x); }},
                                      {"w_library", [&](double x) { o.priors.weights.library = x; }},
                                      {"library_tension", [&](double x) { o.priors.library_tension = x; }},
-                                     {"library_spread", [&](double x) { o.priors.library_spread = x; }}}))
+                                     {"library_spread", [&](double x) { o.priors.library_spread = x; }},
+                                     {"library_reach", [&](double x) { o.priors.library_reach = x; }}}))
     return 2;
   try {
     const Model model = load_model(experiments::model_path());

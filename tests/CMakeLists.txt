@@ -67,7 +67,7 @@ nrmf_discover(test_vulkan vulkan "")
 set(slow_cpu Cli.DemoWritesReport Cli.InbetweenFillsTheGapAndKeepsTheRest Cli.Fit2dImprovesAJitteryInitialisation
   Cli.DenoiseCleansNoisyJoints Interrupt.KilledTrainingResumesToTheSameModel Interrupt.KilledWritesLeaveTheOldOrTheCompleteFile
   Trainer.LearnsDeterministicallyAndResumesExactly Denoise.WindowsBlendWithoutSeams Mpi.BatchDenoiseOnTwoRanksEqualsOneProcess
-  Cli.DenoiseStaysOutOfAScene Mpi.TrainingOnTwoRanksEqualsOneProcess)
+  Cli.DenoiseStaysOutOfAScene Mpi.TrainingOnTwoRanksEqualsOneProcess Dataset.DisjointSplitOfTheSharedData)
 set(slow_vulkan VulkanTest.LargeBatchGuardsTheLoopLimit VulkanTest.TasksRunOnTheDeviceLikeOnTheCpu)
 set(slow_file ${CMAKE_CURRENT_BINARY_DIR}/slow_labels.cmake)
 file(WRITE ${slow_file} "set_tests_properties(${slow_cpu} PROPERTIES LABELS \"cpu;slow\")\nset_tests_properties(${slow_vulkan} PROPERTIES LABELS \"vulkan;slow\")\n")

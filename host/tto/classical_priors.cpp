@@ -125,10 +125,10 @@ std::unique_ptr<Prior> make_window_prior(const PriorTask& t, const PriorOptions&
 std::unique_ptr<Prior> make_library_prior(const PriorTask& t, const PriorOptions& o) {
   const MotionLibrary* library = o.library ? o.library : t.model.motion_library.get();
   if (!t.known || !library || o.weights.library <= 0 || library->empty()) return nullptr;
-  std::vector<Eigen::Vector3d> fill = library_fill(*library, t.known->joint_positions(), t.known->frames, t.gap_start, t.gap_end,
-                                                   t.gap_context, o.library_k, o.library_spread, o.library_tension);
-  if (fill.empty()) return nullptr;
-  return std::make_unique<LibraryPrior>(t, std::move(fill), o.weights.library);
+  const LibraryFill fill = library_fill(*library, t.known->joint_positions(), t.known->frames, t.gap_start, t.gap_end,
+                                        {t.gap_context, o.library_k, o.library_spread, o.library_tension, o.library_reach});
+  if (fill.positions.empty()) return nullptr;
+  return std::make_unique<LibraryPrior>(t, fill.positions, o.weights.library);
 }
 
 }  // namespace nrmf::tto

@@ -42,8 +42,10 @@ Eigen::MatrixXd base_weights(int G, double tension) {
 
 }  // namespace
 
-std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vector<Vector3d>& p, int T, int start, int end, int context,
-                                   int k, double spread, double tension) {
+LibraryFill library_fill(const MotionLibrary& library, const std::vector<Vector3d>& p, int T, int start, int end,
+                         const LibraryFillOptions& o) {
+  const int context = o.context, k = o.k;
+  const double spread = o.spread, tension = o.tension;
   if (start < 1 || end <= start || end >= T || p.size() != size_t(T) * J)
     throw Error("library_fill: the gap needs known frames on both sides");
   if (k < 1 || !(spread > 0)) throw Error("library_fill: k must be at least 1 and the spread positive");
@@ -51,6 +53,7 @@ std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vect
   const LibraryWindows& lw = library.windows(C, G);
   const int n = int(lw.at.size());
   if (n == 0) return {};
+  LibraryFill out;
   // The query's known frames are its frames first .. start - 1 and end: a window starting at
   // `first` whose gap is unknown (library_known_coordinates reads only its known frames).
   std::vector<Vector3d> query(size_t(L) * J, Vector3d::Zero());
@@ -69,6 +72,8 @@ std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vect
                     [&](int a, int b) { return dist[size_t(a)] < dist[size_t(b)] || (dist[size_t(a)] == dist[size_t(b)] && a < b); });
   // Kernel weights relative to the nearest: a near match dominates, far ones average.
   const double d0 = dist[size_t(order[0])];
+  out.nearest = d0 / double(std::max<Eigen::Index>(1, lw.features.rows()));
+  if (o.reach > 0) out.blend = std::exp(-out.nearest / o.reach);
   std::vector<double> weight(static_cast<size_t>(kk));
   double total = 0;
   for (int r = 0; r < kk; ++r) total += weight[size_t(r)] = std::exp(-(dist[size_t(order[size_t(r)])] - d0) / (spread * d0 + 1e-12));
@@ -93,11 +98,12 @@ std::vector<Vector3d> library_fill(const MotionLibrary& library, const std::vect
     library.decode(clip, first_frame, L, window.data());
     const Vector3d* q0 = window.data();
     const LibraryFrame f = library_frame(q0 + size_t(C - 1) * J);
-    const double wr = weight[size_t(r)] / total;
+    const double wr = o.reach > 0 ? out.blend * weight[size_t(r)] / total : weight[size_t(r)] / total;
     for (int g = 0; g < G; ++g)
       for (int i = 0; i < J; ++i) fill[size_t(g) * J + i] += wr * (qf.R.transpose() * (f.R * (q0[size_t(C + g) * J + i] - base(q0, g, i))));
   }
-  return fill;
+  out.positions = std::move(fill);
+  return out;
 }
 
 }  // namespace nrmf::tto

@@ -40,6 +40,7 @@ struct PriorOptions {
   const MotionLibrary* library = nullptr;
   int library_k = 64;
   double library_spread = 0.4, library_tension = 0.03;
+  double library_reach = 0;  // LibraryFillOptions::reach: 0, no fallback (not tuned yet)
 };
 
 }  // namespace nrmf::tto

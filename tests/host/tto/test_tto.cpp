@@ -642,15 +642,39 @@ TEST(Inbetween, MotionMatchingRecoversAGapItsLibraryHolds) {
   for (int t = 0; t < T; ++t)
     for (int i = 0; i < J; ++i) other[size_t(t) * J + i] = p[size_t(t / 2) * J + i];
   const MotionLibrary library(MotionClips{other, moved}, 1);
-  const std::vector<Vector3d> fill = library_fill(library, p, T, start, end, 10, 1, 0.4, 0.03);
+  LibraryFillOptions one;
+  one.k = 1;
+  const LibraryFill found = library_fill(library, p, T, start, end, one);
+  const std::vector<Vector3d>& fill = found.positions;
   ASSERT_EQ(fill.size(), size_t(end - start) * J);
+  EXPECT_EQ(found.blend, 1.0);
   double worst = 0;
   for (int t = start; t < end; ++t)
     for (int i = 0; i < J; ++i) worst = std::max(worst, (fill[size_t(t - start) * J + i] - p[size_t(t) * J + i]).norm());
   EXPECT_LT(worst, 5e-3);  // the library keeps positions to the millimetre, and the base extrapolates them
+  LibraryFillOptions four;
+  four.k = 4;
   EXPECT_TRUE(
-      library_fill(MotionLibrary({std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1), p, T, start, end, 10, 4, 0.4, 0.03).empty());
-  EXPECT_THROW(library_fill(library, p, T, 0, 10, 10, 1, 0.4, 0.03), nrmf::Error);
+      library_fill(MotionLibrary({std::vector<Vector3d>(p.begin(), p.begin() + 20 * J)}, 1), p, T, start, end, four).positions.empty());
+  EXPECT_THROW(library_fill(library, p, T, 0, 10, one), nrmf::Error);
+  // A query no window is near falls back towards the base as its nearest distance grows past the
+  // reach: a walk with its arms raised, against a library of the plain walk.
+  std::vector<Vector3d> raised = p;
+  for (int t = 0; t < T; ++t)
+    for (int i : {18, 19, 20, 21}) raised[size_t(t) * J + i].y() += 0.5;
+  const LibraryFill far = library_fill(library, raised, T, start, end, one);
+  EXPECT_GT(far.nearest, 10 * found.nearest) << found.nearest;
+  LibraryFillOptions reach = one, no_library = one;
+  reach.reach = far.nearest;
+  no_library.reach = 1e-30 * far.nearest;  // blend 0: the base alone
+  const LibraryFill fallen = library_fill(library, raised, T, start, end, reach);
+  const LibraryFill base = library_fill(library, raised, T, start, end, no_library);
+  EXPECT_NEAR(fallen.blend, std::exp(-1.0), 1e-9);
+  EXPECT_EQ(base.blend, 0.0);
+  for (size_t i = 0; i < fallen.positions.size(); ++i) {
+    const Vector3d full_step = far.positions[i] - base.positions[i];
+    EXPECT_LT((fallen.positions[i] - (base.positions[i] + std::exp(-1.0) * full_step)).norm(), 1e-9);
+  }
 
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
