@@ -187,7 +187,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   Protocol out;
   char buf[2048];
   std::snprintf(buf, sizeof buf,
-                "## %d-frame windows\n\n%zu windows (the middle %d frames of validation trials that long, dealt round-robin over the "
+                "## %d-frame windows\n\n%zu windows (the middle %d frames of %s trials that long, dealt round-robin over the "
                 "source folders: captures begin and end standing still). Gaussian smoothing: best "
                 "of sigma = 1, 1.5, 2, 3, 4 frames (sigma = %.1f); Savitzky-Golay: best of half-windows 2-9 and orders 2-3 "
                 "(half-window %d, order %d), both by MPJPE on these windows. Foot skating: mean horizontal displacement (mm "
@@ -197,7 +197,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
                 "sets them), and the output's mean pose-field value.\n\n"
                 "| method | MPJPE (mm) | Acc Err (m/s^2) | foot skating (mm/frame) | rot err, 17 joints (deg) | rot err, leaves (deg) | "
                 "pose f | runtime per clip (s) |\n|---|---|---|---|---|---|---|---|\n",
-                W, gts.size(), W, sigmas[best], sg[best_sg].first, sg[best_sg].second);
+                W, gts.size(), W, experiments::held_out_name().c_str(), sigmas[best], sg[best_sg].first, sg[best_sg].second);
   out.md = buf;
   for (const auto& name : kOrder) {
     const Row& r = rows[name];
@@ -372,6 +372,7 @@ int main(int argc, char** argv) {
       csv += p.csv;
     }
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("denoise");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(

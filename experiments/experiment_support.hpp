@@ -45,6 +45,20 @@ inline std::string split_label() {
   if (evaluation().split == Split::Trials) return "validation split";
   return std::string("disjoint split, ") + (evaluation().part == Part::Test ? "test part" : "tuning part");
 }
+// The held-out trials' name in the summaries: "validation", "test-part" or "tune-part".
+inline std::string held_out_name() {
+  if (evaluation().split == Split::Trials) return "validation";
+  return evaluation().part == Part::Test ? "test-part" : "tune-part";
+}
+// Where a task's defaults were chosen, for its summary: every weight so far on the trials split's
+// validation trials (results/<task>/tuning.md); on the disjoint split none was tuned on its test part.
+inline std::string tuning_note(const std::string& task) {
+  std::string s = "\nWhere the weights were chosen: every default on the validation split (results/" + task + "/tuning.md)";
+  if (evaluation().split == Split::Disjoint)
+    s += evaluation().part == Part::Test ? "; none on this test part, which no run tunes on"
+                                         : "; this tuning part is where the disjoint split's weights are to be chosen";
+  return s + ".\n";
+}
 // The keys to type back for this evaluation ("" for the trials split), for the summaries' commands.
 inline std::string split_args() {
   if (evaluation().split == Split::Trials) return "";

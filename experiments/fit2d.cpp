@@ -435,6 +435,7 @@ int main(int argc, char** argv) {
       md += experiments::oracle_verdict("fit2d MPJPE", none.mpjpe / none.n, full.mpjpe / full.n, rows[11].mpjpe / rows[11].n,
                                         0.05 * none.mpjpe / none.n, "mm");
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("fit2d");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

@@ -193,16 +193,18 @@ int main(int argc, char** argv) {
         "\n\nCommand: `build/generate_experiment " + std::to_string(count) + experiments::split_args() + "`. " + std::to_string(seeds) +
         " seed sets of " + std::to_string(count) + " motions of " + std::to_string(T) +
         " frames per method (every set draws other starts; FID is that of the pooled motions, and per set as mean ± standard error "
-        "over the sets, which shows how much of a difference is sampling noise); validation reference: every validation frame (FID) and "
-        "the first 120 frames of "
-        "each validation trial (acceleration, floor, upright, root speed). Features: root-relative joint positions in the root "
+        "over the sets, which shows how much of a difference is sampling noise); " +
+        experiments::held_out_name() + " reference: every " + experiments::held_out_name() +
+        " frame (FID) and the first 120 frames of each " + experiments::held_out_name() +
+        " trial (acceleration, floor, upright, root speed). Features: root-relative joint positions in the root "
         "frame. On the floor: a foot joint (ankle or toe) within 5 cm of y = 0; upright: pelvis to neck within 30 degrees of +Y; "
         "root speed: the mean horizontal speed of the pelvis.\n\n"
         "| method | mean joint accel (m/s^2) | APD (m) | FID | FID per set | mean pose f | on the floor (% frames) | upright (% frames) | "
         "root speed (m/s) | seconds per motion |\n|---|---|---|---|---|---|---|---|---|---|\n";
     char line[512];
-    std::snprintf(line, sizeof line, "| validation data | %.2f | | 0 | | | %.1f | %.1f | %.2f | |\n", mean_acceleration(val_windows, T),
-                  100 * data_human.foot_share(), 100 * data_human.upright_share(), data_human.mean_speed());
+    std::snprintf(line, sizeof line, "| %s data | %.2f | | 0 | | | %.1f | %.1f | %.2f | |\n", experiments::held_out_name().c_str(),
+                  mean_acceleration(val_windows, T), 100 * data_human.foot_share(), 100 * data_human.upright_share(),
+                  data_human.mean_speed());
     md += line;
     std::string csv = "method,mean_accel,apd,fid,fid_per_set_mean,fid_per_set_error,mean_pose_f,seconds\n";
     const char* names[] = {"NRMF (projected integrator)",
@@ -316,11 +318,11 @@ int main(int argc, char** argv) {
       md += line;
       std::snprintf(line, sizeof line,
                     "\nWhat FID measures here: for NRMF from random starts %.3f of its %.3f is the means' distance and %.3f the "
-                    "covariances' term; the generated frames' total variance is %.2f m^2 against the validation frames' %.2f (from "
+                    "covariances' term; the generated frames' total variance is %.2f m^2 against the %s frames' %.2f (from "
                     "training states %.2f, unprojected %.2f). The generated motions spread over far more poses than the data holds, "
                     "which a distance field, zero on the whole plausible set, does not tell apart.\n",
-                    parts[0].mean, parts[0].total(), parts[0].covariance, parts[0].spread_a, parts[0].spread_b, parts[4].spread_a,
-                    parts[5].spread_a);
+                    parts[0].mean, parts[0].total(), parts[0].covariance, parts[0].spread_a, experiments::held_out_name().c_str(),
+                    parts[0].spread_b, parts[4].spread_a, parts[5].spread_a);
       md += line;
       // The floor for what `nrmf generate` writes (random starts).
       const Human& h = humans[0];
@@ -335,6 +337,7 @@ int main(int argc, char** argv) {
       md += line;
     }
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("generate");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

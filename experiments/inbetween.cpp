@@ -172,8 +172,9 @@ int main(int argc, char** argv) {
     no_prior.priors.use = tto::Priors::none();
     std::string md =
         "# In-betweening (" + experiments::split_label() + ")\n\nCommand: `build/inbetween_experiment " + std::to_string(max_windows) +
-        experiments::split_args() + "`. " + std::to_string(clips.size()) +
-        " windows (the middle frames of validation trials with at least 65 frames, dealt round-robin over the source folders): 10 context "
+        experiments::split_args() + "`. " + std::to_string(clips.size()) + " windows (the middle frames of " +
+        experiments::held_out_name() +
+        " trials with at least 65 frames, dealt round-robin over the source folders): 10 context "
         "frames, the "
         "gap, one target frame. L2P in metres (stacked 22 x 3 global positions), L2Q on stacked global "
         "quaternions; both averaged over the gap frames, then over windows. NPSS on the global quaternion "
@@ -270,6 +271,7 @@ int main(int argc, char** argv) {
     }
     md += "\n" + floors;
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("inbetween");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(

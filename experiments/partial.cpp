@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
     const int lower_body[] = {1, 2, 4, 5, 7, 8, 10, 11};  // hips, knees, ankles, feet (SMPL-22)
     std::string md = "# Denoising from partial observations (" + experiments::split_label() + ")\n\nCommand: `build/partial_experiment " +
                      std::to_string(max_windows) + experiments::split_args() + "`. " + std::to_string(gts.size()) +
-                     " windows of 90 frames (the middle 90 frames of validation trials, dealt round-robin over the source folders), N(0, 4 "
+                     " windows of 90 frames (the middle 90 frames of " + experiments::held_out_name() +
+                     " trials, dealt round-robin over the source folders), N(0, 4 "
                      "cm) i.i.d. on every coordinate of the "
                      "seen joints; hidden joints are given to the optimisation as unknown (weight 0) and come from the skeleton, the "
                      "smoothness term and the priors. Options: the defaults of `tto::DenoiseOptions` (`nrmf denoise`).\n\n";
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
       md += "\n";
     }
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("partial");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

@@ -265,6 +265,7 @@ int main(int argc, char** argv) {
                   read256 < 0.5 ? "met" : "missed", kDim, read_seconds / std::max<size_t>(1, gts.size()));
     md += verdict;
     fs::create_directories(out_dir);
+    md += experiments::tuning_note("scene");
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json", nlohmann::json({{"windows", gts.size()},
