@@ -100,67 +100,65 @@ void gather_window_gradients(const Variables& v, int samples, int K, const std::
   });
 }
 
-double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
-                   PriorPenalty p) {
-  const int T = v.frames - 1, J = v.base.size(), D = JM * 7;
+// A temporal field over windows of K frames: every sample's features (features(t, theta_t, x)),
+// the field's values and input gradients, and each sample's gradient carried back to its K frames'
+// rotations (back(t, j, dE/dx of joint j, c) writes frame t + o's part to c[o JM]).
+template <int K, typename Features, typename Back>
+double temporal_on(mlp::FieldEvaluator& field, FieldKind kind, const Variables& v, double w, Gradient* g, PriorPenalty p, Features features,
+                   Back back) {
+  const int T = v.frames - (K - 1), J = v.base.size(), in = field_in_dim(kind), D = JM * in;
   if (T <= 0) return 0;
   std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for_frames(T, [&](int t) {
-    Vector3d w_t[JM];
-    for (int j = 0; j < JM; ++j) w_t[j] = st[size_t(t) * JM + j].phi * fps;  // w = phi fps
-    field_features(FieldKind::Velocity, &v.rot[size_t(t) * J + 1], w_t, nullptr, fps, &x[size_t(t) * D]);
-  });
-  vel.forward_grad(x.data(), T, f.data(), gx.data());
+  for_frames(T, [&](int t) { features(t, &v.rot[size_t(t) * J + 1], &x[size_t(t) * D]); });
+  field.forward_grad(x.data(), T, f.data(), gx.data());
   const double e = penalise(p, f, gx, D, w);
   if (g) {
-    std::vector<Vector3d> c(size_t(T) * 2 * JM);
+    std::vector<Vector3d> c(size_t(T) * K * JM);
     for_frames(T, [&](int t) {
-      for (int j = 0; j < JM; ++j) {
-        const float* gj = &gx[size_t(t) * D + j * 7];
-        const Step& s = st[size_t(t) * JM + j];
-        const Vector3d gphi(gj[4], gj[5], gj[6]);
-        c[(size_t(t) * 2) * JM + j] = s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj);
-        c[(size_t(t) * 2 + 1) * JM + j] = s.d_next.transpose() * gphi;
-      }
+      for (int j = 0; j < JM; ++j) back(t, j, &gx[size_t(t) * D + j * in], &c[size_t(t) * K * JM + j]);
     });
-    gather_window_gradients(v, T, 2, c, w, g);
+    gather_window_gradients(v, T, K, c, w, g);
   }
   return e;
 }
 
+double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
+                   PriorPenalty p) {
+  auto features = [&](int t, const Quatd* theta, float* x) {
+    Vector3d w_t[JM];
+    for (int j = 0; j < JM; ++j) w_t[j] = st[size_t(t) * JM + j].phi * fps;  // w = phi fps
+    field_features(FieldKind::Velocity, theta, w_t, nullptr, fps, x);
+  };
+  auto back = [&](int t, int j, const float* gj, Vector3d* c) {
+    const Step& s = st[size_t(t) * JM + j];
+    const Vector3d gphi(gj[4], gj[5], gj[6]);
+    c[0] = s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj);
+    c[JM] = s.d_next.transpose() * gphi;
+  };
+  return temporal_on<2>(vel, FieldKind::Velocity, v, w, g, p, features, back);
+}
+
 double acceleration_on(const std::vector<Step>& st, mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
                        PriorPenalty p) {
-  const int T = v.frames - 2, J = v.base.size(), D = JM * 10;
-  if (T <= 0) return 0;
-  std::vector<float> x(size_t(T) * D), f(T), gx(size_t(T) * D);
-  for_frames(T, [&](int t) {
+  auto features = [&](int t, const Quatd* theta, float* x) {
     Vector3d w_t[JM], a_t[JM];
     for (int j = 0; j < JM; ++j) {
       // w_t = phi_t fps and a_t = (phi_{t+1} - phi_t) fps^2.
       w_t[j] = st[size_t(t) * JM + j].phi * fps;
       a_t[j] = (st[size_t(t + 1) * JM + j].phi - st[size_t(t) * JM + j].phi) * fps * fps;
     }
-    field_features(FieldKind::Acceleration, &v.rot[size_t(t) * J + 1], w_t, a_t, fps, &x[size_t(t) * D]);
-  });
-  acc.forward_grad(x.data(), T, f.data(), gx.data());
-  const double e = penalise(p, f, gx, D, w);
-  if (g) {
-    std::vector<Vector3d> c(size_t(T) * 3 * JM);
-    for_frames(T, [&](int t) {
-      for (int j = 0; j < JM; ++j) {
-        const float* gj = &gx[size_t(t) * D + j * 10];
-        const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
-        const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
-        const Step& s0 = st[size_t(t) * JM + j];
-        const Step& s1 = st[size_t(t + 1) * JM + j];
-        c[(size_t(t) * 3) * JM + j] = s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj);
-        c[(size_t(t) * 3 + 1) * JM + j] = s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1;
-        c[(size_t(t) * 3 + 2) * JM + j] = s1.d_next.transpose() * g1;
-      }
-    });
-    gather_window_gradients(v, T, 3, c, w, g);
-  }
-  return e;
+    field_features(FieldKind::Acceleration, theta, w_t, a_t, fps, x);
+  };
+  auto back = [&](int t, int j, const float* gj, Vector3d* c) {
+    const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
+    const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
+    const Step& s0 = st[size_t(t) * JM + j];
+    const Step& s1 = st[size_t(t + 1) * JM + j];
+    c[0] = s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj);
+    c[JM] = s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1;
+    c[2 * JM] = s1.d_next.transpose() * g1;
+  };
+  return temporal_on<3>(acc, FieldKind::Acceleration, v, w, g, p, features, back);
 }
 
 }  // namespace
