@@ -2,7 +2,7 @@
 """The validation-to-disjoint gap of each task's headline numbers: results/<task>/metrics.csv (the
 trials split's validation trials, the shipped model) beside results/<task>/disjoint/metrics.csv
 (the disjoint split's test part, the model trained without its subjects and styles), the disjoint
-one first, with the relative change; a change over 15 % is flagged for its summary to explain.
+one first, with the relative change; a change over 15 % is flagged (docs/status.md explains it).
 
 Usage: experiments/split_gap.py [--out results/generalisation.md]
 """
@@ -26,7 +26,7 @@ HEADLINES = {
               (None, "NRMF (full)", "acc_err", "Acc Err (m/s^2)")],
     "inbetween": [(("gap", g), m, k, f"gap {g}, {m}, {k.upper()}") for g in ("30", "45")
                   for m in ("NRMF (the three fields + the model's motion library)", "SLERP / LERP") for k in ("l2p", "npss")],
-    "partial": [(("mask", "lower body hidden"), "NRMF (pose + velocity + acceleration)", "mpjpe_all_mm", "lower body hidden, MPJPE (mm)")],
+    "partial": [(("mask", "lower body"), "NRMF (pose + velocity + acceleration)", "mpjpe_all_mm", "lower body hidden, MPJPE (mm)")],
     "scene": [(None, "fit2d: NRMF + scene term", "mpjpe_mm", "fit2d + scene, MPJPE (mm)"),
               (None, "fit2d: NRMF + scene term", "non_collision", "fit2d + scene, non-collision")],
     "generate": [(None, "NRMF (projected integrator)", "fid", "FID"), (None, "NRMF (projected integrator)", "mean_accel", "mean joint accel (m/s^2)")],
@@ -51,7 +51,7 @@ def main():
              "Command: `experiments/split_gap.py`. Disjoint: the test part of `--split disjoint` (CMU subject 06, Bandai "
              "styles childish, giant and exhausted; docs/dataset.md) with the model trained on its train part "
              "(`results/<task>/disjoint/`). Validation: every eighth trial of each folder with the shipped model "
-             "(`results/<task>/`). A change over 15 % is marked **; each task's disjoint summary says why.", "",
+             "(`results/<task>/`). A change over 15 % is marked **; docs/status.md says why where it is known.", "",
              "| task | number | disjoint | validation | change |", "|---|---|---|---|---|"]
     for task, heads in HEADLINES.items():
         for where, method, metric, label in heads:
