@@ -42,8 +42,11 @@ def main():
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             rows.append((v,) + full_row(task, tmp))
     command = " ".join(["experiments/sweep.py"] + sys.argv[1:])
+    where = "the validation split"
+    if "split=disjoint" in extra:
+        where = "the disjoint split's " + ("test part" if "part=test" in extra else "tuning part")
     lines = [f"# {task}: {keys} swept", "",
-             f"Command: `{command}` ({windows} windows of the validation split; every other option at its default).", "",
+             f"Command: `{command}` ({windows} windows of {where}; every other option at its default).", "",
              f"| {keys} | MPJPE (mm) | Acc Err (m/s^2) | seconds per clip |", "|---|---|---|---|"]
     lines += [f"| {v} | {m:.2f} | {a:.2f} | {s:.3f} |" for v, m, a, s in rows]
     write_result(out, "\n".join(lines) + "\n")
