@@ -201,7 +201,7 @@ int main(int argc, char** argv) {
                                                            {26, "velocity"},
                                                            {27, "acceleration"},
                                                            {29, "rotation,window"},
-                                                           {30, "without rotation"}};
+                                                           {30, "pose,velocity,acceleration,window"}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -215,10 +215,11 @@ int main(int argc, char** argv) {
       for (const auto& [r, on] : prior_rows) {
         if (quick && r != 1 && r != 5) continue;
         tto::Fit2dOptions o = tuned;
-        // Rows 29 and 30 switch the rotation prior by its own name.
-        if (r == 29) o.priors.use = tto::parse_priors(on);
-        if (r == 30) o.priors.use = tuned.priors.use.without("rotation");
-        if (r < 29) experiments::set_ablation(o.priors, on);
+        // Rows 29 and 30 name the rotation prior as --priors does; the older rows keep their meaning.
+        if (r >= 29)
+          o.priors.use = tto::parse_priors(on);
+        else
+          experiments::set_ablation(o.priors, on);
         if (r >= 18) o.w_smooth = 0;
         if (r >= 22) o.priors.weights.pose = o.priors.weights.velocity = o.priors.weights.acceleration = r < 25 ? 1.0 : 10.0;
         const auto t0 = std::chrono::steady_clock::now();

@@ -110,7 +110,6 @@ std::vector<Trial> import_trials(const std::vector<std::string>& dirs, const std
     Trial& t = trials[i];
     t.file = files[i];
     t.part = trial_part(files[i], seen[fs::path(files[i]).parent_path().string()]++, split);
-    t.validation = t.part != Part::Train;
     t.frozen.assign(size_t(t.imported.motion.frames), false);
     for (const auto& r : t.imported.report.frozen)
       for (int k = r.first; k <= r.last; ++k) t.frozen[size_t(k)] = true;
@@ -167,7 +166,7 @@ StateSet collect_states_of(const std::vector<Trial>& trials, Keep keep, double m
 
 StateSet collect_states(const std::vector<Trial>& trials, bool validation, double max_joint_speed) {
   return collect_states_of(
-      trials, [&](const Trial& t) { return t.validation == validation; }, max_joint_speed);
+      trials, [&](const Trial& t) { return t.held_out() == validation; }, max_joint_speed);
 }
 
 StateSet collect_part_states(const std::vector<Trial>& trials, Part part) {
@@ -209,7 +208,7 @@ DatasetSummary build_dataset(const DatasetOptions& o) {
       h.write(g + "/positions", flat(m.joint_positions()), {m.frames, m.joints(), 3});
       h.write(g + "/frozen", std::vector<int64_t>(trials[i].frozen.begin(), trials[i].frozen.end()), {m.frames});
       ++s.trials;
-      ++(trials[i].validation ? s.validation_trials : s.train_trials);
+      ++(trials[i].held_out() ? s.validation_trials : s.train_trials);
       if (trials[i].part == Part::Test) ++s.test_trials;
       s.frames += m.frames;
     }

@@ -66,7 +66,7 @@ void append_states(StateSet& to, const StateSet& more);
 struct Trial {
   std::string file;
   Part part = Part::Train;
-  bool validation = false;  // held out of training: part != Part::Train
+  bool held_out() const { return part != Part::Train; }  // not a training trial (validation, tune or test)
   Imported imported;
   std::vector<bool> frozen;  // per output frame
 };

@@ -195,7 +195,7 @@ MotionClips training_clips(const std::vector<Trial>& trials, bool with_validatio
   MotionClips clips;
   long n = 0;
   for (const Trial& t : trials)
-    if (!t.validation || with_validation) {
+    if (!t.held_out() || with_validation) {
       clips.push_back(t.imported.motion.joint_positions());
       n += t.imported.motion.frames;
     }

@@ -30,7 +30,7 @@ WindowPrior estimate_window_prior(const std::vector<Trial>& trials, bool with_va
     filled = 0;
   };
   for (const Trial& t : trials) {
-    if (t.validation && !with_validation) continue;
+    if (t.held_out() && !with_validation) continue;
     const Motion& m = t.imported.motion;
     if (m.joints() != p.joints || m.frames < length) continue;
     const std::vector<Eigen::Vector3d> pos = m.joint_positions();

@@ -22,7 +22,9 @@ class RotationPriorTerm final : public Prior {
     if (auto s = fit_unseen_rotations(prior_, v, o_.rotation_fit_iterations, o_.rotation_smoothing / fps_, o_.rotation_fit_tolerance))
       reports.push_back(*s);
   }
-  double rotations(const Variables& v, Gradient* g) override { return rotation_prior_energy(prior_, v, o_.weights.rotation, g); }
+  double rotations(const Variables& v, Gradient* g, RotationContext&) override {
+    return rotation_prior_energy(prior_, v, o_.weights.rotation, g);
+  }
 
  private:
   const RotationPrior& prior_;

@@ -27,7 +27,7 @@ class PosePrior final : public Prior {
   void after_step(Variables& v, int it) override {
     if (o_.fibre_every > 0 && (it + 1) % o_.fibre_every == 0) project_in_fibre(fields_, v, o_.fibre_iterations, 0);
   }
-  double rotations(const Variables& v, Gradient* g) override {
+  double rotations(const Variables& v, Gradient* g, RotationContext&) override {
     return pose_prior(fields_[FieldKind::Pose], v, o_.weights.pose, g, o_.penalty);
   }
   // Not with a scene: the projection does not see it and moved bodies into it (fit2d's frames
@@ -46,16 +46,16 @@ class PosePrior final : public Prior {
 // The velocity or the acceleration field on the motion's steps.
 class TemporalFieldPrior final : public Prior {
  public:
-  using Energy = double (*)(mlp::FieldEvaluator&, const Variables&, double, double, Gradient*, PriorPenalty);
+  using Energy = double (*)(mlp::FieldEvaluator&, const Variables&, const RotationSteps&, double, double, Gradient*, PriorPenalty);
   TemporalFieldPrior(const PriorTask& t, const PriorOptions& o, FieldKind kind)
       : fields_(t.fields),
         kind_(kind),
         w_(kind == FieldKind::Velocity ? o.weights.velocity : o.weights.acceleration),
         penalty_(o.penalty),
-        energy_(kind == FieldKind::Velocity ? &velocity_prior : &acceleration_prior) {}
+        energy_(kind == FieldKind::Velocity ? static_cast<Energy>(velocity_prior) : static_cast<Energy>(acceleration_prior)) {}
   const char* name() const override { return field_name(kind_); }
-  double rotations(const Variables& v, Gradient* g) override {
-    return w_ == 0 ? 0.0 : energy_(fields_[kind_], v, w_, fields_.fps, g, penalty_);
+  double rotations(const Variables& v, Gradient* g, RotationContext& context) override {
+    return w_ == 0 ? 0.0 : energy_(fields_[kind_], v, context.steps(), w_, fields_.fps, g, penalty_);
   }
 
  private:

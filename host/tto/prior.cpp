@@ -66,7 +66,8 @@ double PriorSet::positions(PositionTerms& terms, PriorStage s) {
 
 double PriorSet::rotations(const Variables& v, Gradient* g, PriorStage s) {
   double e = 0;
-  each(s, [&](Prior& p) { e += p.rotations(v, g); });
+  RotationContext context(v);
+  each(s, [&](Prior& p) { e += p.rotations(v, g, context); });
   return e;
 }
 

@@ -42,6 +42,21 @@ struct PriorTask {
   int gap_start = 0, gap_end = 0, gap_context = 0, optimised_from = 0;
 };
 
+// What the priors' rotation energies share within one evaluation: the motion's rotation steps,
+// made on first use (the velocity and acceleration priors both read them).
+class RotationContext {
+ public:
+  explicit RotationContext(const Variables& v) : v_(v) {}
+  const RotationSteps& steps() {
+    if (!steps_) steps_ = rotation_steps(v_);
+    return *steps_;
+  }
+
+ private:
+  const Variables& v_;
+  std::optional<RotationSteps> steps_;
+};
+
 class Prior {
  public:
   virtual ~Prior() = default;
@@ -57,7 +72,7 @@ class Prior {
   // Energies: on joint positions (before the positions' backward pass) or on rotations directly.
   virtual bool on_positions() const { return false; }
   virtual double positions(PositionTerms&) { return 0; }
-  virtual double rotations(const Variables&, Gradient*) { return 0; }
+  virtual double rotations(const Variables&, Gradient*, RotationContext&) { return 0; }
   // After the stages: a last projection, reported as a stage.
   virtual void finish(Variables&, std::vector<StageReport>&) {}
 };

@@ -64,20 +64,11 @@ double rotation_prior_energy(const RotationPrior& p, const Variables& v, double 
   return sum(e);
 }
 
-namespace {
-
-// phi_tj = Log(q_tj^-1 q_{t+1,j}) and the two Jacobians of phi with respect to right perturbations
-// of q_t (-Jr^-1(-phi), which is -Jr^-1(phi)^T) and q_{t+1} (Jr^-1(phi)).
-struct Step {
-  Vector3d phi;
-  Eigen::Matrix3d d_prev, d_next;
-};
-
-std::vector<Step> steps(const Variables& v) {
-  std::vector<Step> s(size_t(std::max(0, v.frames - 1)) * JM);
+RotationSteps rotation_steps(const Variables& v) {
+  RotationSteps s(size_t(std::max(0, v.frames - 1)) * JM);
   for_frames(v.frames - 1, [&](int t) {
     for (int j = 0; j < JM; ++j) {
-      Step& st = s[size_t(t) * JM + j];
+      RotationStep& st = s[size_t(t) * JM + j];
       st.phi = so3::minus(modelled(v, t + 1, j), modelled(v, t, j));
       st.d_next = so3::right_jacobian_inverse(st.phi);
       st.d_prev = -st.d_next.transpose();
@@ -85,6 +76,8 @@ std::vector<Step> steps(const Variables& v) {
   });
   return s;
 }
+
+namespace {
 
 // A prior over windows of K consecutive frames: sample t's gradient with respect to frame t + o
 // is c[(t K + o) JM + j]; each frame gathers its K contributions in a fixed order, so frames can
@@ -122,7 +115,7 @@ double temporal_on(mlp::FieldEvaluator& field, FieldKind kind, const Variables& 
   return e;
 }
 
-double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
+double velocity_on(const RotationSteps& st, mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g,
                    PriorPenalty p) {
   auto features = [&](int t, const Quatd* theta, float* x) {
     Vector3d w_t[JM];
@@ -130,7 +123,7 @@ double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const 
     field_features(FieldKind::Velocity, theta, w_t, nullptr, fps, x);
   };
   auto back = [&](int t, int j, const float* gj, Vector3d* c) {
-    const Step& s = st[size_t(t) * JM + j];
+    const RotationStep& s = st[size_t(t) * JM + j];
     const Vector3d gphi(gj[4], gj[5], gj[6]);
     c[0] = s.d_prev.transpose() * gphi + quat_input_gradient(modelled(v, t, j), gj);
     c[JM] = s.d_next.transpose() * gphi;
@@ -138,7 +131,7 @@ double velocity_on(const std::vector<Step>& st, mlp::FieldEvaluator& vel, const 
   return temporal_on<2>(vel, FieldKind::Velocity, v, w, g, p, features, back);
 }
 
-double acceleration_on(const std::vector<Step>& st, mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
+double acceleration_on(const RotationSteps& st, mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
                        PriorPenalty p) {
   auto features = [&](int t, const Quatd* theta, float* x) {
     Vector3d w_t[JM], a_t[JM];
@@ -152,8 +145,8 @@ double acceleration_on(const std::vector<Step>& st, mlp::FieldEvaluator& acc, co
   auto back = [&](int t, int j, const float* gj, Vector3d* c) {
     const Vector3d gw(gj[4], gj[5], gj[6]), ga(gj[7], gj[8], gj[9]);
     const Vector3d g0 = gw - ga, g1 = ga;  // dE/dphi_t, dE/dphi_{t+1}
-    const Step& s0 = st[size_t(t) * JM + j];
-    const Step& s1 = st[size_t(t + 1) * JM + j];
+    const RotationStep& s0 = st[size_t(t) * JM + j];
+    const RotationStep& s1 = st[size_t(t + 1) * JM + j];
     c[0] = s0.d_prev.transpose() * g0 + quat_input_gradient(modelled(v, t, j), gj);
     c[JM] = s0.d_next.transpose() * g0 + s1.d_prev.transpose() * g1;
     c[2 * JM] = s1.d_next.transpose() * g1;
@@ -163,22 +156,22 @@ double acceleration_on(const std::vector<Step>& st, mlp::FieldEvaluator& acc, co
 
 }  // namespace
 
-double motion_priors(mlp::FieldEvaluator* vel, double w_vel, mlp::FieldEvaluator* acc, double w_acc, const Variables& v, double fps,
-                     Gradient* g, PriorPenalty p) {
-  if ((!vel || w_vel == 0) && (!acc || w_acc == 0)) return 0;
-  const std::vector<Step> st = steps(v);
-  double e = 0;
-  if (vel && w_vel != 0) e += velocity_on(st, *vel, v, w_vel, fps, g, p);
-  if (acc && w_acc != 0) e += acceleration_on(st, *acc, v, w_acc, fps, g, p);
-  return e;
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, const RotationSteps& st, double w, double fps, Gradient* g,
+                      PriorPenalty p) {
+  return w == 0 ? 0.0 : velocity_on(st, vel, v, w, fps, g, p);
+}
+
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, const RotationSteps& st, double w, double fps, Gradient* g,
+                          PriorPenalty p) {
+  return w == 0 ? 0.0 : acceleration_on(st, acc, v, w, fps, g, p);
 }
 
 double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
-  return motion_priors(&vel, w, nullptr, 0, v, fps, g, p);
+  return w == 0 ? 0.0 : velocity_on(rotation_steps(v), vel, v, w, fps, g, p);
 }
 
 double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g, PriorPenalty p) {
-  return motion_priors(nullptr, 0, &acc, w, v, fps, g, p);
+  return w == 0 ? 0.0 : acceleration_on(rotation_steps(v), acc, v, w, fps, g, p);
 }
 
 }  // namespace nrmf::tto

@@ -3,6 +3,8 @@
 // and the model's Gaussian rotation prior. Gradients add into right perturbations of rotations.
 #pragma once
 
+#include <vector>
+
 #include "host/tto/variables.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/priors/rotation_prior.hpp"
@@ -24,9 +26,19 @@ double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, double w, do
 // E = w sum_t f_a(a_t | theta_t, w_t), a_t = (w_{t+1} - w_t) fps.
 double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, double w, double fps, Gradient* g,
                           PriorPenalty p = PriorPenalty::Linear);
-// velocity_prior + acceleration_prior (a null evaluator or zero weight leaves its term out) on one
-// pass over the rotation steps both read.
-double motion_priors(mlp::FieldEvaluator* vel, double w_vel, mlp::FieldEvaluator* acc, double w_acc, const Variables& v, double fps,
-                     Gradient* g, PriorPenalty p = PriorPenalty::Linear);
+// The modelled joints' rotation steps phi_tj = Log(q_tj^-1 q_{t+1,j}) with the Jacobians of phi
+// with respect to right perturbations of q_t (-Jr^-1(phi)^T) and q_{t+1} (Jr^-1(phi)): what the
+// velocity and acceleration priors both read, so one energy evaluation makes them once.
+struct RotationStep {
+  Eigen::Vector3d phi;
+  Eigen::Matrix3d d_prev, d_next;
+};
+using RotationSteps = std::vector<RotationStep>;  // (frames - 1) x 21
+RotationSteps rotation_steps(const Variables& v);
+// The two priors on steps already made (st: rotation_steps(v)).
+double velocity_prior(mlp::FieldEvaluator& vel, const Variables& v, const RotationSteps& st, double w, double fps, Gradient* g,
+                      PriorPenalty p);
+double acceleration_prior(mlp::FieldEvaluator& acc, const Variables& v, const RotationSteps& st, double w, double fps, Gradient* g,
+                          PriorPenalty p);
 
 }  // namespace nrmf::tto

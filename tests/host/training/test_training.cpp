@@ -342,7 +342,7 @@ TEST(WindowPrior, EstimatesTheWindowsGaussianAndRoundTrips) {
     trials[k].imported.motion = synthetic_walk(40 + 10 * int(k));
     trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
   }
-  trials[2].validation = true;
+  trials[2].part = Part::Tune;
   trials[1].frozen[20] = true;  // frames 16..20 start the 5 windows that hold it
   const int L = 5, rank = 6;
   long used = 0;
