@@ -33,7 +33,7 @@ namespace {
 constexpr int J = kCanonicalJoints;
 
 struct Row {
-  double mpjpe = 0, acc = 0, skate = 0, seconds = 0;
+  double mpjpe = 0, acc = 0, skate = 0, seconds = 0, traj_f = 0;
   int n = 0;
   // Rotations (rows that produce a motion): global-rotation error over the joints with a child
   // and over the leaves, per joint, and the output's mean pose-field value.
@@ -48,6 +48,11 @@ struct Protocol {
 
 // The classical priors (rotation Gaussian, window PPCA) without any learned field.
 const char* kClassicalRow = "the classical priors alone (rotation + window, no field)";
+// The trajectory field and the window Gaussian, each alone, and the default without the former.
+const char* kTrajectoryRow = "the trajectory field alone (--priors trajectory)";
+const char* kWindowRow = "the window Gaussian alone (--priors window)";
+const char* kPerFrameRow = "the per-frame fields alone (--priors pose,velocity,acceleration: the paper's text)";
+const char* kNoTrajectoryRow = "NRMF without the trajectory field";
 const std::vector<std::string> kOrder = {"ground truth",
                                          "noisy input",
                                          "gaussian smoothing (best sigma)",
@@ -67,6 +72,10 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          "NRMF with the canonical rest directions (not fitted to the clip)",
                                          "NRMF without the pose projection in the joints' metric (after Stage II)",
                                          kClassicalRow,
+                                         kWindowRow,
+                                         kTrajectoryRow,
+                                         kPerFrameRow,
+                                         kNoTrajectoryRow,
                                          "NRMF without the rotation prior",
                                          "NRMF without the window prior",
                                          "NRMF (pose + velocity + acceleration)",
@@ -97,6 +106,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
   const std::vector<std::pair<int, int>> sg = {{2, 2}, {3, 2}, {4, 2}, {5, 2}, {7, 2}, {4, 3}, {5, 3}, {7, 3}, {9, 3}};
   std::vector<Row> smooth(sigmas.size()), sgrows(sg.size());
   auto score = [&](Row& r, const std::vector<Vector3d>& pred, const std::vector<Vector3d>& gt, double sec) {
+    r.traj_f += experiments::mean_trajectory_f(model, fields, pred, W);
     r.mpjpe += experiments::mpjpe_mm(pred, gt), r.acc += experiments::acc_error(pred, gt, W, J);
     r.skate += report::foot_skating_mm(pred, W, J), r.seconds += sec, ++r.n;
   };
@@ -134,7 +144,20 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     std::fprintf(stderr, "%d frames: window %zu/%zu (%s: gaussian sigma 2 %.2f mm, NRMF %.2f mm)\n", W, w + 1, gts.size(),
                  fs::path(picked[w]->file).filename().c_str(), experiments::mpjpe_mm(tto::gaussian_smooth(y, W, J, 2.0), gts[w]),
                  last_full);
+    tto::DenoiseOptions window_alone = tuned, trajectory_alone = tuned;
+    window_alone.priors.use = tto::parse_priors("window");
+    trajectory_alone.priors.use = tto::parse_priors("trajectory");
+    run(kWindowRow, window_alone);
+    if (!model.trajectory.empty()) {
+      run(kTrajectoryRow, trajectory_alone);
+      tto::DenoiseOptions no_trajectory = tuned;
+      no_trajectory.priors.use = tuned.priors.use.without("trajectory");
+      run(kNoTrajectoryRow, no_trajectory);
+    }
     if (quick) continue;
+    tto::DenoiseOptions per_frame = tuned;
+    per_frame.priors.use = tto::parse_priors("pose,velocity,acceleration");
+    run(kPerFrameRow, per_frame);
     tto::DenoiseOptions classical = tuned, no_rotation = tuned, no_window = tuned;
     classical.priors.use = tto::parse_priors("rotation,window");
     no_rotation.priors.use = tuned.priors.use.without("rotation");
@@ -196,7 +219,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
                 "with a child (their rotation moves a child's position) and over the 5 leaves (head, wrists, feet: the prior alone "
                 "sets them), and the output's mean pose-field value.\n\n"
                 "| method | MPJPE (mm) | Acc Err (m/s^2) | foot skating (mm/frame) | rot err, 17 joints (deg) | rot err, leaves (deg) | "
-                "pose f | runtime per clip (s) |\n|---|---|---|---|---|---|---|---|\n",
+                "pose f | trajectory f (mm) | runtime per clip (s) |\n|---|---|---|---|---|---|---|---|---|\n",
                 W, gts.size(), W, experiments::held_out_name().c_str(), sigmas[best], sg[best_sg].first, sg[best_sg].second);
   out.md = buf;
   for (const auto& name : kOrder) {
@@ -207,11 +230,11 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
       std::snprintf(rot, sizeof rot, "| %.1f | %.1f | %.4f", r.rot / r.nr, r.leaf / r.nr, r.f / r.nr);
       std::snprintf(rot_csv, sizeof rot_csv, "%.3f,%.3f,%.5f", r.rot / r.nr, r.leaf / r.nr, r.f / r.nr);
     }
-    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f %s | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, rot,
-                  r.seconds / r.n);
+    std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f %s | %.1f | %.3f |\n", name.c_str(), r.mpjpe / r.n, r.acc / r.n,
+                  r.skate / r.n, rot, 1000 * r.traj_f / r.n, r.seconds / r.n);
     out.md += buf;
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%s,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n, rot_csv,
-                  r.seconds / r.n);
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.4f,%s,%.3f,%.4f\n", W, name.c_str(), r.mpjpe / r.n, r.acc / r.n, r.skate / r.n,
+                  rot_csv, 1000 * r.traj_f / r.n, r.seconds / r.n);
     out.csv += buf;
   }
   const Row &full = rows["NRMF (pose + velocity + acceleration)"], &g = smooth[best], &sgb = sgrows[best_sg];
@@ -331,6 +354,10 @@ int main(int argc, char** argv) {
            {"w_window", [&](double x) { o.priors.weights.window = x; }},
            {"window_stride", [&](double x) { o.priors.window_stride = int(x); }},
            {"window_init", [&](double x) { o.window_init = x != 0; }},
+           {"w_trajectory", [&](double x) { o.priors.weights.trajectory = x; }},
+           {"trajectory_anneal", [&](double x) { o.priors.trajectory_anneal = x; }},
+           {"trajectory_stride", [&](double x) { o.priors.trajectory_stride = int(x); }},
+           {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }},
            {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
            {"squared", [&](double x) { o.priors.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
            {"noise_m", [&](double x) { noise_m = x; }},
@@ -364,7 +391,7 @@ int main(int argc, char** argv) {
                            "`; its pose f is scored by the shipped model."
                      : std::string()) +
         "\n\n";
-    std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,seconds\n";
+    std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,trajectory_f_mm,seconds\n";
     for (int W : {90, 60}) {
       if (quick && W != 90) continue;
       const Protocol p = run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick, noise_m);

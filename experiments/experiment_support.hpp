@@ -197,6 +197,19 @@ inline double mean_pose_f(const Model& model, const FieldSet& fields, const Moti
 // The oracle-coverage model (`nrmf train --oracle-coverage`, same networks and
 // training as the shipped model, the validation trials' states inside D) bounds what a prior of
 // perfect coverage gives the unchanged optimisation. Its rows run when the file exists.
+// The trajectory field's mean distance over the windows (every 3 frames) of T frames of joints,
+// in metres; 0 when the model has none.
+inline double mean_trajectory_f(const Model& model, const FieldSet& fields, const std::vector<Eigen::Vector3d>& p, int T) {
+  if (model.trajectory.empty() || !fields.trajectory) return 0;
+  const auto windows = trajectory_windows(model.trajectory, p.data(), T, 3);
+  if (windows.empty()) return 0;
+  TrajectoryFieldEvaluator e(model.trajectory, fields.trajectory.get());
+  e.cost(windows, p.data(), 1.0, nullptr);
+  double s = 0;
+  for (float f : e.distances()) s += f;
+  return s / double(windows.size());
+}
+
 inline std::string oracle_model_path() {
   const char* env = std::getenv("NRMF_ORACLE_MODEL");
   if (env && *env) return env;

@@ -33,6 +33,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Score {
+  double traj_f = 0;  // the trajectory field's mean distance over the windows, metres
   double l2p = 0, l2q = 0, npss = 0, seconds = 0;
   int n = 0;
 };
@@ -127,7 +128,11 @@ int main(int argc, char** argv) {
                                      {"w_library", [&](double x) { o.priors.weights.library = x; }},
                                      {"library_tension", [&](double x) { o.priors.library_tension = x; }},
                                      {"library_spread", [&](double x) { o.priors.library_spread = x; }},
-                                     {"library_reach", [&](double x) { o.priors.library_reach = x; }}}))
+                                     {"library_reach", [&](double x) { o.priors.library_reach = x; }},
+                                     {"w_trajectory", [&](double x) { o.priors.weights.trajectory = x; }},
+                                     {"trajectory_anneal", [&](double x) { o.priors.trajectory_anneal = x; }},
+                                     {"trajectory_stride", [&](double x) { o.priors.trajectory_stride = int(x); }},
+                                     {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }}}))
     return 2;
   try {
     const Model model = load_model(experiments::model_path());
@@ -148,8 +153,10 @@ int main(int argc, char** argv) {
                            "the three fields with the oracle-coverage model (bound)",
                            "smoothness + the motion library (no learned field)",
                            "the three fields without the motion library",
-                           "NRMF with the other datasets' training trials as the library (motion from elsewhere)"};
-    constexpr int kMethods = 10;
+                           "NRMF with the other datasets' training trials as the library (motion from elsewhere)",
+                           "the trajectory field alone (--priors trajectory)",
+                           "the trajectory field + the motion library (--priors trajectory,library)"};
+    constexpr int kMethods = 12;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     if (!model.motion_library) throw Error("the shipped model has no motion library (build/add_motion_library models/nrmf.h5)");
@@ -168,6 +175,9 @@ int main(int argc, char** argv) {
     tto::InbetweenOptions from_rollout = fields_only;
     from_rollout.rollout_start = true;
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
+    tto::InbetweenOptions trajectory_only = tuned, trajectory_library = tuned;
+    trajectory_only.priors.use = tto::parse_priors("trajectory");
+    trajectory_library.priors.use = tto::parse_priors("trajectory,library");
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors.use = tto::Priors::none();
     std::string md =
@@ -184,46 +194,57 @@ int main(int argc, char** argv) {
         (have_oracle ? std::string(" Oracle-coverage rows: the same options with the model of `") + experiments::kOracleCommand + "`."
                      : std::string()) +
         "\n\n"
-        "| gap | method | L2P | L2Q | NPSS | runtime per clip (s) |\n|---|---|---|---|---|---|\n";
+        "| gap | method | L2P | L2Q | NPSS | trajectory f (mm) | runtime per clip (s) |\n|---|---|---|---|---|---|---|\n";
     std::string csv = "gap,method,l2p,l2q,npss,seconds\n", floors;
     for (int G : gaps) {
       Score s[kMethods];
+      double truth_f = 0;
       for (size_t c = 0; c < clips.size(); ++c) {
         const Motion* full = clips[c];
         const Motion gt = experiments::middle_window(*full, 10 + G + 1);
+        truth_f += experiments::mean_trajectory_f(model, fields, gt.joint_positions(), gt.frames) / double(clips.size());
         tto::InbetweenOptions matched_elsewhere = tuned;
         matched_elsewhere.priors.library = elsewhere.at(sources[c]).get();
         const int start = 10, end = 10 + G;
         for (int k = 0; k < kMethods; ++k) {
-          if (k == 6 && !have_oracle) continue;
+          if ((k == 6 && !have_oracle) || (k >= 10 && model.trajectory.empty())) continue;
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred =
               k == 0   ? tto::hold_inbetween(gt, start, end)
               : k == 1 ? tto::slerp_inbetween(gt, start, end)
               : k == 4 ? tto::rollout_inbetween(fields, gt, start, end)
                        : tto::nrmf_inbetween(k == 6 && have_oracle ? oracle_model : model, k == 6 ? oracle_fields : fields, gt, start, end,
-                                             k == 2   ? no_prior
-                                             : k == 5 ? from_rollout
-                                             : k == 6 ? oracle_fields_only
-                                             : k == 7 ? library_only
-                                             : k == 8 ? fields_only
-                                             : k == 9 ? matched_elsewhere
-                                                      : tuned)
+                                             k == 2    ? no_prior
+                                             : k == 5  ? from_rollout
+                                             : k == 6  ? oracle_fields_only
+                                             : k == 7  ? library_only
+                                             : k == 8  ? fields_only
+                                             : k == 9  ? matched_elsewhere
+                                             : k == 10 ? trajectory_only
+                                             : k == 11 ? trajectory_library
+                                                       : tuned)
                              .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);
+          s[k].traj_f += experiments::mean_trajectory_f(model, fields, pred.joint_positions(), pred.frames);
         }
       }
       for (int k = 0; k < kMethods; ++k) {
         if (s[k].n == 0) continue;
         char line[256];
-        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.3f |\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
-                      s[k].npss / s[k].n, s[k].seconds / s[k].n);
+        std::snprintf(line, sizeof line, "| %d | %s | %.4f | %.4f | %.4f | %.1f | %.3f |\n", G, names[k], s[k].l2p / s[k].n,
+                      s[k].l2q / s[k].n, s[k].npss / s[k].n, 1000 * s[k].traj_f / s[k].n, s[k].seconds / s[k].n);
         md += line;
         std::snprintf(line, sizeof line, "%d,%s,%.6f,%.6f,%.6f,%.4f\n", G, names[k], s[k].l2p / s[k].n, s[k].l2q / s[k].n,
                       s[k].npss / s[k].n, s[k].seconds / s[k].n);
         csv += line;
       }
       auto mean = [&](int k, double Score::*f) { return s[k].*f / s[k].n; };
+      if (!model.trajectory.empty()) {
+        char line[160];
+        std::snprintf(line, sizeof line, "* gap %d: the trajectory field's mean distance over the true windows, %.1f mm\n", G,
+                      1000 * truth_f);
+        floors += line;
+      }
       char line[512];
       if (G >= 30) {
         const bool l2p = mean(3, &Score::l2p) < mean(1, &Score::l2p), np = mean(3, &Score::npss) < mean(1, &Score::npss);

@@ -29,6 +29,7 @@ add_library(nrmf_host STATIC
   tto/prior_energies.cpp
   tto/prior.cpp
   tto/field_priors.cpp
+  tto/trajectory_prior.cpp
   tto/classical_priors.cpp
   tto/initialise.cpp
   tto/denoise.cpp
@@ -45,6 +46,8 @@ add_library(nrmf_host STATIC
   training/knn.cpp
   training/targets.cpp
   training/trainer.cpp
+  training/trajectory_training.cpp
+  training/score_matching.cpp
   model/model.cpp
   priors/rotation_prior.cpp
   priors/window_prior.cpp

@@ -39,6 +39,7 @@ add_library(nrmf_kernels STATIC
   priors/rotation_prior.cpp
   priors/window_prior.cpp
   priors/window_prior_evaluator.cpp
+  priors/trajectory_field.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

@@ -18,6 +18,7 @@ add_executable(test_kernels
   kernels/test_skeleton.cpp
   kernels/test_mlp.cpp
   kernels/test_parity.cpp
+  kernels/test_trajectory_field.cpp
   kernels/test_vulkan_abi.cpp
   kernels/test_projection.cpp
   kernels/test_parallel.cpp

@@ -40,6 +40,7 @@ FieldSet make_field_set(const Model& model, const FieldFactory& make) {
   s.pose = make(model.field(FieldKind::Pose), FieldKind::Pose);
   s.velocity = make(model.field(FieldKind::Velocity), FieldKind::Velocity);
   s.acceleration = make(model.field(FieldKind::Acceleration), FieldKind::Acceleration);
+  if (!model.trajectory.empty()) s.trajectory = make(model.trajectory.net, FieldKind::Pose);
   s.fps = model.fps;
   return s;
 }

@@ -116,7 +116,7 @@ mlp::FieldNet NetIo::read(const h5::File& h, const std::string& g, const std::st
     if (!(v >= lo && v <= hi) || v != std::floor(v)) throw Error(what + ": " + g + " attribute " + key + " is out of range");
     return int(v);
   };
-  s.in_dim = count("in_dim", 1, 64);
+  s.in_dim = count("in_dim", 1, 1024);
   s.joints = count("joints", 1, 256);
   s.enc_hidden = count("enc_hidden", 1, 4096);
   s.enc_out = count("enc_out", 1, 4096);
@@ -176,6 +176,10 @@ void save_model(const Model& m, const std::string& path) {
     for (int k = 0; k < 3; ++k) NetIo::write(h, std::string("/fields/") + field_name(FieldKind(k)), m.fields[k]);
     if (!m.rotation_prior.empty()) write_rotation_prior(h, m.rotation_prior);
     if (!m.window_prior.empty()) write_window_prior(h, m.window_prior);
+    if (!m.trajectory.empty()) {
+      NetIo::write(h, "/trajectory_field", m.trajectory.net);
+      h.set_attr("/trajectory_field", "length", double(m.trajectory.length));
+    }
     if (m.motion_library && !m.motion_library->empty()) m.motion_library->write(h);
   }
   out.commit();
@@ -225,6 +229,14 @@ Model load_model(const std::string& path) {
   }
   if (h.exists("/rotation_prior")) m.rotation_prior = read_rotation_prior(h, path);
   if (h.exists("/window_prior")) m.window_prior = read_window_prior(h, path);
+  if (h.exists("/trajectory_field")) {
+    m.trajectory.net = NetIo::read(h, "/trajectory_field", path);
+    const double length = h.attr_double("/trajectory_field", "length");
+    const mlp::FieldNetSpec& s = m.trajectory.net.spec;
+    if (s.joints != m.skeleton.size() || !(length >= 2 && length <= 200) || s.in_dim != 3 * int(length))
+      throw Error(path + ": /trajectory_field does not take windows of the skeleton's joints");
+    m.trajectory.length = int(length);
+  }
   if (h.exists("/motion_library")) m.motion_library = MotionLibrary::in_model_file(path);
   return m;
 }

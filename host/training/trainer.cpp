@@ -2,6 +2,7 @@
 // mpirun data-parallel, the gradient summed by a fixed tree.
 #include "host/training/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include "host/model/model.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
+#include "host/training/score_matching.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "kernels/parallel/cluster.hpp"
@@ -82,6 +84,28 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   const int D = net.spec.input_size();
   const long nn = long(noisy_t.size()), nc = long(clean_x.size() / size_t(D));
   if (nn == 0 || nc == 0) throw Error("training needs noisy and clean samples");
+  // Every rank draws the whole batch's rows and keeps its own.
+  if (cfg.score_weight > 0) throw Error("score matching needs a batch filler that knows the noise");
+  const BatchFiller fill = [&](int step, int row0, int row1, float* x, float* target, float*) {
+    std::mt19937_64 rng(cfg.seed * 0x100000001B3ull + uint64_t(step));
+    std::uniform_int_distribution<long> pn(0, nn - 1), pc(0, nc - 1);
+    for (int i = 0; i < cfg.batch_noisy; ++i) {
+      const long r = pn(rng);
+      if (i < row0 || i >= row1) continue;
+      std::copy_n(&noisy_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
+      target[i - row0] = noisy_t[r];
+    }
+    for (int i = cfg.batch_noisy; i < cfg.batch_noisy + cfg.batch_clean; ++i) {
+      const long r = pc(rng);
+      if (i >= row0 && i < row1) std::copy_n(&clean_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
+    }
+  };
+  return train_field(net, fill, cfg, progress);
+}
+
+TrainStats train_field(mlp::FieldNet& net, const BatchFiller& fill, const TrainConfig& cfg,
+                       const std::function<void(int, int, double, double)>& progress) {
+  const int D = net.spec.input_size();
   const auto t0 = std::chrono::steady_clock::now();
   const int ranks = parallel::cluster_size(), me = parallel::cluster_rank();
   TrainStats st;
@@ -109,26 +133,23 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   std::vector<float> x(size_t(std::max(rows, 1)) * D), f(std::max(rows, 1)), fb(std::max(rows, 1)), seed(std::max(rows, 1)),
       target(std::max(rows, 1)), grad(net.param_count());
   std::vector<double> leaf_loss(size_t(2 * (leaf1 - leaf0)));
+  const bool score = cfg.score_weight > 0;
+  // Score matching: the displacements, the input gradients, the two shifted copies of the noisy
+  // rows and their seeds.
+  const int noisy_rows = std::clamp(cfg.batch_noisy - row0, 0, rows);
+  std::vector<float> disp(score ? size_t(std::max(noisy_rows, 1)) * D : 0);
+  ScoreMatching matching;
   const double b1 = 0.9, b2 = 0.999, eps = 1e-8;
-  double l1_sum = 0, clean_sum = 0;
+  double l1_sum = 0, clean_sum = 0, score_sum = 0;
   int window = 0;
   for (int step = start; step < cfg.steps; ++step) {
     parallel::adapt_threads();
-    // The batch depends only on (seed, step), so a resumed run draws what the original would have;
-    // every rank draws the whole batch and keeps its rows.
-    std::mt19937_64 rng(cfg.seed * 0x100000001B3ull + uint64_t(step));
-    std::uniform_int_distribution<long> pn(0, nn - 1), pc(0, nc - 1);
-    for (int i = 0; i < cfg.batch_noisy; ++i) {
-      const long r = pn(rng);
-      if (i < row0 || i >= row1) continue;
-      std::copy_n(&noisy_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
-      target[i - row0] = noisy_t[r];
-    }
-    for (int i = cfg.batch_noisy; i < B; ++i) {
-      const long r = pc(rng);
-      if (i >= row0 && i < row1) std::copy_n(&clean_x[size_t(r) * D], D, &x[size_t(i - row0) * D]);
-    }
+    // The batch depends only on (seed, step), so a resumed run draws what the original would have.
+    if (rows > 0) fill(step, row0, row1, x.data(), target.data(), score ? disp.data() : nullptr);
     if (rows > 0) eval->forward(x.data(), rows, f.data());
+    const double score_loss_rows = score ? matching.prepare(*eval, x.data(), disp.data(), target.data(), noisy_rows, D,
+                                                            cfg.score_weight / cfg.batch_noisy, cfg.score_step)
+                                         : 0.0;
     std::fill(leaf_loss.begin(), leaf_loss.end(), 0.0);
     for (int i = 0; i < rows; ++i) {
       const int g = row0 + i;
@@ -148,6 +169,7 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
           std::fill(out, out + grad.size(), 0.0f);
           const int a = leaf * kLeafRows - row0, c = std::min(B, (leaf + 1) * kLeafRows) - row0 - a;
           eval->backward_params(&x[size_t(a) * D], c, &seed[size_t(a)], &fb[size_t(a)], out);
+          if (score) matching.add_gradient(*eval, a, c, out);
         },
         grad.data());
     // The loss in leaf order too, so every rank reports the same numbers.
@@ -166,9 +188,15 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
     }
     l1 /= cfg.batch_noisy;
     cl /= cfg.batch_clean;
+    double score_loss = 0;
+    if (score) {
+      for (double v : parallel::allgather_concat(std::vector<double>{score_loss_rows})) score_loss += v;
+      score_loss /= cfg.batch_noisy;
+    }
     if (cfg.steps - step <= 100) {
       l1_sum += l1;
       clean_sum += cl;
+      score_sum += score_loss;
       ++window;
     }
     if (step % 50 == 0) st.curve.push_back({double(step), l1, cl});
@@ -181,6 +209,7 @@ TrainStats train_field(mlp::FieldNet& net, const std::vector<float>& noisy_x, co
   st.steps = cfg.steps;
   st.l1 = window ? l1_sum / window : 0;
   st.clean = window ? clean_sum / window : 0;
+  st.score = window ? score_sum / window : 0;
   st.loss = cfg.l1_weight * st.l1 + cfg.clean_weight * st.clean;
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return st;

@@ -47,7 +47,7 @@ class WindowPriorTerm final : public Prior {
         last_(t.window_last) {}
   const char* name() const override { return "window"; }
   void begin_stage(const Variables& v) override { reframe(v); }
-  void before_step(const Variables& v, int it) override {
+  void before_step(const Variables& v, int it, int) override {
     if (every_ > 0 && it > 0 && it % every_ == 0) reframe(v);
   }
   bool on_positions() const override { return true; }

@@ -154,6 +154,10 @@ double PositionTerms::window_prior(WindowPriorEvaluator& p, const std::vector<Wi
   return p.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
 }
 
+double PositionTerms::trajectory(TrajectoryFieldEvaluator& f, const std::vector<WindowFrame>& windows, double w) {
+  return f.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
+}
+
 // J^T dEdp for every frame, bone gradients summed in frame order.
 void PositionTerms::add_gradient(Gradient* g) const {
   if (!g || !grad_) return;

@@ -7,6 +7,7 @@
 
 #include "host/io/camera.hpp"
 #include "host/tto/variables.hpp"
+#include "kernels/priors/trajectory_field.hpp"
 #include "kernels/priors/window_prior.hpp"
 #include "kernels/priors/window_prior_evaluator.hpp"
 #include "kernels/skeleton/forward_kinematics.hpp"
@@ -34,6 +35,8 @@ class PositionTerms {
   double smoothness(double w);
   // w window_prior_cost over the given windows (their frames held fixed).
   double window_prior(WindowPriorEvaluator& p, const std::vector<WindowFrame>& windows, double w);
+  // w/2 sum over the windows of their squared distance by the trajectory field (frames held fixed).
+  double trajectory(TrajectoryFieldEvaluator& f, const std::vector<WindowFrame>& windows, double w);
   // Foot-floor terms (Y up) on the ankles and feet: w/2 sum c_tf |dp_xz|^2 over consecutive frames
   // in contact (contact: frames x 4 weights for joints 7, 8, 10, 11, fixed for the optimisation),
   // and w_pen/2 sum max(0, floor - y)^2 for every foot point below the floor.

@@ -5,6 +5,7 @@
 
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/field_priors.hpp"
+#include "host/tto/trajectory_prior.hpp"
 
 namespace nrmf::tto {
 
@@ -48,8 +49,8 @@ void PriorSet::begin_stage(const Variables& v, PriorStage s) {
   each(s, [&](Prior& p) { p.begin_stage(v); });
 }
 
-void PriorSet::before_step(const Variables& v, int it, PriorStage s) {
-  each(s, [&](Prior& p) { p.before_step(v, it); });
+void PriorSet::before_step(const Variables& v, int it, int iterations, PriorStage s) {
+  each(s, [&](Prior& p) { p.before_step(v, it, iterations); });
 }
 
 void PriorSet::after_step(Variables& v, int it, PriorStage s) {
@@ -83,6 +84,7 @@ const std::vector<PriorEntry>& prior_registry() {
       {"acceleration", "the acceleration field on the motion's steps", PriorStage::Second, make_acceleration_prior},
       {"library", "motion matching on the model's motion library, in-betweening only", PriorStage::First, make_library_prior},
       {"window", "the model's Gaussian over 21-frame windows of joints", PriorStage::First, make_window_prior},
+      {"trajectory", "the model's trajectory field over windows of joints, its weight annealed", PriorStage::First, make_trajectory_prior},
   };
   return registry;
 }
@@ -118,7 +120,7 @@ StageReport run_stage(const StageRun& run, Variables& v, Adam& adam, PriorSet& p
   for (int it = 0; it < run.iterations; ++it) {
     // Priors that hold state taken from the motion (the window prior's canonical frames) update it
     // before the energy, so a step's energy and gradient always see the same windows.
-    priors.before_step(v, it, run.stage);
+    priors.before_step(v, it, run.iterations, run.stage);
     g.clear();
     report.record(energy(run.stage, &g));
     adam.step(v, g, run.rates, run.frozen, run.freeze_bones);

@@ -67,7 +67,7 @@ class Prior {
   virtual void project_start(Variables&) {}
   // At a stage's start, before and after each of its Adam steps (it counts from 0 in the stage).
   virtual void begin_stage(const Variables&) {}
-  virtual void before_step(const Variables&, int /*it*/) {}
+  virtual void before_step(const Variables&, int /*it*/, int /*iterations*/) {}
   virtual void after_step(Variables&, int /*it*/) {}
   // Energies: on joint positions (before the positions' backward pass) or on rotations directly.
   virtual bool on_positions() const { return false; }
@@ -88,7 +88,7 @@ class PriorSet {
 
   void start(Variables& v, std::vector<StageReport>& reports);
   void begin_stage(const Variables& v, PriorStage s);
-  void before_step(const Variables& v, int it, PriorStage s);
+  void before_step(const Variables& v, int it, int iterations, PriorStage s);
   void after_step(Variables& v, int it, PriorStage s);
   double positions(PositionTerms& p, PriorStage s);
   double rotations(const Variables& v, Gradient* g, PriorStage s);

@@ -15,6 +15,7 @@ struct PriorWeights {
   double rotation = 3e-4;  // the Gaussian's energy per frame, where the joints can move
   double window = 0.1;     // per the task's scale of it (PriorTask::window_weight)
   double library = 10;     // per squared metre of the gap joints' distance to the library's fill
+  double trajectory = 1;   // per squared metre of a window's distance by the trajectory field, per window over a frame
 };
 
 // The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).
@@ -41,6 +42,11 @@ struct PriorOptions {
   int library_k = 64;
   double library_spread = 0.4, library_tension = 0.03;
   double library_reach = 0;  // LibraryFillOptions::reach: 0, no fallback (not tuned yet)
+  // trajectory: windows every trajectory_stride frames, reframed as the window prior's; the
+  // weight grows geometrically over each stage by trajectory_anneal, ending at its own value (the
+  // released code's sigma annealing from 2 to 0.5 is a factor 16 on d^2 / 2 sigma^2).
+  int trajectory_stride = 2, trajectory_reframe = 0;
+  double trajectory_anneal = 16;
 };
 
 }  // namespace nrmf::tto

@@ -11,6 +11,7 @@ namespace nrmf {
 
 struct FieldSet {
   std::unique_ptr<mlp::FieldEvaluator> pose, velocity, acceleration;
+  std::unique_ptr<mlp::FieldEvaluator> trajectory;  // null when the model has no trajectory field
   double fps = 30.0;
 
   mlp::FieldEvaluator& operator[](FieldKind k) const {

@@ -216,6 +216,7 @@ Context::Context(const ContextOptions& o) : errors_(std::make_shared<int>(0)) {
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(physical_, &props);
     timestamp_period_ = props.limits.timestampPeriod;
+    info_.max_storage_buffer_range = props.limits.maxStorageBufferRange;
     const float priority = 1.0f;
     VkDeviceQueueCreateInfo qi{};
     qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;

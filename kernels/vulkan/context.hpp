@@ -16,6 +16,7 @@ struct DeviceInfo {
   int index = 0;
   std::string name, type, driver;
   uint32_t api_version = 0;
+  uint64_t max_storage_buffer_range = 0;  // bytes one storage-buffer binding may span (0: not queried)
   std::string api_string() const;
 };
 

@@ -27,25 +27,32 @@ DevLayer pack(const mlp::LayerView& v, int seg_a, size_t& size) {
 
 }  // namespace
 
-DeviceLayout::DeviceLayout(const mlp::FieldNet& n) {
+DeviceLayout::DeviceLayout(const mlp::FieldNet& n, uint64_t max_work_bytes) {
   const auto& s = n.spec;
   J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size(), L = int(n.dec.size());
-  const size_t C = kLd;
-  auto take = [&](size_t count) {
-    const uint32_t o = uint32_t(work_floats);
-    work_floats += (count + 3) / 4 * 4;
-    return o;
-  };
-  mean = take(D), scale = take(D), zeros = take(D), ones = take(1), zero_rows = take(C * F);
-  X = take(C * D), XN = take(C * D);
-  for (int j = 0; j < J; ++j) A1.push_back(take(C * H)), S1.push_back(take(C * H)), GA1.push_back(take(C * H));
-  HC = take(C * J * F), S2 = take(C * J * F), GHC = take(C * J * F);
-  for (int l = 0; l < L; ++l) {
-    const size_t w = size_t(n.dec[l].out);
-    DA.push_back(take(C * w)), DS.push_back(take(C * w)), GD.push_back(take(C * w));
+  for (capacity = kCapacity;; capacity /= 2) {
+    ld = capacity == kCapacity ? kLd : capacity + 16;
+    const size_t C = ld;
+    work_floats = 0;
+    A1.clear(), S1.clear(), GA1.clear(), DA.clear(), DS.clear(), GD.clear();
+    auto take = [&](size_t count) {
+      const uint32_t o = uint32_t(work_floats);
+      work_floats += (count + 3) / 4 * 4;
+      return o;
+    };
+    mean = take(D), scale = take(D), zeros = take(D), ones = take(1), zero_rows = take(C * F);
+    X = take(C * D), XN = take(C * D);
+    for (int j = 0; j < J; ++j) A1.push_back(take(C * H)), S1.push_back(take(C * H)), GA1.push_back(take(C * H));
+    HC = take(C * J * F), S2 = take(C * J * F), GHC = take(C * J * F);
+    for (int l = 0; l < L; ++l) {
+      const size_t w = size_t(n.dec[l].out);
+      DA.push_back(take(C * w)), DS.push_back(take(C * w)), GD.push_back(take(C * w));
+    }
+    GXN = take(C * D), DFDX = take(C * D);
+    DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C), PREV = take(C * D);
+    if (uint64_t(work_floats) * 4 <= max_work_bytes) break;
+    if (capacity <= 64) throw Error("vulkan: the network's work buffer does not fit the device's storage-buffer range at 64 samples");
   }
-  GXN = take(C * D), DFDX = take(C * D);
-  DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C), PREV = take(C * D);
 
   for (int j = 0; j < J; ++j) {
     enc1.push_back(pack(n.enc1[j], I, param_floats));

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstddef>
 #include <vector>
 
 #include "kernels/mlp/field_net.hpp"
@@ -21,13 +22,18 @@ struct DevLayer {
 };
 
 struct DeviceLayout {
-  static constexpr uint32_t kCapacity = 4096;  // samples per submission
+  static constexpr uint32_t kCapacity = 4096;  // samples per submission, at most
   // The leading dimension is the capacity plus one cache line: a stride of exactly 16 KiB maps
   // every feature of a sample to the same cache sets, and the layer loops, walking features,
   // then miss in L1 and L2.
   static constexpr uint32_t kLd = kCapacity + 16;
 
-  explicit DeviceLayout(const mlp::FieldNet& net);
+  // The capacity halves from kCapacity until the work buffer fits max_work_bytes (a device's
+  // maxStorageBufferRange: the trajectory field's 1,386 inputs need 232 MB at 4,096 samples, past
+  // lavapipe's 128 MB); throws nrmf::Error when not even 64 samples fit.
+  explicit DeviceLayout(const mlp::FieldNet& net, uint64_t max_work_bytes = UINT64_MAX);
+
+  uint32_t capacity = kCapacity, ld = kLd;  // samples per submission and the leading dimension
 
   int J = 0, I = 0, F = 0, H = 0, D = 0, L = 0;
   // Work-buffer regions (floats, each on a 4-float boundary: the shaders read vec4s).

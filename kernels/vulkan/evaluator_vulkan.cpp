@@ -22,7 +22,6 @@ const std::vector<VkDescriptorType> kBindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFF
                                                  VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER};
 // Outputs (forward) or inputs (backward) per invocation: R in shaders/layer_tile.glsl.
 constexpr uint32_t kTile = 8;
-constexpr uint32_t C = DeviceLayout::kLd;
 
 template <typename Push>
 std::unique_ptr<Pipeline> make_pipeline(Context& ctx) {
@@ -57,7 +56,12 @@ struct VulkanFieldEvaluator::Impl {
   VkDescriptorSet set = VK_NULL_HANDLE;
   std::unique_ptr<Recorder> rec;
 
-  Impl(const mlp::FieldNet& n, Context& c, FieldKind k) : net(n), ctx(c), kind(k), lay((require_subgroup_shuffles(c), n)) {
+  Impl(const mlp::FieldNet& n, Context& c, FieldKind k)
+      : net(n),
+        ctx(c),
+        kind(k),
+        lay((require_subgroup_shuffles(c), n),
+            c.device_info().max_storage_buffer_range ? c.device_info().max_storage_buffer_range : UINT64_MAX) {
     params = std::make_unique<Buffer>(ctx, lay.param_floats * 4);
     std::memset(params->data(), 0, lay.param_floats * 4);
     lay.write_table(n, params->data());
@@ -121,7 +125,7 @@ struct VulkanFieldEvaluator::Impl {
     std::memcpy(wp + lay.scale, net.input_scale.data(), size_t(lay.D) * 4);
   }
 
-  // Activations are feature-major with leading dimension C: element (s, k) at off + k * C + s.
+  // Activations are feature-major with leading dimension ld: element (s, k) at off + k * ld + s.
   // The decoder's dense layers; shaders take texel offsets (every region starts on a texel).
   void dense_forward(uint32_t n, const DevLayer& d, uint32_t off_a, uint32_t off_out, uint32_t off_s) {
     const abi::DenseForwardPush p{.batch = n,
@@ -132,7 +136,7 @@ struct VulkanFieldEvaluator::Impl {
                                   .off_out = off_out / 4,
                                   .off_slope = off_s / 4,
                                   .row_len = d.rs,
-                                  .la = C / 4,
+                                  .la = lay.ld / 4,
                                   .beta = net.spec.beta};
     rec->dispatch(*dense_f, p, (uint32_t(d.src.out) + kTile - 1) / kTile, groups((n + 3) / 4));
   }
@@ -148,7 +152,7 @@ struct VulkanFieldEvaluator::Impl {
                                    .off_dz = off_dz / 4,
                                    .off_out = off_out / 4,
                                    .off_slope = off_slope / 4,
-                                   .la = C / 4};
+                                   .la = lay.ld / 4};
     rec->dispatch(*dense_b, p, (rows + kTile - 1) / kTile, groups((n + 3) / 4));
   }
 
@@ -170,7 +174,7 @@ struct VulkanFieldEvaluator::Impl {
 
   void record_forward(uint32_t n) {
     const DeviceLayout& l = lay;
-    affine_pass(n, uint32_t(l.D), l.X, uint32_t(l.D), 1, l.XN, 1, C, l.mean, l.scale);  // raw rows -> normalised, feature-major
+    affine_pass(n, uint32_t(l.D), l.X, uint32_t(l.D), 1, l.XN, 1, lay.ld, l.mean, l.scale);  // raw rows -> normalised, feature-major
     const abi::EncoderForwardPush p{.batch = n,
                                     .joints = uint32_t(l.J),
                                     .table = l.table,
@@ -184,7 +188,7 @@ struct VulkanFieldEvaluator::Impl {
                                     .hc = l.HC / 4,
                                     .s2 = l.S2 / 4,
                                     .zero_rows = l.zero_rows / 4,
-                                    .la = C / 4,
+                                    .la = lay.ld / 4,
                                     .beta = net.spec.beta};
     rec->dispatch(*enc_f, p, groups((n + 7) / 8), 1);
     for (int k = 0; k < l.L; ++k) dense_forward(n, l.dec[k], k == 0 ? l.HC : l.DA[k - 1], l.DA[k], l.DS[k]);
@@ -207,17 +211,17 @@ struct VulkanFieldEvaluator::Impl {
                                      .ghc = l.GHC / 4,
                                      .s2 = l.S2 / 4,
                                      .gxn = l.GXN / 4,
-                                     .la = C / 4};
+                                     .la = lay.ld / 4};
     rec->dispatch(*enc_b, p, groups((n + 7) / 8), 1);
-    affine_pass(n, uint32_t(l.D), l.GXN, 1, C, l.DFDX, uint32_t(l.D), 1, l.zeros, l.scale);  // back to raw units, sample-major
+    affine_pass(n, uint32_t(l.D), l.GXN, 1, lay.ld, l.DFDX, uint32_t(l.D), 1, l.zeros, l.scale);  // back to raw units, sample-major
   }
 
   void evaluate(const float* x, int batch, float* f, float* dfdx) {
     upload();
     float* wp = work->data();
     const int D = lay.D, L = lay.L;
-    for (int c0 = 0; c0 < batch; c0 += kCapacity) {
-      const uint32_t n = uint32_t(std::min(kCapacity, batch - c0));
+    for (int c0 = 0; c0 < batch; c0 += int(lay.capacity)) {
+      const uint32_t n = uint32_t(std::min(int(lay.capacity), batch - c0));
       std::memcpy(wp + lay.X, x + size_t(c0) * D, size_t(n) * D * 4);
       rec->begin();
       record_forward(n);
@@ -234,8 +238,8 @@ struct VulkanFieldEvaluator::Impl {
     const DeviceLayout& l = lay;
     const uint32_t out = l.DA[l.L - 1];
     std::vector<ProjectionResult> res(batch);
-    for (int c0 = 0; c0 < batch; c0 += kCapacity) {
-      const uint32_t n = uint32_t(std::min(kCapacity, batch - c0));
+    for (int c0 = 0; c0 < batch; c0 += int(lay.capacity)) {
+      const uint32_t n = uint32_t(std::min(int(lay.capacity), batch - c0));
       std::memcpy(wp + l.X, x + size_t(c0) * l.D, size_t(n) * l.D * 4);
       for (uint32_t i = 0; i < n; ++i) wp[l.DONE + i] = 0.0f, wp[l.LAST + i] = 1e30f;
       // Iterations are recorded kRound at a time; between rounds the host only checks whether

@@ -35,8 +35,6 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   // Seconds of device time of the last submission (timestamp queries), or -1 when unsupported.
   double last_device_seconds() const;
 
-  static constexpr int kCapacity = int(DeviceLayout::kCapacity);  // samples per submission
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -96,7 +96,11 @@ const Oracle& oracle(const mlp::FieldNet& n, int in_dim, int batch) {
 const mlp::FieldNet& net(int in_dim) {
   static std::map<int, mlp::FieldNet> nets;
   auto it = nets.find(in_dim);
-  if (it == nets.end()) it = nets.emplace(in_dim, test::random_net(in_dim, 11 + uint64_t(in_dim))).first;
+  // Past the three fields' sizes: the trajectory field's network over windows of in_dim / 3 frames.
+  if (it == nets.end())
+    it = nets.emplace(in_dim, in_dim > 10 ? test::random_trajectory_net(in_dim / 3, 11 + uint64_t(in_dim))
+                                          : test::random_net(in_dim, 11 + uint64_t(in_dim)))
+             .first;
   return it->second;
 }
 
@@ -128,7 +132,7 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
         if (std::getenv("CI")) FAIL() << "no Vulkan device opened in CI: " << why;
         GTEST_SKIP() << "no Vulkan device: " << why;
       }
-      e = vk::make_vulkan_evaluator(n, *ctx, FieldKind((in_dim - 4) / 3));
+      e = vk::make_vulkan_evaluator(n, *ctx, in_dim > 10 ? FieldKind::Pose : FieldKind((in_dim - 4) / 3));
       break;
     }
   }
@@ -164,10 +168,11 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
 
 // Batches: 1 and 4 (the tiled path hands up to 4 samples to Eigen), 5, 16/17 (one AVX-512
 // vector), 47-49 (the 48-sample chunk), 63/64 (a Vulkan workgroup), 1000 (several chunks and
-// threads). Input sizes: pose 4, velocity 7, acceleration 10 per joint.
+// threads). Input sizes: pose 4, velocity 7, acceleration 10 per joint; 63, the trajectory
+// field's 21 frames x 3 coordinates per joint (22 joints, wider encoders).
 INSTANTIATE_TEST_SUITE_P(Sweep, Parity,
                          ::testing::Combine(::testing::Values(Backend::Reference, Backend::Eigen, Backend::Tiled, Backend::Vulkan),
-                                            ::testing::Values(4, 7, 10), ::testing::Values(1, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
+                                            ::testing::Values(4, 7, 10, 63), ::testing::Values(1, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
                          [](const ::testing::TestParamInfo<Param>& p) {
                            return std::string(backend_name(std::get<0>(p.param))) + "_in" + std::to_string(std::get<1>(p.param)) +
                                   "_batch" + std::to_string(std::get<2>(p.param));

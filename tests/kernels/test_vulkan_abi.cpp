@@ -56,11 +56,23 @@ TEST(ShaderAbi, PushBlocksMatchTheShaders) {
   expect_matches<vk::abi::MotionStepPush>();
 }
 
+// The three fields at the full capacity, and the trajectory field's network under lavapipe's
+// 128 MB storage-buffer range, which halves the capacity until the work buffer fits.
 TEST(DeviceLayout, WorkRegionsAreAlignedAndDisjoint) {
-  for (int in_dim : {4, 7, 10}) {
-    const mlp::FieldNet n = test::random_net(in_dim, 5);
-    const vk::DeviceLayout l(n);
-    const size_t C = vk::DeviceLayout::kLd;
+  for (int in_dim : {4, 7, 10, 63}) {
+    const mlp::FieldNet n = in_dim > 10 ? test::random_trajectory_net(in_dim / 3, 5) : test::random_net(in_dim, 5);
+    const uint64_t range = uint64_t(1) << 27;
+    const vk::DeviceLayout l(n, range);
+    const size_t C = l.ld;
+    EXPECT_LE(l.work_floats * 4, range);
+    if (in_dim <= 10) {
+      EXPECT_EQ(l.capacity, vk::DeviceLayout::kCapacity);
+      EXPECT_EQ(l.ld, vk::DeviceLayout::kLd);
+    } else {
+      EXPECT_LT(l.capacity, vk::DeviceLayout::kCapacity);
+      EXPECT_GT(vk::DeviceLayout(n, 2 * l.work_floats * 4 + 1).capacity, l.capacity) << "the largest capacity that fits";
+    }
+    EXPECT_GE(l.ld, l.capacity + 16);
     std::vector<std::pair<uint32_t, size_t>> r = {
         {l.mean, l.D},    {l.scale, l.D},    {l.zeros, l.D},        {l.ones, 1},           {l.zero_rows, C * l.F},
         {l.X, C * l.D},   {l.XN, C * l.D},   {l.HC, C * l.J * l.F}, {l.S2, C * l.J * l.F}, {l.GHC, C * l.J * l.F},

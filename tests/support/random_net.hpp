@@ -7,14 +7,13 @@
 #include <vector>
 
 #include "kernels/mlp/field_net.hpp"
+#include "kernels/priors/trajectory_field.hpp"
+#include "kernels/skeleton/skeleton.hpp"
 #include "kernels/so3/so3.hpp"
 
 namespace nrmf::test {
 
-inline mlp::FieldNet random_net(int in_dim, uint64_t seed, float beta = 100.0f) {
-  mlp::FieldNetSpec s;
-  s.parents = mlp::modelled_parents();
-  s.in_dim = in_dim;
+inline mlp::FieldNet randomised(mlp::FieldNetSpec s, uint64_t seed, float beta) {
   s.beta = beta;
   mlp::FieldNet n = mlp::FieldNet::create(s, seed);
   std::mt19937 rng(static_cast<uint32_t>(seed));
@@ -24,6 +23,20 @@ inline mlp::FieldNet random_net(int in_dim, uint64_t seed, float beta = 100.0f) 
   for (const auto& v : n.dec)
     for (int o = 0; o < v.out; ++o) n.params[v.b + o] = u(rng) * 0.1f;
   return n;
+}
+
+inline mlp::FieldNet random_net(int in_dim, uint64_t seed, float beta = 100.0f) {
+  mlp::FieldNetSpec s;
+  s.parents = mlp::modelled_parents();
+  s.in_dim = in_dim;
+  return randomised(s, seed, beta);
+}
+
+// The trajectory field's architecture (kernels/priors/trajectory_field.hpp) over windows of
+// `length` frames of the canonical body, randomised the same way.
+inline mlp::FieldNet random_trajectory_net(int length, uint64_t seed, float beta = 100.0f) {
+  const Skeleton& b = canonical_body();
+  return randomised(trajectory_field_spec(length, std::vector<int>(b.parents.begin(), b.parents.end())), seed, beta);
 }
 
 // Per joint a unit quaternion (w >= 0) and, for velocity and acceleration inputs, small values

@@ -10,12 +10,15 @@
 #include "host/priors/rotation_prior.hpp"
 #include "host/training/task_states.hpp"
 #include "host/training/train_model.hpp"
+#include "host/training/score_matching.hpp"
+#include "host/training/trajectory_training.hpp"
 #include "host/priors/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/states.hpp"
 #include "host/motion/synthetic.hpp"
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
+#include "random_net.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
@@ -526,4 +529,123 @@ TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
   EXPECT_THROW(load_model((dir / "other.h5").string()), Error);
   EXPECT_THROW(load_model((dir / "missing.h5").string()), Error);
   std::filesystem::remove_all(dir);
+}
+
+// The trajectory field learns the noise's own distance: after a short run on three walks (and
+// their mirrors) its value grows with the noise's scale and sits near it, training is
+// deterministic for a seed, and the field round-trips through a model file, which refuses one that
+// does not take windows of the skeleton.
+TEST(TrajectoryField, LearnsTheNoiseDistanceAndRoundTrips) {
+  std::vector<Trial> trials(3);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    trials[k].imported.motion = synthetic_walk(40 + 10 * int(k));
+    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
+  }
+  trials[2].part = Part::Tune;
+  TrajectoryTrainOptions o;
+  o.length = 5;
+  o.train.steps = 400;
+  o.train.batch_noisy = o.train.batch_clean = 128;
+  o.train.warmup = 20;
+  o.sigma_min = 0.005, o.sigma_max = 0.1;
+  TrajectoryTrainReport report;
+  const TrajectoryField f = train_trajectory_field(trials, false, o, &report, nullptr);
+  EXPECT_EQ(report.windows, 2 * ((40 - 5 + 1) + (50 - 5 + 1))) << "every window of the training trials and its mirror";
+  ASSERT_EQ(f.length, 5);
+  const TrajectoryField again = train_trajectory_field(trials, false, o, nullptr, nullptr);
+  EXPECT_EQ(again.net.params, f.net.params) << "deterministic for a seed";
+
+  auto eval = mlp::make_fast_evaluator(f.net);
+  const Motion& m = trials[2].imported.motion;  // a walk it did not train on
+  const auto pos = m.joint_positions();
+  const auto windows = trajectory_windows(f, pos.data(), m.frames, 3);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0, 1);
+  auto mean_f = [&](double sigma) {
+    const int D = f.dimension();
+    std::vector<float> x(windows.size() * size_t(D)), out(windows.size());
+    for (size_t k = 0; k < windows.size(); ++k) {
+      trajectory_features(5, f.joints(), windows[k], pos.data(), &x[k * D]);
+      for (int e = 0; e < D; ++e) x[k * D + e] += float(sigma * g(rng));
+    }
+    eval->forward(x.data(), int(windows.size()), out.data());
+    double s = 0;
+    for (float v : out) s += v;
+    return s / double(out.size());
+  };
+  const double clean = mean_f(0), small = mean_f(0.01), large = mean_f(0.05);
+  EXPECT_LT(clean, small);
+  EXPECT_LT(small, large);
+  EXPECT_NEAR(large, 0.05, 0.025) << "the 5 cm noise's RMS";
+  EXPECT_LT(clean, 0.01);
+
+  Model model;
+  for (int k = 0; k < 3; ++k) model.fields[k] = small_net(FieldKind(k), 40 + k);
+  model.trajectory = f;
+  const auto dir = test::scratch("trajectory_field");
+  save_model(model, (dir / "t.h5").string());
+  const Model l = load_model((dir / "t.h5").string());
+  ASSERT_EQ(l.trajectory.length, 5);
+  EXPECT_EQ(l.trajectory.net.params, f.net.params);
+  {
+    h5::File h = h5::File::open_rw((dir / "t.h5").string());
+    h.set_attr("/trajectory_field", "length", 6.0);
+  }
+  EXPECT_THROW(load_model((dir / "t.h5").string()), Error) << "a length its inputs do not hold";
+}
+
+// Score matching's parameter gradient, a central difference of two parameter-gradient passes,
+// against the double-precision loss differentiated by finite differences in the parameters.
+TEST(ScoreMatching, ParameterGradientIsTheLossesDerivative) {
+  const mlp::FieldNet net = test::random_trajectory_net(2, 21, 10.0f);
+  const int D = net.spec.input_size(), rows = 3;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<float> x(size_t(rows) * D), delta(x.size()), sigma = {0.03f, 0.05f, 0.08f};
+  for (int i = 0; i < rows; ++i)
+    for (int k = 0; k < D; ++k) {
+      delta[size_t(i) * D + k] = float(sigma[size_t(i)] * g(rng));
+      x[size_t(i) * D + k] = float(0.3 * g(rng)) + delta[size_t(i) * D + k];
+    }
+  auto loss = [&](const std::vector<double>& p) {
+    double l = 0;
+    std::vector<double> xi(static_cast<size_t>(D)), dfdx(static_cast<size_t>(D));
+    for (int i = 0; i < rows; ++i) {
+      for (int k = 0; k < D; ++k) xi[size_t(k)] = x[size_t(i) * D + k];
+      const double f = mlp::reference_value(net, p.data(), xi.data(), dfdx.data(), nullptr);
+      const double s2 = double(sigma[size_t(i)]) * sigma[size_t(i)];
+      for (int k = 0; k < D; ++k) {
+        const double r = D * f * dfdx[size_t(k)] - delta[size_t(i) * D + k];
+        l += r * r / (D * s2);
+      }
+    }
+    return l;
+  };
+  auto eval = mlp::make_reference_evaluator(net);
+  ScoreMatching sm;
+  std::vector<double> p(net.params.begin(), net.params.end());
+  const double l = sm.prepare(*eval, x.data(), delta.data(), sigma.data(), rows, D, 1.0, 5e-2);
+  EXPECT_NEAR(l, loss(p), 1e-4 * l);
+  std::vector<float> grad(net.param_count(), 0.0f);
+  sm.add_gradient(*eval, 0, rows, grad.data());
+  double norm = 0;
+  for (float v : grad) norm = std::max(norm, double(std::abs(v)));
+  ASSERT_GT(norm, 0);
+  std::uniform_int_distribution<size_t> pick(0, p.size() - 1);
+  double dot = 0, n_fd = 0, n_sm = 0;
+  for (int t = 0; t < 40; ++t) {
+    const size_t k = t < 5 ? p.size() - 1 - size_t(t) : pick(rng);  // the decoder's last layer, then anywhere
+    const double keep = p[k], e = 1e-5;
+    p[k] = keep + e;
+    const double up = loss(p);
+    p[k] = keep - e;
+    const double down = loss(p);
+    p[k] = keep;
+    const double fd = (up - down) / (2 * e);
+    // Each element to 1 % of the largest: the two passes' seeds are large and cancel in float.
+    EXPECT_NEAR(grad[k], fd, 1e-2 * norm) << "parameter " << k;
+    dot += fd * grad[k], n_fd += fd * fd, n_sm += double(grad[k]) * grad[k];
+  }
+  EXPECT_GT(dot / std::sqrt(n_fd * n_sm), 0.9999) << "the sampled gradient's direction";
+  EXPECT_NEAR(std::sqrt(n_sm / n_fd), 1.0, 1e-3) << "and its length";
 }

@@ -795,7 +795,7 @@ TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   std::vector<std::string> names;
   for (const nrmf::tto::PriorEntry& e : nrmf::tto::prior_registry()) names.push_back(e.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window", "trajectory"}));
   const nrmf::tto::PriorTask task(model, fields);
   nrmf::tto::PriorOptions o;
   EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window");
@@ -818,7 +818,7 @@ TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
 // its own prior and nothing else, and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
-  EXPECT_EQ(parse_priors("pose,rotation,velocity,acceleration,library,window"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("pose,rotation,velocity,acceleration,library,window,trajectory"), nrmf::tto::Priors{});
   EXPECT_EQ(parse_priors("library,pose").to_string(), "pose,library");
   EXPECT_EQ(parse_priors("window,pose").to_string(), "pose,window");
   EXPECT_EQ(parse_priors("acceleration,rotation").to_string(), "rotation,acceleration");
