@@ -1,5 +1,6 @@
 // Trains the trajectory field (host/training/trajectory_training.hpp) on the split's training
-// part and writes it into a copy of a model, the rest unchanged; provenance records the command.
+// part and writes it into a copy of a model, the rest unchanged; provenance records the command,
+// and OUT.trajectory.json holds that record alone (results/fields/trajectory*.json).
 // Usage: build/add_trajectory_field IN.h5 OUT.h5 [split=trials|disjoint] [steps=N] [length=L]
 //        [batch=B] [sigma_min=S] [sigma_max=S] [smooth_share=P] [mirror=0|1] [seed=N] [lr=R]
 //        [score=W] [score_step=S] [continue=1]   (continue: fine-tune IN's trajectory field)
@@ -7,6 +8,7 @@
 #include <string>
 
 #include "experiments/experiment_support.hpp"
+#include "host/io/text_file.hpp"
 #include "host/model/model.hpp"
 #include "host/training/trajectory_training.hpp"
 
@@ -52,24 +54,26 @@ int main(int argc, char** argv) {
     });
     std::string command = std::string("build/add_trajectory_field ") + argv[1] + " " + argv[2];
     for (int i = 3; i < argc; ++i) command += std::string(" ") + argv[i];
-    m.provenance["trajectory_field"] = {{"command", command},
-                                        {"split", split_name(experiments::evaluation().split)},
-                                        {"windows", report.windows},
-                                        {"length", o.length},
-                                        {"parameters", m.trajectory.net.param_count()},
-                                        {"steps", o.train.steps},
-                                        {"batch", batch},
-                                        {"sigma", {o.sigma_min, o.sigma_max}},
-                                        {"smooth_share", o.smooth_share},
-                                        {"mirror", o.mirror},
-                                        {"final_l1", report.stats.l1},
-                                        {"final_clean", report.stats.clean},
-                                        {"score_weight", o.train.score_weight},
-                                        {"score_step", o.train.score_step},
-                                        {"continued_from", continue_field ? m.provenance.value("trajectory_field", nlohmann::json()) : nlohmann::json()},
-                                        {"final_score", report.stats.score},
-                                        {"seconds", report.stats.seconds}};
+    m.provenance["trajectory_field"] = {
+        {"command", command},
+        {"split", split_name(experiments::evaluation().split)},
+        {"windows", report.windows},
+        {"length", o.length},
+        {"parameters", m.trajectory.net.param_count()},
+        {"steps", o.train.steps},
+        {"batch", batch},
+        {"sigma", {o.sigma_min, o.sigma_max}},
+        {"smooth_share", o.smooth_share},
+        {"mirror", o.mirror},
+        {"final_l1", report.stats.l1},
+        {"final_clean", report.stats.clean},
+        {"score_weight", o.train.score_weight},
+        {"score_step", o.train.score_step},
+        {"continued_from", continue_field ? m.provenance.value("trajectory_field", nlohmann::json()) : nlohmann::json()},
+        {"final_score", report.stats.score},
+        {"seconds", report.stats.seconds}};
     save_model(m, argv[2]);
+    io::write_file_atomic(std::string(argv[2]) + ".trajectory.json", m.provenance["trajectory_field"].dump(2) + "\n");
     std::printf("%s: trajectory field (%zu parameters) from %ld windows in %.0f s, L1 %.5f m, score loss %.4f\n", argv[2],
                 m.trajectory.net.param_count(), report.windows, report.stats.seconds, report.stats.l1, report.stats.score);
     return 0;

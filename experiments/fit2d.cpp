@@ -120,6 +120,8 @@ int main(int argc, char** argv) {
                                     {{"w_rotation_prior", [&](double x) { tuned.priors.weights.rotation = x; }},
                                      {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
                                      {"w_window", [&](double x) { tuned.priors.weights.window = x; }},
+                                     {"w_trajectory", [&](double x) { tuned.priors.weights.trajectory = x; }},
+                                     {"trajectory_stride", [&](double x) { tuned.priors.trajectory_stride = int(x); }},
                                      {"w_pose", [&](double x) { tuned.priors.weights.pose = x; }},
                                      {"w_velocity", [&](double x) { tuned.priors.weights.velocity = x; }},
                                      {"w_acceleration", [&](double x) { tuned.priors.weights.acceleration = x; }},

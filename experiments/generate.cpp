@@ -159,13 +159,22 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/generate");
   tto::GenerateOptions tuned;
   int seeds = 5;
+  int only = -1;  // only=N: that method's row alone (a weight search's quick run)
   if (!experiments::apply_overrides(argc, argv, 4, "generate_experiment",
                                     {{"start_from_prior", [&](double x) { tuned.start_from_prior = x != 0; }},
                                      {"start_prior_scale", [&](double x) { tuned.start_prior_scale = x; }},
                                      {"start_speed", [&](double x) { tuned.start_speed = x; }},
                                      {"stop_at_pose_boundary", [&](double x) { tuned.integrator.stop_at_pose_boundary = x != 0; }},
                                      {"alpha", [&](double x) { tuned.integrator.projection.alpha = x; }},
-                                     {"seeds", [&](double x) { seeds = std::max(1, int(x)); }}}))
+                                     {"seeds", [&](double x) { seeds = std::max(1, int(x)); }},
+                                     {"only", [&](double x) { only = int(x); }},
+                                     {"langevin_step", [&](double x) { tuned.langevin.step = x; }},
+                                     {"langevin_levels", [&](double x) { tuned.langevin.levels = int(x); }},
+                                     {"langevin_steps", [&](double x) { tuned.langevin.steps = int(x); }},
+                                     {"langevin_sigma_start", [&](double x) { tuned.langevin.sigma_start = x; }},
+                                     {"langevin_sigma_end", [&](double x) { tuned.langevin.sigma_end = x; }},
+                                     {"langevin_stride", [&](double x) { tuned.langevin.stride = int(x); }},
+                                     {"langevin_fit_smooth", [&](double x) { tuned.langevin_fit_smooth = x; }}}))
     return 2;
   const int T = 120;
   try {
@@ -215,8 +224,10 @@ int main(int argc, char** argv) {
                            "integrator without projection, from the same training states",
                            "NRMF without the standing constraints (root held, no upright torso, no supporting leg)",
                            "NRMF from a training state without the stop at the pose boundary",
-                           "NRMF with the stop and a gentle pose step (alpha 0.17)"};
-    constexpr int kMethods = 9;
+                           "NRMF with the stop and a gentle pose step (alpha 0.17)",
+                           "the trajectory field, annealed Langevin (`generate --sampler langevin`)",
+                           "the trajectory field, annealed Langevin from a training state"};
+    constexpr int kMethods = 11;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions, train_windows;
@@ -249,6 +260,7 @@ int main(int argc, char** argv) {
     std::vector<double> seed_fids[kMethods];
     Human humans[kMethods];
     for (int method = 0; method < kMethods; ++method) {
+      if ((only >= 0 && method != only) || (method >= 9 && model.trajectory.empty())) continue;
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
@@ -264,7 +276,8 @@ int main(int argc, char** argv) {
           if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
           if (method == 1 || method == 7) go.integrator.stop_at_pose_boundary = false;
           if (method == 8) go.integrator.projection.alpha = 0.17;
-          if (method == 4 || method == 5 || method == 7) {
+          if (method >= 9) go.sampler = tto::Sampler::Langevin;
+          if (method == 4 || method == 5 || method == 7 || method == 10) {
             std::mt19937_64 pick(9000 + key);
             const Motion& from = *train_motions[pick() % train_motions.size()];
             tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
@@ -294,7 +307,20 @@ int main(int argc, char** argv) {
                     sp.error, f_sum / n, seconds / n);
       csv += line;
     }
-    {
+    if (humans[9].frames > 0) {
+      const double data_acc = mean_acceleration(val_windows, T), ratio = accels[9] / data_acc;
+      const double spread_ratio = parts[9].spread_a / parts[9].spread_b, speed_ratio = humans[9].mean_speed() / data_human.mean_speed();
+      std::snprintf(line, sizeof line,
+                    "\nThe trajectory field's floors (annealed Langevin, random starts): FID %.3f (floor 0.25: %s); the generated "
+                    "frames' variance %.2fx the data's (floor within 1.3x: %s); mean joint acceleration %.2f m/s^2, %.0f %% of the "
+                    "data's (floor within 25 %%: %s); root speed %.2f m/s, %.2fx the data's (floor 0.5x: %s). Foot contacts' "
+                    "alternation is not measured yet.\n",
+                    fids[9], fids[9] <= 0.25 ? "met" : "missed", spread_ratio, spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed",
+                    accels[9], 100 * ratio, std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[9].mean_speed(), speed_ratio,
+                    speed_ratio >= 0.5 ? "met" : "missed");
+      md += line;
+    }
+    if (only < 0) {
       // The generation floor, on both starts: FID of the projected rollout below the unprojected one's,
       // pooled over the seed sets, with the per-set differences' mean and standard error to show whether
       // the gap is larger than the sampling noise.

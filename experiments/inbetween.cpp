@@ -178,6 +178,9 @@ int main(int argc, char** argv) {
     tto::InbetweenOptions trajectory_only = tuned, trajectory_library = tuned;
     trajectory_only.priors.use = tto::parse_priors("trajectory");
     trajectory_library.priors.use = tto::parse_priors("trajectory,library");
+    // In-betweening's default weight is 0 (it moved nothing): these rows take denoise's.
+    for (tto::InbetweenOptions* t : {&trajectory_only, &trajectory_library})
+      if (t->priors.weights.trajectory <= 0) t->priors.weights.trajectory = tto::PriorWeights().trajectory;
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors.use = tto::Priors::none();
     std::string md =

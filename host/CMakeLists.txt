@@ -30,6 +30,7 @@ add_library(nrmf_host STATIC
   tto/prior.cpp
   tto/field_priors.cpp
   tto/trajectory_prior.cpp
+  tto/langevin.cpp
   tto/classical_priors.cpp
   tto/initialise.cpp
   tto/denoise.cpp

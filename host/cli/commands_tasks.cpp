@@ -165,7 +165,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 
 struct GenerateArgs {
   int frames = 120, count = 1;
-  std::string out, bvh_prefix, npz, from, report;
+  std::string out, bvh_prefix, npz, from, report, sampler = "integrator";
 };
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
@@ -174,6 +174,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
+  const tto::Sampler sampler = tto::parse_sampler(a.sampler);
   const auto t0 = std::chrono::steady_clock::now();
   Motion from;
   if (!a.from.empty()) {
@@ -185,7 +186,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   const FieldSet fields = backend.fields(model);
   Progress progress("nrmf generate", a.count, "motions");
   const std::vector<Motion> motions = tto::generate_motions(model, fields, a.frames, a.count, o.seed, a.from.empty() ? nullptr : &from,
-                                                            [&](int done) { progress.update(done); });
+                                                            [&](int done) { progress.update(done); }, sampler);
   progress.finish();
   npy::Array out;
   out.shape = {a.count, a.frames, kCanonicalJoints, 3};
@@ -336,6 +337,10 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
   c->add_option("--npz", a->npz, "Also write AMASS-style .npz (SMPL axis-angles): OUT.npz, or OUT0.npz, OUT1.npz, ... for several");
   c->add_option("--report", a->report, "Also write a report folder with view.html, every motion side by side");
+  c->add_option("--sampler", a->sampler,
+                "integrator: the RMF-Integrator's rollout of the per-frame fields; langevin: annealed Langevin sampling of the "
+                "trajectory field, the skeleton fitted to it")
+      ->capture_default_str();
   c->add_option("--from", a->from,
                 "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "
                 "k (F-2)/K, root held there");

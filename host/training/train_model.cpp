@@ -10,6 +10,7 @@
 #include "host/priors/motion_library.hpp"
 #include "host/training/task_states.hpp"
 #include "host/priors/window_prior.hpp"
+#include "host/training/trajectory_training.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -229,6 +230,38 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                                 {"train_seconds", rep.stats.seconds}, {"target_seconds", rep.target_seconds},
                                 {"samples", long(t.size())},          {"task_states", mined_here}};
   }
+  nlohmann::json trajectory = nullptr;
+  const int trajectory_length = TrajectoryTrainOptions().length;
+  bool has_windows = false;
+  for (const Trial& t : trials)
+    has_windows |= (o.oracle_coverage || !t.held_out()) && t.imported.motion.frames >= trajectory_length;
+  if (o.trajectory_steps > 0 && !has_windows && !quiet)
+    std::fprintf(stderr, "nrmf train: notice: no training trial has %d frames; the model has no trajectory field\n", trajectory_length);
+  if (o.trajectory_steps > 0 && has_windows) {
+    TrajectoryTrainOptions to;
+    to.train = o.train;
+    to.train.steps = o.trajectory_steps;
+    to.train.checkpoint.clear();
+    to.train.resume = false;
+    to.train.seed = o.seed;
+    TrajectoryTrainReport tr;
+    int last = 0;
+    m.trajectory = train_trajectory_field(trials, o.oracle_coverage, to, &tr, [&](int step, int steps, double l1, double) {
+      if (quiet || (step - last < steps / 20 && step != steps)) return;
+      last = step;
+      std::fprintf(stderr, "nrmf train: trajectory field step %d/%d, L1 %.5f m\n", step, steps, l1);
+    });
+    trajectory = {{"length", to.length},
+                  {"windows", tr.windows},
+                  {"steps", to.train.steps},
+                  {"sigma", {to.sigma_min, to.sigma_max}},
+                  {"smooth_share", to.smooth_share},
+                  {"mirror", to.mirror},
+                  {"parameters", m.trajectory.net.param_count()},
+                  {"final_l1", tr.stats.l1},
+                  {"final_clean", tr.stats.clean},
+                  {"train_seconds", tr.stats.seconds}};
+  }
   m.provenance = {{"command", o.command},
                   {"git_revision", git_revision()},
                   {"seed", o.seed},
@@ -254,6 +287,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                     {"l1_weight", o.train.l1_weight},
                     {"clean_weight", o.train.clean_weight}}},
                   {"fields", fields},
+                  {"trajectory_field", trajectory},
                   {"total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   if (!root) return m;
   save_model(m, o.out);

@@ -35,6 +35,9 @@ struct TrainModelOptions {
   std::array<bool, 3> task_state_fields = {true, true, true};  // which fields (FieldKind order) get them
   // Under mpirun: split the target index's rows over the ranks (the targets do not change).
   bool shard_index = false;
+  // The trajectory field's optimiser steps (host/training/trajectory_training.hpp; the batch, rate and
+  // seed are the fields'); 0: the model has none.
+  int trajectory_steps = 0;
 };
 
 struct FieldTrainReport {

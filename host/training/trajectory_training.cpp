@@ -16,8 +16,10 @@ std::vector<int> mirror_joints(const Skeleton& s) {
   std::vector<int> m(size_t(s.size()));
   for (int j = 0; j < s.size(); ++j) {
     std::string n = s.names[size_t(j)];
-    if (n.rfind("left_", 0) == 0) n = "right_" + n.substr(5);
-    else if (n.rfind("right_", 0) == 0) n = "left_" + n.substr(6);
+    if (n.rfind("left_", 0) == 0)
+      n = "right_" + n.substr(5);
+    else if (n.rfind("right_", 0) == 0)
+      n = "left_" + n.substr(6);
     m[size_t(j)] = s.index_of(n);
     if (m[size_t(j)] < 0) throw Error("trajectory field: the skeleton has no mirror of joint " + s.names[size_t(j)]);
   }

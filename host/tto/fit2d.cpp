@@ -14,6 +14,7 @@ PriorOptions fit2d_prior_defaults() {
   PriorOptions p;
   p.weights.velocity = 0.2, p.weights.rotation = 1e-4, p.weights.window = 5e-5;
   p.window_reframe = 50;
+  p.weights.trajectory = 0;  // 0, 1, 10, 100 gave the same fit on the disjoint tuning part
   return p;
 }
 

@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "host/tto/denoise.hpp"
 #include "kernels/error.hpp"
 #include "kernels/parallel/thread_budget.hpp"
 #include "kernels/mlp/evaluator.hpp"
@@ -12,6 +13,48 @@
 namespace nrmf::tto {
 
 using Eigen::Vector3d;
+
+Sampler parse_sampler(const std::string& name) {
+  if (name == "integrator") return Sampler::Integrator;
+  if (name == "langevin") return Sampler::Langevin;
+  throw Error("--sampler must be integrator or langevin, not '" + name + "'");
+}
+
+namespace {
+
+// The start pose's positions in every frame, noised at the first level, sampled, then the skeleton
+// fitted to the sample; a given start state clamps the first frame.
+Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, const std::vector<Quatd>& theta, uint64_t seed,
+                       const GenerateOptions& o, bool clamp_first) {
+  constexpr int J = kCanonicalJoints;
+  Motion start;
+  start.skeleton = model.skeleton;
+  start.fps = model.fps;
+  start.frames = 1;
+  start.root = {o.start_root};
+  start.local.assign(J, Quatd::identity());
+  start.local[0] = o.start_root_rotation;
+  for (int j = 1; j < J; ++j) start.local[size_t(j)] = theta[size_t(j) - 1];
+  const std::vector<Vector3d> pose = start.joint_positions();
+  std::vector<Vector3d> p(size_t(frames) * J);
+  std::vector<double> clamp(clamp_first ? p.size() : 0, 0.0);
+  std::mt19937_64 rng(seed ^ 0x6C616E67ull);
+  std::normal_distribution<double> n(0, 1);
+  for (int t = 0; t < frames; ++t)
+    for (int j = 0; j < J; ++j) {
+      const bool keep = clamp_first && t == 0;
+      p[size_t(t) * J + j] = pose[size_t(j)] + (keep ? Vector3d::Zero() : Vector3d(o.langevin.sigma_start * Vector3d(n(rng), n(rng), n(rng))));
+      if (keep) clamp[size_t(j)] = 1;
+    }
+  langevin_sample(model, fields, p, frames, clamp, o.langevin, rng());
+  DenoiseOptions fit;
+  fit.w_smooth = o.langevin_fit_smooth;
+  Motion m = denoise(model, fields, p, frames, fit).motion;
+  if (o.ground) ground_on_floor(m, o.ground_options);
+  return m;
+}
+
+}  // namespace
 
 Motion generate_motion(const Model& model, const FieldSet& fields, int frames, uint64_t seed, const GenerateOptions& o) {
   if (frames < 2) throw Error("generate needs at least 2 frames");
@@ -45,6 +88,7 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
     project_poses(fields[FieldKind::Pose], theta.data(), 1, start);
     project_motion(fields[FieldKind::Velocity], FieldKind::Velocity, theta.data(), nullptr, omega.data(), 1, fields.fps, start);
   }
+  if (o.sampler == Sampler::Langevin) return langevin_motion(model, fields, frames, theta, seed, o, given);
   IntegratorOptions io = o.integrator;
   io.project = o.project;
   if (o.max_tilt > 0) keep_upright(model.skeleton, o.start_root_rotation, theta.data(), o.max_tilt);
@@ -68,8 +112,9 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
 }
 
 std::vector<Motion> generate_motions(const Model& model, const FieldSet& fields, int frames, int count, uint64_t seed, const Motion* from,
-                                     const std::function<void(int done)>& progress) {
+                                     const std::function<void(int done)>& progress, Sampler sampler) {
   GenerateOptions opt;
+  opt.sampler = sampler;
   std::vector<Motion> motions(static_cast<size_t>(count));
   for (int k = 0; k < count; ++k) {
     parallel::adapt_threads();

@@ -7,16 +7,27 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "host/model/model.hpp"
 #include "host/tto/grounding.hpp"
+#include "host/tto/langevin.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 #include "host/motion/motion.hpp"
 
 namespace nrmf::tto {
 
+// integrator: the RMF-Integrator's projected rollout of the per-frame fields; langevin: the
+// trajectory field's annealed Langevin sampling of joint positions, the skeleton then fitted to
+// them by denoise (its priors and weights).
+enum class Sampler { Integrator, Langevin };
+Sampler parse_sampler(const std::string& name);  // throws nrmf::Error on another name
+
 struct GenerateOptions {
+  Sampler sampler = Sampler::Integrator;
+  LangevinOptions langevin;
+  double langevin_fit_smooth = 12;  // the skeleton fit's smoothness weight (denoise's w_smooth)
   // Each default's sweep: results/generate/tuning.md.
   // A random start pose drawn from the model's rotation prior, its spread scaled by
   // start_prior_scale (the best FID at which the projection still beats the unprojected rollout),
@@ -56,7 +67,7 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
 // seed * 1000003 + k and, with a start motion, continues its frame k (F - 2) / K. progress(k + 1)
 // follows each motion when set.
 std::vector<Motion> generate_motions(const Model& model, const FieldSet& fields, int frames, int count, uint64_t seed, const Motion* from,
-                                     const std::function<void(int done)>& progress = {});
+                                     const std::function<void(int done)>& progress = {}, Sampler sampler = Sampler::Integrator);
 // The start state of frame t (0 <= t < frames - 1) of a motion, as GenerateOptions takes it.
 void start_from_frame(const Motion& m, int t, GenerateOptions& o);
 

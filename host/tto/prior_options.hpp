@@ -15,7 +15,9 @@ struct PriorWeights {
   double rotation = 3e-4;  // the Gaussian's energy per frame, where the joints can move
   double window = 0.1;     // per the task's scale of it (PriorTask::window_weight)
   double library = 10;     // per squared metre of the gap joints' distance to the library's fill
-  double trajectory = 1;   // per squared metre of a window's distance by the trajectory field, per window over a frame
+  // Per squared metre of a window's distance by the trajectory field, per window over a frame;
+  // denoise's on the disjoint tuning part: 1, 10, 30, 100 gave 14.98, 14.85, 14.89, 14.90 mm.
+  double trajectory = 10;
 };
 
 // The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).

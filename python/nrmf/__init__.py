@@ -154,11 +154,13 @@ def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, p
                        priors=priors, scene=str(scene or ""))
 
 
-def generate(frames=120, count=1, *, seed=0, model=None, start=None):
+def generate(frames=120, count=1, *, seed=0, model=None, start=None, sampler="integrator"):
     """Roll out `count` motions of `frames` frames with the RMF-Integrator from random plausible
-    states (seed as `nrmf generate --seed`), or from frames of a start Motion. Returns a dict with
-    joints (count, frames, 22, 3), motions and metrics."""
-    return _nrmf.generate(_model(model), frames=int(frames), count=int(count), seed=int(seed), start=start)
+    states (seed as `nrmf generate --seed`), or from frames of a start Motion; sampler="langevin"
+    samples the trajectory field instead, as `--sampler langevin`. Returns a dict with joints
+    (count, frames, 22, 3), motions and metrics."""
+    return _nrmf.generate(_model(model), frames=int(frames), count=int(count), seed=int(seed), start=start,
+                          sampler=str(sampler))
 
 
 def convert(path, *, skeleton=None, map=None):

@@ -162,15 +162,16 @@ pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera
   return d;
 }
 
-pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::handle start) {
+pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::handle start, const std::string& sampler_name) {
   if (frames < 2 || count < 1) throw pyb::value_error("frames must be at least 2 and count at least 1");
+  const tto::Sampler sampler = tto::parse_sampler(sampler_name);
   const Motion* from = nullptr;
   if (!start.is_none()) {
     from = &start.cast<const Motion&>();
     if (from->frames < 2) throw Error("start: a start motion needs at least 2 frames");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Motion> motions = h.run([&] { return tto::generate_motions(h.model(), h.fields(), frames, count, seed, from); });
+  const std::vector<Motion> motions = h.run([&] { return tto::generate_motions(h.model(), h.fields(), frames, count, seed, from, {}, sampler); });
   auto joints = array_out<double>({count, frames, kCanonicalJoints, 3});
   double* p = joints.mutable_data();
   for (const Motion& m : motions)
@@ -202,7 +203,8 @@ void bind_tasks(pyb::module_& m) {
       .def_property_readonly("frames", &MotionLibrary::total_frames);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "");
-  m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none());
+  m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none(),
+        "sampler"_a = "integrator");
 }
 
 }  // namespace nrmf::python

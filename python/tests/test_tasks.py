@@ -161,6 +161,18 @@ def test_generate_equals_nrmf_generate(model, tmp_path):
     assert np.abs(other["joints"][0] - r["joints"][0]).max() > 1e-3
 
 
+def test_langevin_generate_equals_nrmf_generate(model, tmp_path):
+    """The trajectory field's sampler through both, and the same refusal of another sampler."""
+    run_cli("generate", "--frames", 30, "--sampler", "langevin", "--seed", 5, "--out", tmp_path / "g.npy", "--threads", 1,
+            "--backend", "cpu")
+    r = nrmf.generate(30, 1, seed=5, model=model, sampler="langevin")
+    np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "g.npy"))
+    integrated = nrmf.generate(30, 1, seed=5, model=model)
+    assert np.abs(integrated["joints"] - r["joints"]).max() > 1e-2
+    with pytest.raises(Exception, match="integrator or langevin"):
+        nrmf.generate(30, model=model, sampler="gibbs")
+
+
 def test_generate_from_a_start_motion(model, walk, tmp_path):
     run_cli("generate", "--frames", 20, "--from", WALK, "--out", tmp_path / "g.npy", "--threads", 1, "--backend", "cpu")
     r = nrmf.generate(20, start=walk, model=model)

@@ -21,7 +21,8 @@ std::vector<Vector3d> wavy_positions(int T, int J, uint64_t seed) {
   base[1].x() += 0.2, base[2].x() -= 0.2;  // hips apart, so the heading is defined
   std::vector<Vector3d> p(size_t(T) * J);
   for (int t = 0; t < T; ++t)
-    for (int j = 0; j < J; ++j) p[size_t(t) * J + j] = base[size_t(j)] + 0.05 * Vector3d(std::sin(0.3 * t + j), std::cos(0.2 * t * j), 0.1 * t);
+    for (int j = 0; j < J; ++j)
+      p[size_t(t) * J + j] = base[size_t(j)] + 0.05 * Vector3d(std::sin(0.3 * t + j), std::cos(0.2 * t * j), 0.1 * t);
   return p;
 }
 

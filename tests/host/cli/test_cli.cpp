@@ -61,6 +61,10 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_NE(missing.err.find("missing --keypoints, --camera, --out"), std::string::npos) << missing.err;
   EXPECT_EQ(run("generate --count -3 --out g.npy").code, 2);
   EXPECT_EQ(run("generate --frames 1 --out g.npy").code, 2);
+  // The sampler is checked before anything loads, and Langevin needs the model's trajectory field.
+  const Result sampler = run("generate --sampler gibbs --out " + (test::scratch("cli_sampler") / "g.npy").string());
+  EXPECT_EQ(sampler.code, 1);
+  EXPECT_NE(sampler.err.find("--sampler must be integrator or langevin, not 'gibbs'"), std::string::npos) << sampler.err;
   EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
   // Training noise settings out of range are refused with a one-line error naming the option.
   for (const auto& [args, message] :
@@ -249,6 +253,10 @@ TEST(Cli, TrainsATinyModelAndScoresWithIt) {
   // The noise scales given are the ones trained with, and the command says so.
   EXPECT_EQ(trained.provenance["noise"]["motion_scales"], nlohmann::json({0.5, 8.0}));
   EXPECT_NE(trained.provenance["command"].get<std::string>().find("--motion-scales 0.5,8"), std::string::npos);
+  // And a trajectory field trained for as many steps as the fields (--trajectory-steps' default).
+  EXPECT_EQ(trained.trajectory.length, 21);
+  EXPECT_EQ(trained.provenance["trajectory_field"]["steps"].get<int>(), 20);
+  EXPECT_EQ(trained.provenance["trajectory_field"]["windows"].get<long>(), 2 * ((40 - 20) + (50 - 20)));
   ASSERT_TRUE(trained.motion_library);
   ASSERT_EQ(trained.motion_library->clips(), 2);
   EXPECT_EQ(trained.motion_library->frames(0) + trained.motion_library->frames(1), 90);

@@ -21,6 +21,8 @@
 #include "host/tto/generate.hpp"
 #include "host/tto/grounding.hpp"
 #include "host/tto/inbetween.hpp"
+#include "host/tto/langevin.hpp"
+#include "host/training/trajectory_training.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/library_fill.hpp"
 #include "host/tto/smoothing.hpp"
@@ -988,4 +990,55 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
     if (t >= start && t < end) continue;
     EXPECT_EQ(filled.root[t], walk.root[t]) << t;
   }
+}
+
+// Annealed Langevin sampling on a trajectory field trained on walks: from a walk under 5 cm of
+// noise it ends nearer the walks than it started (the field's distance falls to about half), the
+// clamped frames keep their values exactly, and a model without the field, or a clip shorter than
+// its window, is a clear error.
+TEST(Langevin, SamplesTowardsTheFieldsDataAndKeepsTheClampedEntries) {
+  std::vector<nrmf::Trial> trials(2);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    trials[k].imported.motion = nrmf::synthetic_walk(60 + 20 * int(k));
+    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
+  }
+  nrmf::TrajectoryTrainOptions to;
+  to.length = 5;
+  to.train.steps = 400;
+  to.train.batch_noisy = to.train.batch_clean = 128;
+  to.train.warmup = 20;
+  to.sigma_min = 0.003, to.sigma_max = 0.1;
+  nrmf::Model model;
+  model.trajectory = nrmf::train_trajectory_field(trials, false, to, nullptr, nullptr);
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5"));
+  nrmf::FieldSet with;
+  with.trajectory = nrmf::mlp::make_fast_evaluator(model.trajectory.net);
+  const nrmf::Motion walk = nrmf::synthetic_walk(30);
+  const int T = walk.frames, J = 22;
+  std::vector<Vector3d> p = walk.joint_positions();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0, 0.05);
+  std::vector<double> clamp(p.size(), 0.0);
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < J; ++j) {
+      if (t < 3) clamp[size_t(t) * J + j] = 1;
+      else p[size_t(t) * J + j] += Vector3d(g(rng), g(rng), g(rng));
+    }
+  const std::vector<Vector3d> start = p;
+  auto mean_f = [&](const std::vector<Vector3d>& q) {
+    nrmf::TrajectoryFieldEvaluator e(model.trajectory, with.trajectory.get());
+    e.cost(nrmf::trajectory_windows(model.trajectory, q.data(), T, 1), q.data(), 1.0, nullptr);
+    double s = 0;
+    for (float f : e.distances()) s += f;
+    return s / double(e.distances().size());
+  };
+  LangevinOptions o;
+  o.levels = 10, o.steps = 4, o.sigma_start = 0.05, o.sigma_end = 0.003, o.step = 0.05;
+  langevin_sample(model, with, p, T, clamp, o, 9);
+  EXPECT_LT(mean_f(p), 0.6 * mean_f(start)) << mean_f(p) << " from " << mean_f(start);
+  for (int i = 0; i < 3 * J; ++i) EXPECT_EQ(p[size_t(i)], start[size_t(i)]) << "clamped entry " << i;
+  nrmf::Model none;
+  EXPECT_THROW(langevin_sample(none, fields, p, T, clamp, o, 9), nrmf::Error);
+  std::vector<Vector3d> short_clip(size_t(4) * J, Vector3d::Zero());
+  EXPECT_THROW(langevin_sample(model, with, short_clip, 4, {}, o, 9), nrmf::Error);
 }

@@ -1,0 +1,54 @@
+// langevin_sample (langevin.hpp): the windows' canonical frames are taken again before every step,
+// since a sample moves by decimetres at the first levels.
+#include "host/tto/langevin.hpp"
+
+#include <cmath>
+#include <random>
+
+#include "kernels/error.hpp"
+#include "kernels/priors/trajectory_field.hpp"
+
+namespace nrmf::tto {
+
+void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eigen::Vector3d>& p, int T, const std::vector<double>& clamp,
+                     const LangevinOptions& o, uint64_t seed) {
+  const TrajectoryField& field = model.trajectory;
+  if (field.empty() || !fields.trajectory) throw Error("Langevin sampling needs a model with a trajectory field (/trajectory_field)");
+  const int J = field.joints();
+  if (T < field.length) throw Error("Langevin sampling needs at least " + std::to_string(field.length) + " frames");
+  if (p.size() != size_t(T) * J) throw Error("Langevin sampling: the start does not hold frames x 22 positions");
+  if (!clamp.empty() && clamp.size() != p.size()) throw Error("Langevin sampling: the clamp mask does not match the positions");
+  const std::vector<Eigen::Vector3d> given = p;
+  TrajectoryFieldEvaluator e(field, fields.trajectory.get());
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Eigen::Vector3d> grad(p.size());
+  const double c = double(o.stride) / field.length;
+  for (int level = 0; level < o.levels; ++level) {
+    const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
+    const double sigma = o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
+    for (int s = 0; s < o.steps; ++s) {
+      const auto windows = trajectory_windows(field, p.data(), T, o.stride);
+      std::fill(grad.begin(), grad.end(), Eigen::Vector3d::Zero());
+      // w = c: the gradient of sum c D f^2 / 2, so that eta grad E = step times it.
+      e.cost(windows, p.data(), c, grad.data());
+      const double noise = sigma * std::sqrt(2 * o.step);
+      for (size_t i = 0; i < p.size(); ++i) {
+        if (!clamp.empty() && clamp[i] != 0) continue;
+        p[i] += -o.step * grad[i] + noise * Eigen::Vector3d(g(rng), g(rng), g(rng));
+      }
+    }
+  }
+  // The last level's noise taken off: a final run of noise-free steps at the smallest level.
+  for (int s = 0; s < o.steps; ++s) {
+    const auto windows = trajectory_windows(field, p.data(), T, o.stride);
+    std::fill(grad.begin(), grad.end(), Eigen::Vector3d::Zero());
+    e.cost(windows, p.data(), c, grad.data());
+    for (size_t i = 0; i < p.size(); ++i)
+      if (clamp.empty() || clamp[i] == 0) p[i] -= o.step * grad[i];
+  }
+  for (size_t i = 0; i < p.size(); ++i)
+    if (!clamp.empty() && clamp[i] != 0) p[i] = given[i];
+}
+
+}  // namespace nrmf::tto
