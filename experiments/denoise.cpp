@@ -84,7 +84,7 @@ const char* kOracleRow = "NRMF, oracle-coverage model (bound)";
 
 // One window length: every row on every window, the smoothing widths tuned on these windows.
 Protocol run_protocol(const Model& model, const Model* oracle, const std::vector<Trial>& trials, int W, int max_windows,
-                      const tto::DenoiseOptions& tuned, bool quick, double noise_m) {
+                      const tto::DenoiseOptions& tuned, bool quick, double noise_m, double noise_euler_deg) {
   const FieldSet fields = cpu_field_set(model), oracle_fields = cpu_field_set(oracle ? *oracle : model);
   const std::vector<std::vector<Vector3d>> gts = experiments::validation_windows(trials, W, max_windows);
   const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
@@ -116,7 +116,18 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
     std::mt19937_64 rng(1000 + w);
     std::normal_distribution<double> n(0, noise_m > 0 ? noise_m : 1e-300);
     std::vector<Vector3d> y = gts[w];
-    for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
+    if (noise_euler_deg > 0) {
+      // RoHM's protocol, as the NRMF authors' released code perturbs: every joint's local rotation
+      // (the root's too) times Gaussian Euler angles (z, y, x) of this many degrees, then FK.
+      std::normal_distribution<double> e(0, noise_euler_deg * M_PI / 180);
+      Motion noisy = gms[w];
+      for (auto& q : noisy.local)
+        q = so3::canonical_hemisphere(q * so3::exp_quat(Vector3d(0, 0, e(rng))) * so3::exp_quat(Vector3d(0, e(rng), 0)) *
+                                      so3::exp_quat(Vector3d(e(rng), 0, 0)));
+      y = noisy.joint_positions();
+    } else {
+      for (auto& p : y) p += Vector3d(n(rng), n(rng), n(rng));
+    }
     auto add = [&](const std::string& name, const std::vector<Vector3d>& pred, double sec) { score(rows[name], pred, gts[w], sec); };
     add("ground truth", gts[w], 0);
     score_rotations(rows["ground truth"], gms[w], w);
@@ -318,8 +329,9 @@ int main(int argc, char** argv) {
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/denoise");
   tto::DenoiseOptions tuned;
   auto& o = tuned;
-  double noise_m = 0.04;  // noise_m=0: the clean joints, what the skeleton itself can represent
-  bool quick = false;     // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
+  double noise_m = 0.04;       // noise_m=0: the clean joints, what the skeleton itself can represent
+  double noise_euler_deg = 0;  // noise_euler_deg=5: RoHM's rotation noise in place of noise_m
+  bool quick = false;          // quick=1: 90-frame windows, only the no-prior, full and oracle rows (for searches)
   if (!experiments::apply_overrides(
           argc, argv, 4, "denoise_experiment",
           {{"w_pose", [&](double x) { o.priors.weights.pose = x; }},
@@ -361,6 +373,7 @@ int main(int argc, char** argv) {
            {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
            {"squared", [&](double x) { o.priors.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
            {"noise_m", [&](double x) { noise_m = x; }},
+           {"noise_euler_deg", [&](double x) { noise_euler_deg = x; }},
            {"fit_rest", [&](double x) { o.fit_rest = x != 0; }},
            {"quick", [&](double x) { quick = x != 0; }}}))
     return 2;
@@ -373,8 +386,11 @@ int main(int argc, char** argv) {
     std::snprintf(smoothing, sizeof smoothing, "%.1f", tuned.priors.rotation_smoothing);
     std::string md =
         "# Denoising (" + experiments::split_label() + ")\n\nCommand: `build/denoise_experiment " + std::to_string(max_windows) +
-        experiments::split_args() +
-        "`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints, metrics in global coordinates. "
+        experiments::split_args() + (noise_euler_deg > 0 ? " noise_euler_deg=" + std::to_string(noise_euler_deg) : std::string()) +
+        (noise_euler_deg > 0 ? "`. Protocol: every joint's local rotation (the root's too) times Gaussian Euler angles (z, y, x) of " +
+                                   std::to_string(noise_euler_deg) + " degrees (RoHM's, as the NRMF authors' released code perturbs)"
+                             : std::string("`. Protocol: N(0, 4 cm) i.i.d. on every coordinate of the 22 joints")) +
+        ", metrics in global coordinates. "
         "NRMF options (every prior row): w_pose " +
         std::to_string(tuned.priors.weights.pose) + ", w_velocity " + std::to_string(tuned.priors.weights.velocity) + ", w_acceleration " +
         std::to_string(tuned.priors.weights.acceleration) + ", w_smooth " + std::to_string(tuned.w_smooth) + ", w_contact " +
@@ -394,7 +410,8 @@ int main(int argc, char** argv) {
     std::string csv = "frames,method,mpjpe_mm,acc_err,foot_skating_mm,rot_err_deg,leaf_rot_err_deg,pose_f,trajectory_f_mm,seconds\n";
     for (int W : {90, 60}) {
       if (quick && W != 90) continue;
-      const Protocol p = run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick, noise_m);
+      const Protocol p =
+          run_protocol(model, have_oracle ? &oracle_model : nullptr, trials, W, max_windows, tuned, quick, noise_m, noise_euler_deg);
       md += p.md;
       csv += p.csv;
     }
@@ -404,7 +421,10 @@ int main(int argc, char** argv) {
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(
         out_dir + "/config.json",
-        nlohmann::json({{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", noise_m}, {"data", data}}).dump(2) + "\n");
+        nlohmann::json(
+            {{"windows", max_windows}, {"frames", {90, 60}}, {"noise_m", noise_m}, {"noise_euler_deg", noise_euler_deg}, {"data", data}})
+                .dump(2) +
+            "\n");
     std::fputs(md.c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

@@ -9,7 +9,7 @@
 // Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
 //   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
 //   window_reframe, w_pose, w_velocity, w_acceleration, metric*, iterations, ik, init_sigma, lr_scale (all
-//   three learning rates times it); quick=1 runs the no-prior and full rows only.
+//   three learning rates times it); quick=1 runs the no-prior, full and full + trajectory rows only.
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
@@ -173,8 +173,10 @@ int main(int argc, char** argv) {
                            "no smoothness term: acceleration prior only at weight 10",
                            "NRMF (full) without the pose projection in the joints' metric (after the fit)",
                            "the classical priors alone (rotation + window, no field)",
-                           "NRMF (full) without the rotation prior"};
-    constexpr int kRows = 31;
+                           "NRMF (full) without the rotation prior",
+                           "NRMF (full) + the trajectory field",
+                           "the trajectory field alone (--priors trajectory)"};
+    constexpr int kRows = 33;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     const FieldSet oracle_fields = cpu_field_set(have_oracle ? oracle_model : model);
@@ -203,7 +205,9 @@ int main(int argc, char** argv) {
                                                            {26, "velocity"},
                                                            {27, "acceleration"},
                                                            {29, "rotation,window"},
-                                                           {30, "pose,velocity,acceleration,window"}};
+                                                           {30, "pose,velocity,acceleration,window"},
+                                                           {31, "pose,rotation,velocity,acceleration,window,trajectory"},
+                                                           {32, "trajectory"}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
     for (size_t w = 0; w < gts.size(); ++w) {
@@ -215,8 +219,10 @@ int main(int argc, char** argv) {
       const std::vector<Vector3d>& init = corrupted.init;
       add(rows[0], init, g, 0);
       for (const auto& [r, on] : prior_rows) {
-        if (quick && r != 1 && r != 5) continue;
+        if ((quick && r != 1 && r != 5 && r != 31) || (r >= 31 && model.trajectory.empty())) continue;
         tto::Fit2dOptions o = tuned;
+        // fit2d's default trajectory weight is 0: these rows take denoise's unless a run sets one.
+        if (r >= 31 && o.priors.weights.trajectory <= 0) o.priors.weights.trajectory = tto::PriorWeights().trajectory;
         // Rows 29 and 30 name the rotation prior as --priors does; the older rows keep their meaning.
         if (r >= 29)
           o.priors.use = tto::parse_priors(on);

@@ -315,8 +315,9 @@ int main(int argc, char** argv) {
                     "frames' variance %.2fx the data's (floor within 1.3x: %s); mean joint acceleration %.2f m/s^2, %.0f %% of the "
                     "data's (floor within 25 %%: %s); root speed %.2f m/s, %.2fx the data's (floor 0.5x: %s). Foot contacts' "
                     "alternation is not measured yet.\n",
-                    fids[9], fids[9] <= 0.25 ? "met" : "missed", spread_ratio, spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed",
-                    accels[9], 100 * ratio, std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[9].mean_speed(), speed_ratio,
+                    fids[9], fids[9] <= 0.25 ? "met" : "missed", spread_ratio,
+                    spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed", accels[9], 100 * ratio,
+                    std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[9].mean_speed(), speed_ratio,
                     speed_ratio >= 0.5 ? "met" : "missed");
       md += line;
     }

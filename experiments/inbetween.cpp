@@ -243,10 +243,20 @@ int main(int argc, char** argv) {
       }
       auto mean = [&](int k, double Score::*f) { return s[k].*f / s[k].n; };
       if (!model.trajectory.empty()) {
-        char line[160];
+        char line[640];
         std::snprintf(line, sizeof line, "* gap %d: the trajectory field's mean distance over the true windows, %.1f mm\n", G,
                       1000 * truth_f);
         floors += line;
+        if (G >= 30) {
+          const double alone = mean(10, &Score::l2p) / mean(1, &Score::l2p), with = 1 - mean(11, &Score::l2p) / mean(7, &Score::l2p);
+          const bool npss = mean(10, &Score::npss) < mean(1, &Score::npss);
+          std::snprintf(line, sizeof line,
+                        "* gap %d, the trajectory field's floors: alone L2P %.2fx SLERP's (floor 0.80x: %s), NPSS %.4f against %.4f "
+                        "(floor below: %s); with the library %.1f %% below the library alone (floor 5 %%: %s)\n",
+                        G, alone, alone <= 0.8 ? "met" : "missed", mean(10, &Score::npss), mean(1, &Score::npss), npss ? "met" : "missed",
+                        100 * with, with >= 0.05 ? "met" : "missed");
+          floors += line;
+        }
       }
       char line[512];
       if (G >= 30) {

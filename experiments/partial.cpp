@@ -37,8 +37,12 @@ double masked_mpjpe_mm(const std::vector<Vector3d>& a, const std::vector<Vector3
   return n ? 1000 * s / double(n) : 0.0;
 }
 
-const std::vector<std::string> kRows = {"data + smoothness (no prior)", "pose prior only (Stage I)",
-                                        "NRMF (pose + velocity + acceleration)"};
+const std::vector<std::string> kRows = {"data + smoothness (no prior)",
+                                        "pose prior only (Stage I)",
+                                        "NRMF (pose + velocity + acceleration)",
+                                        "NRMF without the trajectory field",
+                                        "the trajectory field alone (--priors trajectory)",
+                                        "the window Gaussian alone (--priors window)"};
 
 }  // namespace
 
@@ -83,10 +87,14 @@ int main(int argc, char** argv) {
           hidden_share += (vis[k] <= 0) / double(y.size() * gts.size());
         }
         for (const auto& name : kRows) {
+          if ((name == kRows[3] || name == kRows[4]) && model.trajectory.empty()) continue;
           tto::DenoiseOptions o;
           o.visibility = vis;
           if (name == kRows[0]) o.priors.use = tto::Priors::none();
           if (name == kRows[1]) experiments::set_ablation(o.priors, "pose");
+          if (name == kRows[3]) o.priors.use = o.priors.use.without("trajectory");
+          if (name == kRows[4]) o.priors.use = tto::parse_priors("trajectory");
+          if (name == kRows[5]) o.priors.use = tto::parse_priors("window");
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];
@@ -105,6 +113,7 @@ int main(int argc, char** argv) {
       md += buf;
       for (const auto& name : kRows) {
         const Row& r = rows[name];
+        if (r.n == 0) continue;
         std::snprintf(buf, sizeof buf, "| %s | %.2f | %.2f | %.2f | %.2f | %.3f |\n", name.c_str(), r.hidden / r.n, r.seen / r.n,
                       r.all / r.n, r.acc / r.n, r.seconds / r.n);
         md += buf;

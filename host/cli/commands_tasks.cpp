@@ -185,8 +185,8 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
   Progress progress("nrmf generate", a.count, "motions");
-  const std::vector<Motion> motions = tto::generate_motions(model, fields, a.frames, a.count, o.seed, a.from.empty() ? nullptr : &from,
-                                                            [&](int done) { progress.update(done); }, sampler);
+  const std::vector<Motion> motions = tto::generate_motions(
+      model, fields, a.frames, a.count, o.seed, a.from.empty() ? nullptr : &from, [&](int done) { progress.update(done); }, sampler);
   progress.finish();
   npy::Array out;
   out.shape = {a.count, a.frames, kCanonicalJoints, 3};

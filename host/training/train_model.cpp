@@ -233,8 +233,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
   nlohmann::json trajectory = nullptr;
   const int trajectory_length = TrajectoryTrainOptions().length;
   bool has_windows = false;
-  for (const Trial& t : trials)
-    has_windows |= (o.oracle_coverage || !t.held_out()) && t.imported.motion.frames >= trajectory_length;
+  for (const Trial& t : trials) has_windows |= (o.oracle_coverage || !t.held_out()) && t.imported.motion.frames >= trajectory_length;
   if (o.trajectory_steps > 0 && !has_windows && !quiet)
     std::fprintf(stderr, "nrmf train: notice: no training trial has %d frames; the model has no trajectory field\n", trajectory_length);
   if (o.trajectory_steps > 0 && has_windows) {

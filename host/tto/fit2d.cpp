@@ -14,7 +14,8 @@ PriorOptions fit2d_prior_defaults() {
   PriorOptions p;
   p.weights.velocity = 0.2, p.weights.rotation = 1e-4, p.weights.window = 5e-5;
   p.window_reframe = 50;
-  p.weights.trajectory = 0;  // 0, 1, 10, 100 gave the same fit on the disjoint tuning part
+  // On the disjoint tuning part w 1 and 10 took the fit from 26.53 to 34.24 and 33.16 mm, Acc Err 3.78 to 29.
+  p.weights.trajectory = 0;
   return p;
 }
 

@@ -19,7 +19,7 @@ struct LangevinOptions {
   double sigma_start = 0.15, sigma_end = 0.005;
   // eta / sigma^2; on the disjoint split's tuning part (16 motions) 0.01, 0.03, 0.1 gave FID 0.350, 0.289, 0.626
   double step = 0.03;
-  int stride = 3;     // frames between the windows the energy sums over
+  int stride = 3;  // frames between the windows the energy sums over
 };
 
 // Samples from `start` (T x 22 positions, changed in place): clamp (T x 22, nonzero = keep the

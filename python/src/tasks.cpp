@@ -171,7 +171,8 @@ pyb::dict generate(ModelHandle& h, int frames, int count, uint64_t seed, pyb::ha
     if (from->frames < 2) throw Error("start: a start motion needs at least 2 frames");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Motion> motions = h.run([&] { return tto::generate_motions(h.model(), h.fields(), frames, count, seed, from, {}, sampler); });
+  const std::vector<Motion> motions =
+      h.run([&] { return tto::generate_motions(h.model(), h.fields(), frames, count, seed, from, {}, sampler); });
   auto joints = array_out<double>({count, frames, kCanonicalJoints, 3});
   double* p = joints.mutable_data();
   for (const Motion& m : motions)

@@ -800,8 +800,10 @@ TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
   EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window", "trajectory"}));
   const nrmf::tto::PriorTask task(model, fields);
   nrmf::tto::PriorOptions o;
-  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window");
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window,trajectory");
   EXPECT_TRUE(nrmf::tto::make_priors(task, o).has_second_stage());
+  o.weights.trajectory = 0;
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window") << "a prior at weight 0 is left out";
   o.use = parse_priors("rotation,window");
   const nrmf::tto::PriorSet classical = nrmf::tto::make_priors(task, o);
   EXPECT_EQ(classical.names(), "rotation,window");
@@ -844,14 +846,16 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   zero.priors.weights.pose = zero.priors.weights.velocity = zero.priors.weights.acceleration = 0, zero.stage2 = false;
   zero.priors.metric.max_iterations = 0;
   zero.priors.rotation_fit_iterations = 0, zero.priors.weights.rotation = 0, zero.priors.weights.window = 0;
+  zero.priors.weights.trajectory = 0;
   // "pose" is the pose field alone: Stage I with the rotation prior and the window prior at zero.
   pose.priors.use = parse_priors("pose");
   stage1.stage2 = false, stage1.priors.rotation_fit_iterations = 0, stage1.priors.weights.rotation = 0, stage1.priors.weights.window = 0;
+  stage1.priors.weights.trajectory = 0;
   // "rotation" is the rotation prior alone, its fit's smoothing over time included (it rode on the
   // velocity switch before): the pose field at zero weight and its projection off.
   rotation.priors.use = parse_priors("rotation");
   rotation_only.stage2 = false, rotation_only.priors.weights.pose = 0, rotation_only.priors.metric.max_iterations = 0;
-  rotation_only.priors.weights.window = 0;
+  rotation_only.priors.weights.window = 0, rotation_only.priors.weights.trajectory = 0;
   vel.priors.use = parse_priors("pose,velocity");
   fields_only.priors.use = parse_priors("pose,velocity,acceleration");
   EXPECT_EQ(run(rotation), run(rotation_only));
@@ -1021,8 +1025,10 @@ TEST(Langevin, SamplesTowardsTheFieldsDataAndKeepsTheClampedEntries) {
   std::vector<double> clamp(p.size(), 0.0);
   for (int t = 0; t < T; ++t)
     for (int j = 0; j < J; ++j) {
-      if (t < 3) clamp[size_t(t) * J + j] = 1;
-      else p[size_t(t) * J + j] += Vector3d(g(rng), g(rng), g(rng));
+      if (t < 3)
+        clamp[size_t(t) * J + j] = 1;
+      else
+        p[size_t(t) * J + j] += Vector3d(g(rng), g(rng), g(rng));
     }
   const std::vector<Vector3d> start = p;
   auto mean_f = [&](const std::vector<Vector3d>& q) {
