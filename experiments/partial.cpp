@@ -42,7 +42,8 @@ const std::vector<std::string> kRows = {"data + smoothness (no prior)",
                                         "NRMF (pose + velocity + acceleration)",
                                         "NRMF without the trajectory field",
                                         "the trajectory field alone (--priors trajectory)",
-                                        "the window Gaussian alone (--priors window)"};
+                                        "the window Gaussian alone (--priors window)",
+                                        "NRMF, the hidden joints first filled by Langevin sampling of the trajectory field"};
 
 }  // namespace
 
@@ -87,7 +88,7 @@ int main(int argc, char** argv) {
           hidden_share += (vis[k] <= 0) / double(y.size() * gts.size());
         }
         for (const auto& name : kRows) {
-          if ((name == kRows[3] || name == kRows[4]) && model.trajectory.empty()) continue;
+          if ((name == kRows[3] || name == kRows[4] || name == kRows[6]) && model.trajectory.empty()) continue;
           tto::DenoiseOptions o;
           o.visibility = vis;
           if (name == kRows[0]) o.priors.use = tto::Priors::none();
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
           if (name == kRows[3]) o.priors.use = o.priors.use.without("trajectory");
           if (name == kRows[4]) o.priors.use = tto::parse_priors("trajectory");
           if (name == kRows[5]) o.priors.use = tto::parse_priors("window");
+          if (name == kRows[6]) o.fill_hidden = true;
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

@@ -6,9 +6,11 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/initialise.hpp"
+#include "host/tto/langevin.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
 #include "kernels/projection/rmf_grad.hpp"
@@ -138,6 +140,27 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   Variables v = initialise_from_joints(base, target, T,
                                        {filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
                                         o.fit_rest && o.rest_offsets.empty(), o.debias_bones});
+  if (o.fill_hidden && !o.visibility.empty() && !model.trajectory.empty() && fields.trajectory && T >= model.trajectory.length &&
+      o.priors.use.has("trajectory")) {
+    // The hidden joints sampled from the trajectory field with the seen ones clamped to their
+    // smoothed values, the start's hidden joints under the first level's noise; then the IK again,
+    // to every joint of the sample.
+    const int J = model.skeleton.size();
+    std::vector<Vector3d> p = to_motion(v, model.fps).joint_positions();
+    const std::vector<Vector3d> smoothed = masked_gaussian_smooth(seen, o.visibility, T, J, o.init_sigma);
+    std::vector<double> clamp(p.size(), 0.0);
+    std::mt19937_64 rng(0x66696C6Cull);
+    std::normal_distribution<double> n(0, o.fill.sigma_start);
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (o.visibility[i] > 0)
+        p[i] = smoothed[i], clamp[i] = 1;
+      else
+        p[i] += Vector3d(n(rng), n(rng), n(rng));
+    }
+    langevin_sample(model, fields, p, T, clamp, o.fill, rng());
+    // The first start's bones and rest directions, measured on the seen joints, are kept.
+    v = initialise_from_joints(v.base, p, T, {0.0, o.ik_iterations, {}, v.bone, o.warm_root, o.warm_rot, false, false});
+  }
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);

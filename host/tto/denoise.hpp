@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "host/model/model.hpp"
+#include "host/tto/langevin.hpp"
 #include "host/tto/prior.hpp"
 #include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
@@ -28,6 +29,12 @@ struct DenoiseOptions {
   bool stage2 = true;                                           // Stage II runs when this is set and a temporal field is on
   double init_sigma = 4.0;                                      // frames of the smoothing the IK start fits (without the window filter)
   std::vector<double> visibility;                               // T x 22 weights, 0 = hidden (its value is ignored); empty: all seen
+  // Hidden joints filled by annealed Langevin sampling of the trajectory field before the IK start
+  // (with `trajectory` among the priors and the model holding the field), the seen ones clamped.
+  // Off: on 8 windows of the disjoint tuning part it raised the hidden joints' error from 185 to
+  // 249 mm (below 0.9 m hidden) and 258 to 315 mm (lower body), Acc Err 2.5 to 15.6.
+  bool fill_hidden = false;
+  LangevinOptions fill;
   // Long clips: windows of `window` frames overlapping by `overlap`, blended linearly there, with
   // the clip's bones held, so memory is bounded by the window (about 40 KB a frame).
   int window = 4500, overlap = 60;
