@@ -40,7 +40,7 @@ double masked_mpjpe_mm(const std::vector<Vector3d>& a, const std::vector<Vector3
 const std::vector<std::string> kRows = {"data + smoothness (no prior)",
                                         "pose prior only (Stage I)",
                                         "NRMF (pose + velocity + acceleration)",
-                                        "NRMF without the trajectory field",
+                                        "NRMF with the trajectory field (off by default where joints are hidden)",
                                         "the trajectory field alone (--priors trajectory)",
                                         "the window Gaussian alone (--priors window)",
                                         "NRMF, the hidden joints first filled by Langevin sampling of the trajectory field"};
@@ -93,10 +93,11 @@ int main(int argc, char** argv) {
           o.visibility = vis;
           if (name == kRows[0]) o.priors.use = tto::Priors::none();
           if (name == kRows[1]) experiments::set_ablation(o.priors, "pose");
-          if (name == kRows[3]) o.priors.use = o.priors.use.without("trajectory");
+          if (name == kRows[3]) o.trajectory_when_hidden = true;
           if (name == kRows[4]) o.priors.use = tto::parse_priors("trajectory");
           if (name == kRows[5]) o.priors.use = tto::parse_priors("window");
-          if (name == kRows[6]) o.fill_hidden = true;
+          if (name == kRows[6]) o.fill_hidden = o.trajectory_when_hidden = true;
+          if (name == kRows[4]) o.trajectory_when_hidden = true;
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

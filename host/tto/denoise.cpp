@@ -170,7 +170,10 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   PriorTask task(model, fields, o.scene.scene != nullptr);
   task.window_weight = use_window ? o.priors.weights.window * noise_var * o.priors.window_stride / wp.length : 0.0;
   TaskResult r;
-  PriorSet priors = start_priors(task, o.priors, v, r.stages);
+  PriorOptions prior_options = o.priors;
+  const bool hidden = std::any_of(o.visibility.begin(), o.visibility.end(), [](double w) { return w <= 0; });
+  if (hidden && !o.trajectory_when_hidden) prior_options.weights.trajectory = 0;
+  PriorSet priors = start_priors(task, prior_options, v, r.stages);
   // The initialisation's time includes the fits within the fibre, as fit2d's does.
   const auto t1 = std::chrono::steady_clock::now();
   Adam adam(v);

@@ -34,6 +34,9 @@ struct DenoiseOptions {
   // Off: on 8 windows of the disjoint tuning part it raised the hidden joints' error from 185 to
   // 249 mm (below 0.9 m hidden) and 258 to 315 mm (lower body), Acc Err 2.5 to 15.6.
   bool fill_hidden = false;
+  // The trajectory prior with hidden joints too. Off: on the disjoint tuning part (8 windows) it
+  // cost the seen joints 1.3 mm with the legs or everything below 0.9 m hidden.
+  bool trajectory_when_hidden = false;
   LangevinOptions fill;
   // Long clips: windows of `window` frames overlapping by `overlap`, blended linearly there, with
   // the clip's bones held, so memory is bounded by the window (about 40 KB a frame).

@@ -17,7 +17,8 @@ struct LangevinOptions {
   // From the field's largest trained noise to a few millimetres (its range, 2 mm to 15 cm).
   int levels = 40, steps = 5;
   double sigma_start = 0.15, sigma_end = 0.005;
-  // eta / sigma^2; on the disjoint split's tuning part (16 motions) 0.01, 0.03, 0.1 gave FID 0.350, 0.289, 0.626
+  // eta / sigma^2; on the disjoint split's tuning part (16 motions, the first field trained) 0.01, 0.03,
+  // 0.1 gave FID 0.350, 0.289, 0.626
   double step = 0.03;
   int stride = 3;  // frames between the windows the energy sums over
 };
