@@ -26,8 +26,9 @@ struct Fit2dOptions {
   double w_reprojection = 1e-4;         // per squared pixel
   double w_init = 0.5, w_smooth = 8.0;  // the pull to the initial 3-D joints (monocular depth) and smoothness
   int iterations = 250;                 // 300 gains 0.2 mm for 1.08x the time
-  // Frames of the smoothing the IK start fits; 4 fits the validation split better (retune off it).
-  double init_sigma = 2.0;
+  // Frames of the smoothing the IK start fits: on the disjoint tuning part 1, 2, 4 gave 27.78, 26.53,
+  // 25.97 mm (results/fit2d/disjoint_tune/sweep_init_sigma.md).
+  double init_sigma = 4.0;
   int ik_iterations = 15;                                         // the initialisation's IK steps per frame; 5 to 30 moved 0.02 mm
   double lr_rotation = 0.005, lr_root = 0.004, lr_bone = 0.0005;  // Adam's rates; half or twice: within 0.05 mm
   std::vector<double> init_mask;                                  // T x 22 weights of the pull to the initial joints; empty: all 1
