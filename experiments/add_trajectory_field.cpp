@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
     m.trajectory = train_trajectory_field(trials, false, o, &report, [](int step, int steps, double l1, double clean) {
       if (step % 250 == 0 || step == steps) std::fprintf(stderr, "step %d/%d  L1 %.5f  clean %.5f\n", step, steps, l1, clean);
     });
+    if (m.trajectory.empty()) throw Error("trajectory field: no training trial has a window of " + std::to_string(o.length) + " frames");
     std::string command = std::string("build/add_trajectory_field ") + argv[1] + " " + argv[2];
     for (int i = 3; i < argc; ++i) command += std::string(" ") + argv[i];
     m.provenance["trajectory_field"] = {

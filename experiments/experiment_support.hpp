@@ -197,6 +197,12 @@ inline double mean_pose_f(const Model& model, const FieldSet& fields, const Moti
 // The oracle-coverage model (`nrmf train --oracle-coverage`, same networks and
 // training as the shipped model, the validation trials' states inside D) bounds what a prior of
 // perfect coverage gives the unchanged optimisation. Its rows run when the file exists.
+// The trajectory rows of a task whose default trajectory weight is 0 (in-betweening, fit2d): the
+// weight denoise uses, unless the run set one.
+inline void weigh_trajectory(tto::PriorOptions& p) {
+  if (p.weights.trajectory <= 0) p.weights.trajectory = tto::PriorWeights().trajectory;
+}
+
 // The trajectory field's mean distance over the windows (every 3 frames) of T frames of joints,
 // in metres; 0 when the model has none.
 inline double mean_trajectory_f(const Model& model, const FieldSet& fields, const std::vector<Eigen::Vector3d>& p, int T) {

@@ -221,8 +221,7 @@ int main(int argc, char** argv) {
       for (const auto& [r, on] : prior_rows) {
         if ((quick && r != 1 && r != 5 && r != 31) || (r >= 31 && model.trajectory.empty())) continue;
         tto::Fit2dOptions o = tuned;
-        // fit2d's default trajectory weight is 0: these rows take denoise's unless a run sets one.
-        if (r >= 31 && o.priors.weights.trajectory <= 0) o.priors.weights.trajectory = tto::PriorWeights().trajectory;
+        if (r >= 31) experiments::weigh_trajectory(o.priors);
         // Rows 29 and 30 name the rotation prior as --priors does; the older rows keep their meaning.
         if (r >= 29)
           o.priors.use = tto::parse_priors(on);

@@ -178,9 +178,8 @@ int main(int argc, char** argv) {
     tto::InbetweenOptions trajectory_only = tuned, trajectory_library = tuned;
     trajectory_only.priors.use = tto::parse_priors("trajectory");
     trajectory_library.priors.use = tto::parse_priors("trajectory,library");
-    // In-betweening's default weight is 0 (it moved nothing): these rows take denoise's.
-    for (tto::InbetweenOptions* t : {&trajectory_only, &trajectory_library})
-      if (t->priors.weights.trajectory <= 0) t->priors.weights.trajectory = tto::PriorWeights().trajectory;
+    experiments::weigh_trajectory(trajectory_only.priors);
+    experiments::weigh_trajectory(trajectory_library.priors);
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors.use = tto::Priors::none();
     std::string md =

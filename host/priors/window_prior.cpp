@@ -12,6 +12,21 @@ namespace nrmf {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
+void for_each_training_window(const std::vector<Trial>& trials, bool with_held_out, int length, int stride,
+                              const std::function<void(const std::vector<Eigen::Vector3d>&, const WindowFrame&)>& visit) {
+  for (const Trial& t : trials) {
+    if (t.held_out() && !with_held_out) continue;
+    const Motion& m = t.imported.motion;
+    if (m.joints() != kCanonicalJoints || m.frames < length) continue;
+    const std::vector<Eigen::Vector3d> pos = m.joint_positions();
+    for (const WindowFrame& f : window_frames(length, kCanonicalJoints, pos.data(), m.frames, stride)) {
+      bool frozen = false;
+      for (int l = 0; l < length && !frozen; ++l) frozen = t.frozen[size_t(f.start + l)];
+      if (!frozen) visit(pos, f);
+    }
+  }
+}
+
 WindowPrior estimate_window_prior(const std::vector<Trial>& trials, bool with_validation, int length, int rank, int stride,
                                   long* windows_used) {
   WindowPrior p;
@@ -29,21 +44,12 @@ WindowPrior estimate_window_prior(const std::vector<Trial>& trials, bool with_va
     scatter.selfadjointView<Eigen::Lower>().rankUpdate(chunk.leftCols(filled));
     filled = 0;
   };
-  for (const Trial& t : trials) {
-    if (t.held_out() && !with_validation) continue;
-    const Motion& m = t.imported.motion;
-    if (m.joints() != p.joints || m.frames < length) continue;
-    const std::vector<Eigen::Vector3d> pos = m.joint_positions();
-    for (const WindowFrame& f : window_frames(p, pos.data(), m.frames, stride)) {
-      bool frozen = false;
-      for (int l = 0; l < length && !frozen; ++l) frozen = t.frozen[size_t(f.start + l)];
-      if (frozen) continue;
-      chunk.col(filled) = window_coordinates(p, f, pos.data());
-      sum += chunk.col(filled);
-      ++n;
-      if (++filled == kChunk) flush();
-    }
-  }
+  for_each_training_window(trials, with_validation, length, stride, [&](const std::vector<Eigen::Vector3d>& pos, const WindowFrame& f) {
+    chunk.col(filled) = window_coordinates(p, f, pos.data());
+    sum += chunk.col(filled);
+    ++n;
+    if (++filled == kChunk) flush();
+  });
   flush();
   if (windows_used) *windows_used = n;
   if (n <= rank) return WindowPrior{};  // too little data for the rank: no prior, as for a model trained before it existed

@@ -2,6 +2,7 @@
 // joint positions, with its HDF5 group /window_prior in the model file (docs/model-format.md).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,13 @@ namespace nrmf {
 // against 27.0 for the best Gaussian smoothing; at 21 frames rank 64, 128, 256 and the full
 // covariance gave 17.5, 15.8, 15.9, 15.9 mm.
 constexpr int kWindowPriorLength = 21, kWindowPriorRank = 128, kWindowPriorStride = 2;
+
+// Calls visit(joint positions of the trial, window) for every window of `length` frames every
+// `stride` frames of the training trials (the held-out ones too when `with_held_out`) that holds no
+// frozen frame, trial by trial in order: the windows the window prior and the trajectory field
+// learn from.
+void for_each_training_window(const std::vector<Trial>& trials, bool with_held_out, int length, int stride,
+                              const std::function<void(const std::vector<Eigen::Vector3d>&, const WindowFrame&)>& visit);
 
 // Windows every `stride` frames of the trials of the split (both when `with_validation`), none
 // holding a frozen frame. With no more windows than the rank it returns an empty prior (the tasks

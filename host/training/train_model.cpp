@@ -231,12 +231,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                                 {"samples", long(t.size())},          {"task_states", mined_here}};
   }
   nlohmann::json trajectory = nullptr;
-  const int trajectory_length = TrajectoryTrainOptions().length;
-  bool has_windows = false;
-  for (const Trial& t : trials) has_windows |= (o.oracle_coverage || !t.held_out()) && t.imported.motion.frames >= trajectory_length;
-  if (o.trajectory_steps > 0 && !has_windows && !quiet)
-    std::fprintf(stderr, "nrmf train: notice: no training trial has %d frames; the model has no trajectory field\n", trajectory_length);
-  if (o.trajectory_steps > 0 && has_windows) {
+  if (o.trajectory_steps > 0) {
     TrajectoryTrainOptions to;
     to.train = o.train;
     to.train.steps = o.trajectory_steps;
@@ -250,16 +245,19 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
       last = step;
       std::fprintf(stderr, "nrmf train: trajectory field step %d/%d, L1 %.5f m\n", step, steps, l1);
     });
-    trajectory = {{"length", to.length},
-                  {"windows", tr.windows},
-                  {"steps", to.train.steps},
-                  {"sigma", {to.sigma_min, to.sigma_max}},
-                  {"smooth_share", to.smooth_share},
-                  {"mirror", to.mirror},
-                  {"parameters", m.trajectory.net.param_count()},
-                  {"final_l1", tr.stats.l1},
-                  {"final_clean", tr.stats.clean},
-                  {"train_seconds", tr.stats.seconds}};
+    if (m.trajectory.empty() && !quiet)
+      std::fprintf(stderr, "nrmf train: notice: no training window of %d frames; the model has no trajectory field\n", to.length);
+    if (!m.trajectory.empty())
+      trajectory = {{"length", to.length},
+                    {"windows", tr.windows},
+                    {"steps", to.train.steps},
+                    {"sigma", {to.sigma_min, to.sigma_max}},
+                    {"smooth_share", to.smooth_share},
+                    {"mirror", to.mirror},
+                    {"parameters", m.trajectory.net.param_count()},
+                    {"final_l1", tr.stats.l1},
+                    {"final_clean", tr.stats.clean},
+                    {"train_seconds", tr.stats.seconds}};
   }
   m.provenance = {{"command", o.command},
                   {"git_revision", git_revision()},

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "host/priors/window_prior.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf {
@@ -44,34 +45,25 @@ TrajectoryField train_trajectory_field(const std::vector<Trial>& trials, bool wi
   field.length = L;
   const std::vector<int> mirror = mirror_joints(body);
   std::vector<float> clean;
-  for (const Trial& t : trials) {
-    if (t.held_out() && !with_held_out) continue;
-    const Motion& m = t.imported.motion;
-    if (m.joints() != J || m.frames < L) continue;
-    const std::vector<Eigen::Vector3d> pos = m.joint_positions();
-    WindowPrior shape;
-    shape.length = L;
-    shape.joints = J;
-    for (const WindowFrame& f : window_frames(shape, pos.data(), m.frames, o.stride)) {
-      bool frozen = false;
-      for (int l = 0; l < L && !frozen; ++l) frozen = t.frozen[size_t(f.start + l)];
-      if (frozen) continue;
-      const size_t at = clean.size();
-      clean.resize(at + size_t(D) * (o.mirror ? 2 : 1));
-      trajectory_features(L, J, f, pos.data(), &clean[at]);
-      if (!o.mirror) continue;
-      // x -> -x with left and right swapped keeps the canonical frame: the mirrored hips still
-      // point along +x.
-      float* mirrored = &clean[at + size_t(D)];
-      for (int j = 0; j < J; ++j)
-        for (int k = 0; k < 3 * L; ++k) {
-          const float v = clean[at + size_t(mirror[size_t(j)]) * 3 * L + size_t(k)];
-          mirrored[size_t(j) * 3 * L + size_t(k)] = k % 3 == 0 ? -v : v;
-        }
-    }
-  }
+  for_each_training_window(trials, with_held_out, L, o.stride, [&](const std::vector<Eigen::Vector3d>& pos, const WindowFrame& f) {
+    const size_t at = clean.size();
+    clean.resize(at + size_t(D) * (o.mirror ? 2 : 1));
+    trajectory_features(L, J, f, pos.data(), &clean[at]);
+    if (!o.mirror) return;
+    // x -> -x with left and right swapped keeps the canonical frame: the mirrored hips still
+    // point along +x.
+    float* mirrored = &clean[at + size_t(D)];
+    for (int j = 0; j < J; ++j)
+      for (int k = 0; k < 3 * L; ++k) {
+        const float v = clean[at + size_t(mirror[size_t(j)]) * 3 * L + size_t(k)];
+        mirrored[size_t(j) * 3 * L + size_t(k)] = k % 3 == 0 ? -v : v;
+      }
+  });
   const long n = long(clean.size() / size_t(D));
-  if (n == 0) throw Error("trajectory field: no training trial has a window of " + std::to_string(L) + " frames");
+  if (n == 0) {
+    if (report) *report = TrajectoryTrainReport{};
+    return TrajectoryField{};
+  }
   std::vector<int> parents(body.parents.begin(), body.parents.end());
   field.net = mlp::FieldNet::create(trajectory_field_spec(L, parents), o.train.seed);
   set_normalisation(field.net, clean, n);

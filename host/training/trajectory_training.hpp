@@ -36,7 +36,7 @@ struct TrajectoryTrainReport {
 };
 
 // Trains on the training part's trials (with the held-out ones too when `with_held_out`, for an
-// oracle). Throws nrmf::Error when no trial has a window of `length` frames.
+// oracle). With no training window of `length` frames the field is empty (and the report's windows 0).
 TrajectoryField train_trajectory_field(const std::vector<Trial>& trials, bool with_held_out, const TrajectoryTrainOptions& o,
                                        TrajectoryTrainReport* report, const std::function<void(int, int, double, double)>& progress);
 

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "host/tto/library_fill.hpp"
+#include "host/tto/reframed_windows.hpp"
 #include "kernels/projection/fibre_prior_fit.hpp"
 #include "kernels/priors/window_prior_evaluator.hpp"
 
@@ -32,39 +33,24 @@ class RotationPriorTerm final : public Prior {
   PriorOptions o_;
 };
 
-// The windows every `stride` frames that hold a frame of [first, last), each in the canonical
-// frame the motion had when they were last taken (reframe), held between reframes.
+// The window PPCA's cost over the stage's reframed windows (reframed_windows.hpp).
 class WindowPriorTerm final : public Prior {
  public:
   WindowPriorTerm(const PriorTask& t, const PriorOptions& o)
-      : prior_(t.model.window_prior),
-        evaluator_(t.model.window_prior),
-        fps_(t.model.fps),
-        w_(t.window_weight.value_or(o.weights.window)),
-        stride_(o.window_stride),
-        every_(o.window_reframe),
-        first_(t.window_first),
-        last_(t.window_last) {}
+      : evaluator_(t.model.window_prior),
+        windows_(t.model.window_prior.length, t.model.window_prior.joints, t.model.fps, o.window_stride, o.window_reframe, t.window_first,
+                 t.window_last),
+        w_(t.window_weight.value_or(o.weights.window)) {}
   const char* name() const override { return "window"; }
-  void begin_stage(const Variables& v) override { reframe(v); }
-  void before_step(const Variables& v, int it, int) override {
-    if (every_ > 0 && it > 0 && it % every_ == 0) reframe(v);
-  }
+  void begin_stage(const Variables& v) override { windows_.take(v); }
+  void before_step(const Variables& v, int it, int) override { windows_.before_step(v, it); }
   bool on_positions() const override { return true; }
-  double positions(PositionTerms& p) override { return p.window_prior(evaluator_, windows_, w_); }
+  double positions(PositionTerms& p) override { return p.window_prior(evaluator_, windows_.windows(), w_); }
 
  private:
-  void reframe(const Variables& v) {
-    const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
-    windows_.clear();
-    for (const WindowFrame& f : window_frames(prior_, p.data(), v.frames, stride_))
-      if (f.start < last_ && f.start + prior_.length > first_) windows_.push_back(f);
-  }
-  const WindowPrior& prior_;
   WindowPriorEvaluator evaluator_;
-  double fps_, w_;
-  int stride_, every_, first_, last_;
-  std::vector<WindowFrame> windows_;
+  ReframedWindows windows_;
+  double w_;
 };
 
 // Every gap joint pulled to library_fill's position, w / 2 |p - fill|^2; the known frames of the

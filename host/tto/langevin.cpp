@@ -24,29 +24,25 @@ void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eig
   std::normal_distribution<double> g(0, 1);
   std::vector<Eigen::Vector3d> grad(p.size());
   const double c = double(o.stride) / field.length;
+  // One step; noise 0 for the noise-free ones.
+  auto step = [&](double noise) {
+    const auto windows = trajectory_windows(field, p.data(), T, o.stride);
+    std::fill(grad.begin(), grad.end(), Eigen::Vector3d::Zero());
+    // w = c: the gradient of sum c D f^2 / 2, so that eta grad E = step times it.
+    e.cost(windows, p.data(), c, grad.data());
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (!clamp.empty() && clamp[i] != 0) continue;
+      p[i] += noise > 0 ? Eigen::Vector3d(-o.step * grad[i] + noise * Eigen::Vector3d(g(rng), g(rng), g(rng)))
+                        : Eigen::Vector3d(-o.step * grad[i]);
+    }
+  };
   for (int level = 0; level < o.levels; ++level) {
     const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
     const double sigma = o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
-    for (int s = 0; s < o.steps; ++s) {
-      const auto windows = trajectory_windows(field, p.data(), T, o.stride);
-      std::fill(grad.begin(), grad.end(), Eigen::Vector3d::Zero());
-      // w = c: the gradient of sum c D f^2 / 2, so that eta grad E = step times it.
-      e.cost(windows, p.data(), c, grad.data());
-      const double noise = sigma * std::sqrt(2 * o.step);
-      for (size_t i = 0; i < p.size(); ++i) {
-        if (!clamp.empty() && clamp[i] != 0) continue;
-        p[i] += -o.step * grad[i] + noise * Eigen::Vector3d(g(rng), g(rng), g(rng));
-      }
-    }
+    for (int s = 0; s < o.steps; ++s) step(sigma * std::sqrt(2 * o.step));
   }
   // The last level's noise taken off: a final run of noise-free steps at the smallest level.
-  for (int s = 0; s < o.steps; ++s) {
-    const auto windows = trajectory_windows(field, p.data(), T, o.stride);
-    std::fill(grad.begin(), grad.end(), Eigen::Vector3d::Zero());
-    e.cost(windows, p.data(), c, grad.data());
-    for (size_t i = 0; i < p.size(); ++i)
-      if (clamp.empty() || clamp[i] == 0) p[i] -= o.step * grad[i];
-  }
+  for (int s = 0; s < o.steps; ++s) step(0);
   for (size_t i = 0; i < p.size(); ++i)
     if (!clamp.empty() && clamp[i] != 0) p[i] = given[i];
 }

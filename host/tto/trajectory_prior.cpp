@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "host/tto/reframed_windows.hpp"
+
 namespace nrmf::tto {
 
 namespace {
@@ -13,37 +15,25 @@ namespace {
 class TrajectoryPrior final : public Prior {
  public:
   TrajectoryPrior(const PriorTask& t, const PriorOptions& o)
-      : field_(t.model.trajectory),
-        evaluator_(t.model.trajectory, t.fields.trajectory.get()),
-        fps_(t.model.fps),
+      : evaluator_(t.model.trajectory, t.fields.trajectory.get()),
+        windows_(t.model.trajectory.length, t.model.trajectory.joints(), t.model.fps, o.trajectory_stride, o.trajectory_reframe,
+                 t.window_first, t.window_last),
         w_(o.weights.trajectory * o.trajectory_stride / t.model.trajectory.length),
-        anneal_(o.trajectory_anneal),
-        stride_(o.trajectory_stride),
-        every_(o.trajectory_reframe),
-        first_(t.window_first),
-        last_(t.window_last) {}
+        anneal_(o.trajectory_anneal) {}
   const char* name() const override { return "trajectory"; }
-  void begin_stage(const Variables& v) override { reframe(v); }
+  void begin_stage(const Variables& v) override { windows_.take(v); }
   void before_step(const Variables& v, int it, int iterations) override {
-    if (every_ > 0 && it > 0 && it % every_ == 0) reframe(v);
+    windows_.before_step(v, it);
     const double progress = iterations > 1 ? double(it) / (iterations - 1) : 1.0;
     scale_ = anneal_ > 0 ? std::pow(anneal_, progress - 1.0) : 1.0;
   }
   bool on_positions() const override { return true; }
-  double positions(PositionTerms& p) override { return p.trajectory(evaluator_, windows_, w_ * scale_); }
+  double positions(PositionTerms& p) override { return p.trajectory(evaluator_, windows_.windows(), w_ * scale_); }
 
  private:
-  void reframe(const Variables& v) {
-    const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
-    windows_.clear();
-    for (const WindowFrame& f : trajectory_windows(field_, p.data(), v.frames, stride_))
-      if (f.start < last_ && f.start + field_.length > first_) windows_.push_back(f);
-  }
-  const TrajectoryField& field_;
   TrajectoryFieldEvaluator evaluator_;
-  double fps_, w_, anneal_, scale_ = 1;
-  int stride_, every_, first_, last_;
-  std::vector<WindowFrame> windows_;
+  ReframedWindows windows_;
+  double w_, anneal_, scale_ = 1;
 };
 
 }  // namespace

@@ -20,10 +20,7 @@ mlp::FieldNetSpec trajectory_field_spec(int length, const std::vector<int>& pare
 
 std::vector<WindowFrame> trajectory_windows(const TrajectoryField& field, const Eigen::Vector3d* p, int T, int stride) {
   if (field.empty()) return {};
-  WindowPrior shape;
-  shape.length = field.length;
-  shape.joints = field.joints();
-  return window_frames(shape, p, T, stride);
+  return window_frames(field.length, field.joints(), p, T, stride);
 }
 
 void trajectory_features(int length, int joints, const WindowFrame& f, const Eigen::Vector3d* p, float* x) {
@@ -33,12 +30,6 @@ void trajectory_features(int length, int joints, const WindowFrame& f, const Eig
       float* o = x + size_t(j) * 3 * length + 3 * l;
       o[0] = float(z.x()), o[1] = float(z.y()), o[2] = float(z.z());
     }
-}
-
-void trajectory_features_from_window(int length, int joints, const float* z, float* x) {
-  for (int l = 0; l < length; ++l)
-    for (int j = 0; j < joints; ++j)
-      for (int a = 0; a < 3; ++a) x[size_t(j) * 3 * length + 3 * l + a] = z[3 * (l * joints + j) + a];
 }
 
 TrajectoryFieldEvaluator::TrajectoryFieldEvaluator(const TrajectoryField& field, mlp::FieldEvaluator* eval)

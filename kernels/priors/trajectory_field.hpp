@@ -34,9 +34,6 @@ std::vector<WindowFrame> trajectory_windows(const TrajectoryField& field, const 
 // The field's input for one window: x[j * 3 length + 3 l + a] = (R (p_{s+l,j} - c))_a.
 void trajectory_features(int length, int joints, const WindowFrame& f, const Eigen::Vector3d* p, float* x);
 
-// The canonical window coordinates z (l, j, a order, window_coordinates') reordered to features.
-void trajectory_features_from_window(int length, int joints, const float* z, float* x);
-
 // w/2 sum over windows of D f(z)^2 (D the window's dimension: the squared distance in metres) on one
 // backend's evaluator, the windows' frames held fixed, its gradient added into J_cost_p (T x joints).
 class TrajectoryFieldEvaluator {

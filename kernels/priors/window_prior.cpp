@@ -18,9 +18,13 @@ Eigen::Matrix3d heading_turn(const Vector3d& hips) {
 }
 
 std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Vector3d* p, int T, int stride) {
+  if (prior.empty()) return {};
+  return window_frames(prior.length, prior.joints, p, T, stride);
+}
+
+std::vector<WindowFrame> window_frames(int L, int J, const Vector3d* p, int T, int stride) {
   std::vector<WindowFrame> out;
-  const int L = prior.length, J = prior.joints;
-  if (prior.empty() || T < L || stride < 1) return out;
+  if (L < 1 || T < L || stride < 1) return out;
   std::vector<int> starts;
   for (int s = 0; s + L <= T; s += stride) starts.push_back(s);
   if (starts.back() + L < T) starts.push_back(T - L);

@@ -38,6 +38,8 @@ Eigen::Matrix3d heading_turn(const Eigen::Vector3d& hips);
 // The windows of a T-frame clip (p: T x joints): starts 0, stride, 2 stride, ... and T - length
 // when the last one falls short; none when T < length.
 std::vector<WindowFrame> window_frames(const WindowPrior& prior, const Eigen::Vector3d* p, int T, int stride);
+// The same for windows of `length` frames of `joints` joints (the trajectory field's).
+std::vector<WindowFrame> window_frames(int length, int joints, const Eigen::Vector3d* p, int T, int stride);
 
 // The canonical coordinates z of one window (dimension()).
 Eigen::VectorXd window_coordinates(const WindowPrior& prior, const WindowFrame& f, const Eigen::Vector3d* p);

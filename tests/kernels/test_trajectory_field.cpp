@@ -46,10 +46,12 @@ TEST(TrajectoryField, FeaturesAreTheWindowCoordinatesJointMajor) {
   shape.length = 6;
   for (const WindowFrame& f : windows) {
     const Eigen::VectorXf z = window_coordinates(shape, f, p.data()).cast<float>();
-    std::vector<float> a(size_t(field.dimension())), b(a.size());
+    std::vector<float> a(size_t(field.dimension()));
     trajectory_features(6, J, f, p.data(), a.data());
-    trajectory_features_from_window(6, J, z.data(), b.data());
-    EXPECT_EQ(a, b);
+    // Feature (joint j, frame l, axis k) at j * 3 * 6 + 3 l + k is z's (frame l, joint j, axis k).
+    for (int l = 0; l < 6; ++l)
+      for (int j = 0; j < J; ++j)
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(a[size_t(j) * 18 + 3 * l + k], z[3 * (l * J + j) + k]) << l << " " << j << " " << k;
     // Joint 3's frame 2, axis y sits at 3 * 6 * 3 + 3 * 2 + 1.
     EXPECT_FLOAT_EQ(a[3 * 18 + 7], z[3 * (2 * J + 3) + 1]);
   }

@@ -19,6 +19,7 @@
 #include "kernels/error.hpp"
 #include "kernels/mlp/evaluator.hpp"
 #include "random_net.hpp"
+#include "walk_trials.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
@@ -340,11 +341,7 @@ TEST(RotationPrior, JointCovarianceHoldsTheCorrelationsBetweenJoints) {
 // windows (checked against the windows themselves), validation trials and windows over frozen
 // frames stay out, and the prior round-trips through the model file.
 TEST(WindowPrior, EstimatesTheWindowsGaussianAndRoundTrips) {
-  std::vector<Trial> trials(3);
-  for (size_t k = 0; k < trials.size(); ++k) {
-    trials[k].imported.motion = synthetic_walk(40 + 10 * int(k));
-    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
-  }
+  std::vector<Trial> trials = test::walk_trials({40, 50, 60});
   trials[2].part = Part::Tune;
   trials[1].frozen[20] = true;  // frames 16..20 start the 5 windows that hold it
   const int L = 5, rank = 6;
@@ -533,14 +530,11 @@ TEST(ModelFile, RoundTripsAndRejectsBadFiles) {
 
 // The trajectory field learns the noise's own distance: after a short run on three walks (and
 // their mirrors) its value grows with the noise's scale and sits near it, training is
-// deterministic for a seed, and the field round-trips through a model file, which refuses one that
-// does not take windows of the skeleton.
+// deterministic for a seed, windows longer than every training trial give no field, and the
+// field round-trips through a model file, which refuses one that does not take windows of the
+// skeleton.
 TEST(TrajectoryField, LearnsTheNoiseDistanceAndRoundTrips) {
-  std::vector<Trial> trials(3);
-  for (size_t k = 0; k < trials.size(); ++k) {
-    trials[k].imported.motion = synthetic_walk(40 + 10 * int(k));
-    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
-  }
+  std::vector<Trial> trials = test::walk_trials({40, 50, 60});
   trials[2].part = Part::Tune;
   TrajectoryTrainOptions o;
   o.length = 5;
@@ -554,6 +548,11 @@ TEST(TrajectoryField, LearnsTheNoiseDistanceAndRoundTrips) {
   ASSERT_EQ(f.length, 5);
   const TrajectoryField again = train_trajectory_field(trials, false, o, nullptr, nullptr);
   EXPECT_EQ(again.net.params, f.net.params) << "deterministic for a seed";
+  TrajectoryTrainOptions too_long = o;
+  too_long.length = 51;  // past both training walks; the 60-frame one is held out
+  TrajectoryTrainReport none;
+  EXPECT_TRUE(train_trajectory_field(trials, false, too_long, &none, nullptr).empty()) << "no window: no field";
+  EXPECT_EQ(none.windows, 0);
 
   auto eval = mlp::make_fast_evaluator(f.net);
   const Motion& m = trials[2].imported.motion;  // a walk it did not train on

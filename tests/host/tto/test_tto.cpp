@@ -14,6 +14,7 @@
 #include "host/import/import.hpp"
 #include "host/motion/synthetic.hpp"
 #include "test_support.hpp"
+#include "walk_trials.hpp"
 #include "host/tto/position_terms.hpp"
 #include "host/tto/prior.hpp"
 #include "host/tto/prior_energies.hpp"
@@ -1001,11 +1002,7 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
 // clamped frames keep their values exactly, and a model without the field, or a clip shorter than
 // its window, is a clear error.
 TEST(Langevin, SamplesTowardsTheFieldsDataAndKeepsTheClampedEntries) {
-  std::vector<nrmf::Trial> trials(2);
-  for (size_t k = 0; k < trials.size(); ++k) {
-    trials[k].imported.motion = nrmf::synthetic_walk(60 + 20 * int(k));
-    trials[k].frozen.assign(size_t(trials[k].imported.motion.frames), false);
-  }
+  const std::vector<nrmf::Trial> trials = nrmf::test::walk_trials({60, 80});
   nrmf::TrajectoryTrainOptions to;
   to.length = 5;
   to.train.steps = 400;
