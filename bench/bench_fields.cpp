@@ -63,7 +63,7 @@ void measure(benchmark::State& state, FieldEvaluator& e, const std::function<dou
   }
   state.SetItemsProcessed(state.iterations() * batch);
   state.counters["flops_per_item"] = forward_flops(n) * (Grad ? 2 : 1);
-  if (device > 0) state.counters["device_s_last_submission"] = device / double(state.iterations());
+  if (device > 0) state.counters["device_s_per_call"] = device / double(state.iterations());
 }
 
 template <bool Grad>
@@ -96,8 +96,8 @@ void run_vulkan(benchmark::State& state) {
     return;
   }
   nrmf::vk::VulkanFieldEvaluator e(bench_net(), *vulkan(), nrmf::FieldKind::Pose);
-  // Timestamp queries cover the last submission (a batch above the capacity takes several).
-  measure<Grad>(state, e, [&] { return e.last_device_seconds(); });
+  // Timestamp queries cover every submission of a call (a batch above the capacity takes several).
+  measure<Grad>(state, e, [&] { return e.device_seconds(); });
 }
 
 // BM_Project: a batch of noisy poses projected with the default options (30 iterations at most).

@@ -47,6 +47,7 @@ add_library(nrmf_kernels STATIC
   vulkan/compute.cpp
   vulkan/device_layout.cpp
   vulkan/recorder.cpp
+  vulkan/mirror.cpp
   vulkan/evaluator_vulkan.cpp
   ${spv_dir}/embedded_shaders.cpp
 )

@@ -5,11 +5,34 @@
 
 namespace nrmf::vk {
 
-Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
+int choose_memory_type(const VkPhysicalDeviceMemoryProperties& mp, uint32_t type_bits, Placement p) {
+  constexpr VkMemoryPropertyFlags kLocal = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, kVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT,
+                                  kCoherent = VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, kCached = VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+  const VkMemoryPropertyFlags need = p == Placement::Device ? kLocal : kVisible | kCoherent;
+  int best = -1;
+  double best_score = -1;
+  for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) {
+    const VkMemoryPropertyFlags f = mp.memoryTypes[i].propertyFlags;
+    if (!(type_bits & (1u << i)) || (f & need) != need) continue;
+    // Device: the big local heap, not the host-visible window into it (256 MB without resizable
+    // BAR). Host: system memory, cached for the read-backs. Shared: local where the host sees it.
+    double score = 0;
+    if (p == Placement::Device) score = (f & kVisible) ? 0 : 2;
+    if (p == Placement::Host) score = ((f & kLocal) ? 0 : 2) + ((f & kCached) ? 1 : 0);
+    if (p == Placement::Shared) score = ((f & kLocal) ? 2 : 0) + ((f & kCached) ? 1 : 0);
+    // Ties: the larger heap, as a fraction below one step of the score.
+    score += double(mp.memoryHeaps[mp.memoryTypes[i].heapIndex].size) / 1e15;
+    if (score > best_score) best_score = score, best = int(i);
+  }
+  return best;
+}
+
+Buffer::Buffer(const Context& c, size_t bytes, Placement placement) : c_(c), bytes_(bytes) {
   VkBufferCreateInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   bi.size = bytes;
-  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+  bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+             VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   check(vkCreateBuffer(c.device(), &bi, nullptr, &buffer_), "vkCreateBuffer");
   VkMemoryRequirements req;
@@ -17,14 +40,20 @@ Buffer::Buffer(const Context& c, size_t bytes) : c_(c), bytes_(bytes) {
   VkMemoryAllocateInfo ai{};
   ai.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   ai.allocationSize = req.size;
-  ai.memoryTypeIndex = c.memory_type(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  const int type = choose_memory_type(c.memory_properties(), req.memoryTypeBits, placement);
+  if (type < 0) {
+    vkDestroyBuffer(c.device(), buffer_, nullptr);
+    throw Error(std::string("vulkan: no ") + (placement == Placement::Device ? "device-local" : "host-visible coherent") +
+                " memory for a buffer on '" + c.device_info().name + "'");
+  }
+  ai.memoryTypeIndex = uint32_t(type);
   const VkResult r = vkAllocateMemory(c.device(), &ai, nullptr, &memory_);
   if (r != VK_SUCCESS) {
     vkDestroyBuffer(c.device(), buffer_, nullptr);
     throw Error("vulkan: cannot allocate " + std::to_string(bytes >> 20) + " MiB of device memory");
   }
   check(vkBindBufferMemory(c.device(), buffer_, memory_, 0), "vkBindBufferMemory");
-  check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+  if (placement != Placement::Device) check(vkMapMemory(c.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
   // The layer shaders fetch RGBA32F texels (shaders/layer_tile.glsl); a mandatory format for texel buffers.
   VkBufferViewCreateInfo vi{};
   vi.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;

@@ -1,5 +1,6 @@
-// Buffers (host-visible, coherent, mapped once for their lifetime) and compute pipelines built
-// from SPIR-V embedded in the binary (DESIGN §7: plain vkAllocateMemory suffices).
+// Buffers (in memory chosen by its properties for their placement, mapped once for their
+// lifetime where the host may reach them) and compute pipelines built from SPIR-V embedded in the
+// binary (DESIGN §7: plain vkAllocateMemory suffices).
 #pragma once
 
 #include <cstdint>
@@ -10,14 +11,23 @@
 
 namespace nrmf::vk {
 
+// Shared: device and host (mapped; device-local where such memory is host-visible, as on lavapipe
+// and integrated GPUs). Device: device-local only, reached by transfer commands. Host: staging,
+// host-visible memory the device copies from and to, cached where it can be (the host reads back).
+enum class Placement { Shared, Device, Host };
+
+// The memory type among `type_bits` a buffer of that placement takes, or -1 when none can hold it.
+// Pure: tested with the memory properties of devices this machine does not have.
+int choose_memory_type(const VkPhysicalDeviceMemoryProperties& mp, uint32_t type_bits, Placement p);
+
 class Buffer {
  public:
-  Buffer(const Context& c, size_t bytes);
+  Buffer(const Context& c, size_t bytes, Placement placement = Placement::Shared);
   ~Buffer();
   Buffer(const Buffer&) = delete;
   Buffer& operator=(const Buffer&) = delete;
   VkBuffer handle() const { return buffer_; }
-  float* data() const { return static_cast<float*>(mapped_); }
+  float* data() const { return static_cast<float*>(mapped_); }  // null for Placement::Device
   size_t bytes() const { return bytes_; }
   VkBufferView texel_view() const { return view_; }  // the whole buffer as RGBA32F texels
 

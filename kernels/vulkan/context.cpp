@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
 
 #include "kernels/error.hpp"
@@ -18,6 +19,26 @@ void check(VkResult r, const char* what) {
 std::string DeviceInfo::api_string() const {
   return std::to_string(VK_API_VERSION_MAJOR(api_version)) + "." + std::to_string(VK_API_VERSION_MINOR(api_version)) + "." +
          std::to_string(VK_API_VERSION_PATCH(api_version));
+}
+
+uint64_t DeviceInfo::max_work_bytes() const {
+  uint64_t m = UINT64_MAX;
+  if (max_storage_buffer_range) m = std::min(m, max_storage_buffer_range);
+  if (max_texel_elements) m = std::min(m, max_texel_elements * 16);
+  if (max_allocation_bytes) m = std::min(m, max_allocation_bytes);
+  // A quarter of local memory at most: the parameters, the staging buffers and other programs need the rest.
+  if (device_local_bytes) m = std::min(m, device_local_bytes / 4);
+  return m;
+}
+
+bool wants_staging(Staging s, const std::string& device_type) {
+  if (s == Staging::Auto) {
+    const char* e = std::getenv("NRMF_VK_STAGING");
+    if (e && std::strcmp(e, "1") == 0) return true;
+    if (e && std::strcmp(e, "0") == 0) return false;
+    return device_type == "discrete";
+  }
+  return s == Staging::On;
 }
 
 namespace {
@@ -113,16 +134,32 @@ std::vector<VkPhysicalDevice> physical_devices(VkInstance inst) {
 DeviceInfo describe(VkPhysicalDevice p, int index) {
   VkPhysicalDeviceDriverProperties drv{};
   drv.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
+  VkPhysicalDeviceSubgroupProperties sg{};
+  sg.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES;
+  sg.pNext = &drv;
+  VkPhysicalDeviceMaintenance3Properties m3{};
+  m3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
+  m3.pNext = &sg;
   VkPhysicalDeviceProperties2 props{};
   props.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
-  props.pNext = &drv;
+  props.pNext = &m3;
   vkGetPhysicalDeviceProperties2(p, &props);
+  VkPhysicalDeviceMemoryProperties mp;
+  vkGetPhysicalDeviceMemoryProperties(p, &mp);
   DeviceInfo i;
   i.index = index;
   i.name = props.properties.deviceName;
   i.type = type_name(props.properties.deviceType);
   i.driver = drv.driverName[0] ? std::string(drv.driverName) + " " + drv.driverInfo : "unknown";
   i.api_version = props.properties.apiVersion;
+  const VkPhysicalDeviceLimits& lim = props.properties.limits;
+  i.max_storage_buffer_range = lim.maxStorageBufferRange;
+  i.max_texel_elements = lim.maxTexelBufferElements;
+  i.max_allocation_bytes = m3.maxMemoryAllocationSize;
+  for (int k = 0; k < 3; ++k) i.max_group_count[k] = lim.maxComputeWorkGroupCount[k];
+  i.subgroup_size = sg.subgroupSize;
+  for (uint32_t h = 0; h < mp.memoryHeapCount; ++h)
+    if (mp.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) i.device_local_bytes = std::max(i.device_local_bytes, mp.memoryHeaps[h].size);
   return i;
 }
 
@@ -201,6 +238,8 @@ Context::Context(const ContextOptions& o) : errors_(std::make_shared<int>(0)) {
     }
     physical_ = devs[pick];
     info_ = infos[pick];
+    info_.staging = wants_staging(o.staging, info_.type);
+    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
     if (info_.type == "cpu" && !o.quiet)
       std::fprintf(stderr, "nrmf: notice: Vulkan device is a CPU implementation (%s)\n", info_.name.c_str());
 
@@ -216,7 +255,6 @@ Context::Context(const ContextOptions& o) : errors_(std::make_shared<int>(0)) {
     VkPhysicalDeviceProperties props;
     vkGetPhysicalDeviceProperties(physical_, &props);
     timestamp_period_ = props.limits.timestampPeriod;
-    info_.max_storage_buffer_range = props.limits.maxStorageBufferRange;
     const float priority = 1.0f;
     VkDeviceQueueCreateInfo qi{};
     qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
@@ -255,13 +293,5 @@ void Context::release() {
 }
 
 int Context::validation_errors() const { return *errors_; }
-
-uint32_t Context::memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const {
-  VkPhysicalDeviceMemoryProperties mp;
-  vkGetPhysicalDeviceMemoryProperties(physical_, &mp);
-  for (uint32_t i = 0; i < mp.memoryTypeCount; ++i)
-    if ((bits & (1u << i)) && (mp.memoryTypes[i].propertyFlags & flags) == flags) return i;
-  throw Error("vulkan: no host-visible coherent memory on '" + info_.name + "'");
-}
 
 }  // namespace nrmf::vk

@@ -17,13 +17,29 @@ struct DeviceInfo {
   std::string name, type, driver;
   uint32_t api_version = 0;
   uint64_t max_storage_buffer_range = 0;  // bytes one storage-buffer binding may span (0: not queried)
+  uint64_t max_texel_elements = 0;        // texels one texel-buffer view may span (0: not queried)
+  uint64_t max_allocation_bytes = 0;      // one vkAllocateMemory at most (0: not queried)
+  uint64_t device_local_bytes = 0;        // the largest device-local heap
+  uint32_t subgroup_size = 0;
+  uint32_t max_group_count[3] = {0, 0, 0};
+  bool staging = false;  // device-local buffers behind staging copies (set by the Context that opened it)
   std::string api_string() const;
+  // The bytes a work buffer (one storage and one RGBA32F texel view over it) may take here.
+  uint64_t max_work_bytes() const;
 };
+
+// Where buffers live (DESIGN §7): mapped memory the device and the host share, or device-local
+// memory filled and read through host-visible staging buffers (discrete GPUs, whose local memory
+// the host reaches, if at all, through a slow window).
+enum class Staging { Auto, On, Off };
+// Auto: staging on a discrete GPU, mapped memory elsewhere; NRMF_VK_STAGING=1|0 overrides Auto.
+bool wants_staging(Staging s, const std::string& device_type);
 
 struct ContextOptions {
   std::string device;       // index or name substring; empty: NRMF_VK_DEVICE, else by preference
   bool validation = false;  // also enabled by NRMF_VK_VALIDATION=1
   bool quiet = false;       // no notice line when a CPU device is chosen
+  Staging staging = Staging::Auto;
 };
 
 // Lists the physical devices; throws nrmf::Error when Vulkan itself is unavailable.
@@ -41,7 +57,8 @@ class Context {
   VkPhysicalDevice physical() const { return physical_; }
   VkQueue queue() const { return queue_; }
   VkCommandPool command_pool() const { return pool_; }
-  uint32_t memory_type(uint32_t bits, VkMemoryPropertyFlags flags) const;
+  const VkPhysicalDeviceMemoryProperties& memory_properties() const { return memory_; }
+  bool staging() const { return info_.staging; }
   bool validation_enabled() const { return validation_; }
   // Messages of severity error seen by the debug messenger since creation.
   int validation_errors() const;
@@ -58,6 +75,7 @@ class Context {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   uint32_t family_ = 0;
   DeviceInfo info_;
+  VkPhysicalDeviceMemoryProperties memory_{};
   bool validation_ = false, timestamps_ = false;
   double timestamp_period_ = 1.0;
   std::shared_ptr<int> errors_;

@@ -27,11 +27,11 @@ DevLayer pack(const mlp::LayerView& v, int seg_a, size_t& size) {
 
 }  // namespace
 
-DeviceLayout::DeviceLayout(const mlp::FieldNet& n, uint64_t max_work_bytes) {
+DeviceLayout::DeviceLayout(const mlp::FieldNet& n, uint64_t max_work_bytes, uint32_t max_capacity) {
   const auto& s = n.spec;
   J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size(), L = int(n.dec.size());
-  for (capacity = kCapacity;; capacity /= 2) {
-    ld = capacity == kCapacity ? kLd : capacity + 16;
+  for (capacity = max_capacity;; capacity /= 2) {
+    ld = capacity + 16;
     const size_t C = ld;
     work_floats = 0;
     A1.clear(), S1.clear(), GA1.clear(), DA.clear(), DS.clear(), GD.clear();
@@ -50,8 +50,9 @@ DeviceLayout::DeviceLayout(const mlp::FieldNet& n, uint64_t max_work_bytes) {
     }
     GXN = take(C * D), DFDX = take(C * D);
     DONE = take(C), LAST = take(C), FINAL = take(C), ITERS = take(C), INIT = take(C), PREV = take(C * D);
-    if (uint64_t(work_floats) * 4 <= max_work_bytes) break;
-    if (capacity <= 64) throw Error("vulkan: the network's work buffer does not fit the device's storage-buffer range at 64 samples");
+    // Offsets travel as floats in the table and as texel indices: both exact below 2^24.
+    if (uint64_t(work_floats) * 4 <= max_work_bytes && work_floats / 4 < (size_t(1) << 24)) break;
+    if (capacity <= 64) throw Error("vulkan: the network's work buffer does not fit the device's limits at 64 samples");
   }
 
   for (int j = 0; j < J; ++j) {
@@ -61,9 +62,13 @@ DeviceLayout::DeviceLayout(const mlp::FieldNet& n, uint64_t max_work_bytes) {
   for (int l = 0; l < L; ++l) dec.push_back(pack(n.dec[l], n.dec[l].in, param_floats));
   table = uint32_t(param_floats / 4);
   param_floats += size_t(12) * J;
-  // Offsets travel as floats in the table and as texel indices: both exact below 2^24.
-  if (param_floats >= (size_t(1) << 24) || work_floats / 4 >= (size_t(1) << 24))
-    throw Error("vulkan: network too large for the device layout");
+  if (param_floats >= (size_t(1) << 24)) throw Error("vulkan: network too large for the device layout");
+}
+
+size_t DeviceLayout::staging_floats() const {
+  // In: the normalisation, the inputs, the projection's flags. Out: values, gradients or moved
+  // inputs, the projection's results. Each piece rounds up to 4 floats.
+  return 2 * size_t(capacity) * D + 8 * size_t(capacity) + 4 * size_t(D) + 64;
 }
 
 void DeviceLayout::write_weights(const mlp::FieldNet& net, float* out) const {

@@ -22,16 +22,20 @@ struct DevLayer {
 };
 
 struct DeviceLayout {
-  static constexpr uint32_t kCapacity = 4096;  // samples per submission, at most
+  static constexpr uint32_t kCapacity = 4096;  // samples per submission on shared memory
+  // ... and on a discrete GPU, whose thousands of lanes 4,096 samples leave mostly idle.
+  static constexpr uint32_t kDiscreteCapacity = 16384;
   // The leading dimension is the capacity plus one cache line: a stride of exactly 16 KiB maps
   // every feature of a sample to the same cache sets, and the layer loops, walking features,
   // then miss in L1 and L2.
   static constexpr uint32_t kLd = kCapacity + 16;
 
-  // The capacity halves from kCapacity until the work buffer fits max_work_bytes (a device's
-  // maxStorageBufferRange: the trajectory field's 1,386 inputs need 232 MB at 4,096 samples, past
-  // lavapipe's 128 MB); throws nrmf::Error when not even 64 samples fit.
-  explicit DeviceLayout(const mlp::FieldNet& net, uint64_t max_work_bytes = UINT64_MAX);
+  // The capacity halves from max_capacity until the work buffer fits max_work_bytes (a device's
+  // limits, DeviceInfo::max_work_bytes: the trajectory field's 1,386 inputs need 232 MB at 4,096
+  // samples, past lavapipe's 128 MB maxStorageBufferRange) and its offsets stay exact in a float;
+  // larger batches are split into submissions of that many. Throws nrmf::Error when not even 64
+  // samples fit.
+  explicit DeviceLayout(const mlp::FieldNet& net, uint64_t max_work_bytes = UINT64_MAX, uint32_t max_capacity = kCapacity);
 
   uint32_t capacity = kCapacity, ld = kLd;  // samples per submission and the leading dimension
 
@@ -43,6 +47,8 @@ struct DeviceLayout {
   std::vector<uint32_t> A1, S1, GA1;                            // per joint: encoder hidden layer
   std::vector<uint32_t> DA, DS, GD;                             // per decoder layer: activation, slope, gradient
   size_t work_floats = 0;
+  // The most floats one submission moves between the host and the work buffer (staging).
+  size_t staging_floats() const;
   std::vector<DevLayer> enc1, enc2, dec;
   uint32_t table = 0;  // texel of the joint table (3 texels per joint)
   size_t param_floats = 0;

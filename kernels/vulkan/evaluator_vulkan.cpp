@@ -3,11 +3,13 @@
 // shader_abi.hpp, and the device-resident RMF-Grad loop.
 #include "kernels/vulkan/evaluator_vulkan.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include "kernels/error.hpp"
 #include "kernels/vulkan/compute.hpp"
 #include "kernels/vulkan/device_layout.hpp"
+#include "kernels/vulkan/mirror.hpp"
 #include "kernels/vulkan/recorder.hpp"
 #include "kernels/vulkan/shader_abi.hpp"
 
@@ -50,22 +52,23 @@ struct VulkanFieldEvaluator::Impl {
   Context& ctx;
   FieldKind kind;
   DeviceLayout lay;
-  std::unique_ptr<Buffer> params, work;
+  std::unique_ptr<Mirror> params, work;
   std::unique_ptr<Pipeline> dense_f, dense_b, enc_f, enc_b, affine, status, pose_step, motion_step;
   VkDescriptorPool dpool = VK_NULL_HANDLE;
   VkDescriptorSet set = VK_NULL_HANDLE;
   std::unique_ptr<Recorder> rec;
+  // What the device holds: the parameters and normalisation of the last upload.
+  mlp::ParamVector held_params;
+  std::vector<float> held_mean, held_scale;
 
   Impl(const mlp::FieldNet& n, Context& c, FieldKind k)
       : net(n),
         ctx(c),
         kind(k),
-        lay((require_subgroup_shuffles(c), n),
-            c.device_info().max_storage_buffer_range ? c.device_info().max_storage_buffer_range : UINT64_MAX) {
-    params = std::make_unique<Buffer>(ctx, lay.param_floats * 4);
-    std::memset(params->data(), 0, lay.param_floats * 4);
-    lay.write_table(n, params->data());
-    work = std::make_unique<Buffer>(ctx, lay.work_floats * 4);
+        lay((require_subgroup_shuffles(c), n), c.device_info().max_work_bytes(),
+            c.staging() ? DeviceLayout::kDiscreteCapacity : DeviceLayout::kCapacity) {
+    params = std::make_unique<Mirror>(ctx, lay.param_floats, lay.param_floats);
+    work = std::make_unique<Mirror>(ctx, lay.work_floats, lay.staging_floats());
     dense_f = make_pipeline<abi::DenseForwardPush>(ctx);
     dense_b = make_pipeline<abi::DenseBackwardPush>(ctx);
     enc_f = make_pipeline<abi::EncoderForwardPush>(ctx);
@@ -89,8 +92,8 @@ struct VulkanFieldEvaluator::Impl {
     ai.descriptorSetCount = 1;
     ai.pSetLayouts = &sl;
     check(vkAllocateDescriptorSets(ctx.device(), &ai, &set), "vkAllocateDescriptorSets");
-    const VkDescriptorBufferInfo bi{work->handle(), 0, VK_WHOLE_SIZE};
-    const VkBufferView views[2] = {params->texel_view(), work->texel_view()};
+    const VkDescriptorBufferInfo bi{work->device().handle(), 0, VK_WHOLE_SIZE};
+    const VkBufferView views[2] = {params->device().texel_view(), work->device().texel_view()};
     VkWriteDescriptorSet wr[3];
     for (int i = 0; i < 3; ++i) {
       wr[i] = {};
@@ -106,10 +109,11 @@ struct VulkanFieldEvaluator::Impl {
     }
     vkUpdateDescriptorSets(ctx.device(), 3, wr, 0, nullptr);
     rec = std::make_unique<Recorder>(ctx, set);
-    float* wp = work->data();
     // Zeroed once: padded vec4 reads may touch rows that are never written, and must see finite values.
-    std::memset(wp, 0, lay.work_floats * 4);
-    wp[lay.ones] = 1.0f;
+    rec->begin();
+    work->zero(*rec);
+    *work->put(*rec, lay.ones, 1) = 1.0f;
+    submit();
   }
 
   ~Impl() {
@@ -117,12 +121,24 @@ struct VulkanFieldEvaluator::Impl {
     if (dpool) vkDestroyDescriptorPool(ctx.device(), dpool, nullptr);
   }
 
-  // Parameters and normalisation are copied at every call, so a net that changes is followed.
+  void submit() {
+    rec->submit();
+    work->finish();
+    params->finish();
+  }
+
+  // The parameters and normalisation go to the device when they differ from what it holds, so a
+  // net that changes is followed and a fixed one costs nothing per call. Recorded into the open
+  // command buffer.
   void upload() {
-    lay.write_weights(net, params->data());
-    float* wp = work->data();
-    std::memcpy(wp + lay.mean, net.input_mean.data(), size_t(lay.D) * 4);
-    std::memcpy(wp + lay.scale, net.input_scale.data(), size_t(lay.D) * 4);
+    if (net.params == held_params && net.input_mean == held_mean && net.input_scale == held_scale) return;
+    float* p = params->put(*rec, 0, lay.param_floats);
+    std::memset(p, 0, lay.param_floats * 4);
+    lay.write_table(net, p);
+    lay.write_weights(net, p);
+    std::memcpy(work->put(*rec, lay.mean, size_t(lay.D)), net.input_mean.data(), size_t(lay.D) * 4);
+    std::memcpy(work->put(*rec, lay.scale, size_t(lay.D)), net.input_scale.data(), size_t(lay.D) * 4);
+    held_params = net.params, held_mean = net.input_mean, held_scale = net.input_scale;
   }
 
   // Activations are feature-major with leading dimension ld: element (s, k) at off + k * ld + s.
@@ -217,36 +233,39 @@ struct VulkanFieldEvaluator::Impl {
   }
 
   void evaluate(const float* x, int batch, float* f, float* dfdx) {
-    upload();
-    float* wp = work->data();
     const int D = lay.D, L = lay.L;
+    rec->reset_times();
     for (int c0 = 0; c0 < batch; c0 += int(lay.capacity)) {
       const uint32_t n = uint32_t(std::min(int(lay.capacity), batch - c0));
-      std::memcpy(wp + lay.X, x + size_t(c0) * D, size_t(n) * D * 4);
       rec->begin();
+      upload();
+      std::memcpy(work->put(*rec, lay.X, size_t(n) * D), x + size_t(c0) * D, size_t(n) * D * 4);
       record_forward(n);
       if (dfdx) record_backward(n);
-      rec->submit();
-      std::memcpy(f + c0, wp + lay.DA[L - 1], n * 4);
-      if (dfdx) std::memcpy(dfdx + size_t(c0) * D, wp + lay.DFDX, size_t(n) * D * 4);
+      work->get(*rec, lay.DA[L - 1], n, f + c0);
+      if (dfdx) work->get(*rec, lay.DFDX, size_t(n) * D, dfdx + size_t(c0) * D);
+      submit();
     }
   }
 
   std::vector<ProjectionResult> project(float* x, int batch, const ProjectionOptions& o) {
-    upload();
-    float* wp = work->data();
     const DeviceLayout& l = lay;
     const uint32_t out = l.DA[l.L - 1];
     std::vector<ProjectionResult> res(batch);
+    rec->reset_times();
     for (int c0 = 0; c0 < batch; c0 += int(lay.capacity)) {
       const uint32_t n = uint32_t(std::min(int(lay.capacity), batch - c0));
-      std::memcpy(wp + l.X, x + size_t(c0) * l.D, size_t(n) * l.D * 4);
-      for (uint32_t i = 0; i < n; ++i) wp[l.DONE + i] = 0.0f, wp[l.LAST + i] = 1e30f;
+      rec->begin();
+      upload();
+      std::memcpy(work->put(*rec, l.X, size_t(n) * l.D), x + size_t(c0) * l.D, size_t(n) * l.D * 4);
+      std::fill_n(work->put(*rec, l.DONE, n), n, 0.0f);
+      std::fill_n(work->put(*rec, l.LAST, n), n, 1e30f);
+      std::vector<float> done(n), init(n), final_f(n), iters(n);
       // Iterations are recorded kRound at a time; between rounds the host only checks whether
       // every sample has stopped.
       constexpr int kRound = 4;
       for (int it0 = 0; it0 <= o.max_iterations; it0 += kRound) {
-        rec->begin();
+        if (it0 > 0) rec->begin();
         for (int it = it0; it < it0 + kRound && it <= o.max_iterations; ++it) {
           record_forward(n);
           // f at the start: a copy through the affine kernel (shift 0, scale 1).
@@ -290,17 +309,21 @@ struct VulkanFieldEvaluator::Impl {
             rec->dispatch(*motion_step, p, groups(n), 1);
           }
         }
-        rec->submit();
-        bool all_done = true;
-        for (uint32_t i = 0; i < n && all_done; ++i) all_done = wp[l.DONE + i] != 0.0f;
-        if (all_done) break;
+        work->get(*rec, l.DONE, n, done.data());
+        submit();
+        if (std::all_of(done.begin(), done.end(), [](float d) { return d != 0.0f; })) break;
       }
-      std::memcpy(x + size_t(c0) * l.D, wp + l.X, size_t(n) * l.D * 4);
+      rec->begin();
+      work->get(*rec, l.X, size_t(n) * l.D, x + size_t(c0) * l.D);
+      work->get(*rec, l.INIT, n, init.data());
+      work->get(*rec, l.FINAL, n, final_f.data());
+      work->get(*rec, l.ITERS, n, iters.data());
+      submit();
       for (uint32_t i = 0; i < n; ++i) {
         ProjectionResult& r = res[c0 + i];
-        r.f_initial = wp[l.INIT + i];
-        r.f_final = wp[l.FINAL + i];
-        r.iterations = int(wp[l.ITERS + i]);
+        r.f_initial = init[i];
+        r.f_final = final_f[i];
+        r.iterations = int(iters[i]);
         r.converged = r.f_final <= o.tolerance;
       }
     }
@@ -319,7 +342,10 @@ void VulkanFieldEvaluator::backward_params(const float*, int, const float*, floa
 std::vector<ProjectionResult> VulkanFieldEvaluator::project(float* x, int batch, const ProjectionOptions& o) {
   return impl_->project(x, batch, o);
 }
-double VulkanFieldEvaluator::last_device_seconds() const { return impl_->rec->last_device_seconds(); }
+double VulkanFieldEvaluator::device_seconds() const { return impl_->rec->device_seconds(); }
+double VulkanFieldEvaluator::compute_seconds() const { return impl_->rec->compute_seconds(); }
+uint32_t VulkanFieldEvaluator::capacity() const { return impl_->lay.capacity; }
+bool VulkanFieldEvaluator::staged() const { return impl_->work->staged(); }
 
 std::vector<ProjectionResult> VulkanFieldEvaluator::project_poses(Quatd* theta, int batch, const ProjectionOptions& o) {
   if (impl_->kind != FieldKind::Pose) throw Error("vulkan: project_poses needs the pose field's evaluator");

@@ -1,6 +1,7 @@
 // The Vulkan field evaluator behind mlp::FieldEvaluator: the whole network as one
 // command buffer of per-layer dispatches, and a device-resident RMF-Grad loop (no host round trip
-// per iteration). Buffers and pipelines are created once per evaluator and reused.
+// per iteration). Buffers and pipelines are created once per evaluator and reused; on a discrete
+// GPU they are device-local and inputs and outputs travel through staging copies (mirror.hpp).
 #pragma once
 
 #include <memory>
@@ -32,8 +33,12 @@ class VulkanFieldEvaluator : public mlp::FieldEvaluator {
   std::vector<ProjectionResult> project_poses(Quatd* theta, int batch, const ProjectionOptions& o) override;
   std::vector<ProjectionResult> project_motion(FieldKind kind, const Quatd* theta, const Eigen::Vector3d* omega, Eigen::Vector3d* v,
                                                int batch, double fps, const ProjectionOptions& o) override;
-  // Seconds of device time of the last submission (timestamp queries), or -1 when unsupported.
-  double last_device_seconds() const;
+  // Device time of the last call (timestamp queries; all its submissions), copies included and
+  // the dispatches alone; -1 where the queue has no timestamps.
+  double device_seconds() const;
+  double compute_seconds() const;
+  uint32_t capacity() const;  // samples per submission
+  bool staged() const;        // device-local buffers behind staging copies
 
  private:
   struct Impl;

@@ -19,10 +19,10 @@ using namespace nrmf;
 
 namespace {
 
-enum class Backend { Reference, Eigen, Tiled, Vulkan };
+enum class Backend { Reference, Eigen, Tiled, Vulkan, VulkanStaged };
 
 const char* backend_name(Backend b) {
-  static const char* n[] = {"Reference", "Eigen", "Tiled", "Vulkan"};
+  static const char* n[] = {"Reference", "Eigen", "Tiled", "Vulkan", "VulkanStaged"};
   return n[int(b)];
 }
 
@@ -44,29 +44,32 @@ Tolerance tolerance(Backend b) {
     // lavapipe neither fuses multiply-adds nor orders sums as the CPU does, and its Softplus goes
     // through its own exp/log: about 1e-5 relative, with a tenfold margin.
     case Backend::Vulkan:
+    case Backend::VulkanStaged:
       return {1e-4, 1e-3};
   }
   return {0, 0};
 }
 
-// One Vulkan context for the whole sweep (opening one costs about 0.2 s), validation on.
-vk::Context* vulkan_context(std::string& why) {
-  static std::unique_ptr<vk::Context> ctx;
-  static std::string error;
-  static bool tried = false;
-  if (!tried) {
-    tried = true;
+// One Vulkan context per memory placement for the whole sweep (opening one costs about 0.2 s),
+// validation on: mapped memory, and device-local buffers behind staging copies as on a discrete GPU.
+vk::Context* vulkan_context(bool staged, std::string& why) {
+  static std::unique_ptr<vk::Context> ctx[2];
+  static std::string error[2];
+  static bool tried[2] = {false, false};
+  if (!tried[staged]) {
+    tried[staged] = true;
     try {
       vk::ContextOptions o;
       o.validation = true;
       o.quiet = true;
-      ctx = std::make_unique<vk::Context>(o);
+      o.staging = staged ? vk::Staging::On : vk::Staging::Off;
+      ctx[staged] = std::make_unique<vk::Context>(o);
     } catch (const Error& e) {
-      error = e.what();
+      error[staged] = e.what();
     }
   }
-  why = error;
-  return ctx.get();
+  why = error[staged];
+  return ctx[staged].get();
 }
 
 struct Oracle {
@@ -106,6 +109,11 @@ const mlp::FieldNet& net(int in_dim) {
 
 using Param = std::tuple<Backend, int, int>;  // backend, per-joint input size, batch
 
+std::string parity_name(const ::testing::TestParamInfo<Param>& p) {
+  return std::string(backend_name(std::get<0>(p.param))) + "_in" + std::to_string(std::get<1>(p.param)) + "_batch" +
+         std::to_string(std::get<2>(p.param));
+}
+
 class Parity : public ::testing::TestWithParam<Param> {};
 
 }  // namespace
@@ -125,9 +133,10 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
     case Backend::Tiled:
       e = mlp::make_fast_evaluator(n);
       break;
-    case Backend::Vulkan: {
+    case Backend::Vulkan:
+    case Backend::VulkanStaged: {
       std::string why;
-      ctx = vulkan_context(why);
+      ctx = vulkan_context(backend == Backend::VulkanStaged, why);
       if (!ctx) {
         if (std::getenv("CI")) FAIL() << "no Vulkan device opened in CI: " << why;
         GTEST_SKIP() << "no Vulkan device: " << why;
@@ -173,7 +182,9 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
 INSTANTIATE_TEST_SUITE_P(Sweep, Parity,
                          ::testing::Combine(::testing::Values(Backend::Reference, Backend::Eigen, Backend::Tiled, Backend::Vulkan),
                                             ::testing::Values(4, 7, 10, 63), ::testing::Values(1, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
-                         [](const ::testing::TestParamInfo<Param>& p) {
-                           return std::string(backend_name(std::get<0>(p.param))) + "_in" + std::to_string(std::get<1>(p.param)) +
-                                  "_batch" + std::to_string(std::get<2>(p.param));
-                         });
+                         parity_name);
+// The staged copies on the batches that cross a workgroup and a submission's chunks.
+INSTANTIATE_TEST_SUITE_P(Staged, Parity,
+                         ::testing::Combine(::testing::Values(Backend::VulkanStaged), ::testing::Values(4, 7, 10, 63),
+                                            ::testing::Values(1, 63, 1000)),
+                         parity_name);

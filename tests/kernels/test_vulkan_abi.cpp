@@ -1,6 +1,7 @@
 // The Vulkan backend's host side without a device: every shader's push-constant
-// block matches its C++ struct member for member, and the device layout puts each weight, its
-// transpose, each bias and the encoder table where the shaders read them.
+// block matches its C++ struct member for member, the device layout puts each weight, its
+// transpose, each bias and the encoder table where the shaders read them, and buffers take the
+// memory their placement wants on devices this machine does not have.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,9 @@
 #include <regex>
 #include <sstream>
 
+#include <cstdlib>
+
+#include "kernels/vulkan/compute.hpp"
 #include "kernels/vulkan/device_layout.hpp"
 #include "kernels/vulkan/shader_abi.hpp"
 #include "random_net.hpp"
@@ -129,4 +133,98 @@ TEST(DeviceLayout, WeightsTransposesBiasesAndTableLandWhereTheShadersReadThem) {
     EXPECT_EQ(t[8], float(l.enc1[j].wt / 4));
     EXPECT_EQ(t[9], float(l.enc2[j].wt / 4));
   }
+}
+
+// A discrete GPU's capacity, and the limit that offsets stay exact in a float: the trajectory
+// field's network at 16,384 samples would pass 2^24 texels, so the capacity halves without any
+// device limit asking for it.
+TEST(DeviceLayout, DiscreteCapacityStaysWithinFloatExactOffsets) {
+  const vk::DeviceLayout pose(test::random_net(4, 5), UINT64_MAX, vk::DeviceLayout::kDiscreteCapacity);
+  EXPECT_EQ(pose.capacity, vk::DeviceLayout::kDiscreteCapacity);
+  EXPECT_EQ(pose.ld, pose.capacity + 16);
+  const vk::DeviceLayout traj(test::random_trajectory_net(21, 5), UINT64_MAX, vk::DeviceLayout::kDiscreteCapacity);
+  EXPECT_LT(traj.work_floats / 4, size_t(1) << 24);
+  EXPECT_LT(traj.capacity, vk::DeviceLayout::kDiscreteCapacity);
+  // Staging holds one submission's traffic: inputs in and gradients out at the full capacity.
+  EXPECT_GE(pose.staging_floats(), 2 * size_t(pose.capacity) * pose.D + 5 * size_t(pose.capacity));
+}
+
+namespace {
+
+// Memory properties as three kinds of device report them (vulkaninfo of each), heaps in bytes.
+struct FakeMemory {
+  VkPhysicalDeviceMemoryProperties mp{};
+  uint32_t add_heap(uint64_t bytes, bool local) {
+    mp.memoryHeaps[mp.memoryHeapCount] = {bytes, local ? VkMemoryHeapFlags(VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) : 0u};
+    return mp.memoryHeapCount++;
+  }
+  void add_type(VkMemoryPropertyFlags f, uint32_t heap) { mp.memoryTypes[mp.memoryTypeCount++] = {f, heap}; }
+};
+
+constexpr VkMemoryPropertyFlags kLocal = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, kVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT,
+                                kCoherent = VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, kCached = VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+
+}  // namespace
+
+TEST(DeviceMemory, EachPlacementTakesTheMemoryItsTrafficWants) {
+  // An NVIDIA discrete GPU: VRAM, system memory (coherent, and coherent + cached), the 256 MB BAR.
+  FakeMemory nv;
+  const uint32_t vram = nv.add_heap(80ull << 30, true), sys = nv.add_heap(64ull << 30, false), bar = nv.add_heap(256ull << 20, true);
+  nv.add_type(0, sys);
+  nv.add_type(kLocal, vram);
+  nv.add_type(kVisible | kCoherent, sys);
+  nv.add_type(kVisible | kCoherent | kCached, sys);
+  nv.add_type(kLocal | kVisible | kCoherent, bar);
+  EXPECT_EQ(vk::choose_memory_type(nv.mp, ~0u, vk::Placement::Device), 1) << "VRAM, not the BAR window";
+  EXPECT_EQ(vk::choose_memory_type(nv.mp, ~0u, vk::Placement::Host), 3) << "cached system memory for read-backs";
+  EXPECT_EQ(vk::choose_memory_type(nv.mp, ~0u, vk::Placement::Shared), 4) << "the BAR: local and host-visible";
+  // A buffer's memoryTypeBits rule out types: without the cached one, plain coherent system memory.
+  EXPECT_EQ(vk::choose_memory_type(nv.mp, ~0u & ~(1u << 3), vk::Placement::Host), 2);
+  EXPECT_EQ(vk::choose_memory_type(nv.mp, 1u << 0, vk::Placement::Device), -1) << "no type left";
+
+  // lavapipe: one heap, one type that is everything at once.
+  FakeMemory lvp;
+  lvp.add_type(kLocal | kVisible | kCoherent | kCached, lvp.add_heap(8ull << 30, true));
+  for (auto p : {vk::Placement::Device, vk::Placement::Host, vk::Placement::Shared}) EXPECT_EQ(vk::choose_memory_type(lvp.mp, ~0u, p), 0);
+
+  // An integrated GPU without cached memory: local and visible is the only choice for every placement.
+  FakeMemory igpu;
+  const uint32_t h = igpu.add_heap(16ull << 30, true);
+  igpu.add_type(kLocal, h);
+  igpu.add_type(kLocal | kVisible | kCoherent, h);
+  EXPECT_EQ(vk::choose_memory_type(igpu.mp, ~0u, vk::Placement::Device), 0);
+  EXPECT_EQ(vk::choose_memory_type(igpu.mp, ~0u, vk::Placement::Shared), 1);
+  EXPECT_EQ(vk::choose_memory_type(igpu.mp, ~0u, vk::Placement::Host), 1);
+}
+
+TEST(DeviceMemory, StagingOnDiscreteGpusUnlessAsked) {
+  const char* saved = std::getenv("NRMF_VK_STAGING");
+  const std::string keep = saved ? saved : "";
+  unsetenv("NRMF_VK_STAGING");
+  EXPECT_TRUE(vk::wants_staging(vk::Staging::Auto, "discrete"));
+  EXPECT_FALSE(vk::wants_staging(vk::Staging::Auto, "integrated"));
+  EXPECT_FALSE(vk::wants_staging(vk::Staging::Auto, "cpu"));
+  EXPECT_TRUE(vk::wants_staging(vk::Staging::On, "cpu"));
+  EXPECT_FALSE(vk::wants_staging(vk::Staging::Off, "discrete"));
+  setenv("NRMF_VK_STAGING", "1", 1);
+  EXPECT_TRUE(vk::wants_staging(vk::Staging::Auto, "cpu"));
+  EXPECT_FALSE(vk::wants_staging(vk::Staging::Off, "cpu")) << "an explicit choice wins over the variable";
+  setenv("NRMF_VK_STAGING", "0", 1);
+  EXPECT_FALSE(vk::wants_staging(vk::Staging::Auto, "discrete"));
+  if (saved)
+    setenv("NRMF_VK_STAGING", keep.c_str(), 1);
+  else
+    unsetenv("NRMF_VK_STAGING");
+}
+
+TEST(DeviceMemory, WorkBytesRespectEveryLimit) {
+  vk::DeviceInfo d;
+  EXPECT_EQ(d.max_work_bytes(), UINT64_MAX) << "nothing queried, nothing limits";
+  d.max_storage_buffer_range = 128u << 20;
+  d.max_texel_elements = 4u << 20;  // 64 MB of RGBA32F texels
+  d.max_allocation_bytes = 1ull << 32;
+  d.device_local_bytes = 1ull << 34;
+  EXPECT_EQ(d.max_work_bytes(), uint64_t(64) << 20);
+  d.device_local_bytes = 128u << 20;
+  EXPECT_EQ(d.max_work_bytes(), uint64_t(32) << 20) << "a quarter of local memory";
 }

@@ -229,6 +229,59 @@ TEST_F(VulkanTest, DeviceMotionProjectionEndsWhereTheCpuDoes) {
   }
 }
 
+// Device-local buffers behind staging copies (what a discrete GPU gets) run the same shaders on
+// the same numbers as mapped memory: values, gradients and projections agree bit for bit, a net
+// that changes between calls is followed, and the timestamps split the copies from the dispatches.
+TEST_F(VulkanTest, StagedBuffersGiveTheMappedResults) {
+  vk::ContextOptions so, mo;
+  so.validation = mo.validation = true;
+  so.quiet = mo.quiet = true;
+  so.staging = vk::Staging::On;
+  mo.staging = vk::Staging::Off;
+  vk::Context staged_ctx(so), mapped_ctx(mo);
+  ASSERT_TRUE(staged_ctx.staging());
+  ASSERT_FALSE(mapped_ctx.staging());
+  mlp::FieldNet n = random_net(4, 41);
+  const int batch = 5000, D = n.spec.input_size();  // two submissions at the mapped capacity
+  const auto x = quaternion_inputs(n, batch, 12);
+  vk::VulkanFieldEvaluator staged(n, staged_ctx, FieldKind::Pose), mapped(n, mapped_ctx, FieldKind::Pose);
+  EXPECT_TRUE(staged.staged());
+  EXPECT_FALSE(mapped.staged());
+  for (int round = 0; round < 2; ++round) {
+    std::vector<float> fs(batch), gs(size_t(batch) * D), fm(batch), gm(size_t(batch) * D);
+    staged.forward_grad(x.data(), batch, fs.data(), gs.data());
+    mapped.forward_grad(x.data(), batch, fm.data(), gm.data());
+    EXPECT_EQ(fs, fm) << "round " << round;
+    EXPECT_EQ(gs, gm) << "round " << round;
+    if (round == 1) {
+      std::vector<float> fc(batch), gc(size_t(batch) * D);
+      mlp::make_fast_evaluator(n)->forward_grad(x.data(), batch, fc.data(), gc.data());
+      expect_parity(fs, fc, gs, gc, D, 1e-4, 1e-3, "staged, after the net changed");
+    }
+    if (staged_ctx.timestamps_supported()) {
+      EXPECT_GT(staged.compute_seconds(), 0.0);
+      EXPECT_GE(staged.device_seconds(), staged.compute_seconds());
+    }
+    // The evaluators read the net at every call: the second round sees other weights.
+    for (size_t i = 0; i < n.params.size(); i += 3) n.params[i] *= -1.0f;
+    n.input_scale[0] *= 2.0f;
+  }
+  auto xs = x, xm = x;
+  ProjectionOptions o;
+  o.max_iterations = 9;  // rounds of 4 and a last one of 2
+  o.tolerance = 1e-5;
+  const auto rs = staged.project(xs.data(), 300, o), rm = mapped.project(xm.data(), 300, o);
+  EXPECT_EQ(xs, xm);
+  for (int i = 0; i < 300; ++i) {
+    EXPECT_EQ(rs[i].iterations, rm[i].iterations) << i;
+    EXPECT_EQ(rs[i].f_initial, rm[i].f_initial) << i;
+    EXPECT_EQ(rs[i].f_final, rm[i].f_final) << i;
+  }
+  EXPECT_NE(xs, x) << "the projection must move the poses for the comparison to mean anything";
+  EXPECT_EQ(staged_ctx.validation_errors(), 0);
+  EXPECT_EQ(mapped_ctx.validation_errors(), 0);
+}
+
 TEST_F(VulkanTest, TrainingIsRefused) {
   const mlp::FieldNet n = random_net(4, 1);
   vk::VulkanFieldEvaluator vke(n, *ctx_, FieldKind::Pose);
