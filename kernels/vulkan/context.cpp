@@ -159,7 +159,8 @@ DeviceInfo describe(VkPhysicalDevice p, int index) {
   for (int k = 0; k < 3; ++k) i.max_group_count[k] = lim.maxComputeWorkGroupCount[k];
   i.subgroup_size = sg.subgroupSize;
   for (uint32_t h = 0; h < mp.memoryHeapCount; ++h)
-    if (mp.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) i.device_local_bytes = std::max(i.device_local_bytes, mp.memoryHeaps[h].size);
+    if (mp.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+      i.device_local_bytes = std::max(i.device_local_bytes, mp.memoryHeaps[h].size);
   return i;
 }
 

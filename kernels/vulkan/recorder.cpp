@@ -125,7 +125,8 @@ void Recorder::submit() {
   if (!queries_) return;
   // Queries a submission never wrote (no dispatch) are not waited for: they stay unavailable.
   uint64_t t[2 * kQueries] = {};
-  vkGetQueryPoolResults(ctx_.device(), queries_, 0, kQueries, sizeof t, t, 16, VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WITH_AVAILABILITY_BIT);
+  vkGetQueryPoolResults(ctx_.device(), queries_, 0, kQueries, sizeof t, t, 16,
+                        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WITH_AVAILABILITY_BIT);
   const double ns = ctx_.timestamp_period_ns() * 1e-9;
   if (t[1] && t[7]) device_seconds_ += double(t[6] - t[0]) * ns;
   if (compute_ended_ && t[3] && t[5]) compute_seconds_ += double(t[4] - t[2]) * ns;
