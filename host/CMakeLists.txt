@@ -57,6 +57,7 @@ add_library(nrmf_host STATIC
   training/task_states.cpp
   model/scoring.cpp
   model/backend.cpp
+  model/backend_bench.cpp
   report/plots.cpp
   report/viewer.cpp
   report/demo_page.cpp
@@ -74,6 +75,7 @@ add_executable(nrmf
   cli/commands_fields.cpp
   cli/commands_tasks.cpp
   cli/commands_view.cpp
+  cli/commands_bench.cpp
   cli/task_io.cpp
   cli/demo.cpp
   cli/batch.cpp

@@ -15,7 +15,7 @@ COMMANDS = [
     ("dataset", "Every motion under the data directories → one HDF5 data set of canonical motions and their states (`docs/dataset.md`).",
      "build/nrmf dataset --out set.h5"),
     ("check", "Reads a file as the commands would and says what it holds or why it is unusable.", "build/nrmf check --in walk.npy"),
-    ("train", "Trains the three fields; progress with ETA on stderr, checkpoints beside OUT, resumable "
+    ("train", "Trains the three fields and the trajectory field (`--trajectory-steps`, docs/method.md); progress with ETA on stderr, checkpoints beside OUT, resumable "
      "(`docs/field-targets.md`, `docs/model-format.md`).", "build/nrmf train --out models/mine.h5 --samples 300000 --steps 6000 --seed 0"),
     ("score", "Per-frame field values: `frame,pose,velocity,acceleration` (the last frames have no forward-difference "
      "velocity/acceleration).", "build/nrmf score --in walk.bvh --out scores.csv"),
@@ -28,10 +28,16 @@ COMMANDS = [
     ("fit2d", "2-D keypoints and a pinhole camera → 3-D joints, starting from a per-frame 3-D estimate.",
      "build/nrmf fit2d --keypoints nrmf-demo/keypoints.npy --camera nrmf-demo/camera.json --init nrmf-demo/init.npy --out fit.npy"),
     ("generate", "K motions of N frames rolled out by the RMF-Integrator from random standing states projected onto the "
-     "fields, kept upright on a supporting leg, the root following the planted feet.",
+     "fields, kept upright on a supporting leg, the root following the planted feet; or, with `--sampler langevin`, sampled "
+     "from the model's trajectory field by annealed Langevin dynamics and the skeleton fitted to the sample (docs/method.md, "
+     "trajectory fields).",
      "build/nrmf generate --frames 120 --count 4 --out gen.npy --bvh-prefix gen --report gen-report"),
     ("view", "An offline viewer page for any motions (BVH or joints .npy): side by side or overlaid, following the subject.",
      "build/nrmf view walk.bvh clean.npy --out view.html"),
+    ("bench", "Every backend's throughput on one of the model's field networks (values, values + input gradients, the "
+     "projection) at a list of batch sizes, with the ratio to the fast CPU path, GPU time from timestamps, and parity "
+     "against the CPU reference on every cell (exit 1 when it fails; `docs/performance.md`).",
+     "build/nrmf bench\nbuild/nrmf bench --field trajectory --backends cpu,vulkan --json bench.json"),
     ("demo", "The main job (the README's first command): a report folder with every task on one motion.",
      "build/nrmf demo\nbuild/nrmf demo --in walk.bvh --out my-report"),
 ]

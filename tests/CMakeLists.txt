@@ -41,6 +41,7 @@ add_executable(test_host
   host/dataset/test_dataset.cpp
   host/training/test_training.cpp
   host/model/test_projection.cpp
+  host/model/test_backend_bench.cpp
   host/tto/test_tto.cpp
   host/cli/test_cli.cpp
   host/cli/test_robustness.cpp

@@ -114,6 +114,7 @@ int main(int argc, char** argv) {
   register_generate(app, common);
   register_fit2d(app, common);
   register_view(app, common);
+  register_bench(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -52,8 +52,18 @@ Tolerance tolerance(Backend b) {
 
 // One Vulkan context per memory placement for the whole sweep (opening one costs about 0.2 s),
 // validation on: mapped memory, and device-local buffers behind staging copies as on a discrete GPU.
+// They close before the program exits: at exit lavapipe's LLVM may already be gone.
+std::unique_ptr<vk::Context> sweep_contexts[2];
+
+class CloseContexts : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    for (auto& c : sweep_contexts) c.reset();
+  }
+};
+[[maybe_unused]] ::testing::Environment* const close_contexts = ::testing::AddGlobalTestEnvironment(new CloseContexts);
+
 vk::Context* vulkan_context(bool staged, std::string& why) {
-  static std::unique_ptr<vk::Context> ctx[2];
   static std::string error[2];
   static bool tried[2] = {false, false};
   if (!tried[staged]) {
@@ -63,13 +73,13 @@ vk::Context* vulkan_context(bool staged, std::string& why) {
       o.validation = true;
       o.quiet = true;
       o.staging = staged ? vk::Staging::On : vk::Staging::Off;
-      ctx[staged] = std::make_unique<vk::Context>(o);
+      sweep_contexts[staged] = std::make_unique<vk::Context>(o);
     } catch (const Error& e) {
       error[staged] = e.what();
     }
   }
   why = error[staged];
-  return ctx[staged].get();
+  return sweep_contexts[staged].get();
 }
 
 struct Oracle {

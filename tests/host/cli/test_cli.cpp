@@ -120,6 +120,31 @@ TEST(Cli, InfoListsBackends) {
   fs::remove_all(dir);
 }
 
+// `nrmf bench` with a small grid: the table, the JSON's cells and parity, and its input errors.
+TEST(Cli, BenchComparesBackendsWithParity) {
+  const fs::path dir = scratch("cli_bench");
+  const std::string json = (dir / "bench.json").string();
+  const Result r = run("bench --backend s cpu,eigen --batches 1,33 --ops values,gradients --min-time 0 --json " + json);
+  EXPECT_EQ(r.code, 2) << "a misspelt flag is a usage error";
+  const Result ok = run("bench --backends cpu,eigen --batches 1,33 --ops values,gradients --min-time 0 --json " + json);
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("parity against the CPU reference holds everywhere"), std::string::npos) << ok.out;
+  const auto j = nlohmann::json::parse(io::read_file(json));
+  ASSERT_EQ(j["cells"].size(), 2u * 2 * 2);
+  for (const auto& c : j["cells"]) {
+    EXPECT_TRUE(c["parity_ok"].get<bool>());
+    EXPECT_LT(c["parity"].get<double>(), 1e-4);
+  }
+  EXPECT_NE(j["command"].get<std::string>().find("--batches 1,33"), std::string::npos);
+  fs::remove(json);
+  const Result bad = run("bench --batches 0 --json " + json);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--batches: 0 is not a batch size"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(json));
+  const Result no_traj = run("bench --field trajectory --model " + std::string(NRMF_SOURCE_DIR) + "/tests/data/no_such.h5");
+  EXPECT_EQ(no_traj.code, 1);
+}
+
 TEST(Cli, MalformedInputsExitOneAndLeaveNoOutput) {
   const fs::path dir = test::scratch("cli_bad");
   const Motion m = synthetic_walk(10);
