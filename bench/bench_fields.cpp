@@ -9,6 +9,7 @@
 
 #include <functional>
 #include <random>
+#include <string>
 
 #include "host/model/model.hpp"
 #include "kernels/mlp/evaluator.hpp"
@@ -149,7 +150,8 @@ NRMF_FMA_CHAINS(fma_chains_avx512, "avx512f,fma", Lanes16)
 NRMF_FMA_CHAINS(fma_chains_avx2, "avx2,fma", Lanes8)
 
 void BM_Peak_FMA(benchmark::State& state) {
-  const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
+  // The field kernel's own width (NRMF_CPU_KERNEL=avx2 measures the AVX2 kernel against the AVX2 peak).
+  const bool wide = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma") && std::string(tiled_kernel_isa()) == "avx512";
   if (!wide && !(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))) {
     state.SkipWithError("the peak is measured with AVX-512 or AVX2 FMAs; this CPU has neither");
     return;

@@ -112,6 +112,21 @@ def time_batch(net, batch, rng, repeats=7, min_seconds=0.3):
     return {"batch": batch, "seconds_per_call": sec, "items_per_second": batch / sec, "calls_per_repeat": calls, "repeats": repeats}
 
 
+def openblas_kernel():
+    """The core OpenBLAS chose (or was told by OPENBLAS_CORETYPE) and its build configuration, read
+    from the library the process loaded for PyTorch."""
+    import ctypes
+    for name in ("libopenblas.so.0", "libopenblasp.so.0", "libblas.so.3"):
+        try:
+            lib = ctypes.CDLL(name)
+            lib.openblas_get_corename.restype = ctypes.c_char_p
+            lib.openblas_get_config.restype = ctypes.c_char_p
+            return {"library": name, "core": lib.openblas_get_corename().decode(), "config": lib.openblas_get_config().decode()}
+        except (OSError, AttributeError):
+            continue
+    return {"library": "not OpenBLAS", "core": "unknown", "config": ""}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", default="models/nrmf.h5")
@@ -126,6 +141,8 @@ def main():
     with h5py.File(args.model, "r") as f:
         net = FieldNet(f["fields"][args.field])
     agreement = check(net, args, rng)
+    blas = openblas_kernel()
+    print(f"OpenBLAS: {blas['library']}, core {blas['core']} ({blas['config']})", file=sys.stderr)
     ok = all(a["max_value_rel"] <= 1e-4 and a["max_grad_rel"] <= 1e-3 for a in agreement.values())
     timings = []
     for b in args.batches.split(","):
@@ -138,7 +155,7 @@ def main():
     result = {
         "command": "OPENBLAS_CORETYPE=%s %s" % (os.environ.get("OPENBLAS_CORETYPE", "(unset)"), " ".join(sys.argv)),
         "torch": torch.__version__, "threads_tried": args.threads,
-        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE", ""), "field": args.field, "model": args.model,
+        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE", ""), "openblas": blas, "field": args.field, "model": args.model,
         "agreement": agreement, "agrees": ok, "timings": timings,
     }
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

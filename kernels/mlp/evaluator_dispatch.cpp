@@ -1,6 +1,7 @@
 // make_fast_evaluator: the register-tiled variant this CPU can run (evaluator_dispatch.hpp).
 #include "kernels/mlp/evaluator_dispatch.hpp"
 
+#include <cstdlib>
 #include <string_view>
 
 namespace nrmf::mlp {
@@ -32,13 +33,25 @@ void dense_products(const float* W, int M, int K, const float* in, int S, int st
 namespace {
 
 // x86-64-v4's and x86-64-v3's defining features (the -march levels the variants are built for).
-const char* detect() {
+const char* detect_cpu() {
   __builtin_cpu_init();
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq") &&
       __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512cd"))
     return "avx512";
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2")) return "avx2";
   return "generic";
+}
+
+// NRMF_CPU_KERNEL=avx2|generic runs a narrower variant than the CPU could (to measure the AVX2
+// kernel on an AVX-512 machine); a wider one than the CPU has, or another name, is ignored.
+const char* detect() {
+  const char* cpu = detect_cpu();
+  const char* want = std::getenv("NRMF_CPU_KERNEL");
+  if (!want) return cpu;
+  const std::string_view w = want, c = cpu;
+  if (w == "generic") return "generic";
+  if (w == "avx2" && c != "generic") return "avx2";
+  return cpu;
 }
 
 }  // namespace

@@ -36,7 +36,10 @@ constexpr int kWgradVectors = 2;  // columns per weight-gradient tile: 2 vectors
 typedef float V __attribute__((vector_size(4 * kLanes)));
 typedef int VI __attribute__((vector_size(4 * kLanes)));
 constexpr int kMaxVectors = 3;  // samples per chunk: 48 with AVX-512, 24 with AVX2
-constexpr int kFewSamples = 4;
+constexpr int kFewSamples = 4;  // training hands batches this small to the Eigen path
+// Values and input gradients of batches this small go one sample at a time: 19 us each against
+// 66 us for one vector of up to 16 samples (AVX-512, the shipped pose field, bench_fields).
+constexpr int kSingleSamples = 3;
 
 inline V load(const float* p) {
   V v;
@@ -146,10 +149,18 @@ void products(const float* W, int M, int K, const float* in, int S, int stride, 
   }
 }
 
+// The first n lanes from p, zeros after: one masked load where the instruction set has it.
 inline V load_n(const float* p, int n) {
+#if defined(__AVX512F__)
+  return (V)_mm512_maskz_loadu_ps(__mmask16((1u << n) - 1), p);
+#elif defined(__AVX2__)
+  const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  return (V)_mm256_maskload_ps(p, _mm256_cmpgt_epi32(_mm256_set1_epi32(n), lanes));
+#else
   V v = {};
   std::memcpy(&v, p, sizeof(float) * size_t(n));
   return v;
+#endif
 }
 inline void store_n(float* p, V v, int n) { std::memcpy(p, &v, sizeof(float) * size_t(n)); }
 
@@ -267,9 +278,80 @@ class FlushDenormals {
   unsigned saved_;
 };
 
+// One sample (the batch-1 path): a layer's matrix-vector product reads each weight once, with no
+// sample lanes to fill. Forward: out = W x + b as dot products over W's rows, four rows at a time,
+// each summed across its lanes at the end. Backward: out = (W^T g) * slope as rows of W scaled by
+// g and added, in the order tile_backward adds them.
+// The lanes' sum by halving (log2 kLanes shuffles and adds; _mm512_reduce_add_ps trips GCC 12's
+// maybe-uninitialized warning, bug 105593).
+inline float lane_sum(V v) {
+#if defined(__AVX512F__)
+  v += __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7);
+  v += __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11);
+  v += __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13);
+  v += __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14);
+#elif defined(__AVX2__)
+  v += __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3);
+  v += __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5);
+  v += __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6);
+#else
+  v += __builtin_shufflevector(v, v, 2, 3, 0, 1);
+  v += __builtin_shufflevector(v, v, 1, 0, 3, 2);
+#endif
+  return v[0];
+}
+
+void vector_forward(const float* W, const float* b, int M, int K, const float* x, float* out) {
+  const int full = K / kLanes * kLanes, rest = K - full;
+  const V xr = rest ? load_n(x + full, rest) : V{};
+  int o = 0;
+  for (; o + 4 <= M; o += 4) {
+    const float* w = W + size_t(o) * K;
+    V a0 = {}, a1 = {}, a2 = {}, a3 = {};
+    for (int k = 0; k < full; k += kLanes) {
+      const V xk = load(x + k);
+      a0 += load(w + k) * xk, a1 += load(w + K + k) * xk, a2 += load(w + 2 * K + k) * xk, a3 += load(w + 3 * K + k) * xk;
+    }
+    if (rest) {
+      a0 += load_n(w + full, rest) * xr, a1 += load_n(w + K + full, rest) * xr;
+      a2 += load_n(w + 2 * K + full, rest) * xr, a3 += load_n(w + 3 * K + full, rest) * xr;
+    }
+    out[o] = b[o] + lane_sum(a0), out[o + 1] = b[o + 1] + lane_sum(a1), out[o + 2] = b[o + 2] + lane_sum(a2);
+    out[o + 3] = b[o + 3] + lane_sum(a3);
+  }
+  for (; o < M; ++o) {
+    const float* w = W + size_t(o) * K;
+    V a = {};
+    for (int k = 0; k < full; k += kLanes) a += load(w + k) * load(x + k);
+    if (rest) a += load_n(w + full, rest) * xr;
+    out[o] = b[o] + lane_sum(a);
+  }
+}
+
+// out (K floats, padded to whole vectors) = (W^T g) * slope, slope may be null.
+void vector_backward(const float* W, int M, int K, const float* g, const float* slope, float* out) {
+  const int nv = (K + kLanes - 1) / kLanes, full = K / kLanes;
+  constexpr int kBlock = 8;  // vectors of outputs held in registers while the rows stream past
+  for (int v0 = 0; v0 < nv; v0 += kBlock) {
+    const int v1 = std::min(nv, v0 + kBlock);
+    V acc[kBlock] = {};
+    for (int o = 0; o < M; ++o) {
+      const float* w = W + size_t(o) * K;
+      const V go = splat(g[o]);
+      for (int v = v0; v < v1; ++v) acc[v - v0] += (v < full ? load(w + v * kLanes) : load_n(w + v * kLanes, K - v * kLanes)) * go;
+    }
+    for (int v = v0; v < v1; ++v) store(out + v * kLanes, slope ? acc[v - v0] * load(slope + v * kLanes) : acc[v - v0]);
+  }
+}
+
 // One chunk's buffers, feature-major with `stride` = kLanes * vectors floats per row.
 struct Work {
   std::vector<float> xn, u, hcat, hslope, e1, e1s, dec, decs, g0, g1, du, t;
+};
+
+// The batch-1 path's buffers, every one padded to whole vectors.
+struct One {
+  std::vector<float> xn, u, e1, e1s, hcat, hslope, dec, decs, g0, g1, du, dz1, h, hs;
 };
 
 // Rows per parameter-gradient block: each block is summed in a fixed order and the blocks in
@@ -402,6 +484,78 @@ class TiledEvaluator final : public FieldEvaluator {
     }
   }
 
+  static size_t padded(size_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
+
+  // One sample through vector_forward and vector_backward (the batched chunks' layer order).
+  void sample(const float* x, float* f, float* dfdx) const {
+    const FlushDenormals ftz;
+    const FieldNetSpec& s = n_.spec;
+    const int J = s.joints, I = s.in_dim, F = s.enc_out, H = s.enc_hidden, D = s.input_size();
+    const float beta = s.beta;
+    const size_t L = n_.dec.size(), wide = padded(size_t(widest_));
+    One& w = one_;
+    if (w.xn.empty()) {
+      w.xn.assign(padded(size_t(D)), 0.0f), w.u.assign(size_t(J) * padded(size_t(I + F)), 0.0f);
+      w.e1.assign(size_t(J) * padded(size_t(H)), 0.0f), w.e1s.assign(w.e1.size(), 0.0f);
+      w.hcat.assign(padded(size_t(J) * F), 0.0f), w.hslope.assign(w.hcat.size(), 0.0f);
+      w.dec.assign(L * wide, 0.0f), w.decs.assign(w.dec.size(), 0.0f);
+      w.g0.assign(wide, 0.0f), w.g1.assign(wide, 0.0f), w.du.assign(padded(size_t(I + F)), 0.0f), w.dz1.assign(padded(size_t(H)), 0.0f);
+      w.h.assign(padded(size_t(F)), 0.0f), w.hs.assign(padded(size_t(F)), 0.0f);
+    }
+    for (int k = 0; k < D; ++k) w.xn[size_t(k)] = (x[k] - n_.input_mean[k]) / n_.input_scale[k];
+    const size_t U = padded(size_t(I + F)), Hp = padded(size_t(H));
+    for (int j = 0; j < J; ++j) {
+      float* u = &w.u[size_t(j) * U];
+      std::memcpy(u, &w.xn[size_t(j) * I], sizeof(float) * I);
+      if (s.parents[j] >= 0)
+        std::memcpy(u + I, &w.hcat[size_t(s.parents[j]) * F], sizeof(float) * F);
+      else
+        std::memset(u + I, 0, sizeof(float) * F);
+      const LayerView &l1 = n_.enc1[j], &l2 = n_.enc2[j];
+      float* e1 = &w.e1[size_t(j) * Hp];
+      vector_forward(P(l1.w), P(l1.b), l1.out, l1.in, u, e1);
+      activate(e1, &w.e1s[size_t(j) * Hp], Hp, beta);
+      // Encoder outputs sit side by side; a joint's F values may share a vector with the next
+      // joint's, so each is activated in scratch and copied.
+      vector_forward(P(l2.w), P(l2.b), l2.out, l2.in, e1, w.h.data());
+      activate(w.h.data(), w.hs.data(), w.h.size(), beta);
+      std::memcpy(&w.hcat[size_t(j) * F], w.h.data(), sizeof(float) * F);
+      std::memcpy(&w.hslope[size_t(j) * F], w.hs.data(), sizeof(float) * F);
+    }
+    const float* in = w.hcat.data();
+    for (size_t l = 0; l < L; ++l) {
+      const LayerView& v = n_.dec[l];
+      float* out = &w.dec[l * wide];
+      vector_forward(P(v.w), P(v.b), v.out, v.in, in, out);
+      activate(out, &w.decs[l * wide], padded(size_t(v.out)), beta);
+      in = out;
+    }
+    *f = in[0];
+    if (!dfdx) return;
+
+    float *g = w.g0.data(), *din = w.g1.data();
+    g[0] = w.decs[(L - 1) * wide];
+    for (size_t l = L; l-- > 1;) {
+      const LayerView& v = n_.dec[l];
+      vector_backward(P(v.w), v.out, v.in, g, &w.decs[(l - 1) * wide], din);
+      std::swap(g, din);
+    }
+    float* dh = din;
+    vector_backward(P(n_.dec[0].w), n_.dec[0].out, n_.dec[0].in, g, nullptr, dh);
+    for (int j = J; j-- > 0;) {
+      float* dz2 = dh + size_t(j) * F;
+      for (int k = 0; k < F; ++k) dz2[k] *= w.hslope[size_t(j) * F + k];
+      const LayerView &l1 = n_.enc1[j], &l2 = n_.enc2[j];
+      vector_backward(P(l2.w), l2.out, l2.in, dz2, &w.e1s[size_t(j) * Hp], w.dz1.data());
+      vector_backward(P(l1.w), l1.out, l1.in, w.dz1.data(), nullptr, w.du.data());
+      for (int k = 0; k < I; ++k) dfdx[j * I + k] = w.du[size_t(k)] / n_.input_scale[j * I + k];
+      if (s.parents[j] >= 0) {
+        float* dp = dh + size_t(s.parents[j]) * F;
+        for (int k = 0; k < F; ++k) dp[k] += w.du[size_t(I + k)];
+      }
+    }
+  }
+
   // Samples [i0, i1) in chunks of kMaxVectors vectors, the last one narrower.
   void range(Work& w, const float* x, int i0, int i1, float* f, float* dfdx, const float* seed = nullptr, float* pg = nullptr) const {
     const FlushDenormals ftz;
@@ -421,13 +575,11 @@ class TiledEvaluator final : public FieldEvaluator {
   }
 
   void run(const float* x, int batch, float* f, float* dfdx) const {
-    // A few samples would fill one vector mostly with padding; the Eigen path's
-    // matrix-vector products are faster there (bench_fields: batch 1, 22 vs 70 us).
-    if (batch <= kFewSamples) {
-      if (dfdx)
-        eigen_->forward_grad(x, batch, f, dfdx);
-      else
-        eigen_->forward(x, batch, f);
+    // A few samples would fill one vector mostly with padding: matrix-vector products, one
+    // sample at a time (bench_fields: batch 1 forward + gradient, 41 us on the Eigen path before).
+    if (batch <= kSingleSamples) {
+      const int D = n_.spec.input_size();
+      for (int i = 0; i < batch; ++i) sample(x + size_t(i) * D, f + i, dfdx ? dfdx + size_t(i) * D : nullptr);
       return;
     }
     // Each thread takes an equal share of sample vectors, so batch 64 splits 32 + 32.
@@ -451,6 +603,7 @@ class TiledEvaluator final : public FieldEvaluator {
   int widest_ = 1;
   mutable std::vector<Work> work_;  // per OpenMP thread; an evaluator is used by one caller at a time
   mutable std::vector<float> block_grads_;
+  mutable One one_;
 };
 
 }  // namespace

@@ -185,13 +185,14 @@ TEST_P(Parity, ValuesAndInputGradientsMatchTheOracle) {
   }
 }
 
-// Batches: 1 and 4 (the tiled path hands up to 4 samples to Eigen), 5, 16/17 (one AVX-512
+// Batches: 1 and 3 (the tiled path's one-sample products), 4 (and training's hand-over to Eigen), 5, 16/17 (one AVX-512
 // vector), 47-49 (the 48-sample chunk), 63/64 (a Vulkan workgroup), 1000 (several chunks and
 // threads). Input sizes: pose 4, velocity 7, acceleration 10 per joint; 63, the trajectory
 // field's 21 frames x 3 coordinates per joint (22 joints, wider encoders).
 INSTANTIATE_TEST_SUITE_P(Sweep, Parity,
                          ::testing::Combine(::testing::Values(Backend::Reference, Backend::Eigen, Backend::Tiled, Backend::Vulkan),
-                                            ::testing::Values(4, 7, 10, 63), ::testing::Values(1, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
+                                            ::testing::Values(4, 7, 10, 63),
+                                            ::testing::Values(1, 3, 4, 5, 16, 17, 47, 48, 49, 63, 64, 1000)),
                          parity_name);
 // The staged copies on the batches that cross a workgroup and a submission's chunks.
 INSTANTIATE_TEST_SUITE_P(Staged, Parity,

@@ -84,32 +84,43 @@ TEST(RmfIntegrator, ProjectedRolloutStaysOnThePlausibleSet) {
   const MotionStates st = walk_states();
   NRMF_REQUIRE_DATA(std::string(st.frames ? "ok" : ""));
   const Model model = load_model(model_path);
-  // Start from a perturbed state and roll out 150 steps (5 s) with no acceleration proposal.
-  std::vector<Quatd> th(st.theta.begin(), st.theta.begin() + J);
-  std::vector<Vector3d> w(st.omega.begin(), st.omega.begin() + J);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n(0, 1);
-  for (auto& q : th) q = so3::plus(q, Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized() * 0.15));
-  for (auto& v : w) v += Vector3d(n(rng), n(rng), n(rng)) * 1.0;
   IntegratorOptions on, off;
   off.project = false;
-  const FieldSet fields = cpu_field_set(model);
-  const Rollout a = integrate(fields, th.data(), w.data(), nullptr, 150, on);
-  const Rollout b = integrate(fields, th.data(), w.data(), nullptr, 150, off);
-  auto mean = [](const std::vector<float>& v) {
-    double s = 0;
-    for (float x : v) s += x;
-    return s / double(v.size());
-  };
-  for (const auto& q : a.theta) ASSERT_TRUE(std::isfinite(q.w));
-  // Measured with the shipped model (3 iterations per step): velocity f 0.061 projected vs 0.10
-  // unprojected. Before its velocity field trained on the tasks' own states (hard negatives) it
-  // read 0.016: that field had near-zero values beside the data, which the projection found.
-  // The first second stays near clean-data values.
-  EXPECT_LT(mean(a.f_pose), 0.25 * mean(b.f_pose)) << mean(a.f_pose) << " vs " << mean(b.f_pose);
-  EXPECT_LT(mean(a.f_velocity), 0.75 * mean(b.f_velocity)) << mean(a.f_velocity) << " vs " << mean(b.f_velocity);
-  const std::vector<float> first_second(a.f_pose.begin(), a.f_pose.begin() + 30);
-  EXPECT_LT(mean(first_second), 0.05);
+  // A free rollout is chaotic: a change in the last bit of one field value (another instruction
+  // set, a batch of one sample against one of many) moves a single 5 s rollout to other poses
+  // after a second or so. The claim is about rollouts on average: 8 perturbed starts.
+  for (const char* path : {"tiled", "eigen"}) {
+    const FieldSet fields = std::string(path) == "tiled"
+                                ? cpu_field_set(model)
+                                : make_field_set(model, [](const mlp::FieldNet& n, FieldKind) { return mlp::make_eigen_evaluator(n); });
+    double fp_on = 0, fp_off = 0, fv_on = 0, fv_off = 0, first = 0;
+    for (int seed = 0; seed < 8; ++seed) {
+      // Start from a perturbed state and roll out 150 steps (5 s) with no acceleration proposal.
+      std::vector<Quatd> th(st.theta.begin(), st.theta.begin() + J);
+      std::vector<Vector3d> w(st.omega.begin(), st.omega.begin() + J);
+      std::mt19937 rng(5 + seed);
+      std::normal_distribution<double> n(0, 1);
+      for (auto& q : th) q = so3::plus(q, Vector3d(Vector3d(n(rng), n(rng), n(rng)).normalized() * 0.15));
+      for (auto& v : w) v += Vector3d(n(rng), n(rng), n(rng)) * 1.0;
+      const Rollout a = integrate(fields, th.data(), w.data(), nullptr, 150, on);
+      const Rollout b = integrate(fields, th.data(), w.data(), nullptr, 150, off);
+      for (const auto& q : a.theta) ASSERT_TRUE(std::isfinite(q.w));
+      auto mean = [](const std::vector<float>& v, size_t count) {
+        double s = 0;
+        for (size_t i = 0; i < count; ++i) s += v[i];
+        return s / double(count);
+      };
+      fp_on += mean(a.f_pose, a.f_pose.size()) / 8, fp_off += mean(b.f_pose, b.f_pose.size()) / 8;
+      fv_on += mean(a.f_velocity, a.f_velocity.size()) / 8, fv_off += mean(b.f_velocity, b.f_velocity.size()) / 8;
+      first = std::max(first, mean(a.f_pose, 30));
+    }
+    // Measured: pose f 0.06-0.07 projected against 0.73 unprojected, velocity f 0.03-0.06
+    // against 0.11 (the fast path on each instruction set, and the Eigen path).
+    EXPECT_LT(fp_on, 0.25 * fp_off) << path << ": " << fp_on << " vs " << fp_off;
+    EXPECT_LT(fv_on, 0.75 * fv_off) << path << ": " << fv_on << " vs " << fv_off;
+    // The first second stays near clean-data values.
+    EXPECT_LT(first, 0.05) << path;
+  }
 }
 
 // The stop at the pose boundary against a finite difference of the pose field: a joint whose
