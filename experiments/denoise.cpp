@@ -8,7 +8,8 @@
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
 //   w_smooth, stage1, stage2, ik, lr_scale (the three learning rates times it), lr_rotation, lr_root,
 //   init_sigma, w_contact, w_penetration, refine_every, shared_scale, fibre, fibre_every, fibre_grid,
-//   squared (the weight search is done with these); quick=1: the 90-frame windows and the no-prior,
+//   squared, w_score, score_sigma_start, score_sigma_end, score_every, score_stride (the weight
+//   search is done with these); quick=1: the 90-frame windows and the no-prior,
 //   full and oracle rows only.
 #include <chrono>
 #include <cstdio>
@@ -53,11 +54,16 @@ const char* kTrajectoryRow = "the trajectory field alone (--priors trajectory)";
 const char* kWindowRow = "the window Gaussian alone (--priors window)";
 const char* kPerFrameRow = "the per-frame fields alone (--priors pose,velocity,acceleration: the paper's text)";
 const char* kNoTrajectoryRow = "NRMF without the trajectory field";
+// The window denoiser (the score model), alone and the default without it.
+const char* kScoreRow = "the window denoiser alone (--priors score: the score model)";
+const char* kNoScoreRow = "NRMF without the window denoiser";
+const char* kScoreFilterRow = "the window denoiser's filter alone (no skeleton)";
 const std::vector<std::string> kOrder = {"ground truth",
                                          "noisy input",
                                          "gaussian smoothing (best sigma)",
                                          "savitzky-golay (best window and order)",
                                          "the window prior's Wiener filter alone (no skeleton)",
+                                         kScoreFilterRow,
                                          "IK to smoothed joints (the initialisation)",
                                          "data + smoothness (no prior)",
                                          "data + smoothness + foot contact (no prior)",
@@ -74,8 +80,10 @@ const std::vector<std::string> kOrder = {"ground truth",
                                          kClassicalRow,
                                          kWindowRow,
                                          kTrajectoryRow,
+                                         kScoreRow,
                                          kPerFrameRow,
                                          kNoTrajectoryRow,
+                                         kNoScoreRow,
                                          "NRMF without the rotation prior",
                                          "NRMF without the window prior",
                                          "NRMF (pose + velocity + acceleration)",
@@ -140,6 +148,14 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
       add("the window prior's Wiener filter alone (no skeleton)", filtered,
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
+    if (!model.window_denoiser.empty()) {
+      // The same windows and framing through the window denoiser at the measured noise level.
+      const auto t0 = std::chrono::steady_clock::now();
+      const double sigma = std::sqrt(tto::joint_noise_variance(model.skeleton, y, W));
+      const auto filtered =
+          window_denoiser_filter(model.window_denoiser, model.window_prior, y, tto::gaussian_smooth(y, W, J, 2.0), W, sigma, 1);
+      add(kScoreFilterRow, filtered, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
     auto run = [&](const std::string& name, tto::DenoiseOptions o, const Model* with = nullptr) {
       const auto t0 = std::chrono::steady_clock::now();
       const auto r = with ? tto::denoise(*with, oracle_fields, y, W, o) : tto::denoise(model, fields, y, W, o);
@@ -164,6 +180,13 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
       tto::DenoiseOptions no_trajectory = tuned;
       no_trajectory.priors.use = tuned.priors.use.without("trajectory");
       run(kNoTrajectoryRow, no_trajectory);
+    }
+    if (!model.window_denoiser.empty()) {
+      tto::DenoiseOptions score_alone = tuned, no_score = tuned;
+      score_alone.priors.use = tto::parse_priors("score");
+      no_score.priors.use = tuned.priors.use.without("score");
+      run(kScoreRow, score_alone);
+      run(kNoScoreRow, no_score);
     }
     if (quick) continue;
     tto::DenoiseOptions per_frame = tuned;
@@ -370,6 +393,11 @@ int main(int argc, char** argv) {
            {"trajectory_anneal", [&](double x) { o.priors.trajectory_anneal = x; }},
            {"trajectory_stride", [&](double x) { o.priors.trajectory_stride = int(x); }},
            {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }},
+           {"w_score", [&](double x) { o.priors.weights.score = x; }},
+           {"score_sigma_start", [&](double x) { o.priors.score_sigma_start = x; }},
+           {"score_sigma_end", [&](double x) { o.priors.score_sigma_end = x; }},
+           {"score_every", [&](double x) { o.priors.score_every = int(x); }},
+           {"score_stride", [&](double x) { o.priors.score_stride = int(x); }},
            {"debias_bones", [&](double x) { o.debias_bones = x != 0; }},
            {"squared", [&](double x) { o.priors.penalty = x != 0 ? tto::PriorPenalty::Squared : tto::PriorPenalty::Linear; }},
            {"noise_m", [&](double x) { noise_m = x; }},

@@ -30,6 +30,7 @@ add_library(nrmf_host STATIC
   tto/prior.cpp
   tto/field_priors.cpp
   tto/trajectory_prior.cpp
+  tto/score_prior.cpp
   tto/langevin.cpp
   tto/classical_priors.cpp
   tto/initialise.cpp
@@ -49,6 +50,7 @@ add_library(nrmf_host STATIC
   training/trainer.cpp
   training/trajectory_training.cpp
   training/score_matching.cpp
+  training/window_denoiser_training.cpp
   model/model.cpp
   priors/rotation_prior.cpp
   priors/window_prior.cpp

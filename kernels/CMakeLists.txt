@@ -40,6 +40,7 @@ add_library(nrmf_kernels STATIC
   priors/window_prior.cpp
   priors/window_prior_evaluator.cpp
   priors/trajectory_field.cpp
+  priors/window_denoiser.cpp
   parallel/thread_budget.cpp
   parallel/cluster.cpp
   parallel/ordered_sum.cpp

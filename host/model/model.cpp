@@ -180,6 +180,15 @@ void save_model(const Model& m, const std::string& path) {
       NetIo::write(h, "/trajectory_field", m.trajectory.net);
       h.set_attr("/trajectory_field", "length", double(m.trajectory.length));
     }
+    if (!m.window_denoiser.empty()) {
+      const WindowDenoiser& d = m.window_denoiser;
+      h.create_group("/window_denoiser");
+      for (const auto& [key, value] :
+           {std::pair<const char*, int>{"length", d.length}, {"joints", d.joints}, {"hidden", d.hidden}, {"layers", d.layers}})
+        h.set_attr("/window_denoiser", key, double(value));
+      h.write("/window_denoiser/params", d.params, {long(d.params.size())});
+      h.write("/window_denoiser/scale", std::vector<float>(d.scale.data(), d.scale.data() + d.scale.size()), {long(d.scale.size())});
+    }
     if (m.motion_library && !m.motion_library->empty()) m.motion_library->write(h);
   }
   out.commit();
@@ -236,6 +245,30 @@ Model load_model(const std::string& path) {
     if (s.joints != m.skeleton.size() || !(length >= 2 && length <= 200) || s.in_dim != 3 * int(length))
       throw Error(path + ": /trajectory_field does not take windows of the skeleton's joints");
     m.trajectory.length = int(length);
+  }
+  if (h.exists("/window_denoiser")) {
+    auto count = [&](const char* key, int lo, int hi) {
+      const double v = h.attr_double("/window_denoiser", key);
+      if (!(v >= lo && v <= hi) || v != std::floor(v)) throw Error(path + ": /window_denoiser has a bad " + key);
+      return int(v);
+    };
+    WindowDenoiser d;
+    d.length = count("length", 2, 200), d.joints = count("joints", 1, 200), d.hidden = count("hidden", 1, 8192),
+    d.layers = count("layers", 1, 16);
+    const auto shape = d.shape();
+    std::vector<long> dims;
+    d.params = h.read_floats("/window_denoiser/params", &dims);
+    const std::vector<float> scale = h.read_floats("/window_denoiser/scale", &dims);
+    if (d.params.size() != shape.back().b + size_t(shape.back().out) || scale.size() != size_t(d.dimension()))
+      throw Error(path + ": /window_denoiser's arrays do not fit its shape");
+    for (float x : d.params)
+      if (!std::isfinite(x)) throw Error(path + ": /window_denoiser has a non-finite weight");
+    for (float x : scale)
+      if (!(x > 0) || !std::isfinite(x)) throw Error(path + ": /window_denoiser has a scale that is not positive");
+    if (m.window_prior.empty() || m.window_prior.length != d.length || m.window_prior.joints != d.joints)
+      throw Error(path + ": /window_denoiser needs a window prior of its window length");
+    d.scale = Eigen::Map<const Eigen::VectorXf>(scale.data(), Eigen::Index(scale.size()));
+    m.window_denoiser = std::move(d);
   }
   if (h.exists("/motion_library")) m.motion_library = MotionLibrary::in_model_file(path);
   return m;

@@ -16,6 +16,7 @@
 #include "kernels/mlp/field_net.hpp"
 #include "kernels/priors/rotation_prior.hpp"
 #include "kernels/priors/trajectory_field.hpp"
+#include "kernels/priors/window_denoiser.hpp"
 #include "kernels/priors/window_prior.hpp"
 
 namespace nrmf {
@@ -28,6 +29,7 @@ struct Model {
   RotationPrior rotation_prior;  // optional group /rotation_prior (host/priors/rotation_prior)
   WindowPrior window_prior;      // optional group /window_prior (host/priors/window_prior)
   TrajectoryField trajectory;    // optional group /trajectory_field (host/training/trajectory_training)
+  WindowDenoiser window_denoiser;  // optional group /window_denoiser (host/training/window_denoiser_training)
   // Optional group /motion_library (host/priors/motion_library): the training trials' joints for
   // in-betweening by motion matching, read on first use (it is the model's largest part).
   std::shared_ptr<const MotionLibrary> motion_library;

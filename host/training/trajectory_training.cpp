@@ -10,8 +10,6 @@
 
 namespace nrmf {
 
-namespace {
-
 // The joint each joint becomes in the mirror image: left and right swapped by name.
 std::vector<int> mirror_joints(const Skeleton& s) {
   std::vector<int> m(size_t(s.size()));
@@ -22,10 +20,12 @@ std::vector<int> mirror_joints(const Skeleton& s) {
     else if (n.rfind("right_", 0) == 0)
       n = "left_" + n.substr(6);
     m[size_t(j)] = s.index_of(n);
-    if (m[size_t(j)] < 0) throw Error("trajectory field: the skeleton has no mirror of joint " + s.names[size_t(j)]);
+    if (m[size_t(j)] < 0) throw Error("mirror image: the skeleton has no mirror of joint " + s.names[size_t(j)]);
   }
   return m;
 }
+
+namespace {
 
 uint64_t mix(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;

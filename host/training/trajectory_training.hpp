@@ -12,6 +12,9 @@
 
 namespace nrmf {
 
+// The joint each joint becomes in the mirror image (x -> -x): left and right swapped by name.
+std::vector<int> mirror_joints(const Skeleton& s);
+
 struct TrajectoryTrainOptions {
   int length = 21;  // frames per window: the window prior's
   int stride = 1;   // between the training windows

@@ -5,6 +5,7 @@
 
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/field_priors.hpp"
+#include "host/tto/score_prior.hpp"
 #include "host/tto/trajectory_prior.hpp"
 
 namespace nrmf::tto {
@@ -85,6 +86,10 @@ const std::vector<PriorEntry>& prior_registry() {
       {"library", "motion matching on the model's motion library, in-betweening only", PriorStage::First, make_library_prior},
       {"window", "the model's Gaussian over 21-frame windows of joints", PriorStage::First, make_window_prior},
       {"trajectory", "the model's trajectory field over windows of joints, its weight annealed", PriorStage::First, make_trajectory_prior},
+      {"score",
+       "the model's window denoiser, a score model trained by denoising score matching: the joints pulled to its output, its noise level "
+       "annealed",
+       PriorStage::First, make_score_prior},
   };
   return registry;
 }

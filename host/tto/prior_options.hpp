@@ -18,6 +18,8 @@ struct PriorWeights {
   // Per squared metre of a window's distance by the trajectory field, per window over a frame;
   // denoise's on the disjoint tuning part: 1, 10, 30, 100 gave 14.98, 14.85, 14.89, 14.90 mm.
   double trajectory = 10;
+  // Per squared metre of a joint's distance to the window denoiser's output (the score prior).
+  double score = 1;
 };
 
 // The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).
@@ -49,6 +51,11 @@ struct PriorOptions {
   // released code's sigma annealing from 2 to 0.5 is a factor 16 on d^2 / 2 sigma^2).
   int trajectory_stride = 2, trajectory_reframe = 0;
   double trajectory_anneal = 16;
+  // score: the denoiser's windows every score_stride frames, its output taken again every
+  // score_every iterations, its noise level falling from score_sigma_start to score_sigma_end (m)
+  // over each stage.
+  int score_stride = 2, score_every = 5;
+  double score_sigma_start = 0.04, score_sigma_end = 0.01;
 };
 
 }  // namespace nrmf::tto

@@ -12,6 +12,7 @@
 #include "host/training/train_model.hpp"
 #include "host/training/score_matching.hpp"
 #include "host/training/trajectory_training.hpp"
+#include "host/training/window_denoiser_training.hpp"
 #include "host/priors/window_prior.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/motion/states.hpp"
@@ -591,6 +592,83 @@ TEST(TrajectoryField, LearnsTheNoiseDistanceAndRoundTrips) {
     h.set_attr("/trajectory_field", "length", 6.0);
   }
   EXPECT_THROW(load_model((dir / "t.h5").string()), Error) << "a length its inputs do not hold";
+}
+
+// The window denoiser: a fresh one is the window prior's Wiener filter (also against the clip
+// filter's own), its loss gradient is the loss's derivative, and trained on walks it denoises a
+// held-out walk better than the Wiener filter, deterministically, and survives the model file.
+TEST(WindowDenoiser, StartsAsTheWienerFilterLearnsBeyondItAndRoundTrips) {
+  std::vector<Trial> trials = test::walk_trials({40, 50, 60});
+  trials[2].part = Part::Tune;
+  const WindowPrior prior = estimate_window_prior(trials, false, 5, 6, 1);
+  ASSERT_FALSE(prior.empty());
+  const Motion& held = trials[2].imported.motion;
+  const auto pos = held.joint_positions();
+  const auto windows = window_frames(prior, pos.data(), held.frames, 2);
+  const int D = prior.dimension();
+  Eigen::MatrixXf Z0(D, Eigen::Index(windows.size()));
+  for (size_t k = 0; k < windows.size(); ++k) Z0.col(Eigen::Index(k)) = window_coordinates(prior, windows[k], pos.data()).cast<float>();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<float> g(0, 1);
+  const float sigma = 0.03f;
+  Eigen::MatrixXf Z = Z0;
+  for (Eigen::Index k = 0; k < Z.size(); ++k) Z.data()[k] += sigma * g(rng);
+  const Eigen::VectorXf sig = Eigen::VectorXf::Constant(Z.cols(), sigma);
+
+  WindowDenoiser fresh = make_window_denoiser(5, 22, 16, 2, 1);
+  const Eigen::MatrixXf wiener = wiener_windows(prior, sig, Z);
+  EXPECT_LT((denoise_windows(fresh, prior, sig, Z) - wiener).norm(), 1e-6f * wiener.norm()) << "zero output layer: the Wiener filter";
+  {
+    // One window of a 5-frame clip: the clip filter's Wiener filter of the same numbers.
+    std::vector<Eigen::Vector3d> clip(pos.begin(), pos.begin() + 5 * 22), noisy = clip;
+    for (auto& p : noisy) p += Eigen::Vector3d(g(rng), g(rng), g(rng)) * double(sigma);
+    const auto a = window_prior_filter(prior, noisy, clip, 5, double(sigma) * sigma);
+    const auto b = window_denoiser_filter(fresh, prior, noisy, clip, 5, sigma, 1);
+    double worst = 0;
+    for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a[i] - b[i]).norm());
+    EXPECT_LT(worst, 1e-5);
+  }
+
+  // The loss gradient against central differences, on a denoiser with non-zero weights.
+  WindowDenoiser d = make_window_denoiser(5, 22, 8, 2, 2);
+  for (size_t k = 0; k < d.params.size(); ++k) d.params[k] += 0.05f * std::sin(float(k));
+  std::vector<float> grad;
+  window_denoiser_loss(d, prior, Z0, Z, sig, &grad);
+  const auto shape = d.shape();
+  for (size_t at : {shape[0].w + 3, shape[0].b + 1, shape[1].w + 17, shape[2].w + 5, shape[2].b + 2}) {
+    WindowDenoiser up = d, down = d;
+    const float h = 1e-2f;
+    up.params[at] += h, down.params[at] -= h;
+    const double fd =
+        (window_denoiser_loss(up, prior, Z0, Z, sig, nullptr) - window_denoiser_loss(down, prior, Z0, Z, sig, nullptr)) / (2 * h);
+    EXPECT_NEAR(grad[at], fd, 2e-2 * std::abs(fd) + 1e-5) << "parameter " << at;
+  }
+
+  WindowDenoiserTrainOptions o;
+  o.hidden = 32, o.layers = 2, o.steps = 300, o.batch = 64, o.stride = 1, o.sigma_min = 0.01, o.sigma_max = 0.1;
+  WindowDenoiserTrainReport report;
+  const WindowDenoiser trained = train_window_denoiser(trials, prior, o, &report, nullptr);
+  EXPECT_EQ(report.windows, 2 * ((40 - 5 + 1) + (50 - 5 + 1))) << "every window of the training walks and its mirror";
+  EXPECT_EQ(train_window_denoiser(trials, prior, o, nullptr, nullptr).params, trained.params) << "deterministic for a seed";
+  const double e_wiener = (wiener - Z0).norm(), e_learned = (denoise_windows(trained, prior, sig, Z) - Z0).norm();
+  EXPECT_LT(e_learned, 0.9 * e_wiener) << "the held-out walk's windows: learned " << e_learned << " against Wiener " << e_wiener;
+  EXPECT_TRUE(train_window_denoiser(trials, WindowPrior{}, o, nullptr, nullptr).empty()) << "no window prior: no denoiser";
+
+  Model model;
+  for (int k = 0; k < 3; ++k) model.fields[k] = small_net(FieldKind(k), 50 + k);
+  model.window_prior = prior;
+  model.window_denoiser = trained;
+  const auto dir = test::scratch("window_denoiser");
+  save_model(model, (dir / "d.h5").string());
+  const Model l = load_model((dir / "d.h5").string());
+  EXPECT_EQ(l.window_denoiser.params, trained.params);
+  EXPECT_EQ(l.window_denoiser.scale, trained.scale);
+  EXPECT_EQ(l.window_denoiser.hidden, 32);
+  {
+    h5::File h = h5::File::open_rw((dir / "d.h5").string());
+    h.set_attr("/window_denoiser", "hidden", 31.0);
+  }
+  EXPECT_THROW(load_model((dir / "d.h5").string()), Error) << "weights that do not fit the shape";
 }
 
 // Score matching's parameter gradient, a central difference of two parameter-gradient passes,

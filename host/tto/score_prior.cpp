@@ -1,0 +1,62 @@
+// The score prior (score_prior.hpp): regularisation by denoising. Every score_every steps the
+// window denoiser D filters the current motion's joints at noise sigma (windows every
+// score_stride frames, averaged), and the energy w/2 |p - D(p)|^2 over the frames of
+// [window_first, window_last) pulls toward it: its gradient w (p - D(p)) is w sigma^2 times the
+// negative score. Sigma falls geometrically over each stage from score_sigma_start to
+// score_sigma_end, as the released code anneals its noise level.
+#include "host/tto/score_prior.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "kernels/priors/window_denoiser.hpp"
+
+namespace nrmf::tto {
+
+namespace {
+
+class ScorePrior final : public Prior {
+ public:
+  ScorePrior(const PriorTask& t, const PriorOptions& o)
+      : denoiser_(t.model.window_denoiser),
+        prior_(t.model.window_prior),
+        fps_(t.model.fps),
+        first_(t.window_first),
+        last_(t.window_last),
+        o_(o) {}
+  const char* name() const override { return "score"; }
+  void begin_stage(const Variables& v) override { refresh(v, o_.score_sigma_start); }
+  void before_step(const Variables& v, int it, int iterations) override {
+    if (it == 0 || o_.score_every <= 0 || it % o_.score_every != 0) return;
+    const double progress = iterations > 1 ? double(it) / (iterations - 1) : 1.0;
+    refresh(v, std::exp(std::log(o_.score_sigma_start) + progress * (std::log(o_.score_sigma_end) - std::log(o_.score_sigma_start))));
+  }
+  bool on_positions() const override { return true; }
+  double positions(PositionTerms& p) override { return target_.empty() ? 0.0 : p.joints(target_, mask_, o_.weights.score); }
+
+ private:
+  void refresh(const Variables& v, double sigma) {
+    const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
+    if (v.frames < prior_.length) return;
+    target_ = window_denoiser_filter(denoiser_, prior_, p, p, v.frames, sigma, o_.score_stride);
+    const int J = prior_.joints;
+    mask_.assign(size_t(v.frames) * J, 0.0);
+    for (int t = std::max(0, first_); t < std::min(v.frames, last_); ++t) std::fill_n(mask_.begin() + size_t(t) * J, J, 1.0);
+  }
+  const WindowDenoiser& denoiser_;
+  const WindowPrior& prior_;
+  double fps_;
+  int first_, last_;
+  const PriorOptions& o_;
+  std::vector<Eigen::Vector3d> target_;
+  std::vector<double> mask_;
+};
+
+}  // namespace
+
+std::unique_ptr<Prior> make_score_prior(const PriorTask& t, const PriorOptions& o) {
+  if (t.model.window_denoiser.empty() || t.model.window_prior.empty() || o.weights.score <= 0 || o.score_stride < 1) return nullptr;
+  return std::make_unique<ScorePrior>(t, o);
+}
+
+}  // namespace nrmf::tto

@@ -1,0 +1,118 @@
+// The window denoiser's forward pass and clip filter (window_denoiser.hpp). The products are
+// Eigen's; a clip's windows go through as one batch.
+#include "kernels/priors/window_denoiser.hpp"
+
+#include <cmath>
+#include <random>
+
+#include "kernels/error.hpp"
+
+namespace nrmf {
+
+using Eigen::MatrixXf;
+using Eigen::VectorXf;
+
+namespace {
+
+using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+void silu(const MatrixXf& z, MatrixXf& a) { a = z.array() / (1.0f + (-z.array()).exp()); }
+
+}  // namespace
+
+std::vector<WindowDenoiser::Layer> WindowDenoiser::shape() const {
+  std::vector<Layer> s;
+  size_t at = 0;
+  for (int l = 0; l <= layers; ++l) {
+    const int in = l == 0 ? dimension() + 1 : hidden, out = l == layers ? dimension() : hidden;
+    s.push_back({in, out, at, at + size_t(in) * out});
+    at += size_t(in) * out + out;
+  }
+  return s;
+}
+
+WindowDenoiser make_window_denoiser(int length, int joints, int hidden, int layers, uint64_t seed) {
+  if (length < 2 || joints < 1 || hidden < 1 || layers < 1)
+    throw Error("window denoiser: length, joints, hidden and layers must be positive");
+  WindowDenoiser d;
+  d.length = length, d.joints = joints, d.hidden = hidden, d.layers = layers;
+  const auto s = d.shape();
+  d.params.assign(s.back().b + s.back().out, 0.0f);
+  std::mt19937_64 rng(seed);
+  for (size_t l = 0; l + 1 < s.size(); ++l) {
+    std::normal_distribution<float> g(0.0f, std::sqrt(2.0f / float(s[l].in)));
+    for (size_t k = 0; k < size_t(s[l].in) * s[l].out; ++k) d.params[s[l].w + k] = g(rng);
+  }
+  d.scale = VectorXf::Ones(d.dimension());
+  return d;
+}
+
+MatrixXf wiener_windows(const WindowPrior& prior, const VectorXf& sigmas, const MatrixXf& Z) {
+  const MatrixXf U = prior.basis.cast<float>();
+  const VectorXf mean = prior.mean.cast<float>(), var = prior.variance.cast<float>();
+  const MatrixXf R = Z.colwise() - mean;
+  MatrixXf C = U.transpose() * R;
+  VectorXf rest(Z.cols());
+  for (Eigen::Index n = 0; n < Z.cols(); ++n) {
+    const float s2 = sigmas[n] * sigmas[n];
+    rest[n] = float(prior.residual_variance / (prior.residual_variance + s2));
+    // C (C + s2 I)^-1: each principal direction shrinks by v / (v + s2), the rest by r / (r + s2).
+    C.col(n).array() *= var.array() / (var.array() + s2) - rest[n];
+  }
+  MatrixXf W = U * C;
+  W += R * rest.asDiagonal();
+  return W.colwise() + mean;
+}
+
+MatrixXf denoise_windows(const WindowDenoiser& d, const WindowPrior& prior, const VectorXf& sigmas, const MatrixXf& Z, DenoiserPass* pass) {
+  if (d.empty() || prior.length != d.length || prior.joints != d.joints || Z.rows() != d.dimension())
+    throw Error("window denoiser: windows of another shape than the denoiser's and the window prior's");
+  DenoiserPass local;
+  DenoiserPass& p = pass ? *pass : local;
+  const int D = d.dimension();
+  const Eigen::Index n = Z.cols();
+  p.W_sigma = wiener_windows(prior, sigmas, Z);
+  const auto s = d.shape();
+  p.z.resize(s.size()), p.a.resize(s.size());
+  MatrixXf& u = p.a[0];
+  u.resize(D + 1, n);
+  u.topRows(D) = (p.W_sigma.colwise() - prior.mean.cast<float>()).array().colwise() / d.scale.array();
+  u.row(D) = sigmas.array().log().matrix().transpose();
+  for (size_t l = 0; l < s.size(); ++l) {
+    const Eigen::Map<const RowMajor> W(d.params.data() + s[l].w, s[l].out, s[l].in);
+    const Eigen::Map<const VectorXf> b(d.params.data() + s[l].b, s[l].out);
+    p.z[l].noalias() = W * p.a[l];
+    p.z[l].colwise() += b;
+    if (l + 1 < s.size()) silu(p.z[l], p.a[l + 1]);
+  }
+  p.out = p.W_sigma + p.z.back() * sigmas.asDiagonal();
+  return p.out;
+}
+
+std::vector<Eigen::Vector3d> window_denoiser_filter(const WindowDenoiser& d, const WindowPrior& prior,
+                                                    const std::vector<Eigen::Vector3d>& y, const std::vector<Eigen::Vector3d>& framing,
+                                                    int T, double sigma, int stride) {
+  const std::vector<WindowFrame> windows = window_frames(prior, framing.data(), T, stride);
+  if (windows.empty()) return y;
+  const int L = prior.length, J = prior.joints;
+  MatrixXf Z(d.dimension(), Eigen::Index(windows.size()));
+  for (size_t k = 0; k < windows.size(); ++k) Z.col(Eigen::Index(k)) = window_coordinates(prior, windows[k], y.data()).cast<float>();
+  const MatrixXf out = denoise_windows(d, prior, VectorXf::Constant(Z.cols(), float(sigma)), Z);
+  std::vector<Eigen::Vector3d> sum(y.size(), Eigen::Vector3d::Zero());
+  std::vector<int> count(size_t(T), 0);
+  for (size_t k = 0; k < windows.size(); ++k) {
+    const WindowFrame& f = windows[k];
+    for (int l = 0; l < L; ++l) {
+      ++count[size_t(f.start + l)];
+      for (int i = 0; i < J; ++i)
+        sum[size_t(f.start + l) * J + i] +=
+            f.turn.transpose() * out.col(Eigen::Index(k)).segment<3>(3 * (l * J + i)).cast<double>() + f.centre;
+    }
+  }
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < J; ++i)
+      sum[size_t(t) * J + i] = count[size_t(t)] ? Eigen::Vector3d(sum[size_t(t) * J + i] / double(count[size_t(t)])) : y[size_t(t) * J + i];
+  return sum;
+}
+
+}  // namespace nrmf
