@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     if (m.window_prior.empty()) throw Error(std::string(argv[1]) + " has no window prior to build the denoiser on");
     const auto trials = experiments::evaluation_trials(experiments::data_dir_arg(0, argv, 1));
     WindowDenoiserTrainReport report;
-    m.window_denoiser = train_window_denoiser(trials, m.window_prior, o, &report, [](int step, int steps, double loss) {
+    m.window_denoiser = train_window_denoiser(trials, false, m.window_prior, o, &report, [](int step, int steps, double loss) {
       if (step % 250 == 0 || step == steps) std::fprintf(stderr, "step %d/%d  loss %.4f\n", step, steps, loss);
     });
     if (m.window_denoiser.empty()) throw Error("window denoiser: no training window");

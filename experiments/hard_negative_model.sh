@@ -20,13 +20,13 @@ esac
 out=${1:-$default_out}
 mkdir -p $dir "$(dirname "$out")"
 recipe="--samples 300000 --steps 6000 --batch 2048 --seed 0 --cache $dir/default.targets.h5 --split $split"
-[ -f $dir/r0.h5 ] || build/nrmf train --out $dir/r0.h5 $recipe --trajectory-steps 0 --metrics-out $dir/r0.json
+[ -f $dir/r0.h5 ] || build/nrmf train --out $dir/r0.h5 $recipe --trajectory-steps 0 --denoiser-steps 0 --metrics-out $dir/r0.json
 # Round 1 mined without the default (window) prior set, added from round 2 on.
 [ -f $dir/mined_r1.h5 ] || /usr/bin/python3 experiments/mine_task_states.py $dir/mined_r1.h5 --model $dir/r0.h5 --seed 0 \
   --split $split --priors "pose,rotation,velocity,acceleration;pose,rotation;velocity;acceleration;none"
-[ -f $dir/r1.h5 ] || build/nrmf train --out $dir/r1.h5 $recipe --trajectory-steps 0 --task-states $dir/mined_r1.h5 --metrics-out $dir/r1.json
+[ -f $dir/r1.h5 ] || build/nrmf train --out $dir/r1.h5 $recipe --trajectory-steps 0 --denoiser-steps 0 --task-states $dir/mined_r1.h5 --metrics-out $dir/r1.json
 [ -f $dir/mined_r2.h5 ] || /usr/bin/python3 experiments/mine_task_states.py $dir/mined_r2.h5 --model $dir/r1.h5 --seed 1 --split $split
-build/nrmf train --out "$out" $recipe --trajectory-steps 4000 --task-states $dir/mined_r1.h5 --task-states $dir/mined_r2.h5 \
+build/nrmf train --out "$out" $recipe --trajectory-steps 4000 --denoiser-steps 3000 --task-states $dir/mined_r1.h5 --task-states $dir/mined_r2.h5 \
   --task-state-fields velocity,acceleration --metrics-out $dir/final.json
 if [ "$out" = models/nrmf.h5 ]; then cp $dir/final.json results/fields/training.json; fi
 if [ "$split" = disjoint ]; then cp $dir/final.json results/fields/training_disjoint.json; fi

@@ -7,6 +7,6 @@
 set -e
 cd "$(dirname "$0")/.."
 mkdir -p build/oracle
-exec build/nrmf train --out build/oracle/nrmf_oracle.h5 --samples 300000 --steps 6000 --batch 2048 --seed 0 --trajectory-steps 0 --oracle-coverage \
+exec build/nrmf train --out build/oracle/nrmf_oracle.h5 --samples 300000 --steps 6000 --batch 2048 --seed 0 --trajectory-steps 0 --denoiser-steps 0 --oracle-coverage \
   --task-states build/hard/mined_r1.h5 --task-states build/hard/mined_r2.h5 --task-state-fields velocity,acceleration \
   --metrics-out build/oracle/training.json "$@"

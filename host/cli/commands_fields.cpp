@@ -26,7 +26,7 @@ struct TrainArgs {
   std::vector<std::string> data, task_states, task_state_fields = {"pose", "velocity", "acceleration"};
   std::string out, cache, skeleton, split = "trials";
   long samples = 200000;
-  int steps = 3000, batch = 2048, checkpoint_every = 250, trajectory_steps = -1;
+  int steps = 3000, batch = 2048, checkpoint_every = 250, trajectory_steps = -1, denoiser_steps = -1;
   double lr = 1e-3;
   bool resume = false, oracle_coverage = false, shard_index = false;
   std::vector<double> motion_scales = NoiseConfig().motion_scales;
@@ -48,6 +48,8 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
   t.train.steps = a.steps;
   if (a.trajectory_steps < -1) throw Error("--trajectory-steps must be 0 (none) or a positive count");
   t.trajectory_steps = a.trajectory_steps < 0 ? a.steps : a.trajectory_steps;
+  if (a.denoiser_steps < -1) throw Error("--denoiser-steps must be 0 (none) or a positive count");
+  t.denoiser_steps = a.denoiser_steps < 0 ? a.steps : a.denoiser_steps;
   t.train.batch_noisy = a.batch / 2;
   t.train.batch_clean = a.batch - a.batch / 2;
   t.train.lr_max = a.lr;
@@ -266,6 +268,9 @@ void register_train(CLI::App& app, CommonOptions& o) {
   c->add_option("--batch", a->batch, "Batch size (half noisy, half clean)")->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--trajectory-steps", a->trajectory_steps,
                 "Optimiser steps of the trajectory field over windows of motion (default: --steps; 0: none)");
+  c->add_option(
+      "--denoiser-steps", a->denoiser_steps,
+      "Optimiser steps of the window denoiser, the score model over 21-frame windows (default: --steps; 0: none; docs/method.md)");
   c->add_option("--lr", a->lr, "Peak learning rate")->capture_default_str();
   c->add_option("--skeleton", a->skeleton,
                 "Body of AMASS .npz files in the data (BODY.bvh or SMPL_MODEL.npz); without it only .bvh are read");
@@ -303,6 +308,7 @@ void register_train(CLI::App& app, CommonOptions& o) {
     cmd += " --out " + a->out + " --samples " + std::to_string(a->samples) + " --steps " + std::to_string(a->steps) + " --batch " +
            std::to_string(a->batch) + " --seed " + std::to_string(o.seed);
     if (a->trajectory_steps >= 0) cmd += " --trajectory-steps " + std::to_string(a->trajectory_steps);
+    if (a->denoiser_steps >= 0) cmd += " --denoiser-steps " + std::to_string(a->denoiser_steps);
     // A number as the user would type it back (%g: 0.5, 8, 30).
     auto number = [](double x) {
       char v[32];

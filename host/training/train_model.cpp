@@ -10,6 +10,7 @@
 #include "host/priors/motion_library.hpp"
 #include "host/training/task_states.hpp"
 #include "host/priors/window_prior.hpp"
+#include "host/training/window_denoiser_training.hpp"
 #include "host/training/trajectory_training.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
@@ -259,6 +260,29 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                     {"final_clean", tr.stats.clean},
                     {"train_seconds", tr.stats.seconds}};
   }
+  nlohmann::json denoiser = nullptr;
+  if (o.denoiser_steps > 0 && !m.window_prior.empty()) {
+    WindowDenoiserTrainOptions dopt;
+    dopt.steps = o.denoiser_steps;
+    dopt.seed = o.seed;
+    WindowDenoiserTrainReport dr;
+    int last = 0;
+    m.window_denoiser = train_window_denoiser(trials, o.oracle_coverage, m.window_prior, dopt, &dr, [&](int step, int steps, double loss) {
+      if (quiet || (step - last < steps / 20 && step != steps)) return;
+      last = step;
+      std::fprintf(stderr, "nrmf train: window denoiser step %d/%d, loss %.4f\n", step, steps, loss);
+    });
+    if (!m.window_denoiser.empty())
+      denoiser = {{"windows", dr.windows},
+                  {"steps", dopt.steps},
+                  {"hidden", dopt.hidden},
+                  {"layers", dopt.layers},
+                  {"batch", dopt.batch},
+                  {"sigma", {dopt.sigma_min, dopt.sigma_max}},
+                  {"parameters", m.window_denoiser.params.size()},
+                  {"final_loss", dr.loss},
+                  {"train_seconds", dr.seconds}};
+  }
   m.provenance = {{"command", o.command},
                   {"git_revision", git_revision()},
                   {"seed", o.seed},
@@ -285,6 +309,7 @@ Model train_model(const TrainModelOptions& o, std::array<FieldTrainReport, 3>* r
                     {"clean_weight", o.train.clean_weight}}},
                   {"fields", fields},
                   {"trajectory_field", trajectory},
+                  {"window_denoiser", denoiser},
                   {"total_seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   if (!root) return m;
   save_model(m, o.out);

@@ -38,6 +38,9 @@ struct TrainModelOptions {
   // The trajectory field's optimiser steps (host/training/trajectory_training.hpp; the batch, rate and
   // seed are the fields'); 0: the model has none.
   int trajectory_steps = 0;
+  // The window denoiser's optimiser steps (host/training/window_denoiser_training.hpp, its own
+  // batch and rate; the fields' seed); 0: the model has none.
+  int denoiser_steps = 0;
 };
 
 struct FieldTrainReport {

@@ -41,15 +41,16 @@ double window_denoiser_loss(const WindowDenoiser& d, const WindowPrior& prior, c
   return loss;
 }
 
-WindowDenoiser train_window_denoiser(const std::vector<Trial>& trials, const WindowPrior& prior, const WindowDenoiserTrainOptions& o,
-                                     WindowDenoiserTrainReport* report, const std::function<void(int, int, double)>& progress) {
+WindowDenoiser train_window_denoiser(const std::vector<Trial>& trials, bool with_held_out, const WindowPrior& prior,
+                                     const WindowDenoiserTrainOptions& o, WindowDenoiserTrainReport* report,
+                                     const std::function<void(int, int, double)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (report) *report = WindowDenoiserTrainReport{};
   if (prior.empty()) return WindowDenoiser{};
   const int L = prior.length, J = prior.joints, D = prior.dimension();
   const std::vector<int> mirror = mirror_joints(canonical_body());
   std::vector<VectorXf> clean;
-  for_each_training_window(trials, false, L, o.stride, [&](const std::vector<Eigen::Vector3d>& pos, const WindowFrame& f) {
+  for_each_training_window(trials, with_held_out, L, o.stride, [&](const std::vector<Eigen::Vector3d>& pos, const WindowFrame& f) {
     clean.push_back(window_coordinates(prior, f, pos.data()).cast<float>());
     if (!o.mirror) return;
     // x -> -x with left and right swapped keeps the canonical frame (the hips still point along +x).

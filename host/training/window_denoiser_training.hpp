@@ -34,9 +34,10 @@ struct WindowDenoiserTrainReport {
 double window_denoiser_loss(const WindowDenoiser& d, const WindowPrior& prior, const Eigen::MatrixXf& Z0, const Eigen::MatrixXf& Z,
                             const Eigen::VectorXf& sig, std::vector<float>* grad);
 
-// On the training part's trials; empty when the model has no window prior or no training window.
-// progress(step, steps, loss) every step.
-WindowDenoiser train_window_denoiser(const std::vector<Trial>& trials, const WindowPrior& prior, const WindowDenoiserTrainOptions& o,
-                                     WindowDenoiserTrainReport* report, const std::function<void(int, int, double)>& progress);
+// On the training part's trials (with the held-out ones too when `with_held_out`, for an oracle);
+// empty when there is no window prior or no training window. progress(step, steps, loss) every step.
+WindowDenoiser train_window_denoiser(const std::vector<Trial>& trials, bool with_held_out, const WindowPrior& prior,
+                                     const WindowDenoiserTrainOptions& o, WindowDenoiserTrainReport* report,
+                                     const std::function<void(int, int, double)>& progress);
 
 }  // namespace nrmf

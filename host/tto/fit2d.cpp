@@ -16,6 +16,7 @@ PriorOptions fit2d_prior_defaults() {
   p.window_reframe = 50;
   // On the disjoint tuning part w 1 and 10 took the fit from 26.53 to 34.24 and 33.16 mm, Acc Err 3.78 to 29.
   p.weights.trajectory = 0;
+  p.weights.score = 0;  // not measured on fit2d yet
   return p;
 }
 

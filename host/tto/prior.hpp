@@ -33,6 +33,9 @@ struct PriorTask {
   // The task's own window weight in place of PriorWeights::window (denoise: that weight times the
   // measured noise variance times stride / window length, a Gaussian posterior's weighting).
   std::optional<double> window_weight;
+  // The data's noise level (m per coordinate) where the task measures it (denoise): the score
+  // prior weighs the negative score against the data term by it.
+  std::optional<double> noise_sigma;
   // The optimised frames [window_first, window_last) that priors over windows judge (in-betweening:
   // the gap inside its context); the rest are constants.
   int window_first = 0, window_last = INT_MAX;

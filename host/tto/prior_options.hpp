@@ -18,8 +18,10 @@ struct PriorWeights {
   // Per squared metre of a window's distance by the trajectory field, per window over a frame;
   // denoise's on the disjoint tuning part: 1, 10, 30, 100 gave 14.98, 14.85, 14.89, 14.90 mm.
   double trajectory = 10;
-  // Per squared metre of a joint's distance to the window denoiser's output (the score prior).
-  double score = 1;
+  // Per squared metre of a joint's distance to the window denoiser's output, times (noise /
+  // sigma)^2 (the score prior); denoise's on the disjoint tuning part: 0.1, 0.3, 1 gave 14.68,
+  // 14.47, 14.90 mm alone.
+  double score = 0.3;
 };
 
 // The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).
@@ -54,8 +56,10 @@ struct PriorOptions {
   // score: the denoiser's windows every score_stride frames, its output taken again every
   // score_every iterations, its noise level falling from score_sigma_start to score_sigma_end (m)
   // over each stage.
+  // (Denoise on the disjoint tuning part, w 0.3: 0.02 -> 0.005 gave 14.47 mm, 0.01 -> 0.003 14.53,
+  // 0.03 -> 0.01 14.60.)
   int score_stride = 2, score_every = 5;
-  double score_sigma_start = 0.04, score_sigma_end = 0.01;
+  double score_sigma_start = 0.02, score_sigma_end = 0.005;
 };
 
 }  // namespace nrmf::tto

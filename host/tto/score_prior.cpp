@@ -1,9 +1,11 @@
 // The score prior (score_prior.hpp): regularisation by denoising. Every score_every steps the
 // window denoiser D filters the current motion's joints at noise sigma (windows every
 // score_stride frames, averaged), and the energy w/2 |p - D(p)|^2 over the frames of
-// [window_first, window_last) pulls toward it: its gradient w (p - D(p)) is w sigma^2 times the
-// negative score. Sigma falls geometrically over each stage from score_sigma_start to
-// score_sigma_end, as the released code anneals its noise level.
+// [window_first, window_last) pulls toward it with w = score (noise / sigma)^2: its gradient
+// w (p - D(p)) is the negative score (D(p) - p) / sigma^2 scaled as the data term |p - y|^2 / 2
+// is, by the data's noise variance (the task's measure of it, else score_sigma_start). Sigma falls
+// geometrically over each stage from score_sigma_start to score_sigma_end, as the released code
+// anneals its noise level.
 #include "host/tto/score_prior.hpp"
 
 #include <algorithm>
@@ -23,6 +25,7 @@ class ScorePrior final : public Prior {
         fps_(t.model.fps),
         first_(t.window_first),
         last_(t.window_last),
+        noise_(t.noise_sigma.value_or(o.score_sigma_start)),
         o_(o) {}
   const char* name() const override { return "score"; }
   void begin_stage(const Variables& v) override { refresh(v, o_.score_sigma_start); }
@@ -32,10 +35,15 @@ class ScorePrior final : public Prior {
     refresh(v, std::exp(std::log(o_.score_sigma_start) + progress * (std::log(o_.score_sigma_end) - std::log(o_.score_sigma_start))));
   }
   bool on_positions() const override { return true; }
-  double positions(PositionTerms& p) override { return target_.empty() ? 0.0 : p.joints(target_, mask_, o_.weights.score); }
+  double positions(PositionTerms& p) override {
+    if (target_.empty()) return 0.0;
+    const double r = noise_ / sigma_;
+    return p.joints(target_, mask_, o_.weights.score * r * r);
+  }
 
  private:
   void refresh(const Variables& v, double sigma) {
+    sigma_ = sigma;
     const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
     if (v.frames < prior_.length) return;
     target_ = window_denoiser_filter(denoiser_, prior_, p, p, v.frames, sigma, o_.score_stride);
@@ -47,9 +55,11 @@ class ScorePrior final : public Prior {
   const WindowPrior& prior_;
   double fps_;
   int first_, last_;
+  double noise_;
   const PriorOptions& o_;
   std::vector<Eigen::Vector3d> target_;
   std::vector<double> mask_;
+  double sigma_ = 1;
 };
 
 }  // namespace

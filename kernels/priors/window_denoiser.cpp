@@ -1,11 +1,12 @@
-// The window denoiser's forward pass and clip filter (window_denoiser.hpp). The products are
-// Eigen's; a clip's windows go through as one batch.
+// The window denoiser's forward pass and clip filter (window_denoiser.hpp): Eigen's products where
+// training keeps the pass, the fast path's tiles otherwise; a clip's windows go through as one batch.
 #include "kernels/priors/window_denoiser.hpp"
 
 #include <cmath>
 #include <random>
 
 #include "kernels/error.hpp"
+#include "kernels/mlp/evaluator_dispatch.hpp"
 
 namespace nrmf {
 
@@ -64,11 +65,38 @@ MatrixXf wiener_windows(const WindowPrior& prior, const VectorXf& sigmas, const 
   return W.colwise() + mean;
 }
 
+namespace {
+
+// Without a pass to keep: the layers on the fast path's register tiles (mlp::dense_products, run
+// on this CPU's widest instruction set and threads), activations feature-major with rows padded
+// to whole vectors of samples. A clip's refresh in denoise takes about a tenth of Eigen's time.
+MatrixXf denoise_fast(const WindowDenoiser& d, const WindowPrior& prior, const VectorXf& sigmas, const MatrixXf& Z) {
+  const int D = d.dimension(), n = int(Z.cols());
+  const int stride = (n + mlp::kProductAlign - 1) / mlp::kProductAlign * mlp::kProductAlign;
+  const MatrixXf W_sigma = wiener_windows(prior, sigmas, Z);
+  RowMajor a = RowMajor::Zero(D + 1, stride);
+  a.topLeftCorner(D, n) = (W_sigma.colwise() - prior.mean.cast<float>()).array().colwise() / d.scale.array();
+  a.block(D, 0, 1, n) = sigmas.array().log().matrix().transpose();
+  const auto s = d.shape();
+  for (size_t l = 0; l < s.size(); ++l) {
+    RowMajor z(s[l].out, stride);
+    mlp::dense_products(d.params.data() + s[l].w, s[l].out, s[l].in, a.data(), n, stride, z.data(), false);
+    z.colwise() += Eigen::Map<const VectorXf>(d.params.data() + s[l].b, s[l].out);
+    if (l + 1 < s.size())
+      a = z.array() / (1.0f + (-z.array()).exp());
+    else
+      a = std::move(z);
+  }
+  return W_sigma + MatrixXf(a.leftCols(n)) * sigmas.asDiagonal();
+}
+
+}  // namespace
+
 MatrixXf denoise_windows(const WindowDenoiser& d, const WindowPrior& prior, const VectorXf& sigmas, const MatrixXf& Z, DenoiserPass* pass) {
   if (d.empty() || prior.length != d.length || prior.joints != d.joints || Z.rows() != d.dimension())
     throw Error("window denoiser: windows of another shape than the denoiser's and the window prior's");
-  DenoiserPass local;
-  DenoiserPass& p = pass ? *pass : local;
+  if (!pass) return denoise_fast(d, prior, sigmas, Z);
+  DenoiserPass& p = *pass;
   const int D = d.dimension();
   const Eigen::Index n = Z.cols();
   p.W_sigma = wiener_windows(prior, sigmas, Z);

@@ -51,7 +51,7 @@ def test_denoise_equals_nrmf_denoise(model, walk, tmp_path):
     assert r["joints"].shape == (60, 22, 3) and r["motion"].frames == 60
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "out.npy"))
     energies_match(r["metrics"], tmp_path / "m.json")
-    assert r["metrics"]["priors"] == "pose,rotation,velocity,acceleration,window,trajectory" == nrmf.PRIORS
+    assert r["metrics"]["priors"] == "pose,rotation,velocity,acceleration,window,trajectory,score" == nrmf.PRIORS
     # The priors change the result (the ablation switch reaches the optimiser).
     none = nrmf.denoise(y.astype(np.float32), model=model, priors="none")
     assert np.abs(none["joints"] - r["joints"]).max() > 1e-4

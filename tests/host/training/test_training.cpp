@@ -647,12 +647,15 @@ TEST(WindowDenoiser, StartsAsTheWienerFilterLearnsBeyondItAndRoundTrips) {
   WindowDenoiserTrainOptions o;
   o.hidden = 32, o.layers = 2, o.steps = 300, o.batch = 64, o.stride = 1, o.sigma_min = 0.01, o.sigma_max = 0.1;
   WindowDenoiserTrainReport report;
-  const WindowDenoiser trained = train_window_denoiser(trials, prior, o, &report, nullptr);
+  const WindowDenoiser trained = train_window_denoiser(trials, false, prior, o, &report, nullptr);
   EXPECT_EQ(report.windows, 2 * ((40 - 5 + 1) + (50 - 5 + 1))) << "every window of the training walks and its mirror";
-  EXPECT_EQ(train_window_denoiser(trials, prior, o, nullptr, nullptr).params, trained.params) << "deterministic for a seed";
+  EXPECT_EQ(train_window_denoiser(trials, false, prior, o, nullptr, nullptr).params, trained.params) << "deterministic for a seed";
   const double e_wiener = (wiener - Z0).norm(), e_learned = (denoise_windows(trained, prior, sig, Z) - Z0).norm();
   EXPECT_LT(e_learned, 0.9 * e_wiener) << "the held-out walk's windows: learned " << e_learned << " against Wiener " << e_wiener;
-  EXPECT_TRUE(train_window_denoiser(trials, WindowPrior{}, o, nullptr, nullptr).empty()) << "no window prior: no denoiser";
+  DenoiserPass kept;
+  const Eigen::MatrixXf fast = denoise_windows(trained, prior, sig, Z), eigen = denoise_windows(trained, prior, sig, Z, &kept);
+  EXPECT_LT((fast - eigen).norm(), 1e-5f * eigen.norm()) << "the fast path's tiles and Eigen's products";
+  EXPECT_TRUE(train_window_denoiser(trials, false, WindowPrior{}, o, nullptr, nullptr).empty()) << "no window prior: no denoiser";
 
   Model model;
   for (int k = 0; k < 3; ++k) model.fields[k] = small_net(FieldKind(k), 50 + k);

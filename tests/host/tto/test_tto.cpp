@@ -798,13 +798,16 @@ TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
   const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
   std::vector<std::string> names;
   for (const nrmf::tto::PriorEntry& e : nrmf::tto::prior_registry()) names.push_back(e.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window", "trajectory"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"pose", "rotation", "velocity", "acceleration", "library", "window", "trajectory", "score"}));
   const nrmf::tto::PriorTask task(model, fields);
   nrmf::tto::PriorOptions o;
-  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window,trajectory");
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window,trajectory,score");
   EXPECT_TRUE(nrmf::tto::make_priors(task, o).has_second_stage());
   o.weights.trajectory = 0;
-  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window") << "a prior at weight 0 is left out";
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window,score")
+      << "a prior at weight 0 is left out";
+  o.weights.score = 0;
+  EXPECT_EQ(nrmf::tto::make_priors(task, o).names(), "pose,rotation,velocity,acceleration,window");
   o.use = parse_priors("rotation,window");
   const nrmf::tto::PriorSet classical = nrmf::tto::make_priors(task, o);
   EXPECT_EQ(classical.names(), "rotation,window");
@@ -823,7 +826,7 @@ TEST(Priors, TheRegistryMakesEachSwitchedPrior) {
 // its own prior and nothing else, and each prior, when on, changes the fit.
 TEST(Priors, ListsParseAndSelectTheTerms) {
   using nrmf::tto::parse_priors;
-  EXPECT_EQ(parse_priors("pose,rotation,velocity,acceleration,library,window,trajectory"), nrmf::tto::Priors{});
+  EXPECT_EQ(parse_priors("pose,rotation,velocity,acceleration,library,window,trajectory,score"), nrmf::tto::Priors{});
   EXPECT_EQ(parse_priors("library,pose").to_string(), "pose,library");
   EXPECT_EQ(parse_priors("window,pose").to_string(), "pose,window");
   EXPECT_EQ(parse_priors("acceleration,rotation").to_string(), "rotation,acceleration");
@@ -847,16 +850,16 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   zero.priors.weights.pose = zero.priors.weights.velocity = zero.priors.weights.acceleration = 0, zero.stage2 = false;
   zero.priors.metric.max_iterations = 0;
   zero.priors.rotation_fit_iterations = 0, zero.priors.weights.rotation = 0, zero.priors.weights.window = 0;
-  zero.priors.weights.trajectory = 0;
+  zero.priors.weights.trajectory = 0, zero.priors.weights.score = 0;
   // "pose" is the pose field alone: Stage I with the rotation prior and the window prior at zero.
   pose.priors.use = parse_priors("pose");
   stage1.stage2 = false, stage1.priors.rotation_fit_iterations = 0, stage1.priors.weights.rotation = 0, stage1.priors.weights.window = 0;
-  stage1.priors.weights.trajectory = 0;
+  stage1.priors.weights.trajectory = 0, stage1.priors.weights.score = 0;
   // "rotation" is the rotation prior alone, its fit's smoothing over time included (it rode on the
   // velocity switch before): the pose field at zero weight and its projection off.
   rotation.priors.use = parse_priors("rotation");
   rotation_only.stage2 = false, rotation_only.priors.weights.pose = 0, rotation_only.priors.metric.max_iterations = 0;
-  rotation_only.priors.weights.window = 0, rotation_only.priors.weights.trajectory = 0;
+  rotation_only.priors.weights.window = 0, rotation_only.priors.weights.trajectory = 0, rotation_only.priors.weights.score = 0;
   vel.priors.use = parse_priors("pose,velocity");
   fields_only.priors.use = parse_priors("pose,velocity,acceleration");
   EXPECT_EQ(run(rotation), run(rotation_only));
@@ -870,6 +873,9 @@ TEST(Priors, ListsParseAndSelectTheTerms) {
   EXPECT_NE(run(fields_only), only_vel);
   EXPECT_NE(only_vel, p);
   EXPECT_NE(p, nn);
+  nrmf::tto::DenoiseOptions score = base;
+  score.priors.use = parse_priors("score");
+  EXPECT_NE(run(score), nn) << "the window denoiser's start and pull";
 }
 
 namespace {
