@@ -26,9 +26,9 @@ struct Model {
   double fps = kInternalFps;
   std::array<mlp::FieldNet, 3> fields;  // indexed by FieldKind
   nlohmann::json provenance = nlohmann::json::object();
-  RotationPrior rotation_prior;  // optional group /rotation_prior (host/priors/rotation_prior)
-  WindowPrior window_prior;      // optional group /window_prior (host/priors/window_prior)
-  TrajectoryField trajectory;    // optional group /trajectory_field (host/training/trajectory_training)
+  RotationPrior rotation_prior;    // optional group /rotation_prior (host/priors/rotation_prior)
+  WindowPrior window_prior;        // optional group /window_prior (host/priors/window_prior)
+  TrajectoryField trajectory;      // optional group /trajectory_field (host/training/trajectory_training)
   WindowDenoiser window_denoiser;  // optional group /window_denoiser (host/training/window_denoiser_training)
   // Optional group /motion_library (host/priors/motion_library): the training trials' joints for
   // in-betweening by motion matching, read on first use (it is the model's largest part).
