@@ -132,7 +132,10 @@ int main(int argc, char** argv) {
                                      {"w_trajectory", [&](double x) { o.priors.weights.trajectory = x; }},
                                      {"trajectory_anneal", [&](double x) { o.priors.trajectory_anneal = x; }},
                                      {"trajectory_stride", [&](double x) { o.priors.trajectory_stride = int(x); }},
-                                     {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }}}))
+                                     {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }},
+                                     {"w_score", [&](double x) { o.priors.weights.score = x; }},
+                                     {"score_sigma_start", [&](double x) { o.priors.score_sigma_start = x; }},
+                                     {"score_sigma_end", [&](double x) { o.priors.score_sigma_end = x; }}}))
     return 2;
   try {
     const Model model = load_model(experiments::model_path());
@@ -155,8 +158,10 @@ int main(int argc, char** argv) {
                            "the three fields without the motion library",
                            "NRMF with the other datasets' training trials as the library (motion from elsewhere)",
                            "the trajectory field alone (--priors trajectory)",
-                           "the trajectory field + the motion library (--priors trajectory,library)"};
-    constexpr int kMethods = 12;
+                           "the trajectory field + the motion library (--priors trajectory,library)",
+                           "the window denoiser alone (--priors score: the score model)",
+                           "the window denoiser + the motion library (--priors score,library)"};
+    constexpr int kMethods = 14;
     Model oracle_model;
     const bool have_oracle = experiments::load_oracle_model(oracle_model);
     if (!model.motion_library) throw Error("the shipped model has no motion library (build/add_motion_library models/nrmf.h5)");
@@ -180,6 +185,11 @@ int main(int argc, char** argv) {
     trajectory_library.priors.use = tto::parse_priors("trajectory,library");
     experiments::weigh_trajectory(trajectory_only.priors);
     experiments::weigh_trajectory(trajectory_library.priors);
+    tto::InbetweenOptions score_only = tuned, score_library = tuned;
+    score_only.priors.use = tto::parse_priors("score");
+    score_library.priors.use = tto::parse_priors("score,library");
+    for (auto* o : {&score_only, &score_library})
+      if (o->priors.weights.score <= 0) o->priors.weights.score = tto::PriorWeights().score;
     tto::InbetweenOptions no_prior = tuned;
     no_prior.priors.use = tto::Priors::none();
     std::string md =
@@ -209,7 +219,8 @@ int main(int argc, char** argv) {
         matched_elsewhere.priors.library = elsewhere.at(sources[c]).get();
         const int start = 10, end = 10 + G;
         for (int k = 0; k < kMethods; ++k) {
-          if ((k == 6 && !have_oracle) || (k >= 10 && model.trajectory.empty())) continue;
+          if ((k == 6 && !have_oracle) || ((k == 10 || k == 11) && model.trajectory.empty()) || (k >= 12 && model.window_denoiser.empty()))
+            continue;
           const auto t0 = std::chrono::steady_clock::now();
           const Motion pred =
               k == 0   ? tto::hold_inbetween(gt, start, end)
@@ -224,6 +235,8 @@ int main(int argc, char** argv) {
                                              : k == 9  ? matched_elsewhere
                                              : k == 10 ? trajectory_only
                                              : k == 11 ? trajectory_library
+                                             : k == 12 ? score_only
+                                             : k == 13 ? score_library
                                                        : tuned)
                              .motion;
           score(pred, gt, start, end, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), s[k]);

@@ -43,7 +43,9 @@ const std::vector<std::string> kRows = {"data + smoothness (no prior)",
                                         "NRMF with the trajectory field (off by default where joints are hidden)",
                                         "the trajectory field alone (--priors trajectory)",
                                         "the window Gaussian alone (--priors window)",
-                                        "NRMF, the hidden joints first filled by Langevin sampling of the trajectory field"};
+                                        "NRMF, the hidden joints first filled by Langevin sampling of the trajectory field",
+                                        "the window denoiser alone (--priors score: the score model)",
+                                        "NRMF without the window denoiser"};
 
 }  // namespace
 
@@ -89,6 +91,7 @@ int main(int argc, char** argv) {
         }
         for (const auto& name : kRows) {
           if ((name == kRows[3] || name == kRows[4] || name == kRows[6]) && model.trajectory.empty()) continue;
+          if ((name == kRows[7] || name == kRows[8]) && model.window_denoiser.empty()) continue;
           tto::DenoiseOptions o;
           o.visibility = vis;
           if (name == kRows[0]) o.priors.use = tto::Priors::none();
@@ -98,6 +101,8 @@ int main(int argc, char** argv) {
           if (name == kRows[5]) o.priors.use = tto::parse_priors("window");
           if (name == kRows[6]) o.fill_hidden = o.trajectory_when_hidden = true;
           if (name == kRows[4]) o.trajectory_when_hidden = true;
+          if (name == kRows[7]) o.priors.use = tto::parse_priors("score");
+          if (name == kRows[8]) o.priors.use = o.priors.use.without("score");
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

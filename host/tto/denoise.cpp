@@ -178,6 +178,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   PriorTask task(model, fields, o.scene.scene != nullptr);
   task.window_weight = use_window ? o.priors.weights.window * noise_var * o.priors.window_stride / wp.length : 0.0;
   if (use_window || use_score) task.noise_sigma = std::sqrt(noise_var);
+  if (!o.visibility.empty()) task.visibility = &o.visibility;
   TaskResult r;
   PriorOptions prior_options = o.priors;
   const bool hidden = std::any_of(o.visibility.begin(), o.visibility.end(), [](double w) { return w <= 0; });

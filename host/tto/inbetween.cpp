@@ -63,7 +63,9 @@ PriorOptions inbetween_prior_defaults() {
   p.weights.rotation = 0, p.rotation_fit_iterations = 0;
   p.weights.window = 0, p.window_stride = 2, p.window_reframe = 30;
   p.weights.trajectory = 0;  // moved L2P by under 0.001 at gaps 30 and 45 (docs/method.md)
-  p.weights.score = 0;       // not measured on in-betweening yet
+  // On the disjoint tuning part at gap 30 alone 0.2463 against smoothness' 0.2406, with the
+  // library 0.0952 as the library alone: a denoiser does not fill a gap.
+  p.weights.score = 0;
   return p;
 }
 

@@ -36,6 +36,9 @@ struct PriorTask {
   // The data's noise level (m per coordinate) where the task measures it (denoise): the score
   // prior weighs the negative score against the data term by it.
   std::optional<double> noise_sigma;
+  // Denoise with joints hidden: frames x joints weights, 0 = hidden (the score prior pulls those
+  // alone; the seen ones have their data). Null: every joint seen.
+  const std::vector<double>* visibility = nullptr;
   // The optimised frames [window_first, window_last) that priors over windows judge (in-betweening:
   // the gap inside its context); the rest are constants.
   int window_first = 0, window_last = INT_MAX;

@@ -26,6 +26,7 @@ class ScorePrior final : public Prior {
         first_(t.window_first),
         last_(t.window_last),
         noise_(t.noise_sigma.value_or(o.score_sigma_start)),
+        visibility_(t.visibility),
         o_(o) {}
   const char* name() const override { return "score"; }
   void begin_stage(const Variables& v) override { refresh(v, o_.score_sigma_start); }
@@ -50,12 +51,18 @@ class ScorePrior final : public Prior {
     const int J = prior_.joints;
     mask_.assign(size_t(v.frames) * J, 0.0);
     for (int t = std::max(0, first_); t < std::min(v.frames, last_); ++t) std::fill_n(mask_.begin() + size_t(t) * J, J, 1.0);
+    // Where joints are hidden the pull is on those alone: through windows that hold the hidden
+    // joints' guesses the denoiser's seen joints are worse than their data (on the disjoint tuning
+    // part, pulling every joint cost the seen ones 1.8 mm below 0.9 m hidden).
+    if (visibility_ && visibility_->size() == mask_.size())
+      for (size_t k = 0; k < mask_.size(); ++k) mask_[k] *= (*visibility_)[k] > 0 ? 0.0 : 1.0;
   }
   const WindowDenoiser& denoiser_;
   const WindowPrior& prior_;
   double fps_;
   int first_, last_;
   double noise_;
+  const std::vector<double>* visibility_;
   const PriorOptions& o_;
   std::vector<Eigen::Vector3d> target_;
   std::vector<double> mask_;
