@@ -177,6 +177,10 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   // frame about once over the overlapping windows.
   PriorTask task(model, fields, o.scene.scene != nullptr);
   task.window_weight = use_window ? o.priors.weights.window * noise_var * o.priors.window_stride / wp.length : 0.0;
+  // The window denoiser holds the window Gaussian's Wiener filter and more: with every joint seen,
+  // the Gaussian's own energy beside it cost 0.35 mm on the disjoint tuning part (14.67 against
+  // 14.32 without it); where joints are hidden it stays (not measured there).
+  if (use_score && o.visibility.empty() && !o.window_with_score) task.window_weight = 0.0;
   if (use_window || use_score) task.noise_sigma = std::sqrt(noise_var);
   if (!o.visibility.empty()) task.visibility = &o.visibility;
   TaskResult r;
