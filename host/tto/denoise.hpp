@@ -23,7 +23,7 @@ struct DenoiseOptions {
   int refine_every = 0;                         // integrator refinement every this many Stage II iterations (0: never; it cost 3 mm)
   // 60 iterations a stage cost 0.12 mm, 240 raised Acc Err; 5 to 30 IK steps moved 0.01 mm.
   int ik_iterations = 15, stage1_iterations = 120, stage2_iterations = 120;
-  bool window_with_score = false;  // the window Gaussian's energy beside the score prior (every joint seen)
+  bool window_with_score = false;                               // the window Gaussian's energy beside the score prior (every joint seen)
   bool window_init = true;                                      // IK to the window prior's Wiener filter of the joints (every joint seen)
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;  // Adam's rates; half or twice: within 0.1 mm
   double shared_scale = 0.3;                                    // AdamRates::shared_scale
