@@ -50,6 +50,9 @@ Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, c
   langevin_sample(model, fields, p, frames, clamp, o.langevin, rng());
   DenoiseOptions fit;
   fit.w_smooth = o.langevin_fit_smooth;
+  // The generation tables were measured with the fit before the score prior existed; with it the
+  // fit is not measured yet.
+  fit.priors.weights.score = 0;
   Motion m = denoise(model, fields, p, frames, fit).motion;
   if (o.ground) ground_on_floor(m, o.ground_options);
   return m;
