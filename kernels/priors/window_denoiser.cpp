@@ -21,17 +21,6 @@ void silu(const MatrixXf& z, MatrixXf& a) { a = z.array() / (1.0f + (-z.array())
 
 }  // namespace
 
-std::vector<WindowDenoiser::Layer> WindowDenoiser::shape() const {
-  std::vector<Layer> s;
-  size_t at = 0;
-  for (int l = 0; l <= layers; ++l) {
-    const int in = l == 0 ? dimension() + 1 : hidden, out = l == layers ? dimension() : hidden;
-    s.push_back({in, out, at, at + size_t(in) * out});
-    at += size_t(in) * out + out;
-  }
-  return s;
-}
-
 WindowDenoiser make_window_denoiser(int length, int joints, int hidden, int layers, uint64_t seed) {
   if (length < 2 || joints < 1 || hidden < 1 || layers < 1)
     throw Error("window denoiser: length, joints, hidden and layers must be positive");

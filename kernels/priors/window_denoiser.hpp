@@ -20,12 +20,22 @@ struct WindowDenoiser {
   Eigen::VectorXf scale;                                // per coordinate of W_sigma(z) - mean
   bool empty() const { return length == 0; }
   int dimension() const { return length * joints * 3; }
-  // Layer l's shape and place in params: in -> out, W at w, b at b.
+  // Layer l's shape and place in params: in -> out, W at w, b at b. Inline: the model file's
+  // reader (and its fuzzer, which links no network code) checks the weights against it.
   struct Layer {
     int in, out;
     size_t w, b;
   };
-  std::vector<Layer> shape() const;
+  std::vector<Layer> shape() const {
+    std::vector<Layer> s;
+    size_t at = 0;
+    for (int l = 0; l <= layers; ++l) {
+      const int in = l == 0 ? dimension() + 1 : hidden, out = l == layers ? dimension() : hidden;
+      s.push_back({in, out, at, at + size_t(in) * out});
+      at += size_t(in) * out + out;
+    }
+    return s;
+  }
 };
 
 // Seeded weights (He-scaled, the output layer zero: a fresh denoiser is the Wiener filter).
