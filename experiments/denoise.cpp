@@ -152,8 +152,7 @@ Protocol run_protocol(const Model& model, const Model* oracle, const std::vector
       // The same windows and framing through the window denoiser at the measured noise level.
       const auto t0 = std::chrono::steady_clock::now();
       const double sigma = std::sqrt(tto::joint_noise_variance(model.skeleton, y, W));
-      const auto filtered =
-          window_denoiser_filter(model.window_denoiser, model.window_prior, y, tto::gaussian_smooth(y, W, J, 2.0), W, sigma, 1);
+      const auto filtered = tto::window_denoiser_smooth(model.window_denoiser, model.window_prior, y, W, sigma);
       add(kScoreFilterRow, filtered, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     auto run = [&](const std::string& name, tto::DenoiseOptions o, const Model* with = nullptr) {

@@ -11,9 +11,9 @@
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/langevin.hpp"
+#include "host/tto/score_prior.hpp"
 #include "host/tto/smoothing.hpp"
 #include "kernels/error.hpp"
-#include "kernels/priors/window_denoiser.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 
@@ -135,16 +135,15 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   if (!o.rest_offsets.empty()) base.offsets = o.rest_offsets;
   const WindowPrior& wp = model.window_prior;
   const bool use_window = window_prior_on(model, o.priors);
-  const bool use_score = o.priors.use.has("score") && o.priors.weights.score > 0 && !model.window_denoiser.empty() && !wp.empty();
+  const bool use_score = score_prior_on(model, o.priors);
   const double noise_var = use_window || use_score ? joint_noise_variance(model.skeleton, seen, T, o.visibility) : 0.0;
   const bool filtered = (use_window || use_score) && o.window_init && o.visibility.empty() && T >= wp.length;
   // The start: the window denoiser's filter of the joints at the measured noise with the score
   // prior, else the window prior's Wiener filter.
-  const std::vector<Vector3d> target =
-      filtered && use_score
-          ? window_denoiser_filter(model.window_denoiser, wp, seen, gaussian_smooth(seen, T, wp.joints, 2.0), T, std::sqrt(noise_var), 1)
-      : filtered ? window_prior_smooth(wp, seen, T, noise_var)
-                 : seen;
+  const std::vector<Vector3d> target = filtered && use_score
+                                           ? window_denoiser_smooth(model.window_denoiser, wp, seen, T, std::sqrt(noise_var))
+                                       : filtered ? window_prior_smooth(wp, seen, T, noise_var)
+                                                  : seen;
   Variables v = initialise_from_joints(base, target, T,
                                        {filtered ? 0.0 : o.init_sigma, o.ik_iterations, o.visibility, o.bones, o.warm_root, o.warm_rot,
                                         o.fit_rest && o.rest_offsets.empty(), o.debias_bones});

@@ -71,8 +71,12 @@ class ScorePrior final : public Prior {
 
 }  // namespace
 
+bool score_prior_on(const Model& model, const PriorOptions& o) {
+  return o.use.has("score") && o.weights.score > 0 && !model.window_denoiser.empty() && !model.window_prior.empty();
+}
+
 std::unique_ptr<Prior> make_score_prior(const PriorTask& t, const PriorOptions& o) {
-  if (t.model.window_denoiser.empty() || t.model.window_prior.empty() || o.weights.score <= 0 || o.score_stride < 1) return nullptr;
+  if (!score_prior_on(t.model, o) || o.score_stride < 1) return nullptr;
   return std::make_unique<ScorePrior>(t, o);
 }
 

@@ -10,5 +10,8 @@
 namespace nrmf::tto {
 
 std::unique_ptr<Prior> make_score_prior(const PriorTask& t, const PriorOptions& o);
+// Whether the options switch the score prior on and the model has what it needs (denoise also
+// starts from the denoiser's filter then).
+bool score_prior_on(const Model& model, const PriorOptions& o);
 
 }  // namespace nrmf::tto

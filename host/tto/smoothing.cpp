@@ -57,4 +57,9 @@ std::vector<Eigen::Vector3d> window_prior_smooth(const WindowPrior& prior, const
   return window_prior_filter(prior, x, gaussian_smooth(x, frames, prior.joints, 2.0), frames, noise_var);
 }
 
+std::vector<Eigen::Vector3d> window_denoiser_smooth(const WindowDenoiser& d, const WindowPrior& prior,
+                                                    const std::vector<Eigen::Vector3d>& x, int frames, double sigma) {
+  return window_denoiser_filter(d, prior, x, gaussian_smooth(x, frames, prior.joints, 2.0), frames, sigma, 1);
+}
+
 }  // namespace nrmf::tto

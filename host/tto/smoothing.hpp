@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "kernels/priors/window_denoiser.hpp"
 #include "kernels/priors/window_prior.hpp"
 
 namespace nrmf::tto {
@@ -27,5 +28,9 @@ std::vector<Eigen::Vector3d> savitzky_golay(const std::vector<Eigen::Vector3d>& 
 // noisy hip vector would turn the frames).
 std::vector<Eigen::Vector3d> window_prior_smooth(const WindowPrior& prior, const std::vector<Eigen::Vector3d>& x, int frames,
                                                  double noise_var);
+// The same windows and framing through the window denoiser (window_denoiser_filter, a window
+// every frame) at noise sigma.
+std::vector<Eigen::Vector3d> window_denoiser_smooth(const WindowDenoiser& d, const WindowPrior& prior,
+                                                    const std::vector<Eigen::Vector3d>& x, int frames, double sigma);
 
 }  // namespace nrmf::tto

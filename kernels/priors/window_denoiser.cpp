@@ -111,25 +111,11 @@ std::vector<Eigen::Vector3d> window_denoiser_filter(const WindowDenoiser& d, con
                                                     int T, double sigma, int stride) {
   const std::vector<WindowFrame> windows = window_frames(prior, framing.data(), T, stride);
   if (windows.empty()) return y;
-  const int L = prior.length, J = prior.joints;
   MatrixXf Z(d.dimension(), Eigen::Index(windows.size()));
   for (size_t k = 0; k < windows.size(); ++k) Z.col(Eigen::Index(k)) = window_coordinates(prior, windows[k], y.data()).cast<float>();
   const MatrixXf out = denoise_windows(d, prior, VectorXf::Constant(Z.cols(), float(sigma)), Z);
-  std::vector<Eigen::Vector3d> sum(y.size(), Eigen::Vector3d::Zero());
-  std::vector<int> count(size_t(T), 0);
-  for (size_t k = 0; k < windows.size(); ++k) {
-    const WindowFrame& f = windows[k];
-    for (int l = 0; l < L; ++l) {
-      ++count[size_t(f.start + l)];
-      for (int i = 0; i < J; ++i)
-        sum[size_t(f.start + l) * J + i] +=
-            f.turn.transpose() * out.col(Eigen::Index(k)).segment<3>(3 * (l * J + i)).cast<double>() + f.centre;
-    }
-  }
-  for (int t = 0; t < T; ++t)
-    for (int i = 0; i < J; ++i)
-      sum[size_t(t) * J + i] = count[size_t(t)] ? Eigen::Vector3d(sum[size_t(t) * J + i] / double(count[size_t(t)])) : y[size_t(t) * J + i];
-  return sum;
+  return average_windows(
+      prior, windows, [&](size_t k) -> Eigen::VectorXd { return out.col(Eigen::Index(k)).cast<double>(); }, y, T);
 }
 
 }  // namespace nrmf

@@ -76,23 +76,35 @@ std::vector<Vector3d> window_prior_filter(const WindowPrior& prior, const std::v
                                           int T, double noise_var) {
   const std::vector<WindowFrame> windows = window_frames(prior, framing.data(), T, 1);
   if (windows.empty()) return y;
-  const int L = prior.length, J = prior.joints;
   // C (C + s I)^-1 shrinks each principal direction by v / (v + s) and the rest by s2 / (s2 + s).
   const Eigen::ArrayXd gain = prior.variance.array() / (prior.variance.array() + noise_var);
   const double rest = prior.residual_variance / (prior.residual_variance + noise_var);
+  return average_windows(
+      prior, windows,
+      [&](size_t k) -> Eigen::VectorXd {
+        const Eigen::VectorXd r = window_coordinates(prior, windows[k], y.data()) - prior.mean;
+        const Eigen::VectorXd c = prior.basis.transpose() * r;
+        return prior.mean + prior.basis * (c.array() * (gain - rest)).matrix() + rest * r;
+      },
+      y, T);
+}
+
+std::vector<Vector3d> average_windows(const WindowPrior& prior, const std::vector<WindowFrame>& windows,
+                                      const std::function<Eigen::VectorXd(size_t)>& z, const std::vector<Vector3d>& y, int T) {
+  const int L = prior.length, J = prior.joints;
   std::vector<Vector3d> sum(y.size(), Vector3d::Zero());
   std::vector<int> count(size_t(T), 0);
-  for (const WindowFrame& f : windows) {
-    const Eigen::VectorXd r = window_coordinates(prior, f, y.data()) - prior.mean;
-    const Eigen::VectorXd c = prior.basis.transpose() * r;
-    const Eigen::VectorXd z = prior.mean + prior.basis * (c.array() * (gain - rest)).matrix() + rest * r;
+  for (size_t k = 0; k < windows.size(); ++k) {
+    const WindowFrame& f = windows[k];
+    const Eigen::VectorXd zk = z(k);
     for (int l = 0; l < L; ++l) {
       ++count[size_t(f.start + l)];
-      for (int i = 0; i < J; ++i) sum[size_t(f.start + l) * J + i] += f.turn.transpose() * z.segment<3>(3 * (l * J + i)) + f.centre;
+      for (int i = 0; i < J; ++i) sum[size_t(f.start + l) * J + i] += f.turn.transpose() * zk.segment<3>(3 * (l * J + i)) + f.centre;
     }
   }
   for (int t = 0; t < T; ++t)
-    for (int i = 0; i < J; ++i) sum[size_t(t) * J + i] /= double(count[size_t(t)]);
+    for (int i = 0; i < J; ++i)
+      sum[size_t(t) * J + i] = count[size_t(t)] ? Vector3d(sum[size_t(t) * J + i] / double(count[size_t(t)])) : y[size_t(t) * J + i];
   return sum;
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 namespace nrmf {
@@ -48,6 +49,12 @@ Eigen::VectorXd window_coordinates(const WindowPrior& prior, const WindowFrame& 
 // J_cost_p is set, its gradient added into J_cost_p (T x joints) with the frames held fixed.
 double window_prior_cost(const WindowPrior& prior, const std::vector<WindowFrame>& windows, const Eigen::Vector3d* p,
                          Eigen::Vector3d* J_cost_p);
+
+// The clip of canonical window coordinates z(k) of windows[k] (each dimension()), every window
+// turned and moved back to the clip's frame and averaged over the windows that hold each frame;
+// frames no window holds keep y's joints. The Wiener filter's and the window denoiser's last step.
+std::vector<Eigen::Vector3d> average_windows(const WindowPrior& prior, const std::vector<WindowFrame>& windows,
+                                             const std::function<Eigen::VectorXd(size_t)>& z, const std::vector<Eigen::Vector3d>& y, int T);
 
 // The prior's Wiener filter of noisy joints y (T x joints, i.i.d. noise of variance noise_var per
 // coordinate): every window's posterior mean mean + C (C + noise_var I)^-1 (z - mean), the frames
