@@ -8,6 +8,7 @@
 #include <functional>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,16 @@ inline bool apply_overrides(int argc, char** argv, int first, const char* progra
     return false;
   }
   return true;
+}
+
+// "1,4,7" -> {1, 4, 7} (an experiment's rows=... selection while sweeping).
+inline std::set<int> index_list(const char* s) {
+  std::set<int> out;
+  for (char* end = nullptr;; s = end + 1) {
+    out.insert(int(std::strtol(s, &end, 10)));
+    if (*end != ',') break;
+  }
+  return out;
 }
 
 using report::acc_error;

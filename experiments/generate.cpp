@@ -174,7 +174,13 @@ int main(int argc, char** argv) {
                                      {"langevin_sigma_start", [&](double x) { tuned.langevin.sigma_start = x; }},
                                      {"langevin_sigma_end", [&](double x) { tuned.langevin.sigma_end = x; }},
                                      {"langevin_stride", [&](double x) { tuned.langevin.stride = int(x); }},
-                                     {"langevin_fit_smooth", [&](double x) { tuned.langevin_fit_smooth = x; }}}))
+                                     {"langevin_fit_smooth", [&](double x) { tuned.langevin_fit_smooth = x; }},
+                                     {"score_levels", [&](double x) { tuned.score.levels = int(x); }},
+                                     {"score_steps", [&](double x) { tuned.score.steps = int(x); }},
+                                     {"score_sigma_start", [&](double x) { tuned.score.sigma_start = x; }},
+                                     {"score_sigma_end", [&](double x) { tuned.score.sigma_end = x; }},
+                                     {"score_renoise", [&](double x) { tuned.score.renoise = x; }},
+                                     {"score_stride", [&](double x) { tuned.score.stride = int(x); }}}))
     return 2;
   const int T = 120;
   try {
@@ -226,8 +232,10 @@ int main(int argc, char** argv) {
                            "NRMF from a training state without the stop at the pose boundary",
                            "NRMF with the stop and a gentle pose step (alpha 0.17)",
                            "the trajectory field, annealed Langevin (`generate --sampler langevin`)",
-                           "the trajectory field, annealed Langevin from a training state"};
-    constexpr int kMethods = 11;
+                           "the trajectory field, annealed Langevin from a training state",
+                           "the window denoiser, annealed sampling (`generate --sampler score`)",
+                           "the window denoiser, annealed sampling from a training state"};
+    constexpr int kMethods = 13;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions, train_windows;
@@ -260,7 +268,9 @@ int main(int argc, char** argv) {
     std::vector<double> seed_fids[kMethods];
     Human humans[kMethods];
     for (int method = 0; method < kMethods; ++method) {
-      if ((only >= 0 && method != only) || (method >= 9 && model.trajectory.empty())) continue;
+      if ((only >= 0 && method != only) || ((method == 9 || method == 10) && model.trajectory.empty()) ||
+          (method >= 11 && model.window_denoiser.empty()))
+        continue;
       const char* name = names[method];
       std::vector<std::vector<Eigen::VectorXd>> motions;
       std::vector<Eigen::VectorXd> all;
@@ -276,8 +286,9 @@ int main(int argc, char** argv) {
           if (method == 6) go.max_tilt = 0, go.min_leg = 0, go.ground = false;
           if (method == 1 || method == 7) go.integrator.stop_at_pose_boundary = false;
           if (method == 8) go.integrator.projection.alpha = 0.17;
-          if (method >= 9) go.sampler = tto::Sampler::Langevin;
-          if (method == 4 || method == 5 || method == 7 || method == 10) {
+          if (method == 9 || method == 10) go.sampler = tto::Sampler::Langevin;
+          if (method >= 11) go.sampler = tto::Sampler::Score;
+          if (method == 4 || method == 5 || method == 7 || method == 10 || method == 12) {
             std::mt19937_64 pick(9000 + key);
             const Motion& from = *train_motions[pick() % train_motions.size()];
             tto::start_from_frame(from, int(pick() % uint64_t(from.frames - 1)), go);
@@ -307,17 +318,20 @@ int main(int argc, char** argv) {
                     sp.error, f_sum / n, seconds / n);
       csv += line;
     }
-    if (humans[9].frames > 0) {
-      const double data_acc = mean_acceleration(val_windows, T), ratio = accels[9] / data_acc;
-      const double spread_ratio = parts[9].spread_a / parts[9].spread_b, speed_ratio = humans[9].mean_speed() / data_human.mean_speed();
+    // The trajectory-fields issue's floors, for each windowed sampler from random starts.
+    for (const auto& [k, what] : {std::pair<int, const char*>{9, "The trajectory field's floors (annealed Langevin, random starts)"},
+                                  std::pair<int, const char*>{11, "The window denoiser's floors (annealed sampling, random starts)"}}) {
+      if (humans[k].frames == 0) continue;
+      const double data_acc = mean_acceleration(val_windows, T), ratio = accels[k] / data_acc;
+      const double spread_ratio = parts[k].spread_a / parts[k].spread_b, speed_ratio = humans[k].mean_speed() / data_human.mean_speed();
       std::snprintf(line, sizeof line,
-                    "\nThe trajectory field's floors (annealed Langevin, random starts): FID %.3f (floor 0.25: %s); the generated "
+                    "\n%s: FID %.3f (floor 0.25: %s); the generated "
                     "frames' variance %.2fx the data's (floor within 1.3x: %s); mean joint acceleration %.2f m/s^2, %.0f %% of the "
                     "data's (floor within 25 %%: %s); root speed %.2f m/s, %.2fx the data's (floor 0.5x: %s). Foot contacts' "
                     "alternation is not measured yet.\n",
-                    fids[9], fids[9] <= 0.25 ? "met" : "missed", spread_ratio,
-                    spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed", accels[9], 100 * ratio,
-                    std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[9].mean_speed(), speed_ratio,
+                    what, fids[k], fids[k] <= 0.25 ? "met" : "missed", spread_ratio,
+                    spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed", accels[k], 100 * ratio,
+                    std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[k].mean_speed(), speed_ratio,
                     speed_ratio >= 0.5 ? "met" : "missed");
       md += line;
     }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <random>
+#include <set>
 
 #include "experiment_support.hpp"
 #include "host/model/backend.hpp"
@@ -45,7 +46,8 @@ const std::vector<std::string> kRows = {"data + smoothness (no prior)",
                                         "the window Gaussian alone (--priors window)",
                                         "NRMF, the hidden joints first filled by Langevin sampling of the trajectory field",
                                         "the window denoiser alone (--priors score: the score model)",
-                                        "NRMF without the window denoiser"};
+                                        "NRMF without the window denoiser",
+                                        "NRMF without the window denoiser's in-filling of the hidden joints (the score prior kept)"};
 
 }  // namespace
 
@@ -53,7 +55,24 @@ int main(int argc, char** argv) {
   const int max_windows = argc > 1 ? std::atoi(argv[1]) : 24;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/partial");
-  if (!experiments::apply_overrides(argc, argv, 4, "partial_experiment", {})) return 2;
+  const tto::ScoreFillOptions fill_defaults = tto::DenoiseOptions().score_fill;
+  double fill_levels = fill_defaults.levels, fill_start = fill_defaults.sigma_start, fill_end = fill_defaults.sigma_end;
+  double fill_renoise = fill_defaults.renoise, fill_steps = fill_defaults.steps, fill_stride = fill_defaults.stride;
+  std::set<int> only;  // rows=I,J,...: the rows run, by their index in kRows (all when unset)
+  std::vector<char*> args(argv, argv + argc);
+  for (auto it = args.begin() + std::min(argc, 4); it != args.end();)
+    if (std::string(*it).rfind("rows=", 0) == 0)
+      only = experiments::index_list(*it + 5), it = args.erase(it);
+    else
+      ++it;
+  if (!experiments::apply_overrides(int(args.size()), args.data(), 4, "partial_experiment",
+                                    {{"fill_levels", [&](double v) { fill_levels = v; }},
+                                     {"fill_start", [&](double v) { fill_start = v; }},
+                                     {"fill_end", [&](double v) { fill_end = v; }},
+                                     {"fill_renoise", [&](double v) { fill_renoise = v; }},
+                                     {"fill_steps", [&](double v) { fill_steps = v; }},
+                                     {"fill_stride", [&](double v) { fill_stride = v; }}}))
+    return 2;
   try {
     const Model model = load_model(experiments::model_path());
     const FieldSet fields = cpu_field_set(model);
@@ -91,7 +110,8 @@ int main(int argc, char** argv) {
         }
         for (const auto& name : kRows) {
           if ((name == kRows[3] || name == kRows[4] || name == kRows[6]) && model.trajectory.empty()) continue;
-          if ((name == kRows[7] || name == kRows[8]) && model.window_denoiser.empty()) continue;
+          if ((name == kRows[7] || name == kRows[8] || name == kRows[9]) && model.window_denoiser.empty()) continue;
+          if (!only.empty() && !only.count(int(&name - &kRows[0]))) continue;
           tto::DenoiseOptions o;
           o.visibility = vis;
           if (name == kRows[0]) o.priors.use = tto::Priors::none();
@@ -103,6 +123,14 @@ int main(int argc, char** argv) {
           if (name == kRows[4]) o.trajectory_when_hidden = true;
           if (name == kRows[7]) o.priors.use = tto::parse_priors("score");
           if (name == kRows[8]) o.priors.use = o.priors.use.without("score");
+          if (name == kRows[9]) {
+            o.score_fill_hidden = false;
+          }
+          if (fill_levels != fill_defaults.levels || fill_start != fill_defaults.sigma_start || fill_end != fill_defaults.sigma_end ||
+              fill_renoise != fill_defaults.renoise || fill_steps != fill_defaults.steps || fill_stride != fill_defaults.stride) {
+            o.score_fill.levels = int(fill_levels), o.score_fill.sigma_start = fill_start, o.score_fill.sigma_end = fill_end;
+            o.score_fill.renoise = fill_renoise, o.score_fill.steps = int(fill_steps), o.score_fill.stride = int(fill_stride);
+          }
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];
@@ -132,7 +160,10 @@ int main(int argc, char** argv) {
       md += "\n";
     }
     fs::create_directories(out_dir);
-    md += experiments::tuning_note("partial");
+    md += "\nWhere the defaults were chosen: the hidden joints' in-filling on the disjoint split's tuning part "
+          "(`results/partial/tuning_fill_steps.md`, docs/method.md \"Hidden joints filled by annealed sampling\"), every other "
+          "default on the validation split (`results/denoise/tuning.md`)" +
+          std::string(experiments::evaluation().part == Part::Test ? "; none on this test part, which no run tunes on" : "") + ".\n";
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

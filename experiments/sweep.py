@@ -4,7 +4,7 @@ full-NRMF row (MPJPE, Acc Err, seconds per clip) from its metrics.csv, as a mark
 names the command that made it. The sweeps behind the defaults that had no measured reason.
 
 Usage: experiments/sweep.py TASK WINDOWS KEYS VALUES OUT [key=value ...]
-  TASK: denoise or fit2d (build/TASK_experiment); KEYS: comma list of override keys set to the same
+  TASK: denoise, fit2d or partial (build/TASK_experiment; partial reports both masks' hidden joints); KEYS: comma list of override keys set to the same
   value (stage1,stage2); VALUES: comma list; OUT: the markdown file; the rest go to every run.
 """
 import csv
@@ -17,10 +17,27 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from result_file import write_result  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-FULL_ROW = {"denoise": "NRMF (pose + velocity + acceleration)", "fit2d": "NRMF (full)"}
+FULL_ROW = {"denoise": "NRMF (pose + velocity + acceleration)", "fit2d": "NRMF (full)",
+            "partial": "NRMF (pose + velocity + acceleration)"}
+
+
+def partial_row(out_dir):
+    """Hidden-joint MPJPE below 0.9 m and with the lower body hidden, Acc Err and seconds (their means)."""
+    got = {}
+    with open(os.path.join(out_dir, "metrics.csv")) as fh:
+        for row in csv.DictReader(fh):
+            if row["method"] == FULL_ROW["partial"]:
+                got[row["mask"]] = row
+    if len(got) != 2:
+        raise SystemExit(f"sweep: no '{FULL_ROW['partial']}' rows for both masks in {out_dir}/metrics.csv")
+    low, legs = got["below 0.9 m"], got["lower body"]
+    return (float(low["mpjpe_hidden_mm"]), float(legs["mpjpe_hidden_mm"]),
+            (float(low["acc_err"]) + float(legs["acc_err"])) / 2, (float(low["seconds"]) + float(legs["seconds"])) / 2)
 
 
 def full_row(task, out_dir):
+    if task == "partial":
+        return partial_row(out_dir)
     with open(os.path.join(out_dir, "metrics.csv")) as fh:
         for row in csv.DictReader(fh):
             if row["method"] == FULL_ROW[task] and row.get("frames", "90") == "90":
@@ -48,7 +65,10 @@ def main():
     lines = [f"# {task}: {keys} swept", "",
              f"Command: `{command}` ({windows} windows of {where}; every other option at its default).", "",
              f"| {keys} | MPJPE (mm) | Acc Err (m/s^2) | seconds per clip |", "|---|---|---|---|"]
-    lines += [f"| {v} | {m:.2f} | {a:.2f} | {s:.3f} |" for v, m, a, s in rows]
+    if task == "partial":
+        lines[-2:] = [f"| {keys} | hidden MPJPE, below 0.9 m (mm) | hidden MPJPE, lower body (mm) | Acc Err (m/s^2, mean) "
+                      "| seconds per clip |", "|---|---|---|---|---|"]
+    lines += ["| " + " | ".join([v] + [f"{x:.2f}" for x in r[:-1]] + [f"{r[-1]:.3f}"]) + " |" for v, *r in rows]
     write_result(out, "\n".join(lines) + "\n")
 
 

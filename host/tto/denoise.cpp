@@ -168,6 +168,18 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
     // The first start's bones and rest directions, measured on the seen joints, are kept.
     v = initialise_from_joints(v.base, p, T, {0.0, o.ik_iterations, {}, v.bone, o.warm_root, o.warm_rot, false, false});
   }
+  if (o.score_fill_hidden && use_score && !o.visibility.empty() && T >= model.window_denoiser.length) {
+    // The seen joints as measured, the hidden ones from the skeleton's start; filled, then the
+    // seen ones denoised with the fill beside them, and the IK again to every joint.
+    std::vector<Vector3d> p = to_motion(v, model.fps).joint_positions();
+    for (size_t i = 0; i < p.size(); ++i)
+      if (o.visibility[i] > 0) p[i] = seen[i];
+    score_fill(model.window_denoiser, wp, p, T, o.visibility, std::sqrt(noise_var), o.score_fill, 0x73636F72ull);
+    const std::vector<Vector3d> d = window_denoiser_filter(model.window_denoiser, wp, p, p, T, std::sqrt(noise_var), 1);
+    for (size_t i = 0; i < p.size(); ++i)
+      if (o.visibility[i] > 0) p[i] = d[i];
+    v = initialise_from_joints(v.base, p, T, {0.0, o.ik_iterations, {}, v.bone, o.warm_root, o.warm_rot, false, false});
+  }
   double floor = 0;
   std::vector<double> contact;
   if (o.w_contact > 0 || o.w_penetration > 0) contact = foot_contacts(to_motion(v, model.fps).joint_positions(), T, model.fps, floor);

@@ -39,6 +39,13 @@ struct DenoiseOptions {
   // cost the seen joints 1.3 mm with the legs or everything below 0.9 m hidden.
   bool trajectory_when_hidden = false;
   LangevinOptions fill;
+  // Hidden joints filled by the window denoiser's annealed in-filling (score_fill) before the IK
+  // start, the seen ones given with their noise; with the score prior on. On the disjoint tuning
+  // part (12 windows) it took the hidden joints from 247 to 87 mm (below 0.9 m hidden) and 287 to
+  // 138 mm (lower body); levels x steps is what counts (12 x 1: 189 mm, 12 x 6: 102, 12 x 12: 87,
+  // 12 x 24: 77 at twice the time), stride 3 as good as 1 (results/partial/tuning_fill_steps.md).
+  bool score_fill_hidden = true;
+  ScoreFillOptions score_fill;
   // Long clips: windows of `window` frames overlapping by `overlap`, blended linearly there, with
   // the clip's bones held, so memory is bounded by the window (about 40 KB a frame).
   int window = 4500, overlap = 60;

@@ -17,13 +17,15 @@ using Eigen::Vector3d;
 Sampler parse_sampler(const std::string& name) {
   if (name == "integrator") return Sampler::Integrator;
   if (name == "langevin") return Sampler::Langevin;
-  throw Error("--sampler must be integrator or langevin, not '" + name + "'");
+  if (name == "score") return Sampler::Score;
+  throw Error("--sampler must be integrator, langevin or score, not '" + name + "'");
 }
 
 namespace {
 
-// The start pose's positions in every frame, noised at the first level, sampled, then the skeleton
-// fitted to the sample; a given start state clamps the first frame.
+// The start pose's positions in every frame, noised at the first level, sampled (the trajectory
+// field's Langevin or the window denoiser's ladder), then the skeleton fitted to the sample; a
+// given start state clamps the first frame.
 Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, const std::vector<Quatd>& theta, uint64_t seed,
                        const GenerateOptions& o, bool clamp_first) {
   constexpr int J = kCanonicalJoints;
@@ -38,16 +40,23 @@ Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, c
   const std::vector<Vector3d> pose = start.joint_positions();
   std::vector<Vector3d> p(size_t(frames) * J);
   std::vector<double> clamp(clamp_first ? p.size() : 0, 0.0);
+  const double sigma = o.sampler == Sampler::Score ? o.score.sigma_start : o.langevin.sigma_start;
   std::mt19937_64 rng(seed ^ 0x6C616E67ull);
   std::normal_distribution<double> n(0, 1);
   for (int t = 0; t < frames; ++t)
     for (int j = 0; j < J; ++j) {
       const bool keep = clamp_first && t == 0;
       p[size_t(t) * J + j] =
-          pose[size_t(j)] + (keep ? Vector3d::Zero() : Vector3d(o.langevin.sigma_start * Vector3d(n(rng), n(rng), n(rng))));
+          pose[size_t(j)] + (keep ? Vector3d::Zero() : Vector3d(sigma * Vector3d(n(rng), n(rng), n(rng))));
       if (keep) clamp[size_t(j)] = 1;
     }
-  langevin_sample(model, fields, p, frames, clamp, o.langevin, rng());
+  if (o.sampler == Sampler::Score) {
+    if (model.window_denoiser.empty()) throw Error("--sampler score needs a model with a window denoiser (/window_denoiser)");
+    clamp.resize(p.size(), 0.0);
+    score_fill(model.window_denoiser, model.window_prior, p, frames, clamp, 0.0, o.score, rng());
+  } else {
+    langevin_sample(model, fields, p, frames, clamp, o.langevin, rng());
+  }
   DenoiseOptions fit;
   fit.w_smooth = o.langevin_fit_smooth;
   // The generation tables were measured with the fit before the score prior existed; with it the
@@ -92,7 +101,7 @@ Motion generate_motion(const Model& model, const FieldSet& fields, int frames, u
     project_poses(fields[FieldKind::Pose], theta.data(), 1, start);
     project_motion(fields[FieldKind::Velocity], FieldKind::Velocity, theta.data(), nullptr, omega.data(), 1, fields.fps, start);
   }
-  if (o.sampler == Sampler::Langevin) return langevin_motion(model, fields, frames, theta, seed, o, given);
+  if (o.sampler != Sampler::Integrator) return langevin_motion(model, fields, frames, theta, seed, o, given);
   IntegratorOptions io = o.integrator;
   io.project = o.project;
   if (o.max_tilt > 0) keep_upright(model.skeleton, o.start_root_rotation, theta.data(), o.max_tilt);

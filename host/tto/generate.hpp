@@ -19,14 +19,16 @@
 namespace nrmf::tto {
 
 // integrator: the RMF-Integrator's projected rollout of the per-frame fields; langevin: the
-// trajectory field's annealed Langevin sampling of joint positions, the skeleton then fitted to
-// them by denoise (its priors and weights).
-enum class Sampler { Integrator, Langevin };
+// trajectory field's annealed Langevin sampling of joint positions; score: the window denoiser's
+// annealed sampling (score_fill with nothing known but a given start frame); for both the skeleton
+// is then fitted to the joints by denoise (its priors and weights).
+enum class Sampler { Integrator, Langevin, Score };
 Sampler parse_sampler(const std::string& name);  // throws nrmf::Error on another name
 
 struct GenerateOptions {
   Sampler sampler = Sampler::Integrator;
   LangevinOptions langevin;
+  ScoreFillOptions score;           // the score sampler's ladder (its noise starts at sigma_start around the start pose)
   double langevin_fit_smooth = 12;  // the skeleton fit's smoothness weight (denoise's w_smooth)
   // Each default's sweep: results/generate/tuning.md.
   // A random start pose drawn from the model's rotation prior, its spread scaled by

@@ -47,4 +47,28 @@ void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eig
     if (!clamp.empty() && clamp[i] != 0) p[i] = given[i];
 }
 
+void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T,
+                const std::vector<double>& known, double known_sigma, const ScoreFillOptions& o, uint64_t seed) {
+  if (d.empty()) throw Error("the score fill needs a model with a window denoiser (/window_denoiser)");
+  if (T < d.length) throw Error("the score fill needs at least " + std::to_string(d.length) + " frames");
+  if (p.size() != size_t(T) * d.joints || known.size() != p.size()) throw Error("score fill: the positions and the mask disagree in size");
+  const std::vector<Eigen::Vector3d> given = p;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  auto noise = [&] { return Eigen::Vector3d(g(rng), g(rng), g(rng)); };
+  std::vector<Eigen::Vector3d> x(p.size());
+  for (int level = 0; level < o.levels; ++level) {
+    const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
+    const double sigma = o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
+    const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
+    for (int s = 0; s < o.steps; ++s) {
+      for (size_t i = 0; i < p.size(); ++i) x[i] = known[i] != 0 ? Eigen::Vector3d(given[i] + top_up * noise()) : Eigen::Vector3d(p[i] + o.renoise * sigma * noise());
+      // Framed on the estimate, not the noisy copy: a noisy hip vector would turn the windows.
+      const std::vector<Eigen::Vector3d> D = window_denoiser_filter(d, prior, x, p, T, std::max(sigma, known_sigma), o.stride);
+      for (size_t i = 0; i < p.size(); ++i)
+        if (known[i] == 0) p[i] = D[i];
+    }
+  }
+}
+
 }  // namespace nrmf::tto

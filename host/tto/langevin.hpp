@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "host/model/model.hpp"
+#include "kernels/priors/window_denoiser.hpp"
 #include "kernels/mlp/field_set.hpp"
 
 namespace nrmf::tto {
@@ -28,5 +29,24 @@ struct LangevinOptions {
 // field or T is shorter than its window.
 void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eigen::Vector3d>& p, int T, const std::vector<double>& clamp,
                      const LangevinOptions& o, uint64_t seed);
+
+// Annealed in-filling with the window denoiser (docs/method.md "the score model"): at each level
+// sigma of a geometric ladder, the known entries are given noise up to sigma (they carry `known_sigma`
+// already) and the unknown ones the estimate plus sigma noise (`renoise`; 0 keeps the estimate, a
+// deterministic fill), the windows are denoised at sigma and the unknown entries take the result.
+// The known entries come back as given. D of a denoiser trained by score matching is the
+// posterior mean at that noise, so each level moves the fill toward what the windows hold.
+// Defaults: hidden joints in denoise (DenoiseOptions::score_fill_hidden).
+struct ScoreFillOptions {
+  int levels = 12, steps = 12;  // steps: denoisings at each level
+  double sigma_start = 0.15, sigma_end = 0.02;  // the denoiser's trained range is 5 mm to 15 cm
+  double renoise = 1.0;  // the unknown entries' fresh noise, as a share of sigma (0: 102 against 102 mm at 12 x 6)
+  int stride = 3;        // frames between the windows denoised
+};
+
+// p: T x joints (changed in place); known: T x joints, nonzero = given (p holds it). Throws
+// nrmf::Error when the sizes disagree or T is shorter than the denoiser's window.
+void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T,
+                const std::vector<double>& known, double known_sigma, const ScoreFillOptions& o, uint64_t seed);
 
 }  // namespace nrmf::tto

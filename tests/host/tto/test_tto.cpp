@@ -1051,3 +1051,60 @@ TEST(Langevin, SamplesTowardsTheFieldsDataAndKeepsTheClampedEntries) {
   std::vector<Vector3d> short_clip(size_t(4) * J, Vector3d::Zero());
   EXPECT_THROW(langevin_sample(model, with, short_clip, 4, {}, o, 9), nrmf::Error);
 }
+
+// The window denoiser's annealed in-filling on a real walk (CMU 07_01) with the legs hidden, from legs
+// collapsed onto the pelvis: the fill lands near the truth (under half the start's error), the
+// seen entries come back exactly as given, and denoise's start with it beats the one without
+// (the hidden joints' error under 0.8x). Wrong sizes, a short clip and a model without the
+// denoiser are clear errors.
+TEST(ScoreFill, FillsHiddenLegsFromTheSeenBodyAndKeepsTheSeenEntries) {
+  const std::string path = test::data_file("cmu/07_01.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  ASSERT_FALSE(model.window_denoiser.empty());
+  const auto full = nrmf::import_file(path).motion.joint_positions();
+  const int T = 60, J = 22;
+  const std::vector<Vector3d> gt(full.begin() + 20 * J, full.begin() + (20 + T) * J);
+  std::vector<double> known(gt.size(), 1.0);
+  for (int t = 0; t < T; ++t)
+    for (int j : {1, 2, 4, 5, 7, 8, 10, 11}) known[size_t(t) * J + j] = 0;
+  std::vector<Vector3d> p = gt;
+  for (size_t k = 0; k < p.size(); ++k)
+    if (known[k] == 0) p[k] = gt[k / J * J];
+  auto hidden_error = [&](const std::vector<Vector3d>& q) {
+    double s = 0;
+    int n = 0;
+    for (size_t k = 0; k < q.size(); ++k)
+      if (known[k] == 0) s += (q[k] - gt[k]).norm(), ++n;
+    return s / n;
+  };
+  const std::vector<Vector3d> start = p;
+  score_fill(model.window_denoiser, model.window_prior, p, T, known, 0.0, ScoreFillOptions{}, 1);
+  EXPECT_LT(hidden_error(p), 0.5 * hidden_error(start)) << hidden_error(p) << " from " << hidden_error(start);
+  for (size_t k = 0; k < p.size(); ++k) {
+    if (known[k] != 0) {
+      EXPECT_EQ(p[k], gt[k]) << k;
+    }
+  }
+
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 0.04);
+  std::vector<Vector3d> y = gt;
+  for (size_t k = 0; k < y.size(); ++k) y[k] = known[k] != 0 ? Vector3d(gt[k] + Vector3d(n(rng), n(rng), n(rng))) : Vector3d::Constant(NAN);
+  nrmf::tto::DenoiseOptions o;
+  o.stage1_iterations = o.stage2_iterations = 20;
+  o.visibility = known;
+  nrmf::tto::DenoiseOptions without = o;
+  without.score_fill_hidden = false;
+  const double with_fill = hidden_error(nrmf::tto::denoise(model, fields, y, T, o).joints);
+  const double without_fill = hidden_error(nrmf::tto::denoise(model, fields, y, T, without).joints);
+  EXPECT_LT(with_fill, 0.8 * without_fill) << with_fill << " against " << without_fill;
+
+  std::vector<Vector3d> short_clip(size_t(10) * J, Vector3d::Zero());
+  EXPECT_THROW(score_fill(model.window_denoiser, model.window_prior, short_clip, 10, std::vector<double>(short_clip.size(), 1.0), 0.0,
+                          ScoreFillOptions{}, 1),
+               nrmf::Error);
+  EXPECT_THROW(score_fill(model.window_denoiser, model.window_prior, p, T, {}, 0.0, ScoreFillOptions{}, 1), nrmf::Error);
+  EXPECT_THROW(score_fill(nrmf::WindowDenoiser{}, model.window_prior, p, T, known, 0.0, ScoreFillOptions{}, 1), nrmf::Error);
+}
