@@ -74,7 +74,29 @@ struct Human {
     }
     frames += m.frames;
     ++motions;
+    // Steps: a foot is down where its ankle or toe is within 5 cm of the floor and its toe moves
+    // slower than 0.6 m/s; the frames with one foot down, left or right, taken in order, and the
+    // number of times the supporting foot changes. A motion travels when its pelvis ends 0.5 m or
+    // more from where it began (horizontally); it walks when the support changes twice or more.
+    int changes = 0, last = -1;
+    for (int t = 1; t < m.frames; ++t) {
+      const Vector3d* p = &P[size_t(t) * J];
+      const Vector3d* q = &P[size_t(t - 1) * J];
+      auto down = [&](int ankle, int toe) {
+        const Vector3d v = (p[toe] - q[toe]) * m.fps;
+        return std::min(p[ankle].y(), p[toe].y()) <= 0.05 && Eigen::Vector2d(v.x(), v.z()).norm() < 0.6;
+      };
+      const bool left = down(7, 10), right = down(8, 11);
+      if (left == right) continue;
+      const int side = left ? 0 : 1;
+      changes += last >= 0 && side != last;
+      last = side;
+    }
+    const Vector3d shift = P[size_t(m.frames - 1) * J] - P[0];
+    if (Eigen::Vector2d(shift.x(), shift.z()).norm() >= 0.5) ++travelling, walking += changes >= 2;
   }
+  long travelling = 0, walking = 0;
+  double walking_share() const { return travelling ? double(walking) / double(travelling) : 0; }
   double foot_share() const { return frames ? foot / frames : 0; }
   double upright_share() const { return frames ? upright / frames : 0; }
   double mean_speed() const { return motions ? speed / motions : 0; }
@@ -180,7 +202,9 @@ int main(int argc, char** argv) {
                                      {"score_sigma_start", [&](double x) { tuned.score.sigma_start = x; }},
                                      {"score_sigma_end", [&](double x) { tuned.score.sigma_end = x; }},
                                      {"score_renoise", [&](double x) { tuned.score.renoise = x; }},
-                                     {"score_stride", [&](double x) { tuned.score.stride = int(x); }}}))
+                                     {"score_stride", [&](double x) { tuned.score.stride = int(x); }},
+                                     {"score_polish", [&](double x) { tuned.score_polish = x; }},
+                                     {"score_polish_passes", [&](double x) { tuned.score_polish_passes = int(x); }}}))
     return 2;
   const int T = 120;
   try {
@@ -216,7 +240,7 @@ int main(int argc, char** argv) {
         "root speed: the mean horizontal speed of the pelvis.\n\n"
         "| method | mean joint accel (m/s^2) | APD (m) | FID | FID per set | mean pose f | on the floor (% frames) | upright (% frames) | "
         "root speed (m/s) | seconds per motion |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    char line[512];
+    char line[1024];
     std::snprintf(line, sizeof line, "| %s data | %.2f | | 0 | | | %.1f | %.1f | %.2f | |\n", experiments::held_out_name().c_str(),
                   mean_acceleration(val_windows, T), 100 * data_human.foot_share(), 100 * data_human.upright_share(),
                   data_human.mean_speed());
@@ -234,8 +258,9 @@ int main(int argc, char** argv) {
                            "the trajectory field, annealed Langevin (`generate --sampler langevin`)",
                            "the trajectory field, annealed Langevin from a training state",
                            "the window denoiser, annealed sampling (`generate --sampler score`)",
-                           "the window denoiser, annealed sampling from a training state"};
-    constexpr int kMethods = 13;
+                           "the window denoiser, annealed sampling from a training state",
+                           "the window denoiser, annealed sampling, without the floor placement (the sample's own root)"};
+    constexpr int kMethods = 14;
     // Seeded rows: motion k continues a frame of a training trial (never validation), the same
     // frame for the projected and the unprojected rollout.
     std::vector<const Motion*> train_motions, train_windows;
@@ -288,6 +313,7 @@ int main(int argc, char** argv) {
           if (method == 8) go.integrator.projection.alpha = 0.17;
           if (method == 9 || method == 10) go.sampler = tto::Sampler::Langevin;
           if (method >= 11) go.sampler = tto::Sampler::Score;
+          if (method == 13) go.ground = false;
           if (method == 4 || method == 5 || method == 7 || method == 10 || method == 12) {
             std::mt19937_64 pick(9000 + key);
             const Motion& from = *train_motions[pick() % train_motions.size()];
@@ -320,19 +346,23 @@ int main(int argc, char** argv) {
     }
     // The trajectory-fields issue's floors, for each windowed sampler from random starts.
     for (const auto& [k, what] : {std::pair<int, const char*>{9, "The trajectory field's floors (annealed Langevin, random starts)"},
-                                  std::pair<int, const char*>{11, "The window denoiser's floors (annealed sampling, random starts)"}}) {
+                                  std::pair<int, const char*>{11, "The window denoiser's floors (annealed sampling, random starts)"},
+                                  std::pair<int, const char*>{13, "The same without the floor placement"}}) {
       if (humans[k].frames == 0) continue;
       const double data_acc = mean_acceleration(val_windows, T), ratio = accels[k] / data_acc;
       const double spread_ratio = parts[k].spread_a / parts[k].spread_b, speed_ratio = humans[k].mean_speed() / data_human.mean_speed();
       std::snprintf(line, sizeof line,
                     "\n%s: FID %.3f (floor 0.25: %s); the generated "
                     "frames' variance %.2fx the data's (floor within 1.3x: %s); mean joint acceleration %.2f m/s^2, %.0f %% of the "
-                    "data's (floor within 25 %%: %s); root speed %.2f m/s, %.2fx the data's (floor 0.5x: %s). Foot contacts' "
-                    "alternation is not measured yet.\n",
+                    "data's (floor within 25 %%: %s); root speed %.2f m/s, %.2fx the data's (floor 0.5x: %s); the support "
+                    "alternating between the feet in %ld of the %ld motions that travel 0.5 m or more (floor half: %s; the %s "
+                    "data's windows %ld of %ld).\n",
                     what, fids[k], fids[k] <= 0.25 ? "met" : "missed", spread_ratio,
                     spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed", accels[k], 100 * ratio,
                     std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[k].mean_speed(), speed_ratio,
-                    speed_ratio >= 0.5 ? "met" : "missed");
+                    speed_ratio >= 0.5 ? "met" : "missed", humans[k].walking, humans[k].travelling,
+                    humans[k].travelling > 0 && humans[k].walking_share() >= 0.5 ? "met" : "missed",
+                    experiments::held_out_name().c_str(), data_human.walking, data_human.travelling);
       md += line;
     }
     if (only < 0) {

@@ -29,8 +29,9 @@ COMMANDS = [
      "build/nrmf fit2d --keypoints nrmf-demo/keypoints.npy --camera nrmf-demo/camera.json --init nrmf-demo/init.npy --out fit.npy"),
     ("generate", "K motions of N frames rolled out by the RMF-Integrator from random standing states projected onto the "
      "fields, kept upright on a supporting leg, the root following the planted feet; or, with `--sampler langevin`, sampled "
-     "from the model's trajectory field by annealed Langevin dynamics and the skeleton fitted to the sample (docs/method.md, "
-     "trajectory fields).",
+     "from the model's trajectory field by annealed Langevin dynamics, or with `--sampler score` from its window denoiser by "
+     "the reverse-time SDE (the best FID, 21 frames or more), and the skeleton fitted to the sample (docs/method.md, "
+     "trajectory fields and the score model).",
      "build/nrmf generate --frames 120 --count 4 --out gen.npy --bvh-prefix gen --report gen-report"),
     ("view", "An offline viewer page for any motions (BVH or joints .npy): side by side or overlaid, following the subject.",
      "build/nrmf view walk.bvh clean.npy --out view.html"),

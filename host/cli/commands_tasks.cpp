@@ -339,7 +339,7 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   c->add_option("--report", a->report, "Also write a report folder with view.html, every motion side by side");
   c->add_option("--sampler", a->sampler,
                 "integrator: the RMF-Integrator's rollout of the per-frame fields; langevin: annealed Langevin sampling of the "
-                "trajectory field, the skeleton fitted to it")
+                "trajectory field; score: annealed sampling of the window denoiser; for both the skeleton fitted to the sample")
       ->capture_default_str();
   c->add_option("--from", a->from,
                 "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "

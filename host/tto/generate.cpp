@@ -54,6 +54,12 @@ Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, c
     if (model.window_denoiser.empty()) throw Error("--sampler score needs a model with a window denoiser (/window_denoiser)");
     clamp.resize(p.size(), 0.0);
     score_fill(model.window_denoiser, model.window_prior, p, frames, clamp, 0.0, o.score, rng());
+    if (o.score_polish > 0) {
+      ScoreFillOptions polish = o.score;
+      polish.rule = ScoreFillOptions::Rule::Denoise, polish.renoise = 0;
+      polish.levels = 4, polish.steps = o.score_polish_passes, polish.sigma_start = o.score_polish, polish.sigma_end = 0.01;
+      score_fill(model.window_denoiser, model.window_prior, p, frames, clamp, 0.0, polish, 0);
+    }
   } else {
     langevin_sample(model, fields, p, frames, clamp, o.langevin, rng());
   }

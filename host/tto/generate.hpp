@@ -28,7 +28,21 @@ Sampler parse_sampler(const std::string& name);  // throws nrmf::Error on anothe
 struct GenerateOptions {
   Sampler sampler = Sampler::Integrator;
   LangevinOptions langevin;
-  ScoreFillOptions score;           // the score sampler's ladder (its noise starts at sigma_start around the start pose)
+  // The score sampler: the reverse-time SDE from sigma_start around the start pose, its fresh
+  // noise scaled by renoise at the first level (falling to 1 at the last), then a deterministic
+  // polish by the denoising rule from score_polish to 1 cm (0: none). Chosen on the disjoint
+  // tuning part (16 motions; docs/method.md): sigma_start 0.15, 0.3, 0.5, 1 m gave FID 0.289, 0.224,
+  // 0.208, 0.151 (the denoiser trained to 15 cm; its Wiener part carries the larger levels) at
+  // 0.41x the data's variance; renoise 1.7 and 2.2 raised the variance to 0.89x and 1.38x and the
+  // joint acceleration to 2x and 2.7x the data's, which the polish at 5 cm takes back to 1.1x.
+  ScoreFillOptions score = [] {
+    ScoreFillOptions s;
+    s.rule = ScoreFillOptions::Rule::ReverseSde;
+    s.levels = 100, s.sigma_start = 1.0, s.sigma_end = 0.01, s.renoise = 2.0;
+    return s;
+  }();
+  double score_polish = 0.05;
+  int score_polish_passes = 3;
   double langevin_fit_smooth = 12;  // the skeleton fit's smoothness weight (denoise's w_smooth)
   // Each default's sweep: results/generate/tuning.md.
   // A random start pose drawn from the model's rotation prior, its spread scaled by

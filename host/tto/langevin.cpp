@@ -56,13 +56,44 @@ void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<E
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0, 1);
   auto noise = [&] { return Eigen::Vector3d(g(rng), g(rng), g(rng)); };
+  auto level_sigma = [&](int level) {
+    const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
+    return o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
+  };
+  auto with_known = [&](std::vector<Eigen::Vector3d>& x, double sigma) {
+    const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
+    for (size_t i = 0; i < p.size(); ++i)
+      if (known[i] != 0) x[i] = given[i] + top_up * noise();
+  };
+  if (o.rule == ScoreFillOptions::Rule::ReverseSde) {
+    // x: the state at the current level; the start is p under the first level's noise.
+    std::vector<Eigen::Vector3d> x = p, clean = p;
+    for (size_t i = 0; i < p.size(); ++i)
+      if (known[i] == 0) x[i] += o.sigma_start * noise();
+    for (int level = 0; level < o.levels; ++level) {
+      const double sigma = level_sigma(level), next = level + 1 < o.levels ? level_sigma(level + 1) : 0.0;
+      with_known(x, sigma);
+      const std::vector<Eigen::Vector3d> D = window_denoiser_filter(d, prior, x, clean, T, std::max(sigma, known_sigma), o.stride);
+      // The fresh noise scaled by renoise at the first level, falling to 1 at the last in log sigma.
+      const double u = o.levels > 1 ? 1.0 - double(level) / (o.levels - 1) : 0.0;
+      const double keep = next / sigma, fresh = (1 + (o.renoise - 1) * u) * std::sqrt(std::max(0.0, sigma * sigma - next * next));
+      for (size_t i = 0; i < p.size(); ++i) {
+        if (known[i] != 0) continue;
+        clean[i] = D[i];
+        x[i] = level + 1 < o.levels ? Eigen::Vector3d(D[i] + keep * keep * (x[i] - D[i]) + fresh * noise()) : D[i];
+      }
+    }
+    for (size_t i = 0; i < p.size(); ++i)
+      if (known[i] == 0) p[i] = x[i];
+    return;
+  }
   std::vector<Eigen::Vector3d> x(p.size());
   for (int level = 0; level < o.levels; ++level) {
-    const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
-    const double sigma = o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
-    const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
+    const double sigma = level_sigma(level);
     for (int s = 0; s < o.steps; ++s) {
-      for (size_t i = 0; i < p.size(); ++i) x[i] = known[i] != 0 ? Eigen::Vector3d(given[i] + top_up * noise()) : Eigen::Vector3d(p[i] + o.renoise * sigma * noise());
+      const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
+      for (size_t i = 0; i < p.size(); ++i)
+        x[i] = known[i] != 0 ? Eigen::Vector3d(given[i] + top_up * noise()) : Eigen::Vector3d(p[i] + o.renoise * sigma * noise());
       // Framed on the estimate, not the noisy copy: a noisy hip vector would turn the windows.
       const std::vector<Eigen::Vector3d> D = window_denoiser_filter(d, prior, x, p, T, std::max(sigma, known_sigma), o.stride);
       for (size_t i = 0; i < p.size(); ++i)

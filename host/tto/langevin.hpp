@@ -30,17 +30,28 @@ struct LangevinOptions {
 void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eigen::Vector3d>& p, int T, const std::vector<double>& clamp,
                      const LangevinOptions& o, uint64_t seed);
 
-// Annealed in-filling with the window denoiser (docs/method.md "the score model"): at each level
-// sigma of a geometric ladder, the known entries are given noise up to sigma (they carry `known_sigma`
-// already) and the unknown ones the estimate plus sigma noise (`renoise`; 0 keeps the estimate, a
-// deterministic fill), the windows are denoised at sigma and the unknown entries take the result.
-// The known entries come back as given. D of a denoiser trained by score matching is the
-// posterior mean at that noise, so each level moves the fill toward what the windows hold.
-// Defaults: hidden joints in denoise (DenoiseOptions::score_fill_hidden).
+// Annealed in-filling and sampling with the window denoiser (docs/method.md "the score model").
+// At each level sigma of a geometric ladder the known entries are given noise up to sigma (they
+// carry `known_sigma` already), the windows are denoised at sigma, and the unknown entries move:
+// * Denoise: they take the result D, then get fresh noise (`renoise` sigma) for the next pass.
+//   D of a denoiser trained by score matching is the posterior mean at that noise, so the fill
+//   settles on what the windows hold given the known entries: an estimate, not a sample (its
+//   spread collapses; in-filling wants that).
+// * ReverseSde: the unknown entries are the noisy state x itself, moved by the reverse-time
+//   SDE's Euler-Maruyama step x += (1 - s'^2 / s^2) (D - x) + sqrt(s^2 - s'^2) e to the next
+//   level s', the fresh noise scaled by `renoise` at the first level and falling to 1 at the
+//   last in log sigma (a spread the averaged windows would lose otherwise); the last level ends on
+//   D. A sampler (generation).
+// The known entries come back as given.
 struct ScoreFillOptions {
-  int levels = 12, steps = 12;  // steps: denoisings at each level
-  double sigma_start = 0.15, sigma_end = 0.02;  // the denoiser's trained range is 5 mm to 15 cm
-  double renoise = 1.0;  // the unknown entries' fresh noise, as a share of sigma (0: 102 against 102 mm at 12 x 6)
+  enum class Rule { Denoise, ReverseSde };
+  Rule rule = Rule::Denoise;
+  // Defaults: hidden joints in denoise (DenoiseOptions::score_fill_hidden).
+  int levels = 12, steps = 12;                  // steps: passes at each level (Denoise)
+  double sigma_start = 0.15, sigma_end = 0.02;  // the shipped denoiser's trained range is 5 mm to 15 cm
+  // Denoise: the unknown entries' fresh noise as a share of sigma (0: 102 against 102 mm at 12 x 6);
+  // ReverseSde: the first level's noise scale.
+  double renoise = 1.0;
   int stride = 3;        // frames between the windows denoised
 };
 

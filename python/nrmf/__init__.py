@@ -157,7 +157,8 @@ def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, p
 def generate(frames=120, count=1, *, seed=0, model=None, start=None, sampler="integrator"):
     """Roll out `count` motions of `frames` frames with the RMF-Integrator from random plausible
     states (seed as `nrmf generate --seed`), or from frames of a start Motion; sampler="langevin"
-    samples the trajectory field instead, as `--sampler langevin`. Returns a dict with joints
+    samples the trajectory field instead, as `--sampler langevin` (sampler="score" the window
+    denoiser, as `--sampler score`). Returns a dict with joints
     (count, frames, 22, 3), motions and metrics."""
     return _nrmf.generate(_model(model), frames=int(frames), count=int(count), seed=int(seed), start=start,
                           sampler=str(sampler))

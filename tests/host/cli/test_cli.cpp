@@ -64,7 +64,7 @@ TEST(Cli, UsageErrorsExitTwo) {
   // The sampler is checked before anything loads, and Langevin needs the model's trajectory field.
   const Result sampler = run("generate --sampler gibbs --out " + (test::scratch("cli_sampler") / "g.npy").string());
   EXPECT_EQ(sampler.code, 1);
-  EXPECT_NE(sampler.err.find("--sampler must be integrator or langevin, not 'gibbs'"), std::string::npos) << sampler.err;
+  EXPECT_NE(sampler.err.find("--sampler must be integrator, langevin or score, not 'gibbs'"), std::string::npos) << sampler.err;
   EXPECT_EQ(run("train --steps 0 --out m.h5").code, 2);
   // Training noise settings out of range are refused with a one-line error naming the option.
   for (const auto& [args, message] :

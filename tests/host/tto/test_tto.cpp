@@ -1108,3 +1108,36 @@ TEST(ScoreFill, FillsHiddenLegsFromTheSeenBodyAndKeepsTheSeenEntries) {
   EXPECT_THROW(score_fill(model.window_denoiser, model.window_prior, p, T, {}, 0.0, ScoreFillOptions{}, 1), nrmf::Error);
   EXPECT_THROW(score_fill(nrmf::WindowDenoiser{}, model.window_prior, p, T, known, 0.0, ScoreFillOptions{}, 1), nrmf::Error);
 }
+
+// The two rules of score_fill with nothing known, from one pose held still: the reverse-time
+// SDE is a sampler, its windows as far from the window Gaussian's mean as real motion's (their
+// cost within 0.3x-3x a real walk's; 0.4x here, the generated variance's share), two seeds giving
+// two motions; the denoising rule without fresh noise is an estimate that collapses toward the
+// mean (its cost under a third of the sampler's; 0.05x here).
+TEST(ScoreFill, TheReverseSdeSamplesWhereTheDenoisingRuleCollapses) {
+  const std::string path = test::data_file("cmu/07_01.bvh");
+  NRMF_REQUIRE_DATA(path);
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const auto full = nrmf::import_file(path).motion.joint_positions();
+  const int T = 40, J = 22;
+  const std::vector<Vector3d> real(full.begin() + 20 * J, full.begin() + (20 + T) * J);
+  std::vector<Vector3d> still(real.size());
+  for (int t = 0; t < T; ++t) std::copy_n(real.begin(), J, still.begin() + size_t(t) * J);
+  const std::vector<double> none(still.size(), 0.0);
+  auto cost = [&](const std::vector<Vector3d>& p) {
+    return nrmf::window_prior_cost(model.window_prior, nrmf::window_frames(model.window_prior, p.data(), T, 2), p.data(), nullptr);
+  };
+  const ScoreFillOptions sde = GenerateOptions().score;
+  ScoreFillOptions denoising = sde;
+  denoising.rule = ScoreFillOptions::Rule::Denoise, denoising.levels = 12, denoising.steps = 12, denoising.renoise = 0;
+  std::vector<Vector3d> a = still, b = still, c = still;
+  score_fill(model.window_denoiser, model.window_prior, a, T, none, 0.0, sde, 1);
+  score_fill(model.window_denoiser, model.window_prior, b, T, none, 0.0, sde, 2);
+  score_fill(model.window_denoiser, model.window_prior, c, T, none, 0.0, denoising, 1);
+  double apart = 0;
+  for (size_t k = 0; k < a.size(); ++k) apart += (a[k] - b[k]).norm() / double(a.size());
+  EXPECT_GT(apart, 0.05) << "two seeds, mean joint distance (m)";
+  EXPECT_GT(cost(a), 0.3 * cost(real)) << cost(a) << " against a real walk's " << cost(real);
+  EXPECT_LT(cost(a), 3 * cost(real)) << cost(a) << " against a real walk's " << cost(real);
+  EXPECT_LT(cost(c), cost(a) / 3) << cost(c) << " against the sampler's " << cost(a);
+}
