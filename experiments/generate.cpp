@@ -361,8 +361,8 @@ int main(int argc, char** argv) {
                     spread_ratio <= 1.3 && spread_ratio >= 1 / 1.3 ? "met" : "missed", accels[k], 100 * ratio,
                     std::abs(ratio - 1) <= 0.25 ? "met" : "missed", humans[k].mean_speed(), speed_ratio,
                     speed_ratio >= 0.5 ? "met" : "missed", humans[k].walking, humans[k].travelling,
-                    humans[k].travelling > 0 && humans[k].walking_share() >= 0.5 ? "met" : "missed",
-                    experiments::held_out_name().c_str(), data_human.walking, data_human.travelling);
+                    humans[k].travelling > 0 && humans[k].walking_share() >= 0.5 ? "met" : "missed", experiments::held_out_name().c_str(),
+                    data_human.walking, data_human.travelling);
       md += line;
     }
     if (only < 0) {

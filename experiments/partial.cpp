@@ -160,10 +160,11 @@ int main(int argc, char** argv) {
       md += "\n";
     }
     fs::create_directories(out_dir);
-    md += "\nWhere the defaults were chosen: the hidden joints' in-filling on the disjoint split's tuning part "
-          "(`results/partial/tuning_fill_steps.md`, docs/method.md \"Hidden joints filled by annealed sampling\"), every other "
-          "default on the validation split (`results/denoise/tuning.md`)" +
-          std::string(experiments::evaluation().part == Part::Test ? "; none on this test part, which no run tunes on" : "") + ".\n";
+    md +=
+        "\nWhere the defaults were chosen: the hidden joints' in-filling on the disjoint split's tuning part "
+        "(`results/partial/tuning_fill_steps.md`, docs/method.md \"Hidden joints filled by annealed sampling\"), every other "
+        "default on the validation split (`results/denoise/tuning.md`)" +
+        std::string(experiments::evaluation().part == Part::Test ? "; none on this test part, which no run tunes on" : "") + ".\n";
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

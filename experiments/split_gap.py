@@ -26,10 +26,13 @@ HEADLINES = {
               (None, "NRMF (full)", "acc_err", "Acc Err (m/s^2)")],
     "inbetween": [(("gap", g), m, k, f"gap {g}, {m}, {k.upper()}") for g in ("30", "45")
                   for m in ("NRMF (the three fields + the model's motion library)", "SLERP / LERP") for k in ("l2p", "npss")],
-    "partial": [(("mask", "lower body"), "NRMF (pose + velocity + acceleration)", "mpjpe_all_mm", "lower body hidden, MPJPE (mm)")],
+    "partial": [(("mask", "lower body"), "NRMF (pose + velocity + acceleration)", "mpjpe_all_mm", "lower body hidden, MPJPE (mm)"),
+                (("mask", "lower body"), "NRMF (pose + velocity + acceleration)", "mpjpe_hidden_mm",
+                 "lower body hidden, hidden joints' MPJPE (mm)")],
     "scene": [(None, "fit2d: NRMF + scene term", "mpjpe_mm", "fit2d + scene, MPJPE (mm)"),
               (None, "fit2d: NRMF + scene term", "non_collision", "fit2d + scene, non-collision")],
-    "generate": [(None, "NRMF (projected integrator)", "fid", "FID"), (None, "NRMF (projected integrator)", "mean_accel", "mean joint accel (m/s^2)")],
+    "generate": [(None, "NRMF (projected integrator)", "fid", "FID"), (None, "NRMF (projected integrator)", "mean_accel", "mean joint accel (m/s^2)"),
+                 (None, "the window denoiser, annealed sampling (`generate --sampler score`)", "fid", "FID, `--sampler score`")],
 }
 
 
@@ -37,7 +40,14 @@ def value(path, where, method, metric):
     if not os.path.exists(path):
         return None
     with open(path) as fh:
-        for row in csv.DictReader(fh):
+        rows = csv.reader(fh)
+        header = next(rows)
+        m = header.index("method")
+        for fields in rows:
+            # The experiments write method names unquoted: the commas of a name give its parts back.
+            extra = len(fields) - len(header)
+            fields = fields[:m] + [",".join(fields[m:m + extra + 1])] + fields[m + extra + 1:]
+            row = dict(zip(header, fields))
             if row.get("method") == method and (where is None or row.get(where[0]) == where[1]) and row.get(metric):
                 return float(row[metric])
     return None

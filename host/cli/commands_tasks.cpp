@@ -86,7 +86,7 @@ struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, method = "nrmf";
   std::string priors = tto::Priors().to_string();
   std::string library;
-  int library_k = 64;
+  int library_k = tto::PriorOptions().library_k;
   bool force = false;
   std::shared_ptr<const MotionLibrary> loaded;  // --library or the model's, read once for a batch run
 };

@@ -46,8 +46,7 @@ Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, c
   for (int t = 0; t < frames; ++t)
     for (int j = 0; j < J; ++j) {
       const bool keep = clamp_first && t == 0;
-      p[size_t(t) * J + j] =
-          pose[size_t(j)] + (keep ? Vector3d::Zero() : Vector3d(sigma * Vector3d(n(rng), n(rng), n(rng))));
+      p[size_t(t) * J + j] = pose[size_t(j)] + (keep ? Vector3d::Zero() : Vector3d(sigma * Vector3d(n(rng), n(rng), n(rng))));
       if (keep) clamp[size_t(j)] = 1;
     }
   if (o.sampler == Sampler::Score) {

@@ -47,8 +47,8 @@ void langevin_sample(const Model& model, const FieldSet& fields, std::vector<Eig
     if (!clamp.empty() && clamp[i] != 0) p[i] = given[i];
 }
 
-void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T,
-                const std::vector<double>& known, double known_sigma, const ScoreFillOptions& o, uint64_t seed) {
+void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T, const std::vector<double>& known,
+                double known_sigma, const ScoreFillOptions& o, uint64_t seed) {
   if (d.empty()) throw Error("the score fill needs a model with a window denoiser (/window_denoiser)");
   if (T < d.length) throw Error("the score fill needs at least " + std::to_string(d.length) + " frames");
   if (p.size() != size_t(T) * d.joints || known.size() != p.size()) throw Error("score fill: the positions and the mask disagree in size");

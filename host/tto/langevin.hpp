@@ -52,12 +52,12 @@ struct ScoreFillOptions {
   // Denoise: the unknown entries' fresh noise as a share of sigma (0: 102 against 102 mm at 12 x 6);
   // ReverseSde: the first level's noise scale.
   double renoise = 1.0;
-  int stride = 3;        // frames between the windows denoised
+  int stride = 3;  // frames between the windows denoised
 };
 
 // p: T x joints (changed in place); known: T x joints, nonzero = given (p holds it). Throws
 // nrmf::Error when the sizes disagree or T is shorter than the denoiser's window.
-void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T,
-                const std::vector<double>& known, double known_sigma, const ScoreFillOptions& o, uint64_t seed);
+void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<Eigen::Vector3d>& p, int T, const std::vector<double>& known,
+                double known_sigma, const ScoreFillOptions& o, uint64_t seed);
 
 }  // namespace nrmf::tto

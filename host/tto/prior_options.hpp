@@ -45,6 +45,10 @@ struct PriorOptions {
   // library: the library_k nearest windows, weighed by exp(-(d - d0) / (library_spread d0)),
   // around a base with library_tension on its first differences; `library` replaces the model's.
   const MotionLibrary* library = nullptr;
+  // k on the disjoint tuning part (24 windows, gaps 30 / 45 L2P): 8: 0.1788 / 0.2239, 16: 0.1731 /
+  // 0.2251, 32: 0.1740 / 0.2301, 64: 0.1738 / 0.2344, 256: 0.1752 / 0.2418. 64 stays: the tuning
+  // part shares its subjects with the library, and with a library of other datasets (validation,
+  // motion from elsewhere) k = 16 gave 0.2796 at gap 30 against 64's 0.2637.
   int library_k = 64;
   double library_spread = 0.4, library_tension = 0.03;
   double library_reach = 0;  // LibraryFillOptions::reach: 0, no fallback (not tuned yet)

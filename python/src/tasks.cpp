@@ -195,7 +195,7 @@ void bind_tasks(pyb::module_& m) {
   m.attr("INBETWEEN_PRIORS") = with_library;
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "");
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = with_library,
-        "library"_a = nullptr, "library_k"_a = 64);
+        "library"_a = nullptr, "library_k"_a = tto::PriorOptions().library_k);
   pyb::class_<MotionLibrary, std::shared_ptr<MotionLibrary>>(
       m, "MotionLibrary",
       "Joint-position clips that in-betweening's motion matching searches; each gap shape's search is built once and kept.")

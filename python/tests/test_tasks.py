@@ -169,8 +169,18 @@ def test_langevin_generate_equals_nrmf_generate(model, tmp_path):
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "g.npy"))
     integrated = nrmf.generate(30, 1, seed=5, model=model)
     assert np.abs(integrated["joints"] - r["joints"]).max() > 1e-2
-    with pytest.raises(Exception, match="integrator or langevin"):
+    with pytest.raises(Exception, match="integrator, langevin or score"):
         nrmf.generate(30, model=model, sampler="gibbs")
+
+
+def test_score_generate_equals_nrmf_generate(model, tmp_path):
+    """The window denoiser's sampler (the reverse-time SDE) through both; it is not Langevin's."""
+    run_cli("generate", "--frames", 30, "--sampler", "score", "--seed", 5, "--out", tmp_path / "g.npy", "--threads", 1,
+            "--backend", "cpu")
+    r = nrmf.generate(30, 1, seed=5, model=model, sampler="score")
+    np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "g.npy"))
+    langevin = nrmf.generate(30, 1, seed=5, model=model, sampler="langevin")
+    assert np.abs(langevin["joints"] - r["joints"]).max() > 1e-2
 
 
 def test_generate_from_a_start_motion(model, walk, tmp_path):
