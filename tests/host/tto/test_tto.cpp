@@ -1064,7 +1064,8 @@ TEST(ScoreFill, FillsHiddenLegsFromTheSeenBodyAndKeepsTheSeenEntries) {
   ASSERT_FALSE(model.window_denoiser.empty());
   const auto full = nrmf::import_file(path).motion.joint_positions();
   const int T = 60, J = 22;
-  const std::vector<Vector3d> gt(full.begin() + 20 * J, full.begin() + (20 + T) * J);
+  ASSERT_GE(full.size(), size_t(10 + T) * J);  // 79 frames at 30 fps
+  const std::vector<Vector3d> gt(full.begin() + 10 * J, full.begin() + (10 + T) * J);
   std::vector<double> known(gt.size(), 1.0);
   for (int t = 0; t < T; ++t)
     for (int j : {1, 2, 4, 5, 7, 8, 10, 11}) known[size_t(t) * J + j] = 0;
@@ -1120,6 +1121,7 @@ TEST(ScoreFill, TheReverseSdeSamplesWhereTheDenoisingRuleCollapses) {
   const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
   const auto full = nrmf::import_file(path).motion.joint_positions();
   const int T = 40, J = 22;
+  ASSERT_GE(full.size(), size_t(20 + T) * J);
   const std::vector<Vector3d> real(full.begin() + 20 * J, full.begin() + (20 + T) * J);
   std::vector<Vector3d> still(real.size());
   for (int t = 0; t < T; ++t) std::copy_n(real.begin(), J, still.begin() + size_t(t) * J);
