@@ -55,10 +55,8 @@ int main(int argc, char** argv) {
   const int max_windows = argc > 1 ? std::atoi(argv[1]) : 24;
   const std::string data = experiments::data_dir_arg(argc, argv, 2);
   const std::string out_dir = experiments::arg_or(argc, argv, 3, "results/partial");
-  const tto::ScoreFillOptions fill_defaults = tto::DenoiseOptions().score_fill;
-  double fill_levels = fill_defaults.levels, fill_start = fill_defaults.sigma_start, fill_end = fill_defaults.sigma_end;
-  double fill_renoise = fill_defaults.renoise, fill_steps = fill_defaults.steps, fill_stride = fill_defaults.stride;
-  std::set<int> only;  // rows=I,J,...: the rows run, by their index in kRows (all when unset)
+  tto::ScoreFillOptions fill = tto::DenoiseOptions().score_fill;  // the hidden joints' in-filling, fill_...=... to sweep it
+  std::set<int> only;                                             // rows=I,J,...: the rows run, by their index in kRows (all when unset)
   std::vector<char*> args(argv, argv + argc);
   for (auto it = args.begin() + std::min(argc, 4); it != args.end();)
     if (std::string(*it).rfind("rows=", 0) == 0)
@@ -66,12 +64,12 @@ int main(int argc, char** argv) {
     else
       ++it;
   if (!experiments::apply_overrides(int(args.size()), args.data(), 4, "partial_experiment",
-                                    {{"fill_levels", [&](double v) { fill_levels = v; }},
-                                     {"fill_start", [&](double v) { fill_start = v; }},
-                                     {"fill_end", [&](double v) { fill_end = v; }},
-                                     {"fill_renoise", [&](double v) { fill_renoise = v; }},
-                                     {"fill_steps", [&](double v) { fill_steps = v; }},
-                                     {"fill_stride", [&](double v) { fill_stride = v; }}}))
+                                    {{"fill_levels", [&](double v) { fill.levels = int(v); }},
+                                     {"fill_start", [&](double v) { fill.sigma_start = v; }},
+                                     {"fill_end", [&](double v) { fill.sigma_end = v; }},
+                                     {"fill_renoise", [&](double v) { fill.renoise = v; }},
+                                     {"fill_steps", [&](double v) { fill.steps = int(v); }},
+                                     {"fill_stride", [&](double v) { fill.stride = int(v); }}}))
     return 2;
   try {
     const Model model = load_model(experiments::model_path());
@@ -123,14 +121,8 @@ int main(int argc, char** argv) {
           if (name == kRows[4]) o.trajectory_when_hidden = true;
           if (name == kRows[7]) o.priors.use = tto::parse_priors("score");
           if (name == kRows[8]) o.priors.use = o.priors.use.without("score");
-          if (name == kRows[9]) {
-            o.score_fill_hidden = false;
-          }
-          if (fill_levels != fill_defaults.levels || fill_start != fill_defaults.sigma_start || fill_end != fill_defaults.sigma_end ||
-              fill_renoise != fill_defaults.renoise || fill_steps != fill_defaults.steps || fill_stride != fill_defaults.stride) {
-            o.score_fill.levels = int(fill_levels), o.score_fill.sigma_start = fill_start, o.score_fill.sigma_end = fill_end;
-            o.score_fill.renoise = fill_renoise, o.score_fill.steps = int(fill_steps), o.score_fill.stride = int(fill_stride);
-          }
+          if (name == kRows[9]) o.score_fill_hidden = false;
+          o.score_fill = fill;
           const auto t0 = std::chrono::steady_clock::now();
           const auto r = tto::denoise(model, fields, y, W, o);
           Row& row = rows[name];

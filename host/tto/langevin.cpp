@@ -60,10 +60,11 @@ void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<E
     const double u = o.levels > 1 ? double(level) / (o.levels - 1) : 1.0;
     return o.sigma_start * std::pow(o.sigma_end / o.sigma_start, u);
   };
-  auto with_known = [&](std::vector<Eigen::Vector3d>& x, double sigma) {
+  // x at noise sigma: the known entries given under fresh noise up to sigma, the unknown ones
+  // unknown(i); in index order, one stream of draws for both rules.
+  auto at_level = [&](std::vector<Eigen::Vector3d>& x, double sigma, auto unknown) {
     const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
-    for (size_t i = 0; i < p.size(); ++i)
-      if (known[i] != 0) x[i] = given[i] + top_up * noise();
+    for (size_t i = 0; i < p.size(); ++i) x[i] = known[i] != 0 ? Eigen::Vector3d(given[i] + top_up * noise()) : unknown(i);
   };
   if (o.rule == ScoreFillOptions::Rule::ReverseSde) {
     // x: the state at the current level; the start is p under the first level's noise.
@@ -72,7 +73,7 @@ void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<E
       if (known[i] == 0) x[i] += o.sigma_start * noise();
     for (int level = 0; level < o.levels; ++level) {
       const double sigma = level_sigma(level), next = level + 1 < o.levels ? level_sigma(level + 1) : 0.0;
-      with_known(x, sigma);
+      at_level(x, sigma, [&](size_t i) { return x[i]; });
       const std::vector<Eigen::Vector3d> D = window_denoiser_filter(d, prior, x, clean, T, std::max(sigma, known_sigma), o.stride);
       // The fresh noise scaled by renoise at the first level, falling to 1 at the last in log sigma.
       const double u = o.levels > 1 ? 1.0 - double(level) / (o.levels - 1) : 0.0;
@@ -91,9 +92,7 @@ void score_fill(const WindowDenoiser& d, const WindowPrior& prior, std::vector<E
   for (int level = 0; level < o.levels; ++level) {
     const double sigma = level_sigma(level);
     for (int s = 0; s < o.steps; ++s) {
-      const double top_up = std::sqrt(std::max(0.0, sigma * sigma - known_sigma * known_sigma));
-      for (size_t i = 0; i < p.size(); ++i)
-        x[i] = known[i] != 0 ? Eigen::Vector3d(given[i] + top_up * noise()) : Eigen::Vector3d(p[i] + o.renoise * sigma * noise());
+      at_level(x, sigma, [&](size_t i) { return Eigen::Vector3d(p[i] + o.renoise * sigma * noise()); });
       // Framed on the estimate, not the noisy copy: a noisy hip vector would turn the windows.
       const std::vector<Eigen::Vector3d> D = window_denoiser_filter(d, prior, x, p, T, std::max(sigma, known_sigma), o.stride);
       for (size_t i = 0; i < p.size(); ++i)
