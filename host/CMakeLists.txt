@@ -20,6 +20,7 @@ add_library(nrmf_host STATIC
   import/clean.cpp
   import/resample.cpp
   import/import.cpp
+  import/rig_out.cpp
   motion/motion.cpp
   motion/motion_formats.cpp
   motion/states.cpp

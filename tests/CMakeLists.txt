@@ -37,6 +37,7 @@ add_executable(test_host
   host/io/test_scene_sdf.cpp
   host/import/test_import.cpp
   host/import/test_amass.cpp
+  host/import/test_rig_out.cpp
   host/motion/test_states.cpp
   host/dataset/test_dataset.cpp
   host/training/test_training.cpp
@@ -45,6 +46,7 @@ add_executable(test_host
   host/tto/test_tto.cpp
   host/cli/test_cli.cpp
   host/cli/test_robustness.cpp
+  host/cli/test_rig_cli.cpp
   host/report/test_report.cpp
 )
 target_include_directories(test_host PRIVATE support)

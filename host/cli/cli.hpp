@@ -5,6 +5,7 @@
 #include <exception>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace nrmf {
 struct Model;
@@ -44,6 +45,12 @@ void require_output_dir(const std::string& path);
 // require_output_dir, and a usage error (exit 2) when the name's extension is another format
 // nrmf knows than the `ext` the command writes there (--out x.npy on a command that writes BVH).
 void require_output(const std::string& flag, const std::string& path, const std::string& ext);
+// The same with several formats the command can write there (chosen by the extension).
+void require_output(const std::string& flag, const std::string& path, const std::vector<std::string>& exts);
+// The extension of `path`, lower case, with its dot ("" for none).
+std::string lower_extension(const std::string& path);
+// --map MAP.json on a subcommand that reads BVH.
+void add_map_option(CLI::App* cmd, std::string& map);
 
 void register_info(CLI::App& app, CommonOptions& o);
 void register_convert(CLI::App& app, CommonOptions& o);

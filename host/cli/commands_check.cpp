@@ -13,15 +13,17 @@ namespace nrmf::cli {
 
 void register_check(CLI::App& app, CommonOptions& o) {
   auto in = std::make_shared<std::string>();
+  auto map = std::make_shared<std::string>();
   CLI::App* c = app.add_subcommand("check", "Validate a .bvh, .npy or .h5 input and summarise it");
   c->add_option("--in", *in, "File to check")->required();
+  add_map_option(c, *map);
   add_common_options(c, o);
-  c->callback([in, &o] {
+  c->callback([in, map, &o] {
     apply_common_options(o);
     const std::string ext = std::filesystem::path(*in).extension().string();
     nlohmann::json m = {{"command", "check"}, {"file", *in}};
     if (ext == ".bvh") {
-      const Imported im = import_file(*in);
+      const Imported im = import_file(*in, false, "", *map);
       std::printf("%s: BVH, %s skeleton, %d frames at %.4g fps -> %d canonical frames at 30 fps\n", in->c_str(), im.report.profile.c_str(),
                   im.report.source_frames, im.report.source_fps, im.report.frames);
       m["import"] = im.report.to_json();

@@ -94,7 +94,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
 }
 
 struct ScoreArgs {
-  std::string in, out;
+  std::string in, out, map;
   bool force = false;
 };
 
@@ -103,7 +103,7 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, ".csv");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  const Imported im = import_file(a.in);
+  const Imported im = import_file(a.in, false, "", a.map);
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
   const FrameScores s = score_motion(model, backend.fields(model), im.motion);
@@ -139,7 +139,7 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
 }
 
 struct ProjectArgs {
-  std::string in, out, rule = "group";
+  std::string in, out, map, rule = "group";
   bool force = false;
   // A gentler step than the library's (alpha 1), and time to arrive: on denoised CMU 07_05 the
   // mean pose f went 0.16 -> 0.23 with alpha 1 (each first step overshoots) and 0.16 -> 0.12 with
@@ -159,7 +159,7 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, ".bvh");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  Motion m = import_file(a.in).motion;
+  Motion m = import_file(a.in, false, "", a.map).motion;
   ProjectionOptions opt = a.opt;
   opt.rule = a.rule == "nrdf" ? PoseStepRule::Nrdf : PoseStepRule::Group;
   const int J = kModelledJoints;
@@ -234,7 +234,8 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
 void register_project(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ProjectArgs>();
   CLI::App* c = app.add_subcommand("project", "Project every frame's pose onto the pose field's zero-level set (RMF-Grad)");
-  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
+  add_map_option(c, a->map);
   c->add_option("--out", a->out, "Projected canonical BVH")->required();
   c->add_option("--rule", a->rule,
                 "Pose step: group (exp map along the body-frame gradient), nrdf, or joints (the change that moves the joints "
@@ -337,7 +338,8 @@ void register_train(CLI::App& app, CommonOptions& o) {
 void register_score(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<ScoreArgs>();
   CLI::App* c = app.add_subcommand("score", "Per-frame pose, velocity and acceleration field values of a BVH motion");
-  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
+  add_map_option(c, a->map);
   c->add_option("--out", a->out, "CSV: frame,pose,velocity,acceleration")->required();
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

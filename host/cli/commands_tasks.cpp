@@ -27,14 +27,14 @@ namespace nrmf::cli {
 namespace {
 
 struct DenoiseArgs {
-  std::string in, out, bvh, npz, report, visibility, scene;
+  std::string in, out, bvh, npz, report, visibility, scene, map;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
 };
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output("--out", a.out, ".npy");
+  require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
@@ -42,10 +42,26 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   std::vector<Eigen::Vector3d> y;
   tto::DenoiseOptions opt;
   opt.priors.use = tto::parse_priors(a.priors);
-  if (a.visibility.empty())
+  // A motion file: its joints are the observation and its rig's bones are known, so they are
+  // held (the result then lies on the rig exactly).
+  const bool motion_in = lower_extension(a.in) == ".bvh";
+  BvhRig rig;
+  if (motion_in) {
+    if (!a.visibility.empty()) throw Error("--visibility goes with joints .npy input, not a motion file");
+    rig = read_rig(a.in, a.map);
+    const Motion& m = rig.imported.motion;
+    y = m.joint_positions();
+    opt.bones = m.skeleton.bone_lengths();
+    opt.rest_offsets = m.skeleton.offsets;
+    opt.fit_rest = false;
+    opt.lr_bone = 0;
+  } else if (!a.map.empty()) {
+    throw Error("--map applies to BVH input, not '" + a.in + "'");
+  } else if (a.visibility.empty()) {
     y = read_joints(a.in, -1);
-  else
+  } else {
     std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility);
+  }
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
   SceneSdf scene;
@@ -57,7 +73,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
-  write_fit(r, a.out, a.bvh, a.npz);
+  write_fit(r, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise");
   if (!a.report.empty()) {
     std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
     for (size_t i = 0; i < shown.size(); ++i)
@@ -83,7 +99,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 }
 
 struct InbetweenArgs {
-  std::string in, gap, out, joints, npz, report, method = "nrmf";
+  std::string in, gap, out, joints, npz, report, map, method = "nrmf";
   std::string priors = tto::Priors().to_string();
   std::string library;
   int library_k = tto::PriorOptions().library_k;
@@ -109,7 +125,8 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   char extra = 0;
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
   const auto t0 = std::chrono::steady_clock::now();
-  const Motion m = import_file(a.in).motion;
+  const BvhRig rig = read_rig(a.in, a.map);
+  const Motion& m = rig.imported.motion;
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
   const tto::Priors priors = tto::parse_priors(a.priors);
@@ -139,10 +156,14 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   }
   progress.finish();
   const auto t2 = std::chrono::steady_clock::now();
-  const std::string bvh_bytes = bvh::format(to_bvh(out));
+  // On the input's rig the known frames stay the file's own, at its own rate.
+  RigOutOptions on_rig;
+  on_rig.changed_from = start - 1;
+  on_rig.changed_to = end;
+  const std::string out_bytes = bvh_bytes(out, &rig, on_rig, "nrmf inbetween");
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
   const std::string npz_bytes = a.npz.empty() ? "" : amass_npz_bytes(out);
-  io::write_file_atomic(a.out, bvh_bytes);
+  io::write_file_atomic(a.out, out_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
   if (!a.npz.empty()) io::write_file_atomic(a.npz, npz_bytes);
   if (!a.report.empty())
@@ -165,22 +186,31 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 
 struct GenerateArgs {
   int frames = 120, count = 1;
-  std::string out, bvh_prefix, npz, from, report, sampler = "integrator";
+  std::string out, bvh_prefix, npz, from, map, report, sampler = "integrator";
 };
+
+// OUT.ext for one output, OUT0.ext, OUT1.ext, ... for several.
+std::string numbered(const std::string& path, int k, int count) {
+  if (count == 1) return path;
+  const std::string ext = std::filesystem::path(path).extension().string();
+  return path.substr(0, path.size() - ext.size()) + std::to_string(k) + ext;
+}
 
 void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output("--out", a.out, ".npy");
+  require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
+  if (!a.map.empty() && a.from.empty()) throw Error("--map applies to the --from motion; there is none");
   const tto::Sampler sampler = tto::parse_sampler(a.sampler);
   const auto t0 = std::chrono::steady_clock::now();
-  Motion from;
+  BvhRig rig;
   if (!a.from.empty()) {
-    from = import_file(a.from).motion;
-    if (from.frames < 2) throw Error(a.from + ": a start motion needs at least 2 frames");
+    rig = read_rig(a.from, a.map);
+    if (rig.imported.motion.frames < 2) throw Error(a.from + ": a start motion needs at least 2 frames");
   }
+  const Motion& from = rig.imported.motion;
   const Model model = load_model_option(o);
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
@@ -188,11 +218,20 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   const std::vector<Motion> motions = tto::generate_motions(
       model, fields, a.frames, a.count, o.seed, a.from.empty() ? nullptr : &from, [&](int done) { progress.update(done); }, sampler);
   progress.finish();
-  npy::Array out;
-  out.shape = {a.count, a.frames, kCanonicalJoints, 3};
-  for (const Motion& m : motions)
-    for (const auto& p : m.joint_positions()) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
-  io::write_file_atomic(a.out, npy::format(out));
+  if (lower_extension(a.out) == ".bvh") {
+    // Each motion on the --from file's rig (the rig's own bone lengths), or canonical.
+    RigOutOptions own;
+    own.new_motion = true;
+    std::vector<std::string> bytes;
+    for (const Motion& m : motions) bytes.push_back(bvh_bytes(m, a.from.empty() ? nullptr : &rig, own, "nrmf generate"));
+    for (int k = 0; k < a.count; ++k) io::write_file_atomic(numbered(a.out, k, a.count), bytes[size_t(k)]);
+  } else {
+    npy::Array out;
+    out.shape = {a.count, a.frames, kCanonicalJoints, 3};
+    for (const Motion& m : motions)
+      for (const auto& p : m.joint_positions()) out.data.insert(out.data.end(), {p.x(), p.y(), p.z()});
+    io::write_file_atomic(a.out, npy::format(out));
+  }
   if (!a.bvh_prefix.empty())
     for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
   if (!a.report.empty()) {
@@ -207,18 +246,15 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
     scene.side_by_side = a.count > 1;
     io::write_file_atomic(a.report + "/view.html", report::viewer_html(scene));
   }
-  // One archive per motion: OUT.npz for one, OUT0.npz, OUT1.npz, ... for several.
-  const std::string npz_stem = a.npz.substr(0, a.npz.size() - 4);
   if (!a.npz.empty())
-    for (int k = 0; k < a.count; ++k)
-      io::write_file_atomic(a.count == 1 ? a.npz : npz_stem + std::to_string(k) + ".npz", amass_npz_bytes(motions[size_t(k)]));
+    for (int k = 0; k < a.count; ++k) io::write_file_atomic(numbered(a.npz, k, a.count), amass_npz_bytes(motions[size_t(k)]));
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
   write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene;
+  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map;
   double height = 0;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
@@ -226,7 +262,8 @@ struct Fit2dArgs {
 
 void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   apply_common_options(o);
-  require_output("--out", a.out, ".npy");
+  require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
+  if (!a.map.empty() && lower_extension(a.bones) != ".bvh") throw Error("--map applies to a --bones BVH");
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
@@ -239,8 +276,15 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   opt.priors.use = tto::parse_priors(a.priors);
   // The body's scale, which 2-D keypoints cannot give: a height, or the bones of another body.
   Skeleton other;
-  if (!a.bones.empty())
-    other = std::filesystem::path(a.bones).extension() == ".h5" ? load_model(a.bones).skeleton : import_file(a.bones).motion.skeleton;
+  BvhRig rig;
+  if (!a.bones.empty()) {
+    if (std::filesystem::path(a.bones).extension() == ".h5") {
+      other = load_model(a.bones).skeleton;
+    } else {
+      rig = read_rig(a.bones, a.map);
+      other = rig.imported.motion.skeleton;
+    }
+  }
   const std::vector<Eigen::Vector3d> init =
       tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
                        a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0]), opt);
@@ -253,7 +297,9 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::fit2d(model, fields, cam, kp_clean, init, T, opt);
   progress.finish();
-  write_fit(r, a.out, a.bvh, a.npz);
+  RigOutOptions own;
+  own.new_motion = true;
+  write_fit(r, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d");
   if (!a.report.empty())
     write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion,
                       ReportExtras{{}, &cam, kp_clean, opt.scene.scene});
@@ -295,9 +341,13 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
                                       "Body height in metres, head joint to foot joints in the rest pose (fixes the scale 2-D keypoints "
                                       "cannot give; else the model's body)")
                             ->check(CLI::Range(0.3, 3.0));
-  c->add_option("--bones", a->bones, "Take the bone lengths from this body: a BVH nrmf reads, or a model .h5 (fixes the body's scale)")
+  c->add_option("--bones", a->bones,
+                "Take the bone lengths from this body: a BVH nrmf reads (--map for another skeleton), or a model .h5 (fixes the "
+                "body's scale)")
       ->excludes(height);
-  c->add_option("--out", a->out, "Fitted joints .npy (T,22,3)")->required();
+  add_map_option(c, a->map);
+  c->add_option("--out", a->out, "Fitted joints .npy (T,22,3), or OUT.bvh: on the --bones BVH's own rig when there is one, else canonical")
+      ->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
@@ -333,7 +383,10 @@ void register_generate(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("generate", "Roll out K motions of N frames from random plausible states (RMF-Integrator)");
   c->add_option("--frames", a->frames, "Frames per motion (30 fps)")->capture_default_str()->check(CLI::Range(2, 10000000));
   c->add_option("--count", a->count, "Number of motions")->capture_default_str()->check(CLI::Range(1, 10000000));
-  c->add_option("--out", a->out, "Joint positions (K,N,22,3) .npy")->required();
+  c->add_option("--out", a->out,
+                "Joint positions (K,N,22,3) .npy, or OUT.bvh (OUT0.bvh, OUT1.bvh, ... for several): on the --from BVH's own rig when "
+                "there is one, else canonical")
+      ->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
   c->add_option("--npz", a->npz, "Also write AMASS-style .npz (SMPL axis-angles): OUT.npz, or OUT0.npz, OUT1.npz, ... for several");
   c->add_option("--report", a->report, "Also write a report folder with view.html, every motion side by side");
@@ -342,8 +395,9 @@ void register_generate(CLI::App& app, CommonOptions& o) {
                 "trajectory field; score: annealed sampling of the window denoiser; for both the skeleton fitted to the sample")
       ->capture_default_str();
   c->add_option("--from", a->from,
-                "Start from states of a real motion (canonical, CMU or Bandai BVH, AMASS npz): motion k continues its frame "
-                "k (F-2)/K, root held there");
+                "Start from states of a real motion (canonical, CMU or Bandai BVH, another skeleton with --map): motion k "
+                "continues its frame k (F-2)/K, root held there");
+  add_map_option(c, a->map);
   add_common_options(c, o);
   c->callback([a, &o] { run_generate(*a, o); });
 }
@@ -351,9 +405,10 @@ void register_generate(CLI::App& app, CommonOptions& o) {
 void register_inbetween(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<InbetweenArgs>();
   CLI::App* c = app.add_subcommand("inbetween", "Fill frames START..END-1 of a motion (their values are ignored); all others are kept");
-  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH)")->required();
+  c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
+  add_map_option(c, a->map);
   c->add_option("--gap", a->gap, "START:END, the unknown frames (30 fps frame indices)")->required();
-  c->add_option("--out", a->out, "Canonical BVH with the gap filled")->required();
+  c->add_option("--out", a->out, "BVH with the gap filled, on the input's own rig (its joints, channels and frame rate)")->required();
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
   c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
@@ -393,9 +448,14 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
 void register_denoise(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<DenoiseArgs>();
   CLI::App* c = app.add_subcommand("denoise", "Noisy 3-D joints (T,22,3) -> clean joints by test-time optimisation with the motion prior");
-  c->add_option("--in", a->in, "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order; or a folder/glob (then --out is a folder)")
+  c->add_option(
+       "--in", a->in,
+       "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order, or a BVH of a skeleton nrmf reads (CMU, Bandai, canonical, or --map); "
+       "or a folder/glob (then --out is a folder)")
       ->required();
-  c->add_option("--out", a->out, "Clean joints .npy (T,22,3)")->required();
+  c->add_option("--out", a->out, "Clean joints .npy (T,22,3), or OUT.bvh: the motion on the input BVH's own rig (else canonical)")
+      ->required();
+  add_map_option(c, a->map);
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
@@ -412,7 +472,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
     if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
-    run_batch("denoise", a->in, a->out, {".npy"}, ".npy", a->force, o,
+    run_batch("denoise", a->in, a->out, {".npy", ".bvh"}, ".npy", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
                 DenoiseArgs b = *a;
                 b.in = in, b.out = out;

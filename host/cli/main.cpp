@@ -25,6 +25,11 @@ void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--vk-device", o.vk_device, "Vulkan device index or name (else $NRMF_VK_DEVICE)");
 }
 
+void add_map_option(CLI::App* cmd, std::string& map) {
+  cmd->add_option("--map", map,
+                  "Joint map MAP.json for a BVH of another skeleton (maps/mixamo.json, maps/cmu_amc2bvh.json, docs/import.md)");
+}
+
 void apply_common_options(const CommonOptions& o) {
   parallel::request_threads(o.threads);
   parallel::adapt_threads();
@@ -51,14 +56,28 @@ std::string default_data_dir() {
 
 std::string shipped_model_path() { return std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5"; }
 
-void require_output(const std::string& flag, const std::string& path, const std::string& ext) {
-  require_output_dir(path);
+std::string lower_extension(const std::string& path) {
   std::string e = std::filesystem::path(path).extension().string();
   for (char& ch : e) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+  return e;
+}
+
+void require_output(const std::string& flag, const std::string& path, const std::vector<std::string>& exts) {
+  require_output_dir(path);
+  const std::string e = lower_extension(path);
   static const char* const kKnown[] = {".bvh", ".npy", ".npz", ".h5", ".hdf5", ".csv", ".json", ".html", ".svg"};
   const bool known = std::find(std::begin(kKnown), std::end(kKnown), e) != std::end(kKnown);
-  if (known && e != ext && !(ext == ".h5" && e == ".hdf5"))
-    throw CLI::ValidationError(flag, path + " names a " + e.substr(1) + " file, but this command writes " + ext.substr(1) + " there");
+  const bool wanted =
+      std::find(exts.begin(), exts.end(), e) != exts.end() || (e == ".hdf5" && std::find(exts.begin(), exts.end(), ".h5") != exts.end());
+  if (known && !wanted) {
+    std::string names;
+    for (size_t i = 0; i < exts.size(); ++i) names += (i ? " or " : "") + exts[i].substr(1);
+    throw CLI::ValidationError(flag, path + " names a " + e.substr(1) + " file, but this command writes " + names + " there");
+  }
+}
+
+void require_output(const std::string& flag, const std::string& path, const std::string& ext) {
+  require_output(flag, path, std::vector<std::string>{ext});
 }
 
 void require_output_dir(const std::string& path) {

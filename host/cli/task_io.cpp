@@ -2,9 +2,11 @@
 #include "host/cli/task_io.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include "host/import/amass.hpp"
+#include "host/import/import.hpp"
 #include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
@@ -21,14 +23,42 @@ Model load_model_option(const CommonOptions& o) {
 
 Backend open_backend(const CommonOptions& o) { return nrmf::open_backend({o.backend, o.vk_device}); }
 
-void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std::string& bvh_path, const std::string& npz_path) {
-  const std::string npy_bytes = npy::format(positions_array(r.joints, r.motion.frames));
-  const std::string bvh_bytes = bvh_path.empty() ? "" : bvh::format(to_bvh(r.motion));
-  const std::string npz_bytes = npz_path.empty() ? "" : amass_npz_bytes(r.motion);
-  io::write_file_atomic(npy_path, npy_bytes);
-  if (!bvh_path.empty()) io::write_file_atomic(bvh_path, bvh_bytes);
-  if (!npz_path.empty()) io::write_file_atomic(npz_path, npz_bytes);
+BvhRig read_rig(const std::string& path, const std::string& joint_map) {
+  if (lower_extension(path) != ".bvh") {
+    if (!joint_map.empty()) throw Error("--map applies to BVH input, not '" + path + "'");
+    return {{}, import_file(path)};
+  }
+  BvhRig rig;
+  rig.file = bvh::read(path);
+  if (joint_map.empty()) {
+    rig.imported = import_bvh(rig.file, path);
+  } else {
+    const SourceProfile map = read_joint_map(joint_map);
+    rig.imported = import_bvh(rig.file, path, false, &map);
+  }
+  return rig;
 }
+
+std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command) {
+  if (!rig || rig->file.joints.empty()) return bvh::format(to_bvh(motion));
+  const RigOutput on = onto_source_rig(rig->file, rig->imported, motion, options);
+  std::fprintf(stderr, "%s: written on the input's rig (%s, %zu joints, %.0f fps); mapped joints within %.3f mm of the result\n",
+               command.c_str(), rig->imported.report.profile.c_str(), rig->file.joints.size(), rig->file.fps(), on.worst_residual_m * 1000);
+  return bvh::format(on.file);
+}
+
+void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command) {
+  const bool out_bvh = lower_extension(o.out) == ".bvh";
+  const std::string out_bytes =
+      out_bvh ? bvh_bytes(motion, o.rig, o.rig_options, command) : npy::format(positions_array(joints, motion.frames));
+  const std::string canonical_bytes = o.bvh.empty() ? "" : bvh::format(to_bvh(motion));
+  const std::string npz_bytes = o.npz.empty() ? "" : amass_npz_bytes(motion);
+  io::write_file_atomic(o.out, out_bytes);
+  if (!o.bvh.empty()) io::write_file_atomic(o.bvh, canonical_bytes);
+  if (!o.npz.empty()) io::write_file_atomic(o.npz, npz_bytes);
+}
+
+void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command) { write_fit(r.motion, r.joints, o, command); }
 
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) { return joints_from_array(npy::read(path), frames, path); }
 

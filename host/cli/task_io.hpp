@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "host/cli/cli.hpp"
+#include "host/import/rig_out.hpp"
 #include "host/model/backend.hpp"
 #include "host/model/model.hpp"
 #include "host/tto/task_result.hpp"
@@ -15,9 +16,28 @@ namespace nrmf::cli {
 
 // --backend and --vk-device of the common options.
 Backend open_backend(const CommonOptions& o);
-// Joints .npy, and when their paths are set a canonical BVH and an AMASS-style .npz (SMPL
-// pipelines), all formatted before any is written.
-void write_fit(const tto::TaskResult& r, const std::string& npy_path, const std::string& bvh_path, const std::string& npz_path = "");
+
+// A BVH read with its rig kept, so a result can be written back onto it (docs/import.md).
+struct BvhRig {
+  bvh::File file;
+  Imported imported;
+};
+// A .bvh (through `joint_map` when set) or an AMASS .npz on the canonical body (no rig then).
+BvhRig read_rig(const std::string& path, const std::string& joint_map);
+
+// Where a result goes: `out` as joints .npy (T,22,3) or as a BVH, on `rig` when one is given (else
+// the canonical body); `bvh` a canonical BVH and `npz` an AMASS-style .npz when their paths are set.
+struct FitOutputs {
+  std::string out, bvh, npz;
+  const BvhRig* rig = nullptr;
+  RigOutOptions rig_options;
+};
+// Formats every output before any is written; says on stderr how far the rig's mapped joints lie
+// from the result (`command` names the line).
+void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command);
+void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command);
+// `motion` as a BVH: on the rig (with its residual said on stderr) or canonical.
+std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command);
 // Reads a (T,22,3) joints array, checking shape and finiteness (frames: -1 = any).
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames);
 // Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly

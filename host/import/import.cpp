@@ -77,6 +77,8 @@ Imported import_bvh(const bvh::File& f, const std::string& source, bool derive_a
   const Resampled rs = resample(times, rt.root, rt.local, kCanonicalJoints, kInternalFps);
 
   out.alignment = rt.alignment;
+  out.profile = p;
+  out.start_time = times[0];
   for (int j = 0; j < kCanonicalJoints; ++j)
     if (rt.hinge_twist[j] != 0) out.report.hinge_twist[canonical_body().names[j]] = rt.hinge_twist[j];
   Motion& m = out.motion;

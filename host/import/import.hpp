@@ -9,11 +9,8 @@
 #include <vector>
 
 #include "host/import/clean.hpp"
+#include "host/import/source_profile.hpp"
 #include "host/motion/motion.hpp"
-
-namespace nrmf {
-struct SourceProfile;
-}
 
 namespace nrmf {
 
@@ -38,6 +35,8 @@ struct Imported {
   std::vector<Eigen::Vector3d> source_positions;
   std::vector<bool> exact;
   std::array<Quatd, kCanonicalJoints> alignment;  // rest-pose alignment used (see retarget.hpp)
+  SourceProfile profile;                          // the source's units, axes and joint map
+  double start_time = 0;                          // source time (s) of output frame 0
 };
 
 // 1/round(fps) when the file's frame time is a rounded 1/n (e.g. 0.0333333), else unchanged.

@@ -1,7 +1,9 @@
 // Source skeleton profiles: the SMPL-22 mapping tables of the data README, units and reference poses.
 #include "host/import/source_profile.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "host/io/json_text.hpp"
@@ -67,6 +69,21 @@ std::string joined(const std::vector<std::string>& names, size_t most) {
   return s;
 }
 
+// The shipped map (maps/*.json) all of whose joints the file has, or empty.
+std::string fitting_shipped_map(const bvh::File& f) {
+  std::error_code ec;
+  const std::filesystem::path dir = std::filesystem::path(NRMF_SOURCE_DIR) / "maps";
+  std::vector<std::string> maps;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+    if (e.path().extension() == ".json") maps.push_back(e.path().string());
+  std::sort(maps.begin(), maps.end());
+  for (const std::string& m : maps) try {
+      if (missing_joints(f, read_joint_map(m)).empty()) return m;
+    } catch (const Error&) {
+    }
+  return "";
+}
+
 }  // namespace
 
 SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool derive_alignment) {
@@ -82,6 +99,11 @@ SourceProfile detect_profile(const bvh::File& f, const std::string& source, bool
   }
   int joints = 0;
   for (const auto& j : f.joints) joints += j.end_site ? 0 : 1;
+  // A shipped map whose joints are all in the file is the likely cure: name it.
+  const std::string fits = fitting_shipped_map(f);
+  if (!fits.empty())
+    throw Error(source + ": a skeleton nrmf reads through a joint map (root '" + f.joints[0].name + "', " + std::to_string(joints) +
+                " joints); pass --map " + fits);
   throw Error(source + ": unsupported skeleton (root '" + f.joints[0].name + "', " + std::to_string(joints) + " joints; closest " +
               closest.name + ", which lacks " + joined(closest_missing, 6) +
               "); supported: canonical SMPL-22, CMU-31, Bandai-22, or any skeleton with a joint map (--map MAP.json, docs/import.md)");

@@ -65,6 +65,18 @@ inline bool have_chromium() { return std::system("command -v chromium >/dev/null
     }                                                                         \
   } while (0)
 
+inline bool have_blender() { return std::system("command -v blender >/dev/null 2>&1") == 0; }
+
+// Blender (Debian `blender`, run headless) for the BVH interchange tests: fails in CI when it is
+// missing and skips visibly elsewhere.
+#define NRMF_REQUIRE_BLENDER()                                              \
+  do {                                                                      \
+    if (!::nrmf::test::have_blender()) {                                    \
+      if (std::getenv("CI")) FAIL() << "blender is not installed";          \
+      GTEST_SKIP() << "blender is not installed (apt-get install blender)"; \
+    }                                                                       \
+  } while (0)
+
 // PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or
 // null after a test failure saying why there is none.
 inline nlohmann::json viewer_selftest(const fs::path& page) {

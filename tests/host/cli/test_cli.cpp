@@ -83,7 +83,7 @@ TEST(Cli, UsageErrorsExitTwo) {
        {"inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.npy").string(),
         "inbetween --in " + walk + " --gap 10:20 --out " + (dir / "x.bvh").string() + " --joints " + (dir / "j.bvh").string(),
         "convert --in " + walk + " --out " + (dir / "x.npy").string(), "score --in " + walk + " --out " + (dir / "x.bvh").string(),
-        "project --in " + walk + " --out " + (dir / "x.npy").string(), "denoise --in x.npy --out " + (dir / "x.bvh").string(),
+        "project --in " + walk + " --out " + (dir / "x.npy").string(), "denoise --in x.npy --out " + (dir / "x.npz").string(),
         "convert --in " + walk + " --out " + (dir / "x.bvh").string() + " --metrics-out " + (dir / "m.csv").string()}) {
     const Result r = run(cmd);
     EXPECT_EQ(r.code, 2) << cmd;

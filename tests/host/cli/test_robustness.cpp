@@ -212,7 +212,7 @@ const std::vector<Row>& rows() {
          a.data[7] = INFINITY;
          write_text(in, raw_npy(a));
        }},
-      {"npy-directory", kDenoise, "no .npy files match", [](auto& in) { fs::create_directories(in); }},
+      {"npy-directory", kDenoise, "no .npy, .bvh files match", [](auto& in) { fs::create_directories(in); }},
       {"npy-missing", kDenoise, "cannot read", [](auto&) {}},
       // Visibility masks (denoise --visibility) beside 10 frames of good joints
       {"visibility-wrong-shape", kDenoiseVisibility, "expected shape",
