@@ -23,6 +23,7 @@ add_library(nrmf_host STATIC
   import/rig_out.cpp
   motion/motion.cpp
   motion/motion_formats.cpp
+  motion/input_frame.cpp
   motion/states.cpp
   motion/synthetic.cpp
   tto/variables.cpp

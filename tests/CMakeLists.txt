@@ -39,6 +39,7 @@ add_executable(test_host
   host/import/test_amass.cpp
   host/import/test_rig_out.cpp
   host/motion/test_states.cpp
+  host/motion/test_input_frame.cpp
   host/dataset/test_dataset.cpp
   host/training/test_training.cpp
   host/model/test_projection.cpp

@@ -51,6 +51,11 @@ void require_output(const std::string& flag, const std::string& path, const std:
 std::string lower_extension(const std::string& path);
 // --map MAP.json on a subcommand that reads BVH.
 void add_map_option(CLI::App* cmd, std::string& map);
+// --units and --up on a subcommand that reads joints or motion (host/motion/input_frame.hpp).
+struct InputFrameArgs {
+  std::string units, up;
+};
+void add_input_frame_options(CLI::App* cmd, InputFrameArgs& f);
 
 void register_info(CLI::App& app, CommonOptions& o);
 void register_convert(CLI::App& app, CommonOptions& o);

@@ -95,6 +95,7 @@ void run_train(const TrainArgs& a, const CommonOptions& o, const std::string& cm
 
 struct ScoreArgs {
   std::string in, out, map;
+  InputFrameArgs frame;
   bool force = false;
 };
 
@@ -103,14 +104,14 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, ".csv");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  const Imported im = import_file(a.in, false, "", a.map);
+  const Motion motion = read_motion(a.in, a.map, a.frame);
   const Backend backend = open_backend(o);
   const auto t1 = std::chrono::steady_clock::now();
-  const FrameScores s = score_motion(model, backend.fields(model), im.motion);
+  const FrameScores s = score_motion(model, backend.fields(model), motion);
   const auto t2 = std::chrono::steady_clock::now();
   std::string csv = "frame,pose,velocity,acceleration\n";
   char line[128];
-  for (int t = 0; t < im.motion.frames; ++t) {
+  for (int t = 0; t < motion.frames; ++t) {
     std::snprintf(line, sizeof line, "%d,%.7g,", t, double(s.pose[t]));
     csv += line;
     // The last frames have no forward-difference velocity / acceleration: left empty.
@@ -130,16 +131,17 @@ void run_score(const ScoreArgs& a, const CommonOptions& o) {
   for (float v : s.pose) mp += v;
   write_metrics(o,
                 {{"command", "score"},
-                 {"frames", im.motion.frames},
+                 {"frames", motion.frames},
                  {"backend", backend.name()},
                  {"device", backend.device()},
-                 {"mean_pose", im.motion.frames ? mp / im.motion.frames : 0.0},
+                 {"mean_pose", motion.frames ? mp / motion.frames : 0.0},
                  {"timings_s",
                   {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"score", std::chrono::duration<double>(t2 - t1).count()}}}});
 }
 
 struct ProjectArgs {
   std::string in, out, map, rule = "group";
+  InputFrameArgs frame;
   bool force = false;
   // A gentler step than the library's (alpha 1), and time to arrive: on denoised CMU 07_05 the
   // mean pose f went 0.16 -> 0.23 with alpha 1 (each first step overshoots) and 0.16 -> 0.12 with
@@ -159,7 +161,7 @@ void run_project(const ProjectArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, ".bvh");
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
-  Motion m = import_file(a.in, false, "", a.map).motion;
+  Motion m = read_motion(a.in, a.map, a.frame);
   ProjectionOptions opt = a.opt;
   opt.rule = a.rule == "nrdf" ? PoseStepRule::Nrdf : PoseStepRule::Group;
   const int J = kModelledJoints;
@@ -236,6 +238,7 @@ void register_project(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("project", "Project every frame's pose onto the pose field's zero-level set (RMF-Grad)");
   c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--out", a->out, "Projected canonical BVH")->required();
   c->add_option("--rule", a->rule,
                 "Pose step: group (exp map along the body-frame gradient), nrdf, or joints (the change that moves the joints "
@@ -340,6 +343,7 @@ void register_score(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("score", "Per-frame pose, velocity and acceleration field values of a BVH motion");
   c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--out", a->out, "CSV: frame,pose,velocity,acceleration")->required();
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);

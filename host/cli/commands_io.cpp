@@ -20,8 +20,23 @@ namespace {
 
 struct ConvertArgs {
   std::string in, out, joints, npz, skeleton, map;
+  InputFrameArgs frame;
   bool force = false;
 };
+
+// The import's accuracy: the largest distance of a canonical joint from the source's mapped joint
+// at the output frames that hit a source frame.
+double worst_mapped_residual(const Imported& im) {
+  const std::vector<Eigen::Vector3d> P = im.motion.joint_positions();
+  double worst = 0;
+  for (int t = 0; t < im.motion.frames && size_t(t) < im.exact.size(); ++t)
+    if (im.exact[size_t(t)])
+      for (int j = 0; j < kCanonicalJoints; ++j) {
+        const size_t i = size_t(t) * kCanonicalJoints + size_t(j);
+        worst = std::max(worst, (P[i] - im.source_positions[i]).norm());
+      }
+  return worst;
+}
 
 void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   apply_common_options(o);
@@ -29,7 +44,8 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
   const auto t0 = std::chrono::steady_clock::now();
-  const Imported im = import_file(a.in, false, a.skeleton, a.map);
+  const Imported im =
+      lower_extension(a.in) == ".bvh" ? read_rig(a.in, a.map, a.frame).imported : import_file(a.in, false, a.skeleton, a.map);
   const auto t1 = std::chrono::steady_clock::now();
   // Both outputs are formatted before either is written, so an error leaves neither behind.
   const std::string bvh_bytes = bvh::format(to_bvh(im.motion));
@@ -41,14 +57,16 @@ void run_convert(const ConvertArgs& a, const CommonOptions& o) {
   const auto t2 = std::chrono::steady_clock::now();
 
   const ImportReport& r = im.report;
+  const double height = body_height(im.motion.joint_positions(), im.motion.frames), residual = worst_mapped_residual(im);
   std::fprintf(stderr, "nrmf convert: %s (%s, %d frames at %.4g fps) -> %s (%d frames at 30 fps)\n", a.in.c_str(), r.profile.c_str(),
                r.source_frames, r.source_fps, a.out.c_str(), r.frames);
+  std::fprintf(stderr, "  body %.2f m tall (head to ankles); mapped joints within %.3f mm of the source's\n", height, residual * 1000);
   if (!r.synthetic.empty() || !r.dropout.empty())
     std::fprintf(stderr, "  dropped %zu synthetic and %zu all-zero dropout source frames\n", r.synthetic.size(), r.dropout.size());
   for (size_t i = 0; i < r.frozen.size(); ++i)
     std::fprintf(stderr, "  frozen stretch: source frames %d-%d (output frames %d-%d)\n", r.frozen_source[i].first, r.frozen_source[i].last,
                  r.frozen[i].first, r.frozen[i].last);
-  nlohmann::json m = {{"command", "convert"}, {"import", r.to_json()}};
+  nlohmann::json m = {{"command", "convert"}, {"import", r.to_json()}, {"body_height_m", height}, {"worst_mapped_residual_m", residual}};
   m["timings_s"] = {{"import", std::chrono::duration<double>(t1 - t0).count()}, {"write", std::chrono::duration<double>(t2 - t1).count()}};
   write_metrics(o, m);
 }
@@ -96,9 +114,8 @@ void register_convert(CLI::App& app, CommonOptions& o) {
   c->add_option("--in", a->in, "Source BVH (CMU, Bandai, canonical) or AMASS .npz; or a folder/glob (then --out is a folder)")->required();
   c->add_option("--out", a->out, "Canonical BVH to write")->required();
   c->add_option("--skeleton", a->skeleton, "Body of an AMASS .npz: BODY.bvh or SMPL_MODEL.npz (J_regressor, v_template, shapedirs)");
-  c->add_option(
-      "--map", a->map,
-      "Joint map for a BVH of another skeleton: canonical joint -> source joint, units, reference pose (maps/*.json, docs/import.md)");
+  add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy (a folder in batch runs)");
   c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");

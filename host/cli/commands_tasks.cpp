@@ -28,6 +28,7 @@ namespace {
 
 struct DenoiseArgs {
   std::string in, out, bvh, npz, report, visibility, scene, map;
+  InputFrameArgs frame;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
 };
@@ -48,7 +49,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   BvhRig rig;
   if (motion_in) {
     if (!a.visibility.empty()) throw Error("--visibility goes with joints .npy input, not a motion file");
-    rig = read_rig(a.in, a.map);
+    rig = read_rig(a.in, a.map, a.frame);
     const Motion& m = rig.imported.motion;
     y = m.joint_positions();
     opt.bones = m.skeleton.bone_lengths();
@@ -58,9 +59,9 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   } else if (!a.map.empty()) {
     throw Error("--map applies to BVH input, not '" + a.in + "'");
   } else if (a.visibility.empty()) {
-    y = read_joints(a.in, -1);
+    y = read_joints(a.in, -1, a.frame);
   } else {
-    std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility);
+    std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility, a.frame);
   }
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
@@ -100,6 +101,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, map, method = "nrmf";
+  InputFrameArgs frame;
   std::string priors = tto::Priors().to_string();
   std::string library;
   int library_k = tto::PriorOptions().library_k;
@@ -125,7 +127,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   char extra = 0;
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
   const auto t0 = std::chrono::steady_clock::now();
-  const BvhRig rig = read_rig(a.in, a.map);
+  const BvhRig rig = read_rig(a.in, a.map, a.frame);
   const Motion& m = rig.imported.motion;
   // Input errors first: opening the backend may print a notice, and an error must stand alone.
   tto::check_gap(m, start, end);
@@ -187,6 +189,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 struct GenerateArgs {
   int frames = 120, count = 1;
   std::string out, bvh_prefix, npz, from, map, report, sampler = "integrator";
+  InputFrameArgs frame;
 };
 
 // OUT.ext for one output, OUT0.ext, OUT1.ext, ... for several.
@@ -207,7 +210,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   BvhRig rig;
   if (!a.from.empty()) {
-    rig = read_rig(a.from, a.map);
+    rig = read_rig(a.from, a.map, a.frame);
     if (rig.imported.motion.frames < 2) throw Error(a.from + ": a start motion needs at least 2 frames");
   }
   const Motion& from = rig.imported.motion;
@@ -255,6 +258,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& o) {
 
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map;
+  InputFrameArgs frame;  // of --init and --bones
   double height = 0;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
@@ -281,13 +285,13 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
     if (std::filesystem::path(a.bones).extension() == ".h5") {
       other = load_model(a.bones).skeleton;
     } else {
-      rig = read_rig(a.bones, a.map);
+      rig = read_rig(a.bones, a.map, a.frame);
       other = rig.imported.motion.skeleton;
     }
   }
   const std::vector<Eigen::Vector3d> init =
       tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
-                       a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0]), opt);
+                       a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0], a.frame), opt);
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
@@ -346,6 +350,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
                 "body's scale)")
       ->excludes(height);
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3), or OUT.bvh: on the --bones BVH's own rig when there is one, else canonical")
       ->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
@@ -398,6 +403,7 @@ void register_generate(CLI::App& app, CommonOptions& o) {
                 "Start from states of a real motion (canonical, CMU or Bandai BVH, another skeleton with --map): motion k "
                 "continues its frame k (F-2)/K, root held there");
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   add_common_options(c, o);
   c->callback([a, &o] { run_generate(*a, o); });
 }
@@ -407,6 +413,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   CLI::App* c = app.add_subcommand("inbetween", "Fill frames START..END-1 of a motion (their values are ignored); all others are kept");
   c->add_option("--in", a->in, "Motion (canonical, CMU or Bandai BVH, or another skeleton with --map)")->required();
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--gap", a->gap, "START:END, the unknown frames (30 fps frame indices)")->required();
   c->add_option("--out", a->out, "BVH with the gap filled, on the input's own rig (its joints, channels and frame rate)")->required();
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
@@ -456,6 +463,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3), or OUT.bvh: the motion on the input BVH's own rig (else canonical)")
       ->required();
   add_map_option(c, a->map);
+  add_input_frame_options(c, a->frame);
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");

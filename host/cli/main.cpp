@@ -30,6 +30,13 @@ void add_map_option(CLI::App* cmd, std::string& map) {
                   "Joint map MAP.json for a BVH of another skeleton (maps/mixamo.json, maps/cmu_amc2bvh.json, docs/import.md)");
 }
 
+void add_input_frame_options(CLI::App* cmd, InputFrameArgs& f) {
+  cmd->add_option("--units", f.units, "Length unit of the input's joints or motion: m (default), cm, mm, in, ft")
+      ->check(CLI::IsMember({"m", "cm", "mm", "in", "ft"}));
+  cmd->add_option("--up", f.up, "Where the input's body points up: y (default), z (AMASS), x, -y, -z, -x; turned to +Y")
+      ->check(CLI::IsMember({"y", "z", "x", "-y", "-z", "-x"}));
+}
+
 void apply_common_options(const CommonOptions& o) {
   parallel::request_threads(o.threads);
   parallel::adapt_threads();

@@ -23,20 +23,30 @@ Model load_model_option(const CommonOptions& o) {
 
 Backend open_backend(const CommonOptions& o) { return nrmf::open_backend({o.backend, o.vk_device}); }
 
-BvhRig read_rig(const std::string& path, const std::string& joint_map) {
+BvhRig read_rig(const std::string& path, const std::string& joint_map, const InputFrameArgs& frame_args) {
+  const InputFrame frame = parse_input_frame(frame_args.units, frame_args.up);
   if (lower_extension(path) != ".bvh") {
     if (!joint_map.empty()) throw Error("--map applies to BVH input, not '" + path + "'");
     return {{}, import_file(path)};
   }
   BvhRig rig;
   rig.file = bvh::read(path);
-  if (joint_map.empty()) {
-    rig.imported = import_bvh(rig.file, path);
-  } else {
-    const SourceProfile map = read_joint_map(joint_map);
-    rig.imported = import_bvh(rig.file, path, false, &map);
-  }
+  SourceProfile p = joint_map.empty() ? detect_profile(rig.file, path) : read_joint_map(joint_map);
+  if (frame.units_given) p.metres_per_unit = frame.metres_per_unit;
+  if (frame.up_given) p.axes = frame.to_y_up * p.axes;
+  rig.imported = import_bvh(rig.file, path, false, &p);
+  // The height is measured in the profile's unit: the cure names what set it.
+  InputFrame measured = frame;
+  measured.metres_per_unit = p.metres_per_unit;
+  check_human_body(rig.imported.motion.joint_positions(), rig.imported.motion.frames, path, measured,
+                   frame.units_given    ? ""
+                   : !joint_map.empty() ? "fix the map's metres_per_unit, or pass --units"
+                                        : "pass --units");
   return rig;
+}
+
+Motion read_motion(const std::string& path, const std::string& joint_map, const InputFrameArgs& frame) {
+  return read_rig(path, joint_map, frame).imported.motion;
 }
 
 std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command) {
@@ -60,13 +70,29 @@ void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints,
 
 void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command) { write_fit(r.motion, r.joints, o, command); }
 
-std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames) { return joints_from_array(npy::read(path), frames, path); }
+namespace {
+
+void to_metres_y_up(std::vector<Eigen::Vector3d>& joints, const std::string& path, const InputFrameArgs& frame_args) {
+  const InputFrame frame = parse_input_frame(frame_args.units, frame_args.up);
+  apply_input_frame(frame, joints);
+  check_human_body(joints, int(joints.size() / kCanonicalJoints), path, frame);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames, const InputFrameArgs& frame) {
+  std::vector<Eigen::Vector3d> joints = joints_from_array(npy::read(path), frames, path);
+  to_metres_y_up(joints, path, frame);
+  return joints;
+}
 
 std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path,
-                                                                                 const std::string& vis_path) {
+                                                                                 const std::string& vis_path, const InputFrameArgs& frame) {
   const npy::Array in = npy::read(joints_path);
   npy::require_shape(in, {-1, kCanonicalJoints, 3}, joints_path);
-  return partial_joints_from_arrays(in, joints_path, npy::read(vis_path), vis_path);
+  auto out = partial_joints_from_arrays(in, joints_path, npy::read(vis_path), vis_path);
+  to_metres_y_up(out.first, joints_path, frame);
+  return out;
 }
 
 }  // namespace nrmf::cli

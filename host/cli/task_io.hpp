@@ -10,6 +10,7 @@
 #include "host/import/rig_out.hpp"
 #include "host/model/backend.hpp"
 #include "host/model/model.hpp"
+#include "host/motion/input_frame.hpp"
 #include "host/tto/task_result.hpp"
 
 namespace nrmf::cli {
@@ -22,8 +23,12 @@ struct BvhRig {
   bvh::File file;
   Imported imported;
 };
-// A .bvh (through `joint_map` when set) or an AMASS .npz on the canonical body (no rig then).
-BvhRig read_rig(const std::string& path, const std::string& joint_map);
+// A .bvh (through `joint_map` when set; --units and --up replace its profile's unit and turn its
+// axes) or an AMASS .npz on the canonical body (no rig then). A BVH body that is not a human in
+// metres with Y up is refused with the likely cause (check_human_body).
+BvhRig read_rig(const std::string& path, const std::string& joint_map, const InputFrameArgs& frame = {});
+// The motion of read_rig alone.
+Motion read_motion(const std::string& path, const std::string& joint_map, const InputFrameArgs& frame = {});
 
 // Where a result goes: `out` as joints .npy (T,22,3) or as a BVH, on `rig` when one is given (else
 // the canonical body); `bvh` a canonical BVH and `npz` an AMASS-style .npz when their paths are set.
@@ -38,11 +43,13 @@ void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints,
 void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command);
 // `motion` as a BVH: on the rig (with its residual said on stderr) or canonical.
 std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command);
-// Reads a (T,22,3) joints array, checking shape and finiteness (frames: -1 = any).
-std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames);
+// Reads a (T,22,3) joints array, checking shape and finiteness (frames: -1 = any), converted by
+// --units and --up and checked to be a human body in metres with Y up.
+std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames, const InputFrameArgs& frame = {});
 // Partial observations: (T, 22) weights in [0, 1], 0 = hidden; the joints may hold NaN exactly
 // where the weight is 0. Returns the joints (hidden ones as read) and the weights.
 std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path,
-                                                                                 const std::string& vis_path);
+                                                                                 const std::string& vis_path,
+                                                                                 const InputFrameArgs& frame = {});
 
 }  // namespace nrmf::cli

@@ -1,6 +1,7 @@
-// The user's own rig through the commands (docs/import.md): a Mixamo BVH denoised onto its own
+// The user's own rig and units through the commands (docs/import.md): a Mixamo BVH denoised onto its own
 // rig and read back by Blender's importer, the known frames of an in-betweened CMU clip kept at
-// 120 fps, --map on every command that reads BVH, and the shipped map named for an unknown rig.
+// 120 fps, --map on every command that reads BVH, the shipped map named for an unknown rig, and
+// millimetre, Z-up and wrong-unit inputs refused with their cure and converted by --units / --up.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -133,4 +134,92 @@ TEST(RigCli, MapOnEveryCommandThatReadsBvhAndTheShippedMapNamedWithout) {
   ASSERT_EQ(g.joints.size(), src.joints.size());
   for (size_t j = 0; j < g.joints.size(); ++j) EXPECT_EQ(g.joints[j].name, src.joints[j].name);
   EXPECT_EQ(g.frames, 10);
+}
+
+namespace {
+
+// float64, as NumPy writes a user's joints (in float32 a millimetre array is the metre one only to
+// 1.2e-7 m).
+void write_joints(const fs::path& p, const std::vector<Vector3d>& joints, int frames) {
+  npy::Array a;
+  a.shape = {frames, kCanonicalJoints, 3};
+  for (const auto& q : joints) a.data.insert(a.data.end(), {q.x(), q.y(), q.z()});
+  npy::write(a, p.string(), true);
+}
+
+std::vector<Vector3d> read_back(const fs::path& p) {
+  const npy::Array a = npy::read(p.string());
+  std::vector<Vector3d> out;
+  for (size_t i = 0; i + 2 < a.data.size(); i += 3) out.emplace_back(a.data[i], a.data[i + 1], a.data[i + 2]);
+  return out;
+}
+
+}  // namespace
+
+TEST(InputFrameCli, MillimetreZUpAndWrongUnitInputsExitOneAndConvertWithTheFlags) {
+  const fs::path dir = scratch("input_frame_cli");
+  const Motion m = synthetic_walk(45);
+  // The metre file is the millimetre one divided by 1000, as a user's would be: (x * 1000) / 1000
+  // is not x in 2 % of doubles, and a denoised result does not keep a 1e-16 m difference small.
+  std::vector<Vector3d> mm = m.joint_positions();
+  for (auto& p : mm) p *= 1000;
+  std::vector<Vector3d> metres = mm;
+  for (auto& p : metres) p /= 1000;
+  std::vector<Vector3d> zup = metres;
+  for (auto& p : zup) p = Vector3d(p.x(), -p.z(), p.y());  // AMASS's Z up
+  write_joints(dir / "m.npy", metres, m.frames);
+  write_joints(dir / "mm.npy", mm, m.frames);
+  write_joints(dir / "z.npy", zup, m.frames);
+  const Result base = run("denoise --in " + (dir / "m.npy").string() + " --out " + (dir / "out_m.npy").string() + " --backend cpu");
+  ASSERT_EQ(base.code, 0) << base.err;
+  for (const auto& [name, hint, flag] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"mm", "looks like millimetres: divide by 1000 or pass --units mm", "--units mm"}, {"z", "up axis looks like +Z", "--up z"}}) {
+    const fs::path in = dir / (name + ".npy"), out = dir / ("out_" + name + ".npy");
+    const Result refused = run("denoise --in " + in.string() + " --out " + out.string() + " --backend cpu");
+    EXPECT_EQ(refused.code, 1) << name;
+    EXPECT_NE(refused.err.find(hint), std::string::npos) << refused.err;
+    EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << "one line: " << refused.err;
+    EXPECT_FALSE(fs::exists(out));
+    const Result converted = run("denoise --in " + in.string() + " " + flag + " --out " + out.string() + " --backend cpu");
+    ASSERT_EQ(converted.code, 0) << converted.err;
+    const std::vector<Vector3d> want = read_back(dir / "out_m.npy"), got = read_back(out);
+    ASSERT_EQ(got.size(), want.size());
+    double worst = 0;
+    for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - want[i]).norm());
+    EXPECT_LT(worst, 1e-6) << name << ": the converted run is the metre Y-up run";
+  }
+  // A joint map with the wrong length unit: a 0.25 m body, refused with the map's cure.
+  const fs::path rig = write_mixamo_walk(dir, 40), map = dir / "quarter.json";
+  std::string text = io::read_file(kMixamoMap);
+  text.replace(text.find("0.01"), 4, "0.0025");
+  io::write_file_atomic(map.string(), text);
+  const Result wrong = run("convert --in " + rig.string() + " --map " + map.string() + " --out " + (dir / "c.bvh").string());
+  EXPECT_EQ(wrong.code, 1);
+  EXPECT_NE(wrong.err.find("fix the map's metres_per_unit, or pass --units cm"), std::string::npos) << wrong.err;
+  EXPECT_FALSE(fs::exists(dir / "c.bvh"));
+  const Result fixed = run("convert --in " + rig.string() + " --map " + map.string() + " --units cm --out " + (dir / "c.bvh").string());
+  EXPECT_EQ(fixed.code, 0) << fixed.err;
+  EXPECT_NE(fixed.err.find("tall"), std::string::npos) << "convert reports the body's height: " << fixed.err;
+}
+
+TEST(InputFrameCli, CheckNamesWhatReadsAnArrayAndViewShowsGeneratedMotions) {
+  const fs::path dir = scratch("check_use");
+  npy::Array odd;
+  odd.shape = {10, 24, 3};
+  odd.data.assign(10 * 24 * 3, 0.0);
+  npy::write(odd, (dir / "odd.npy").string());
+  const Result r = run("check --in " + (dir / "odd.npy").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("no nrmf command reads an array of shape (10,24,3)"), std::string::npos) << r.err;
+  const Result g = run("generate --count 3 --frames 20 --seed 4 --out " + (dir / "g.npy").string() + " --backend cpu");
+  ASSERT_EQ(g.code, 0) << g.err;
+  const Result c = run("check --in " + (dir / "g.npy").string());
+  EXPECT_EQ(c.code, 0) << c.err;
+  EXPECT_NE(c.out.find("3 motions of 20 frames (generate's output): view"), std::string::npos) << c.out;
+  const Result v = run("view " + (dir / "g.npy").string() + " --out " + (dir / "g.html").string());
+  EXPECT_EQ(v.code, 0) << v.err;
+  EXPECT_NE(v.err.find("3 motions, 20 frames"), std::string::npos) << v.err;
+  write_joints(dir / "w.npy", synthetic_walk(30).joint_positions(), 30);
+  const Result w = run("check --in " + (dir / "w.npy").string());
+  EXPECT_NE(w.out.find("frames of joints (body"), std::string::npos) << w.out;
 }
