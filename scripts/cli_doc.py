@@ -51,11 +51,14 @@ an input or runtime error with one line `nrmf: error: …` on stderr and no part
 usage error. Every output is written to a temporary file and renamed into place.
 
 Common flags (every command): `--model PATH` (default: the shipped `models/nrmf.h5`),
-`--backend auto|cpu|vulkan` (`auto`: a GPU Vulkan device if there is one, else the CPU path),
-`--vk-device INDEX|NAME` (or `NRMF_VK_DEVICE`), `--threads N` (0: all cores), `--seed N`,
-`--metrics-out FILE.json` (timings per stage, iterations, energies, convergence, version, seed,
-threads). Environment: `NRMF_DATA` (the data directory), `NRMF_VK_VALIDATION=1` (Vulkan
-validation layer).
+`--backend auto|cpu|vulkan` (or `NRMF_BACKEND`; `auto`: a GPU Vulkan device if there is one, else
+the CPU path), `--vk-device INDEX|NAME` (or `NRMF_VK_DEVICE`), `--threads N` (0: all cores),
+`--seed N` (`generate` without it draws one from the clock and prints it), `--quiet` (no progress,
+no backend notices), `--metrics-out FILE.json` (timings per stage, iterations, energies,
+convergence, version, seed, threads). Environment: `NRMF_DATA` (the data directory),
+`NRMF_VK_VALIDATION=1` (Vulkan validation layer). Commands that read joints or motion take
+`--units` and `--up`, commands that read BVH take `--map` (docs/import.md); every output path,
+`--report` folders included, is checked before any work.
 
 ## Batch processing
 

@@ -48,6 +48,7 @@ add_executable(test_host
   host/cli/test_cli.cpp
   host/cli/test_robustness.cpp
   host/cli/test_rig_cli.cpp
+  host/cli/test_user_edges.cpp
   host/report/test_report.cpp
 )
 target_include_directories(test_host PRIVATE support)

@@ -14,10 +14,12 @@ struct Model;
 namespace nrmf::cli {
 
 struct CommonOptions {
-  std::string model;  // default: the shipped model
-  std::string backend = "auto";
-  int threads = 0;  // 0: OpenMP's default
+  std::string model;             // default: the shipped model
+  std::string backend = "auto";  // else $NRMF_BACKEND
+  int threads = 0;               // 0: OpenMP's default
   uint64_t seed = 0;
+  bool seed_given = false;  // --seed was on the command line
+  bool quiet = false;       // --quiet: no progress, no backend notices
   std::string metrics_out;
   std::string vk_device;              // --vk-device INDEX|NAME (else NRMF_VK_DEVICE)
   nlohmann::json* capture = nullptr;  // batch runs collect each file's metrics here instead

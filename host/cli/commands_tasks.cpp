@@ -35,6 +35,7 @@ struct DenoiseArgs {
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   apply_common_options(o);
+  require_report_dir(a.report);
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
@@ -120,6 +121,7 @@ std::shared_ptr<const MotionLibrary> load_library(const std::string& path) {
 
 void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   apply_common_options(o);
+  require_report_dir(a.report);
   require_output("--out", a.out, ".bvh");
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
@@ -199,8 +201,17 @@ std::string numbered(const std::string& path, int k, int count) {
   return path.substr(0, path.size() - ext.size()) + std::to_string(k) + ext;
 }
 
-void run_generate(const GenerateArgs& a, const CommonOptions& o) {
+void run_generate(const GenerateArgs& a, const CommonOptions& given) {
+  // Without --seed every run draws anew (a sampler that repeats itself unasked is a surprise),
+  // and says which seed repeats it.
+  CommonOptions o = given;
+  if (!o.seed_given) {
+    o.seed = uint64_t(std::chrono::system_clock::now().time_since_epoch().count()) % 1000000007ull;
+    std::fprintf(stderr, "nrmf generate: seed %llu (pass --seed %llu to repeat this run)\n", (unsigned long long)o.seed,
+                 (unsigned long long)o.seed);
+  }
   apply_common_options(o);
+  require_report_dir(a.report);
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
@@ -266,6 +277,7 @@ struct Fit2dArgs {
 
 void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   apply_common_options(o);
+  require_report_dir(a.report);
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.map.empty() && lower_extension(a.bones) != ".bvh") throw Error("--map applies to a --bones BVH");
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "host/cli/cli.hpp"
+#include "host/cli/progress.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 #include "kernels/parallel/cluster.hpp"
@@ -18,9 +19,12 @@ namespace nrmf::cli {
 
 void add_common_options(CLI::App* cmd, CommonOptions& o) {
   cmd->add_option("--model", o.model, "Model file (default: the shipped model)");
-  cmd->add_option("--backend", o.backend, "Compute backend")->check(CLI::IsMember({"auto", "cpu", "vulkan"}));
+  cmd->add_option("--backend", o.backend, "Compute backend (default: $NRMF_BACKEND, else auto)")
+      ->check(CLI::IsMember({"auto", "cpu", "vulkan"}));
+  cmd->add_flag("--quiet", o.quiet, "No progress and no backend notices on stderr (errors and the summary line stay)");
   cmd->add_option("--threads", o.threads, "CPU threads (0: all cores)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--seed", o.seed, "Random seed");
+  cmd->add_option("--seed", o.seed, "Random seed (generate: drawn from the clock and printed when not given)")
+      ->each([&o](const std::string&) { o.seed_given = true; });
   cmd->add_option("--metrics-out", o.metrics_out, "Write timings and statistics as JSON");
   cmd->add_option("--vk-device", o.vk_device, "Vulkan device index or name (else $NRMF_VK_DEVICE)");
 }
@@ -38,6 +42,9 @@ void add_input_frame_options(CLI::App* cmd, InputFrameArgs& f) {
 }
 
 void apply_common_options(const CommonOptions& o) {
+  if (o.backend != "auto" && o.backend != "cpu" && o.backend != "vulkan")
+    throw Error("NRMF_BACKEND must be auto, cpu or vulkan, found '" + o.backend + "'");
+  Progress::silence(o.quiet);
   parallel::request_threads(o.threads);
   parallel::adapt_threads();
   if (!o.metrics_out.empty()) require_output("--metrics-out", o.metrics_out, ".json");
@@ -127,6 +134,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", NRMF_VERSION);
   app.require_subcommand(1);
   CommonOptions common;
+  if (const char* b = std::getenv("NRMF_BACKEND"); b && *b) common.backend = b;
   register_info(app, common);
   register_convert(app, common);
   register_dataset(app, common);

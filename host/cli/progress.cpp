@@ -26,8 +26,12 @@ Progress::Progress(std::string what, int total, std::string unit)
 
 Progress::~Progress() { finish(); }
 
+bool Progress::quiet_ = false;
+void Progress::silence(bool quiet) { quiet_ = quiet; }
+
 void Progress::update(int done) {
   done_ = std::min(done, total_);
+  if (quiet_) return;
   const double el = since(start_);
   const double eta = done_ > 0 ? el / done_ * (total_ - done_) : 0;
   if (tty_) {

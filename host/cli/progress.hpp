@@ -12,13 +12,15 @@ class Progress {
   Progress(std::string what, int total, std::string unit);
   ~Progress();
   void update(int done);
-  void finish();  // clears the bar (terminal) or prints the last line (if any was printed)
+  void finish();                    // clears the bar (terminal) or prints the last line (if any was printed)
+  static void silence(bool quiet);  // --quiet: no bar, no lines
 
  private:
   std::string what_, unit_;
   int total_, done_ = 0;
   bool tty_, drawn_ = false, finished_ = false;
   std::chrono::steady_clock::time_point start_, last_;
+  static bool quiet_;
 };
 
 }  // namespace nrmf::cli

@@ -21,7 +21,7 @@ Model load_model_option(const CommonOptions& o) {
   return load_model(path);
 }
 
-Backend open_backend(const CommonOptions& o) { return nrmf::open_backend({o.backend, o.vk_device}); }
+Backend open_backend(const CommonOptions& o) { return nrmf::open_backend({o.backend, o.vk_device, o.quiet}); }
 
 BvhRig read_rig(const std::string& path, const std::string& joint_map, const InputFrameArgs& frame_args) {
   const InputFrame frame = parse_input_frame(frame_args.units, frame_args.up);

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "host/cli/cli.hpp"
 #include "host/model/backend.hpp"
 #include "host/model/scoring.hpp"
 #include "host/io/text_file.hpp"
@@ -17,6 +18,14 @@ void create_report_dir(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create report folder '" + dir + "': " + ec.message());
+}
+
+void require_report_dir(const std::string& dir) {
+  if (dir.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    throw Error("--report: '" + dir + "' exists and is not a folder (the report is a folder of pages)");
+  require_output_dir(dir);
 }
 
 report::Track motion_track(const std::string& name, const std::string& color, const Motion& m) {

@@ -13,6 +13,8 @@ namespace nrmf::cli {
 
 // Creates a report folder (and its parents), or throws saying why it cannot.
 void create_report_dir(const std::string& dir);
+// Before any work: a --report path that is a file, or whose parent is missing, is refused.
+void require_report_dir(const std::string& dir);
 
 // A viewer track of a motion: its joints and, for the bone axes, its global rotations.
 report::Track motion_track(const std::string& name, const std::string& color, const Motion& m);

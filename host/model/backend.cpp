@@ -54,16 +54,17 @@ std::string Backend::device() const { return context() ? vk_->device_info().name
 namespace {
 
 // A GPU Vulkan context, or null (with a notice) when there is none or only a CPU implementation.
-std::unique_ptr<vk::Context> probe_gpu(vk::ContextOptions vo) {
+std::unique_ptr<vk::Context> probe_gpu(vk::ContextOptions vo, bool quiet) {
   try {
     vo.quiet = true;
     auto ctx = std::make_unique<vk::Context>(vo);
     // A CPU Vulkan implementation (lavapipe) is slower than the native CPU path.
     if (ctx->device_info().type != "cpu") return ctx;
-    std::fprintf(stderr, "nrmf: notice: the only Vulkan device is a CPU implementation (%s); using the CPU backend\n",
-                 ctx->device_info().name.c_str());
+    if (!quiet)
+      std::fprintf(stderr, "nrmf: notice: the only Vulkan device is a CPU implementation (%s); using the CPU backend\n",
+                   ctx->device_info().name.c_str());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "nrmf: notice: Vulkan is not usable (%s); using the CPU backend\n", e.what());
+    if (!quiet) std::fprintf(stderr, "nrmf: notice: Vulkan is not usable (%s); using the CPU backend\n", e.what());
   }
   return nullptr;
 }
@@ -78,7 +79,7 @@ Backend open_backend(const BackendOptions& o) {
     b.vk_ = std::make_unique<vk::Context>(vo);
     b.name_ = "vulkan";
   } else if (o.name == "auto") {
-    b.probe_ = std::async(std::launch::async, probe_gpu, vo);
+    b.probe_ = std::async(std::launch::async, probe_gpu, vo, o.quiet);
   }
   return b;
 }

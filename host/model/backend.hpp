@@ -21,6 +21,7 @@ using FieldFactory = std::function<std::unique_ptr<mlp::FieldEvaluator>(const ml
 struct BackendOptions {
   std::string name = "cpu";  // auto | cpu | vulkan
   std::string vk_device;     // INDEX or NAME (empty: NRMF_VK_DEVICE, else the first)
+  bool quiet = false;        // auto's fall-back to the CPU goes unsaid
 };
 
 // With auto the Vulkan probe (about 0.2 s when the loader has to start lavapipe) runs on a thread

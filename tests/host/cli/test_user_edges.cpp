@@ -1,0 +1,56 @@
+// The smaller breaks a new user met (issue 41): a --report path checked before any work, generate
+// drawing its seed when none is given (and saying it), NRMF_BACKEND and --quiet.
+#include <gtest/gtest.h>
+
+#include "cli_support.hpp"
+#include "host/io/npy.hpp"
+#include "host/motion/motion_formats.hpp"
+#include "host/motion/synthetic.hpp"
+#include "test_support.hpp"
+
+using namespace nrmf;
+using namespace nrmf::test;
+namespace fs = std::filesystem;
+
+TEST(UserEdges, AReportOntoAFileFailsBeforeTheOutputIsWritten) {
+  const fs::path dir = scratch("edges_report");
+  npy::write(positions_array(synthetic_walk(30)), (dir / "w.npy").string());
+  write_text(dir / "taken", "a file");
+  const Result r = run("denoise --in " + (dir / "w.npy").string() + " --out " + (dir / "d.npy").string() + " --report " +
+                       (dir / "taken").string() + " --backend cpu");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("is not a folder"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "d.npy")) << "the main output was written before the report failed";
+}
+
+TEST(UserEdges, GenerateDrawsItsSeedUnlessGivenAndSaysWhichRepeatsIt) {
+  const fs::path dir = scratch("edges_seed");
+  const std::string base = "generate --backend cpu --frames 12 --out ";
+  const Result a = run(base + (dir / "a.npy").string()), b = run(base + (dir / "b.npy").string());
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(io::read_file((dir / "a.npy").string()), io::read_file((dir / "b.npy").string())) << "two runs without --seed repeat";
+  const size_t at = a.err.find("pass --seed ");
+  ASSERT_NE(at, std::string::npos) << a.err;
+  const std::string seed = a.err.substr(at + 12, a.err.find(' ', at + 12) - at - 12);
+  const Result again = run(base + (dir / "c.npy").string() + " --seed " + seed);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(io::read_file((dir / "a.npy").string()), io::read_file((dir / "c.npy").string())) << "the printed seed repeats the run";
+  EXPECT_EQ(again.err.find("pass --seed"), std::string::npos) << "a given seed needs no word";
+}
+
+TEST(UserEdges, BackendFromTheEnvironmentAndQuietRuns) {
+  const fs::path dir = scratch("edges_backend");
+  npy::write(positions_array(synthetic_walk(30)), (dir / "w.npy").string());
+  const std::string args = "denoise --in " + (dir / "w.npy").string() + " --out " + (dir / "d.npy").string();
+  const Result env = run(args, "NRMF_BACKEND=cpu ");
+  ASSERT_EQ(env.code, 0) << env.err;
+  EXPECT_EQ(env.err.find("notice"), std::string::npos) << "NRMF_BACKEND=cpu asks for no probe: " << env.err;
+  const Result bad = run(args, "NRMF_BACKEND=metal ");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("NRMF_BACKEND must be auto, cpu or vulkan"), std::string::npos) << bad.err;
+  const Result quiet = run(args + " --quiet");
+  ASSERT_EQ(quiet.code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err.find("notice"), std::string::npos) << quiet.err;
+  EXPECT_EQ(std::count(quiet.err.begin(), quiet.err.end(), '\n'), 1) << "only the summary line: " << quiet.err;
+}
