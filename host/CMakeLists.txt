@@ -45,6 +45,7 @@ add_library(nrmf_host STATIC
   tto/smoothing.cpp
   tto/priors.cpp
   tto/stage_report.cpp
+  tto/task_report.cpp
   tto/scene.cpp
   dataset/dataset.cpp
   training/knn.cpp
@@ -84,7 +85,6 @@ add_executable(nrmf
   cli/demo.cpp
   cli/batch.cpp
   cli/progress.cpp
-  cli/task_report.cpp
 )
 target_link_libraries(nrmf PRIVATE nrmf_host CLI11::CLI11)
 # CLI11 and nlohmann-json are header-only and dominate the command files' compile time.

@@ -18,8 +18,9 @@ struct CommonOptions {
   std::string backend = "auto";  // else $NRMF_BACKEND
   int threads = 0;               // 0: OpenMP's default
   uint64_t seed = 0;
-  bool seed_given = false;  // --seed was on the command line
-  bool quiet = false;       // --quiet: no progress, no backend notices
+  bool seed_given = false;   // --seed was on the command line
+  bool quiet = false;        // --quiet: no progress, no backend notices
+  std::string command_line;  // the run's arguments, for reports
   std::string metrics_out;
   std::string vk_device;              // --vk-device INDEX|NAME (else NRMF_VK_DEVICE)
   nlohmann::json* capture = nullptr;  // batch runs collect each file's metrics here instead

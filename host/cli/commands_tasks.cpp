@@ -9,7 +9,7 @@
 #include "host/cli/cli.hpp"
 #include "host/cli/progress.hpp"
 #include "host/cli/task_io.hpp"
-#include "host/cli/task_report.hpp"
+#include "host/tto/task_report.hpp"
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/io/camera.hpp"
@@ -27,7 +27,7 @@ namespace nrmf::cli {
 namespace {
 
 struct DenoiseArgs {
-  std::string in, out, bvh, npz, report, visibility, scene, map;
+  std::string in, out, bvh, npz, report, visibility, scene, map, truth;
   InputFrameArgs frame;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
@@ -66,6 +66,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   }
   const int T = int(y.size() / kCanonicalJoints);
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
+  const std::vector<Eigen::Vector3d> truth = read_truth(a.truth, T, a.frame);
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
@@ -76,32 +77,33 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
   write_fit(r, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise");
-  if (!a.report.empty()) {
-    std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
-    for (size_t i = 0; i < shown.size(); ++i)
-      if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
-    write_task_report(a.report, "denoise", {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}}, model, r.motion,
-                      ReportExtras{{}, nullptr, {}, opt.scene.scene});
-  }
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
-  write_metrics(o, {{"command", "denoise"},
-                    {"frames", T},
-                    {"scene", a.scene},
-                    {"priors", opt.priors.use.to_string()},
-                    {"energy_initial", r.energy_initial},
-                    {"energy_final", r.energy_final},
-                    {"stages", tto::stages_json(r.stages)},
-                    {"converged", tto::all_converged(r.stages)},
-                    {"timings_s",
-                     {{"load", std::chrono::duration<double>(t1 - t0).count()},
-                      {"init", r.seconds_init},
-                      {"stage1", r.seconds_stage1},
-                      {"stage2", r.seconds_stage2}}}});
+  nlohmann::json metrics = {{"command", "denoise"},
+                            {"frames", T},
+                            {"scene", a.scene},
+                            {"priors", opt.priors.use.to_string()},
+                            {"energy_initial", r.energy_initial},
+                            {"energy_final", r.energy_final},
+                            {"stages", tto::stages_json(r.stages)},
+                            {"timings_s",
+                             {{"load", std::chrono::duration<double>(t1 - t0).count()},
+                              {"init", r.seconds_init},
+                              {"stage1", r.seconds_stage1},
+                              {"stage2", r.seconds_stage2}}}};
+  metrics.update(tto::stages_summary(r.stages));
+  std::vector<Eigen::Vector3d> shown = y;  // hidden joints are drawn where the fit put them
+  for (size_t i = 0; i < shown.size(); ++i)
+    if (!opt.visibility.empty() && opt.visibility[i] <= 0) shown[i] = r.joints[i];
+  tto::TaskReport rep{"denoise", o.command_line, {{"input", "#e15759", shown}, {"denoised", "#4e79a7", r.joints}},
+                      r.motion,  metrics,        truth};
+  rep.scene = opt.scene.scene;
+  finish_task(a.report, rep, model, metrics, "nrmf denoise");
+  write_metrics(o, metrics);
 }
 
 struct InbetweenArgs {
-  std::string in, gap, out, joints, npz, report, map, method = "nrmf";
+  std::string in, gap, out, joints, npz, report, map, truth, method = "nrmf";
   InputFrameArgs frame;
   std::string priors = tto::Priors().to_string();
   std::string library;
@@ -137,6 +139,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   if (!a.library.empty() && a.method != "nrmf") throw Error("--library needs --method nrmf");
   if (!a.library.empty() && !priors.has("library")) throw Error("--library needs library in --priors");
   const std::shared_ptr<const MotionLibrary> library = a.loaded || a.library.empty() ? a.loaded : load_library(a.library);
+  const std::vector<Eigen::Vector3d> truth = read_truth(a.truth, m.frames, a.frame);
   // The baselines need no model, unless the report scores their result.
   const Model model = a.method == "nrmf" || !a.report.empty() ? load_model_option(o) : Model{};
   const auto t1 = std::chrono::steady_clock::now();
@@ -170,22 +173,27 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   io::write_file_atomic(a.out, out_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
   if (!a.npz.empty()) io::write_file_atomic(a.npz, npz_bytes);
-  if (!a.report.empty())
-    write_task_report(a.report, "inbetween",
-                      {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
-                      model, out, ReportExtras{{{start, end}}, nullptr, {}});
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
-  write_metrics(
-      o, {{"command", "inbetween"},
-          {"frames", m.frames},
-          {"priors", priors.to_string()},
-          {"gap", {start, end}},
-          {"method", a.method},
-          {"stages", tto::stages_json(stages)},
-          {"converged", tto::all_converged(stages)},
-          {"timings_s",
-           {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}});
+  nlohmann::json metrics = {
+      {"command", "inbetween"},
+      {"frames", m.frames},
+      {"priors", priors.to_string()},
+      {"gap", {start, end}},
+      {"method", a.method},
+      {"stages", tto::stages_json(stages)},
+      {"timings_s",
+       {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"inbetween", std::chrono::duration<double>(t2 - t1).count()}}}};
+  metrics.update(tto::stages_summary(stages));
+  tto::TaskReport rep{"inbetween",
+                      o.command_line,
+                      {{"input (gap frames as given)", "#e15759", m.joint_positions()}, {"filled", "#4e79a7", out.joint_positions()}},
+                      out,
+                      metrics,
+                      truth,
+                      {{start, end}}};
+  finish_task(a.report, rep, model, metrics, "nrmf inbetween");
+  write_metrics(o, metrics);
 }
 
 struct GenerateArgs {
@@ -205,11 +213,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
   // Without --seed every run draws anew (a sampler that repeats itself unasked is a surprise),
   // and says which seed repeats it.
   CommonOptions o = given;
-  if (!o.seed_given) {
-    o.seed = uint64_t(std::chrono::system_clock::now().time_since_epoch().count()) % 1000000007ull;
-    std::fprintf(stderr, "nrmf generate: seed %llu (pass --seed %llu to repeat this run)\n", (unsigned long long)o.seed,
-                 (unsigned long long)o.seed);
-  }
+  if (!o.seed_given) o.seed = uint64_t(std::chrono::system_clock::now().time_since_epoch().count()) % 1000000007ull;
   apply_common_options(o);
   require_report_dir(a.report);
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
@@ -249,7 +253,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
   if (!a.bvh_prefix.empty())
     for (int k = 0; k < a.count; ++k) bvh::write(to_bvh(motions[size_t(k)]), a.bvh_prefix + std::to_string(k) + ".bvh");
   if (!a.report.empty()) {
-    create_report_dir(a.report);
+    tto::create_report_dir(a.report);
     std::vector<report::Track> tracks;
     for (int k = 0; k < a.count; ++k)
       tracks.push_back({"motion " + std::to_string(k), report::track_color(size_t(k)), motions[size_t(k)].joint_positions()});
@@ -263,12 +267,14 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
   if (!a.npz.empty())
     for (int k = 0; k < a.count; ++k) io::write_file_atomic(numbered(a.npz, k, a.count), amass_npz_bytes(motions[size_t(k)]));
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s\n", a.count, a.frames, sec);
+  const std::string drawn =
+      o.seed_given ? "" : " (seed " + std::to_string(o.seed) + " drawn: pass --seed " + std::to_string(o.seed) + " to repeat it)";
+  std::fprintf(stderr, "nrmf generate: %d motions of %d frames in %.2f s%s\n", a.count, a.frames, sec, drawn.c_str());
   write_metrics(o, {{"command", "generate"}, {"count", a.count}, {"frames", a.frames}, {"timings_s", {{"total", sec}}}});
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map;
+  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map, truth;
   InputFrameArgs frame;  // of --init and --bones
   double height = 0;
   std::string priors = tto::Priors().without("library").to_string();
@@ -304,6 +310,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const std::vector<Eigen::Vector3d> init =
       tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
                        a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0], a.frame), opt);
+  const std::vector<Eigen::Vector3d> truth = read_truth(a.truth, T, a.frame);
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
@@ -316,22 +323,32 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   RigOutOptions own;
   own.new_motion = true;
   write_fit(r, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d");
-  if (!a.report.empty())
-    write_task_report(a.report, "fit2d", {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}}, model, r.motion,
-                      ReportExtras{{}, &cam, kp_clean, opt.scene.scene});
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
-  write_metrics(o,
-                {{"command", "fit2d"},
-                 {"frames", T},
-                 {"priors", opt.priors.use.to_string()},
-                 {"scene", a.scene},
-                 {"stages", tto::stages_json(r.stages)},
-                 {"converged", tto::all_converged(r.stages)},
-                 {"energy_initial", r.energy_initial},
-                 {"energy_final", r.energy_final},
-                 {"timings_s",
-                  {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}});
+  nlohmann::json metrics = {
+      {"command", "fit2d"},
+      {"frames", T},
+      {"priors", opt.priors.use.to_string()},
+      {"scene", a.scene},
+      {"stages", tto::stages_json(r.stages)},
+      {"energy_initial", r.energy_initial},
+      {"energy_final", r.energy_final},
+      {"timings_s", {{"load", std::chrono::duration<double>(t1 - t0).count()}, {"init", r.seconds_init}, {"optimise", r.seconds_stage1}}}};
+  metrics.update(tto::stages_summary(r.stages));
+  tto::TaskReport rep{"fit2d",  o.command_line, {{"initial estimate", "#e15759", init}, {"fitted", "#4e79a7", r.joints}},
+                      r.motion, metrics,        truth};
+  rep.camera = &cam;
+  rep.keypoints = kp_clean;
+  rep.scene = opt.scene.scene;
+  finish_task(a.report, rep, model, metrics, "nrmf fit2d");
+  write_metrics(o, metrics);
 }
+
+const char* const kReportHelp =
+    "Also write a report folder: index.html (the run's numbers, its stages, links), view.html (input beside result), change.svg, "
+    "fields.svg, report.json (error.svg with --truth)";
+const char* const kTruthHelp =
+    "Ground truth to score against (joints .npy (T,22,3) or a BVH of the same frames): MPJPE and acceleration error of input and result "
+    "in the metrics, on stderr and in the report";
 
 // --priors is checked while the flags are parsed, so a bad list is a usage error (exit 2).
 const CLI::Validator kPriorsList(
@@ -369,7 +386,8 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
   c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
-  c->add_option("--report", a->report, "Also write a report folder: view.html (initial estimate vs fit), change.svg, fields.svg");
+  c->add_option("--report", a->report, kReportHelp);
+  c->add_option("--truth", a->truth, kTruthHelp);
   c->add_option("--scene", a->scene,
                 "A scene to fit in (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that "
                 "start near a surface stay on it");
@@ -440,7 +458,8 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--library-k", a->library_k, "Motion matching: how many nearest windows are averaged")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs filled), change.svg, fields.svg");
+  c->add_option("--report", a->report, kReportHelp);
+  c->add_option("--truth", a->truth, kTruthHelp);
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {
@@ -479,7 +498,8 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
-  c->add_option("--report", a->report, "Also write a report folder: view.html (input vs result), change.svg, fields.svg");
+  c->add_option("--report", a->report, kReportHelp);
+  c->add_option("--truth", a->truth, kTruthHelp);
   c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
   c->add_option("--scene", a->scene,
                 "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near "

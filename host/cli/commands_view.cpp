@@ -6,7 +6,7 @@
 
 #include "host/cli/cli.hpp"
 #include "host/cli/task_io.hpp"
-#include "host/cli/task_report.hpp"
+#include "host/tto/task_report.hpp"
 #include "host/import/import.hpp"
 #include "host/io/npy.hpp"
 #include "host/io/scene_sdf.hpp"
@@ -31,7 +31,7 @@ struct ViewArgs {
 std::vector<report::Track> tracks_of(const std::string& path, const ViewArgs& a, size_t first_color) {
   const std::string name = std::filesystem::path(path).stem().string();
   if (std::filesystem::path(path).extension() != ".npy")
-    return {motion_track(name, report::track_color(first_color), read_motion(path, a.map, a.frame))};
+    return {tto::motion_track(name, report::track_color(first_color), read_motion(path, a.map, a.frame))};
   const npy::Array arr = npy::read(path);
   if (arr.shape.size() != 4) return {{name, report::track_color(first_color), read_joints(path, -1, a.frame), {}}};
   npy::require_shape(arr, {-1, -1, kCanonicalJoints, 3}, path);

@@ -10,7 +10,7 @@
 #include "host/motion/motion_formats.hpp"
 #include "host/cli/cli.hpp"
 #include "host/cli/task_io.hpp"
-#include "host/cli/task_report.hpp"
+#include "host/tto/task_report.hpp"
 #include "host/model/backend.hpp"
 #include "host/model/scoring.hpp"
 #include "host/import/import.hpp"
@@ -100,7 +100,7 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
     if (m.frames < 60) throw Error(in + ": the demo needs at least 60 frames, found " + std::to_string(m.frames));
     source = a.in.empty() ? "CMU 07_07, a walk (examples/motion/cmu_07_07.bvh)" : a.in;
   }
-  create_report_dir(a.out);
+  tto::create_report_dir(a.out);
   const std::string dir = a.out + "/";
   const int T = m.frames, J = kCanonicalJoints;
   const Joints gt = m.joint_positions();
@@ -175,15 +175,15 @@ void run_demo(const DemoArgs& a, const CommonOptions& o) {
   io::write_file_atomic(dir + "view_denoise.html",
                         report::viewer_html(report::body_scene(
                             canonical_body(), "Denoising", "4 cm joint noise, cleaned by NRMF test-time optimisation.",
-                            {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, motion_track("denoised", kOurs, den.motion)})));
+                            {{"ground truth", kGt, gt}, {"noisy input", kBad, noisy}, tto::motion_track("denoised", kOurs, den.motion)})));
   report::Scene gap_scene =
       report::body_scene(canonical_body(), "In-betweening", "Frames " + std::to_string(g0) + ".." + std::to_string(g1 - 1) + " unknown.",
-                         {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, motion_track("NRMF", kOurs, filled)});
+                         {{"ground truth", kGt, gt}, {"SLERP/LERP", kBad, js}, tto::motion_track("NRMF", kOurs, filled)});
   gap_scene.marks = {{g0, g1}};
   io::write_file_atomic(dir + "view_inbetween.html", report::viewer_html(gap_scene));
   report::Scene fit_scene = report::body_scene(
       canonical_body(), "Monocular fitting", "2-D keypoints (2 px noise, 15 % dropped) and a jittery per-frame 3-D guess.",
-      {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, motion_track("fitted", kOurs, fit.motion)});
+      {{"ground truth", kGt, gt}, {"per-frame guess", kBad, init}, tto::motion_track("fitted", kOurs, fit.motion)});
   fit_scene.has_camera = true;
   fit_scene.camera = report::camera_view(cam, kp);
   io::write_file_atomic(dir + "view_fit2d.html", report::viewer_html(fit_scene));

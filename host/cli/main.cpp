@@ -135,6 +135,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   CommonOptions common;
   if (const char* b = std::getenv("NRMF_BACKEND"); b && *b) common.backend = b;
+  common.command_line = "nrmf";
+  for (int i = 1; i < argc; ++i) common.command_line += std::string(" ") + argv[i];
   register_info(app, common);
   register_convert(app, common);
   register_dataset(app, common);

@@ -52,8 +52,11 @@ Motion read_motion(const std::string& path, const std::string& joint_map, const 
 std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command) {
   if (!rig || rig->file.joints.empty()) return bvh::format(to_bvh(motion));
   const RigOutput on = onto_source_rig(rig->file, rig->imported, motion, options);
-  std::fprintf(stderr, "%s: written on the input's rig (%s, %zu joints, %.0f fps); mapped joints within %.3f mm of the result\n",
-               command.c_str(), rig->imported.report.profile.c_str(), rig->file.joints.size(), rig->file.fps(), on.worst_residual_m * 1000);
+  // A canonical input's rig is the canonical body: nothing to say.
+  if (rig->imported.report.profile != "canonical")
+    std::fprintf(stderr, "%s: written on the input's rig (%s, %zu joints, %.0f fps); mapped joints within %.3f mm of the result\n",
+                 command.c_str(), rig->imported.report.profile.c_str(), rig->file.joints.size(), rig->file.fps(),
+                 on.worst_residual_m * 1000);
   return bvh::format(on.file);
 }
 
@@ -93,6 +96,39 @@ std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints
   auto out = partial_joints_from_arrays(in, joints_path, npy::read(vis_path), vis_path);
   to_metres_y_up(out.first, joints_path, frame);
   return out;
+}
+
+std::vector<Eigen::Vector3d> read_truth(const std::string& path, int frames, const InputFrameArgs& frame) {
+  if (path.empty()) return {};
+  if (lower_extension(path) != ".bvh") return read_joints(path, frames, frame);
+  const Motion m = read_motion(path, "", frame);
+  if (m.frames != frames)
+    throw Error(path + ": the truth has " + std::to_string(m.frames) + " frames at 30 fps, the input " + std::to_string(frames));
+  return m.joint_positions();
+}
+
+void finish_task(const std::string& report_dir, const tto::TaskReport& r, const Model& model, nlohmann::json& metrics,
+                 const std::string& command) {
+  nlohmann::json truth;
+  if (!report_dir.empty()) {
+    const nlohmann::json numbers = tto::write_task_report(report_dir, r, model);
+    if (numbers.contains("truth")) truth = numbers["truth"];
+  } else if (!r.truth.empty()) {
+    truth = tto::truth_scores(r.tracks.front().joints, r.tracks.back().joints, r.truth, r.result.frames);
+  }
+  if (truth.is_null()) return;
+  metrics["truth"] = truth;
+  std::fprintf(stderr, "%s: against the truth, MPJPE %.2f -> %.2f mm, acceleration error %.2f -> %.2f m/s^2 (input -> result)\n",
+               command.c_str(), truth["input_mpjpe_mm"].get<double>(), truth["result_mpjpe_mm"].get<double>(),
+               truth["input_acc_error"].get<double>(), truth["result_acc_error"].get<double>());
+}
+
+void require_report_dir(const std::string& dir) {
+  if (dir.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    throw Error("--report: '" + dir + "' exists and is not a folder (the report is a folder of pages)");
+  require_output_dir(dir);
 }
 
 }  // namespace nrmf::cli

@@ -11,6 +11,7 @@
 #include "host/model/backend.hpp"
 #include "host/model/model.hpp"
 #include "host/motion/input_frame.hpp"
+#include "host/tto/task_report.hpp"
 #include "host/tto/task_result.hpp"
 
 namespace nrmf::cli {
@@ -51,5 +52,14 @@ std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames, c
 std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints(const std::string& joints_path,
                                                                                  const std::string& vis_path,
                                                                                  const InputFrameArgs& frame = {});
+
+// --truth: joints .npy or a BVH (canonical, CMU, Bandai) of `frames` frames; empty path: none.
+std::vector<Eigen::Vector3d> read_truth(const std::string& path, int frames, const InputFrameArgs& frame);
+// After a task's outputs: its report folder when asked, and its scores against the truth when one
+// was given (into `metrics` and one line on stderr).
+void finish_task(const std::string& report_dir, const tto::TaskReport& r, const Model& model, nlohmann::json& metrics,
+                 const std::string& command);
+// Before any work: a --report path that is a file, or whose parent is missing, is refused.
+void require_report_dir(const std::string& dir);
 
 }  // namespace nrmf::cli

@@ -25,6 +25,13 @@ void StageReport::finish(double tolerance) {
   converged = std::abs(last_relative_change) <= tolerance;
 }
 
+std::string StageReport::stopped() const {
+  // A rise of up to 1 % over the last tenth is Adam's step noise at the end of a budget, not a trend.
+  if (last_relative_change < -0.01 || energy_end > energy_start) return "energy rising";
+  if (converged) return "settled";
+  return "iteration cap";
+}
+
 nlohmann::json stages_json(const std::vector<StageReport>& stages) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& st : stages) {
@@ -33,13 +40,19 @@ nlohmann::json stages_json(const std::vector<StageReport>& stages) {
                    {"energy_start", st.energy_start},
                    {"energy_end", st.energy_end},
                    {"last_relative_change", st.last_relative_change},
-                   {"converged", st.converged}});
+                   {"stopped", st.stopped()}});
   }
   return out;
 }
 
-bool all_converged(const std::vector<StageReport>& stages) {
-  return std::all_of(stages.begin(), stages.end(), [](const auto& s) { return s.converged; });
+nlohmann::json stages_summary(const std::vector<StageReport>& stages) {
+  nlohmann::json cap = nlohmann::json::array(), attention = nlohmann::json::array();
+  for (const auto& st : stages) {
+    const std::string s = st.stopped();
+    if (s == "iteration cap") cap.push_back(st.name);
+    if (s == "energy rising") attention.push_back(st.name);
+  }
+  return {{"stages_at_cap", cap}, {"attention", attention}};
 }
 
 }  // namespace nrmf::tto

@@ -3,11 +3,14 @@
 #include <omp.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "host/model/model.hpp"
 #include "kernels/error.hpp"
 #include "kernels/parallel/thread_budget.hpp"
+#include "host/motion/motion.hpp"
+#include "kernels/projection/metric_projection.hpp"
 #include "kernels/projection/rmf_grad.hpp"
 #include "kernels/projection/rmf_integrator.hpp"
 #include "python/src/arrays.hpp"
@@ -52,10 +55,31 @@ struct StateArrays {
   long batch = 0;
 };
 
+// Field inputs are unit quaternions: one far from unit norm (zeros gave f 1.07, a clean pose
+// scaled by 3 gave 0.65) has a value that means nothing, so it is refused; within 5 % (a float32
+// pose, an optimiser's step) it is used as given. Non-finite entries are require_finite's.
+void require_unit_quaternions(const ArrayIn& a) {
+  constexpr double kTolerance = 0.05;
+  const size_t n = a.size() / 4;
+  for (size_t i = 0; i < n; ++i) {
+    const double q2 = a.at(4 * i) * a.at(4 * i) + a.at(4 * i + 1) * a.at(4 * i + 1) + a.at(4 * i + 2) * a.at(4 * i + 2) +
+                      a.at(4 * i + 3) * a.at(4 * i + 3);
+    if (!std::isfinite(q2)) continue;
+    const double norm = std::sqrt(q2);
+    if (std::abs(norm - 1) > kTolerance) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.3g", norm);
+      throw pyb::value_error(a.name + ": quaternion at " + npy::index_string(a.shape, 4 * i) + " has norm " + b +
+                             "; the fields take unit quaternions (w, x, y, z): normalise them (q / |q|) first");
+    }
+  }
+}
+
 StateArrays state_arrays(FieldKind kind, pyb::handle theta, pyb::handle omega, pyb::handle acc) {
   StateArrays s;
   s.theta = array_in(theta, "theta");
   s.lead = require_trailing(s.theta, {J, 4});
+  require_unit_quaternions(s.theta);
   if (kind != FieldKind::Pose) {
     s.omega = array_in(omega, "omega");
     require_shape(s.omega, concat(s.lead, {J, 3}));
@@ -290,6 +314,23 @@ pyb::tuple project(ModelHandle& h, pyb::handle theta, pyb::handle omega, pyb::ha
   return pyb::make_tuple(projected, results_dict(r, s.lead));
 }
 
+// rule "joints" (`nrmf project --rule joints`): the pose change that moves the motion's joints
+// least, with the command's 30 steps of 8 halvings. Returns the projected motion and the results.
+pyb::tuple project_joints(ModelHandle& h, const Motion& motion, int max_iterations, double tolerance) {
+  motion.validate("motion");
+  if (motion.joints() != kCanonicalJoints) throw pyb::value_error("motion: rule joints needs a motion on the canonical 22-joint body");
+  if (max_iterations < 1) throw pyb::value_error("max_iterations must be at least 1");
+  MetricProjectionOptions mo;
+  mo.tolerance = tolerance;
+  mo.max_iterations = max_iterations;
+  mo.backtracks = 8;
+  Motion m = motion;
+  std::vector<ProjectionResult> r;
+  h.run(
+      [&] { r = project_poses_in_position_metric(h.fields()[FieldKind::Pose], m.skeleton, m.local.data(), m.root.data(), m.frames, mo); });
+  return pyb::make_tuple(m, results_dict(r, {m.frames}));
+}
+
 pyb::dict integrate(ModelHandle& h, pyb::handle theta0, pyb::handle omega0, int steps, pyb::handle acc, bool project, double alpha,
                     int max_iterations, bool stop_at_pose_boundary) {
   if (steps < 1) throw pyb::value_error("steps must be at least 1, found " + std::to_string(steps));
@@ -371,6 +412,7 @@ void bind_fields(pyb::module_& m) {
           "Acceleration field f_a(acc | theta, omega), acc (..., 21, 3) rad/s^2; grad=True: (f, df/dtheta, df/domega, df/dacc).");
   m.def("project", &project, "model"_a, "theta"_a, "omega"_a = pyb::none(), "acc"_a = pyb::none(), pyb::kw_only(), "alpha"_a = 0.05,
         "eta"_a = 0.5, "max_iterations"_a = 600, "tolerance"_a = 2e-3, "rule"_a = "group");
+  m.def("project_joints", &project_joints, "model"_a, "motion"_a, pyb::kw_only(), "max_iterations"_a = 30, "tolerance"_a = 2e-3);
   m.def("integrate", &integrate, "model"_a, "theta0"_a, "omega0"_a, "steps"_a, "acc"_a = pyb::none(), pyb::kw_only(), "project"_a = true,
         "alpha"_a = 1.0, "max_iterations"_a = 3, "stop_at_pose_boundary"_a = false);
   m.def("shipped_model_path", &shipped_model_path);

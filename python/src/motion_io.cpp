@@ -9,6 +9,8 @@
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/motion/states.hpp"
+#include "host/tto/task_report.hpp"
+#include "host/report/viewer.hpp"
 #include "kernels/error.hpp"
 #include "kernels/so3/so3.hpp"
 #include "python/src/arrays.hpp"
@@ -128,6 +130,34 @@ void bind_motion(pyb::module_& m) {
       },
       "motion"_a, "path"_a);
   m.def("states", &states, "motion"_a);
+  // nrmf.view: the viewer page of `nrmf view` for Motions (bone axes too) and joint arrays.
+  m.def(
+      "write_view",
+      [](const std::string& path, const pyb::list& items, const std::vector<std::string>& names, const std::string& title, bool overlay) {
+        std::vector<report::Track> tracks;
+        size_t frames = SIZE_MAX;
+        for (size_t k = 0; k < items.size(); ++k) {
+          const std::string name = k < names.size() ? names[k] : "motion " + std::to_string(k);
+          if (pyb::isinstance<Motion>(items[k])) {
+            const Motion& x = items[k].cast<const Motion&>();
+            x.validate(name);
+            tracks.push_back(tto::motion_track(name, report::track_color(k), x));
+          } else {
+            tracks.push_back({name, report::track_color(k), joints_from_array(to_npy(array_in(items[k], name)), -1, name), {}});
+          }
+          if (tracks.back().joints.empty()) throw Error(name + ": no frames to show");
+          frames = std::min(frames, tracks.back().joints.size() / kCanonicalJoints);
+        }
+        if (tracks.empty()) throw pyb::value_error("view: nothing to show");
+        for (auto& t : tracks) {
+          t.joints.resize(frames * kCanonicalJoints);
+          if (!t.rotations.empty()) t.rotations.resize(frames * kCanonicalJoints);
+        }
+        report::Scene scene = report::body_scene(canonical_body(), title, std::to_string(tracks.size()) + " motions.", std::move(tracks));
+        scene.side_by_side = !overlay && scene.tracks.size() > 1;
+        io::write_file_atomic(path, report::viewer_html(scene));
+      },
+      "path"_a, "items"_a, "names"_a, "title"_a, "overlay"_a);
 }
 
 }  // namespace nrmf::python

@@ -33,6 +33,7 @@ TEST(UserEdges, GenerateDrawsItsSeedUnlessGivenAndSaysWhichRepeatsIt) {
   const size_t at = a.err.find("pass --seed ");
   ASSERT_NE(at, std::string::npos) << a.err;
   const std::string seed = a.err.substr(at + 12, a.err.find(' ', at + 12) - at - 12);
+  EXPECT_EQ(std::count(a.err.begin(), a.err.end(), '\n'), 1) << "the seed is said on the summary line: " << a.err;
   const Result again = run(base + (dir / "c.npy").string() + " --seed " + seed);
   ASSERT_EQ(again.code, 0) << again.err;
   EXPECT_EQ(io::read_file((dir / "a.npy").string()), io::read_file((dir / "c.npy").string())) << "the printed seed repeats the run";
