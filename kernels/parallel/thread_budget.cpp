@@ -99,6 +99,12 @@ void request_threads(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
 }
 
+int requested_threads() {
+  State& s = state();
+  std::lock_guard<std::mutex> lock(s.mu);
+  return s.requested;
+}
+
 void adapt_threads() {
   State& s = state();
   std::lock_guard<std::mutex> lock(s.mu);

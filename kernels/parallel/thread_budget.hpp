@@ -25,6 +25,8 @@ int threads_for(int cores, double busy_elsewhere);
 // A fixed thread count (--threads N) turns the adaptation off; 0 restores it. OMP_NUM_THREADS
 // in the environment also turns it off.
 void request_threads(int threads);
+// The count request_threads last fixed (0: adapting).
+int requested_threads();
 
 // Re-reads the load at most every 100 ms (the first time after 30 ms) and sets omp_set_num_threads for the calling thread's
 // next parallel regions. Long loops (optimiser steps, training steps) call it; cheap otherwise.

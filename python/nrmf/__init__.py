@@ -61,7 +61,6 @@ class Model(_nrmf.Model):
 
 
 _models = {}
-_requested_threads = [0]
 
 
 def _model(model, backend=None, vk_device="", fn="task"):
@@ -86,7 +85,6 @@ def _model(model, backend=None, vk_device="", fn="task"):
 def set_threads(n):
     """Use n OpenMP threads in every heavy call (the CLI's --threads); 0: adapt to the load."""
     _nrmf.set_threads(int(n))
-    _requested_threads[0] = int(n)
 
 
 def threads():
@@ -102,7 +100,7 @@ class _Threads:
 
     def __enter__(self):
         if self.n is not None:
-            self.before = _requested_threads[0]
+            self.before = _nrmf.requested_threads()
             _nrmf.set_threads(int(self.n))
 
     def __exit__(self, *exc):

@@ -19,6 +19,7 @@ PYBIND11_MODULE(_nrmf, m) {
         nrmf::parallel::request_threads(n);
       },
       "threads"_a);
+  m.def("requested_threads", [] { return nrmf::parallel::requested_threads(); });
   m.def("threads", [] {
     nrmf::parallel::adapt_threads();
     return omp_get_max_threads();

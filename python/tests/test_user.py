@@ -25,7 +25,7 @@ def test_denoise_with_every_keyword_equals_the_command(walk, tmp_path):
     run_cli("denoise", "--in", tmp_path / "y.npy", "--out", tmp_path / "o.npy", "--model", MODEL, "--priors", "pose,velocity,window,score",
             "--threads", 1, "--backend", "cpu", "--seed", 3, "--truth", tmp_path / "t.npy", "--report", tmp_path / "cli_report",
             "--metrics-out", tmp_path / "m.json")
-    before = nrmf.threads()
+    nrmf.set_threads(2)
     r = nrmf.denoise(y, model=MODEL, priors=["pose", "velocity", "window", "score"], threads=1, backend="cpu", seed=3,
                      truth=tmp_path / "t.npy", report=tmp_path / "py_report")
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "o.npy"))
@@ -36,7 +36,8 @@ def test_denoise_with_every_keyword_equals_the_command(walk, tmp_path):
     for name in ("index.html", "view.html", "change.svg", "fields.svg", "error.svg", "report.json"):
         assert (tmp_path / "py_report" / name).exists() and (tmp_path / "cli_report" / name).exists(), name
     assert "MPJPE against the truth" in (tmp_path / "py_report" / "index.html").read_text()
-    assert nrmf.threads() == before, "threads=1 was the call's only"
+    assert nrmf._nrmf.requested_threads() == 2, "threads=1 was the call's only"
+    nrmf.set_threads(0)
     # A file where the report folder should be fails before any work, as the command does.
     (tmp_path / "taken").write_text("x")
     with pytest.raises(nrmf.Error, match="not a folder"):
