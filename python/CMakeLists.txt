@@ -47,4 +47,7 @@ if(NRMF_BUILD_TESTS)
              ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${suite}.py)
     set_tests_properties(Python.${suite} PROPERTIES LABELS cpu ENVIRONMENT "${py_env}")
   endforeach()
+  # pip install . into a fresh venv, reusing this build (python/tests/pip_install.sh).
+  add_test(NAME Python.pip_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/pip_install.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(Python.pip_install PROPERTIES LABELS cpu)
 endif()

@@ -14,7 +14,7 @@ PACKAGES=(
   libfaiss-dev libopenblas-dev
   libzip-dev
   libopenmpi-dev openmpi-bin
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py python3-matplotlib python3-torch
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py python3-matplotlib python3-torch python3-pip python3-venv
 )
 if [ "${1:-}" != "--no-install" ]; then
   SUDO=""

@@ -25,6 +25,13 @@ PRIORS = _nrmf.TASK_PRIORS
 INBETWEEN_PRIORS = _nrmf.INBETWEEN_PRIORS
 
 
+def _shipped_model():
+    """The shipped model: the copy `pip install .` put beside the package, else the source tree's
+    models/nrmf.h5 (the engine's default, "")."""
+    here = _os.path.join(_os.path.dirname(_os.path.abspath(__file__)), "nrmf.h5")
+    return here if _os.path.exists(here) else ""
+
+
 class Model(_nrmf.Model):
     """A model file: three field networks, their skeleton and provenance, on one backend.
 
@@ -44,7 +51,7 @@ class Model(_nrmf.Model):
     """
 
     def __init__(self, path=None, backend="cpu", vk_device=""):
-        super().__init__(path or "", backend, vk_device)
+        super().__init__(_os.fspath(path) if path else _shipped_model(), backend, vk_device)
 
     @classmethod
     def load(cls, path=None, backend="cpu", vk_device=""):

@@ -59,6 +59,23 @@ def test_inbetween_and_fit2d_and_generate_take_the_same_keywords(walk, tmp_path)
     r = nrmf.inbetween(walk, (30, 50), model=MODEL, priors=("pose", "velocity", "library"), threads=1, backend="cpu", truth=walk)
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "f.npy"))
     assert r["metrics"]["truth"] == pytest.approx(json.load(open(tmp_path / "m.json"))["truth"], rel=1e-12)
+    # fit2d: keypoints of the walk through a camera, its bones from the walk's BVH, truth and report.
+    cam = {"fx": 1000, "fy": 1000, "cx": 500, "cy": 500, "width": 1000, "height": 1000,
+           "R": [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "t": [0, 1, 6]}
+    X = walk.joints()[:40]
+    c = X @ np.array(cam["R"], float).T + np.array(cam["t"], float)
+    kp = np.concatenate([1000 * c[..., :2] / c[..., 2:] * [1, 1] + 500, np.ones((40, 22, 1))], -1).astype(np.float32)
+    np.save(tmp_path / "kp.npy", kp)
+    np.save(tmp_path / "truth.npy", X.astype(np.float32))
+    (tmp_path / "cam.json").write_text(json.dumps(cam))
+    run_cli("fit2d", "--keypoints", tmp_path / "kp.npy", "--camera", tmp_path / "cam.json", "--bones", WALK, "--out", tmp_path / "k.npy",
+            "--model", MODEL, "--priors", "pose,velocity,rotation", "--threads", 1, "--backend", "cpu", "--truth", tmp_path / "truth.npy",
+            "--report", tmp_path / "k_cli", "--metrics-out", tmp_path / "k.json")
+    k = nrmf.fit2d(kp, cam, bones=WALK, model=MODEL, priors=["pose", "velocity", "rotation"], threads=1, backend="cpu",
+                   truth=tmp_path / "truth.npy", report=tmp_path / "k_py")
+    np.testing.assert_array_equal(k["joints"].astype(np.float32), np.load(tmp_path / "k.npy"))
+    assert k["metrics"]["truth"] == pytest.approx(json.load(open(tmp_path / "k.json"))["truth"], rel=1e-12)
+    assert (tmp_path / "k_py" / "index.html").exists()
     run_cli("generate", "--frames", 20, "--count", 2, "--seed", 9, "--out", tmp_path / "g.npy", "--model", MODEL, "--threads", 1,
             "--backend", "cpu", "--report", tmp_path / "g_cli")
     g = nrmf.generate(20, 2, seed=9, model=MODEL, threads=1, backend="cpu", report=tmp_path / "g_py")
