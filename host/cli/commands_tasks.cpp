@@ -12,6 +12,7 @@
 #include "host/tto/task_report.hpp"
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
+#include "host/import/resample.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/scene_sdf.hpp"
 #include "host/io/text_file.hpp"
@@ -29,6 +30,7 @@ namespace {
 struct DenoiseArgs {
   std::string in, out, bvh, npz, report, visibility, scene, map, truth;
   InputFrameArgs frame;
+  double fps = kInternalFps;  // of a joints .npy
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
 };
@@ -64,9 +66,16 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   } else {
     std::tie(y, opt.visibility) = read_partial_joints(a.in, a.visibility, a.frame);
   }
-  const int T = int(y.size() / kCanonicalJoints);
-  if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames, found " + std::to_string(T));
-  const std::vector<Eigen::Vector3d> truth = read_truth(a.truth, T, a.frame);
+  if (motion_in && a.fps != kInternalFps) throw Error("--fps applies to joints .npy; a BVH carries its own frame rate");
+  // Joints at another rate are taken to 30 fps (and the joints written back at theirs).
+  const int frames_in = int(y.size() / kCanonicalJoints);
+  std::vector<Eigen::Vector3d> truth = read_truth(a.truth, frames_in, a.frame);
+  const int T = resample_joints(y, opt.visibility, frames_in, kCanonicalJoints, a.fps, kInternalFps);
+  if (!truth.empty()) {
+    std::vector<double> none;
+    resample_joints(truth, none, frames_in, kCanonicalJoints, a.fps, kInternalFps);
+  }
+  if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames at 30 fps, found " + std::to_string(T));
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
@@ -76,7 +85,13 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
-  write_fit(r, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise");
+  std::vector<Eigen::Vector3d> joints_out = r.joints;
+  if (a.fps != kInternalFps) {
+    std::vector<double> none;
+    resample_joints(joints_out, none, T, kCanonicalJoints, kInternalFps, a.fps);
+    joints_out.resize(size_t(frames_in) * kCanonicalJoints);
+  }
+  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise", frames_in);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   nlohmann::json metrics = {{"command", "denoise"},
@@ -505,6 +520,10 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
                 "A scene (PROX format: SCENE.json with min, max, dim beside SCENE_sdf.npy): the body stays out of it, feet that start near "
                 "a surface stay on it");
   c->add_option("--visibility", a->visibility, "Partial observations: (T,22) .npy weights in [0,1], 0 = hidden (those joints may be NaN)");
+  c->add_option("--fps", a->fps,
+                "Frame rate of a joints .npy (default 30): taken to 30 fps for the fit, the joints written back at this rate (BVH and "
+                "npz outputs at 30 fps)")
+      ->check(CLI::Range(1.0, 1000.0));
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {

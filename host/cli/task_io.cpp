@@ -60,10 +60,11 @@ std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptio
   return bvh::format(on.file);
 }
 
-void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command) {
+void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command,
+               int frames) {
   const bool out_bvh = lower_extension(o.out) == ".bvh";
-  const std::string out_bytes =
-      out_bvh ? bvh_bytes(motion, o.rig, o.rig_options, command) : npy::format(positions_array(joints, motion.frames));
+  const std::string out_bytes = out_bvh ? bvh_bytes(motion, o.rig, o.rig_options, command)
+                                        : npy::format(positions_array(joints, frames < 0 ? motion.frames : frames));
   const std::string canonical_bytes = o.bvh.empty() ? "" : bvh::format(to_bvh(motion));
   const std::string npz_bytes = o.npz.empty() ? "" : amass_npz_bytes(motion);
   io::write_file_atomic(o.out, out_bytes);

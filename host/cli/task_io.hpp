@@ -40,7 +40,9 @@ struct FitOutputs {
 };
 // Formats every output before any is written; says on stderr how far the rig's mapped joints lie
 // from the result (`command` names the line).
-void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command);
+// joints: frames x 22 for the .npy (frames: -1 = the motion's).
+void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command,
+               int frames = -1);
 void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command);
 // `motion` as a BVH: on the rig (with its residual said on stderr) or canonical.
 std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptions& options, const std::string& command);

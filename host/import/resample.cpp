@@ -1,6 +1,7 @@
 // SLERP/LERP resampling at exact output times t0 + k/fps (DESIGN §3).
 #include "host/import/resample.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernels/error.hpp"
@@ -32,6 +33,31 @@ Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Ve
       r.local.push_back(w > 0 ? so3::slerp(local[size_t(lo) * J + j], local[size_t(hi) * J + j], w) : local[size_t(lo) * J + j]);
   }
   return r;
+}
+
+int resample_joints(std::vector<Eigen::Vector3d>& joints, std::vector<double>& weights, int frames, int J, double from_fps, double to_fps) {
+  if (!(from_fps > 0) || !(to_fps > 0)) throw Error("resample: frame rates must be positive");
+  if (frames < 1 || from_fps == to_fps) return frames;
+  // Enough frames to cover the whole span (the last one clamped to the last sample), so a clip
+  // taken there and back keeps its length.
+  const double span = (frames - 1) / from_fps;
+  const int out = int(std::ceil(span * to_fps - 1e-6)) + 1;
+  std::vector<Eigen::Vector3d> x(size_t(out) * J);
+  std::vector<double> w(weights.empty() ? 0 : size_t(out) * J);
+  for (int k = 0; k < out; ++k) {
+    const double s = std::min(k / to_fps * from_fps, double(frames - 1));
+    const int lo = std::min(int(std::floor(s + 1e-9)), frames - 1), hi = std::min(lo + 1, frames - 1);
+    const double a = std::clamp(s - lo, 0.0, 1.0);
+    for (int j = 0; j < J; ++j) {
+      const size_t i = size_t(k) * J + j, l = size_t(lo) * J + j, h = size_t(hi) * J + j;
+      // An exact hit takes its sample alone, so a hidden neighbour's NaN does not leak in.
+      x[i] = a < 1e-9 ? joints[l] : Eigen::Vector3d((1 - a) * joints[l] + a * joints[h]);
+      if (!w.empty()) w[i] = a < 1e-9 ? weights[l] : std::min(weights[l], weights[h]);
+    }
+  }
+  joints = std::move(x);
+  if (!weights.empty()) weights = std::move(w);
+  return out;
 }
 
 }  // namespace nrmf

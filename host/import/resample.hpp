@@ -20,4 +20,12 @@ struct Resampled {
 Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Vector3d>& root, const std::vector<Quatd>& local, int joints,
                    double fps);
 
+// Joint positions (frames x joints) sampled at `from_fps` taken to `to_fps` by LERP at the exact
+// times k / to_fps covering the span (the last time clamped to the last sample; a `.npy` of
+// another rate, --fps). A weight per entry
+// (`weights`, may be empty) follows as the smaller of the two bracketing ones, so an entry next
+// to a hidden one stays hidden. Returns the frame count.
+int resample_joints(std::vector<Eigen::Vector3d>& joints, std::vector<double>& weights, int frames, int joints_per_frame, double from_fps,
+                    double to_fps);
+
 }  // namespace nrmf

@@ -1,8 +1,10 @@
 // The smaller breaks a new user met (issue 41): a --report path checked before any work, generate
-// drawing its seed when none is given (and saying it), NRMF_BACKEND and --quiet.
+// drawing its seed when none is given (and saying it), NRMF_BACKEND, --quiet, and --fps for joints.
 #include <gtest/gtest.h>
 
 #include "cli_support.hpp"
+#include "host/import/resample.hpp"
+#include "host/io/bvh.hpp"
 #include "host/io/npy.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/motion/synthetic.hpp"
@@ -54,4 +56,33 @@ TEST(UserEdges, BackendFromTheEnvironmentAndQuietRuns) {
   ASSERT_EQ(quiet.code, 0) << quiet.err;
   EXPECT_EQ(quiet.err.find("notice"), std::string::npos) << quiet.err;
   EXPECT_EQ(std::count(quiet.err.begin(), quiet.err.end(), '\n'), 1) << "only the summary line: " << quiet.err;
+}
+
+TEST(UserEdges, JointsAtSixtyFpsAreDenoisedAndWrittenBackAtSixty) {
+  const fs::path dir = scratch("edges_fps");
+  const Motion m = synthetic_walk(61);
+  const std::vector<Eigen::Vector3d> at30 = m.joint_positions();
+  std::vector<Eigen::Vector3d> at60 = at30;
+  std::vector<double> none;
+  const int n60 = resample_joints(at60, none, 61, kCanonicalJoints, 30, 60);
+  npy::write(positions_array(at60, n60), (dir / "w60.npy").string(), true);
+  npy::write(positions_array(at30, 61), (dir / "w30.npy").string(), true);
+  const Result r = run("denoise --in " + (dir / "w60.npy").string() + " --fps 60 --out " + (dir / "d60.npy").string() + " --bvh " +
+                       (dir / "d60.bvh").string() + " --backend cpu");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array out = npy::read((dir / "d60.npy").string());
+  ASSERT_EQ(out.shape, (std::vector<long>{n60, kCanonicalJoints, 3})) << "the joints come back at the input's rate and length";
+  // The fit ran at 30 fps: the canonical BVH has the 30 fps frames, and the 60 fps joints follow
+  // the clean walk as closely as a 30 fps run's do.
+  EXPECT_EQ(bvh::read((dir / "d60.bvh").string()).frames, 61);
+  ASSERT_EQ(run("denoise --in " + (dir / "w30.npy").string() + " --out " + (dir / "d30.npy").string() + " --backend cpu").code, 0);
+  const npy::Array out30 = npy::read((dir / "d30.npy").string());
+  double e60 = 0, e30 = 0;
+  for (int k = 0; k < n60; ++k)
+    for (int j = 0; j < kCanonicalJoints; ++j)
+      for (int c = 0; c < 3; ++c)
+        e60 += std::abs(out.data[size_t((k * kCanonicalJoints + j) * 3 + c)] - at60[size_t(k * kCanonicalJoints + j)][c]);
+  for (size_t i = 0; i < out30.data.size(); ++i) e30 += std::abs(out30.data[i] - at30[i / 3][int(i % 3)]);
+  EXPECT_LT(e60 / double(n60), 1.5 * e30 / 61.0 + 1e-3);
+  EXPECT_EQ(run("denoise --in " + (dir / "w60.npy").string() + " --fps 0 --out " + (dir / "x.npy").string()).code, 2);
 }

@@ -254,3 +254,34 @@ TEST(Import, TwistIsPreserved) {
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(range, 0.1) << "the test needs a clip with visible wrist twist";
 }
+
+TEST(Import, JointsAtAnotherRateComeToThirtyAndBackWithTheirLength) {
+  const Motion m = synthetic_walk(31);
+  const std::vector<Vector3d> at30 = m.joint_positions();
+  const int J = kCanonicalJoints;
+  // 30 -> 60 fps: the even frames are the samples, the odd ones their midpoints; a hidden entry
+  // hides the frames beside it.
+  std::vector<Vector3d> x = at30;
+  std::vector<double> w(x.size(), 1.0);
+  w[size_t(10 * J + 4)] = 0;
+  const int n60 = resample_joints(x, w, 31, J, 30, 60);
+  ASSERT_EQ(n60, 61);
+  for (int k = 0; k < n60; ++k) {
+    const Vector3d want =
+        k % 2 == 0 ? at30[size_t(k / 2 * J + 3)] : Vector3d(0.5 * (at30[size_t(k / 2 * J + 3)] + at30[size_t((k / 2 + 1) * J + 3)]));
+    EXPECT_LT((x[size_t(k * J + 3)] - want).norm(), 1e-12) << k;
+  }
+  EXPECT_EQ(w[size_t(19 * J + 4)], 0.0);
+  EXPECT_EQ(w[size_t(20 * J + 4)], 0.0);
+  EXPECT_EQ(w[size_t(21 * J + 4)], 0.0);
+  EXPECT_EQ(w[size_t(22 * J + 4)], 1.0);
+  // And back: the samples again, exactly.
+  std::vector<double> none;
+  ASSERT_EQ(resample_joints(x, none, n60, J, 60, 30), 31);
+  for (size_t i = 0; i < at30.size(); ++i) EXPECT_LT((x[i] - at30[i]).norm(), 1e-12);
+  // 100 frames at 60 fps span 1.65 s: 51 frames at 30 fps cover it, and 100 come back.
+  std::vector<Vector3d> y(size_t(100) * J, Vector3d::Zero());
+  const int n30 = resample_joints(y, none, 100, J, 60, 30);
+  EXPECT_EQ(n30, 51);
+  EXPECT_GE(resample_joints(y, none, n30, J, 30, 60), 100);
+}
