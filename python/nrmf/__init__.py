@@ -320,9 +320,13 @@ def read_bvh(path, *, map=None):
     return convert(path, map=map)[0]
 
 
-def write_bvh(motion, path):
-    """Writes a Motion as a canonical BVH (atomically)."""
-    _nrmf.write_bvh(motion, str(path))
+def write_bvh(motion, path, *, rig=None, map=None, own=False):
+    """Writes a Motion as a canonical BVH (atomically), or with rig (a BVH path, through `map` for
+    another skeleton) on that file's own rig, as the commands' `--out OUT.bvh`: its joints,
+    channels and frame rate, unmapped joints kept. own=True: the motion is one of its own
+    (generated, fitted), not that file's clip changed (denoised, in-betweened)."""
+    _call("write_bvh", _nrmf.write_bvh, motion, _os.fspath(path), rig=_os.fspath(rig) if rig else "", map=_os.fspath(map) if map else "",
+          own=bool(own))
 
 
 def write_npz(motion, path):

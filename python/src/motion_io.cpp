@@ -6,6 +6,7 @@
 
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
+#include "host/import/rig_out.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/motion/states.hpp"
@@ -115,13 +116,27 @@ void bind_motion(pyb::module_& m) {
         return pyb::make_tuple(std::move(im.motion), json_to_python(im.report.to_json()));
       },
       "path"_a, "skeleton"_a = "", "map"_a = "");
+  // rig: a BVH whose own skeleton the motion is written on (`--out OUT.bvh` of the commands);
+  // own: the motion is one of its own (generated, fitted) rather than that file's clip changed.
   m.def(
       "write_bvh",
-      [](const Motion& x, const std::string& path) {
+      [](const Motion& x, const std::string& path, const std::string& rig, const std::string& joint_map, bool own) {
         x.validate(path);
-        bvh::write(to_bvh(x), path);
+        if (rig.empty()) return bvh::write(to_bvh(x), path);
+        if (x.joints() != kCanonicalJoints) throw Error(path + ": only a canonical motion goes onto a rig");
+        const bvh::File file = bvh::read(rig);
+        Imported im;
+        if (joint_map.empty()) {
+          im = import_bvh(file, rig);
+        } else {
+          const SourceProfile p = read_joint_map(joint_map);
+          im = import_bvh(file, rig, false, &p);
+        }
+        RigOutOptions o;
+        o.new_motion = own;
+        bvh::write(onto_source_rig(file, im, x, o).file, path);
       },
-      "motion"_a, "path"_a);
+      "motion"_a, "path"_a, "rig"_a = "", "map"_a = "", "own"_a = false);
   m.def(
       "write_npz",
       [](const Motion& x, const std::string& path) {

@@ -3,6 +3,7 @@ equals the command's flag to the bit (model as a path, priors as a list, threads
 truth, report), units and axes checked and converted as the CLI's, short TypeErrors, the joints
 rule of project, quaternions far from unit norm refused, Motion slicing, nrmf.view."""
 import json
+import os
 
 import numpy as np
 import pytest
@@ -50,6 +51,19 @@ def test_denoise_of_a_rig_motion_equals_the_command_on_the_bvh(walk, tmp_path):
     np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "o.npy"))
     # The rig's bones were held.
     np.testing.assert_allclose(np.linalg.norm(r["motion"].offsets, axis=-1), np.linalg.norm(walk.offsets, axis=-1), atol=1e-9)
+
+
+def test_a_denoised_rig_clip_goes_back_onto_its_rig_as_the_command_writes_it(tmp_path):
+    cmu = os.path.join(os.environ.get("NRMF_TEST_DATA", f"{SOURCE}/../shared/data"), "cmu", "07_01.bvh")
+    if not os.path.exists(cmu):
+        if os.environ.get("CI"):
+            pytest.fail(f"data not found: {cmu}")
+        pytest.skip(f"data not found: {cmu}")
+    run_cli("denoise", "--in", cmu, "--out", tmp_path / "cli.bvh", "--threads", 1, "--backend", "cpu")
+    r = nrmf.denoise(nrmf.read_bvh(cmu), threads=1, backend="cpu")
+    nrmf.write_bvh(r["motion"], tmp_path / "py.bvh", rig=cmu)
+    assert (tmp_path / "py.bvh").read_text() == (tmp_path / "cli.bvh").read_text()
+    assert "LHipJoint" in (tmp_path / "py.bvh").read_text()  # CMU's own joints, at its 120 fps
 
 
 def test_inbetween_and_fit2d_and_generate_take_the_same_keywords(walk, tmp_path):
