@@ -8,9 +8,9 @@
 //   keys override tto::DenoiseOptions of the NRMF rows: w_pose, w_velocity, w_acceleration,
 //   w_smooth, stage1, stage2, ik, lr_scale (the three learning rates times it), lr_rotation, lr_root,
 //   init_sigma, w_contact, w_penetration, refine_every, shared_scale, fibre, fibre_every, fibre_grid,
-//   squared, w_score, score_sigma_start, score_sigma_end, score_every, score_stride (the weight
-//   search is done with these); quick=1: the 90-frame windows and the no-prior,
-//   full and oracle rows only.
+//   squared, w_score, score_sigma_start, score_sigma_end, score_every, score_stride, lr_decay,
+//   lr_final (the weight search is done with these); quick=1: the 90-frame windows and the
+//   no-prior, full and oracle rows only.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -379,6 +379,8 @@ int main(int argc, char** argv) {
            {"metric_growth", [&](double x) { o.priors.metric.max_cost_growth = x; }},
            {"metric_backtracks", [&](double x) { o.priors.metric.backtracks = int(x); }},
            {"shared_scale", [&](double x) { o.shared_scale = x; }},
+           {"lr_decay", [&](double x) { o.lr_decay = x; }},
+           {"lr_final", [&](double x) { o.lr_final = x; }},
            {"fibre", [&](double x) { o.priors.fibre_iterations = int(x); }},
            {"fibre_every", [&](double x) { o.priors.fibre_every = int(x); }},
            {"fibre_grid", [&](double x) { o.priors.fibre_grid = int(x); }},

@@ -217,12 +217,14 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   const int total = o.stage1_iterations + (stage2 ? o.stage2_iterations : 0);
   StageRun run("denoise stage I", o.stage1_iterations, PriorStage::First, {o.lr_rotation, o.lr_root, o.lr_bone, o.shared_scale});
   if (o.progress) run.progress = [&](int done) { o.progress(done, total); };
+  if (!stage2) run.decay_fraction = o.lr_decay, run.final_scale = o.lr_final;
   priors.begin_stage(v, PriorStage::First);
   r.energy_initial = energy(stage2 ? PriorStage::Second : PriorStage::First, nullptr);
   r.stages.push_back(run_stage(run, v, adam, priors, energy));
   const auto t2 = std::chrono::steady_clock::now();
   if (stage2) {
     run.name = "denoise stage II", run.iterations = o.stage2_iterations, run.stage = PriorStage::Second;
+    run.decay_fraction = o.lr_decay, run.final_scale = o.lr_final;
     if (o.progress) run.progress = [&](int done) { o.progress(o.stage1_iterations + done, total); };
     if (o.refine_every > 0)
       run.after_step = [&](int it) {

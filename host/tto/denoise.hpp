@@ -27,9 +27,17 @@ struct DenoiseOptions {
   bool window_init = true;                                      // IK to the window prior's Wiener filter of the joints (every joint seen)
   double lr_rotation = 0.01, lr_root = 0.004, lr_bone = 0.001;  // Adam's rates; half or twice: within 0.1 mm
   double shared_scale = 0.3;                                    // AdamRates::shared_scale
-  bool stage2 = true;                                           // Stage II runs when this is set and a temporal field is on
-  double init_sigma = 4.0;                                      // frames of the smoothing the IK start fits (without the window filter)
-  std::vector<double> visibility;                               // T x 22 weights, 0 = hidden (its value is ignored); empty: all seen
+  // The last stage's rates decay over this fraction of its iterations to lr_final of themselves
+  // (StageRun::decay_fraction; 0: off). Off: on the disjoint tuning part (24 windows) 0.25 / 0.5 /
+  // 1 with 0.05 gave 14.31 / 14.31 / 14.32 mm against 14.32 and Acc Err 2.89-2.94 against 2.88
+  // (results/denoise/disjoint/tuning_lr_decay*.md), no gain; but it makes the result stable: a
+  // 1e-9 m input change moved a 45-frame walk's result by 13.7 mm without it, 0.6 mm with 0.5 /
+  // 0.05, 0.45 mm with 1 / 0.01 (a 95-frame CMU walk: 1.9 mm, 0.6, 1e-7). Turning it on means
+  // regenerating every table that denoises.
+  double lr_decay = 0, lr_final = 0.05;
+  bool stage2 = true;              // Stage II runs when this is set and a temporal field is on
+  double init_sigma = 4.0;         // frames of the smoothing the IK start fits (without the window filter)
+  std::vector<double> visibility;  // T x 22 weights, 0 = hidden (its value is ignored); empty: all seen
   // Hidden joints filled by annealed Langevin sampling of the trajectory field before the IK start
   // (with `trajectory` among the priors and the model holding the field), the seen ones clamped.
   // Off: on 8 windows of the disjoint tuning part it raised the hidden joints' error from 185 to

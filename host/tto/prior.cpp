@@ -3,6 +3,8 @@
 // registry's order, so every run adds the same gradients the same way.
 #include "host/tto/prior.hpp"
 
+#include <cmath>
+
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/field_priors.hpp"
 #include "host/tto/score_prior.hpp"
@@ -119,6 +121,20 @@ std::string priors_help() {
   return s + "or none (ablations)";
 }
 
+namespace {
+
+AdamRates decayed_rates(const StageRun& run, int it) {
+  const int n = int(std::lround(run.decay_fraction * run.iterations)), start = run.iterations - n;
+  if (n <= 0 || it < start) return run.rates;
+  const double u = double(it - start + 1) / n;  // (0, 1]
+  const double s = run.final_scale + (1 - run.final_scale) * 0.5 * (1 + std::cos(M_PI * u));
+  AdamRates r = run.rates;
+  r.rotation *= s, r.root *= s, r.bone *= s;
+  return r;
+}
+
+}  // namespace
+
 StageReport run_stage(const StageRun& run, Variables& v, Adam& adam, PriorSet& priors, const StageEnergy& energy) {
   StageReport report{run.name};
   Gradient g(v);
@@ -128,7 +144,7 @@ StageReport run_stage(const StageRun& run, Variables& v, Adam& adam, PriorSet& p
     priors.before_step(v, it, run.iterations, run.stage);
     g.clear();
     report.record(energy(run.stage, &g));
-    adam.step(v, g, run.rates, run.frozen, run.freeze_bones);
+    adam.step(v, g, decayed_rates(run, it), run.frozen, run.freeze_bones);
     // Projections run after the step and before the task's own work, which may read the result.
     priors.after_step(v, it, run.stage);
     if (run.after_step) run.after_step(it);

@@ -139,6 +139,9 @@ struct StageRun {
   AdamRates rates;
   std::vector<bool> frozen;  // per frame, true to leave it; empty: none
   bool freeze_bones = false;
+  // Over the last decay_fraction of the iterations the rates fall (a half cosine) to final_scale
+  // of themselves, so the last iterate settles instead of stepping at full rate (0: no decay).
+  double decay_fraction = 0, final_scale = 1;
   std::function<void(int it)> after_step;  // the task's own work after the priors' (may be empty)
   std::function<void(int done)> progress;  // iterations done in this stage (may be empty)
 };
