@@ -121,9 +121,7 @@ std::string priors_help() {
   return s + "or none (ablations)";
 }
 
-namespace {
-
-AdamRates decayed_rates(const StageRun& run, int it) {
+AdamRates stage_rates(const StageRun& run, int it) {
   const int n = int(std::lround(run.decay_fraction * run.iterations)), start = run.iterations - n;
   if (n <= 0 || it < start) return run.rates;
   const double u = double(it - start + 1) / n;  // (0, 1]
@@ -132,8 +130,6 @@ AdamRates decayed_rates(const StageRun& run, int it) {
   r.rotation *= s, r.root *= s, r.bone *= s;
   return r;
 }
-
-}  // namespace
 
 StageReport run_stage(const StageRun& run, Variables& v, Adam& adam, PriorSet& priors, const StageEnergy& energy) {
   StageReport report{run.name};
@@ -144,7 +140,7 @@ StageReport run_stage(const StageRun& run, Variables& v, Adam& adam, PriorSet& p
     priors.before_step(v, it, run.iterations, run.stage);
     g.clear();
     report.record(energy(run.stage, &g));
-    adam.step(v, g, decayed_rates(run, it), run.frozen, run.freeze_bones);
+    adam.step(v, g, stage_rates(run, it), run.frozen, run.freeze_bones);
     // Projections run after the step and before the task's own work, which may read the result.
     priors.after_step(v, it, run.stage);
     if (run.after_step) run.after_step(it);

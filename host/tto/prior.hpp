@@ -146,6 +146,9 @@ struct StageRun {
   std::function<void(int done)> progress;  // iterations done in this stage (may be empty)
 };
 
+// The rates of iteration `it` of a stage (its decay applied).
+AdamRates stage_rates(const StageRun& run, int it);
+
 // The task's energy at the stage's priors, accumulating into the gradient when one is given.
 using StageEnergy = std::function<double(PriorStage, Gradient*)>;
 // Runs the stage and reports its energies (StageReport::record throws on a divergence).

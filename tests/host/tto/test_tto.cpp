@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "host/report/motion_metrics.hpp"
@@ -380,6 +381,43 @@ TEST(StageReport, ConvergenceIsReportedAndDivergenceRefused) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("stage II: the optimisation diverged at iteration 1"), std::string::npos) << e.what();
   }
+}
+
+// How a stage stops, in a user's words: settled, its budget spent while falling, or rising.
+TEST(StageReport, SaysHowEachStageStopped) {
+  auto stage = [](const char* name, auto energy) {
+    tto::StageReport s{name};
+    for (int i = 0; i < 100; ++i) s.record(energy(i));
+    s.finish();
+    return s;
+  };
+  const auto settled = stage("a", [](int i) { return 1.0 + std::exp(-0.2 * i); });
+  const auto capped = stage("b", [](int i) { return 100.0 - i; });
+  const auto rising = stage("c", [](int i) { return i < 80 ? 100.0 - i : 20.0 + 2 * (i - 80); });
+  EXPECT_EQ(settled.stopped(), "settled");
+  EXPECT_EQ(capped.stopped(), "iteration cap");
+  EXPECT_EQ(rising.stopped(), "energy rising");
+  const nlohmann::json summary = tto::stages_summary({settled, capped, rising});
+  EXPECT_EQ(summary["stages_at_cap"], nlohmann::json::array({"b"}));
+  EXPECT_EQ(summary["attention"], nlohmann::json::array({"c"}));
+}
+
+// A stage's rates decay over its last part by a half cosine to the final scale, and not before.
+TEST(StageRun, RatesDecayOverTheLastPartOfTheStage) {
+  tto::StageRun run("s", 100, tto::PriorStage::First, {0.01, 0.004, 0.001, 0.3});
+  EXPECT_EQ(tto::stage_rates(run, 99).rotation, 0.01) << "no decay by default";
+  run.decay_fraction = 0.4, run.final_scale = 0.1;
+  EXPECT_EQ(tto::stage_rates(run, 59).rotation, 0.01);
+  double last = 0.01;
+  for (int it = 60; it < 100; ++it) {
+    const tto::AdamRates r = tto::stage_rates(run, it);
+    EXPECT_LT(r.rotation, last);
+    EXPECT_NEAR(r.root / r.rotation, 0.4, 1e-12);
+    EXPECT_EQ(r.shared_scale, 0.3);
+    last = r.rotation;
+  }
+  EXPECT_NEAR(last, 0.001, 1e-15);
+  EXPECT_NEAR(tto::stage_rates(run, 79).rotation, 0.01 * (0.1 + 0.9 * 0.5 * (1 + std::cos(M_PI * 20 / 40))), 1e-15);
 }
 
 // Savitzky-Golay keeps polynomials up to its order exactly, also in the one-sided windows at the
