@@ -69,7 +69,7 @@ void run_batch(const std::string& command, const std::string& in, const std::str
     int done = 0;
     for (long i; (i = counter.next()) < long(inputs.size());) {
       const std::string& input = inputs[size_t(i)];
-      const std::string out = out_dir + "/" + stem_of(input) + out_ext;
+      const std::string out = out_dir + "/" + stem_of(input) + (out_ext.empty() ? lower_extension(input) : out_ext);
       nlohmann::json item = {{"index", i}, {"in", input}, {"out", out}, {"rank", rank}};
       const auto t0 = std::chrono::steady_clock::now();
       if (!force && fs::exists(out, ec)) {

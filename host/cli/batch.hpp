@@ -22,7 +22,8 @@ std::vector<std::string> expand_inputs(const std::string& in, const std::vector<
 // The file name of `path` without its extension.
 std::string stem_of(const std::string& path);
 
-// Runs `one(in, out, options)` for every input, out = OUT_DIR/<stem><out_ext>. Writes the aggregate
+// Runs `one(in, out, options)` for every input, out = OUT_DIR/<stem><out_ext> (an empty out_ext:
+// the input's own extension). Writes the aggregate
 // to --metrics-out or OUT_DIR/metrics.json. Throws after the last input if any failed.
 void run_batch(const std::string& command, const std::string& in, const std::string& out_dir, const std::vector<std::string>& extensions,
                const std::string& out_ext, bool force, const CommonOptions& o,

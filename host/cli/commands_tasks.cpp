@@ -504,7 +504,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option(
        "--in", a->in,
        "Noisy joints .npy (T,22,3), metres, 30 fps, SMPL-22 order, or a BVH of a skeleton nrmf reads (CMU, Bandai, canonical, or --map); "
-       "or a folder/glob (then --out is a folder)")
+       "or a folder/glob (then --out is a folder: X.npy for joints, X.bvh on its own rig for a BVH)")
       ->required();
   c->add_option("--out", a->out, "Clean joints .npy (T,22,3), or OUT.bvh: the motion on the input BVH's own rig (else canonical)")
       ->required();
@@ -531,10 +531,12 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
     if (!a->visibility.empty()) throw Error("--visibility takes one clip, not a folder or glob");
     if (!a->bvh.empty()) std::filesystem::create_directories(a->bvh);
     if (!a->npz.empty()) std::filesystem::create_directories(a->npz);
-    run_batch("denoise", a->in, a->out, {".npy", ".bvh"}, ".npy", a->force, o,
+    // Joints come back as joints, a BVH on its own rig.
+    run_batch("denoise", a->in, a->out, {".npy", ".bvh"}, "", a->force, o,
               [a](const std::string& in, const std::string& out, const CommonOptions& each) {
                 DenoiseArgs b = *a;
                 b.in = in, b.out = out;
+                if (lower_extension(in) != ".bvh") b.map.clear();  // the map is the folder's BVHs'
                 if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
                 if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
                 if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);

@@ -223,3 +223,18 @@ TEST(InputFrameCli, CheckNamesWhatReadsAnArrayAndViewShowsGeneratedMotions) {
   const Result w = run("check --in " + (dir / "w.npy").string());
   EXPECT_NE(w.out.find("frames of joints (body"), std::string::npos) << w.out;
 }
+
+TEST(RigCli, ABatchOfRigsAndJointsComesBackAsRigsAndJoints) {
+  const fs::path dir = scratch("rig_batch");
+  fs::create_directories(dir / "in");
+  write_mixamo_walk(dir / "in", 40);  // walk_mixamo.bvh
+  write_joints(dir / "in" / "walk.npy", synthetic_walk(40).joint_positions(), 40);
+  const Result r =
+      run("denoise --in " + (dir / "in").string() + " --map " + kMixamoMap + " --out " + (dir / "out").string() + " --backend cpu");
+  ASSERT_EQ(r.code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(dir / "out" / "walk.npy"));
+  ASSERT_TRUE(fs::exists(dir / "out" / "walk_mixamo.bvh"));
+  const bvh::File back = bvh::read((dir / "out" / "walk_mixamo.bvh").string()), src = bvh::read((dir / "in" / "walk_mixamo.bvh").string());
+  ASSERT_EQ(back.joints.size(), src.joints.size());
+  EXPECT_EQ(back.joints[0].name, "mixamorig:Hips");
+}
