@@ -290,7 +290,8 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
 
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map, truth;
-  InputFrameArgs frame;  // of --init and --bones
+  InputFrameArgs frame;       // of --init and --bones
+  double fps = kInternalFps;  // of the keypoints (and --init, --truth)
   double height = 0;
   std::string priors = tto::Priors().without("library").to_string();
   bool force = false;
@@ -307,8 +308,22 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
   const npy::Array kp = npy::read(a.keypoints);
-  const std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints);
-  const int T = int(kp.shape[0]);
+  std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints);
+  const int frames_in = int(kp.shape[0]);
+  // Keypoints at another rate go to 30 fps: (u, v) by LERP, a confidence as the smaller of its
+  // two neighbours' (a missing keypoint stays missing beside it); the joints come back at theirs.
+  std::vector<Eigen::Vector3d> uv(size_t(frames_in) * kCanonicalJoints);
+  std::vector<double> conf(uv.size());
+  for (size_t i = 0; i < uv.size(); ++i) uv[i] = {kp_clean[3 * i], kp_clean[3 * i + 1], 0.0}, conf[i] = kp_clean[3 * i + 2];
+  const int T = resample_joints(uv, conf, frames_in, kCanonicalJoints, a.fps, kInternalFps);
+  if (T < 3) throw Error(a.keypoints + ": fitting needs at least 3 frames at 30 fps, found " + std::to_string(T));
+  kp_clean.resize(uv.size() * 3);
+  for (size_t i = 0; i < uv.size(); ++i) kp_clean[3 * i] = uv[i].x(), kp_clean[3 * i + 1] = uv[i].y(), kp_clean[3 * i + 2] = conf[i];
+  auto at30 = [&](std::vector<Eigen::Vector3d> x) {
+    std::vector<double> none;
+    if (!x.empty()) resample_joints(x, none, frames_in, kCanonicalJoints, a.fps, kInternalFps);
+    return x;
+  };
   tto::Fit2dOptions opt;
   opt.priors.use = tto::parse_priors(a.priors);
   // The body's scale, which 2-D keypoints cannot give: a height, or the bones of another body.
@@ -324,8 +339,8 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   }
   const std::vector<Eigen::Vector3d> init =
       tto::fit2d_start(model.skeleton, a.height, a.bones.empty() ? nullptr : &other, a.bones, cam, kp_clean, T,
-                       a.init.empty() ? std::vector<Eigen::Vector3d>{} : read_joints(a.init, kp.shape[0], a.frame), opt);
-  const std::vector<Eigen::Vector3d> truth = read_truth(a.truth, T, a.frame);
+                       a.init.empty() ? std::vector<Eigen::Vector3d>{} : at30(read_joints(a.init, frames_in, a.frame)), opt);
+  const std::vector<Eigen::Vector3d> truth = at30(read_truth(a.truth, frames_in, a.frame));
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
   const auto t1 = std::chrono::steady_clock::now();
@@ -337,7 +352,13 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   progress.finish();
   RigOutOptions own;
   own.new_motion = true;
-  write_fit(r, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d");
+  std::vector<Eigen::Vector3d> joints_out = r.joints;
+  if (a.fps != kInternalFps) {
+    std::vector<double> none;
+    resample_joints(joints_out, none, T, kCanonicalJoints, kInternalFps, a.fps);
+    joints_out.resize(size_t(frames_in) * kCanonicalJoints);
+  }
+  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d", frames_in);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   nlohmann::json metrics = {
       {"command", "fit2d"},
@@ -395,6 +416,10 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
       ->excludes(height);
   add_map_option(c, a->map);
   add_input_frame_options(c, a->frame);
+  c->add_option("--fps", a->fps,
+                "Frame rate of the keypoints (and --init, --truth; default 30): taken to 30 fps for the fit, the joints written back "
+                "at this rate")
+      ->check(CLI::Range(1.0, 1000.0));
   c->add_option("--out", a->out, "Fitted joints .npy (T,22,3), or OUT.bvh: on the --bones BVH's own rig when there is one, else canonical")
       ->required();
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");

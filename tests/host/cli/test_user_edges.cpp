@@ -86,3 +86,30 @@ TEST(UserEdges, JointsAtSixtyFpsAreDenoisedAndWrittenBackAtSixty) {
   EXPECT_LT(e60 / double(n60), 1.5 * e30 / 61.0 + 1e-3);
   EXPECT_EQ(run("denoise --in " + (dir / "w60.npy").string() + " --fps 0 --out " + (dir / "x.npy").string()).code, 2);
 }
+
+TEST(UserEdges, KeypointsAtSixtyFpsAreFittedAndWrittenBackAtSixty) {
+  const fs::path dir = scratch("edges_fps2d");
+  const Motion m = synthetic_walk(45);
+  std::vector<Eigen::Vector3d> at60 = m.joint_positions();
+  std::vector<double> none;
+  const int n60 = resample_joints(at60, none, 45, kCanonicalJoints, 30, 60);
+  // A camera 6 m away looking down -Z at the walk (x_c = R X + t).
+  write_text(dir / "cam.json", R"({"fx": 1000, "fy": 1000, "cx": 500, "cy": 500, "width": 1000, "height": 1000,
+                                   "R": [[1, 0, 0], [0, -1, 0], [0, 0, -1]], "t": [0, 1, 6]})");
+  npy::Array kp;
+  kp.shape = {n60, kCanonicalJoints, 3};
+  for (const auto& X : at60) {
+    const Eigen::Vector3d c(X.x(), -X.y() + 1, -X.z() + 6);
+    kp.data.insert(kp.data.end(), {1000 * c.x() / c.z() + 500, 1000 * c.y() / c.z() + 500, 1.0});
+  }
+  npy::write(kp, (dir / "kp60.npy").string());
+  const Result r = run("fit2d --keypoints " + (dir / "kp60.npy").string() + " --camera " + (dir / "cam.json").string() +
+                       " --fps 60 --out " + (dir / "o.npy").string() + " --backend cpu");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const npy::Array out = npy::read((dir / "o.npy").string());
+  ASSERT_EQ(out.shape, (std::vector<long>{n60, kCanonicalJoints, 3}));
+  double err = 0;
+  for (int i = 0; i < n60 * kCanonicalJoints; ++i)
+    err += (Eigen::Vector3d(out.data[size_t(3 * i)], out.data[size_t(3 * i + 1)], out.data[size_t(3 * i + 2)]) - at60[size_t(i)]).norm();
+  EXPECT_LT(err / (n60 * kCanonicalJoints), 0.3) << "the fit at the keypoints' rate is near the walk";
+}
