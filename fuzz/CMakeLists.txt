@@ -28,6 +28,8 @@ add_library(nrmf_readers STATIC
   ${src}/kernels/skeleton/skeleton.cpp ${src}/kernels/skeleton/forward_kinematics.cpp ${src}/kernels/mlp/field_net.cpp
   ${src}/kernels/priors/rotation_prior.cpp ${src}/kernels/priors/window_prior.cpp)
 target_include_directories(nrmf_readers PUBLIC ${src})
+# The readers name the shipped joint maps (maps/*.json) in an unknown skeleton's error.
+target_compile_definitions(nrmf_readers PRIVATE NRMF_SOURCE_DIR="${src}")
 target_compile_options(nrmf_readers PUBLIC ${sanitizers} -fsanitize=fuzzer-no-link -g -O1)
 target_link_libraries(nrmf_readers PUBLIC Eigen3::Eigen HDF5::HDF5 nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP)
 target_link_options(nrmf_readers PUBLIC ${sanitizers})
