@@ -7,7 +7,8 @@
 // Metrics: MPJPE (mm), PA-MPJPE (mm, per-frame similarity alignment), Acc Err (m/s^2) of the
 // global joints and of the joints relative to the pelvis (3DPW's protocol), root translation error (mm).
 // Usage: build/fit2d_experiment [WINDOWS] [DATA_DIR] [RESULTS_DIR] [key=value ...]
-//   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride,
+//   keys override tto::Fit2dOptions: w_rotation_prior, w_smooth, w_window, window_stride, w_score,
+//   score_sigma_start, score_sigma_end,
 //   window_reframe, w_pose, w_velocity, w_acceleration, metric*, iterations, ik, init_sigma, lr_scale (all
 //   three learning rates times it); quick=1 runs the no-prior, full and full + trajectory rows only.
 #include <Eigen/SVD>
@@ -121,6 +122,9 @@ int main(int argc, char** argv) {
                                      {"w_smooth", [&](double x) { tuned.w_smooth = x; }},
                                      {"w_window", [&](double x) { tuned.priors.weights.window = x; }},
                                      {"w_trajectory", [&](double x) { tuned.priors.weights.trajectory = x; }},
+                                     {"w_score", [&](double x) { tuned.priors.weights.score = x; }},
+                                     {"score_sigma_start", [&](double x) { tuned.priors.score_sigma_start = x; }},
+                                     {"score_sigma_end", [&](double x) { tuned.priors.score_sigma_end = x; }},
                                      {"trajectory_stride", [&](double x) { tuned.priors.trajectory_stride = int(x); }},
                                      {"w_pose", [&](double x) { tuned.priors.weights.pose = x; }},
                                      {"w_velocity", [&](double x) { tuned.priors.weights.velocity = x; }},
@@ -160,7 +164,7 @@ int main(int argc, char** argv) {
                            "NRMF (full) without the bone-length noise correction",
                            "NRMF (full) without the rotation prior (the field's fibre projection instead)",
                            "window prior only",
-                           "NRMF (full) without the window prior (the three fields)",
+                           "NRMF (full) without the window prior (the three fields and the window denoiser)",
                            "no smoothness term: data only",
                            "no smoothness term: pose prior only",
                            "no smoothness term: velocity prior only",
@@ -189,11 +193,11 @@ int main(int argc, char** argv) {
                                                            {2, "pose"},
                                                            {3, "pose,velocity"},
                                                            {4, "pose,acceleration"},
-                                                           {5, "pose,velocity,acceleration,window"},
+                                                           {5, "pose,velocity,acceleration,window,score"},
                                                            {6, "velocity"},
                                                            {7, "acceleration"},
                                                            {16, "window"},
-                                                           {17, "pose,velocity,acceleration"},
+                                                           {17, "pose,velocity,acceleration,score"},
                                                            {18, "none"},
                                                            {19, "pose"},
                                                            {20, "velocity"},
@@ -205,8 +209,8 @@ int main(int argc, char** argv) {
                                                            {26, "velocity"},
                                                            {27, "acceleration"},
                                                            {29, "rotation,window"},
-                                                           {30, "pose,velocity,acceleration,window"},
-                                                           {31, "pose,rotation,velocity,acceleration,window,trajectory"},
+                                                           {30, "pose,velocity,acceleration,window,score"},
+                                                           {31, "pose,rotation,velocity,acceleration,window,score,trajectory"},
                                                            {32, "trajectory"}};
     const std::vector<Motion> gms = experiments::validation_motions(trials, W, max_windows);
     Row rows[kRows];
@@ -330,12 +334,13 @@ int main(int argc, char** argv) {
     // The fit2d floors: the full fit against --priors none, and which single prior cuts Acc Err most.
     const Row &none = rows[1], &full = rows[5];
     if (rows[29].n && rows[30].n && rows[17].n) {
-      // The share of each part: the three fields on top of the classical priors, and each
-      // classical prior on top of everything else.
-      char share[512];
+      // The share of each part: the learned priors (the three fields and the window denoiser) on
+      // top of the classical priors, and each classical prior on top of everything else.
+      char share[640];
       auto mm = [&](int r) { return rows[r].mpjpe / rows[r].n; };
       std::snprintf(share, sizeof share,
-                    "\nThe share of each part (MPJPE): the three fields add %.2f mm on top of the classical priors (%.2f mm with "
+                    "\nThe share of each part (MPJPE): the learned priors (the three fields and the window denoiser) add %.2f mm on top of "
+                    "the classical priors (%.2f mm with "
                     "the rotation and window priors alone, %.2f mm with everything); on top of the rest, the rotation prior adds "
                     "%.2f mm and the window prior %.2f mm.\n",
                     mm(29) - mm(5), mm(29), mm(5), mm(30) - mm(5), mm(17) - mm(5));
@@ -444,6 +449,9 @@ int main(int argc, char** argv) {
                                         0.05 * none.mpjpe / none.n, "mm");
     fs::create_directories(out_dir);
     md += experiments::tuning_note("fit2d");
+    md +=
+        "The window denoiser's weight and noise levels (w_score 1, 5 to 1 cm) and init_sigma were chosen on the disjoint tuning part "
+        "(results/fit2d/disjoint_tune/).\n";
     io::write_file_atomic(out_dir + "/summary.md", md);
     io::write_file_atomic(out_dir + "/metrics.csv", csv);
     io::write_file_atomic(out_dir + "/config.json",

@@ -16,7 +16,11 @@ PriorOptions fit2d_prior_defaults() {
   p.window_reframe = 50;
   // On the disjoint tuning part w 1 and 10 took the fit from 26.53 to 34.24 and 33.16 mm, Acc Err 3.78 to 29.
   p.weights.trajectory = 0;
-  p.weights.score = 0;  // not measured on fit2d yet
+  // The window denoiser's pull, its noise level annealed from 5 to 1 cm: on the disjoint tuning
+  // part (12 windows) w 1 took the fit from 25.97 to 23.39 mm and Acc Err 3.64 to 2.95 (w 0.3 /
+  // 3: 24.07 / 24.65 mm; from 2 cm: 24.14 at w 1; from 10 cm: 24.52), results/fit2d/disjoint_tune/sweep_w_score*.md.
+  p.weights.score = 1;
+  p.score_sigma_start = 0.05, p.score_sigma_end = 0.01;
   return p;
 }
 
