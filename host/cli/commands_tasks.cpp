@@ -69,12 +69,9 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   if (motion_in && a.fps != kInternalFps) throw Error("--fps applies to joints .npy; a BVH carries its own frame rate");
   // Joints at another rate are taken to 30 fps (and the joints written back at theirs).
   const int frames_in = int(y.size() / kCanonicalJoints);
-  std::vector<Eigen::Vector3d> truth = read_truth(a.truth, frames_in, a.frame);
+  const std::vector<Eigen::Vector3d> truth =
+      resample_joints(read_truth(a.truth, frames_in, a.frame), frames_in, kCanonicalJoints, a.fps, kInternalFps);
   const int T = resample_joints(y, opt.visibility, frames_in, kCanonicalJoints, a.fps, kInternalFps);
-  if (!truth.empty()) {
-    std::vector<double> none;
-    resample_joints(truth, none, frames_in, kCanonicalJoints, a.fps, kInternalFps);
-  }
   if (T < 3) throw Error(a.in + ": denoising needs at least 3 frames at 30 fps, found " + std::to_string(T));
   SceneSdf scene;
   if (!a.scene.empty()) scene = read_scene(a.scene), opt.scene.scene = &scene;
@@ -85,12 +82,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   opt.progress = [&](int done, int) { progress.update(done); };
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
-  std::vector<Eigen::Vector3d> joints_out = r.joints;
-  if (a.fps != kInternalFps) {
-    std::vector<double> none;
-    resample_joints(joints_out, none, T, kCanonicalJoints, kInternalFps, a.fps);
-    joints_out.resize(size_t(frames_in) * kCanonicalJoints);
-  }
+  const std::vector<Eigen::Vector3d> joints_out = resample_joints(r.joints, T, kCanonicalJoints, kInternalFps, a.fps, frames_in);
   write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise", frames_in);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
@@ -320,9 +312,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   kp_clean.resize(uv.size() * 3);
   for (size_t i = 0; i < uv.size(); ++i) kp_clean[3 * i] = uv[i].x(), kp_clean[3 * i + 1] = uv[i].y(), kp_clean[3 * i + 2] = conf[i];
   auto at30 = [&](std::vector<Eigen::Vector3d> x) {
-    std::vector<double> none;
-    if (!x.empty()) resample_joints(x, none, frames_in, kCanonicalJoints, a.fps, kInternalFps);
-    return x;
+    return resample_joints(std::move(x), frames_in, kCanonicalJoints, a.fps, kInternalFps);
   };
   tto::Fit2dOptions opt;
   opt.priors.use = tto::parse_priors(a.priors);
@@ -352,12 +342,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   progress.finish();
   RigOutOptions own;
   own.new_motion = true;
-  std::vector<Eigen::Vector3d> joints_out = r.joints;
-  if (a.fps != kInternalFps) {
-    std::vector<double> none;
-    resample_joints(joints_out, none, T, kCanonicalJoints, kInternalFps, a.fps);
-    joints_out.resize(size_t(frames_in) * kCanonicalJoints);
-  }
+  const std::vector<Eigen::Vector3d> joints_out = resample_joints(r.joints, T, kCanonicalJoints, kInternalFps, a.fps, frames_in);
   write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d", frames_in);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   nlohmann::json metrics = {

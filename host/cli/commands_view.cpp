@@ -42,9 +42,7 @@ std::vector<report::Track> tracks_of(const std::string& path, const ViewArgs& a,
     one.shape = {arr.shape[1], kCanonicalJoints, 3};
     one.data.assign(arr.data.begin() + ptrdiff_t(size_t(k) * per), arr.data.begin() + ptrdiff_t(size_t(k + 1) * per));
     std::vector<Eigen::Vector3d> joints = joints_from_array(one, -1, path + " motion " + std::to_string(k));
-    const InputFrame frame = parse_input_frame(a.frame.units, a.frame.up);
-    apply_input_frame(frame, joints);
-    check_human_body(joints, int(arr.shape[1]), path, frame);
+    to_metres_y_up(joints, int(arr.shape[1]), path, a.frame.units, a.frame.up);
     out.push_back({name + " " + std::to_string(k), report::track_color(first_color + size_t(k)), std::move(joints), {}});
   }
   return out;

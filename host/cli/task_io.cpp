@@ -74,19 +74,9 @@ void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints,
 
 void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command) { write_fit(r.motion, r.joints, o, command); }
 
-namespace {
-
-void to_metres_y_up(std::vector<Eigen::Vector3d>& joints, const std::string& path, const InputFrameArgs& frame_args) {
-  const InputFrame frame = parse_input_frame(frame_args.units, frame_args.up);
-  apply_input_frame(frame, joints);
-  check_human_body(joints, int(joints.size() / kCanonicalJoints), path, frame);
-}
-
-}  // namespace
-
 std::vector<Eigen::Vector3d> read_joints(const std::string& path, long frames, const InputFrameArgs& frame) {
   std::vector<Eigen::Vector3d> joints = joints_from_array(npy::read(path), frames, path);
-  to_metres_y_up(joints, path, frame);
+  to_metres_y_up(joints, int(joints.size() / kCanonicalJoints), path, frame.units, frame.up);
   return joints;
 }
 
@@ -95,7 +85,7 @@ std::pair<std::vector<Eigen::Vector3d>, std::vector<double>> read_partial_joints
   const npy::Array in = npy::read(joints_path);
   npy::require_shape(in, {-1, kCanonicalJoints, 3}, joints_path);
   auto out = partial_joints_from_arrays(in, joints_path, npy::read(vis_path), vis_path);
-  to_metres_y_up(out.first, joints_path, frame);
+  to_metres_y_up(out.first, int(out.first.size() / kCanonicalJoints), joints_path, frame.units, frame.up);
   return out;
 }
 
@@ -110,13 +100,7 @@ std::vector<Eigen::Vector3d> read_truth(const std::string& path, int frames, con
 
 void finish_task(const std::string& report_dir, const tto::TaskReport& r, const Model& model, nlohmann::json& metrics,
                  const std::string& command) {
-  nlohmann::json truth;
-  if (!report_dir.empty()) {
-    const nlohmann::json numbers = tto::write_task_report(report_dir, r, model);
-    if (numbers.contains("truth")) truth = numbers["truth"];
-  } else if (!r.truth.empty()) {
-    truth = tto::truth_scores(r.tracks.front().joints, r.tracks.back().joints, r.truth, r.result.frames);
-  }
+  const nlohmann::json truth = tto::report_or_score(report_dir, r, model);
   if (truth.is_null()) return;
   metrics["truth"] = truth;
   std::fprintf(stderr, "%s: against the truth, MPJPE %.2f -> %.2f mm, acceleration error %.2f -> %.2f m/s^2 (input -> result)\n",

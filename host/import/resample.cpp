@@ -60,4 +60,13 @@ int resample_joints(std::vector<Eigen::Vector3d>& joints, std::vector<double>& w
   return out;
 }
 
+std::vector<Eigen::Vector3d> resample_joints(std::vector<Eigen::Vector3d> joints, int frames, int J, double from_fps, double to_fps,
+                                             int frames_out) {
+  if (joints.empty()) return joints;  // nothing given (no --truth)
+  std::vector<double> none;
+  resample_joints(joints, none, frames, J, from_fps, to_fps);
+  if (frames_out >= 0) joints.resize(size_t(frames_out) * J);
+  return joints;
+}
+
 }  // namespace nrmf

@@ -27,5 +27,9 @@ Resampled resample(const std::vector<double>& times, const std::vector<Eigen::Ve
 // to a hidden one stays hidden. Returns the frame count.
 int resample_joints(std::vector<Eigen::Vector3d>& joints, std::vector<double>& weights, int frames, int joints_per_frame, double from_fps,
                     double to_fps);
+// The same without weights, returning the resampled joints (none given: none back); frames_out >= 0
+// cuts them to that many frames (what a clip taken to 30 fps and back needs to keep its length).
+std::vector<Eigen::Vector3d> resample_joints(std::vector<Eigen::Vector3d> joints, int frames, int joints_per_frame, double from_fps,
+                                             double to_fps, int frames_out = -1);
 
 }  // namespace nrmf

@@ -144,4 +144,10 @@ void check_human_body(const std::vector<Vector3d>& joints, int frames, const std
               " to turn it, or --up y if the body lies down");
 }
 
+void to_metres_y_up(std::vector<Vector3d>& joints, int frames, const std::string& source, const std::string& units, const std::string& up) {
+  const InputFrame frame = parse_input_frame(units, up);
+  apply_input_frame(frame, joints);
+  check_human_body(joints, frames, source, frame);
+}
+
 }  // namespace nrmf

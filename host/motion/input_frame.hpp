@@ -33,4 +33,8 @@ double body_height(const std::vector<Eigen::Vector3d>& joints, int frames);
 void check_human_body(const std::vector<Eigen::Vector3d>& joints, int frames, const std::string& source, const InputFrame& frame,
                       const std::string& units_cure = "");
 
+// What a joints input goes through (--units, --up): parsed, applied, then checked, in place.
+void to_metres_y_up(std::vector<Eigen::Vector3d>& joints, int frames, const std::string& source, const std::string& units,
+                    const std::string& up);
+
 }  // namespace nrmf

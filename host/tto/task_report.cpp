@@ -134,4 +134,13 @@ nlohmann::json write_task_report(const std::string& dir, const TaskReport& r, co
   return numbers;
 }
 
+nlohmann::json report_or_score(const std::string& dir, const TaskReport& r, const Model& model) {
+  if (!dir.empty()) {
+    const nlohmann::json numbers = write_task_report(dir, r, model);
+    return numbers.contains("truth") ? numbers["truth"] : nlohmann::json();
+  }
+  if (r.truth.empty()) return nullptr;
+  return truth_scores(r.tracks.front().joints, r.tracks.back().joints, r.truth, r.result.frames);
+}
+
 }  // namespace nrmf::tto

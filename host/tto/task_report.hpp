@@ -40,5 +40,8 @@ nlohmann::json truth_scores(const std::vector<Eigen::Vector3d>& input, const std
 // DIR/change.svg (how far each frame moved), DIR/fields.svg (the fields over input and result)
 // and, with a truth, DIR/error.svg (per-frame error of input and result). Returns the numbers.
 nlohmann::json write_task_report(const std::string& dir, const TaskReport& r, const Model& model);
+// After a task (CLI and Python alike): the report folder when `dir` is set, and the scores against
+// r.truth when there is one (null otherwise).
+nlohmann::json report_or_score(const std::string& dir, const TaskReport& r, const Model& model);
 
 }  // namespace nrmf::tto

@@ -54,9 +54,7 @@ struct InputWords {
 };
 
 std::vector<Eigen::Vector3d> checked_joints(std::vector<Eigen::Vector3d> joints, const std::string& name, const InputWords& w) {
-  const InputFrame frame = parse_input_frame(w.units, w.up);
-  apply_input_frame(frame, joints);
-  check_human_body(joints, int(joints.size() / kCanonicalJoints), name, frame);
+  to_metres_y_up(joints, int(joints.size() / kCanonicalJoints), name, w.units, w.up);
   return joints;
 }
 
@@ -74,12 +72,8 @@ std::vector<Eigen::Vector3d> truth_of(pyb::handle truth, int frames, const Input
 // The report folder (report: its path, "" for none) and the truth's scores into the metrics, as
 // the CLI's finish_task.
 void finish(const std::string& report_dir, const tto::TaskReport& r, const Model& model, nlohmann::json& metrics) {
-  if (!report_dir.empty()) {
-    const nlohmann::json numbers = tto::write_task_report(report_dir, r, model);
-    if (numbers.contains("truth")) metrics["truth"] = numbers["truth"];
-  } else if (!r.truth.empty()) {
-    metrics["truth"] = tto::truth_scores(r.tracks.front().joints, r.tracks.back().joints, r.truth, r.result.frames);
-  }
+  const nlohmann::json truth = tto::report_or_score(report_dir, r, model);
+  if (!truth.is_null()) metrics["truth"] = truth;
 }
 
 // joints: a (T, 22, 3) array, or a Motion whose bones are held (`nrmf denoise --in rig.bvh`).

@@ -53,29 +53,19 @@ inline const char* kMpirun2 = "OMPI_MCA_btl=self,vader mpirun --allow-run-as-roo
     }                                                                                              \
   } while (0)
 
-inline bool have_chromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
+inline bool have_program(const char* name) { return std::system((std::string("command -v ") + name + " >/dev/null 2>&1").c_str()) == 0; }
 
-// Headless Chromium (Debian `chromium`): a test needing it fails in CI when it is missing and
-// skips visibly elsewhere.
-#define NRMF_REQUIRE_CHROMIUM()                                               \
-  do {                                                                        \
-    if (!::nrmf::test::have_chromium()) {                                     \
-      if (std::getenv("CI")) FAIL() << "chromium is not installed";           \
-      GTEST_SKIP() << "chromium is not installed (apt-get install chromium)"; \
-    }                                                                         \
+// A Debian program a test needs (headless Chromium for the viewer, Blender for the BVH interchange):
+// the test fails in CI when it is missing and skips visibly elsewhere.
+#define NRMF_REQUIRE_PROGRAM(name)                                                  \
+  do {                                                                              \
+    if (!::nrmf::test::have_program(name)) {                                        \
+      if (std::getenv("CI")) FAIL() << name << " is not installed";                 \
+      GTEST_SKIP() << name << " is not installed (apt-get install " << name << ")"; \
+    }                                                                               \
   } while (0)
-
-inline bool have_blender() { return std::system("command -v blender >/dev/null 2>&1") == 0; }
-
-// Blender (Debian `blender`, run headless) for the BVH interchange tests: fails in CI when it is
-// missing and skips visibly elsewhere.
-#define NRMF_REQUIRE_BLENDER()                                              \
-  do {                                                                      \
-    if (!::nrmf::test::have_blender()) {                                    \
-      if (std::getenv("CI")) FAIL() << "blender is not installed";          \
-      GTEST_SKIP() << "blender is not installed (apt-get install blender)"; \
-    }                                                                       \
-  } while (0)
+#define NRMF_REQUIRE_CHROMIUM() NRMF_REQUIRE_PROGRAM("chromium")
+#define NRMF_REQUIRE_BLENDER() NRMF_REQUIRE_PROGRAM("blender")
 
 // PAGE#selftest in headless Chromium: the JSON a viewer page writes into <pre id="selftest">, or
 // null after a test failure saying why there is none.

@@ -214,7 +214,7 @@ TEST(Cli, DemoWritesReport) {
   for (const char* f : {"view.html", "change.svg", "fields.svg"}) EXPECT_TRUE(fs::exists(dir / "task" / f)) << f;
   EXPECT_NE(io::read_file((dir / "report" / "index.html").string()).find("<iframe src=\"view_denoise.html\""), std::string::npos);
   // In a browser the report's viewer draws the skeletons and moves them (the README's done-when).
-  if (have_chromium()) {
+  if (have_program("chromium")) {
     const auto st = viewer_selftest(dir / "report" / "view_denoise.html");
     ASSERT_FALSE(st.is_null());
     EXPECT_EQ(st["tracks"], 3);
