@@ -60,7 +60,10 @@ if(NRMF_WERROR)
   add_compile_options(-Werror)
 endif()
 if(NRMF_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  # UBSan's null and alignment checks on every Eigen access took 40 % of the build (commands_tasks.cpp:
+  # 27 -> 17 s): ASan reports a null dereference itself, and the fuzzers keep the full set on the readers,
+  # where unaligned loads from file bytes would come from (docs/robustness.md).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=null,alignment -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
   # Tests that cap the address space with ulimit cannot run under ASan's shadow memory.
   add_compile_definitions(NRMF_SANITIZED)

@@ -245,7 +245,8 @@ int main(int argc, char** argv) {
                   mean_acceleration(val_windows, T), 100 * data_human.foot_share(), 100 * data_human.upright_share(),
                   data_human.mean_speed());
     md += line;
-    std::string csv = "method,mean_accel,apd,fid,fid_per_set_mean,fid_per_set_error,mean_pose_f,seconds\n";
+    std::string csv = "method,mean_accel,apd,fid,fid_per_set_mean,fid_per_set_error,mean_pose_f,seconds,variance_ratio,accel_ratio\n";
+    const double data_accel = mean_acceleration(val_windows, T);
     const char* names[] = {"NRMF (projected integrator)",
                            "NRMF without the stop at the pose boundary",
                            "integrator without projection",
@@ -340,8 +341,10 @@ int main(int argc, char** argv) {
                     accels[method], diversity, fids[method], sp.mean, sp.error, f_sum / n, 100 * humans[method].foot_share(),
                     100 * humans[method].upright_share(), humans[method].mean_speed(), seconds / n);
       md += line;
-      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f\n", name, accels[method], diversity, fids[method], sp.mean,
-                    sp.error, f_sum / n, seconds / n);
+      // The generated frames' total variance and joint acceleration as shares of the held-out data's.
+      std::snprintf(line, sizeof line, "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f,%.4f,%.4f,%.4f\n", name, accels[method], diversity, fids[method],
+                    sp.mean, sp.error, f_sum / n, seconds / n, parts[method].spread_a / parts[method].spread_b,
+                    accels[method] / data_accel);
       csv += line;
     }
     // The trajectory-fields issue's floors, for each windowed sampler from random starts.
@@ -349,7 +352,7 @@ int main(int argc, char** argv) {
                                   std::pair<int, const char*>{11, "The window denoiser's floors (annealed sampling, random starts)"},
                                   std::pair<int, const char*>{13, "The same without the floor placement"}}) {
       if (humans[k].frames == 0) continue;
-      const double data_acc = mean_acceleration(val_windows, T), ratio = accels[k] / data_acc;
+      const double ratio = accels[k] / data_accel;
       const double spread_ratio = parts[k].spread_a / parts[k].spread_b, speed_ratio = humans[k].mean_speed() / data_human.mean_speed();
       std::snprintf(line, sizeof line,
                     "\n%s: FID %.3f (floor 0.25: %s); the generated "

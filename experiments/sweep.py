@@ -4,7 +4,8 @@ full-NRMF row (MPJPE, Acc Err, seconds per clip) from its metrics.csv, as a mark
 names the command that made it. The sweeps behind the defaults that had no measured reason.
 
 Usage: experiments/sweep.py TASK WINDOWS KEYS VALUES OUT [key=value ...]
-  TASK: denoise, fit2d or partial (build/TASK_experiment; partial reports both masks' hidden joints); KEYS: comma list of override keys set to the same
+  TASK: denoise, fit2d, partial or generate (build/TASK_experiment; partial reports both masks' hidden joints, generate
+  the window denoiser's sampler from random starts: WINDOWS is then motions per seed set); KEYS: comma list of override keys set to the same
   value (stage1,stage2); VALUES: comma list; OUT: the markdown file; the rest go to every run.
 """
 import csv
@@ -18,7 +19,8 @@ from result_file import write_result  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FULL_ROW = {"denoise": "NRMF (pose + velocity + acceleration)", "fit2d": "NRMF (full)",
-            "partial": "NRMF (pose + velocity + acceleration)"}
+            "partial": "NRMF (pose + velocity + acceleration)",
+            "generate": "the window denoiser, annealed sampling (`generate --sampler score`)"}
 
 
 def partial_row(out_dir):
@@ -38,6 +40,13 @@ def partial_row(out_dir):
 def full_row(task, out_dir):
     if task == "partial":
         return partial_row(out_dir)
+    if task == "generate":
+        with open(os.path.join(out_dir, "metrics.csv")) as fh:
+            for row in csv.DictReader(fh):
+                if row["method"] == FULL_ROW[task]:
+                    return tuple(float(row[k]) for k in ("fid", "fid_per_set_mean", "fid_per_set_error", "variance_ratio",
+                                                         "mean_accel", "accel_ratio", "seconds"))
+        raise SystemExit(f"sweep: no '{FULL_ROW[task]}' row in {out_dir}/metrics.csv")
     with open(os.path.join(out_dir, "metrics.csv")) as fh:
         for row in csv.DictReader(fh):
             if row["method"] == FULL_ROW[task] and row.get("frames", "90") == "90":
@@ -63,12 +72,19 @@ def main():
     if "split=disjoint" in extra:
         where = "the disjoint split's " + ("test part" if "part=test" in extra else "tuning part")
     lines = [f"# {task}: {keys} swept", "",
-             f"Command: `{command}` ({windows} windows of {where}; every other option at its default).", "",
+             f"Command: `{command}` ({windows} {'motions per seed set against' if task == 'generate' else 'windows of'} {where}; "
+             "every other option at its default).", "",
              f"| {keys} | MPJPE (mm) | Acc Err (m/s^2) | seconds per clip |", "|---|---|---|---|"]
     if task == "partial":
         lines[-2:] = [f"| {keys} | hidden MPJPE, below 0.9 m (mm) | hidden MPJPE, lower body (mm) | Acc Err (m/s^2, mean) "
                       "| seconds per clip |", "|---|---|---|---|---|"]
-    lines += ["| " + " | ".join([v] + [f"{x:.2f}" for x in r[:-1]] + [f"{r[-1]:.3f}"]) + " |" for v, *r in rows]
+    if task == "generate":
+        lines[-2:] = [f"| {keys} | FID | FID per set | variance (x the data's) | joint accel (m/s^2) | accel (x the data's) "
+                      "| seconds per motion |", "|---|---|---|---|---|---|---|"]
+        lines += [f"| {v} | {r[0]:.3f} | {r[1]:.3f} ± {r[2]:.3f} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[6]:.3f} |"
+                  for v, *r in rows]
+    else:
+        lines += ["| " + " | ".join([v] + [f"{x:.2f}" for x in r[:-1]] + [f"{r[-1]:.3f}"]) + " |" for v, *r in rows]
     write_result(out, "\n".join(lines) + "\n")
 
 

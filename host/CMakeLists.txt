@@ -21,11 +21,13 @@ add_library(nrmf_host STATIC
   import/resample.cpp
   import/import.cpp
   import/rig_out.cpp
+  import/smpl_model.cpp
   motion/motion.cpp
   motion/motion_formats.cpp
   motion/input_frame.cpp
   motion/states.cpp
   motion/synthetic.cpp
+  motion/motion_noise.cpp
   tto/variables.cpp
   tto/position_terms.cpp
   tto/prior_energies.cpp
@@ -47,6 +49,9 @@ add_library(nrmf_host STATIC
   tto/stage_report.cpp
   tto/task_report.cpp
   tto/scene.cpp
+  benchmark/amass_clips.cpp
+  benchmark/denoise_benchmark.cpp
+  benchmark/benchmark_output.cpp
   dataset/dataset.cpp
   training/knn.cpp
   training/targets.cpp
@@ -70,7 +75,7 @@ add_library(nrmf_host STATIC
 )
 target_include_directories(nrmf_host PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nrmf_host PUBLIC nrmf_kernels HDF5::HDF5 nlohmann_json::nlohmann_json PRIVATE faiss ZLIB::ZLIB PkgConfig::LIBZIP)
-target_compile_definitions(nrmf_host PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(nrmf_host PRIVATE NRMF_SOURCE_DIR="${CMAKE_SOURCE_DIR}" NRMF_VERSION="${PROJECT_VERSION}")
 
 add_executable(nrmf
   cli/main.cpp
@@ -81,6 +86,7 @@ add_executable(nrmf
   cli/commands_tasks.cpp
   cli/commands_view.cpp
   cli/commands_bench.cpp
+  cli/commands_benchmark.cpp
   cli/task_io.cpp
   cli/demo.cpp
   cli/batch.cpp

@@ -2,7 +2,7 @@
 # The include order of DESIGN §5 (docs/design.md): kernels/ includes nothing of host/; a kernels/
 # folder includes only folders at or below its own rank: so3, parallel < skeleton < mlp < priors
 # < projection < vulkan; a host/ folder likewise: io, report < motion < import < dataset < priors
-# < model < training < tto < cli, and python/ (the module) beside cli. Prints every include that
+# < model < training < tto < benchmark < cli, and python/ (the module) beside cli. Prints every include that
 # breaks it; exits 1 when there is one.
 set -euo pipefail
 cd "${NRMF_CHECK_ROOT:-$(dirname "$0")/..}"
@@ -33,7 +33,7 @@ check_tree() {
   done
 }
 check_tree kernels so3=0 parallel=0 skeleton=1 mlp=2 priors=3 projection=4 vulkan=5
-check_tree host io=0 report=0 motion=1 import=2 dataset=3 priors=4 model=5 training=6 tto=7 cli=8
+check_tree host io=0 report=0 motion=1 import=2 dataset=3 priors=4 model=5 training=6 tto=7 benchmark=8 cli=9
 # The Python module is a front end beside the CLI: it may use any host/ folder but the CLI's.
 if grep -rn '#include "host/cli/' python/; then
   echo "check_layers: python/ must not include host/cli/" >&2

@@ -74,5 +74,6 @@ void register_generate(CLI::App& app, CommonOptions& o);
 void register_fit2d(CLI::App& app, CommonOptions& o);
 void register_view(CLI::App& app, CommonOptions& o);
 void register_bench(CLI::App& app, CommonOptions& o);
+void register_benchmark(CLI::App& app, CommonOptions& o);
 
 }  // namespace nrmf::cli

@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
   register_fit2d(app, common);
   register_view(app, common);
   register_bench(app, common);
+  register_benchmark(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

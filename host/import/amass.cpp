@@ -21,7 +21,7 @@ using Eigen::Vector3d;
 npy::Array member(const npz::Members& f, const std::string& key, const std::string& source) {
   const auto it = f.find(key);
   if (it == f.end()) throw Error(source + ": has no '" + key + "' array");
-  npy::Array a = npy::parse(it->second, source + ":" + key);
+  npy::Array a = npy::parse_numbers(it->second, source + ":" + key);  // HuMoR saves fps as an integer
   npy::require_finite(a, source + ":" + key);
   return a;
 }
@@ -118,7 +118,30 @@ npz::Members amass_members(const Motion& m, const std::string& gender, const std
   return f;
 }
 
-Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::string& source, AmassSource* info) {
+namespace {
+
+// HuMoR's processed files (`*_poses_N_frames_30_fps.npz`) split the pose into root_orient and
+// pose_body and name the rate `fps`; as one `poses` array and a rate key they read like the release.
+npz::Members release_layout(const npz::Members& f, const std::string& source) {
+  if (f.count("poses") || !f.count("root_orient") || !f.count("pose_body")) return f;
+  const npy::Array root = member(f, "root_orient", source), body = member(f, "pose_body", source);
+  npy::require_shape(root, {-1, 3}, source + ":root_orient");
+  npy::require_shape(body, {root.shape[0], 3 * kModelledJoints}, source + ":pose_body");
+  npy::Array poses{{root.shape[0], 3 * kCanonicalJoints}, {}};
+  for (long t = 0; t < root.shape[0]; ++t) {
+    poses.data.insert(poses.data.end(), root.data.begin() + 3 * t, root.data.begin() + 3 * (t + 1));
+    poses.data.insert(poses.data.end(), body.data.begin() + 3 * kModelledJoints * t, body.data.begin() + 3 * kModelledJoints * (t + 1));
+  }
+  npz::Members out = f;
+  out["poses"] = npy::format(poses, true);
+  if (!f.count("mocap_framerate") && !f.count("mocap_frame_rate") && f.count("fps")) out["mocap_framerate"] = f.at("fps");
+  return out;
+}
+
+}  // namespace
+
+Motion amass_motion(const npz::Members& given, const AmassBody& body, const std::string& source, AmassSource* info) {
+  const npz::Members f = release_layout(given, source);
   const npy::Array poses = member(f, "poses", source), trans = member(f, "trans", source);
   if (poses.shape.size() != 2 || poses.shape[1] < 3 * kCanonicalJoints || poses.shape[1] % 3)
     throw Error(source + ": 'poses' must be (T, 3·joints) axis-angle with at least 22 joints, found " + npy::shape_string(poses.shape));
@@ -126,7 +149,7 @@ Motion amass_motion(const npz::Members& f, const AmassBody& body, const std::str
   if (T < 1) throw Error(source + ": 'poses' has no frames");
   npy::require_shape(trans, {T, 3}, source + ":trans");
   const char* key = f.count("mocap_framerate") ? "mocap_framerate" : f.count("mocap_frame_rate") ? "mocap_frame_rate" : nullptr;
-  if (!key) throw Error(source + ": no frame rate (neither 'mocap_framerate' nor 'mocap_frame_rate'); nrmf does not guess one");
+  if (!key) throw Error(source + ": no frame rate ('mocap_framerate', 'mocap_frame_rate' or HuMoR's 'fps'); nrmf does not guess one");
   const npy::Array rate = member(f, key, source);
   if (rate.data.size() != 1 || !(rate.data[0] >= 1 && rate.data[0] <= 1000))
     throw Error(source + ": '" + key + "' must be one frame rate in 1..1000 fps");

@@ -72,11 +72,12 @@ namespace {
 struct Layout {
   std::vector<long> shape;
   int width = 0;
+  char kind = 'f';  // 'f' float, 'i' signed, 'u' unsigned integer
   size_t n = 0, data_start = 0;
 };
 
 // b holds at least the header; the file is file_size bytes long.
-Layout layout(const std::string& b, size_t file_size, const std::string& source) {
+Layout layout(const std::string& b, size_t file_size, const std::string& source, bool integers = false) {
   if (b.size() < 10 || std::memcmp(b.data(), "\x93NUMPY", 6) != 0) bad(source, "missing the \\x93NUMPY magic");
   const int major = static_cast<unsigned char>(b[6]);
   size_t header_len = 0, start = 0;
@@ -98,15 +99,20 @@ Layout layout(const std::string& b, size_t file_size, const std::string& source)
   const std::string fortran = dict_value(header, "fortran_order", source);
   const std::string shape_s = dict_value(header, "shape", source);
   int width = 0;
-  if (descr == "'<f4'" || descr == "\"<f4\"")
-    width = 4;
-  else if (descr == "'<f8'" || descr == "\"<f8\"")
-    width = 8;
+  char kind = 'f';
+  const std::string type = descr.size() == 5 ? descr.substr(1, 3) : "";
+  if (type == "<f4" || type == "<f8")
+    width = type[2] - '0';
+  else if (integers && (type == "<i4" || type == "<i8" || type == "<u4" || type == "<u8"))
+    width = type[2] - '0', kind = type[1];
   else
-    bad(source, "dtype " + descr + " (only little-endian float32 '<f4' or float64 '<f8')");
+    bad(source,
+        "dtype " + descr +
+            (integers ? " (only little-endian 32- or 64-bit integers or floats)" : " (only little-endian float32 '<f4' or float64 '<f8')"));
   if (fortran != "False") bad(source, "Fortran-ordered arrays are not supported (save with C order)");
   Layout a;
   a.width = width;
+  a.kind = kind;
   const std::string inner = shape_s.substr(1, shape_s.size() - 2);
   // The tuple is digits, commas and spaces only; each size is bounded and so is their product,
   // so a header claiming an absurd shape is refused before anything is allocated.
@@ -141,7 +147,18 @@ std::vector<T> values(const std::string& b, const Layout& l) {
   std::vector<T> out(l.n);
   const char* p = b.data() + l.data_start;
   if (l.n == 0) return out;  // out.data() may be null, which memcpy must not be given
-  if (l.width == sizeof(T)) {
+  if (l.kind != 'f') {
+    for (size_t i = 0; i < l.n; ++i) {
+      uint64_t u = 0;
+      std::memcpy(&u, p + size_t(l.width) * i, size_t(l.width));
+      if (l.kind == 'i' && l.width == 4)
+        out[i] = T(int32_t(uint32_t(u)));
+      else if (l.kind == 'i')
+        out[i] = T(int64_t(u));
+      else
+        out[i] = T(u);
+    }
+  } else if (l.width == sizeof(T)) {
     std::memcpy(out.data(), p, l.n * sizeof(T));
   } else if (l.width == 4) {
     for (size_t i = 0; i < l.n; ++i) {
@@ -163,6 +180,11 @@ std::vector<T> values(const std::string& b, const Layout& l) {
 
 Array parse(const std::string& b, const std::string& source) {
   const Layout l = layout(b, b.size(), source);
+  return {l.shape, values<double>(b, l)};
+}
+
+Array parse_numbers(const std::string& b, const std::string& source) {
+  const Layout l = layout(b, b.size(), source, true);
   return {l.shape, values<double>(b, l)};
 }
 

@@ -25,6 +25,9 @@ void read_values(const std::string& path, const Header& h, float* out);
 // Anything but '<f4'/'<f8' C-order arrays is refused with a one-line reason naming the file.
 Array read(const std::string& path);
 Array parse(const std::string& bytes, const std::string& source);
+// parse that also takes little-endian 32/64-bit integer arrays (a body model's faces and kinematic
+// tree), converted to double: exact below 2^53.
+Array parse_numbers(const std::string& bytes, const std::string& source);
 std::string format(const Array& a, bool float64 = false);
 // A 0-d unicode string array (dtype '<Un'), as AMASS stores `gender`.
 std::string format_text(const std::string& ascii);

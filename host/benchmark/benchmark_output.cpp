@@ -1,0 +1,60 @@
+// Benchmark outputs and their provenance (benchmark_output.hpp).
+#include "host/benchmark/benchmark_output.hpp"
+
+#include <zlib.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "host/io/text_file.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::benchmark {
+
+namespace {
+
+std::string run_git(const std::string& args) {
+  const std::string cmd = "git -C '" + std::string(NRMF_SOURCE_DIR) + "' " + args + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return "";
+  std::string out;
+  std::array<char, 256> buf{};
+  while (fgets(buf.data(), int(buf.size()), p)) out += buf.data();
+  pclose(p);
+  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json provenance(const std::string& model_path) {
+  std::string sha = run_git("rev-parse HEAD");
+  if (sha.size() != 40)
+    sha = "unknown";
+  else if (!run_git("status --porcelain --untracked-files=no").empty())
+    sha += "-dirty";
+  const std::string bytes = io::read_file(model_path);
+  uLong crc = ::crc32(0L, Z_NULL, 0);
+  for (size_t done = 0; done < bytes.size();) {
+    const uInt step = uInt(std::min<size_t>(bytes.size() - done, 1u << 30));
+    crc = ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + done), step);
+    done += step;
+  }
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "%08lx", static_cast<unsigned long>(crc));
+  return {{"git_sha", sha}, {"nrmf_version", NRMF_VERSION}, {"model", model_path}, {"model_crc32", hex}, {"model_bytes", bytes.size()}};
+}
+
+void write_benchmark(const std::string& out_dir, const BenchmarkFiles& files, const nlohmann::json& config) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (!std::filesystem::is_directory(out_dir, ec)) throw Error("--out " + out_dir + ": cannot create the folder");
+  io::write_file_atomic(out_dir + "/summary.md", files.summary_md);
+  io::write_file_atomic(out_dir + "/metrics.csv", files.metrics_csv);
+  io::write_file_atomic(out_dir + "/windows.csv", files.windows_csv);
+  io::write_file_atomic(out_dir + "/config.json", config.dump(2) + "\n");
+}
+
+}  // namespace nrmf::benchmark

@@ -1,0 +1,135 @@
+// `nrmf benchmark TASK`: the paper's protocols on the datasets in their own layouts
+// (docs/benchmarks.md); today `benchmark denoise --amass DIR`.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "host/benchmark/denoise_benchmark.hpp"
+#include "host/cli/cli.hpp"
+#include "host/cli/progress.hpp"
+#include "host/cli/task_io.hpp"
+#include "host/model/backend.hpp"
+#include "kernels/error.hpp"
+
+namespace nrmf::cli {
+
+namespace {
+
+struct DenoiseBenchmarkArgs {
+  std::string amass, body, split = "test", protocol = "nrmf", noise = "joints:0.04", out;
+  int windows = 0;
+  bool ablations = false;
+};
+
+void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& given) {
+  CommonOptions o = given;
+  if (!o.seed_given) o.seed = 1;
+  apply_common_options(o);
+  benchmark::DenoiseBenchmarkOptions opt;
+  opt.protocol = benchmark::denoise_protocol(a.protocol);
+  opt.noise = parse_noise(a.noise);
+  opt.seed = o.seed;
+  opt.max_windows = a.windows;
+  opt.ablations = a.ablations;
+  opt.denoise.priors.use = tto::Priors().without("library");
+  require_output_dir(a.out);  // its parent must exist; OUT itself is made
+  const std::vector<std::string> datasets = benchmark::amass_split(a.split);
+  std::vector<benchmark::AmassFile> files = benchmark::find_amass_files(a.amass, datasets);
+  std::vector<std::string> excluded;
+  if (opt.protocol.humor_exclusions)
+    std::erase_if(files, [&](const benchmark::AmassFile& f) { return benchmark::humor_excluded(f) && (excluded.push_back(f.name), true); });
+  // The body: an SMPL-family model shapes each clip's skeleton by its betas and gives Vtx; a BVH
+  // gives the bone lengths only; none: the canonical body.
+  std::shared_ptr<const AmassBody> body =
+      a.body.empty() ? std::make_shared<const AmassBody>(amass_body_of(canonical_body())) : cached_amass_body(a.body);
+  std::shared_ptr<const SmplModel> mesh;
+  if (!a.body.empty() && is_smpl_model_path(a.body)) mesh = cached_smpl_model(a.body);
+  opt.body = mesh.get();
+  std::vector<benchmark::AmassClip> clips;
+  {
+    Progress reading("nrmf benchmark denoise: reading", int(files.size()), "clips");
+    for (const auto& f : files) {
+      clips.push_back(benchmark::read_amass_clip(f, *body));
+      reading.update(int(clips.size()));
+    }
+  }
+  const Model model = load_model_option(o);
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress progress("nrmf benchmark denoise", int(benchmark::denoise_windows(clips, opt.protocol.window, opt.max_windows).size()),
+                    "windows");
+  const benchmark::DenoiseBenchmark b =
+      benchmark::run_denoise_benchmark(model, fields, clips, opt, [&](int done, int) { progress.update(done); });
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json clip_list = nlohmann::json::array();
+  for (const auto& c : clips)
+    clip_list.push_back({{"file", c.file.name},
+                         {"dataset", c.file.dataset},
+                         {"fps", c.source.fps},
+                         {"frames", c.source.frames},
+                         {"frames_30fps", c.motion.frames}});
+  nlohmann::json config = {{"command", o.command_line},
+                           {"benchmark", "denoise"},
+                           {"dataset_root", a.amass},
+                           {"split", a.split},
+                           {"sub_datasets", datasets},
+                           {"protocol", opt.protocol.name},
+                           {"window", opt.protocol.window},
+                           {"excluded", excluded},
+                           {"noise", opt.noise.to_string()},
+                           {"seed", opt.seed},
+                           {"max_windows", opt.max_windows},
+                           {"windows", b.windows.size()},
+                           {"ablations", opt.ablations},
+                           {"body", a.body.empty() ? "canonical" : a.body},
+                           {"priors", opt.denoise.priors.use.to_string()},
+                           {"gaussian_sigma_frames", b.best_sigma},
+                           {"threads", o.threads},
+                           {"backend", backend.name()},
+                           {"seconds", seconds},
+                           {"clips", clip_list}};
+  config.update(benchmark::provenance(o.model.empty() ? shipped_model_path() : o.model));
+  benchmark::write_benchmark(a.out, benchmark::denoise_benchmark_files(b, clips, opt, o.command_line), config);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : b.rows)
+    rows.push_back({{"method", r.method}, {"mpjpe_mm", r.mean.mpjpe_mm}, {"acc_err", r.mean.acc_err}, {"seconds", r.mean.seconds}});
+  write_metrics(o, {{"command", "benchmark denoise"}, {"windows", b.windows.size()}, {"seconds", seconds}, {"rows", rows}});
+  const benchmark::BenchmarkRow& nrmf_row = b.rows[2];
+  std::printf(
+      "nrmf benchmark denoise: %zu windows of %zu clips, NRMF %.2f mm MPJPE (noisy %.2f, Gaussian %.2f), %.2f s per window; "
+      "%s/summary.md\n",
+      b.windows.size(), clips.size(), nrmf_row.mean.mpjpe_mm, b.rows[0].mean.mpjpe_mm, b.rows[1].mean.mpjpe_mm, nrmf_row.mean.seconds,
+      a.out.c_str());
+}
+
+}  // namespace
+
+void register_benchmark(CLI::App& app, CommonOptions& o) {
+  CLI::App* bench = app.add_subcommand("benchmark", "The paper's protocols on the datasets in their own layouts (docs/benchmarks.md)");
+  bench->require_subcommand(1);
+  auto a = std::make_shared<DenoiseBenchmarkArgs>();
+  CLI::App* c = bench->add_subcommand("denoise", "AMASS denoising: noisy joints of test-split windows, every row on the same draws");
+  c->add_option("--amass", a->amass, "AMASS root: DIR/<sub-dataset>/<subject>/*_poses.npz, *_stageii.npz or HuMoR's *_fps.npz")->required();
+  c->add_option("--body", a->body,
+                "SMPL-family model .npz (the clips' skeletons from their betas, and the Vtx column) or a BVH whose bone lengths to use; "
+                "default: the canonical body");
+  c->add_option("--split", a->split,
+                "test (Transitions_mocap, SSM_synced: NRDF, PoseNDF, NRMF), humor (Transitions_mocap, HumanEva) or a comma list of "
+                "sub-dataset folders")
+      ->capture_default_str();
+  c->add_option("--protocol", a->protocol, "nrmf (90-frame windows) or humor (60-frame windows, its three excluded HumanEva clips)")
+      ->capture_default_str();
+  c->add_option("--noise", a->noise, "joints:SIGMA_M (Gaussian on the 22 joints) or euler:DEGREES (RoHM's, on every joint's Euler angles)")
+      ->capture_default_str();
+  c->add_option("--windows", a->windows, "At most this many windows, dealt round-robin over the clips (0: all)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  c->add_flag("--ablations", a->ablations, "Also every prior left out of the default and every prior alone (two runs each per window)");
+  c->add_option("--out", a->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
+  add_common_options(c, o);
+  c->callback([a, &o] { run_benchmark_denoise(*a, o); });
+}
+
+}  // namespace nrmf::cli
