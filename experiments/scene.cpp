@@ -197,6 +197,9 @@ int main(int argc, char** argv) {
         tto::DenoiseOptions o;
         if (r == 8) o.scene = so, o.scene.scene = &scene;
         const auto t0 = std::chrono::steady_clock::now();
+        // Both denoise rows at the body's own size: the scene is in metres, so the scene row cannot
+        // be scaled, and the comparison is of the scene term alone.
+        o.normalise_body_scale = false;
         const auto res = tto::denoise(model, fields, noisy, W, o);
         add(rows[r], res.joints, g, scene, points, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }

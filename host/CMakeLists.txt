@@ -49,6 +49,7 @@ add_library(nrmf_host STATIC
   tto/stage_report.cpp
   tto/task_report.cpp
   tto/scene.cpp
+  tto/body_scale.cpp
   benchmark/amass_clips.cpp
   benchmark/denoise_benchmark.cpp
   benchmark/benchmark_output.cpp

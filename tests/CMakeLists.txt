@@ -47,6 +47,7 @@ add_executable(test_host
   host/model/test_projection.cpp
   host/model/test_backend_bench.cpp
   host/tto/test_tto.cpp
+  host/tto/test_body_scale.cpp
   host/cli/test_cli.cpp
   host/cli/test_robustness.cpp
   host/cli/test_rig_cli.cpp

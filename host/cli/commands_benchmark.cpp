@@ -18,7 +18,7 @@ namespace {
 struct DenoiseBenchmarkArgs {
   std::string amass, body, split = "test", protocol = "nrmf", noise = "joints:0.04", out;
   int windows = 0;
-  bool ablations = false;
+  bool ablations = false, keep_scale = false;
 };
 
 void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& given) {
@@ -32,6 +32,7 @@ void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& g
   opt.max_windows = a.windows;
   opt.ablations = a.ablations;
   opt.denoise.priors.use = tto::Priors().without("library");
+  opt.denoise.normalise_body_scale = !a.keep_scale;
   require_output_dir(a.out);  // its parent must exist; OUT itself is made
   const std::vector<std::string> datasets = benchmark::amass_split(a.split);
   std::vector<benchmark::AmassFile> files = benchmark::find_amass_files(a.amass, datasets);
@@ -85,6 +86,7 @@ void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& g
                            {"ablations", opt.ablations},
                            {"body", a.body.empty() ? "canonical" : a.body},
                            {"priors", opt.denoise.priors.use.to_string()},
+                           {"body_scale_normalised", opt.denoise.normalise_body_scale},
                            {"gaussian_sigma_frames", b.best_sigma},
                            {"threads", o.threads},
                            {"backend", backend.name()},
@@ -127,6 +129,7 @@ void register_benchmark(CLI::App& app, CommonOptions& o) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   c->add_flag("--ablations", a->ablations, "Also every prior left out of the default and every prior alone (two runs each per window)");
+  c->add_flag("--keep-scale", a->keep_scale, "Denoise at each body's own size (as nrmf denoise --keep-scale)");
   c->add_option("--out", a->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
   add_common_options(c, o);
   c->callback([a, &o] { run_benchmark_denoise(*a, o); });

@@ -32,7 +32,7 @@ struct DenoiseArgs {
   InputFrameArgs frame;
   double fps = kInternalFps;  // of a joints .npy
   std::string priors = tto::Priors().without("library").to_string();
-  bool force = false;
+  bool force = false, keep_scale = false;
 };
 
 void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
@@ -46,6 +46,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   std::vector<Eigen::Vector3d> y;
   tto::DenoiseOptions opt;
   opt.priors.use = tto::parse_priors(a.priors);
+  opt.normalise_body_scale = !a.keep_scale;
   // A motion file: its joints are the observation and its rig's bones are known, so they are
   // held (the result then lies on the rig exactly).
   const bool motion_in = lower_extension(a.in) == ".bvh";
@@ -534,6 +535,9 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
                 "Frame rate of a joints .npy (default 30): taken to 30 fps for the fit, the joints written back at this rate (BVH and "
                 "npz outputs at 30 fps)")
       ->check(CLI::Range(1.0, 1000.0));
+  c->add_flag("--keep-scale", a->keep_scale,
+              "Optimise at the body's own size (default: the clip scaled to the training subjects' size and back, as the windowed "
+              "priors know bodies of their size)");
   c->add_flag("--force", a->force, "Batch runs: redo inputs whose output exists");
   add_common_options(c, o);
   c->callback([a, &o] {

@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "host/tto/body_scale.hpp"
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/initialise.hpp"
 #include "host/tto/langevin.hpp"
@@ -35,6 +36,18 @@ std::vector<Vector3d> without_hidden(const std::vector<Vector3d>& y, const std::
 // projected onto the velocity field's set, theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)). Each step
 // starts from the current motion, not from the previous step, so nothing drifts (an open-loop
 // rollout from the first frame moved 90-frame windows by 16 cm).
+// Whether the bones of the height chain are measured: every chain joint seen in at least half the
+// frames (a clip with its legs hidden cannot tell the body's size).
+bool height_chain_seen(const std::vector<double>& visibility, int T) {
+  if (visibility.empty()) return true;
+  for (int j : {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 12, 15}) {
+    int seen = 0;
+    for (int t = 0; t < T; ++t) seen += visibility[size_t(t) * kCanonicalJoints + size_t(j)] > 0;
+    if (2 * seen < T) return false;
+  }
+  return true;
+}
+
 void integrator_refine(const FieldSet& fields, Variables& v) {
   const int T = v.frames, J = v.base.size(), JM = kModelledJoints;
   const double fps = fields.fps;
@@ -124,6 +137,31 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   for (size_t i = 0; i < y.size(); ++i)
     if (!y[i].allFinite() && (o.visibility.empty() || o.visibility[i] > 0))
       throw Error("denoise: the input holds non-finite joint positions");
+  if (o.normalise_body_scale && !o.scene.scene && height_chain_seen(o.visibility, T)) {
+    // The clip at the training subjects' size (bones as the task measures them), denoised, and
+    // taken back: every metre-valued option with it.
+    std::vector<double> bones = o.bones;
+    if (bones.empty()) {
+      const std::vector<Vector3d> smoothed =
+          masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, model.skeleton.size(), o.init_sigma);
+      bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility,
+                                  o.debias_bones ? smoothed_bone_noise(model.skeleton, y, T, o.visibility, o.init_sigma) : 0.0);
+    }
+    const double k = body_scale(model, bones);
+    DenoiseOptions at = o;
+    at.normalise_body_scale = false;
+    if (std::abs(k - 1) < 1e-9) return denoise(model, fields, y, T, at);
+    std::vector<Vector3d> yk(y);
+    for (auto& p : yk) p *= k;
+    for (auto& b : at.bones) b *= k;
+    for (auto& r : at.rest_offsets) r *= k;
+    for (auto& r : at.warm_root) r *= k;
+    TaskResult r = denoise(model, fields, yk, T, at);
+    for (auto& p : r.joints) p /= k;
+    for (auto& p : r.motion.root) p /= k;
+    for (auto& off : r.motion.skeleton.offsets) off /= k;
+    return r;
+  }
   if (T > o.window) return denoise_windows(model, fields, y, T, o);
   const std::vector<Vector3d> seen = without_hidden(y, o.visibility);
   const auto t0 = std::chrono::steady_clock::now();

@@ -57,6 +57,9 @@ struct DenoiseOptions {
   // Long clips: windows of `window` frames overlapping by `overlap`, blended linearly there, with
   // the clip's bones held, so memory is bounded by the window (about 40 KB a frame).
   int window = 4500, overlap = 60;
+  // The clip scaled to the training subjects' size for the optimisation and back (body_scale.hpp;
+  // not with a scene, which is in metres of its own).
+  bool normalise_body_scale = true;
   std::vector<double> bones;  // fixed bone lengths (22); empty: measured from the clip and optimised
   bool fit_rest = true;       // the rest directions fitted to the clip (else rest_offsets, or canonical)
   bool debias_bones = true;   // the smoothing's leftover noise taken off the bone lengths

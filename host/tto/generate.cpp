@@ -67,6 +67,8 @@ Motion langevin_motion(const Model& model, const FieldSet& fields, int frames, c
   // The generation tables were measured with the fit before the score prior existed; with it the
   // fit is not measured yet.
   fit.priors.weights.score = 0;
+  // The sample is the prior's own, at the training subjects' size already.
+  fit.normalise_body_scale = false;
   Motion m = denoise(model, fields, p, frames, fit).motion;
   if (o.ground) ground_on_floor(m, o.ground_options);
   return m;

@@ -201,7 +201,7 @@ def integrate(theta0, omega0, steps, acc=None, *, model=None, project=True, alph
 
 
 def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None, units=None, up=None, truth=None, report=None,
-            seed=None, threads=None, backend=None):
+            seed=None, threads=None, backend=None, keep_scale=False):
     """Noisy joints (T, 22, 3) at 30 fps (SMPL-22 order) -> a dict with the clean joints (T, 22, 3),
     the fitted `motion` and `metrics` (the keys of `nrmf denoise --metrics-out`), as `nrmf denoise`.
     joints may be a Motion (read_bvh of a rig): its bones are held, as `--in rig.bvh`.
@@ -213,13 +213,14 @@ def denoise(joints, *, model=None, priors=PRIORS, visibility=None, scene=None, u
     Motion or a .npy/BVH path) scores input and result (metrics["truth"]), report (a folder) writes
     the command's report there. model: None (the shipped one), a path or a Model; backend and
     threads as the CLI's (threads for this call only); seed is accepted as the CLI's (denoising
-    draws nothing)."""
+    draws nothing). keep_scale: optimise at the body's own size, as `--keep-scale` (by default the
+    clip is scaled to the training subjects' size and back)."""
     m = _model(model, backend, fn="denoise")
     out = _report_dir(report, "denoise")
     with _Threads(threads):
         return _call("denoise", _nrmf.denoise, m, joints, priors=_priors(priors, "denoise"), visibility=visibility,
                      scene=str(scene or ""), units=str(units or ""), up=str(up or ""), truth=_truth(truth), report=out,
-                     command=_command("denoise", priors=_priors(priors, "denoise"), units=units, up=up))
+                     command=_command("denoise", priors=_priors(priors, "denoise"), units=units, up=up), keep_scale=bool(keep_scale))
 
 
 class MotionLibrary(_nrmf.MotionLibrary):

@@ -79,9 +79,10 @@ void finish(const std::string& report_dir, const tto::TaskReport& r, const Model
 // joints: a (T, 22, 3) array, or a Motion whose bones are held (`nrmf denoise --in rig.bvh`).
 pyb::dict denoise(ModelHandle& h, pyb::handle joints, const std::string& priors, pyb::handle visibility, const std::string& scene_path,
                   const std::string& units, const std::string& up, pyb::handle truth, const std::string& report_dir,
-                  const std::string& command) {
+                  const std::string& command, bool keep_scale) {
   tto::DenoiseOptions opt;
   opt.priors.use = tto::parse_priors(priors);
+  opt.normalise_body_scale = !keep_scale;
   const InputWords words{units, up};
   std::vector<Eigen::Vector3d> y;
   if (pyb::isinstance<Motion>(joints)) {
@@ -272,7 +273,7 @@ void bind_tasks(pyb::module_& m) {
   m.attr("TASK_PRIORS") = all;
   m.attr("INBETWEEN_PRIORS") = with_library;
   m.def("denoise", &denoise, "model"_a, "joints"_a, pyb::kw_only(), "priors"_a = all, "visibility"_a = pyb::none(), "scene"_a = "",
-        "units"_a = "", "up"_a = "", "truth"_a = pyb::none(), "report"_a = "", "command"_a = "");
+        "units"_a = "", "up"_a = "", "truth"_a = pyb::none(), "report"_a = "", "command"_a = "", "keep_scale"_a = false);
   m.def("inbetween", &inbetween, "model"_a, "motion"_a, "gap"_a, pyb::kw_only(), "method"_a = "nrmf", "priors"_a = with_library,
         "library"_a = nullptr, "library_k"_a = tto::PriorOptions().library_k, "truth"_a = pyb::none(), "report"_a = "", "command"_a = "");
   pyb::class_<MotionLibrary, std::shared_ptr<MotionLibrary>>(

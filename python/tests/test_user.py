@@ -39,6 +39,13 @@ def test_denoise_with_every_keyword_equals_the_command(walk, tmp_path):
     assert "MPJPE against the truth" in (tmp_path / "py_report" / "index.html").read_text()
     assert nrmf._nrmf.requested_threads() == 2, "threads=1 was the call's only"
     nrmf.set_threads(0)
+    # --keep-scale is keep_scale, and a different problem than the scaled default.
+    run_cli("denoise", "--in", tmp_path / "y.npy", "--out", tmp_path / "k.npy", "--model", MODEL, "--priors", "pose,window,score",
+            "--threads", 1, "--backend", "cpu", "--keep-scale")
+    k = nrmf.denoise(y, model=MODEL, priors="pose,window,score", threads=1, backend="cpu", keep_scale=True)
+    np.testing.assert_array_equal(k["joints"].astype(np.float32), np.load(tmp_path / "k.npy"))
+    scaled = nrmf.denoise(y, model=MODEL, priors="pose,window,score", threads=1, backend="cpu")
+    assert np.abs(scaled["joints"] - k["joints"]).max() > 1e-4
     # A file where the report folder should be fails before any work, as the command does.
     (tmp_path / "taken").write_text("x")
     with pytest.raises(nrmf.Error, match="not a folder"):

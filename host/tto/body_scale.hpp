@@ -1,0 +1,21 @@
+// The clip brought to the training subjects' size and back (docs/method.md "Body scale"): the
+// windowed priors model joint positions in metres of the subjects they were trained on, and a
+// larger body read as unlike them (results/denoise/body_scale_probe.md).
+#pragma once
+
+#include <vector>
+
+#include "host/model/model.hpp"
+
+namespace nrmf::tto {
+
+// Pelvis to head along the spine plus the mean leg (hip to knee to ankle), from 22 bone lengths
+// (bone j: joint j to its parent).
+double height_chain(const std::vector<double>& bones);
+// The same of the model's training subjects: per bone the median over every 10th frame of the
+// model's motion library; 0 without a library. Computed once per library.
+double training_height_chain(const Model& model);
+// training_height_chain / height_chain(bones), within [0.5, 2]; 1 when the model has no library.
+double body_scale(const Model& model, const std::vector<double>& bones);
+
+}  // namespace nrmf::tto
