@@ -42,7 +42,7 @@ add_custom_target(nrmf_python ALL DEPENDS ${py_outputs} _nrmf)
 if(NRMF_BUILD_TESTS)
   set(py_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "NRMF_BINARY=$<TARGET_FILE:nrmf>" "NRMF_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
              "NRMF_TEST_DATA=${NRMF_DEFAULT_DATA}")
-  foreach(suite fields motion tasks torch examples split user)
+  foreach(suite fields motion tasks torch examples split user body)
     add_test(NAME Python.${suite} COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
              ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${suite}.py)
     set_tests_properties(Python.${suite} PROPERTIES LABELS cpu ENVIRONMENT "${py_env}")

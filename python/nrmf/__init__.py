@@ -19,7 +19,7 @@ from . import _nrmf
 from ._nrmf import Error, Motion, __version__, integrate as _integrate, project as _project
 
 __all__ = ["Error", "Model", "Motion", "project", "integrate", "denoise", "inbetween", "MotionLibrary", "fit2d", "generate",
-           "read_bvh", "write_bvh", "write_npz", "convert", "states", "view", "set_threads", "threads", "__version__"]
+           "read_bvh", "write_bvh", "write_npz", "convert", "states", "view", "set_threads", "threads", "body_faces", "__version__"]
 
 PRIORS = _nrmf.TASK_PRIORS
 INBETWEEN_PRIORS = _nrmf.INBETWEEN_PRIORS
@@ -354,5 +354,19 @@ def _motion_getitem(self, index):
     return Motion(self.root[index], self.rotations[index], self.offsets, fps=self.fps / abs(step))
 
 
+def _motion_vertices(self, body, betas=None):
+    """(frames, V, 3) vertices of an SMPL-family body model .npz (SMPL, SMPL+H, SMPL-X with the
+    keys the model sites ship) skinned by this motion's rotations as smplx's lbs() does, the pelvis
+    where the motion has it; betas shape the body (None: its template). Joints past the body's 22
+    (hands, jaw, eyes) stay at rest."""
+    return _call("vertices", self._vertices, str(body), [float(b) for b in (betas if betas is not None else [])])
+
+
+def body_faces(body):
+    """(F, 3) triangle vertex indices of an SMPL-family body model .npz (with Motion.vertices: a mesh)."""
+    return _call("body_faces", _nrmf._body_faces, str(body))
+
+
+Motion.vertices = _motion_vertices
 Motion.__len__ = _motion_len
 Motion.__getitem__ = _motion_getitem

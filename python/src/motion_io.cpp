@@ -7,6 +7,7 @@
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
 #include "host/import/rig_out.hpp"
+#include "host/import/smpl_model.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
 #include "host/motion/states.hpp"
@@ -102,9 +103,32 @@ void bind_motion(pyb::module_& m) {
                                return vec3_out(x.skeleton.offsets, {x.joints(), 3});
                              })
       .def("joints", &joints_array)
+      .def(
+          "_vertices",
+          [](const Motion& x, const std::string& body, const std::vector<double>& betas) {
+            // The body model's mesh skinned by the motion's rotations, the pelvis where the motion
+            // has it (docs/benchmarks.md "Bodies"); betas shape the body (none: its template).
+            const std::shared_ptr<const SmplModel> model = cached_smpl_model(body);
+            std::vector<Eigen::Vector3d> v;
+            {
+              pyb::gil_scoped_release nogil;
+              v = motion_vertices(*model, shape_smpl(*model, betas), x);
+            }
+            return vec3_out(v, {x.frames, model->vertices, 3});
+          },
+          "body"_a, "betas"_a = std::vector<double>{}, "(frames, V, 3) vertices of an SMPL-family body model .npz posed by this motion")
       .def("__repr__", [](const Motion& x) {
         return "<nrmf.Motion " + std::to_string(x.frames) + " frames at " + std::to_string(int(x.fps)) + " fps>";
       });
+  m.def(
+      "_body_faces",
+      [](const std::string& body) {
+        const std::shared_ptr<const SmplModel> model = cached_smpl_model(body);
+        pyb::array_t<int> out({long(model->faces.size() / 3), 3L});
+        std::copy(model->faces.begin(), model->faces.end(), out.mutable_data());
+        return out;
+      },
+      "body"_a, "(F, 3) vertex indices of an SMPL-family body model's triangles");
   m.def(
       "convert",
       [](const std::string& path, const std::string& skeleton, const std::string& joint_map) {
