@@ -122,8 +122,9 @@ namespace {
 
 // HuMoR's processed files (`*_poses_N_frames_30_fps.npz`) split the pose into root_orient and
 // pose_body and name the rate `fps`; as one `poses` array and a rate key they read like the release.
+bool humor_layout(const npz::Members& f) { return !f.count("poses") && f.count("root_orient") && f.count("pose_body"); }
+
 npz::Members release_layout(const npz::Members& f, const std::string& source) {
-  if (f.count("poses") || !f.count("root_orient") || !f.count("pose_body")) return f;
   const npy::Array root = member(f, "root_orient", source), body = member(f, "pose_body", source);
   npy::require_shape(root, {-1, 3}, source + ":root_orient");
   npy::require_shape(body, {root.shape[0], 3 * kModelledJoints}, source + ":pose_body");
@@ -141,7 +142,9 @@ npz::Members release_layout(const npz::Members& f, const std::string& source) {
 }  // namespace
 
 Motion amass_motion(const npz::Members& given, const AmassBody& body, const std::string& source, AmassSource* info) {
-  const npz::Members f = release_layout(given, source);
+  // Only HuMoR's files are rewritten; the release's members are not copied.
+  const npz::Members converted = humor_layout(given) ? release_layout(given, source) : npz::Members{};
+  const npz::Members& f = converted.empty() ? given : converted;
   const npy::Array poses = member(f, "poses", source), trans = member(f, "trans", source);
   if (poses.shape.size() != 2 || poses.shape[1] < 3 * kCanonicalJoints || poses.shape[1] % 3)
     throw Error(source + ": 'poses' must be (T, 3·joints) axis-angle with at least 22 joints, found " + npy::shape_string(poses.shape));

@@ -32,10 +32,6 @@ std::vector<Vector3d> without_hidden(const std::vector<Vector3d>& y, const std::
   return seen;
 }
 
-// One integrator step from every frame of the current motion, in one batch: the frame's velocity
-// projected onto the velocity field's set, theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)). Each step
-// starts from the current motion, not from the previous step, so nothing drifts (an open-loop
-// rollout from the first frame moved 90-frame windows by 16 cm).
 // Whether the bones of the height chain are measured: every chain joint seen in at least half the
 // frames (a clip with its legs hidden cannot tell the body's size).
 bool height_chain_seen(const std::vector<double>& visibility, int T) {
@@ -48,6 +44,21 @@ bool height_chain_seen(const std::vector<double>& visibility, int T) {
   return true;
 }
 
+// The clip's joints smoothed as the IK start smooths them, and its bones measured from them as
+// initialise_from_joints measures a window's.
+std::vector<Vector3d> start_smoothing(const Model& model, const std::vector<Vector3d>& y, int T, const DenoiseOptions& o) {
+  return masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, model.skeleton.size(), o.init_sigma);
+}
+std::vector<double> measured_bones(const Model& model, const std::vector<Vector3d>& y, const std::vector<Vector3d>& smoothed, int T,
+                                   const DenoiseOptions& o) {
+  return median_bone_lengths(model.skeleton, smoothed, T, o.visibility,
+                             o.debias_bones ? smoothed_bone_noise(model.skeleton, y, T, o.visibility, o.init_sigma) : 0.0);
+}
+
+// One integrator step from every frame of the current motion, in one batch: the frame's velocity
+// projected onto the velocity field's set, theta_{t+1} <- Pi_R(theta_t Exp(w_t / fps)). Each step
+// starts from the current motion, not from the previous step, so nothing drifts (an open-loop
+// rollout from the first frame moved 90-frame windows by 16 cm).
 void integrator_refine(const FieldSet& fields, Variables& v) {
   const int T = v.frames, J = v.base.size(), JM = kModelledJoints;
   const double fps = fields.fps;
@@ -74,11 +85,8 @@ TaskResult denoise_windows(const Model& model, const FieldSet& fields, const std
   DenoiseOptions each = o;
   each.window = std::numeric_limits<int>::max();
   each.lr_bone = 0;
-  // The clip's bones, measured as initialise_from_joints measures a window's.
-  const std::vector<Vector3d> smoothed = masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, J, o.init_sigma);
-  if (each.bones.empty())
-    each.bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility,
-                                     o.debias_bones ? smoothed_bone_noise(model.skeleton, y, T, o.visibility, o.init_sigma) : 0.0);
+  const std::vector<Vector3d> smoothed = start_smoothing(model, y, T, o);
+  if (each.bones.empty()) each.bones = measured_bones(model, y, smoothed, T, o);
   if (each.rest_offsets.empty() && o.fit_rest) each.rest_offsets = fit_rest_directions(model.skeleton, smoothed, T, o.visibility).offsets;
   std::vector<int> starts;
   for (int s0 = 0;; s0 += step) {
@@ -140,14 +148,7 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   if (o.normalise_body_scale && !o.scene.scene && height_chain_seen(o.visibility, T)) {
     // The clip at the training subjects' size (bones as the task measures them), denoised, and
     // taken back: every metre-valued option with it.
-    std::vector<double> bones = o.bones;
-    if (bones.empty()) {
-      const std::vector<Vector3d> smoothed =
-          masked_gaussian_smooth(without_hidden(y, o.visibility), o.visibility, T, model.skeleton.size(), o.init_sigma);
-      bones = median_bone_lengths(model.skeleton, smoothed, T, o.visibility,
-                                  o.debias_bones ? smoothed_bone_noise(model.skeleton, y, T, o.visibility, o.init_sigma) : 0.0);
-    }
-    const double k = body_scale(model, bones);
+    const double k = body_scale(model, o.bones.empty() ? measured_bones(model, y, start_smoothing(model, y, T, o), T, o) : o.bones);
     DenoiseOptions at = o;
     at.normalise_body_scale = false;
     if (std::abs(k - 1) < 1e-9) return denoise(model, fields, y, T, at);
