@@ -69,25 +69,33 @@ std::vector<BenchmarkWindow> denoise_windows(const std::vector<AmassClip>& clips
   return out;
 }
 
-BenchmarkScore score_window(const std::vector<Vector3d>& pred, const Motion* pred_motion, const BenchmarkWindow& w, const AmassClip& clip,
-                            const SmplModel* body) {
-  const std::vector<Vector3d> truth = w.truth.joint_positions();
-  if (pred.size() != truth.size())
-    throw Error("benchmark: a prediction of " + std::to_string(pred.size()) + " joints for a window of " + std::to_string(truth.size()));
-  BenchmarkScore s;
-  s.mpjpe_mm = report::mpjpe_mm(pred, truth);
-  s.acc_err = report::acc_error(pred, truth, w.truth.frames, J);
-  if (body && pred_motion) {
-    const SmplShape shape = shape_smpl(*body, clip.betas);
-    s.vtx_mm = report::mpjpe_mm(motion_vertices(*body, shape, *pred_motion), motion_vertices(*body, shape, w.truth));
+WindowTruth window_truth(const BenchmarkWindow& w, const AmassClip& clip, const SmplModel* body) {
+  WindowTruth t;
+  t.joints = w.truth.joint_positions();
+  if (body) {
+    t.shape = shape_smpl(*body, clip.betas);
+    t.vertices = motion_vertices(*body, t.shape, w.truth);
   }
+  return t;
+}
+
+BenchmarkScore score_window(const std::vector<Vector3d>& pred, const Motion* pred_motion, const BenchmarkWindow& w,
+                            const WindowTruth& truth, const SmplModel* body) {
+  if (pred.size() != truth.joints.size())
+    throw Error("benchmark: a prediction of " + std::to_string(pred.size()) + " joints for a window of " +
+                std::to_string(truth.joints.size()));
+  BenchmarkScore s;
+  s.mpjpe_mm = report::mpjpe_mm(pred, truth.joints);
+  s.acc_err = report::acc_error(pred, truth.joints, w.truth.frames, J);
+  if (body && pred_motion) s.vtx_mm = report::mpjpe_mm(motion_vertices(*body, truth.shape, *pred_motion), truth.vertices);
   return s;
 }
 
 DenoiseBenchmark run_denoise_benchmark(const Model& model, const FieldSet& fields, const std::vector<AmassClip>& clips,
-                                       const DenoiseBenchmarkOptions& o, const std::function<void(int, int)>& progress) {
+                                       std::vector<BenchmarkWindow> windows, const DenoiseBenchmarkOptions& o,
+                                       const std::function<void(int, int)>& progress) {
   DenoiseBenchmark b;
-  b.windows = denoise_windows(clips, o.protocol.window, o.max_windows);
+  b.windows = std::move(windows);
   if (b.windows.empty()) throw Error("benchmark denoise: no clip holds a " + std::to_string(o.protocol.window) + "-frame window at 30 fps");
   // The rows: the baselines, the default, no prior, then (asked for) each prior out of the default and alone.
   const tto::Priors base = o.denoise.priors.use;
@@ -106,18 +114,18 @@ DenoiseBenchmark run_denoise_benchmark(const Model& model, const FieldSet& field
   const int W = o.protocol.window;
   for (size_t w = 0; w < b.windows.size(); ++w) {
     const BenchmarkWindow& win = b.windows[w];
-    const AmassClip& clip = clips[win.clip];
+    const WindowTruth truth = window_truth(win, clips[win.clip], o.body);
     const std::vector<Vector3d> y = noisy_joints(win.truth, o.noise, o.seed * 1000003ull + w);
-    b.rows[0].windows.push_back(score_window(y, nullptr, win, clip, nullptr));
+    b.rows[0].windows.push_back(score_window(y, nullptr, win, truth, nullptr));
     for (size_t k = 0; k < sigmas.size(); ++k)
-      smooth[k].windows.push_back(score_window(tto::gaussian_smooth(y, W, J, sigmas[k]), nullptr, win, clip, nullptr));
+      smooth[k].windows.push_back(score_window(tto::gaussian_smooth(y, W, J, sigmas[k]), nullptr, win, truth, nullptr));
     for (size_t r = 0; r < runs.size(); ++r) {
       tto::DenoiseOptions d = o.denoise;
       d.priors.use = runs[r].second;
       const auto t0 = std::chrono::steady_clock::now();
       const tto::TaskResult result = tto::denoise(model, fields, y, W, d);
       const double sec = seconds_since(t0);
-      BenchmarkScore s = score_window(result.joints, &result.motion, win, clip, o.body);
+      BenchmarkScore s = score_window(result.joints, &result.motion, win, truth, o.body);
       s.seconds = sec;
       b.rows[r + 1].windows.push_back(s);
     }

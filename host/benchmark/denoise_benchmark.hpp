@@ -60,12 +60,20 @@ struct DenoiseBenchmark {
   double best_sigma = 0;  // the Gaussian smoothing's, chosen on these windows by MPJPE
 };
 
+// A window's truth, computed once for every row: its joints and, with a body, its shape and mesh.
+struct WindowTruth {
+  std::vector<Eigen::Vector3d> joints, vertices;
+  SmplShape shape;
+};
+WindowTruth window_truth(const BenchmarkWindow& w, const AmassClip& clip, const SmplModel* body);
 // Scores of a prediction against the window's truth (Vtx when a body and a predicted motion are given).
 BenchmarkScore score_window(const std::vector<Eigen::Vector3d>& pred, const Motion* pred_motion, const BenchmarkWindow& w,
-                            const AmassClip& clip, const SmplModel* body);
+                            const WindowTruth& truth, const SmplModel* body);
 
+// windows: denoise_windows(clips, o.protocol.window, o.max_windows), which the caller may count first.
 DenoiseBenchmark run_denoise_benchmark(const Model& model, const FieldSet& fields, const std::vector<AmassClip>& clips,
-                                       const DenoiseBenchmarkOptions& o, const std::function<void(int done, int total)>& progress = {});
+                                       std::vector<BenchmarkWindow> windows, const DenoiseBenchmarkOptions& o,
+                                       const std::function<void(int done, int total)>& progress = {});
 
 // summary.md (the table, the protocol, what differs from the paper's), metrics.csv (one row per
 // method) and windows.csv (one row per window and method: clip, start, scores).

@@ -58,10 +58,10 @@ void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& g
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
   const auto t0 = std::chrono::steady_clock::now();
-  Progress progress("nrmf benchmark denoise", int(benchmark::denoise_windows(clips, opt.protocol.window, opt.max_windows).size()),
-                    "windows");
+  std::vector<benchmark::BenchmarkWindow> windows = benchmark::denoise_windows(clips, opt.protocol.window, opt.max_windows);
+  Progress progress("nrmf benchmark denoise", int(windows.size()), "windows");
   const benchmark::DenoiseBenchmark b =
-      benchmark::run_denoise_benchmark(model, fields, clips, opt, [&](int done, int) { progress.update(done); });
+      benchmark::run_denoise_benchmark(model, fields, clips, std::move(windows), opt, [&](int done, int) { progress.update(done); });
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json clip_list = nlohmann::json::array();
