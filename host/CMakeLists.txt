@@ -53,6 +53,8 @@ add_library(nrmf_host STATIC
   benchmark/amass_clips.cpp
   benchmark/denoise_benchmark.cpp
   benchmark/benchmark_output.cpp
+  benchmark/lafan1_protocol.cpp
+  benchmark/inbetween_benchmark.cpp
   dataset/dataset.cpp
   training/knn.cpp
   training/targets.cpp

@@ -40,6 +40,7 @@ add_executable(test_host
   host/import/test_rig_out.cpp
   host/import/test_smpl_model.cpp
   host/benchmark/test_amass_benchmark.cpp
+  host/benchmark/test_lafan1_benchmark.cpp
   host/motion/test_states.cpp
   host/motion/test_input_frame.cpp
   host/dataset/test_dataset.cpp

@@ -1,10 +1,13 @@
 // `nrmf benchmark TASK`: the paper's protocols on the datasets in their own layouts
-// (docs/benchmarks.md); today `benchmark denoise --amass DIR`.
+// (docs/benchmarks.md): `benchmark denoise --amass DIR` and `benchmark inbetween --lafan1 DIR`.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 #include "host/benchmark/denoise_benchmark.hpp"
+#include "host/benchmark/inbetween_benchmark.hpp"
 #include "host/cli/cli.hpp"
 #include "host/cli/progress.hpp"
 #include "host/cli/task_io.hpp"
@@ -106,6 +109,104 @@ void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& g
       a.out.c_str());
 }
 
+struct InbetweenBenchmarkArgs {
+  std::string lafan1, map, gaps = "5,15,30,45", out;
+  int windows = 0;
+  bool ablations = false;
+};
+
+std::vector<int> parse_gaps(const std::string& text) {
+  std::vector<int> gaps;
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    char* end = nullptr;
+    const long g = std::strtol(item.c_str(), &end, 10);
+    if (item.empty() || *end != 0 || g < 1) throw Error("--gaps must be a comma list of positive frame counts, not '" + text + "'");
+    gaps.push_back(int(g));
+    at = comma + 1;
+  }
+  return gaps;
+}
+
+void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOptions& o) {
+  apply_common_options(o);
+  benchmark::InbetweenBenchmarkOptions opt;
+  opt.protocol.gaps = parse_gaps(a.gaps);
+  benchmark::check_protocol(opt.protocol);
+  opt.max_windows = a.windows;
+  opt.ablations = a.ablations;
+  require_output_dir(a.out);
+  const std::string map_path = a.map.empty() ? std::string(NRMF_SOURCE_DIR) + "/maps/lafan1.json" : a.map;
+  const SourceProfile map = read_joint_map(map_path);
+  const std::vector<benchmark::Lafan1File> files = benchmark::find_lafan1_files(a.lafan1);
+  const auto& p = opt.protocol;
+  auto training = [&](const benchmark::Lafan1File& f) { return std::find(p.train_subjects.begin(), p.train_subjects.end(), f.subject) != p.train_subjects.end(); };
+  benchmark::Lafan1StatsBuilder stats_builder;
+  std::vector<benchmark::Lafan1Clip> clips;
+  nlohmann::json train_list = nlohmann::json::array(), test_list = nlohmann::json::array();
+  {
+    Progress reading("nrmf benchmark inbetween: reading", int(files.size()), "files");
+    int done = 0;
+    for (const auto& f : files) {
+      if (training(f)) {
+        const bvh::File file = bvh::read(f.path);
+        stats_builder.add(benchmark::lafan1_anim(file));
+        train_list.push_back({{"file", f.name}, {"frames", file.frames}});
+      } else if (f.subject == p.test_subject) {
+        clips.push_back(benchmark::read_lafan1_clip(f, map));
+        test_list.push_back({{"file", f.name}, {"frames", clips.back().anim.frames}});
+      }
+      reading.update(++done);
+    }
+  }
+  if (clips.empty()) throw Error("--lafan1 " + a.lafan1 + ": no " + p.test_subject + " file (the test actor)");
+  const benchmark::Lafan1Stats stats = stats_builder.finish();
+  const Model model = load_model_option(o);
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<benchmark::InbetweenWindowRef> windows = benchmark::lafan1_test_windows(clips, p, opt.max_windows);
+  Progress progress("nrmf benchmark inbetween", int(windows.size()), "windows");
+  const benchmark::InbetweenBenchmark b =
+      benchmark::run_inbetween_benchmark(model, fields, clips, stats, std::move(windows), opt, [&](int done, int) { progress.update(done); });
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json config = {{"command", o.command_line},
+                           {"benchmark", "inbetween"},
+                           {"dataset_root", a.lafan1},
+                           {"map", map_path},
+                           {"train_subjects", p.train_subjects},
+                           {"test_subject", p.test_subject},
+                           {"window", p.window},
+                           {"offset", p.offset},
+                           {"context", p.n_past},
+                           {"gaps", p.gaps},
+                           {"max_windows", opt.max_windows},
+                           {"windows", b.windows.size()},
+                           {"training_windows", stats.windows},
+                           {"ablations", opt.ablations},
+                           {"priors", opt.inbetween.priors.use.to_string()},
+                           {"iterations", opt.inbetween.iterations},
+                           {"threads", o.threads},
+                           {"backend", backend.name()},
+                           {"seconds", seconds},
+                           {"train_files", train_list},
+                           {"test_files", test_list}};
+  config.update(benchmark::provenance(o.model.empty() ? shipped_model_path() : o.model));
+  benchmark::write_benchmark(a.out, benchmark::inbetween_benchmark_files(b, clips, stats, opt, o.command_line), config);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : b.rows)
+    for (size_t g = 0; g < p.gaps.size(); ++g)
+      rows.push_back({{"method", r.method}, {"gap", p.gaps[g]}, {"l2q", r.gaps[g].l2q()}, {"l2p", r.gaps[g].l2p()}, {"npss", r.gaps[g].npss()}});
+  write_metrics(o, {{"command", "benchmark inbetween"}, {"windows", b.windows.size()}, {"seconds", seconds}, {"rows", rows}});
+  const size_t last = p.gaps.size() - 1;
+  std::printf("nrmf benchmark inbetween: %zu windows of %zu files, gap %d L2P: NRMF %.4f, interpolation %.4f, zero-velocity %.4f; %s/summary.md\n",
+              b.windows.size(), clips.size(), p.gaps[last], b.rows[2].gaps[last].l2p(), b.rows[1].gaps[last].l2p(), b.rows[0].gaps[last].l2p(),
+              a.out.c_str());
+}
+
 }  // namespace
 
 void register_benchmark(CLI::App& app, CommonOptions& o) {
@@ -133,6 +234,19 @@ void register_benchmark(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
   add_common_options(c, o);
   c->callback([a, &o] { run_benchmark_denoise(*a, o); });
+
+  auto b = std::make_shared<InbetweenBenchmarkArgs>();
+  CLI::App* i = bench->add_subcommand("inbetween", "LaFAN1 in-betweening: the official windows, baselines and L2Q / L2P / NPSS");
+  i->add_option("--lafan1", b->lafan1, "Folder of LaFAN1's BVH files (THEME_subjectN.bvh, as lafan1.zip unpacks)")->required();
+  i->add_option("--map", b->map, "Joint map of the rig (default: the shipped maps/lafan1.json)");
+  i->add_option("--gaps", b->gaps, "Transition lengths in frames")->capture_default_str();
+  i->add_option("--windows", b->windows, "At most this many test windows, dealt round-robin over the files (0: all 2232)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  i->add_flag("--ablations", b->ablations, "Also every prior left out of the default and every prior alone");
+  i->add_option("--out", b->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
+  add_common_options(i, o);
+  i->callback([b, &o] { run_benchmark_inbetween(*b, o); });
 }
 
 }  // namespace nrmf::cli
