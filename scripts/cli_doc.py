@@ -39,6 +39,19 @@ COMMANDS = [
      "projection) at a list of batch sizes, with the ratio to the fast CPU path, GPU time from timestamps, and parity "
      "against the CPU reference on every cell (exit 1 when it fails; `docs/performance.md`).",
      "build/nrmf bench\nbuild/nrmf bench --field trajectory --backends cpu,vulkan --json bench.json"),
+    ("benchmark denoise", "The AMASS denoising table on AMASS as its archives unpack (the SMPL+H release's `*_poses.npz`, the "
+     "SMPL-X release's `*_stageii.npz`, HuMoR's processed `*_fps.npz`), split by sub-dataset, with Vtx from an SMPL-family body "
+     "model; writes `OUT/summary.md`, `OUT/metrics.csv`, `OUT/windows.csv` and `OUT/config.json` (protocol, layouts and what "
+     "differs from the paper: `docs/benchmarks.md`).",
+     "build/nrmf benchmark denoise --amass ~/data/amass --body ~/models/smplx/SMPLX_NEUTRAL.npz --out results-amass\n"
+     "build/nrmf benchmark denoise --amass ~/data/amass --split humor --protocol humor --out results-humor\n"
+     "build/nrmf benchmark denoise --amass ~/data/amass --noise euler:5 --windows 100 --ablations --out results-rohm5"),
+    ("benchmark inbetween", "LaFAN1's official in-betweening benchmark on LaFAN1's BVH files as `lafan1.zip` unpacks: the test "
+     "actor's 65-frame windows, the zero-velocity and interpolation baselines beside the official expected ranges, NRMF "
+     "in-betweened on the canonical body and put back on LaFAN1's rig, L2Q / L2P / NPSS per gap; the same four files "
+     "(`docs/benchmarks.md`).",
+     "build/nrmf benchmark inbetween --lafan1 ~/data/lafan1 --out results-lafan1\n"
+     "build/nrmf benchmark inbetween --lafan1 ~/data/lafan1 --windows 200 --gaps 15,30 --ablations --out results-lafan1-ablations"),
     ("demo", "The main job (the README's first command): a report folder with every task on one motion.",
      "build/nrmf demo\nbuild/nrmf demo --in walk.bvh --out my-report"),
 ]
@@ -84,7 +97,7 @@ page names every flag).
 """
 out = [INTRO]
 for name, what, example in COMMANDS:
-    help_text = subprocess.run([NRMF, name, "--help"], capture_output=True, text=True, check=True).stdout.rstrip()
+    help_text = subprocess.run([NRMF, *name.split(), "--help"], capture_output=True, text=True, check=True).stdout.rstrip()
     out += [f"## `nrmf {name}`", "", what, "", "```sh", example, "```", "", "```", help_text, "```", ""]
 (ROOT / "docs" / "cli.md").write_text("\n".join(out))
 sys.exit(0)
