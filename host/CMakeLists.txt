@@ -28,6 +28,7 @@ add_library(nrmf_host STATIC
   motion/states.cpp
   motion/synthetic.cpp
   motion/motion_noise.cpp
+  motion/keypoint_formats.cpp
   tto/variables.cpp
   tto/position_terms.cpp
   tto/prior_energies.cpp

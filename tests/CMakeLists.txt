@@ -43,6 +43,7 @@ add_executable(test_host
   host/benchmark/test_lafan1_benchmark.cpp
   host/motion/test_states.cpp
   host/motion/test_input_frame.cpp
+  host/motion/test_keypoint_formats.cpp
   host/dataset/test_dataset.cpp
   host/training/test_training.cpp
   host/model/test_projection.cpp

@@ -282,7 +282,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
 }
 
 struct Fit2dArgs {
-  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map, truth;
+  std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map, truth, keypoint_format = "auto";
   InputFrameArgs frame;       // of --init and --bones
   double fps = kInternalFps;  // of the keypoints (and --init, --truth)
   double height = 0;
@@ -301,7 +301,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
   const npy::Array kp = npy::read(a.keypoints);
-  std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints);
+  std::vector<double> kp_clean = tto::checked_keypoints(kp, a.keypoints, parse_keypoint_format(a.keypoint_format));
   const int frames_in = int(kp.shape[0]);
   // Keypoints at another rate go to 30 fps: (u, v) by LERP, a confidence as the smaller of its
   // two neighbours' (a missing keypoint stays missing beside it); the joints come back at theirs.
@@ -389,7 +389,12 @@ const CLI::Validator kPriorsList(
 void register_fit2d(CLI::App& app, CommonOptions& o) {
   auto a = std::make_shared<Fit2dArgs>();
   CLI::App* c = app.add_subcommand("fit2d", "2-D keypoints (T,22,3: u, v, confidence) + camera -> 3-D joints (T,22,3)");
-  c->add_option("--keypoints", a->keypoints, "Keypoints .npy (T,22,3); confidence 0 = missing")->required();
+  c->add_option("--keypoints", a->keypoints,
+                "Keypoints .npy (T,K,3) as u, v, confidence (0 = missing) or (T,K,2); K as --keypoint-format says")
+      ->required();
+  c->add_option("--keypoint-format", a->keypoint_format,
+                "auto (by K), canonical (22), body25 (OpenPose BODY_25), coco18 (OpenPose COCO-18, 3DPW) or coco17 (COCO)")
+      ->capture_default_str();
   c->add_option("--camera", a->camera, "CAM.json: fx, fy, cx, cy, width, height, R (3x3), t (3); x_c = R X + t")->required();
   c->add_option("--init", a->init, "Per-frame 3-D estimate .npy (T,22,3) to start from (else a start from the keypoints alone)");
   CLI::Option* height = c->add_option("--height", a->height,

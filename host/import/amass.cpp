@@ -113,6 +113,7 @@ npz::Members amass_members(const Motion& m, const std::string& gender, const std
                     {"pose_body", npy::format(pose_body, true)},
                     {"trans", npy::format(trans, true)},
                     {"mocap_frame_rate", npy::format(npy::Array{{}, {m.fps}}, true)},
+                    {"mocap_framerate", npy::format(npy::Array{{}, {m.fps}}, true)},
                     {"gender", npy::format_text(gender)}};
   if (!betas.empty()) f["betas"] = npy::format(npy::Array{{long(betas.size())}, betas}, true);
   return f;

@@ -157,7 +157,8 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
   return out;
 }
 
-std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& source) {
+std::vector<double> checked_keypoints(const npy::Array& raw, const std::string& source, KeypointFormat format) {
+  const npy::Array kp = canonical_keypoints(raw, format, source);
   npy::require_shape(kp, {-1, kCanonicalJoints, 3}, source);
   npy::Array clean = kp;
   for (size_t i = 0; i + 2 < clean.data.size(); i += 3)

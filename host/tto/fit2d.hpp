@@ -11,6 +11,7 @@
 #include "host/model/model.hpp"
 #include "host/io/camera.hpp"
 #include "host/io/npy.hpp"
+#include "host/motion/keypoint_formats.hpp"
 #include "host/tto/prior.hpp"
 #include "host/tto/scene.hpp"
 #include "host/tto/task_result.hpp"
@@ -63,7 +64,8 @@ std::vector<double> pelvis_only_mask(int frames);
 // What the CLI and the Python module share before a fit. A keypoint array (T, 22, 3) checked
 // (shape, at least 3 frames, finite, no negative confidence) with the coordinates of missing
 // keypoints (confidence 0, which detectors often write as NaN) set to 0; errors name `source`.
-std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& source);
+// Any keypoint layout of keypoint_formats.hpp is first mapped onto the canonical joints.
+std::vector<double> checked_keypoints(const npy::Array& kp, const std::string& source, KeypointFormat format = KeypointFormat::Auto);
 // The body to fit: the model's, scaled to a height (> 0) or given the bones of `other` (a
 // canonical 22-joint body named `other_source`), which then are held (opt.bones). Then the start:
 // `init` when given, else joints_from_keypoints with the pull on the pelvis only and the bones held.

@@ -257,8 +257,10 @@ def _camera_text(camera):
 
 
 def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, priors=PRIORS, scene=None, units=None, up=None,
-          truth=None, report=None, seed=None, threads=None, backend=None):
-    """2-D keypoints (T, 22, 3: u, v, confidence; confidence 0 = missing, may be NaN) and a pinhole
+          truth=None, report=None, seed=None, threads=None, backend=None, keypoint_format="auto"):
+    """2-D keypoints (T, K, 3: u, v, confidence; confidence 0 = missing, may be NaN; or (T, K, 2)
+    with confidence 1; K as keypoint_format says, as `--keypoint-format`: "auto" by K, "canonical"
+    22, "body25", "coco18", "coco17") and a pinhole
     camera (a CAM.json path or a dict with fx, fy, cx, cy, width, height, R, t) -> 3-D joints, as
     `nrmf fit2d`. init (T, 22, 3): a per-frame 3-D estimate to start from (else a start from the
     keypoints alone; units and up convert it); height (metres) or bones (a Motion, or a BVH / model
@@ -270,7 +272,8 @@ def fit2d(keypoints, camera, *, model=None, init=None, height=0.0, bones=None, p
     with _Threads(threads):
         return _call("fit2d", _nrmf.fit2d, m, keypoints, _camera_text(camera), init=init, height=float(height), bones=bones,
                      priors=_priors(priors, "fit2d"), scene=str(scene or ""), units=str(units or ""), up=str(up or ""),
-                     truth=_truth(truth), report=out, command=_command("fit2d", priors=_priors(priors, "fit2d")))
+                     truth=_truth(truth), report=out, command=_command("fit2d", priors=_priors(priors, "fit2d")),
+                     keypoint_format=str(keypoint_format))
 
 
 def generate(frames=120, count=1, *, seed=None, model=None, start=None, sampler="integrator", report=None, threads=None, backend=None):

@@ -194,10 +194,10 @@ Camera camera_of(const std::string& camera) {
 
 pyb::dict fit2d(ModelHandle& h, pyb::handle keypoints, const std::string& camera, pyb::handle init, double height, pyb::handle bones,
                 const std::string& priors, const std::string& scene_path, const std::string& units, const std::string& up,
-                pyb::handle truth, const std::string& report_dir, const std::string& command) {
+                pyb::handle truth, const std::string& report_dir, const std::string& command, const std::string& keypoint_format) {
   const Camera cam = camera_of(camera);
   const npy::Array kp = to_npy(array_in(keypoints, "keypoints"));
-  const std::vector<double> kp_clean = tto::checked_keypoints(kp, "keypoints");
+  const std::vector<double> kp_clean = tto::checked_keypoints(kp, "keypoints", parse_keypoint_format(keypoint_format));
   const int T = int(kp.shape[0]);
   if (height != 0 && !(height >= 0.3 && height <= 3.0)) throw pyb::value_error("height must lie in [0.3, 3] metres");
   tto::Fit2dOptions opt;
@@ -284,7 +284,7 @@ void bind_tasks(pyb::module_& m) {
       .def_property_readonly("frames", &MotionLibrary::total_frames);
   m.def("fit2d", &fit2d, "model"_a, "keypoints"_a, "camera"_a, pyb::kw_only(), "init"_a = pyb::none(), "height"_a = 0.0,
         "bones"_a = pyb::none(), "priors"_a = all, "scene"_a = "", "units"_a = "", "up"_a = "", "truth"_a = pyb::none(), "report"_a = "",
-        "command"_a = "");
+        "command"_a = "", "keypoint_format"_a = "auto");
   m.def("generate", &generate, "model"_a, pyb::kw_only(), "frames"_a = 120, "count"_a = 1, "seed"_a = 0, "start"_a = pyb::none(),
         "sampler"_a = "integrator");
 }

@@ -141,6 +141,41 @@ def test_fit2d_equals_nrmf_fit2d(model, walk, tmp_path):
     assert err < 0.3, err
 
 
+# OpenPose BODY_25's order (doc/02_output.md) by the canonical joint each name is, None where none is.
+BODY25 = ["head-nose", 12, 17, 19, 21, 16, 18, 20, 0, 2, 5, 8, 1, 4, 7, "eye", "eye", "rear", "lear", "ltoe+", "ltoe-", "heel",
+          "rtoe+", "rtoe-", "heel"]
+
+
+def test_fit2d_reads_body25_as_the_canonical_joints_it_maps(model, walk, tmp_path):
+    """A BODY_25 array written from canonical keypoints by its names fits as the canonical keypoints
+    with the joints BODY_25 lacks (spine, collars) missing, through the CLI and Python alike."""
+    kp = keypoints(walk).astype(np.float64)
+    T = kp.shape[0]
+    body = np.zeros((T, 25, 3))
+    side = np.array([4.0, 0.0, 0.0])
+    for k, src in enumerate(BODY25):
+        if isinstance(src, int):
+            body[:, k] = kp[:, src]
+        elif src in ("rear", "lear"):
+            body[:, k] = kp[:, 15] + (side if src == "lear" else -side)
+        elif src.startswith("ltoe") or src.startswith("rtoe"):
+            body[:, k] = kp[:, 10 if src[0] == "l" else 11] + (side if src.endswith("+") else -side)
+        else:
+            body[:, k] = [-300.0, -300.0, 0.9]
+    np.save(tmp_path / "body25.npy", body)
+    (tmp_path / "cam.json").write_text(json.dumps(CAMERA))
+    run_cli("fit2d", "--keypoints", tmp_path / "body25.npy", "--keypoint-format", "body25", "--camera", tmp_path / "cam.json",
+            "--height", 1.6, "--out", tmp_path / "o.npy", "--threads", 1, "--backend", "cpu")
+    r = nrmf.fit2d(body, CAMERA, model=model, height=1.6, keypoint_format="body25")
+    np.testing.assert_array_equal(r["joints"].astype(np.float32), np.load(tmp_path / "o.npy"))
+    canon = kp.copy()
+    canon[:, [3, 6, 9, 13, 14], 2] = 0
+    ref = nrmf.fit2d(canon, CAMERA, model=model, height=1.6)
+    np.testing.assert_allclose(r["joints"], ref["joints"], atol=1e-6)
+    with pytest.raises(nrmf.Error, match="coco18 has 18 keypoints"):
+        nrmf.fit2d(body, CAMERA, model=model, keypoint_format="coco18")
+
+
 def test_fit2d_bad_input(model, walk):
     kp = keypoints(walk)
     kp[2, 3, 2] = -1

@@ -767,7 +767,8 @@ TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
     EXPECT_LT(worst, 1e-5) << "the archive holds the same motion";
   }
   const npz::Members f = npz::read(d + "den.npz");
-  for (const char* k : {"root_orient", "pose_body", "trans", "mocap_frame_rate", "gender", "poses"}) EXPECT_EQ(f.count(k), 1u) << k;
+  for (const char* k : {"root_orient", "pose_body", "trans", "mocap_frame_rate", "mocap_framerate", "gender", "poses"})
+    EXPECT_EQ(f.count(k), 1u) << k;
   // inbetween, convert and generate write it too; generate one archive per motion.
   EXPECT_EQ(run("inbetween --backend cpu --in " + d + "walk.bvh --gap 10:20 --out " + d + "ib.bvh --npz " + d + "ib.npz").code, 0);
   EXPECT_EQ(run("convert --in " + d + "walk.bvh --out " + d + "c.bvh --npz " + d + "c.npz").code, 0);
