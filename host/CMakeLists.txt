@@ -56,6 +56,8 @@ add_library(nrmf_host STATIC
   benchmark/benchmark_output.cpp
   benchmark/lafan1_protocol.cpp
   benchmark/inbetween_benchmark.cpp
+  benchmark/threedpw.cpp
+  benchmark/fit2d_benchmark.cpp
   dataset/dataset.cpp
   training/knn.cpp
   training/targets.cpp

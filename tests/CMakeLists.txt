@@ -41,6 +41,7 @@ add_executable(test_host
   host/import/test_smpl_model.cpp
   host/benchmark/test_amass_benchmark.cpp
   host/benchmark/test_lafan1_benchmark.cpp
+  host/benchmark/test_threedpw_benchmark.cpp
   host/motion/test_states.cpp
   host/motion/test_input_frame.cpp
   host/motion/test_keypoint_formats.cpp

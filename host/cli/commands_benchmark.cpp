@@ -4,9 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "host/benchmark/denoise_benchmark.hpp"
+#include "host/benchmark/fit2d_benchmark.hpp"
 #include "host/benchmark/inbetween_benchmark.hpp"
 #include "host/cli/cli.hpp"
 #include "host/cli/progress.hpp"
@@ -207,6 +210,75 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
               a.out.c_str());
 }
 
+struct Fit2dBenchmarkArgs {
+  std::string threedpw, body, split = "test", init, out;
+  int windows = 0;
+  bool ablations = false;
+};
+
+// Where 3DPW's converted pickles are kept between runs: the user's cache, one folder per source.
+std::string threedpw_cache(const std::string& dir, const std::string& split) {
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  const char* home = std::getenv("HOME");
+  const std::filesystem::path base = xdg && *xdg ? std::filesystem::path(xdg) : std::filesystem::path(home ? home : "/tmp") / ".cache";
+  char tag[32];
+  std::snprintf(tag, sizeof tag, "%016zx", std::hash<std::string>{}(std::filesystem::absolute(dir).lexically_normal().string()));
+  return (base / "nrmf" / ("3dpw-" + split + "-" + tag)).string();
+}
+
+void run_benchmark_fit2d(const Fit2dBenchmarkArgs& a, const CommonOptions& given) {
+  CommonOptions o = given;
+  if (!o.seed_given) o.seed = 1;
+  apply_common_options(o);
+  require_output_dir(a.out);
+  if (!is_smpl_model_path(a.body)) throw Error("--body must be an SMPL-family model .npz (3DPW's truth is SMPL parameters)");
+  const std::shared_ptr<const SmplModel> body = cached_smpl_model(a.body);
+  if (!a.init.empty() && !std::filesystem::is_directory(a.init)) throw Error("--init " + a.init + ": not a folder");
+  const std::vector<std::string> files = benchmark::threedpw_sequence_files(a.threedpw, a.split, threedpw_cache(a.threedpw, a.split));
+  benchmark::Fit2dBenchmarkOptions opt;
+  opt.max_windows = a.windows;
+  opt.ablations = a.ablations;
+  opt.seed = o.seed;
+  opt.init_dir = a.init;
+  opt.fit.priors.use = tto::Priors().without("library");
+  const Model model = load_model_option(o);
+  const Backend backend = open_backend(o);
+  const FieldSet fields = backend.fields(model);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Progress> progress;  // the window count is known once the sequences are read
+  const benchmark::Fit2dBenchmark b = benchmark::run_fit2d_benchmark(model, fields, *body, files, opt, [&](int done, int total) {
+    if (!progress) progress = std::make_unique<Progress>("nrmf benchmark fit2d", total, "windows");
+    progress->update(done);
+  });
+  if (progress) progress->finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json config = {{"command", o.command_line},
+                           {"benchmark", "fit2d"},
+                           {"dataset_root", a.threedpw},
+                           {"split", a.split},
+                           {"sequences", b.sequences},
+                           {"tracks", b.tracks},
+                           {"windows", b.windows.size()},
+                           {"valid_frames", b.valid_frames},
+                           {"window", opt.window},
+                           {"max_windows", opt.max_windows},
+                           {"init", a.init.empty() ? "synthetic" : a.init},
+                           {"seed", opt.seed},
+                           {"body", a.body},
+                           {"ablations", opt.ablations},
+                           {"priors", opt.fit.priors.use.to_string()},
+                           {"iterations", opt.fit.iterations},
+                           {"threads", o.threads},
+                           {"backend", backend.name()},
+                           {"seconds", seconds}};
+  config.update(benchmark::provenance(o.model.empty() ? shipped_model_path() : o.model));
+  benchmark::write_benchmark(a.out, benchmark::fit2d_benchmark_files(b, opt, o.command_line), config);
+  const benchmark::Fit2dScore nrmf_row = b.rows[2].mean(), start = b.rows[0].mean();
+  write_metrics(o, {{"command", "benchmark fit2d"}, {"windows", b.windows.size()}, {"seconds", seconds}, {"mpjpe_mm", nrmf_row.mpjpe}});
+  std::printf("nrmf benchmark fit2d: %zu windows of %zu tracks, NRMF %.2f mm MPJPE, %.2f PA-MPJPE (initial estimate %.2f, %.2f); %s/summary.md\n",
+              b.windows.size(), b.tracks, nrmf_row.mpjpe, nrmf_row.pa_mpjpe, start.mpjpe, start.pa_mpjpe, a.out.c_str());
+}
+
 }  // namespace
 
 void register_benchmark(CLI::App& app, CommonOptions& o) {
@@ -234,6 +306,22 @@ void register_benchmark(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
   add_common_options(c, o);
   c->callback([a, &o] { run_benchmark_denoise(*a, o); });
+
+  auto f = std::make_shared<Fit2dBenchmarkArgs>();
+  CLI::App* m = bench->add_subcommand("fit2d", "3DPW monocular fitting: COCO-18 keypoints and the moving camera, VIBE's metrics");
+  m->add_option("--3dpw", f->threedpw, "3DPW root (sequenceFiles/<split>/*.pkl), a folder of its .pkl files, or of converted .npz")->required();
+  m->add_option("--body", f->body, "SMPL-family model .npz for the truth and the meshes (SMPL's neutral model, as VIBE)")->required();
+  m->add_option("--split", f->split, "sequenceFiles sub-folder")->capture_default_str();
+  m->add_option("--init", f->init,
+                "Folder of per-frame estimates SEQUENCE_PERSON.npz (poses (N,72), betas, trans (N,3); camera coordinates); default: "
+                "the synthetic estimate of results/fit2d");
+  m->add_option("--windows", f->windows, "At most this many 90-frame windows, dealt round-robin over the tracks (0: all)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  m->add_flag("--ablations", f->ablations, "Also every prior left out of the default and every prior alone");
+  m->add_option("--out", f->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
+  add_common_options(m, o);
+  m->callback([f, &o] { run_benchmark_fit2d(*f, o); });
 
   auto b = std::make_shared<InbetweenBenchmarkArgs>();
   CLI::App* i = bench->add_subcommand("inbetween", "LaFAN1 in-betweening: the official windows, baselines and L2Q / L2P / NPSS");

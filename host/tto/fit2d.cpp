@@ -27,6 +27,9 @@ PriorOptions fit2d_prior_defaults() {
 TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, const std::vector<double>& kp,
                  const std::vector<Eigen::Vector3d>& init, int T, const Fit2dOptions& o) {
   if (T < 3) throw Error("fit2d needs at least 3 frames");
+  if (!o.frame_cameras.empty() && int(o.frame_cameras.size()) != T)
+    throw Error("fit2d: " + std::to_string(o.frame_cameras.size()) + " cameras for " + std::to_string(T) + " frames");
+  const std::vector<Camera>* per_frame = o.frame_cameras.empty() ? nullptr : &o.frame_cameras;
   const auto t0 = std::chrono::steady_clock::now();
   const bool free_bones = o.fit_bones && o.bones.empty();
   Variables v =
@@ -40,7 +43,7 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
   auto energy = [&](PriorStage s, Gradient* gr) {
     // The squared-pixel and squared-metre terms carry their own weights.
     PositionTerms positions(v, gr != nullptr);
-    double e = positions.reprojection(cam, kp, o.w_reprojection);
+    double e = positions.reprojection(cam, kp, o.w_reprojection, per_frame);
     e += positions.joints(init, o.init_mask, o.w_init);
     if (o.w_smooth > 0) e += positions.smoothness(o.w_smooth);
     e += priors.positions(positions, s);
@@ -94,7 +97,9 @@ std::vector<double> pelvis_only_mask(int T) {
   return m;
 }
 
-std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int T) {
+std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& fixed, const std::vector<double>& kp, int T,
+                                            const std::vector<Camera>* per_frame) {
+  auto cam_at = [&](int t) -> const Camera& { return per_frame ? (*per_frame)[size_t(t)] : fixed; };
   const int J = body.size();
   std::vector<Vector3d> rest(J);
   const std::vector<Quatd> identity(J, Quatd::identity());
@@ -104,6 +109,7 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
   // Focal-normalised image point of joint j: the direction of its viewing ray at unit depth.
   auto ray = [&](int t, int j) {
     const double* k = &kp[(size_t(t) * J + j) * 3];
+    const Camera& cam = cam_at(t);
     return Vector3d((k[0] - cam.cx) / cam.fx, (k[1] - cam.cy) / cam.fy, 1.0);
   };
   // Segments whose rest length sets the scale: the upper and lower legs and the upper arms. Each is
@@ -135,6 +141,7 @@ std::vector<Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& 
   Vector3d pelvis_c(0, 0, 3.0);
   Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
   for (int t = 0; t < T; ++t) {
+    const Camera& cam = cam_at(t);
     // The pelvis's viewing ray, or the hips' midpoint's when the pelvis is not seen.
     const bool hips = seen(t, 1) && seen(t, 2), pelvis = seen(t, 0) || hips;
     const Vector3d pelvis_ray = seen(t, 0) ? ray(t, 0) : Vector3d(0.5 * (ray(t, 1) + ray(t, 2)));
@@ -187,7 +194,7 @@ std::vector<Eigen::Vector3d> fit2d_start(const Skeleton& model_body, double heig
   // The window prior is off: its gradients, which set Adam's scale, stalled a fit that must move
   // the whole body in depth (results/fit2d/tuning.md).
   opt.priors.weights.window = 0;
-  return joints_from_keypoints(body, cam, kp, frames);
+  return joints_from_keypoints(body, cam, kp, frames, opt.frame_cameras.empty() ? nullptr : &opt.frame_cameras);
 }
 
 }  // namespace nrmf::tto

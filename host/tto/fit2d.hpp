@@ -41,6 +41,8 @@ struct Fit2dOptions {
   // Fixed bone lengths (22; --height or --bones): the scale a start from the keypoints alone cannot
   // see. Set, they are held and replace the ones measured from the start.
   std::vector<double> bones;
+  // A moving camera: one per frame (world -> camera of that frame), used instead of `cam`.
+  std::vector<Camera> frame_cameras;
   SceneOptions scene;                                 // a scene the body must stay out of and stand on (--scene)
   std::function<void(int done, int total)> progress;  // called after every iteration when set
 };
@@ -53,7 +55,9 @@ TaskResult fit2d(const Model& model, const FieldSet& fields, const Camera& cam, 
 // normalised limb bone (thighs, shins, upper arms) relative to the rest body (foreshortening only
 // shortens it), median-filtered over time, the pelvis back-projected at that depth, and the rest
 // body turned so its up (pelvis to neck) and left-right (hips) directions match the image's.
-std::vector<Eigen::Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int frames);
+// per_frame: one camera per frame instead of `cam`.
+std::vector<Eigen::Vector3d> joints_from_keypoints(const Skeleton& body, const Camera& cam, const std::vector<double>& kp, int frames,
+                                                   const std::vector<Camera>* per_frame = nullptr);
 
 // The body scaled uniformly to a rest height (Skeleton::rest_height): what fit2d --height uses.
 Skeleton body_with_height(const Skeleton& body, double height);

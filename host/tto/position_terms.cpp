@@ -39,8 +39,10 @@ double PositionTerms::joints(const std::vector<Vector3d>& y, const std::vector<d
   });
 }
 
-double PositionTerms::reprojection(const Camera& cam, const std::vector<double>& kp, double w) {
+double PositionTerms::reprojection(const Camera& fixed, const std::vector<double>& kp, double w, const std::vector<Camera>* per_frame) {
+  const size_t J = size_t(s_.size());
   return per_joint(w, [&](size_t k, const Vector3d& p, Vector3d& d) {
+    const Camera& cam = per_frame ? (*per_frame)[k / J] : fixed;
     const double c = kp[3 * k + 2];
     if (c <= 0 || cam.to_camera(p).z() <= 1e-6) return 0.0;
     const Eigen::Vector2d r = cam.project(p) - Eigen::Vector2d(kp[3 * k], kp[3 * k + 1]);

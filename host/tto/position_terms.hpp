@@ -30,7 +30,8 @@ class PositionTerms {
   double joints(const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, double w = 1);
   // 1/2 sum_t sum_i c_ti |pi(p_ti) - k_ti|^2: 2-D reprojection with confidences (kp: frames x 22
   // x (u, v, c); c = 0 means missing). Points behind the camera are skipped.
-  double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1);
+  // per_frame: one camera per frame (a moving camera) instead of `cam`.
+  double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1, const std::vector<Camera>* per_frame = nullptr);
   // w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
   double smoothness(double w);
   // w window_prior_cost over the given windows (their frames held fixed).

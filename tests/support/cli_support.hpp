@@ -85,8 +85,8 @@ inline void write_text(const fs::path& p, const std::string& s) {
   f << s;
 }
 
-inline void expect_input_error(const std::string& args, const fs::path& must_not_exist) {
-  const Result r = run(args);
+inline void expect_input_error(const std::string& args, const fs::path& must_not_exist, const std::string& prefix = "") {
+  const Result r = run(args, prefix);
   EXPECT_EQ(r.code, 1) << args << "\n" << r.err;
   EXPECT_EQ(r.err.rfind("nrmf: error: ", 0), 0u) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line expected: " << r.err;
