@@ -46,6 +46,11 @@ COMMANDS = [
      "build/nrmf benchmark denoise --amass ~/data/amass --body ~/models/smplx/SMPLX_NEUTRAL.npz --out results-amass\n"
      "build/nrmf benchmark denoise --amass ~/data/amass --split humor --protocol humor --out results-humor\n"
      "build/nrmf benchmark denoise --amass ~/data/amass --noise euler:5 --windows 100 --ablations --out results-rohm5"),
+    ("benchmark fit2d", "3DPW's monocular fitting benchmark on 3DPW's sequence files as they unpack (Python 2 pickles, read "
+     "through a restricted converter): COCO-18 keypoints, one camera per frame, VIBE's frame filter and metrics (MPJPE and "
+     "PA-MPJPE on 14 LSP joints, MPVPE, Acc Err in mm/frame², Trans); the same four files (`docs/benchmarks.md`).",
+     "build/nrmf benchmark fit2d --3dpw ~/data/3DPW --body ~/models/smpl/SMPL_NEUTRAL.npz --out results-3dpw\n"
+     "build/nrmf benchmark fit2d --3dpw ~/data/3DPW --body ~/models/smpl/SMPL_NEUTRAL.npz --init ~/vibe-estimates --out results-3dpw-vibe"),
     ("benchmark inbetween", "LaFAN1's official in-betweening benchmark on LaFAN1's BVH files as `lafan1.zip` unpacks: the test "
      "actor's 65-frame windows, the zero-velocity and interpolation baselines beside the official expected ranges, NRMF "
      "in-betweened on the canonical body and put back on LaFAN1's rig, L2Q / L2P / NPSS per gap; the same four files "

@@ -40,7 +40,7 @@ namespace fs = std::filesystem;
 TEST(Cli, HelpForEveryCommand) {
   EXPECT_EQ(run("--help").code, 0);
   for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate",
-                        "fit2d", "view", "benchmark denoise", "benchmark inbetween"}) {
+                        "fit2d", "view", "benchmark denoise", "benchmark fit2d", "benchmark inbetween"}) {
     const Result r = run(std::string(c) + " --help");
     EXPECT_EQ(r.code, 0) << c;
     EXPECT_NE(r.out.find("--metrics-out"), std::string::npos) << c;
@@ -802,7 +802,7 @@ TEST(Cli, DocsListEveryFlag) {
   // docs/cli.md has a section per command that names every flag its --help prints.
   const std::string doc = io::read_file(NRMF_SOURCE_DIR "/docs/cli.md");
   for (const char* c : {"info", "convert", "dataset", "demo", "check", "train", "score", "project", "denoise", "inbetween", "generate",
-                        "fit2d", "view", "benchmark denoise", "benchmark inbetween"}) {
+                        "fit2d", "view", "benchmark denoise", "benchmark fit2d", "benchmark inbetween"}) {
     const size_t at = doc.find(std::string("## `nrmf ") + c + "`");
     ASSERT_NE(at, std::string::npos) << c << " has no section";
     const std::string section = doc.substr(at, doc.find("\n## ", at + 1) - at);

@@ -1181,3 +1181,48 @@ TEST(ScoreFill, TheReverseSdeSamplesWhereTheDenoisingRuleCollapses) {
   EXPECT_LT(cost(a), 3 * cost(real)) << cost(a) << " against a real walk's " << cost(real);
   EXPECT_LT(cost(c), cost(a) / 3) << cost(c) << " against the sampler's " << cost(a);
 }
+
+TEST(Fit2d, PerFrameCamerasFollowTheCameraOfEachFrame) {
+  const nrmf::Model model = nrmf::load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  const nrmf::FieldSet fields = nrmf::cpu_field_set(model);
+  const nrmf::Motion m = nrmf::synthetic_walk(30);
+  const std::vector<Eigen::Vector3d> truth = m.joint_positions(), init = noisy_walk(m, 5);
+  Camera cam;
+  cam.t = Eigen::Vector3d(0.0, -0.9, 5.0);
+  // The same camera on every frame is the fixed camera.
+  auto keypoints = [&](const std::vector<Camera>& cams) {
+    std::vector<double> kp;
+    for (size_t k = 0; k < truth.size(); ++k) {
+      const Eigen::Vector2d uv = cams[k / kCanonicalJoints].project(truth[k]);
+      kp.insert(kp.end(), {uv.x(), uv.y(), 1.0});
+    }
+    return kp;
+  };
+  Fit2dOptions f;
+  f.iterations = 30;
+  f.priors.use = Priors::none();
+  const std::vector<double> kp_fixed = keypoints(std::vector<Camera>(size_t(m.frames), cam));
+  const TaskResult fixed = fit2d(model, fields, cam, kp_fixed, init, m.frames, f);
+  Fit2dOptions same = f;
+  same.frame_cameras.assign(size_t(m.frames), cam);
+  EXPECT_EQ(fit2d(model, fields, cam, kp_fixed, init, m.frames, same).joints, fixed.joints);
+  // A camera that pans and moves: fitted with its per-frame poses, the fit is as close as the fixed
+  // camera's; taken for the first frame's camera throughout, it is not.
+  std::vector<Camera> moving;
+  for (int t = 0; t < m.frames; ++t) {
+    Camera c = cam;
+    c.R = Eigen::AngleAxisd(0.02 * t, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    c.t = Eigen::Vector3d(0.03 * t, -0.9, 5.0);
+    moving.push_back(c);
+  }
+  const std::vector<double> kp_moving = keypoints(moving);
+  Fit2dOptions per = f;
+  per.frame_cameras = moving;
+  const double err_fixed = report::mpjpe_mm(fixed.joints, truth);
+  const double err_per = report::mpjpe_mm(fit2d(model, fields, moving[0], kp_moving, init, m.frames, per).joints, truth);
+  const double err_wrong = report::mpjpe_mm(fit2d(model, fields, moving[0], kp_moving, init, m.frames, f).joints, truth);
+  EXPECT_LT(err_per, 1.2 * err_fixed + 1.0);
+  EXPECT_GT(err_wrong, 1.5 * err_per);
+  per.frame_cameras.pop_back();
+  EXPECT_THROW(fit2d(model, fields, moving[0], kp_moving, init, m.frames, per), Error);
+}
