@@ -42,7 +42,8 @@ std::vector<Vector3d> estimate_from_file(const std::string& path, const SmplMode
   const npz::Members f = npz::read(path);
   auto get = [&](const char* key) {
     const auto it = f.find(key);
-    if (it == f.end()) throw Error(path + ": no '" + key + "' (an --init estimate holds poses (N, 72), betas (10) or (N, 10), trans (N, 3))");
+    if (it == f.end())
+      throw Error(path + ": no '" + key + "' (an --init estimate holds poses (N, 72), betas (10) or (N, 10), trans (N, 3))");
     npy::Array a = npy::parse(it->second, path + ":" + key);
     npy::require_finite(a, path + ":" + key);
     return a;
@@ -60,12 +61,14 @@ std::vector<Vector3d> estimate_from_file(const std::string& path, const SmplMode
   SmplShape shape;
   for (int k = 0; k < s.frames; ++k) {
     if (k == 0 || per_frame)
-      shape = shape_smpl(body, std::vector<double>(betas.data.begin() + (per_frame ? k * nb : 0), betas.data.begin() + (per_frame ? k * nb : 0) + nb));
+      shape = shape_smpl(
+          body, std::vector<double>(betas.data.begin() + (per_frame ? k * nb : 0), betas.data.begin() + (per_frame ? k * nb : 0) + nb));
     for (int j = 0; j < 24; ++j) {
       const double* a = &poses.data[size_t(k) * 72 + size_t(3 * j)];
       local[size_t(j)] = so3::exp_quat(Vector3d(a[0], a[1], a[2]));
     }
-    const Vector3d pelvis = shape.joints[0] + Vector3d(trans.data[size_t(3 * k)], trans.data[size_t(3 * k + 1)], trans.data[size_t(3 * k + 2)]);
+    const Vector3d pelvis =
+        shape.joints[0] + Vector3d(trans.data[size_t(3 * k)], trans.data[size_t(3 * k + 1)], trans.data[size_t(3 * k + 2)]);
     skin_smpl(body, shape, local.data(), std::min<int>(24, int(body.joints)), pelvis, &joints);
     const Camera& c = s.cameras[size_t(k)];
     for (int j = 0; j < J; ++j) out.push_back(c.R.transpose() * (joints[size_t(j)] - c.t));
@@ -143,16 +146,20 @@ Fit2dBenchmark run_fit2d_benchmark(const Model& model, const FieldSet& fields, c
   if (b.windows.empty()) throw Error("benchmark fit2d: no person track of 3 frames or more");
 
   const tto::Priors base = o.fit.priors.use;
-  std::vector<std::pair<std::string, tto::Priors>> runs = {{"no prior (--priors none: reprojection, the estimate's pull, smoothness)", tto::Priors::none()},
-                                                           {"NRMF (fit2d's default priors)", base}};
+  std::vector<std::pair<std::string, tto::Priors>> runs = {
+      {"no prior (--priors none: reprojection, the estimate's pull, smoothness)", tto::Priors::none()},
+      {"NRMF (fit2d's default priors)", base}};
   if (o.ablations)
     for (const auto& entry : tto::prior_registry()) {
       if (!base.has(entry.name)) continue;
       runs.push_back({"NRMF without " + std::string(entry.name), base.without(entry.name)});
       runs.push_back({std::string(entry.name) + " alone", tto::Priors::none().with(entry.name)});
     }
-  b.rows.push_back({o.init_dir.empty() ? "initial estimate (synthetic: truth + 5 cm per joint + 10 cm in depth per frame)" : "initial estimate (--init)",
-                    "", {}, {}});
+  b.rows.push_back(
+      {o.init_dir.empty() ? "initial estimate (synthetic: truth + 5 cm per joint + 10 cm in depth per frame)" : "initial estimate (--init)",
+       "",
+       {},
+       {}});
   for (const auto& [name, priors] : runs) b.rows.push_back({name, priors.to_string(), {}, {}});
 
   std::map<std::pair<size_t, size_t>, std::vector<Vector3d>> estimates;  // --init, per track
@@ -204,15 +211,16 @@ Fit2dBenchmark run_fit2d_benchmark(const Model& model, const FieldSet& fields, c
         sc.trans += 1000 * (pred[size_t(t) * J] - truth[size_t(t) * J]).norm();
         if (motion) {
           if (truth_mesh[size_t(t)].empty()) truth_mesh[size_t(t)] = threedpw_vertices(body, s, person, win.start + t);
-          const Vector3d pp = 0.5 * (pred[size_t(t) * J + 1] + pred[size_t(t) * J + 2]), gp = 0.5 * (truth[size_t(t) * J + 1] + truth[size_t(t) * J + 2]);
+          const Vector3d pp = 0.5 * (pred[size_t(t) * J + 1] + pred[size_t(t) * J + 2]),
+                         gp = 0.5 * (truth[size_t(t) * J + 1] + truth[size_t(t) * J + 2]);
           double e = 0;
           for (size_t v = 0; v < V; ++v) e += ((verts[size_t(t) * V + v] - pp) - (truth_mesh[size_t(t)][v] - gp)).norm();
           sc.mpvpe = std::max(0.0, sc.mpvpe) + 1000 * e / double(V);
         }
         ++sc.frames;
         if (t >= 1 && t + 1 < W && scored[size_t(t - 1)] && scored[size_t(t + 1)]) {
-          const Eigen::Matrix<double, 3, 14> a = (P[size_t(t + 1)] - 2 * P[size_t(t)] + P[size_t(t - 1)]) -
-                                                 (G[size_t(t + 1)] - 2 * G[size_t(t)] + G[size_t(t - 1)]);
+          const Eigen::Matrix<double, 3, 14> a =
+              (P[size_t(t + 1)] - 2 * P[size_t(t)] + P[size_t(t - 1)]) - (G[size_t(t + 1)] - 2 * G[size_t(t)] + G[size_t(t - 1)]);
           sc.accel_err += 1000 * a.colwise().norm().mean(), ++sc.accel_frames;
         }
       }
@@ -237,7 +245,8 @@ Fit2dBenchmark run_fit2d_benchmark(const Model& model, const FieldSet& fields, c
     if (progress) progress(int(w + 1), int(b.windows.size()));
   }
   for (const Fit2dWindow& win : b.windows)
-    for (int t = std::max(win.start, win.scored_from); t < win.start + win.length; ++t) b.valid_frames += seqs[win.sequence].persons[win.person].valid[size_t(t)];
+    for (int t = std::max(win.start, win.scored_from); t < win.start + win.length; ++t)
+      b.valid_frames += seqs[win.sequence].persons[win.person].valid[size_t(t)];
   return b;
 }
 

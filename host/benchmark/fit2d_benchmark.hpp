@@ -39,8 +39,8 @@ struct Fit2dBenchmarkOptions {
   int window = 90;
   int max_windows = 0;  // 0: all; else at most this many, round-robin over the tracks
   bool ablations = false;
-  uint64_t seed = 1;    // window w's synthetic estimate: seed * 1000003 + w
-  std::string init_dir;  // per-track estimates (SEQUENCE_PERSON.npz: poses, betas, trans in camera coordinates); "" for the synthetic one
+  uint64_t seed = 1;      // window w's synthetic estimate: seed * 1000003 + w
+  std::string init_dir;   // per-track estimates (SEQUENCE_PERSON.npz: poses, betas, trans in camera coordinates); "" for the synthetic one
   tto::Fit2dOptions fit;  // the NRMF row's
 };
 

@@ -157,8 +157,7 @@ InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& f
   for (size_t w = 0; w < b.windows.size(); ++w) {
     const Lafan1Clip& clip = clips[b.windows[w].clip];
     const int J = clip.anim.joints();
-    if (clip.anim.parents != stats.parents)
-      throw Error(clip.file.path + ": its skeleton is not the training actors'");
+    if (clip.anim.parents != stats.parents) throw Error(clip.file.path + ": its skeleton is not the training actors'");
     const Lafan1Window win = lafan1_window(clip.anim, b.windows[w].start, p.window, p.n_past);
     for (size_t g = 0; g < G; ++g) {
       const int gap = p.gaps[g];
@@ -202,7 +201,7 @@ BenchmarkFiles inbetween_benchmark_files(const InbetweenBenchmark& b, const std:
                  ". L2Q: global quaternions, no sign alignment; L2P: global positions normalised by the training statistics; NPSS on "
                  "the global quaternions, pooled over windows as the official fast_npss. NRMF in-betweens each window on the canonical "
                  "body (the file imported through maps/lafan1.json) and is put back on LaFAN1's rig before scoring.\n";
-  auto table = [&](const char* title, double (TransitionScore::*metric)() const, const double (Expected::*expected)[4][2], const char* fmt) {
+  auto table = [&](const char* title, double (TransitionScore::*metric)() const, const double(Expected::*expected)[4][2], const char* fmt) {
     f.summary_md.append("\n## ").append(title).append("\n\n| method |");
     for (int g : p.gaps) f.summary_md.append(" ").append(std::to_string(g)).append(" |");
     f.summary_md += "\n|---|";
@@ -246,8 +245,8 @@ BenchmarkFiles inbetween_benchmark_files(const InbetweenBenchmark& b, const std:
         const int k = official_gap_index(p.gaps[g]);
         if (k < 0) continue;
         const TransitionScore& s = b.rows[r].gaps[g];
-        for (const auto& [v, range] : {std::pair{s.l2q(), kExpected[r].l2q[k]}, std::pair{s.l2p(), kExpected[r].l2p[k]},
-                                       std::pair{s.npss(), kExpected[r].npss[k]}})
+        for (const auto& [v, range] :
+             {std::pair{s.l2q(), kExpected[r].l2q[k]}, std::pair{s.l2p(), kExpected[r].l2p[k]}, std::pair{s.npss(), kExpected[r].npss[k]}})
           inside += v >= range[0] && v < range[1], ++cells;
       }
     std::snprintf(line, sizeof line, "The full test set (2232 windows): %d of %d baseline cells inside the official ranges%s.\n", inside,
@@ -267,8 +266,8 @@ BenchmarkFiles inbetween_benchmark_files(const InbetweenBenchmark& b, const std:
   for (size_t g = 0; g < p.gaps.size(); ++g)
     for (const InbetweenRow& r : b.rows) {
       const TransitionScore& s = r.gaps[g];
-      std::snprintf(line, sizeof line, "%d,\"%s\",\"%s\",%.10g,%.10g,%.10g,%.4f,%zu\n", p.gaps[g], r.method.c_str(), r.priors.c_str(), s.l2q(),
-                    s.l2p(), s.npss(), r.seconds[g], s.windows);
+      std::snprintf(line, sizeof line, "%d,\"%s\",\"%s\",%.10g,%.10g,%.10g,%.4f,%zu\n", p.gaps[g], r.method.c_str(), r.priors.c_str(),
+                    s.l2q(), s.l2p(), s.npss(), r.seconds[g], s.windows);
       f.metrics_csv += line;
       for (size_t w = 0; w < r.windows[g].size(); ++w) {
         const InbetweenWindowScore& x = r.windows[g][w];

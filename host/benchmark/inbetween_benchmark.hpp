@@ -32,8 +32,8 @@ struct Lafan1Clip {
   Lafan1File file;
   bvh::File bvh;
   Lafan1Anim anim;
-  Motion motion;      // the canonical import (30 fps), frame k at source frame k + first_frame
-  Imported rig;       // the import's profile and alignment only (its motion is `motion`), start time 0
+  Motion motion;  // the canonical import (30 fps), frame k at source frame k + first_frame
+  Imported rig;   // the import's profile and alignment only (its motion is `motion`), start time 0
   int first_frame = 0;
 };
 // Reads and imports one file through the joint map (LaFAN1's: maps/lafan1.json).
@@ -48,18 +48,18 @@ Motion canonical_window(const Lafan1Clip& clip, const Lafan1Window& w, int n_pas
 
 struct InbetweenBenchmarkOptions {
   Lafan1Protocol protocol;
-  int max_windows = 0;                 // 0: every window; else at most this many, round-robin over the files
-  bool ablations = false;              // each prior out of the default and each alone
-  tto::InbetweenOptions inbetween;     // the NRMF row's (its priors: nrmf inbetween's defaults)
+  int max_windows = 0;              // 0: every window; else at most this many, round-robin over the files
+  bool ablations = false;           // each prior out of the default and each alone
+  tto::InbetweenOptions inbetween;  // the NRMF row's (its priors: nrmf inbetween's defaults)
 };
 
 struct InbetweenWindowScore {
   double l2q = 0, l2p = 0, seconds = 0;
 };
 struct InbetweenRow {
-  std::string method, priors;                           // priors: "" for the baselines
-  std::vector<TransitionScore> gaps;                    // per protocol gap
-  std::vector<double> seconds;                          // per gap: mean seconds per window
+  std::string method, priors;                              // priors: "" for the baselines
+  std::vector<TransitionScore> gaps;                       // per protocol gap
+  std::vector<double> seconds;                             // per gap: mean seconds per window
   std::vector<std::vector<InbetweenWindowScore>> windows;  // per gap, per window
 };
 struct InbetweenWindowRef {
@@ -76,7 +76,8 @@ std::vector<InbetweenWindowRef> lafan1_test_windows(const std::vector<Lafan1Clip
 
 InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& fields, const std::vector<Lafan1Clip>& clips,
                                            const Lafan1Stats& stats, std::vector<InbetweenWindowRef> windows,
-                                           const InbetweenBenchmarkOptions& o, const std::function<void(int done, int total)>& progress = {});
+                                           const InbetweenBenchmarkOptions& o,
+                                           const std::function<void(int done, int total)>& progress = {});
 
 // summary.md (the three official tables with the official baselines' expected values beside ours),
 // metrics.csv (gap x method) and windows.csv (file, start, gap, method, l2q, l2p, seconds).

@@ -188,8 +188,8 @@ Transition interpolation(const Lafan1Window& w, int J, int n_past, int gap) {
     const double a = double(k) / double(gap + 1);
     t.root.push_back(w.root[size_t(s)] + a * (w.root[size_t(e)] - w.root[size_t(s)]));
     for (int j = 0; j < J; ++j)
-      t.local.push_back(official_normalize(lafan1_slerp(official_normalize(w.local[size_t(s) * J + j]),
-                                                        official_normalize(w.local[size_t(e) * J + j]), a)));
+      t.local.push_back(official_normalize(
+          lafan1_slerp(official_normalize(w.local[size_t(s) * J + j]), official_normalize(w.local[size_t(e) * J + j]), a)));
   }
   return t;
 }

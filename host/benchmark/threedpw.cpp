@@ -80,7 +80,8 @@ std::vector<std::string> threedpw_sequence_files(const std::string& dir, const s
 }
 
 std::vector<Vector3d> threedpw_vertices(const SmplModel& body, const ThreedpwSequence& s, const ThreedpwPerson& p, int frame) {
-  std::vector<Vector3d> v = skin_smpl(body, p.shape, &p.local[size_t(frame) * 24], std::min<int>(24, int(body.joints)), p.pelvis[size_t(frame)]);
+  std::vector<Vector3d> v =
+      skin_smpl(body, p.shape, &p.local[size_t(frame) * 24], std::min<int>(24, int(body.joints)), p.pelvis[size_t(frame)]);
   for (Vector3d& x : v) x = s.turn * x;
   return v;
 }
@@ -137,7 +138,8 @@ ThreedpwSequence read_threedpw_sequence(const std::string& path, const SmplModel
     npy::Array coco{{s.frames, 18, 3}, std::vector<double>(size_t(s.frames) * 54)};
     for (int k = 0; k < s.frames; ++k)
       for (int j = 0; j < 18; ++j)
-        for (int c = 0; c < 3; ++c) coco.data[size_t(k) * 54 + size_t(j) * 3 + size_t(c)] = kp.data[size_t(k) * 54 + size_t(c) * 18 + size_t(j)];
+        for (int c = 0; c < 3; ++c)
+          coco.data[size_t(k) * 54 + size_t(j) * 3 + size_t(c)] = kp.data[size_t(k) * 54 + size_t(c) * 18 + size_t(j)];
     person.keypoints = canonical_keypoints(coco, KeypointFormat::Coco18, path + ":poses2d_" + n).data;
     std::vector<Quatd> local(24);
     std::vector<Vector3d> joints;
@@ -149,7 +151,8 @@ ThreedpwSequence read_threedpw_sequence(const std::string& path, const SmplModel
         const double* a = &poses.data[size_t(k) * 72 + size_t(3 * j)];
         local[size_t(j)] = so3::exp_quat(Vector3d(a[0], a[1], a[2]));
       }
-      const Vector3d pelvis = person.shape.joints[0] + Vector3d(trans.data[size_t(k) * 3], trans.data[size_t(k) * 3 + 1], trans.data[size_t(k) * 3 + 2]);
+      const Vector3d pelvis =
+          person.shape.joints[0] + Vector3d(trans.data[size_t(k) * 3], trans.data[size_t(k) * 3 + 1], trans.data[size_t(k) * 3 + 2]);
       skin_smpl(body, person.shape, local.data(), std::min<int>(24, int(body.joints)), pelvis, &joints);
       for (int j = 0; j < kCanonicalJoints; ++j) person.joints.push_back(s.turn * joints[size_t(j)]);
       person.local.insert(person.local.end(), local.begin(), local.end());

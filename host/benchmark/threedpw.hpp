@@ -21,17 +21,17 @@ std::vector<std::string> threedpw_sequence_files(const std::string& dir, const s
 struct ThreedpwPerson {
   int gender = 0;  // 0 unknown / neutral, 1 male, 2 female
   std::vector<double> betas;
-  std::vector<Eigen::Vector3d> joints;    // frames x 22: the truth (SMPL's first 22 joints), turned world
-  std::vector<Quatd> local;               // frames x 24: the truth's SMPL rotations (3DPW's world)
-  std::vector<Eigen::Vector3d> pelvis;    // frames: its root joint (3DPW's world)
-  std::vector<double> keypoints;          // frames x 22 x 3: poses2d as canonical keypoints
-  std::vector<bool> valid;                // campose_valid and more than 6 keypoints above 0.3 (VIBE's filter)
-  SmplShape shape;                        // the truth's betas on the body model
+  std::vector<Eigen::Vector3d> joints;  // frames x 22: the truth (SMPL's first 22 joints), turned world
+  std::vector<Quatd> local;             // frames x 24: the truth's SMPL rotations (3DPW's world)
+  std::vector<Eigen::Vector3d> pelvis;  // frames: its root joint (3DPW's world)
+  std::vector<double> keypoints;        // frames x 22 x 3: poses2d as canonical keypoints
+  std::vector<bool> valid;              // campose_valid and more than 6 keypoints above 0.3 (VIBE's filter)
+  SmplShape shape;                      // the truth's betas on the body model
 };
 struct ThreedpwSequence {
   std::string name;
   int frames = 0;
-  std::vector<Camera> cameras;  // per frame, world (turned) -> camera
+  std::vector<Camera> cameras;                         // per frame, world (turned) -> camera
   Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();  // 3DPW's world -> the turned world
   std::vector<ThreedpwPerson> persons;
 };

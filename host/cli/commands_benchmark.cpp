@@ -145,7 +145,9 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
   const SourceProfile map = read_joint_map(map_path);
   const std::vector<benchmark::Lafan1File> files = benchmark::find_lafan1_files(a.lafan1);
   const auto& p = opt.protocol;
-  auto training = [&](const benchmark::Lafan1File& f) { return std::find(p.train_subjects.begin(), p.train_subjects.end(), f.subject) != p.train_subjects.end(); };
+  auto training = [&](const benchmark::Lafan1File& f) {
+    return std::find(p.train_subjects.begin(), p.train_subjects.end(), f.subject) != p.train_subjects.end();
+  };
   benchmark::Lafan1StatsBuilder stats_builder;
   std::vector<benchmark::Lafan1Clip> clips;
   nlohmann::json train_list = nlohmann::json::array(), test_list = nlohmann::json::array();
@@ -172,8 +174,8 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<benchmark::InbetweenWindowRef> windows = benchmark::lafan1_test_windows(clips, p, opt.max_windows);
   Progress progress("nrmf benchmark inbetween", int(windows.size()), "windows");
-  const benchmark::InbetweenBenchmark b =
-      benchmark::run_inbetween_benchmark(model, fields, clips, stats, std::move(windows), opt, [&](int done, int) { progress.update(done); });
+  const benchmark::InbetweenBenchmark b = benchmark::run_inbetween_benchmark(model, fields, clips, stats, std::move(windows), opt,
+                                                                             [&](int done, int) { progress.update(done); });
   progress.finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json config = {{"command", o.command_line},
@@ -202,12 +204,14 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& r : b.rows)
     for (size_t g = 0; g < p.gaps.size(); ++g)
-      rows.push_back({{"method", r.method}, {"gap", p.gaps[g]}, {"l2q", r.gaps[g].l2q()}, {"l2p", r.gaps[g].l2p()}, {"npss", r.gaps[g].npss()}});
+      rows.push_back(
+          {{"method", r.method}, {"gap", p.gaps[g]}, {"l2q", r.gaps[g].l2q()}, {"l2p", r.gaps[g].l2p()}, {"npss", r.gaps[g].npss()}});
   write_metrics(o, {{"command", "benchmark inbetween"}, {"windows", b.windows.size()}, {"seconds", seconds}, {"rows", rows}});
   const size_t last = p.gaps.size() - 1;
-  std::printf("nrmf benchmark inbetween: %zu windows of %zu files, gap %d L2P: NRMF %.4f, interpolation %.4f, zero-velocity %.4f; %s/summary.md\n",
-              b.windows.size(), clips.size(), p.gaps[last], b.rows[2].gaps[last].l2p(), b.rows[1].gaps[last].l2p(), b.rows[0].gaps[last].l2p(),
-              a.out.c_str());
+  std::printf(
+      "nrmf benchmark inbetween: %zu windows of %zu files, gap %d L2P: NRMF %.4f, interpolation %.4f, zero-velocity %.4f; %s/summary.md\n",
+      b.windows.size(), clips.size(), p.gaps[last], b.rows[2].gaps[last].l2p(), b.rows[1].gaps[last].l2p(), b.rows[0].gaps[last].l2p(),
+      a.out.c_str());
 }
 
 struct Fit2dBenchmarkArgs {
@@ -275,8 +279,9 @@ void run_benchmark_fit2d(const Fit2dBenchmarkArgs& a, const CommonOptions& given
   benchmark::write_benchmark(a.out, benchmark::fit2d_benchmark_files(b, opt, o.command_line), config);
   const benchmark::Fit2dScore nrmf_row = b.rows[2].mean(), start = b.rows[0].mean();
   write_metrics(o, {{"command", "benchmark fit2d"}, {"windows", b.windows.size()}, {"seconds", seconds}, {"mpjpe_mm", nrmf_row.mpjpe}});
-  std::printf("nrmf benchmark fit2d: %zu windows of %zu tracks, NRMF %.2f mm MPJPE, %.2f PA-MPJPE (initial estimate %.2f, %.2f); %s/summary.md\n",
-              b.windows.size(), b.tracks, nrmf_row.mpjpe, nrmf_row.pa_mpjpe, start.mpjpe, start.pa_mpjpe, a.out.c_str());
+  std::printf(
+      "nrmf benchmark fit2d: %zu windows of %zu tracks, NRMF %.2f mm MPJPE, %.2f PA-MPJPE (initial estimate %.2f, %.2f); %s/summary.md\n",
+      b.windows.size(), b.tracks, nrmf_row.mpjpe, nrmf_row.pa_mpjpe, start.mpjpe, start.pa_mpjpe, a.out.c_str());
 }
 
 }  // namespace
@@ -309,7 +314,8 @@ void register_benchmark(CLI::App& app, CommonOptions& o) {
 
   auto f = std::make_shared<Fit2dBenchmarkArgs>();
   CLI::App* m = bench->add_subcommand("fit2d", "3DPW monocular fitting: COCO-18 keypoints and the moving camera, VIBE's metrics");
-  m->add_option("--3dpw", f->threedpw, "3DPW root (sequenceFiles/<split>/*.pkl), a folder of its .pkl files, or of converted .npz")->required();
+  m->add_option("--3dpw", f->threedpw, "3DPW root (sequenceFiles/<split>/*.pkl), a folder of its .pkl files, or of converted .npz")
+      ->required();
   m->add_option("--body", f->body, "SMPL-family model .npz for the truth and the meshes (SMPL's neutral model, as VIBE)")->required();
   m->add_option("--split", f->split, "sequenceFiles sub-folder")->capture_default_str();
   m->add_option("--init", f->init,

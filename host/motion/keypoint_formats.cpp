@@ -22,12 +22,12 @@ constexpr std::array<int, 2> two(int a, int b) { return {a, b}; }
 // Canonical order: pelvis, l_hip, r_hip, spine1, l_knee, r_knee, spine2, l_ankle, r_ankle, spine3,
 // l_foot, r_foot, neck, l_collar, r_collar, head, l_shoulder, r_shoulder, l_elbow, r_elbow,
 // l_wrist, r_wrist.
-constexpr Sources kBody25 = {one(8),   one(12),  one(9),   kNone, one(13), one(10), kNone, one(14), one(11), kNone, two(19, 20),
-                             two(22, 23), one(1),   kNone,    kNone, two(17, 18), one(5), one(2), one(6),  one(3),  one(7), one(4)};
-constexpr Sources kCoco18 = {two(8, 11), one(11), one(8), kNone, one(12), one(9), kNone, one(13), one(10), kNone, kNone,
-                             kNone,   one(1),  kNone,  kNone, two(16, 17), one(5), one(2), one(6),  one(3),  one(7), one(4)};
-constexpr Sources kCoco17 = {two(11, 12), one(11), one(12), kNone, one(13), one(14), kNone, one(15), one(16), kNone, kNone,
-                             kNone,    two(5, 6),  kNone,   kNone, two(3, 4),  one(5),  one(6),  one(7),  one(8),  one(9), one(10)};
+constexpr Sources kBody25 = {one(8),      one(12), one(9), kNone, one(13),     one(10), kNone,  one(14), one(11), kNone,  two(19, 20),
+                             two(22, 23), one(1),  kNone,  kNone, two(17, 18), one(5),  one(2), one(6),  one(3),  one(7), one(4)};
+constexpr Sources kCoco18 = {two(8, 11), one(11), one(8), kNone, one(12),     one(9), kNone,  one(13), one(10), kNone,  kNone,
+                             kNone,      one(1),  kNone,  kNone, two(16, 17), one(5), one(2), one(6),  one(3),  one(7), one(4)};
+constexpr Sources kCoco17 = {two(11, 12), one(11),   one(12), kNone, one(13),   one(14), kNone,  one(15), one(16), kNone,  kNone,
+                             kNone,       two(5, 6), kNone,   kNone, two(3, 4), one(5),  one(6), one(7),  one(8),  one(9), one(10)};
 
 int count_of(KeypointFormat f) {
   switch (f) {
@@ -79,13 +79,16 @@ npy::Array canonical_keypoints(const npy::Array& kp, KeypointFormat format, cons
     for (KeypointFormat f : {KeypointFormat::Canonical, KeypointFormat::Body25, KeypointFormat::Coco18, KeypointFormat::Coco17})
       if (count_of(f) == K) format = f;
     if (format == KeypointFormat::Auto)
-      throw Error(source + ": " + std::to_string(K) + " keypoints per frame match no format (22 canonical, 25 BODY_25, 18 COCO-18, 17 COCO-17)");
+      throw Error(source + ": " + std::to_string(K) +
+                  " keypoints per frame match no format (22 canonical, 25 BODY_25, 18 COCO-18, 17 COCO-17)");
   } else if (count_of(format) != K) {
     throw Error(source + ": --keypoint-format " + keypoint_format_name(format) + " has " + std::to_string(count_of(format)) +
                 " keypoints per frame, the file " + std::to_string(K));
   }
-  const Sources* map = format == KeypointFormat::Body25 ? &kBody25 : format == KeypointFormat::Coco18 ? &kCoco18
-                     : format == KeypointFormat::Coco17 ? &kCoco17 : nullptr;
+  const Sources* map = format == KeypointFormat::Body25   ? &kBody25
+                       : format == KeypointFormat::Coco18 ? &kCoco18
+                       : format == KeypointFormat::Coco17 ? &kCoco17
+                                                          : nullptr;
   // A canonical file with confidences is already what fit2d reads; checked_keypoints judges it.
   if (!map && C == 3) return kp;
   const long T = kp.shape[0];

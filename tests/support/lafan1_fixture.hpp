@@ -18,11 +18,10 @@ namespace nrmf::test {
 // LaFAN1's joints in file order with the canonical joint each one is.
 inline const std::vector<std::pair<const char*, int>>& lafan1_joints() {
   static const std::vector<std::pair<const char*, int>> j = {
-      {"Hips", 0},          {"LeftUpLeg", 1},    {"LeftLeg", 4},       {"LeftFoot", 7},       {"LeftToe", 10},
-      {"RightUpLeg", 2},    {"RightLeg", 5},     {"RightFoot", 8},     {"RightToe", 11},      {"Spine", 3},
-      {"Spine1", 6},        {"Spine2", 9},       {"Neck", 12},         {"Head", 15},          {"LeftShoulder", 13},
-      {"LeftArm", 16},      {"LeftForeArm", 18}, {"LeftHand", 20},     {"RightShoulder", 14}, {"RightArm", 17},
-      {"RightForeArm", 19}, {"RightHand", 21}};
+      {"Hips", 0},           {"LeftUpLeg", 1}, {"LeftLeg", 4},       {"LeftFoot", 7},  {"LeftToe", 10},     {"RightUpLeg", 2},
+      {"RightLeg", 5},       {"RightFoot", 8}, {"RightToe", 11},     {"Spine", 3},     {"Spine1", 6},       {"Spine2", 9},
+      {"Neck", 12},          {"Head", 15},     {"LeftShoulder", 13}, {"LeftArm", 16},  {"LeftForeArm", 18}, {"LeftHand", 20},
+      {"RightShoulder", 14}, {"RightArm", 17}, {"RightForeArm", 19}, {"RightHand", 21}};
   return j;
 }
 
@@ -42,7 +41,8 @@ inline bvh::File lafan1_file_of(const Motion& m) {
   for (int c = 0; c < kCanonicalJoints; ++c) {
     const Eigen::Quaterniond twist(Eigen::AngleAxisd(0.3 + 0.1 * c, Eigen::Vector3d::UnitX()));
     Eigen::Quaterniond swing = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()));
-    if (!kids[size_t(c)].empty()) swing = Eigen::Quaterniond::FromTwoVectors(m.skeleton.offsets[size_t(kids[size_t(c)][0])], Eigen::Vector3d::UnitX());
+    if (!kids[size_t(c)].empty())
+      swing = Eigen::Quaterniond::FromTwoVectors(m.skeleton.offsets[size_t(kids[size_t(c)][0])], Eigen::Vector3d::UnitX());
     const Eigen::Quaterniond a = twist * swing;
     A[size_t(c)] = {a.w(), a.x(), a.y(), a.z()};
   }

@@ -45,7 +45,8 @@ inline std::vector<Eigen::Vector3d> smpl_truth_joints(const SmplModel& body, con
       const double* a = &poses.data[size_t(k * 72 + 3 * j)];
       local[size_t(j)] = so3::exp_quat(Eigen::Vector3d(a[0], a[1], a[2]));
     }
-    const Eigen::Vector3d pelvis = shape.joints[0] + Eigen::Vector3d(trans.data[size_t(3 * k)], trans.data[size_t(3 * k + 1)], trans.data[size_t(3 * k + 2)]);
+    const Eigen::Vector3d pelvis =
+        shape.joints[0] + Eigen::Vector3d(trans.data[size_t(3 * k)], trans.data[size_t(3 * k + 1)], trans.data[size_t(3 * k + 2)]);
     skin_smpl(body, shape, local.data(), 24, pelvis, &joints);
     out.insert(out.end(), joints.begin(), joints.end());
   }
@@ -111,7 +112,8 @@ inline npz::Members camera_members(const std::vector<Camera>& cams, int persons)
   for (const Camera& c : cams)
     for (int r = 0; r < 4; ++r)
       for (int col = 0; col < 4; ++col) poses.data.push_back(r < 3 ? (col < 3 ? c.R(r, col) : c.t[r]) : (col == 3 ? 1.0 : 0.0));
-  return {{"cam_poses", npy::format(poses, true)}, {"cam_intrinsics", npy::format(K, true)},
+  return {{"cam_poses", npy::format(poses, true)},
+          {"cam_intrinsics", npy::format(K, true)},
           {"persons", npy::format(npy::Array{{}, {double(persons)}}, true)}};
 }
 
@@ -135,8 +137,8 @@ inline ThreedpwTree write_threedpw_tree(const std::filesystem::path& dir, const 
   threedpw_person(two, 1, a, 120, body, b1, 1, &cams, same);
   two.merge(camera_members(cams, 2));
   io::write_file_atomic((t.raw / "office_phoneCall_00.npz").string(), npz::format(two, true));
-  const std::string cmd = "/usr/bin/python3 '" + std::string(NRMF_SOURCE_DIR) + "/tests/scripts/write_3dpw_pickles.py' '" +
-                          t.raw.string() + "' '" + (t.root / "sequenceFiles" / "test").string() + "'";
+  const std::string cmd = "/usr/bin/python3 '" + std::string(NRMF_SOURCE_DIR) + "/tests/scripts/write_3dpw_pickles.py' '" + t.raw.string() +
+                          "' '" + (t.root / "sequenceFiles" / "test").string() + "'";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("write_3dpw_pickles.py failed (needs python3-numpy)");
   return t;
 }

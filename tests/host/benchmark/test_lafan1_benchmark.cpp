@@ -134,7 +134,7 @@ TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {
   const nlohmann::json config = nlohmann::json::parse(io::read_file((out / "config.json").string()));
   EXPECT_EQ(config["windows"], 2);
   EXPECT_EQ(config["train_files"].size(), 4u);  // subject6 and notes.bvh are not in the protocol
-  EXPECT_EQ(config["training_windows"], 8);      // 90 frames: starts 0 and 20 (40 + 50 is not < 90)
+  EXPECT_EQ(config["training_windows"], 8);     // 90 frames: starts 0 and 20 (40 + 50 is not < 90)
 
   // The training statistics: windows of 50 frames at offset 20 of subjects 1-4; offsets of the
   // first training file by name (run1_subject4).
@@ -160,7 +160,8 @@ TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {
 
   // The test windows (one per subject5 file at start 0, files by name) and both baselines.
   std::vector<Clip> test;
-  for (const char* name : {"dance2_subject5", "walk1_subject5"}) test.push_back(window_of(read_clip(dir / (std::string(name) + ".bvh")), 0, 65));
+  for (const char* name : {"dance2_subject5", "walk1_subject5"})
+    test.push_back(window_of(read_clip(dir / (std::string(name) + ".bvh")), 0, 65));
   const auto rows = read_csv(out / "metrics.csv");
   for (int gap : {5, 15, 30, 45})
     for (const char* method : {"zero-velocity", "interpolation (SLERP / LERP)"}) {
@@ -169,10 +170,11 @@ TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {
         Clip pred = w;
         for (int t = 10; t < 10 + gap; ++t) {
           const double a = double(t - 9) / (gap + 1);
-          pred.root[size_t(t)] = std::string(method) == "zero-velocity" ? w.root[9] : Vector3d(w.root[9] + a * (w.root[size_t(10 + gap)] - w.root[9]));
+          pred.root[size_t(t)] =
+              std::string(method) == "zero-velocity" ? w.root[9] : Vector3d(w.root[9] + a * (w.root[size_t(10 + gap)] - w.root[9]));
           for (size_t j = 0; j < J; ++j)
-            pred.q[size_t(t) * J + j] = std::string(method) == "zero-velocity" ? w.q[9 * J + j]
-                                                                                 : official_slerp(w.q[9 * J + j], w.q[size_t(10 + gap) * J + j], a);
+            pred.q[size_t(t) * J + j] =
+                std::string(method) == "zero-velocity" ? w.q[9 * J + j] : official_slerp(w.q[9 * J + j], w.q[size_t(10 + gap) * J + j], a);
         }
         std::vector<std::vector<double>> qt(4 * J), qp(4 * J);
         for (int t = 10; t < 10 + gap; ++t, ++frames) {
@@ -240,7 +242,8 @@ TEST(Lafan1Benchmark, TheTruthThroughTheCanonicalBodyAndBackScoresZero) {
     for (int gap : {5, 30}) {
       const Motion truth = benchmark::canonical_window(clip, w, 10, gap);
       benchmark::TransitionScore back, slerp;
-      const auto [l2q, l2p] = benchmark::score_transition(benchmark::on_lafan1_rig(clip, w, truth, 10, gap), w, clip.anim.parents, s, 10, gap, back);
+      const auto [l2q, l2p] =
+          benchmark::score_transition(benchmark::on_lafan1_rig(clip, w, truth, 10, gap), w, clip.anim.parents, s, 10, gap, back);
       EXPECT_LT(l2q, 1e-6) << f.name << " gap " << gap;
       EXPECT_LT(l2p, 1e-6) << f.name << " gap " << gap;
       // The canonical SLERP is a motion of its own on the rig: not the truth.

@@ -62,9 +62,9 @@ std::string cache_prefix(const fs::path& dir) { return "XDG_CACHE_HOME='" + (dir
 TEST(ThreedpwBenchmark, InitialEstimateRowEqualsVibesMetricsComputedHere) {
   const ThreedpwTree t = tree_in("threedpw_cli");
   const fs::path out = t.root.parent_path() / "out";
-  const Result r = run("benchmark fit2d --3dpw " + t.root.string() + " --body " + t.body.string() + " --windows 3 --seed 5 --out " +
-                           out.string(),
-                       cache_prefix(t.root.parent_path()));
+  const Result r =
+      run("benchmark fit2d --3dpw " + t.root.string() + " --body " + t.body.string() + " --windows 3 --seed 5 --out " + out.string(),
+          cache_prefix(t.root.parent_path()));
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json config = nlohmann::json::parse(io::read_file((out / "config.json").string()));
   EXPECT_EQ(config["tracks"], 3);
@@ -81,7 +81,8 @@ TEST(ThreedpwBenchmark, InitialEstimateRowEqualsVibesMetricsComputedHere) {
                         "right_shoulder", "left_shoulder", "left_elbow", "left_wrist", "neck", "head"})
     lsp.push_back(index.at(n));
   double mpjpe = 0, pa = 0, trans = 0, accel = 0, frames = 0, accel_frames = 0;
-  const std::vector<std::pair<std::string, int>> tracks = {{"downtown_walking_00", 0}, {"office_phoneCall_00", 0}, {"office_phoneCall_00", 1}};
+  const std::vector<std::pair<std::string, int>> tracks = {
+      {"downtown_walking_00", 0}, {"office_phoneCall_00", 0}, {"office_phoneCall_00", 1}};
   for (size_t w = 0; w < tracks.size(); ++w) {
     const npz::Members raw = npz::read((t.raw / (tracks[w].first + ".npz")).string());
     const std::string p = std::to_string(tracks[w].second);
@@ -127,7 +128,8 @@ TEST(ThreedpwBenchmark, InitialEstimateRowEqualsVibesMetricsComputedHere) {
       trans += 1000 * (pp[size_t(k)] - gp[size_t(k)]).norm();
       ++frames;
       if (k >= 1 && k + 1 < 90 && ok[size_t(k - 1)] && ok[size_t(k + 1)]) {
-        const Eigen::Matrix3Xd d = (P[size_t(k + 1)] - 2 * P[size_t(k)] + P[size_t(k - 1)]) - (Q[size_t(k + 1)] - 2 * Q[size_t(k)] + Q[size_t(k - 1)]);
+        const Eigen::Matrix3Xd d =
+            (P[size_t(k + 1)] - 2 * P[size_t(k)] + P[size_t(k - 1)]) - (Q[size_t(k + 1)] - 2 * Q[size_t(k)] + Q[size_t(k - 1)]);
         accel += 1000 * d.colwise().norm().mean(), ++accel_frames;
       }
     }
@@ -176,5 +178,6 @@ TEST(ThreedpwBenchmark, PicklesThatNameOtherObjectsOrLackKeysAreRefused) {
   io::write_file_atomic((truncated / "downtown_walking_00.pkl").string(), bytes.substr(0, bytes.size() / 2));
   refused(truncated);
   refused(base / "missing");
-  expect_input_error("benchmark fit2d --3dpw " + t.root.string() + " --body " + (base / "nope.bvh").string() + " --out " + out.string(), out);
+  expect_input_error("benchmark fit2d --3dpw " + t.root.string() + " --body " + (base / "nope.bvh").string() + " --out " + out.string(),
+                     out);
 }

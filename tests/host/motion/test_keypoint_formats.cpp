@@ -16,26 +16,28 @@ using namespace nrmf;
 
 namespace {
 
-const std::vector<std::string> kBody25Names = {"Nose",   "Neck",      "RShoulder", "RElbow",    "RWrist", "LShoulder", "LElbow",
-                                               "LWrist", "MidHip",    "RHip",      "RKnee",     "RAnkle", "LHip",      "LKnee",
-                                               "LAnkle", "REye",      "LEye",      "REar",      "LEar",   "LBigToe",   "LSmallToe",
-                                               "LHeel",  "RBigToe",   "RSmallToe", "RHeel"};
-const std::vector<std::string> kCoco18Names = {"Nose", "Neck",  "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "RHip",
-                                               "RKnee", "RAnkle", "LHip",    "LKnee",  "LAnkle", "REye",      "LEye",   "REar",   "LEar"};
-const std::vector<std::string> kCoco17Names = {"Nose",   "LEye", "REye",   "LEar",  "REar",  "LShoulder", "RShoulder", "LElbow", "RElbow",
-                                               "LWrist", "RWrist", "LHip", "RHip",  "LKnee", "RKnee",     "LAnkle",    "RAnkle"};
+const std::vector<std::string> kBody25Names = {"Nose",   "Neck",    "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow",
+                                               "LWrist", "MidHip",  "RHip",      "RKnee",  "RAnkle", "LHip",      "LKnee",
+                                               "LAnkle", "REye",    "LEye",      "REar",   "LEar",   "LBigToe",   "LSmallToe",
+                                               "LHeel",  "RBigToe", "RSmallToe", "RHeel"};
+const std::vector<std::string> kCoco18Names = {"Nose",  "Neck",   "RShoulder", "RElbow", "RWrist", "LShoulder", "LElbow", "LWrist", "RHip",
+                                               "RKnee", "RAnkle", "LHip",      "LKnee",  "LAnkle", "REye",      "LEye",   "REar",   "LEar"};
+const std::vector<std::string> kCoco17Names = {"Nose",   "LEye",   "REye", "LEar", "REar",  "LShoulder", "RShoulder", "LElbow", "RElbow",
+                                               "LWrist", "RWrist", "LHip", "RHip", "LKnee", "RKnee",     "LAnkle",    "RAnkle"};
 
 // Image points of one body: each canonical joint at its own place, the named detector points where
 // that body part is (ears and toes either side of the head and the foot, the neck's OpenPose point
 // on the canonical neck).
 std::map<std::string, Eigen::Vector2d> body_points(const std::vector<Eigen::Vector2d>& joint) {
   const Eigen::Vector2d side(6, 0), toe(0, 4);
-  return {{"Neck", joint[12]},          {"RShoulder", joint[17]},        {"RElbow", joint[19]}, {"RWrist", joint[21]},
-          {"LShoulder", joint[16]},     {"LElbow", joint[18]},           {"LWrist", joint[20]}, {"MidHip", joint[0]},
-          {"RHip", joint[2]},           {"RKnee", joint[5]},             {"RAnkle", joint[8]},  {"LHip", joint[1]},
-          {"LKnee", joint[4]},          {"LAnkle", joint[7]},            {"REar", joint[15] - side}, {"LEar", joint[15] + side},
-          {"LBigToe", joint[10] + toe}, {"LSmallToe", joint[10] - toe},  {"RBigToe", joint[11] + toe}, {"RSmallToe", joint[11] - toe},
-          {"Nose", {-500, -500}},       {"REye", {-600, -600}},          {"LEye", {-700, -700}},  {"LHeel", {-800, -800}},
+  return {{"Neck", joint[12]},          {"RShoulder", joint[17]},       {"RElbow", joint[19]},
+          {"RWrist", joint[21]},        {"LShoulder", joint[16]},       {"LElbow", joint[18]},
+          {"LWrist", joint[20]},        {"MidHip", joint[0]},           {"RHip", joint[2]},
+          {"RKnee", joint[5]},          {"RAnkle", joint[8]},           {"LHip", joint[1]},
+          {"LKnee", joint[4]},          {"LAnkle", joint[7]},           {"REar", joint[15] - side},
+          {"LEar", joint[15] + side},   {"LBigToe", joint[10] + toe},   {"LSmallToe", joint[10] - toe},
+          {"RBigToe", joint[11] + toe}, {"RSmallToe", joint[11] - toe}, {"Nose", {-500, -500}},
+          {"REye", {-600, -600}},       {"LEye", {-700, -700}},         {"LHeel", {-800, -800}},
           {"RHeel", {-900, -900}}};
 }
 
@@ -88,9 +90,9 @@ TEST(KeypointFormats, EachFormatsNamedPointsLandOnTheirCanonicalJoints) {
 TEST(KeypointFormats, MidpointsTakeTheSmallerConfidenceAndMissingPointsStayMissing) {
   std::vector<Eigen::Vector2d> joint(kCanonicalJoints, Eigen::Vector2d(50, 60));
   npy::Array a = detector_array(kCoco18Names, joint, 0.9);
-  a.data[3 * 16 + 2] = 0.4;              // REar: the head takes 0.4
-  a.data[3 * 8 + 2] = std::nan("");      // RHip missing: the right hip and the pelvis
-  a.data[3 * 4] = std::nan("");          // RWrist's u missing
+  a.data[3 * 16 + 2] = 0.4;          // REar: the head takes 0.4
+  a.data[3 * 8 + 2] = std::nan("");  // RHip missing: the right hip and the pelvis
+  a.data[3 * 4] = std::nan("");      // RWrist's u missing
   const npy::Array out = canonical_keypoints(a, KeypointFormat::Coco18, "kp");
   EXPECT_EQ(out.data[3 * 15 + 2], 0.4);
   EXPECT_EQ(out.data[3 * 2 + 2], 0.0);
