@@ -358,6 +358,7 @@ int main(int argc, char** argv) {
           argc, argv, 4, "denoise_experiment",
           {{"w_pose", [&](double x) { o.priors.weights.pose = x; }},
            {"normalise_body_scale", [&](double x) { o.normalise_body_scale = x != 0; }},
+           {"training_body", [&](double x) { o.priors.training_body = x != 0; }},
            {"w_velocity", [&](double x) { o.priors.weights.velocity = x; }},
            {"w_acceleration", [&](double x) { o.priors.weights.acceleration = x; }},
            {"w_smooth", [&](double x) { o.w_smooth = x; }},

@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
                                      {"w_window", [&](double x) { tuned.priors.weights.window = x; }},
                                      {"w_trajectory", [&](double x) { tuned.priors.weights.trajectory = x; }},
                                      {"w_score", [&](double x) { tuned.priors.weights.score = x; }},
+                                     {"training_body", [&](double x) { tuned.priors.training_body = x != 0; }},
                                      {"score_sigma_start", [&](double x) { tuned.priors.score_sigma_start = x; }},
                                      {"score_sigma_end", [&](double x) { tuned.priors.score_sigma_end = x; }},
                                      {"trajectory_stride", [&](double x) { tuned.priors.trajectory_stride = int(x); }},

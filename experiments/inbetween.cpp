@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
                                      {"trajectory_stride", [&](double x) { o.priors.trajectory_stride = int(x); }},
                                      {"trajectory_reframe", [&](double x) { o.priors.trajectory_reframe = int(x); }},
                                      {"w_score", [&](double x) { o.priors.weights.score = x; }},
+                                     {"training_body", [&](double x) { o.priors.training_body = x != 0; }},
                                      {"score_sigma_start", [&](double x) { o.priors.score_sigma_start = x; }},
                                      {"score_sigma_end", [&](double x) { o.priors.score_sigma_end = x; }}}))
     return 2;

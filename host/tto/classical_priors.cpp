@@ -38,7 +38,7 @@ class WindowPriorTerm final : public Prior {
  public:
   WindowPriorTerm(const PriorTask& t, const PriorOptions& o)
       : evaluator_(t.model.window_prior),
-        windows_(t.model.window_prior.length, t.model.window_prior.joints, t.model.fps, o.window_stride, o.window_reframe, t.window_first,
+        windows_(t.model.window_prior.length, t.model.window_prior.joints, o.window_stride, o.window_reframe, t.window_first,
                  t.window_last),
         w_(t.window_weight.value_or(o.weights.window)) {}
   const char* name() const override { return "window"; }

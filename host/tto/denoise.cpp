@@ -237,6 +237,10 @@ TaskResult denoise(const Model& model, const FieldSet& fields, const std::vector
   PriorOptions prior_options = o.priors;
   const bool hidden = std::any_of(o.visibility.begin(), o.visibility.end(), [](double w) { return w <= 0; });
   if (hidden && !o.trajectory_when_hidden) prior_options.weights.trajectory = 0;
+  // Bones measured with joints hidden are guesses: the proportions they give are no reason to
+  // judge the clip on another body (on the disjoint test part, 20 of 480 such fits lay beyond
+  // kOwnBodyWithin of every training subject; no fit with every joint seen did).
+  if (hidden) prior_options.training_body = false;
   PriorSet priors = start_priors(task, prior_options, v, r.stages);
   // The initialisation's time includes the fits within the fibre, as fit2d's does.
   const auto t1 = std::chrono::steady_clock::now();

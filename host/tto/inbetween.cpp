@@ -88,6 +88,7 @@ TaskResult nrmf_inbetween(const Model& model, const FieldSet& fields, const Moti
   PriorTask task(model, fields);
   task.window_first = start - w0, task.window_last = end - w0;
   task.known = &m, task.gap_start = start, task.gap_end = end, task.gap_context = o.context, task.optimised_from = w0;
+  set_prior_body(model, o.priors, v);
   PriorSet priors = make_priors(task, o.priors);
   Adam adam(v);
   auto energy = [&](PriorStage s, Gradient* gr) {

@@ -10,9 +10,17 @@ namespace nrmf::tto {
 using Eigen::Vector3d;
 
 PositionTerms::PositionTerms(const Variables& v, bool want_gradient)
-    : v_(v), s_(v.skeleton()), P_(size_t(v.frames) * s_.size()), G_(P_.size()), grad_(want_gradient) {
+    : v_(v), s_(v.skeleton()), P_(size_t(v.frames) * s_.size()), G_(P_.size()), grad_(want_gradient), own_body_(v.prior_bone.empty()) {
   forward_kinematics(s_, v.frames, v.root.data(), v.rot.data(), P_.data(), G_.data());
   if (grad_) dEdp_.assign(P_.size(), Vector3d::Zero());
+}
+
+void PositionTerms::prior_body() {
+  if (own_body_ || !prior_P_.empty()) return;
+  prior_s_ = v_.prior_skeleton();
+  prior_P_.resize(P_.size()), prior_G_.resize(P_.size());
+  forward_kinematics(prior_s_, v_.frames, v_.root.data(), v_.rot.data(), prior_P_.data(), prior_G_.data());
+  if (grad_) prior_dEdp_.assign(P_.size(), Vector3d::Zero());
 }
 
 // A sum over (frame, joint) of w cost(k, p, d), cost returning the term and writing dcost/dp to d.
@@ -153,11 +161,29 @@ double PositionTerms::scene_contact(const SceneSdf& scene, const std::vector<dou
 }
 
 double PositionTerms::window_prior(WindowPriorEvaluator& p, const std::vector<WindowFrame>& windows, double w) {
-  return p.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
+  prior_body();
+  if (own_body_) return p.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
+  return p.cost(windows, prior_P_.data(), w, grad_ ? prior_dEdp_.data() : nullptr);
 }
 
 double PositionTerms::trajectory(TrajectoryFieldEvaluator& f, const std::vector<WindowFrame>& windows, double w) {
-  return f.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
+  prior_body();
+  if (own_body_) return f.cost(windows, P_.data(), w, grad_ ? dEdp_.data() : nullptr);
+  return f.cost(windows, prior_P_.data(), w, grad_ ? prior_dEdp_.data() : nullptr);
+}
+
+double PositionTerms::prior_joints(const std::vector<Vector3d>& y, const std::vector<double>& mask, double w) {
+  prior_body();
+  if (own_body_) return joints(y, mask, w);
+  double e = 0;
+  for (size_t k = 0; k < prior_P_.size(); ++k) {
+    const double m = mask.empty() ? 1.0 : mask[k];
+    if (m == 0) continue;
+    const Vector3d d = prior_P_[k] - y[k];
+    e += 0.5 * m * d.squaredNorm();
+    if (grad_) prior_dEdp_[k] += w * m * d;
+  }
+  return w * e;
 }
 
 // J^T dEdp for every frame, bone gradients summed in frame order.
@@ -169,6 +195,14 @@ void PositionTerms::add_gradient(Gradient* g) const {
     const size_t at = size_t(t) * J;
     add_position_gradient(s_, &P_[at], &G_[at], &dEdp_[at], &g->rot[at], g->root[t], &bone[at]);
   });
+  // The prior body's lengths are fixed: its bone gradient is dropped.
+  if (!prior_dEdp_.empty()) {
+    std::vector<double> unused(size_t(T) * J, 0.0);
+    for_frames(T, [&](int t) {
+      const size_t at = size_t(t) * J;
+      add_position_gradient(prior_s_, &prior_P_[at], &prior_G_[at], &prior_dEdp_[at], &g->rot[at], g->root[t], &unused[at]);
+    });
+  }
   for (int t = 0; t < T; ++t)
     for (int m = 0; m < J; ++m) g->bone[m] += bone[size_t(t) * J + m];
 }

@@ -34,10 +34,14 @@ class PositionTerms {
   double reprojection(const Camera& cam, const std::vector<double>& kp, double w = 1, const std::vector<Camera>* per_frame = nullptr);
   // w/2 sum_t sum_i |p_{t+1,i} - 2 p_ti + p_{t-1,i}|^2.
   double smoothness(double w);
+  // The priors over windows of joints judge the joints of the prior body (Variables::prior_bone;
+  // docs/method.md "The training body"), and their gradient goes back through its kinematics.
   // w window_prior_cost over the given windows (their frames held fixed).
   double window_prior(WindowPriorEvaluator& p, const std::vector<WindowFrame>& windows, double w);
   // w/2 sum over the windows of their squared distance by the trajectory field (frames held fixed).
   double trajectory(TrajectoryFieldEvaluator& f, const std::vector<WindowFrame>& windows, double w);
+  // joints() on the prior body's joints (the score prior's pull to the denoiser's output).
+  double prior_joints(const std::vector<Eigen::Vector3d>& y, const std::vector<double>& mask, double w);
   // Foot-floor terms (Y up) on the ankles and feet: w/2 sum c_tf |dp_xz|^2 over consecutive frames
   // in contact (contact: frames x 4 weights for joints 7, 8, 10, 11, fixed for the optimisation),
   // and w_pen/2 sum max(0, floor - y)^2 for every foot point below the floor.
@@ -54,11 +58,12 @@ class PositionTerms {
  private:
   template <typename Cost>
   double per_joint(double w, Cost cost);
+  void prior_body();  // computes the prior body's joints on first use
   const Variables& v_;
-  Skeleton s_;
-  std::vector<Eigen::Vector3d> P_, dEdp_;
-  std::vector<Quatd> G_;
-  bool grad_;
+  Skeleton s_, prior_s_;
+  std::vector<Eigen::Vector3d> P_, dEdp_, prior_P_, prior_dEdp_;
+  std::vector<Quatd> G_, prior_G_;
+  bool grad_, own_body_;
 };
 
 // One term alone with its own backward pass (the tests' finite differences use these).

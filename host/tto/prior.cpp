@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "host/tto/body_scale.hpp"
 #include "host/tto/classical_priors.hpp"
 #include "host/tto/field_priors.hpp"
 #include "host/tto/score_prior.hpp"
@@ -103,7 +104,12 @@ PriorSet make_priors(const PriorTask& task, const PriorOptions& o) {
   return set;
 }
 
+void set_prior_body(const Model& model, const PriorOptions& o, Variables& v) {
+  v.prior_bone = o.training_body ? prior_bones(model, v.bone) : std::vector<double>{};
+}
+
 PriorSet start_priors(const PriorTask& task, const PriorOptions& o, Variables& v, std::vector<StageReport>& stages) {
+  set_prior_body(task.model, o, v);
   PriorSet set = make_priors(task, o);
   set.start(v, stages);
   return set;

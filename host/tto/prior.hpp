@@ -123,6 +123,8 @@ const std::vector<PriorEntry>& prior_registry();
 
 // The set o.use switches on, from the registry.
 PriorSet make_priors(const PriorTask& task, const PriorOptions& o);
+// Variables::prior_bone for the task (PriorOptions::training_body); start_priors does it.
+void set_prior_body(const Model& model, const PriorOptions& o, Variables& v);
 // make_priors, then the set's start hooks on the initialised variables, their reports into stages.
 PriorSet start_priors(const PriorTask& task, const PriorOptions& o, Variables& v, std::vector<StageReport>& stages);
 // Whether a task with these options has a second stage (a Second-stage prior switched on).

@@ -27,6 +27,10 @@ struct PriorWeights {
 // The priors' own settings (the sweeps behind each default: results/<task>/tuning.md).
 struct PriorOptions {
   Priors use;  // which priors the energy holds (`--priors`)
+  // The priors over windows of joints (window, trajectory, score) judge the clip's rotations on the
+  // training subjects' bone lengths scaled to the clip (docs/method.md "The training body"), not
+  // on the clip's own bones, whose joint conventions they never saw.
+  bool training_body = true;
   PriorWeights weights;
   PriorPenalty penalty = PriorPenalty::Linear;  // how the fields' values become energy
   // pose: the field's projection within the position-preserving fibre after the start (0: off,

@@ -1,7 +1,7 @@
 // The windows a prior over windows of joints judges in a stage (DESIGN §8): every `stride` frames,
 // those holding a frame of [first, last), each in the canonical frame the motion had when they were
-// last taken, taken again every `every` iterations (0: at the stage's start only). The window
-// prior and the trajectory prior share it.
+// last taken, taken again every `every` iterations (0: at the stage's start only), on the prior
+// body's joints (prior_positions). The window prior and the trajectory prior share it.
 #pragma once
 
 #include <vector>
@@ -13,10 +13,10 @@ namespace nrmf::tto {
 
 class ReframedWindows {
  public:
-  ReframedWindows(int length, int joints, double fps, int stride, int every, int first, int last)
-      : length_(length), joints_(joints), stride_(stride), every_(every), first_(first), last_(last), fps_(fps) {}
+  ReframedWindows(int length, int joints, int stride, int every, int first, int last)
+      : length_(length), joints_(joints), stride_(stride), every_(every), first_(first), last_(last) {}
   void take(const Variables& v) {
-    const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
+    const std::vector<Eigen::Vector3d> p = prior_positions(v);
     windows_.clear();
     for (const WindowFrame& f : window_frames(length_, joints_, p.data(), v.frames, stride_))
       if (f.start < last_ && f.start + length_ > first_) windows_.push_back(f);
@@ -29,7 +29,6 @@ class ReframedWindows {
 
  private:
   int length_, joints_, stride_, every_, first_, last_;
-  double fps_;
   std::vector<WindowFrame> windows_;
 };
 

@@ -22,7 +22,6 @@ class ScorePrior final : public Prior {
   ScorePrior(const PriorTask& t, const PriorOptions& o)
       : denoiser_(t.model.window_denoiser),
         prior_(t.model.window_prior),
-        fps_(t.model.fps),
         first_(t.window_first),
         last_(t.window_last),
         noise_(t.noise_sigma.value_or(o.score_sigma_start)),
@@ -39,13 +38,13 @@ class ScorePrior final : public Prior {
   double positions(PositionTerms& p) override {
     if (target_.empty()) return 0.0;
     const double r = noise_ / sigma_;
-    return p.joints(target_, mask_, o_.weights.score * r * r);
+    return p.prior_joints(target_, mask_, o_.weights.score * r * r);
   }
 
  private:
   void refresh(const Variables& v, double sigma) {
     sigma_ = sigma;
-    const std::vector<Eigen::Vector3d> p = to_motion(v, fps_).joint_positions();
+    const std::vector<Eigen::Vector3d> p = prior_positions(v);
     if (v.frames < prior_.length) return;
     target_ = window_denoiser_filter(denoiser_, prior_, p, p, v.frames, sigma, o_.score_stride);
     const int J = prior_.joints;
@@ -59,7 +58,6 @@ class ScorePrior final : public Prior {
   }
   const WindowDenoiser& denoiser_;
   const WindowPrior& prior_;
-  double fps_;
   int first_, last_;
   double noise_;
   const std::vector<double>* visibility_;

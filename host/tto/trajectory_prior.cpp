@@ -16,8 +16,8 @@ class TrajectoryPrior final : public Prior {
  public:
   TrajectoryPrior(const PriorTask& t, const PriorOptions& o)
       : evaluator_(t.model.trajectory, t.fields.trajectory.get()),
-        windows_(t.model.trajectory.length, t.model.trajectory.joints(), t.model.fps, o.trajectory_stride, o.trajectory_reframe,
-                 t.window_first, t.window_last),
+        windows_(t.model.trajectory.length, t.model.trajectory.joints(), o.trajectory_stride, o.trajectory_reframe, t.window_first,
+                 t.window_last),
         w_(o.weights.trajectory * o.trajectory_stride / t.model.trajectory.length),
         anneal_(o.trajectory_anneal) {}
   const char* name() const override { return "trajectory"; }

@@ -17,6 +17,13 @@ Motion to_motion(const Variables& v, double fps) {
   return m;
 }
 
+std::vector<Eigen::Vector3d> prior_positions(const Variables& v) {
+  const Skeleton s = v.prior_skeleton();
+  std::vector<Eigen::Vector3d> p(size_t(v.frames) * s.size());
+  forward_kinematics(s, v.frames, v.root.data(), v.rot.data(), p.data());
+  return p;
+}
+
 Gradient::Gradient(const Variables& v) : root(v.frames), rot(size_t(v.frames) * v.base.size()), bone(v.base.size()) { clear(); }
 void Gradient::clear() {
   for (auto& x : root) x.setZero();

@@ -15,8 +15,15 @@ struct Variables {
   std::vector<Eigen::Vector3d> root;  // frames
   std::vector<Quatd> rot;             // frames x 22
   std::vector<double> bone;           // 22 bone lengths
+  // The bone lengths of the body the priors over windows of joints see (the training subjects',
+  // scaled to this body: docs/method.md "The training body"); empty: `bone`. Fixed in a task.
+  std::vector<double> prior_bone;
   Skeleton skeleton() const { return base.with_bone_lengths(bone); }
+  Skeleton prior_skeleton() const { return base.with_bone_lengths(prior_bone.empty() ? bone : prior_bone); }
 };
+
+// The joints (frames x 22) of the rotations and roots on prior_skeleton().
+std::vector<Eigen::Vector3d> prior_positions(const Variables& v);
 
 // The motion the variables describe (its skeleton carries the optimised bone lengths).
 Motion to_motion(const Variables& v, double fps);

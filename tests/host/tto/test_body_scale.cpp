@@ -3,6 +3,7 @@
 // c times larger comes back c times the result), which the run at the body's own size is not.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "host/model/backend.hpp"
@@ -32,6 +33,27 @@ TEST(BodyScale, TheChainAndTheTrainingSubjectsSize) {
   Model bare = model;
   bare.motion_library.reset();
   EXPECT_EQ(tto::body_scale(bare, b), 1.0);
+}
+
+TEST(BodyScale, ThePriorBodyIsTheNearestTrainingSubjectWhenNoneIsNear) {
+  const Model model = load_model(std::string(NRMF_SOURCE_DIR) + "/models/nrmf.h5");
+  // The training subjects' median body is near one of them: the priors see it as it is.
+  EXPECT_TRUE(tto::prior_bones(model, tto::training_bones(model)).empty());
+  // The canonical (SMPL-like) body is not: its spine, neck and collars are unlike any subject's.
+  const std::vector<double> own = model.skeleton.bone_lengths();
+  const std::vector<double> prior = tto::prior_bones(model, own);
+  ASSERT_EQ(prior.size(), own.size());
+  EXPECT_NEAR(tto::height_chain(prior), tto::height_chain(own), 1e-12);
+  double moved = 0;
+  for (size_t j = 0; j < own.size(); ++j) moved += std::pow(prior[j] - own[j], 2);
+  EXPECT_GT(std::sqrt(moved) / tto::height_chain(own), tto::kOwnBodyWithin);
+  // That subject's own proportions are within reach of themselves, at any size.
+  std::vector<double> larger = prior;
+  for (double& x : larger) x *= 1.3;
+  EXPECT_TRUE(tto::prior_bones(model, larger).empty());
+  Model bare = model;
+  bare.motion_library.reset();
+  EXPECT_TRUE(tto::prior_bones(bare, own).empty());
 }
 
 TEST(BodyScale, DenoisingABodyCTimesLargerGivesCTimesTheResult) {

@@ -11,6 +11,7 @@
 #include "host/report/motion_metrics.hpp"
 #include "host/model/model.hpp"
 #include "host/model/backend.hpp"
+#include "host/tto/body_scale.hpp"
 #include "host/tto/denoise.hpp"
 #include "host/import/import.hpp"
 #include "host/motion/synthetic.hpp"
@@ -139,6 +140,37 @@ TEST(TtoEnergies, PositionTermsShareOnePass) {
         return e;
       },
       1e-6, 1e-6, "joints + smoothness");
+}
+
+// The priors over windows judge the prior body (Variables::prior_bone): its pull goes back
+// through that body's kinematics to the rotations and the root, never to the optimised bones.
+TEST(TtoEnergies, PriorBodyTermsGradient) {
+  Variables v = random_motion(30, 4);
+  v.prior_bone = v.bone;
+  for (size_t j = 0; j < v.prior_bone.size(); ++j) v.prior_bone[j] *= 0.8 + 0.02 * double(j % 7);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 0.05);
+  std::vector<Eigen::Vector3d> y = prior_positions(v), z(y.size());
+  for (auto& p : y) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  forward_kinematics(v.skeleton(), v.frames, v.root.data(), v.rot.data(), z.data());
+  for (auto& p : z) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  check(
+      v,
+      [&](const Variables& x, Gradient* g) {
+        PositionTerms p(x, g != nullptr);
+        const double e = p.joints(z, {}, 0.5) + p.prior_joints(y, {}, 0.9);
+        p.add_gradient(g);
+        return e;
+      },
+      1e-6, 1e-6, "joints + prior-body joints");
+  // Without a prior body, prior_joints is joints.
+  Variables own = v;
+  own.prior_bone.clear();
+  PositionTerms a(own, false), b(own, false);
+  EXPECT_EQ(a.prior_joints(y, {}, 0.9), b.joints(y, {}, 0.9));
+  // The prior body's joints are its bones' FK, not the optimised skeleton's.
+  const std::vector<Eigen::Vector3d> q = prior_positions(v);
+  EXPECT_GT((q[5] - z[5]).norm(), 1e-3);
 }
 
 // Foot terms: contact weights that vary by frame and foot, and a floor between the feet's heights
@@ -987,8 +1019,14 @@ TEST(Grounding, TheRootFollowsThePlantedFeet) {
 namespace {
 
 // The model's window prior cost of a motion's joints, each window framed on those joints.
-double window_cost(const nrmf::WindowPrior& wp, const nrmf::Motion& m) {
-  const std::vector<Eigen::Vector3d> p = m.joint_positions();
+// The window prior's cost of a motion on the body the prior judges it on (the training body:
+// docs/method.md).
+double window_cost(const nrmf::Model& model, const nrmf::Motion& m, bool training_body = true) {
+  const nrmf::WindowPrior& wp = model.window_prior;
+  nrmf::Motion on = m;
+  const std::vector<double> prior = training_body ? nrmf::tto::prior_bones(model, m.skeleton.bone_lengths()) : std::vector<double>{};
+  if (!prior.empty()) on.skeleton = m.skeleton.with_bone_lengths(prior);
+  const std::vector<Eigen::Vector3d> p = on.joint_positions();
   return nrmf::window_prior_cost(wp, nrmf::window_frames(wp, p.data(), m.frames, 2), p.data(), nullptr);
 }
 
@@ -1014,12 +1052,15 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
   f.iterations = 40;
   f.priors.use = parse_priors("window");
   f.priors.weights.window = 1e-4;
+  // fit2d moves the bones, and the training body takes its size from them at the start only: the
+  // cost is measured on the fit's own body here (in-betweening, below, keeps its bones).
+  f.priors.training_body = false;
   Fit2dOptions f_zero = f, f_off = f;
   f_zero.priors.weights.window = 0;
   f_off.priors.use = Priors::none();
   const TaskResult with = fit2d(model, fields, cam, kp, init, m.frames, f);
   const TaskResult zero = fit2d(model, fields, cam, kp, init, m.frames, f_zero);
-  EXPECT_LT(window_cost(model.window_prior, with.motion), 0.9 * window_cost(model.window_prior, zero.motion));
+  EXPECT_LT(window_cost(model, with.motion, false), 0.9 * window_cost(model, zero.motion, false));
   EXPECT_EQ(fit2d(model, fields, cam, kp, init, m.frames, f_off).joints, zero.joints);
 
   const nrmf::Motion walk = nrmf::synthetic_walk(40);
@@ -1033,7 +1074,7 @@ TEST(WindowPrior, Fit2dAndInbetweenFollowIt) {
   b_off.priors.use = Priors::none();
   const nrmf::Motion filled = nrmf_inbetween(model, fields, walk, start, end, b).motion;
   const nrmf::Motion plain = nrmf_inbetween(model, fields, walk, start, end, b_zero).motion;
-  EXPECT_LT(window_cost(model.window_prior, filled), 0.9 * window_cost(model.window_prior, plain));
+  EXPECT_LT(window_cost(model, filled), 0.9 * window_cost(model, plain));
   EXPECT_EQ(nrmf_inbetween(model, fields, walk, start, end, b_off).motion.joint_positions(), plain.joint_positions());
   for (int t = 0; t < walk.frames; ++t) {
     if (t >= start && t < end) continue;
