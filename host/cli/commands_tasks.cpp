@@ -29,6 +29,7 @@ namespace {
 
 struct DenoiseArgs {
   std::string in, out, bvh, npz, report, visibility, scene, map, truth;
+  MeshArgs mesh;
   InputFrameArgs frame;
   double fps = kInternalFps;  // of a joints .npy
   std::string priors = tto::Priors().without("library").to_string();
@@ -41,6 +42,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
+  require_mesh(a.mesh);
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   std::vector<Eigen::Vector3d> y;
@@ -84,7 +86,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
   const tto::TaskResult r = tto::denoise(model, fields, y, T, opt);
   progress.finish();
   const std::vector<Eigen::Vector3d> joints_out = resample_joints(r.joints, T, kCanonicalJoints, kInternalFps, a.fps, frames_in);
-  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}}, "nrmf denoise", frames_in);
+  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, motion_in ? &rig : nullptr, {}, &a.mesh}, "nrmf denoise", frames_in);
   std::fprintf(stderr, "nrmf denoise: %d frames in %.2f s (init %.2f, stage I %.2f, stage II %.2f)\n", T,
                r.seconds_init + r.seconds_stage1 + r.seconds_stage2, r.seconds_init, r.seconds_stage1, r.seconds_stage2);
   nlohmann::json metrics = {{"command", "denoise"},
@@ -112,6 +114,7 @@ void run_denoise(const DenoiseArgs& a, const CommonOptions& o) {
 
 struct InbetweenArgs {
   std::string in, gap, out, joints, npz, report, map, truth, method = "nrmf";
+  MeshArgs mesh;
   InputFrameArgs frame;
   std::string priors = tto::Priors().to_string();
   std::string library;
@@ -135,6 +138,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   require_output("--out", a.out, ".bvh");
   if (!a.joints.empty()) require_output("--joints", a.joints, ".npy");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
+  require_mesh(a.mesh);
   int start = 0, end = 0;
   char extra = 0;
   if (std::sscanf(a.gap.c_str(), "%d:%d%c", &start, &end, &extra) != 2) throw Error("--gap must be START:END, found '" + a.gap + "'");
@@ -178,9 +182,11 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
   const std::string out_bytes = bvh_bytes(out, &rig, on_rig, "nrmf inbetween");
   const std::string npy_bytes = a.joints.empty() ? "" : npy::format(positions_array(out));
   const std::string npz_bytes = a.npz.empty() ? "" : amass_npz_bytes(out);
+  const std::string obj = mesh_bytes(out, a.mesh, "nrmf inbetween");
   io::write_file_atomic(a.out, out_bytes);
   if (!a.joints.empty()) io::write_file_atomic(a.joints, npy_bytes);
   if (!a.npz.empty()) io::write_file_atomic(a.npz, npz_bytes);
+  if (!obj.empty()) io::write_file_atomic(a.mesh.mesh, obj);
   std::fprintf(stderr, "nrmf inbetween: frames %d..%d of %d filled by %s in %.2f s\n", start, end - 1, m.frames, a.method.c_str(),
                std::chrono::duration<double>(t2 - t1).count());
   nlohmann::json metrics = {
@@ -207,6 +213,7 @@ void run_inbetween(const InbetweenArgs& a, const CommonOptions& o) {
 struct GenerateArgs {
   int frames = 120, count = 1;
   std::string out, bvh_prefix, npz, from, map, report, sampler = "integrator";
+  MeshArgs mesh;
   InputFrameArgs frame;
 };
 
@@ -227,6 +234,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
   require_output("--out", a.out, std::vector<std::string>{".npy", ".bvh"});
   if (!a.bvh_prefix.empty()) require_output_dir(a.bvh_prefix + "0.bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
+  require_mesh(a.mesh);
   if (a.frames < 2 || a.count < 1) throw Error("--frames must be at least 2 and --count at least 1");
   if (!a.map.empty() && a.from.empty()) throw Error("--map applies to the --from motion; there is none");
   const tto::Sampler sampler = tto::parse_sampler(a.sampler);
@@ -274,6 +282,9 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
   }
   if (!a.npz.empty())
     for (int k = 0; k < a.count; ++k) io::write_file_atomic(numbered(a.npz, k, a.count), amass_npz_bytes(motions[size_t(k)]));
+  if (!a.mesh.mesh.empty())
+    for (int k = 0; k < a.count; ++k)
+      io::write_file_atomic(numbered(a.mesh.mesh, k, a.count), mesh_bytes(motions[size_t(k)], a.mesh, "nrmf generate"));
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string drawn =
       o.seed_given ? "" : " (seed " + std::to_string(o.seed) + " drawn: pass --seed " + std::to_string(o.seed) + " to repeat it)";
@@ -283,6 +294,7 @@ void run_generate(const GenerateArgs& a, const CommonOptions& given) {
 
 struct Fit2dArgs {
   std::string keypoints, camera, init, out, bvh, npz, report, bones, scene, map, truth, keypoint_format = "auto";
+  MeshArgs mesh;
   InputFrameArgs frame;       // of --init and --bones
   double fps = kInternalFps;  // of the keypoints (and --init, --truth)
   double height = 0;
@@ -297,6 +309,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   if (!a.map.empty() && lower_extension(a.bones) != ".bvh") throw Error("--map applies to a --bones BVH");
   if (!a.bvh.empty()) require_output("--bvh", a.bvh, ".bvh");
   if (!a.npz.empty()) require_output("--npz", a.npz, ".npz");
+  require_mesh(a.mesh);
   const auto t0 = std::chrono::steady_clock::now();
   const Model model = load_model_option(o);
   const Camera cam = read_camera(a.camera);
@@ -344,7 +357,7 @@ void run_fit2d(const Fit2dArgs& a, const CommonOptions& o) {
   RigOutOptions own;
   own.new_motion = true;
   const std::vector<Eigen::Vector3d> joints_out = resample_joints(r.joints, T, kCanonicalJoints, kInternalFps, a.fps, frames_in);
-  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own}, "nrmf fit2d", frames_in);
+  write_fit(r.motion, joints_out, {a.out, a.bvh, a.npz, rig.file.joints.empty() ? nullptr : &rig, own, &a.mesh}, "nrmf fit2d", frames_in);
   std::fprintf(stderr, "nrmf fit2d: %d frames in %.2f s\n", T, r.seconds_init + r.seconds_stage1);
   nlohmann::json metrics = {
       {"command", "fit2d"},
@@ -416,6 +429,7 @@ void register_fit2d(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
+  add_mesh_options(c, a->mesh);
   c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
   c->add_option("--report", a->report, kReportHelp);
   c->add_option("--truth", a->truth, kTruthHelp);
@@ -455,6 +469,7 @@ void register_generate(CLI::App& app, CommonOptions& o) {
       ->required();
   c->add_option("--bvh-prefix", a->bvh_prefix, "Also write PREFIX0.bvh, PREFIX1.bvh, ...");
   c->add_option("--npz", a->npz, "Also write AMASS-style .npz (SMPL axis-angles): OUT.npz, or OUT0.npz, OUT1.npz, ... for several");
+  add_mesh_options(c, a->mesh);
   c->add_option("--report", a->report, "Also write a report folder with view.html, every motion side by side");
   c->add_option("--sampler", a->sampler,
                 "integrator: the RMF-Integrator's rollout of the per-frame fields; langevin: annealed Langevin sampling of the "
@@ -479,6 +494,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
   c->add_option("--out", a->out, "BVH with the gap filled, on the input's own rig (its joints, channels and frame rate)")->required();
   c->add_option("--joints", a->joints, "Also write joint positions (T,22,3) as .npy");
   c->add_option("--npz", a->npz, "Also write the motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
+  add_mesh_options(c, a->mesh);
   c->add_option("--method", a->method, "nrmf (priors), slerp (SLERP/LERP baseline) or hold (zero velocity)")
       ->check(CLI::IsMember({"nrmf", "slerp", "hold"}))
       ->capture_default_str();
@@ -508,6 +524,7 @@ void register_inbetween(CLI::App& app, CommonOptions& o) {
                 b.in = in, b.out = out;
                 if (!a->joints.empty()) b.joints = a->joints + "/" + stem_of(in) + ".npy";
                 if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
+                if (!a->mesh.mesh.empty()) b.mesh.mesh = a->mesh.mesh + "/" + stem_of(in) + ".obj";
                 if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
                 run_inbetween(b, each);
               });
@@ -529,6 +546,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
   c->add_option("--bvh", a->bvh, "Also write the fitted motion as a canonical BVH (a folder in batch runs)");
   c->add_option("--npz", a->npz,
                 "Also write the fitted motion as an AMASS-style .npz (root_orient, pose_body, trans; a folder in batch runs)");
+  add_mesh_options(c, a->mesh);
   c->add_option("--report", a->report, kReportHelp);
   c->add_option("--truth", a->truth, kTruthHelp);
   c->add_option("--priors", a->priors, tto::priors_help())->check(kPriorsList)->capture_default_str();
@@ -558,6 +576,7 @@ void register_denoise(CLI::App& app, CommonOptions& o) {
                 if (lower_extension(in) != ".bvh") b.map.clear();  // the map is the folder's BVHs'
                 if (!a->bvh.empty()) b.bvh = a->bvh + "/" + stem_of(in) + ".bvh";
                 if (!a->npz.empty()) b.npz = a->npz + "/" + stem_of(in) + ".npz";
+                if (!a->mesh.mesh.empty()) b.mesh.mesh = a->mesh.mesh + "/" + stem_of(in) + ".obj";
                 if (!a->report.empty()) b.report = a->report + "/" + stem_of(in);
                 run_denoise(b, each);
               });

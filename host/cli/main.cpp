@@ -79,7 +79,7 @@ std::string lower_extension(const std::string& path) {
 void require_output(const std::string& flag, const std::string& path, const std::vector<std::string>& exts) {
   require_output_dir(path);
   const std::string e = lower_extension(path);
-  static const char* const kKnown[] = {".bvh", ".npy", ".npz", ".h5", ".hdf5", ".csv", ".json", ".html", ".svg"};
+  static const char* const kKnown[] = {".bvh", ".npy", ".npz", ".h5", ".hdf5", ".csv", ".json", ".html", ".svg", ".obj"};
   const bool known = std::find(std::begin(kKnown), std::end(kKnown), e) != std::end(kKnown);
   const bool wanted =
       std::find(exts.begin(), exts.end(), e) != exts.end() || (e == ".hdf5" && std::find(exts.begin(), exts.end(), ".h5") != exts.end());

@@ -7,6 +7,7 @@
 
 #include "host/import/amass.hpp"
 #include "host/import/import.hpp"
+#include "host/import/smpl_model.hpp"
 #include "host/io/npz.hpp"
 #include "host/io/text_file.hpp"
 #include "host/motion/motion_formats.hpp"
@@ -60,6 +61,32 @@ std::string bvh_bytes(const Motion& motion, const BvhRig* rig, const RigOutOptio
   return bvh::format(on.file);
 }
 
+void add_mesh_options(CLI::App* cmd, MeshArgs& m) {
+  cmd->add_option("--mesh", m.mesh, "Also write the result as an SMPL-family mesh, OUT.obj with one object per frame (needs --body)");
+  cmd->add_option("--body", m.body, "SMPL-family model .npz for --mesh (SMPL, SMPL+H, SMPL-X as downloaded)");
+  cmd->add_option("--betas", m.betas, "Shape coefficients for --mesh (default: all 0, the mean shape)")->expected(1, 300);
+}
+
+void require_mesh(const MeshArgs& m) {
+  if (m.mesh.empty()) {
+    if (!m.body.empty() || !m.betas.empty()) throw Error("--body and --betas shape the --mesh output; give --mesh OUT.obj");
+    return;
+  }
+  require_output("--mesh", m.mesh, ".obj");
+  if (lower_extension(m.mesh) != ".obj") throw Error("--mesh " + m.mesh + ": the mesh is written as a Wavefront .obj");
+  if (m.body.empty()) throw Error("--mesh needs --body MODEL.npz (an SMPL-family model; none can be shipped)");
+  if (!is_smpl_model_path(m.body)) throw Error("--body " + m.body + ": an SMPL-family model .npz");
+  cached_smpl_model(m.body);
+}
+
+std::string mesh_bytes(const Motion& motion, const MeshArgs& m, const std::string& command) {
+  if (m.mesh.empty()) return "";
+  const std::shared_ptr<const SmplModel> body = cached_smpl_model(m.body);
+  const SmplShape shape = shape_smpl(*body, m.betas);
+  return obj_bytes(motion_vertices(*body, shape, motion), body->faces,
+                   command + ": " + body->kind + " mesh, " + std::to_string(motion.frames) + " frames", motion.frames);
+}
+
 void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints, const FitOutputs& o, const std::string& command,
                int frames) {
   const bool out_bvh = lower_extension(o.out) == ".bvh";
@@ -67,9 +94,11 @@ void write_fit(const Motion& motion, const std::vector<Eigen::Vector3d>& joints,
                                         : npy::format(positions_array(joints, frames < 0 ? motion.frames : frames));
   const std::string canonical_bytes = o.bvh.empty() ? "" : bvh::format(to_bvh(motion));
   const std::string npz_bytes = o.npz.empty() ? "" : amass_npz_bytes(motion);
+  const std::string obj = o.mesh ? mesh_bytes(motion, *o.mesh, command) : "";
   io::write_file_atomic(o.out, out_bytes);
   if (!o.bvh.empty()) io::write_file_atomic(o.bvh, canonical_bytes);
   if (!o.npz.empty()) io::write_file_atomic(o.npz, npz_bytes);
+  if (!obj.empty()) io::write_file_atomic(o.mesh->mesh, obj);
 }
 
 void write_fit(const tto::TaskResult& r, const FitOutputs& o, const std::string& command) { write_fit(r.motion, r.joints, o, command); }

@@ -33,10 +33,23 @@ Motion read_motion(const std::string& path, const std::string& joint_map, const 
 
 // Where a result goes: `out` as joints .npy (T,22,3) or as a BVH, on `rig` when one is given (else
 // the canonical body); `bvh` a canonical BVH and `npz` an AMASS-style .npz when their paths are set.
+// --mesh OUT.obj with --body MODEL.npz and --betas: the result skinned on an SMPL-family body,
+// one OBJ object per frame (docs/benchmarks.md "Bodies").
+struct MeshArgs {
+  std::string mesh, body;
+  std::vector<double> betas;
+};
+void add_mesh_options(CLI::App* cmd, MeshArgs& m);
+// Before any work: --mesh ends in .obj, and --body is a readable model when --mesh is given.
+void require_mesh(const MeshArgs& m);
+// The OBJ of `motion` (empty when --mesh was not given).
+std::string mesh_bytes(const Motion& motion, const MeshArgs& m, const std::string& command);
+
 struct FitOutputs {
   std::string out, bvh, npz;
   const BvhRig* rig = nullptr;
   RigOutOptions rig_options;
+  const MeshArgs* mesh = nullptr;
 };
 // Formats every output before any is written; says on stderr how far the rig's mapped joints lie
 // from the result (`command` names the line).

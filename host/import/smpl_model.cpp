@@ -188,16 +188,27 @@ std::vector<Vector3d> motion_vertices(const SmplModel& model, const SmplShape& s
   return out;
 }
 
-std::string obj_bytes(const std::vector<Vector3d>& vertices, const std::vector<int>& faces, const std::string& comment) {
+std::string obj_bytes(const std::vector<Vector3d>& vertices, const std::vector<int>& faces, const std::string& comment, int frames) {
+  if (frames < 1 || vertices.size() % size_t(frames) != 0)
+    throw Error("obj: " + std::to_string(vertices.size()) + " vertices in " + std::to_string(frames) + " frames");
+  const size_t V = vertices.size() / size_t(frames);
   std::string s = "# " + comment + "\n";
   char line[128];
-  for (const Vector3d& v : vertices) {
-    std::snprintf(line, sizeof line, "v %.6f %.6f %.6f\n", v.x(), v.y(), v.z());
-    s += line;
-  }
-  for (size_t i = 0; i + 2 < faces.size(); i += 3) {
-    std::snprintf(line, sizeof line, "f %d %d %d\n", faces[i] + 1, faces[i + 1] + 1, faces[i + 2] + 1);
-    s += line;
+  for (int f = 0; f < frames; ++f) {
+    if (frames > 1) {
+      std::snprintf(line, sizeof line, "o frame_%05d\n", f);
+      s += line;
+    }
+    for (size_t v = 0; v < V; ++v) {
+      const Vector3d& x = vertices[size_t(f) * V + v];
+      std::snprintf(line, sizeof line, "v %.6f %.6f %.6f\n", x.x(), x.y(), x.z());
+      s += line;
+    }
+    const long base = long(f) * long(V) + 1;
+    for (size_t i = 0; i + 2 < faces.size(); i += 3) {
+      std::snprintf(line, sizeof line, "f %ld %ld %ld\n", faces[i] + base, faces[i + 1] + base, faces[i + 2] + base);
+      s += line;
+    }
   }
   return s;
 }

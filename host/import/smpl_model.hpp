@@ -51,7 +51,9 @@ std::vector<Eigen::Vector3d> skin_smpl(const SmplModel& model, const SmplShape& 
 // Every frame of a motion on the canonical 22 joints (frames x V).
 std::vector<Eigen::Vector3d> motion_vertices(const SmplModel& model, const SmplShape& shape, const Motion& m);
 
-// Wavefront OBJ of one frame's vertices and the model's faces (1-based indices).
-std::string obj_bytes(const std::vector<Eigen::Vector3d>& vertices, const std::vector<int>& faces, const std::string& comment);
+// Wavefront OBJ of `frames` frames' vertices (frames x V) and the model's faces (1-based indices):
+// one frame as it is, several as one object per frame ("o frame_00000", ...), each with its faces.
+std::string obj_bytes(const std::vector<Eigen::Vector3d>& vertices, const std::vector<int>& faces, const std::string& comment,
+                      int frames = 1);
 
 }  // namespace nrmf

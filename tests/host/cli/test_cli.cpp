@@ -31,6 +31,8 @@
 #include "host/tto/fit2d.hpp"
 #include "host/tto/grounding.hpp"
 #include "cli_support.hpp"
+#include "host/import/smpl_model.hpp"
+#include "smpl_fixture.hpp"
 #include "test_support.hpp"
 
 using namespace nrmf;
@@ -747,6 +749,50 @@ TEST(Cli, Fit2dTakesTheBodysScaleFromHeightOrBones) {
   EXPECT_EQ(run(base + " --height 9 --out " + (dir / "z.npy").string()).code, 2);
   expect_input_error(base + " --bones " + (dir / "missing.bvh").string() + " --out " + (dir / "z.npy").string(), dir / "z.npy");
   fs::remove_all(dir);
+}
+
+// --mesh: the result skinned on an SMPL-family body, one OBJ object per frame, each the vertices
+// of the motion the command wrote (its canonical BVH) on the model shaped by --betas.
+TEST(Cli, WritesTheResultAsAnSmplMeshPerFrame) {
+  const fs::path dir = test::scratch("cli_mesh");
+  const Motion m = synthetic_walk(30);
+  npy::write(positions_array(m), (dir / "walk.npy").string());
+  io::write_file_atomic((dir / "body.npz").string(), npz::format(test::synthetic_smpl_members(24, 4, 10), true));
+  const std::string d = dir.string() + "/";
+  const Result r = run("denoise --backend cpu --in " + d + "walk.npy --out " + d + "den.npy --bvh " + d + "den.bvh --mesh " + d +
+                       "den.obj --body " + d + "body.npz --betas 0.5 -0.3");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const SmplModel body = read_smpl_model(d + "body.npz");
+  const Motion out = import_file(d + "den.bvh").motion;
+  const std::vector<Eigen::Vector3d> want = motion_vertices(body, shape_smpl(body, {0.5, -0.3}), out);
+  std::ifstream in(d + "den.obj");
+  std::vector<Eigen::Vector3d> got;
+  int objects = 0, faces = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream l(line);
+    std::string tag;
+    l >> tag;
+    if (tag == "o") ++objects;
+    if (tag == "f") ++faces;
+    if (tag == "v") {
+      Eigen::Vector3d v;
+      l >> v.x() >> v.y() >> v.z();
+      got.push_back(v);
+    }
+  }
+  EXPECT_EQ(objects, m.frames);
+  EXPECT_EQ(faces, m.frames * int(body.faces.size() / 3));
+  ASSERT_EQ(got.size(), want.size());
+  double worst = 0;
+  for (size_t i = 0; i < got.size(); ++i) worst = std::max(worst, (got[i] - want[i]).norm());
+  EXPECT_LT(worst, 1e-4);  // the BVH's printed angles and the OBJ's six decimals
+  // --mesh needs a body model; --body and --betas need --mesh.
+  test::expect_input_error("denoise --in " + d + "walk.npy --out " + d + "x.npy --mesh " + d + "x.obj", dir / "x.npy");
+  test::expect_input_error("denoise --in " + d + "walk.npy --out " + d + "x.npy --mesh " + d + "x.obj --body " + d + "walk.npy",
+                           dir / "x.npy");
+  test::expect_input_error("denoise --in " + d + "walk.npy --out " + d + "x.npy --betas 1", dir / "x.npy");
+  test::expect_input_error("denoise --in " + d + "walk.npy --out " + d + "x.npy --mesh " + d + "x.ply --body " + d + "body.npz",
+                           dir / "x.npy");
 }
 
 TEST(Cli, WritesAmassNpzThatConvertReadsBack) {
