@@ -137,8 +137,14 @@ InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& f
     throw Error("benchmark inbetween: no " + p.test_subject + " file holds a " + std::to_string(p.window) + "-frame window");
   check_protocol(p);
   const tto::Priors base = o.inbetween.priors.use;
-  std::vector<std::pair<std::string, tto::Priors>> runs = {{"NRMF (nrmf inbetween's default priors)", base},
-                                                           {"no prior (--priors none: position smoothness only)", tto::Priors::none()}};
+  struct Run {
+    std::string name;
+    tto::Priors priors;
+    const MotionLibrary* library = nullptr;  // null: the model's
+  };
+  std::vector<Run> runs = {{"NRMF (nrmf inbetween's default priors)", base},
+                           {"no prior (--priors none: position smoothness only)", tto::Priors::none()}};
+  if (o.library) runs.push_back({"NRMF with the training actors as the motion library (--library-train)", base, o.library});
   if (o.ablations)
     for (const auto& entry : tto::prior_registry()) {
       if (!base.has(entry.name)) continue;
@@ -153,7 +159,7 @@ InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& f
   };
   b.rows.push_back(new_row("zero-velocity", ""));
   b.rows.push_back(new_row("interpolation (SLERP / LERP)", ""));
-  for (const auto& [name, priors] : runs) b.rows.push_back(new_row(name, priors.to_string()));
+  for (const Run& r : runs) b.rows.push_back(new_row(r.name, r.priors.to_string()));
   for (size_t w = 0; w < b.windows.size(); ++w) {
     const Lafan1Clip& clip = clips[b.windows[w].clip];
     const int J = clip.anim.joints();
@@ -171,7 +177,8 @@ InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& f
       const Motion known = canonical_window(clip, win, p.n_past, gap);
       for (size_t r = 0; r < runs.size(); ++r) {
         tto::InbetweenOptions opt = o.inbetween;
-        opt.priors.use = runs[r].second;
+        opt.priors.use = runs[r].priors;
+        if (runs[r].library) opt.priors.library = runs[r].library;
         const auto t0 = std::chrono::steady_clock::now();
         const Motion filled = tto::nrmf_inbetween(model, fields, known, p.n_past, p.n_past + gap, opt).motion;
         const double sec = seconds_since(t0);

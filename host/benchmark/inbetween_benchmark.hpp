@@ -48,9 +48,10 @@ Motion canonical_window(const Lafan1Clip& clip, const Lafan1Window& w, int n_pas
 
 struct InbetweenBenchmarkOptions {
   Lafan1Protocol protocol;
-  int max_windows = 0;              // 0: every window; else at most this many, round-robin over the files
-  bool ablations = false;           // each prior out of the default and each alone
-  tto::InbetweenOptions inbetween;  // the NRMF row's (its priors: nrmf inbetween's defaults)
+  int max_windows = 0;                     // 0: every window; else at most this many, round-robin over the files
+  bool ablations = false;                  // each prior out of the default and each alone
+  tto::InbetweenOptions inbetween;         // the NRMF row's (its priors: nrmf inbetween's defaults)
+  const MotionLibrary* library = nullptr;  // set: a row with it as the motion library (the training actors')
 };
 
 struct InbetweenWindowScore {

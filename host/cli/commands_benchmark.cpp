@@ -14,7 +14,9 @@
 #include "host/cli/cli.hpp"
 #include "host/cli/progress.hpp"
 #include "host/cli/task_io.hpp"
+#include "host/import/import.hpp"
 #include "host/model/backend.hpp"
+#include "host/priors/motion_library.hpp"
 #include "kernels/error.hpp"
 
 namespace nrmf::cli {
@@ -115,7 +117,7 @@ void run_benchmark_denoise(const DenoiseBenchmarkArgs& a, const CommonOptions& g
 struct InbetweenBenchmarkArgs {
   std::string lafan1, map, gaps = "5,15,30,45", out;
   int windows = 0;
-  bool ablations = false;
+  bool ablations = false, library_train = false;
 };
 
 std::vector<int> parse_gaps(const std::string& text) {
@@ -150,6 +152,7 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
   };
   benchmark::Lafan1StatsBuilder stats_builder;
   std::vector<benchmark::Lafan1Clip> clips;
+  MotionClips library_clips;  // --library-train: the training actors' canonical joints
   nlohmann::json train_list = nlohmann::json::array(), test_list = nlohmann::json::array();
   {
     Progress reading("nrmf benchmark inbetween: reading", int(files.size()), "files");
@@ -159,6 +162,7 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
         const bvh::File file = bvh::read(f.path);
         stats_builder.add(benchmark::lafan1_anim(file));
         train_list.push_back({{"file", f.name}, {"frames", file.frames}});
+        if (a.library_train) library_clips.push_back(import_bvh(file, f.path, false, &map).motion.joint_positions());
       } else if (f.subject == p.test_subject) {
         clips.push_back(benchmark::read_lafan1_clip(f, map));
         test_list.push_back({{"file", f.name}, {"frames", clips.back().anim.frames}});
@@ -168,6 +172,8 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
   }
   if (clips.empty()) throw Error("--lafan1 " + a.lafan1 + ": no " + p.test_subject + " file (the test actor)");
   const benchmark::Lafan1Stats stats = stats_builder.finish();
+  const std::unique_ptr<MotionLibrary> library = a.library_train ? std::make_unique<MotionLibrary>(library_clips) : nullptr;
+  opt.library = library.get();
   const Model model = load_model_option(o);
   const Backend backend = open_backend(o);
   const FieldSet fields = backend.fields(model);
@@ -192,6 +198,7 @@ void run_benchmark_inbetween(const InbetweenBenchmarkArgs& a, const CommonOption
                            {"windows", b.windows.size()},
                            {"training_windows", stats.windows},
                            {"ablations", opt.ablations},
+                           {"library_train", a.library_train},
                            {"priors", opt.inbetween.priors.use.to_string()},
                            {"iterations", opt.inbetween.iterations},
                            {"threads", o.threads},
@@ -338,6 +345,8 @@ void register_benchmark(CLI::App& app, CommonOptions& o) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   i->add_flag("--ablations", b->ablations, "Also every prior left out of the default and every prior alone");
+  i->add_flag("--library-train", b->library_train,
+              "Also a row with the training actors' motion (subject1-4, imported) as the motion library instead of the model's");
   i->add_option("--out", b->out, "Folder for summary.md, metrics.csv, windows.csv, config.json")->required();
   add_common_options(i, o);
   i->callback([b, &o] { run_benchmark_inbetween(*b, o); });

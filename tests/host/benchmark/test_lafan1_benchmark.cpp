@@ -129,7 +129,7 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
 
 TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {
   const fs::path dir = folder_in("lafan1_cli"), out = dir.parent_path() / "out";
-  const Result r = run("benchmark inbetween --lafan1 " + dir.string() + " --out " + out.string());
+  const Result r = run("benchmark inbetween --lafan1 " + dir.string() + " --library-train --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json config = nlohmann::json::parse(io::read_file((out / "config.json").string()));
   EXPECT_EQ(config["windows"], 2);
@@ -220,10 +220,15 @@ TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {
     const double nrmf = l2p("NRMF (nrmf inbetween's default priors)"), hold = l2p("zero-velocity");
     EXPECT_GT(nrmf, 0) << gap;
     EXPECT_LT(nrmf, 0.7 * hold) << gap;
+    // The training actors' motion as the library: a row of its own, as plausible.
+    const double own = l2p("NRMF with the training actors as the motion library (--library-train)");
+    EXPECT_GT(own, 0) << gap;
+    EXPECT_LT(own, 0.7 * hold) << gap;
   }
   const std::string summary = io::read_file((out / "summary.md").string());
   EXPECT_NE(summary.find("interpolation, reported"), std::string::npos);
-  EXPECT_EQ(read_csv(out / "windows.csv").size(), 1 + 4 * 4 * 2u);
+  EXPECT_EQ(read_csv(out / "windows.csv").size(), 1 + 4 * 5 * 2u);
+  EXPECT_EQ(config["library_train"], true);
 }
 
 TEST(Lafan1Benchmark, TheTruthThroughTheCanonicalBodyAndBackScoresZero) {
