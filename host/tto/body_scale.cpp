@@ -72,7 +72,9 @@ double body_scale(const Model& model, const std::vector<double>& bones) {
 std::vector<double> prior_bones(const Model& model, const std::vector<double>& own) {
   const double size = height_chain(own);
   if (!(size > 0)) return {};
-  // The training body nearest in proportions (bones over height chain), scaled to this one.
+  // The training body nearest in proportions (bones over height chain), scaled to this one by the
+  // legs: the spine and neck are where the conventions differ (on the SMPL-body fixtures the leg
+  // scale gave 26.99 and 24.11 mm against 27.30 and 24.74 by the height chain).
   const std::vector<double>* best = nullptr;
   double best_d = 1e300;
   for (const std::vector<double>& b : training_bodies(model).per_clip) {
@@ -87,8 +89,9 @@ std::vector<double> prior_bones(const Model& model, const std::vector<double>& o
   // 0.09-0.16 away (docs/method.md "The training body").
   if (!best || std::sqrt(best_d) <= kOwnBodyWithin) return {};
   std::vector<double> out(best->size());
-  const double h = height_chain(*best);
-  for (size_t j = 0; j < out.size(); ++j) out[j] = (*best)[j] * size / h;
+  auto leg = [](const std::vector<double>& b) { return 0.5 * (b[4] + b[5] + b[7] + b[8]); };
+  const double k = leg(*best) > 0 && leg(own) > 0 ? leg(own) / leg(*best) : size / height_chain(*best);
+  for (size_t j = 0; j < out.size(); ++j) out[j] = (*best)[j] * k;
   return out;
 }
 

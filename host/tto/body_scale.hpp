@@ -19,8 +19,8 @@ const std::vector<double>& training_bones(const Model& model);
 double training_height_chain(const Model& model);
 // The body the windowed priors see (docs/method.md "The training body"): the training subject's
 // (a motion library clip's median bones) nearest in proportions to `own` (bones over height
-// chain, Euclidean), scaled to the height chain of `own`; empty (the priors see `own`) without a
-// library or when that subject lies within kOwnBodyWithin.
+// chain, Euclidean), scaled so its legs (hip to knee to ankle) are those of `own`; empty (the
+// priors see `own`) without a library or when that subject lies within kOwnBodyWithin.
 constexpr double kOwnBodyWithin = 0.075;
 std::vector<double> prior_bones(const Model& model, const std::vector<double>& own);
 // training_height_chain / height_chain(bones), within [0.5, 2]; 1 when the model has no library.

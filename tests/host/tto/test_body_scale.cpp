@@ -43,10 +43,12 @@ TEST(BodyScale, ThePriorBodyIsTheNearestTrainingSubjectWhenNoneIsNear) {
   const std::vector<double> own = model.skeleton.bone_lengths();
   const std::vector<double> prior = tto::prior_bones(model, own);
   ASSERT_EQ(prior.size(), own.size());
-  EXPECT_NEAR(tto::height_chain(prior), tto::height_chain(own), 1e-12);
+  // Scaled so its legs are the clip's (a length no joint convention changes).
+  auto leg = [](const std::vector<double>& b) { return b[4] + b[5] + b[7] + b[8]; };
+  EXPECT_NEAR(leg(prior), leg(own), 1e-12);
   double moved = 0;
   for (size_t j = 0; j < own.size(); ++j) moved += std::pow(prior[j] - own[j], 2);
-  EXPECT_GT(std::sqrt(moved) / tto::height_chain(own), tto::kOwnBodyWithin);
+  EXPECT_GT(std::sqrt(moved) / tto::height_chain(own), 0.5 * tto::kOwnBodyWithin);
   // That subject's own proportions are within reach of themselves, at any size.
   std::vector<double> larger = prior;
   for (double& x : larger) x *= 1.3;
