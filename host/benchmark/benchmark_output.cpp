@@ -1,13 +1,12 @@
 // Benchmark outputs and their provenance (benchmark_output.hpp).
 #include "host/benchmark/benchmark_output.hpp"
 
-#include <zlib.h>
-
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "host/io/checksum.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
 
@@ -36,12 +35,7 @@ nlohmann::json provenance(const std::string& model_path) {
   else if (!run_git("status --porcelain --untracked-files=no").empty())
     sha += "-dirty";
   const std::string bytes = io::read_file(model_path);
-  uLong crc = ::crc32(0L, Z_NULL, 0);
-  for (size_t done = 0; done < bytes.size();) {
-    const uInt step = uInt(std::min<size_t>(bytes.size() - done, 1u << 30));
-    crc = ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + done), step);
-    done += step;
-  }
+  const uint32_t crc = io::crc32_update(0, bytes.data(), bytes.size());
   char hex[16];
   std::snprintf(hex, sizeof hex, "%08lx", static_cast<unsigned long>(crc));
   return {{"git_sha", sha}, {"nrmf_version", NRMF_VERSION}, {"model", model_path}, {"model_crc32", hex}, {"model_bytes", bytes.size()}};

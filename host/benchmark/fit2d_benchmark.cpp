@@ -41,12 +41,8 @@ double mean_distance(const Eigen::Matrix<double, 3, 14>& a, const Eigen::Matrix<
 std::vector<Vector3d> estimate_from_file(const std::string& path, const SmplModel& body, const ThreedpwSequence& s) {
   const npz::Members f = npz::read(path);
   auto get = [&](const char* key) {
-    const auto it = f.find(key);
-    if (it == f.end())
-      throw Error(path + ": no '" + key + "' (an --init estimate holds poses (N, 72), betas (10) or (N, 10), trans (N, 3))");
-    npy::Array a = npy::parse(it->second, path + ":" + key);
-    npy::require_finite(a, path + ":" + key);
-    return a;
+    return npz::numeric_member(
+        f, key, path, std::string("no '") + key + "' (an --init estimate holds poses (N, 72), betas (10) or (N, 10), trans (N, 3))");
   };
   const npy::Array poses = get("poses"), betas = get("betas"), trans = get("trans");
   npy::require_shape(poses, {s.frames, 72}, path + ":poses");

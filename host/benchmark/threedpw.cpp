@@ -56,11 +56,7 @@ std::vector<std::string> files_with(const fs::path& dir, const std::string& ext)
 }
 
 npy::Array member(const npz::Members& f, const std::string& key, const std::string& source) {
-  const auto it = f.find(key);
-  if (it == f.end()) throw Error(source + ": no '" + key + "' (convert 3DPW's pickles with scripts/convert_3dpw.py)");
-  npy::Array a = npy::parse(it->second, source + ":" + key);
-  npy::require_finite(a, source + ":" + key);
-  return a;
+  return npz::numeric_member(f, key, source, "no '" + key + "' (convert 3DPW's pickles with scripts/convert_3dpw.py)");
 }
 
 }  // namespace

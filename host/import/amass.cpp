@@ -18,12 +18,9 @@ namespace {
 
 using Eigen::Vector3d;
 
+// Integers are read too: HuMoR saves fps as one.
 npy::Array member(const npz::Members& f, const std::string& key, const std::string& source) {
-  const auto it = f.find(key);
-  if (it == f.end()) throw Error(source + ": has no '" + key + "' array");
-  npy::Array a = npy::parse_numbers(it->second, source + ":" + key);  // HuMoR saves fps as an integer
-  npy::require_finite(a, source + ":" + key);
-  return a;
+  return npz::numeric_member(f, key, source, "has no '" + key + "' array");
 }
 
 // AMASS world: Z up. Ours: Y up. C = Rx(-90°) maps (x, y, z) to (x, z, -y).

@@ -21,14 +21,8 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
 npy::Array member(const npz::Members& f, const std::string& key, const std::string& path, bool required = true) {
-  const auto it = f.find(key);
-  if (it == f.end()) {
-    if (required) throw Error(path + ": not an SMPL-family model: it has no '" + key + "' array");
-    return {};
-  }
-  npy::Array a = npy::parse_numbers(it->second, path + ":" + key);
-  npy::require_finite(a, path + ":" + key);
-  return a;
+  if (!required && !f.count(key)) return {};
+  return npz::numeric_member(f, key, path, "not an SMPL-family model: it has no '" + key + "' array");
 }
 
 std::string kind_of(long joints) {

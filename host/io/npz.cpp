@@ -154,4 +154,12 @@ std::string format(const Members& members, bool compress) {
   return out;
 }
 
+npy::Array numeric_member(const Members& f, const std::string& key, const std::string& source, const std::string& missing) {
+  const auto it = f.find(key);
+  if (it == f.end()) throw Error(source + ": " + missing);
+  npy::Array a = npy::parse_numbers(it->second, source + ":" + key);
+  npy::require_finite(a, source + ":" + key);
+  return a;
+}
+
 }  // namespace nrmf::npz

@@ -5,6 +5,8 @@
 #include <map>
 #include <string>
 
+#include "host/io/npy.hpp"
+
 namespace nrmf::npz {
 
 // Member name without ".npy" -> the member's bytes (an .npy file, parse with npy::parse).
@@ -12,6 +14,10 @@ using Members = std::map<std::string, std::string>;
 
 Members parse(const std::string& bytes, const std::string& source);
 Members read(const std::string& path);
+
+// Member `key` as a finite array of floats or integers (npy::parse_numbers), its errors naming
+// "source:key"; a missing key throws "source: " + missing (what the file should have been).
+npy::Array numeric_member(const Members& f, const std::string& key, const std::string& source, const std::string& missing);
 
 // Stored (uncompressed) or deflated archive of the members, for tests and tools.
 std::string format(const Members& members, bool compress);

@@ -1,12 +1,11 @@
 // Model file I/O over HDF5 (layout in docs/model-format.md).
 #include "host/model/model.hpp"
 
-#include <zlib.h>
-
 #include <cmath>
 
 #include "host/priors/rotation_prior.hpp"
 #include "host/priors/window_prior.hpp"
+#include "host/io/checksum.hpp"
 #include "host/io/hdf5_file.hpp"
 #include "host/io/text_file.hpp"
 #include "kernels/error.hpp"
@@ -65,27 +64,12 @@ void read_layer(const h5::File& h, const std::string& name, mlp::FieldNet& n, co
   std::copy(b.begin(), b.end(), n.params.begin() + long(v.b));
 }
 
-template <typename V>
-uLong crc_of(uLong crc, const V& v) {
-  const auto* p = reinterpret_cast<const Bytef*>(v.data());
-  size_t n = v.size() * sizeof(float);
-  // zlib's crc32 takes a uInt length: feed it in slices.
-  for (size_t done = 0; done < n;) {
-    const uInt step = uInt(std::min<size_t>(n - done, size_t(1) << 30));
-    crc = ::crc32(crc, p + done, step);
-    done += step;
-  }
-  return crc;
-}
-
 }  // namespace
 
 uint32_t NetIo::checksum(const mlp::FieldNet& n) {
-  uLong crc = ::crc32(0L, Z_NULL, 0);
-  crc = crc_of(crc, n.params);
-  crc = crc_of(crc, n.input_mean);
-  crc = crc_of(crc, n.input_scale);
-  return uint32_t(crc);
+  uint32_t crc = io::crc32_update(0, n.params.data(), n.params.size() * sizeof(float));
+  crc = io::crc32_update(crc, n.input_mean.data(), n.input_mean.size() * sizeof(float));
+  return io::crc32_update(crc, n.input_scale.data(), n.input_scale.size() * sizeof(float));
 }
 
 void NetIo::write(h5::File& h, const std::string& g, const mlp::FieldNet& n) {
