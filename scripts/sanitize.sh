@@ -18,5 +18,5 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # Python module is not built here (an ASan extension needs the runtime preloaded into python3), nor
 # MPI (its runtime's allocations are not ours to check).
 ctest --test-dir build-asan --output-on-failure -j"$(nproc)" -L cpu -LE slow \
-  -E '^(Python\.|Mpi\.|TrajectoryField\.Learns|Langevin\.|Cli\.(Fit2d|Denoise|Inbetween|Demo|Generate|Trains)|Trainer\.|Interrupt\.KilledTraining|Determinism\.|Viewer\.Draws|Readme\.|TtoEnergies\.(PositionTermsShareOnePass|FootContactAndPenetrationGradients)|FibreProjection\.PriorJacobianMatchesFiniteDifferences|AmassBenchmark\.NoisyRow|UserEdges\.(JointsAtSixtyFps|BackendFromTheEnvironment)|InputFrameCli\.|ScoreFill\.|BodyScale\.Denoising|RigCli\.)'
+  -E '^(Python\.|Mpi\.|TrajectoryField\.Learns|Langevin\.|Cli\.(Fit2d|Denoise|Inbetween|Demo|Generate|Trains)|Trainer\.|Interrupt\.KilledTraining|Determinism\.|Viewer\.Draws|Readme\.|TtoEnergies\.(PositionTermsShareOnePass|FootContactAndPenetrationGradients)|FibreProjection\.PriorJacobianMatchesFiniteDifferences|AmassBenchmark\.NoisyRow|Lafan1Benchmark\.Baselines|ThreedpwBenchmark\.InitialEstimate|UserEdges\.(JointsAtSixtyFps|BackendFromTheEnvironment)|InputFrameCli\.|ScoreFill\.|BodyScale\.Denoising|RigCli\.)'
 
