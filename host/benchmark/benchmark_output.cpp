@@ -1,6 +1,7 @@
 // Benchmark outputs and their provenance (benchmark_output.hpp).
 #include "host/benchmark/benchmark_output.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -49,6 +50,29 @@ void write_benchmark(const std::string& out_dir, const BenchmarkFiles& files, co
   io::write_file_atomic(out_dir + "/metrics.csv", files.metrics_csv);
   io::write_file_atomic(out_dir + "/windows.csv", files.windows_csv);
   io::write_file_atomic(out_dir + "/config.json", config.dump(2) + "\n");
+}
+
+std::vector<std::vector<bool>> deal_round_robin(const std::vector<size_t>& counts, int cap) {
+  size_t total = 0;
+  for (size_t n : counts) total += n;
+  const size_t want = cap > 0 ? std::min(total, size_t(cap)) : total;
+  std::vector<std::vector<bool>> take(counts.size());
+  for (size_t g = 0; g < counts.size(); ++g) take[g].assign(counts[g], false);
+  size_t taken = 0;
+  for (size_t k = 0; taken < want; ++k)
+    for (size_t g = 0; g < counts.size() && taken < want; ++g)
+      if (k < counts[g]) take[g][k] = true, ++taken;
+  return take;
+}
+
+std::vector<std::pair<std::string, tto::Priors>> prior_ablations(const tto::Priors& base) {
+  std::vector<std::pair<std::string, tto::Priors>> runs;
+  for (const auto& entry : tto::prior_registry()) {
+    if (!base.has(entry.name)) continue;
+    runs.push_back({"NRMF without " + std::string(entry.name), base.without(entry.name)});
+    runs.push_back({std::string(entry.name) + " alone", tto::Priors::none().with(entry.name)});
+  }
+  return runs;
 }
 
 }  // namespace nrmf::benchmark

@@ -50,18 +50,12 @@ bool humor_excluded(const AmassFile& file) {
 
 std::vector<BenchmarkWindow> denoise_windows(const std::vector<AmassClip>& clips, int window, int cap) {
   std::vector<std::vector<BenchmarkWindow>> per_clip(clips.size());
-  size_t total = 0;
+  std::vector<size_t> counts;
   for (size_t c = 0; c < clips.size(); ++c) {
     for (int s = 0; s + window <= clips[c].motion.frames; s += window) per_clip[c].push_back({c, s, frames_of(clips[c].motion, s, window)});
-    total += per_clip[c].size();
+    counts.push_back(per_clip[c].size());
   }
-  const size_t want = cap > 0 ? std::min(total, size_t(cap)) : total;
-  std::vector<std::vector<bool>> take(clips.size());
-  for (size_t c = 0; c < clips.size(); ++c) take[c].assign(per_clip[c].size(), false);
-  size_t taken = 0;
-  for (size_t k = 0; taken < want; ++k)
-    for (size_t c = 0; c < clips.size() && taken < want; ++c)
-      if (k < per_clip[c].size()) take[c][k] = true, ++taken;
+  const std::vector<std::vector<bool>> take = deal_round_robin(counts, cap);
   std::vector<BenchmarkWindow> out;
   for (size_t c = 0; c < clips.size(); ++c)
     for (size_t k = 0; k < per_clip[c].size(); ++k)
@@ -102,11 +96,7 @@ DenoiseBenchmark run_denoise_benchmark(const Model& model, const FieldSet& field
   std::vector<std::pair<std::string, tto::Priors>> runs = {{"NRMF (default priors)", base},
                                                            {"no prior (--priors none)", tto::Priors::none()}};
   if (o.ablations)
-    for (const auto& entry : tto::prior_registry()) {
-      if (!base.has(entry.name)) continue;
-      runs.push_back({"NRMF without " + std::string(entry.name), base.without(entry.name)});
-      runs.push_back({std::string(entry.name) + " alone", tto::Priors::none().with(entry.name)});
-    }
+    for (auto& run : prior_ablations(base)) runs.push_back(std::move(run));
   const std::vector<double> sigmas = {1.0, 1.5, 2.0, 3.0, 4.0};
   std::vector<BenchmarkRow> smooth(sigmas.size());
   b.rows.push_back({"noisy input", "", {}, {}});

@@ -127,15 +127,9 @@ Fit2dBenchmark run_fit2d_benchmark(const Model& model, const FieldSet& fields, c
       per_track.push_back(std::move(w));
     }
   b.tracks = per_track.size();
-  size_t total = 0;
-  for (const auto& t : per_track) total += t.size();
-  const size_t want = o.max_windows > 0 ? std::min(total, size_t(o.max_windows)) : total;
-  std::vector<std::vector<bool>> take(per_track.size());
-  for (size_t t = 0; t < per_track.size(); ++t) take[t].assign(per_track[t].size(), false);
-  size_t taken = 0;
-  for (size_t k = 0; taken < want; ++k)
-    for (size_t t = 0; t < per_track.size() && taken < want; ++t)
-      if (k < per_track[t].size()) take[t][k] = true, ++taken;
+  std::vector<size_t> counts;
+  for (const auto& t : per_track) counts.push_back(t.size());
+  const std::vector<std::vector<bool>> take = deal_round_robin(counts, o.max_windows);
   for (size_t t = 0; t < per_track.size(); ++t)
     for (size_t k = 0; k < per_track[t].size(); ++k)
       if (take[t][k]) b.windows.push_back(per_track[t][k]);
@@ -146,11 +140,7 @@ Fit2dBenchmark run_fit2d_benchmark(const Model& model, const FieldSet& fields, c
       {"no prior (--priors none: reprojection, the estimate's pull, smoothness)", tto::Priors::none()},
       {"NRMF (fit2d's default priors)", base}};
   if (o.ablations)
-    for (const auto& entry : tto::prior_registry()) {
-      if (!base.has(entry.name)) continue;
-      runs.push_back({"NRMF without " + std::string(entry.name), base.without(entry.name)});
-      runs.push_back({std::string(entry.name) + " alone", tto::Priors::none().with(entry.name)});
-    }
+    for (auto& run : prior_ablations(base)) runs.push_back(std::move(run));
   b.rows.push_back(
       {o.init_dir.empty() ? "initial estimate (synthetic: truth + 5 cm per joint + 10 cm in depth per frame)" : "initial estimate (--init)",
        "",

@@ -111,15 +111,9 @@ Transition on_lafan1_rig(const Lafan1Clip& clip, const Lafan1Window& w, const Mo
 
 std::vector<InbetweenWindowRef> lafan1_test_windows(const std::vector<Lafan1Clip>& clips, const Lafan1Protocol& p, int cap) {
   std::vector<std::vector<int>> starts(clips.size());
-  size_t total = 0;
-  for (size_t c = 0; c < clips.size(); ++c) total += (starts[c] = window_starts(clips[c].anim.frames, p.window, p.offset)).size();
-  const size_t want = cap > 0 ? std::min(total, size_t(cap)) : total;
-  std::vector<std::vector<bool>> take(clips.size());
-  for (size_t c = 0; c < clips.size(); ++c) take[c].assign(starts[c].size(), false);
-  size_t taken = 0;
-  for (size_t k = 0; taken < want; ++k)
-    for (size_t c = 0; c < clips.size() && taken < want; ++c)
-      if (k < starts[c].size()) take[c][k] = true, ++taken;
+  std::vector<size_t> counts;
+  for (size_t c = 0; c < clips.size(); ++c) counts.push_back((starts[c] = window_starts(clips[c].anim.frames, p.window, p.offset)).size());
+  const std::vector<std::vector<bool>> take = deal_round_robin(counts, cap);
   std::vector<InbetweenWindowRef> out;
   for (size_t c = 0; c < clips.size(); ++c)
     for (size_t k = 0; k < starts[c].size(); ++k)
@@ -146,11 +140,7 @@ InbetweenBenchmark run_inbetween_benchmark(const Model& model, const FieldSet& f
                            {"no prior (--priors none: position smoothness only)", tto::Priors::none()}};
   if (o.library) runs.push_back({"NRMF with the training actors as the motion library (--library-train)", base, o.library});
   if (o.ablations)
-    for (const auto& entry : tto::prior_registry()) {
-      if (!base.has(entry.name)) continue;
-      runs.push_back({"NRMF without " + std::string(entry.name), base.without(entry.name)});
-      runs.push_back({std::string(entry.name) + " alone", tto::Priors::none().with(entry.name)});
-    }
+    for (auto& [name, priors] : prior_ablations(base)) runs.push_back({std::move(name), priors});
   const size_t G = p.gaps.size();
   auto new_row = [&](const std::string& method, const std::string& priors) {
     InbetweenRow r{method, priors, std::vector<TransitionScore>(G), std::vector<double>(G, 0.0), {}};

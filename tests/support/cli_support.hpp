@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "host/io/text_file.hpp"
 #include "kernels/parallel/cluster.hpp"
@@ -83,6 +84,25 @@ inline nlohmann::json viewer_selftest(const fs::path& page) {
 inline void write_text(const fs::path& p, const std::string& s) {
   std::ofstream f(p, std::ios::binary);
   f << s;
+}
+
+// A CSV file as rows of cells; quotes group cells that hold commas (the benchmarks' method names).
+inline std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells(1);
+    bool quoted = false;
+    for (char c : line)
+      if (c == '"')
+        quoted = !quoted;
+      else if (c == ',' && !quoted)
+        cells.emplace_back();
+      else
+        cells.back() += c;
+    rows.push_back(cells);
+  }
+  return rows;
 }
 
 inline void expect_input_error(const std::string& args, const fs::path& must_not_exist, const std::string& prefix = "") {

@@ -107,24 +107,6 @@ Quaterniond official_slerp(Quaterniond a, Quaterniond b, double w) {
   return r.normalized();
 }
 
-std::vector<std::vector<std::string>> read_csv(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells(1);
-    bool quoted = false;
-    for (char ch : line)
-      if (ch == '"')
-        quoted = !quoted;
-      else if (ch == ',' && !quoted)
-        cells.emplace_back();
-      else
-        cells.back() += ch;
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
 }  // namespace
 
 TEST(Lafan1Benchmark, BaselinesEqualTheOfficialProtocolComputedHere) {

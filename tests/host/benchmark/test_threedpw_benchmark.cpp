@@ -25,24 +25,6 @@ ThreedpwTree tree_in(const std::string& name) {
   return write_threedpw_tree(scratch(name), a, synthetic_walk(200));
 }
 
-std::vector<std::vector<std::string>> csv(const fs::path& p) {
-  std::ifstream in(p);
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells(1);
-    bool q = false;
-    for (char c : line)
-      if (c == '"')
-        q = !q;
-      else if (c == ',' && !q)
-        cells.emplace_back();
-      else
-        cells.back() += c;
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
 // Mean distance after the similarity transform that best maps a onto b (Umeyama, with scale).
 double procrustes(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) {
   const Vector3d ma = a.rowwise().mean(), mb = b.rowwise().mean();
@@ -135,7 +117,7 @@ TEST(ThreedpwBenchmark, InitialEstimateRowEqualsVibesMetricsComputedHere) {
     }
   }
   EXPECT_EQ(frames, 3 * 90 - 2 * 5);  // the first sequence's and the second's first person lose frames 50-52 and 70-71
-  const auto rows = csv(out / "metrics.csv");
+  const auto rows = read_csv(out / "metrics.csv");
   ASSERT_GE(rows.size(), 4u);
   ASSERT_EQ(rows[1][0].rfind("initial estimate", 0), 0u);
   EXPECT_NEAR(std::stod(rows[1][2]), mpjpe / frames, 1e-6 * mpjpe / frames);
